@@ -1,0 +1,37 @@
+# Two commands for a new user: `make run` (set up, then run the product on its embedded default) and `make test`.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+EXAMPLE_PROMPT ?= a red t-shirt
+OUT ?= out/example
+
+.PHONY: run test install install-test node clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+
+# Re-install only when the project's dependency files change.
+$(VENV)/.installed: pyproject.toml $(PY)
+	$(PIP) install -q -e '.[test]'
+	touch $@
+
+node_modules/.installed: package.json package-lock.json
+	npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+
+install: $(VENV)/.installed node_modules/.installed
+
+install-test: install
+	@bash tools/install_test_system_deps.sh
+
+run: install
+	$(VENV)/bin/garmentdreamer generate "$(EXAMPLE_PROMPT)" --out $(OUT) --until template
+
+test: install-test
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+clean:
+	rm -rf $(VENV) node_modules out .pytest_cache

@@ -1,0 +1,58 @@
+"""The ordered list of stages. Importable without torch: stage functions load only when a stage runs.
+
+A stage joins the pipeline by adding one ``Stage`` line here, in paper order; final stages run after whichever
+stage ``--until`` names.
+"""
+
+from __future__ import annotations
+
+from pipeline.errors import InvalidInput
+from pipeline.stage import Stage
+
+STAGES: tuple[Stage, ...] = (
+    Stage("parse", "pipeline.parse.stage:run_parse"),
+    Stage("template", "pipeline.template.stage:run_template", inputs=("spec.json",)),
+    Stage(
+        "export",
+        "pipeline.export.stage:run_export",
+        inputs=("spec.json",),
+        optional_inputs=("template.ply", "template.openings.json"),
+        final=True,
+    ),
+)
+
+
+def _check_unique(stages: tuple[Stage, ...]) -> None:
+    names = [s.name for s in stages]
+    dupes = {n for n in names if names.count(n) > 1}
+    if dupes:
+        raise RuntimeError(f"duplicate stage names: {sorted(dupes)}")
+
+
+_check_unique(STAGES)
+
+STAGE_NAMES: tuple[str, ...] = tuple(s.name for s in STAGES)
+STOPPABLE_STAGES: tuple[str, ...] = tuple(s.name for s in STAGES if not s.final and s.name != "parse")
+
+
+def get_stage(name: str) -> Stage:
+    for stage in STAGES:
+        if stage.name == name:
+            return stage
+    raise KeyError(name)
+
+
+def plan(until: str | None = None) -> list[Stage]:
+    """Stages to run, in order, for ``--until`` (``None``: every stage). Final stages always close the plan."""
+    if until is not None and until not in STOPPABLE_STAGES:
+        raise InvalidInput(
+            f"until: unknown stage {until!r}; expected one of {', '.join(STOPPABLE_STAGES)}", field="until"
+        )
+    steps: list[Stage] = []
+    for stage in STAGES:
+        if stage.final:
+            continue
+        steps.append(stage)
+        if stage.name == until:
+            break
+    return steps + [s for s in STAGES if s.final]
