@@ -25,7 +25,7 @@ node_modules/.installed: package.json package-lock.json
 install: $(VENV)/.installed node_modules/.installed
 
 install-test: install
-	@bash tools/install_test_system_deps.sh
+	@bash tools/install_test_system_deps.sh chromium fonts-dejavu-core
 
 run: install
 	$(VENV)/bin/garmentdreamer generate "$(EXAMPLE_PROMPT)" --out $(OUT) --until template
