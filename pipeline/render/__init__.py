@@ -1,0 +1,34 @@
+"""Differentiable rendering core: cameras, a mesh rasterizer and a Gaussian splatter (CPU kernels, GPU drop-ins).
+
+Conventions (every stage relies on these):
+
+- World: metres, Y up, the garment's front facing +Z (glTF 2.0).
+- Camera space: OpenCV, x right, y down, z forward; a visible point has positive camera z, its depth in metres.
+  ``Cameras.world_to_cam`` is ``[B, 4, 4]``; intrinsics ``fx, fy, cx, cy`` in pixels.
+- Images: ``[B, H, W, C]`` (or ``[B, H, W]``), row 0 at the top. Pixel ``(i, j)`` has its centre at image
+  coordinates ``(j + 0.5, i + 0.5)``; ``u = fx x / z + cx``.
+- Clip space (``Cameras.full_proj``, ``Cameras.to_clip``): ``[B, V, 4]`` with ``w`` = camera z, NDC in [-1, 1],
+  NDC y = -1 at row 0, NDC z = -1 at the near plane. This is the clip space nvdiffrast rasterizes.
+- Orbit rigs: azimuth 0 looks at the garment's front from +Z, azimuth 90 from +X; positive elevation looks down.
+- Gaussians: ``quats`` are ``[N, 4]`` w-x-y-z (not necessarily normalised), ``scales`` linear metres,
+  ``opacities`` in [0, 1]; the PLY file stores logit opacity and log scales (the 3DGS layout).
+
+Mesh ops chain as in nvdiffrast: ``rasterize`` -> ``interpolate`` -> ``antialias``. Gaussians:
+``render_gaussians`` (numba tile compositor, hand-written backward) with ``render_gaussians_reference`` as its
+pure-torch twin. Each public function takes ``backend=None`` ("cpu" or "cuda", see ``backends``).
+"""
+
+from pipeline.render.cameras import Cameras, eval_ring, look_at, orbit_cameras, paper_views, random_views
+from pipeline.render.mesh_raster import Raster, interpolate, rasterize
+
+__all__ = [
+    "Cameras",
+    "Raster",
+    "eval_ring",
+    "interpolate",
+    "look_at",
+    "orbit_cameras",
+    "paper_views",
+    "random_views",
+    "rasterize",
+]
