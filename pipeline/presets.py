@@ -29,10 +29,50 @@ class ExportConfig:
 
 
 @dataclass(frozen=True)
+class SDSConfig:
+    """Score distillation for the Gaussians (paper §3.2, reference: GaussianDreamer fork on threestudio)."""
+
+    guidance_scale: float = 100.0
+    """Classifier-free guidance scale (ref: 100)."""
+    t_range: tuple[float, float] = (0.02, 0.98)
+    """Diffusion time range, as fractions of the training timesteps, early in training (ref: 0.02-0.98)."""
+    t_range_late: tuple[float, float] = (0.02, 0.55)
+    """The narrowed range used after ``narrow_at_fraction`` of the steps (ref: 0.02-0.55)."""
+    narrow_at_fraction: float = 500 / 1200
+    """When the range narrows (ref: after step 500 of 1200)."""
+    prompt_prefix: str = "A DSLR photo of "
+    """Prompt wrapper in front of the user's prompt (ref: the same words)."""
+    prompt_suffix: str = ", a single garment shown whole, sharp clean outline, plain white background"
+    """Suffix asking for a clear garment edge (ref: a suffix with the same aim, other words)."""
+    negative_prompt: str = ""
+    """Unconditional branch of classifier-free guidance (ref: empty)."""
+    model_size_px: int | None = None
+    """Side the renders are resized to before the VAE; None = the model's native size (ref: 512 for SD 2.1 base)."""
+
+
+@dataclass(frozen=True)
+class VSDConfig:
+    """Variational score distillation with a LoRA UNet, for the texture stage (paper §3.4, ref: ProlificDreamer)."""
+
+    guidance_scale: float = 7.5
+    """CFG scale of the frozen model (ref: 7.5)."""
+    t_range: tuple[float, float] = (0.02, 0.5)
+    """Diffusion time range as fractions (ref: 0.02-0.5)."""
+    lora_rank: int = 4
+    """Rank of the LoRA adapter on the UNet's attention projections (ref: LoRA, rank not stated; 4 is ours)."""
+    lora_lr: float = 1e-4
+    """Adam learning rate of the LoRA weights (ref: 1e-4)."""
+    prompt_prefix: str = "A DSLR photo of "
+    prompt_suffix: str = ", a single garment shown whole, plain white background"
+
+
+@dataclass(frozen=True)
 class Preset:
     name: str
     template: TemplateConfig = field(default_factory=TemplateConfig)
     export: ExportConfig = field(default_factory=ExportConfig)
+    sds: SDSConfig = field(default_factory=SDSConfig)
+    vsd: VSDConfig = field(default_factory=VSDConfig)
 
 
 PRESETS: dict[str, Preset] = {

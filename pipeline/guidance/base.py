@@ -1,0 +1,80 @@
+"""The guidance contract: what the Gaussian stage optimises against, whichever plug-in supplies it.
+
+A guidance looks at views rendered from the current 3D representation and returns a differentiable loss (paper
+§3.2: SDS under a frozen text-to-image model; here also the embedded procedural guide). Later stages only see the
+views rendered afterwards, so nothing downstream can tell which guidance ran.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from pipeline.parse.spec import GarmentSpec
+from pipeline.render.cameras import Cameras
+
+
+@dataclass(frozen=True)
+class GuidanceScene:
+    """What a guidance may know about the garment: the spec, the template surface and its openings."""
+
+    spec: GarmentSpec
+    vertices_m: np.ndarray
+    """``[V, 3]`` float template vertices, metres, Y up."""
+    faces: np.ndarray
+    """``[F, 3]`` int template triangles."""
+    openings: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """Opening label (``neck``, ``arm_l``, ``waist``, ``hem`` ...) -> ``[K]`` vertex ids of its boundary loop."""
+    seed: int = 0
+
+
+@dataclass
+class RenderedViews:
+    """Views of the current 3D representation, as the renderer produced them (all differentiable)."""
+
+    cameras: Cameras
+    rgb: torch.Tensor
+    """``[B, H, W, 3]`` colour in [0, 1], composited over ``background``."""
+    alpha: torch.Tensor
+    """``[B, H, W]`` accumulated opacity in [0, 1]."""
+    normals: torch.Tensor | None = None
+    """``[B, H, W, 3]`` world-space normals composited by opacity (not unit length at soft edges), if rendered."""
+
+
+@dataclass
+class GuidanceLoss:
+    """A guidance's verdict on one batch: ``total`` to back-propagate and plain-number ``terms`` to log."""
+
+    total: torch.Tensor
+    terms: dict[str, float] = field(default_factory=dict)
+
+
+class Guidance(abc.ABC):
+    """A plug-in that scores rendered views. ``step_fraction`` (0..1) is how far the optimisation has come."""
+
+    background_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """The colour the renderer must composite over (SDS models expect a white studio background)."""
+
+    @abc.abstractmethod
+    def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
+        """Differentiable loss for ``views``."""
+
+    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+        """Colour ``[N, 3]`` the guide expects at surface points ``[N, 3]``, or None when it cannot say.
+
+        Lets the Gaussian stage start from the guide's colours where the guide is a 3D field (embedded); an
+        image-space guide (diffusion) returns None and the Gaussians start grey.
+        """
+        return None
+
+    def after_backward(self) -> None:
+        """Called after each backward pass: a guidance with weights of its own (VSD's LoRA) steps them here."""
+
+    def metrics(self) -> dict[str, Any]:
+        """Plain numbers describing the guidance (names, model folder ...) for metrics.json."""
+        return {}
