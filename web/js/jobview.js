@@ -1,0 +1,327 @@
+// The job view: follows one job's event stream and draws its stages, previews, errors, 3D result and downloads.
+
+import { baseName, cancelJob, fetchArtifact, getJob, listArtifacts } from "./api.js";
+import { applyEvent, elapsedSeconds, formatSeconds, modelFromJob, secondsLeft, TERMINAL_STATES } from "./progress.js";
+import { followEvents } from "./sse.js";
+import { mtlTextureNames, storedZip } from "./zip.js";
+
+const byId = (id) => document.getElementById(id);
+const IMAGE_NAME = /\.(png|jpe?g|webp|gif)$/i;
+const BODY_ARTIFACT = /^body.*\.glb$/i;
+
+export class JobView {
+  /** @param {{onStateChange: (job: object) => void}} hooks */
+  constructor({ onStateChange }) {
+    this.onStateChange = onStateChange;
+    this.section = byId("job-view");
+    this.stream = null;
+    this.model = null;
+    this.viewer = null;
+    this.resultShownFor = null;
+    this.artifacts = [];
+    this.clock = setInterval(() => this.renderTimes(), 1000);
+    byId("cancel-button").addEventListener("click", () => this.cancel());
+    byId("download-glb").addEventListener("click", () => this.download("garment.glb"));
+    byId("download-ply").addEventListener("click", () => this.download("gaussians.ply"));
+    byId("download-obj").addEventListener("click", () => this.downloadObjZip());
+    for (const name of ["texture", "normals", "wireframe", "openings", "body"]) {
+      byId(`toggle-${name}`).addEventListener("change", (event) => this.viewer?.setFlag(name, event.target.checked));
+    }
+  }
+
+  /** Show job ``jobId``: its record now, then every event of its stream (replayed from the start). */
+  async open(jobId) {
+    this.close();
+    this.section.hidden = false;
+    this.resetDom();
+    let job;
+    try {
+      job = await getJob(jobId);
+    } catch (error) {
+      this.showError({ message: error.status === 404 ? `No job ${jobId} for this key.` : error.message });
+      return;
+    }
+    this.model = modelFromJob(job);
+    this.renderAll();
+    this.follow(jobId, "");
+  }
+
+  follow(jobId, lastEventId) {
+    this.stream = followEvents(`/v1/jobs/${encodeURIComponent(jobId)}/events`, {
+      lastEventId,
+      onEvent: (event) => this.onEvent(jobId, event),
+      onEnd: () => this.onStreamEnd(jobId),
+      onError: (error) => this.showError({ message: `Lost the progress stream: ${error.message}` }),
+    });
+  }
+
+  close() {
+    this.stream?.stop();
+    this.stream = null;
+    this.model = null;
+    this.resultShownFor = null;
+  }
+
+  onEvent(jobId, event) {
+    if (!this.model || this.model.id !== jobId) return;
+    let data = {};
+    try {
+      data = event.data ? JSON.parse(event.data) : {};
+    } catch {
+      data = { message: event.data };
+    }
+    const before = this.model.state;
+    applyEvent(this.model, event.event, data);
+    if (event.event === "preview" || data.type === "preview") this.addPreview(data.artifact ?? data.name, data.stage);
+    this.renderAll();
+    if (before !== this.model.state) this.onStateChange({ id: jobId, state: this.model.state });
+  }
+
+  // The server closes the stream when the job ends; read the record once more so the view ends on its final word.
+  async onStreamEnd(jobId) {
+    if (!this.model || this.model.id !== jobId) return;
+    const job = await getJob(jobId).catch(() => null);
+    if (!job || !this.model || this.model.id !== jobId) return;
+    if (!TERMINAL_STATES.has(job.state)) {
+      this.follow(jobId, this.stream?.lastEventId ?? "");
+      return;
+    }
+    applyEvent(this.model, "state", { state: job.state, error: job.error, progress: job.progress });
+    this.renderAll();
+    this.onStateChange(job);
+  }
+
+  async cancel() {
+    if (!this.model) return;
+    byId("cancel-button").disabled = true;
+    try {
+      await cancelJob(this.model.id);
+    } catch (error) {
+      this.showError({ message: `Cancel failed: ${error.message}` });
+      byId("cancel-button").disabled = false;
+    }
+  }
+
+  resetDom() {
+    byId("job-title").textContent = "Job";
+    byId("job-prompt").textContent = "";
+    byId("stage-list").replaceChildren();
+    byId("previews").replaceChildren();
+    byId("previews-empty").hidden = false;
+    byId("job-error").hidden = true;
+    byId("opening-legend").replaceChildren();
+    byId("viewer-info").textContent = "";
+    byId("viewer").dataset.state = "empty";
+    byId("viewer-note").textContent = "The garment appears here when the export stage has written it.";
+    byId("viewer-toggles").disabled = true;
+    for (const id of ["download-glb", "download-obj", "download-ply"]) byId(id).disabled = true;
+    byId("download-note").textContent = "";
+    this.artifacts = [];
+  }
+
+  renderAll() {
+    const m = this.model;
+    if (!m) return;
+    byId("job-title").textContent = `Job ${m.id.slice(0, 8)}`;
+    byId("job-prompt").textContent = m.prompt ? `“${m.prompt}”` : "";
+    const badge = byId("job-state");
+    badge.textContent = m.state;
+    badge.dataset.state = m.state;
+    byId("cancel-button").hidden = TERMINAL_STATES.has(m.state);
+    const overall = byId("overall-progress");
+    overall.value = m.overall;
+    overall.setAttribute("aria-valuetext", `${Math.round(m.overall * 100)}%`);
+    byId("job-stage-line").textContent = stageLine(m);
+    this.renderStages();
+    this.renderTimes();
+    if (m.state === "failed" || m.state === "canceled") this.showError(m.error ?? { message: `The job was ${m.state}.` }, m.state);
+    else byId("job-error").hidden = true;
+    if (m.state === "succeeded" && this.resultShownFor !== m.id) {
+      this.resultShownFor = m.id;
+      this.showResult(m.id);
+    }
+  }
+
+  renderStages() {
+    const list = byId("stage-list");
+    const rows = this.model.stages.map((stage) => {
+      const row = document.createElement("li");
+      row.dataset.stage = stage.name;
+      row.dataset.status = stage.status;
+      const name = document.createElement("span");
+      name.className = "stage-name";
+      name.textContent = stage.name;
+      const bar = document.createElement("progress");
+      bar.max = 1;
+      bar.value = stage.progress;
+      bar.setAttribute("aria-label", `${stage.name} progress`);
+      const time = document.createElement("span");
+      time.className = "stage-time";
+      time.textContent = stage.seconds !== null ? formatSeconds(stage.seconds) : stage.status === "running" ? `${Math.round(stage.progress * 100)}%` : "";
+      row.append(name, bar, time);
+      return row;
+    });
+    list.replaceChildren(...rows);
+  }
+
+  renderTimes() {
+    const m = this.model;
+    if (!m) return;
+    byId("job-elapsed").textContent = `elapsed ${formatSeconds(elapsedSeconds(m))}`;
+    const left = secondsLeft(m);
+    byId("job-eta").textContent =
+      m.state === "succeeded" ? "done" : left === null ? "time left unknown" : `about ${formatSeconds(left)} left`;
+    byId("job-queue").textContent =
+      m.state === "queued" && m.queuePosition !== null ? ` · position ${m.queuePosition} in the queue` : "";
+  }
+
+  showError(error, state = "failed") {
+    const box = byId("job-error");
+    box.hidden = false;
+    box.querySelector("h3").textContent = state === "canceled" ? "The job was canceled" : "The job failed";
+    const where = error.stage ? ` (stage ${error.stage})` : "";
+    const code = error.code ? `${error.code}: ` : "";
+    byId("job-error-text").textContent = `${code}${error.message ?? "no reason given"}${where}`;
+  }
+
+  async addPreview(artifact, stage) {
+    if (!artifact || !IMAGE_NAME.test(artifact)) return;
+    const jobId = this.model.id;
+    const gallery = byId("previews");
+    if (gallery.querySelector(`[data-artifact="${CSS.escape(artifact)}"]`)) return;
+    const figure = document.createElement("figure");
+    figure.dataset.artifact = artifact;
+    const img = document.createElement("img");
+    img.alt = `${stage ? `${stage}: ` : ""}${baseName(artifact)}`;
+    const caption = document.createElement("figcaption");
+    caption.textContent = img.alt;
+    figure.append(img, caption);
+    gallery.append(figure);
+    byId("previews-empty").hidden = true;
+    try {
+      img.src = URL.createObjectURL(await fetchArtifact(jobId, artifact));
+    } catch (error) {
+      caption.textContent = `${img.alt} (could not load: ${error.message})`;
+    }
+  }
+
+  async showResult(jobId) {
+    try {
+      this.artifacts = await listArtifacts(jobId);
+    } catch (error) {
+      byId("download-note").textContent = `Could not list the files: ${error.message}`;
+      return;
+    }
+    const names = new Set(this.artifacts.map((a) => a.name));
+    byId("download-glb").disabled = !names.has("garment.glb");
+    byId("download-obj").disabled = !names.has("garment.obj");
+    byId("download-ply").disabled = !names.has("gaussians.ply");
+    const missing = ["garment.glb", "garment.obj", "gaussians.ply"].filter((n) => !names.has(n));
+    byId("download-note").textContent = missing.length ? `Not made by this job: ${missing.join(", ")}.` : "";
+    for (const a of this.artifacts) if (a.name === "preview.png") this.addPreview(a.name, "export");
+    if (names.has("garment.glb")) await this.showGarment(jobId);
+  }
+
+  async showGarment(jobId) {
+    const container = byId("viewer");
+    const note = byId("viewer-note");
+    try {
+      if (!this.viewer) {
+        const { GarmentViewer } = await import("./viewer.js");
+        this.viewer = new GarmentViewer(byId("viewer-canvas"));
+      }
+    } catch (error) {
+      note.textContent = `3D view unavailable in this browser (${error.message}); the downloads still work.`;
+      return;
+    }
+    note.textContent = "Loading the garment...";
+    try {
+      const bytes = await (await fetchArtifact(jobId, "garment.glb")).arrayBuffer();
+      if (this.model?.id !== jobId) return;
+      const info = await this.viewer.showGarment(bytes);
+      const bodyArtifact = this.artifacts.find((a) => BODY_ARTIFACT.test(a.name));
+      if (!info.hasBody && bodyArtifact) {
+        await this.viewer.showBody(await (await fetchArtifact(jobId, bodyArtifact.name)).arrayBuffer());
+        info.hasBody = true;
+      }
+      this.syncToggles(info.hasBody);
+      byId("viewer-info").textContent =
+        `${info.vertices} vertices, ${Math.round(info.triangles)} triangles, ${info.openings.length} openings` +
+        (info.hasBody ? "" : " · no body model in this job's files, so the body toggle is off");
+      this.renderLegend(info.openings);
+      container.dataset.vertices = String(info.vertices);
+      container.dataset.openings = String(info.openings.length);
+      container.dataset.state = "ready";
+    } catch (error) {
+      note.textContent = `Could not show the garment: ${error.message}`;
+      container.dataset.state = "error";
+    }
+  }
+
+  syncToggles(hasBody) {
+    byId("viewer-toggles").disabled = false;
+    const body = byId("toggle-body");
+    body.disabled = !hasBody;
+    body.checked = hasBody && body.checked;
+    body.parentElement.title = hasBody ? "" : "This job has no body model to show";
+    for (const name of ["texture", "normals", "wireframe", "openings", "body"]) {
+      this.viewer.setFlag(name, byId(`toggle-${name}`).checked);
+    }
+  }
+
+  renderLegend(openings) {
+    const items = openings.map(({ label, colour }) => {
+      const item = document.createElement("li");
+      const swatch = document.createElement("span");
+      swatch.className = "swatch";
+      swatch.style.background = colour;
+      item.append(swatch, label);
+      return item;
+    });
+    byId("opening-legend").replaceChildren(...items);
+  }
+
+  async download(name) {
+    const blob = await fetchArtifact(this.model.id, name);
+    saveBlob(blob, name);
+  }
+
+  // garment.obj with its .mtl and every texture the .mtl names, as one zip the cloth tools can open.
+  async downloadObjZip() {
+    const jobId = this.model.id;
+    const names = new Set(this.artifacts.map((a) => a.name));
+    const wanted = ["garment.obj"];
+    if (names.has("garment.mtl")) {
+      wanted.push("garment.mtl");
+      const mtl = await (await fetchArtifact(jobId, "garment.mtl")).text();
+      for (const texture of mtlTextureNames(mtl)) if (names.has(baseName(texture))) wanted.push(baseName(texture));
+    }
+    const files = [];
+    for (const name of new Set(wanted)) {
+      files.push({ name, bytes: new Uint8Array(await (await fetchArtifact(jobId, name)).arrayBuffer()) });
+    }
+    saveBlob(new Blob([storedZip(files)], { type: "application/zip" }), "garment-obj.zip");
+  }
+}
+
+function stageLine(m) {
+  if (m.state === "queued") return "Queued";
+  if (m.state === "running") {
+    const stage = m.stages.find((s) => s.name === m.current);
+    const message = stage?.message ? `: ${stage.message}` : "";
+    return m.current ? `Stage ${m.current}${message}` : "Starting";
+  }
+  if (m.state === "succeeded") return "Finished";
+  return m.state === "canceled" ? "Canceled" : "Failed";
+}
+
+function saveBlob(blob, name) {
+  const url = URL.createObjectURL(blob);
+  const link = document.createElement("a");
+  link.href = url;
+  link.download = name;
+  document.body.append(link);
+  link.click();
+  link.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}

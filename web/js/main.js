@@ -1,0 +1,119 @@
+// Page wiring: the prompt form, the job list and the route (#/jobs/<id>), so a reload reopens the same job.
+
+import { apiKey, createJob, listJobs, setApiKey } from "./api.js";
+import { JobView } from "./jobview.js";
+
+const byId = (id) => document.getElementById(id);
+const LIST_REFRESH_MS = 5000;
+
+const jobView = new JobView({ onStateChange: () => refreshJobs() });
+
+function currentJobId() {
+  const match = /^#\/jobs\/([^/?#]+)$/.exec(location.hash);
+  return match ? decodeURIComponent(match[1]) : null;
+}
+
+function route() {
+  const jobId = currentJobId();
+  if (jobId) {
+    jobView.open(jobId);
+  } else {
+    jobView.close();
+    byId("job-view").hidden = true;
+  }
+  markCurrent();
+}
+
+function markCurrent() {
+  const jobId = currentJobId();
+  for (const link of byId("job-list").querySelectorAll("a")) {
+    link.setAttribute("aria-current", String(link.dataset.jobId === jobId));
+  }
+}
+
+async function refreshJobs() {
+  let jobs;
+  try {
+    jobs = await listJobs();
+  } catch {
+    return; // the next refresh tries again; a failing list must not break the job view
+  }
+  const items = jobs.map((job) => {
+    const item = document.createElement("li");
+    const link = document.createElement("a");
+    link.href = `#/jobs/${encodeURIComponent(job.id)}`;
+    link.dataset.jobId = job.id;
+    const prompt = document.createElement("span");
+    prompt.className = "job-list-prompt";
+    prompt.textContent = job.prompt ?? job.params?.prompt ?? job.id;
+    const badge = document.createElement("span");
+    badge.className = "badge";
+    badge.dataset.state = job.state;
+    badge.textContent = job.state;
+    link.append(prompt, badge);
+    item.append(link);
+    return item;
+  });
+  byId("job-list").replaceChildren(...items);
+  byId("jobs-empty").hidden = items.length > 0;
+  markCurrent();
+}
+
+function readSeed() {
+  const text = byId("seed").value.trim();
+  if (!text) return null;
+  const seed = Number(text);
+  if (!Number.isInteger(seed) || seed < 0 || seed > 2147483647) {
+    throw Object.assign(new Error("seed: expected a whole number from 0 to 2147483647"), { field: "seed" });
+  }
+  return seed;
+}
+
+function showFormError(message, field) {
+  const box = byId("form-error");
+  box.textContent = message;
+  box.hidden = !message;
+  for (const id of ["prompt", "seed", "preset"]) {
+    byId(id).setAttribute("aria-invalid", String(id === field));
+  }
+  if (field && byId(field)) byId(field).focus();
+}
+
+async function submit(event) {
+  event.preventDefault();
+  const button = byId("submit-button");
+  const prompt = byId("prompt").value.trim();
+  try {
+    if (!prompt) throw Object.assign(new Error("prompt: describe the garment, e.g. “a blue linen shirt”"), { field: "prompt" });
+    const seed = readSeed();
+    showFormError("", null);
+    button.disabled = true;
+    const job = await createJob({ prompt, seed, preset: byId("preset").value });
+    location.hash = `#/jobs/${encodeURIComponent(job.id)}`;
+    byId("job-view").focus();
+    refreshJobs();
+  } catch (error) {
+    showFormError(error.message, error.field ?? null);
+  } finally {
+    button.disabled = false;
+  }
+}
+
+byId("job-form").addEventListener("submit", submit);
+// Ctrl+Enter in the prompt box submits, as in most chat-style inputs.
+byId("prompt").addEventListener("keydown", (event) => {
+  if (event.key === "Enter" && (event.ctrlKey || event.metaKey)) byId("job-form").requestSubmit();
+});
+byId("api-key").value = apiKey();
+byId("api-key").addEventListener("change", (event) => {
+  setApiKey(event.target.value.trim());
+  refreshJobs();
+  route();
+});
+window.addEventListener("hashchange", route);
+setInterval(() => {
+  if (!document.hidden) refreshJobs();
+}, LIST_REFRESH_MS);
+
+refreshJobs();
+route();

@@ -1,0 +1,233 @@
+// The 3D view of a finished garment: three.js with GLTFLoader and OrbitControls, rendered on demand (only when
+// something changed) so an idle tab costs nothing.
+
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { boundaryLoops, labelLoops, openingsFromExtras } from "./openings.js";
+
+export const BACKGROUND_HEX = 0xe9ecf1;
+const OPENING_COLOURS = [0xe6194b, 0x3cb44b, 0x4363d8, 0xf58231, 0x911eb4, 0x42d4f4, 0xf032e6, 0x9a6324];
+const BODY_NAME = /body|mannequin|avatar/i;
+const KEY_ROTATE_RAD = Math.PI / 24;
+const KEY_ZOOM = 1.15;
+
+/** A three.js view of a garment GLB (and of the body it was made for, when one is given) on a canvas. */
+export class GarmentViewer {
+  /** @param {HTMLCanvasElement} canvas */
+  constructor(canvas) {
+    this.canvas = canvas;
+    // preserveDrawingBuffer keeps the last frame readable (canvas.toDataURL, screenshots) between on-demand renders.
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+    this.renderer.outputColorSpace = THREE.SRGBColorSpace;
+
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(BACKGROUND_HEX);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8f99, 2.0));
+    const key = new THREE.DirectionalLight(0xffffff, 1.6);
+    key.position.set(1.5, 2.5, 2.0);
+    this.scene.add(key);
+
+    this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.addEventListener("change", () => this.render());
+
+    this.garment = null;
+    this.garmentMeshes = [];
+    this.body = null;
+    this.openingLines = [];
+    this.normalMaterial = new THREE.MeshNormalMaterial({ side: THREE.DoubleSide });
+    this.flags = { texture: true, normals: false, wireframe: false, openings: true, body: false };
+
+    canvas.addEventListener("keydown", (event) => this.onKey(event));
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(canvas);
+    this.resize();
+  }
+
+  /**
+   * Show a garment GLB, replacing any shown before.
+   * @param {ArrayBuffer} glbBytes
+   * @returns {Promise<{vertices: number, triangles: number, openings: {label: string, colour: string}[],
+   *                    hasBody: boolean}>}
+   */
+  async showGarment(glbBytes) {
+    const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
+    this.clearGarment();
+    this.garment = gltf.scene;
+    this.scene.add(this.garment);
+    this.garment.updateMatrixWorld(true);
+
+    const labelled = [];
+    let embeddedBody = null;
+    this.garment.traverse((object) => {
+      labelled.push(...openingsFromExtras(object.userData));
+      if (!embeddedBody && object !== this.garment && BODY_NAME.test(object.name || "")) embeddedBody = object;
+    });
+    labelled.push(...openingsFromExtras(gltf.userData));
+    if (embeddedBody) this.useBody(embeddedBody);
+
+    let vertices = 0;
+    let triangles = 0;
+    this.garment.traverse((object) => {
+      if (!object.isMesh || isInside(object, embeddedBody)) return;
+      this.garmentMeshes.push(object);
+      const materials = Array.isArray(object.material) ? object.material : [object.material];
+      // Open garments show their inside through the openings; both faces must draw.
+      for (const material of materials) material.side = THREE.DoubleSide;
+      object.userData.originalMaterial = object.material;
+      object.userData.originalMaps = materials.map((m) => m.map ?? null);
+      const geometry = object.geometry;
+      vertices += geometry.attributes.position.count;
+      triangles += (geometry.index ? geometry.index.count : geometry.attributes.position.count) / 3;
+    });
+
+    const openings = this.buildOpenings(labelled);
+    this.frame();
+    this.applyFlags();
+    return { vertices, triangles, openings, hasBody: this.body !== null };
+  }
+
+  /** Show a separate body GLB (the job's body artifact), shown or hidden by the body toggle. */
+  async showBody(glbBytes) {
+    const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
+    this.useBody(gltf.scene);
+    this.scene.add(gltf.scene);
+    this.applyFlags();
+  }
+
+  useBody(object) {
+    if (this.body && this.body !== object) this.body.removeFromParent();
+    this.body = object;
+    object.traverse((child) => {
+      if (child.isMesh) {
+        child.material = new THREE.MeshStandardMaterial({ color: 0xc9b8a8, roughness: 0.9 });
+      }
+    });
+  }
+
+  buildOpenings(labelled) {
+    const found = [];
+    for (const mesh of this.garmentMeshes) {
+      const geometry = mesh.geometry;
+      const positions = geometry.attributes.position.array;
+      const loops = boundaryLoops(positions, geometry.index ? geometry.index.array : null);
+      for (const loop of loops) {
+        const world = new THREE.Vector3(...loop.centroid).applyMatrix4(mesh.matrixWorld);
+        found.push({ mesh, loop: { ...loop, centroid: world.toArray() } });
+      }
+    }
+    const named = labelLoops(found.map((f) => f.loop), labelled);
+    return named.map((loop, i) => {
+      const colour = OPENING_COLOURS[i % OPENING_COLOURS.length];
+      const geometry = new THREE.BufferGeometry().setFromPoints(loop.points.map((p) => new THREE.Vector3(...p)));
+      // Drawn through the cloth so an opening on the far side still shows.
+      const material = new THREE.LineBasicMaterial({ color: colour, depthTest: false });
+      const line = new THREE.LineLoop(geometry, material);
+      line.renderOrder = 10;
+      found[i].mesh.add(line);
+      this.openingLines.push(line);
+      return { label: loop.label, colour: `#${colour.toString(16).padStart(6, "0")}` };
+    });
+  }
+
+  clearGarment() {
+    if (this.garment) this.garment.removeFromParent();
+    if (this.body) this.body.removeFromParent();
+    this.garment = null;
+    this.body = null;
+    this.garmentMeshes = [];
+    this.openingLines = [];
+  }
+
+  /** Display toggles: texture, normals, wireframe, openings, body. */
+  setFlag(name, on) {
+    if (!(name in this.flags)) throw new Error(`unknown viewer toggle ${name}`);
+    this.flags[name] = Boolean(on);
+    this.applyFlags();
+  }
+
+  applyFlags() {
+    const { texture, normals, wireframe, openings, body } = this.flags;
+    this.normalMaterial.wireframe = wireframe;
+    for (const mesh of this.garmentMeshes) {
+      const original = mesh.userData.originalMaterial;
+      const materials = Array.isArray(original) ? original : [original];
+      materials.forEach((material, i) => {
+        const map = texture ? mesh.userData.originalMaps[i] : null;
+        if (material.map !== map) {
+          material.map = map;
+          material.needsUpdate = true; // a map on/off changes the shader program
+        }
+        material.wireframe = wireframe;
+      });
+      mesh.material = normals ? this.normalMaterial : original;
+    }
+    for (const line of this.openingLines) line.visible = openings;
+    if (this.body) this.body.visible = body;
+    this.render();
+  }
+
+  /** Put the camera in front of the garment, its whole height in view. */
+  frame() {
+    const box = new THREE.Box3();
+    for (const mesh of this.garmentMeshes) box.expandByObject(mesh);
+    if (box.isEmpty()) box.setFromCenterAndSize(new THREE.Vector3(0, 1, 0), new THREE.Vector3(1, 1, 1));
+    const centre = box.getCenter(new THREE.Vector3());
+    const size = box.getSize(new THREE.Vector3());
+    const radius = Math.max(size.x, size.y, size.z) * 0.5 || 0.5;
+    const distance = radius / Math.sin(THREE.MathUtils.degToRad(this.camera.fov / 2)) * 1.1;
+    this.camera.near = distance / 100;
+    this.camera.far = distance * 100;
+    this.camera.position.set(centre.x, centre.y + radius * 0.2, centre.z + distance);
+    this.camera.updateProjectionMatrix();
+    this.controls.target.copy(centre);
+    this.controls.update();
+    this.home = { position: this.camera.position.clone(), target: centre.clone() };
+  }
+
+  resetView() {
+    if (!this.home) return;
+    this.camera.position.copy(this.home.position);
+    this.controls.target.copy(this.home.target);
+    this.controls.update();
+  }
+
+  // Arrow keys orbit, + / - zoom, 0 resets: the view without a mouse.
+  onKey(event) {
+    const actions = {
+      ArrowLeft: () => this.controls.rotateLeft(KEY_ROTATE_RAD),
+      ArrowRight: () => this.controls.rotateLeft(-KEY_ROTATE_RAD),
+      ArrowUp: () => this.controls.rotateUp(KEY_ROTATE_RAD),
+      ArrowDown: () => this.controls.rotateUp(-KEY_ROTATE_RAD),
+      "+": () => this.controls.dollyIn(KEY_ZOOM),
+      "=": () => this.controls.dollyIn(KEY_ZOOM),
+      "-": () => this.controls.dollyOut(KEY_ZOOM),
+      0: () => this.resetView(),
+    };
+    const action = actions[event.key];
+    if (!action) return;
+    event.preventDefault(); // keep the page from scrolling under the view
+    action();
+  }
+
+  resize() {
+    const width = this.canvas.clientWidth;
+    const height = this.canvas.clientHeight;
+    if (!width || !height) return;
+    this.renderer.setSize(width, height, false);
+    this.camera.aspect = width / height;
+    this.camera.updateProjectionMatrix();
+    this.render();
+  }
+
+  render() {
+    this.renderer.render(this.scene, this.camera);
+  }
+}
+
+function isInside(object, ancestor) {
+  for (let o = object; ancestor && o; o = o.parent) if (o === ancestor) return true;
+  return false;
+}
