@@ -1,0 +1,107 @@
+"""The app factory: ``uvicorn --factory api.main:create_app`` (settings from ``GARMENTDREAMER_*``)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from fastapi import FastAPI, HTTPException, Request
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from api.ratelimit import TokenBuckets
+from api.routes import artifacts, events, health, jobs as jobs_routes
+from pipeline.errors import InvalidInput
+from worker import jobs
+from worker.celery_app import make_celery, stage_task_name
+from worker.db import session_scope
+from worker.notify import notify_job
+from worker.settings import Settings, get_settings
+from worker.store import make_store
+
+log = logging.getLogger(__name__)
+
+ENQUEUE_RETRY_POLICY = {"max_retries": 3, "interval_start": 0.2, "interval_step": 0.5, "interval_max": 1.0}
+
+
+def _field_of(loc: tuple) -> str:
+    parts = [str(p) for p in loc if p not in ("body", "query", "path", "header")]
+    return ".".join(parts) or "body"
+
+
+def _validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    errors = exc.errors()
+    first = errors[0] if errors else {"loc": ("body",), "msg": "invalid request"}
+    field = _field_of(tuple(first.get("loc", ())))
+    message = f"{field}: {str(first.get('msg', 'invalid value')).removeprefix('Value error, ')}"
+    if first.get("type") == "extra_forbidden":
+        message = f"{field}: unknown field (not one this endpoint takes)"
+    detail = [{"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")).removeprefix("Value error, "),
+               "type": e.get("type")} for e in errors]
+    return JSONResponse(status_code=422,
+                        content={"error": {"code": "invalid_input", "field": field, "message": message},
+                                 "detail": detail})
+
+
+def _invalid_input(_request: Request, exc: InvalidInput) -> JSONResponse:
+    field = exc.field or "body"
+    return JSONResponse(status_code=422, content={
+        "error": {"code": exc.code, "field": field, "message": exc.message},
+        "detail": [{"loc": ["body", *field.split(".")], "msg": exc.message, "type": "value_error"}],
+    })
+
+
+def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    detail = exc.detail if isinstance(exc.detail, dict) else {"code": "error", "message": str(exc.detail)}
+    return JSONResponse(status_code=exc.status_code, content={"error": detail}, headers=exc.headers)
+
+
+def _mount_static(app: FastAPI, settings: Settings) -> None:
+    """The viewer at ``/`` and three.js at ``/vendor/three/``; a missing folder serves nothing (404), no crash."""
+    app.mount("/vendor/three", StaticFiles(directory=Path(settings.three_dir), check_dir=False), name="three")
+    app.mount("/", StaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The API with its stores, broker connection and limits built from ``settings``."""
+    settings = settings or get_settings()
+    app = FastAPI(
+        title="GarmentDreamer",
+        version="1",
+        description="Text prompt -> wearable, simulation-ready, textured 3D garment, as queued jobs.",
+    )
+    app.state.settings = settings
+    app.state.store = make_store(settings)
+    app.state.celery = make_celery(settings)
+    app.state.rate_buckets = TokenBuckets(settings.rate_limit_per_minute)
+    app.state.metrics_registry = health.metrics_registry(settings)
+
+    def enqueue(job_id: str, stage: str) -> None:
+        try:
+            app.state.celery.send_task(stage_task_name(stage), args=[job_id], retry=True,
+                                       retry_policy=ENQUEUE_RETRY_POLICY)
+        except Exception as exc:
+            log.exception("could not enqueue job %s", job_id)
+            with session_scope(settings.resolved_database_url()) as session:
+                job = jobs.job_by_id(session, job_id)
+                jobs.fail_job(session, job, code="broker_unavailable", message=f"could not queue the job: {exc}",
+                              stage=stage)
+            raise HTTPException(status_code=503, detail={"code": "broker_unavailable",
+                                                         "message": "the job queue is unreachable; retry later"},
+                                headers={"Retry-After": "5"}) from None
+        notify_job(settings, job_id, 0)
+
+    app.state.enqueue = enqueue
+    app.state.notify = lambda job_id: notify_job(settings, job_id, 0)
+
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(InvalidInput, _invalid_input)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.include_router(health.router)
+    app.include_router(jobs_routes.router)
+    app.include_router(events.router)
+    app.include_router(artifacts.router)
+    _mount_static(app, settings)
+    return app

@@ -1,0 +1,121 @@
+"""``GET /v1/jobs/{id}/events``: the job's events as Server-Sent Events; the stream ends when the job ends.
+
+Each SSE message has ``id:`` (increasing; send it back as ``Last-Event-ID`` to resume), ``event:`` (the type) and
+``data:`` (a JSON object that repeats ``type``, ``id`` and ``job_id``). Payloads, by type:
+
+- ``state``: ``state`` (queued | running | succeeded | failed | canceled), ``stage``, ``progress``, ``error``
+  (``{code, message, stage}`` or null). The first event of every job, and the last one: after a terminal state
+  the server closes the stream; a reconnect after the end answers 204 (so EventSource stops retrying).
+- ``stage_started``: ``stage``, ``attempt`` (2+ when a stage is re-run after its worker died), ``progress``.
+- ``progress``: ``stage``, ``stage_progress`` (0..1 within the stage), ``progress`` (0..1 overall), ``message``.
+- ``preview``: ``stage``, ``artifact`` (a name for ``/v1/jobs/{id}/artifacts/{artifact}``), ``file``, ``progress``.
+- ``stage_finished``: ``stage``, ``seconds``, ``files`` (file names; artifacts are ``<stage>/<file>``), ``progress``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections.abc import AsyncIterator
+from typing import Annotated
+
+from fastapi import APIRouter, Header, Query, Request, Response
+from sse_starlette import EventSourceResponse
+from starlette.concurrency import run_in_threadpool
+
+from api.deps import OwnerDep, SettingsDep
+from api.routes.jobs import owned_job_or_404
+from worker import jobs
+from worker.db import TERMINAL_STATES, session_scope
+from worker.notify import job_channel
+from worker.settings import Settings
+
+router = APIRouter(prefix="/v1/jobs", tags=["events"])
+
+POLL_S = 0.25
+PING_S = 15
+
+
+def _read(settings: Settings, job_id: str, after_id: int) -> tuple[str, list[tuple[int, str, dict]]]:
+    """The job's state, then its events after ``after_id`` (in that order: a terminal state's event is never missed)."""
+    with session_scope(settings.resolved_database_url()) as session:
+        job = jobs.job_by_id(session, job_id)
+        state = job.state if job else "canceled"
+        rows = jobs.events_after(session, job_id, after_id)
+        return state, [(row.id, row.type, row.data) for row in rows]
+
+
+class _Wakeup:
+    """Waits for the next event: a Redis pub/sub message when fan-out is on, otherwise a short poll."""
+
+    def __init__(self, settings: Settings, job_id: str) -> None:
+        self.settings, self.job_id = settings, job_id
+        self.pubsub = None
+
+    async def __aenter__(self) -> "_Wakeup":
+        if self.settings.redis_url:
+            import redis.asyncio as aioredis
+
+            try:
+                self.client = aioredis.Redis.from_url(self.settings.redis_url)
+                self.pubsub = self.client.pubsub()
+                await self.pubsub.subscribe(job_channel(self.settings, self.job_id))
+            except Exception:  # no Redis: fall back to polling rather than failing the stream
+                self.pubsub = None
+        return self
+
+    async def wait(self) -> None:
+        if self.pubsub is None:
+            await asyncio.sleep(POLL_S)
+            return
+        try:
+            await self.pubsub.get_message(ignore_subscribe_messages=True, timeout=1.0)
+        except Exception:
+            self.pubsub = None
+            await asyncio.sleep(POLL_S)
+
+    async def __aexit__(self, *exc) -> None:
+        if self.pubsub is not None:
+            try:
+                await self.pubsub.aclose()
+                await self.client.aclose()
+            except Exception:
+                pass
+
+
+async def _stream(settings: Settings, job_id: str, after_id: int) -> AsyncIterator[dict]:
+    async with _Wakeup(settings, job_id) as wakeup:
+        while True:
+            state, rows = await run_in_threadpool(_read, settings, job_id, after_id)
+            for event_id, event_type, data in rows:
+                after_id = event_id
+                yield {"id": str(event_id), "event": event_type, "data": json.dumps(data)}
+            if state in TERMINAL_STATES and not rows:
+                return
+            if not rows:
+                await wakeup.wait()
+
+
+@router.get("/{job_id}/events", response_class=EventSourceResponse, responses={204: {"description": "job ended"}})
+def job_events(
+    job_id: str,
+    request: Request,
+    owner: OwnerDep,
+    settings: SettingsDep,
+    last_event_id: Annotated[str | None, Header()] = None,
+    after: Annotated[int | None, Query(ge=0, description="same as Last-Event-ID")] = None,
+):
+    """Live events of one job (state, stage start/finish, progress, previews); replays after ``Last-Event-ID``."""
+    with session_scope(settings.resolved_database_url()) as session:
+        job = owned_job_or_404(session, job_id, owner)
+        start = after if after is not None else _event_id(last_event_id)
+        if job.state in TERMINAL_STATES and not jobs.events_after(session, job_id, start, limit=1):
+            return Response(status_code=204)
+    return EventSourceResponse(_stream(settings, job_id, start), ping=PING_S)
+
+
+def _event_id(header: str | None) -> int:
+    try:
+        return max(int(header), 0) if header else 0
+    except ValueError:
+        return 0

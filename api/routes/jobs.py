@@ -1,0 +1,128 @@
+"""``/v1/jobs``: submit, read, list and cancel jobs."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
+from sqlalchemy.exc import IntegrityError
+
+from api.deps import OwnerDep, SessionDep, SettingsDep
+from api.presenters import job_public
+from api.ratelimit import retry_after_header
+from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
+from pipeline.errors import InvalidInput
+from pipeline.stage import JobParams
+from worker import jobs
+from worker.db import session_scope
+
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+
+ACTIVE_LIMIT_RETRY_S = 10
+NOT_FOUND = {"code": "not_found", "message": "no such job"}
+
+
+def owned_job_or_404(session, job_id: str, owner: str):
+    job = jobs.get_owned_job(session, job_id, owner)
+    if job is None:
+        raise HTTPException(status_code=404, detail=NOT_FOUND)
+    return job
+
+
+def _params(body: JobCreate, settings) -> JobParams:
+    if len(body.prompt) > settings.max_prompt_chars:
+        raise InvalidInput(
+            f"prompt: expected at most {settings.max_prompt_chars} characters, got {len(body.prompt)}", field="prompt"
+        )
+    options = body.options.model_dump(exclude_none=True)
+    return JobParams(prompt=body.prompt, seed=body.seed or 0, preset=body.preset or "draft", options=options)
+
+
+@router.post(
+    "",
+    status_code=202,
+    response_model=JobPublic,
+    responses={409: {"model": ErrorBody}, 422: {"model": ErrorBody}, 429: {"model": ErrorBody}},
+)
+def submit_job(
+    body: JobCreate,
+    request: Request,
+    response: Response,
+    owner: OwnerDep,
+    settings: SettingsDep,
+    idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
+) -> JobPublic:
+    """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
+    params = _params(body, settings)
+    url = settings.resolved_database_url()
+    with session_scope(url) as session:
+        if idempotency_key:
+            existing = jobs.find_idempotent(session, owner, idempotency_key)
+            if existing is not None:
+                return _replay(session, existing, params)
+        if jobs.count_active(session, owner) >= settings.max_active_jobs_per_key:
+            raise HTTPException(
+                status_code=429,
+                detail={"code": "too_many_active_jobs",
+                        "message": f"this key already has {settings.max_active_jobs_per_key} queued or running "
+                                   "jobs; wait for one to finish or cancel one"},
+                headers=retry_after_header(ACTIVE_LIMIT_RETRY_S),
+            )
+        try:
+            job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key)
+            first_stage = job.plan[0]
+            jobs.mark_queued(session, job.id, first_stage)
+            session.commit()
+        except IntegrityError:
+            # the same key raced us: answer with the job that won
+            session.rollback()
+            existing = jobs.find_idempotent(session, owner, idempotency_key or "")
+            if existing is None:
+                raise
+            return _replay(session, existing, params)
+    # enqueue only after the commit, so a worker never sees a job that is not in the database yet
+    request.app.state.enqueue(job.id, first_stage)
+    response.headers["Location"] = f"/v1/jobs/{job.id}"
+    with session_scope(url) as session:
+        return job_public(session, jobs.job_by_id(session, job.id))
+
+
+def _replay(session, existing, params: JobParams) -> JobPublic:
+    if existing.request_sha256 != jobs.request_digest(params):
+        raise HTTPException(
+            status_code=409,
+            detail={"code": "idempotency_key_reused", "field": "Idempotency-Key",
+                    "message": "Idempotency-Key: this key was used for a different request"},
+        )
+    return job_public(session, existing)
+
+
+@router.get("", response_model=JobPage)
+def list_jobs(
+    session: SessionDep,
+    owner: OwnerDep,
+    state: JobState | None = None,
+    limit: Annotated[int, Query(ge=1, le=100)] = 20,
+    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,18}$")] = None,
+) -> JobPage:
+    """The caller's jobs, newest first."""
+    rows = jobs.list_jobs(session, owner, state=state, limit=limit + 1, cursor=int(cursor) if cursor else None)
+    page = rows[:limit]
+    next_cursor = str(page[-1].seq) if len(rows) > limit else None
+    return JobPage(items=[job_public(session, job) for job in page], next_cursor=next_cursor)
+
+
+@router.get("/{job_id}", response_model=JobPublic, responses={404: {"model": ErrorBody}})
+def get_job(job_id: str, session: SessionDep, owner: OwnerDep) -> JobPublic:
+    """One job: state, stage, progress, queue position, error."""
+    return job_public(session, owned_job_or_404(session, job_id, owner))
+
+
+@router.post("/{job_id}/cancel", response_model=JobPublic, responses={404: {"model": ErrorBody}})
+def cancel_job(job_id: str, session: SessionDep, owner: OwnerDep, request: Request) -> JobPublic:
+    """Cancel a queued or running job (a running stage stops within seconds); an ended job is returned as is."""
+    job = owned_job_or_404(session, job_id, owner)
+    if jobs.cancel_job(session, job):
+        session.commit()
+        request.app.state.notify(job.id)
+    return job_public(session, job)

@@ -1,0 +1,124 @@
+"""Request and response bodies of API v1 (Create / Public pairs)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
+
+from pipeline.errors import InvalidInput
+from pipeline.presets import get_preset
+from pipeline.registry import STOPPABLE_STAGES
+from pipeline.stage import MAX_SEED
+
+JobState = Literal["queued", "running", "succeeded", "failed", "canceled"]
+
+
+class JobOptions(BaseModel):
+    """Options of a job; an unknown key is refused."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
+
+    @field_validator("until")
+    @classmethod
+    def _known_stage(cls, value: str | None) -> str | None:
+        if value is not None and value not in STOPPABLE_STAGES:
+            raise ValueError(f"unknown stage {value!r}; expected one of {', '.join(STOPPABLE_STAGES)}")
+        return value
+
+
+class JobCreate(BaseModel):
+    """``POST /v1/jobs``: what garment to make."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    prompt: StrictStr = Field(description='e.g. "a red denim mini skirt with pleats"')
+    seed: StrictInt | None = Field(None, ge=0, le=MAX_SEED, description="same seed, same garment (default 0)")
+    preset: StrictStr | None = Field(None, description="draft | standard | high (default draft)")
+    options: JobOptions = Field(default_factory=JobOptions)
+
+    @field_validator("prompt")
+    @classmethod
+    def _not_blank(cls, value: str) -> str:
+        if not value.strip():
+            raise ValueError("expected a description of the garment, got empty text")
+        return value.strip()
+
+    @field_validator("preset")
+    @classmethod
+    def _known_preset(cls, value: str | None) -> str | None:
+        if value is not None:
+            try:
+                get_preset(value)
+            except InvalidInput as exc:
+                raise ValueError(exc.message.removeprefix("preset: ")) from None
+        return value
+
+
+class JobError(BaseModel):
+    code: str
+    message: str | None
+    stage: str | None
+
+
+class StagePublic(BaseModel):
+    name: str
+    state: str
+    queue: str
+    attempts: int
+    seconds: float | None
+
+
+class JobPublic(BaseModel):
+    """A job as its owner sees it."""
+
+    id: str
+    state: JobState
+    stage: str | None = Field(description="the stage running now (or next, or the last one)")
+    progress: float = Field(description="overall, 0..1")
+    stage_progress: float = Field(description="within the current stage, 0..1")
+    queue_position: int | None = Field(description="1 = next to start; only while queued")
+    error: JobError | None
+    prompt: str
+    seed: int
+    preset: str
+    options: dict[str, Any]
+    stages: list[StagePublic]
+    created_at: dt.datetime
+    updated_at: dt.datetime
+    started_at: dt.datetime | None
+    finished_at: dt.datetime | None
+
+
+class JobPage(BaseModel):
+    items: list[JobPublic]
+    next_cursor: str | None = Field(description="pass as ?cursor= for the next (older) page; null at the end")
+
+
+class ArtifactPublic(BaseModel):
+    name: str = Field(description="<stage>/<file>; GET /v1/jobs/{id}/artifacts/{name}")
+    stage: str
+    file: str
+    size_bytes: int
+    sha256: str
+    content_type: str
+    preview: bool
+    created_at: dt.datetime
+    url: str
+
+
+class ArtifactList(BaseModel):
+    items: list[ArtifactPublic]
+
+
+class ErrorDetail(BaseModel):
+    code: str
+    message: str
+    field: str | None = None
+
+
+class ErrorBody(BaseModel):
+    error: ErrorDetail

@@ -1,0 +1,334 @@
+"""Run one stage of one job: claim it, fill a fresh folder from the store, run it, upload, record, hand on.
+
+Only ids and names come in, so any worker can run any stage; a stage whose worker dies keeps its lease until it
+runs out (or the same worker name starts again) and is then queued once more (``requeue_orphans``).
+"""
+
+from __future__ import annotations
+
+import logging
+import mimetypes
+import os
+import shutil
+import signal
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import select, update
+from sqlalchemy.exc import OperationalError
+
+from pipeline.errors import PipelineError, StageCanceled
+from pipeline.registry import get_stage
+from pipeline.runner import METRICS_FILE, run_one_stage
+from pipeline.stage import JobParams
+from worker import jobs
+from worker.db import Artifact, Job, JobEvent, StageRun, as_utc, session_scope, utcnow
+from worker.notify import notify_job
+from worker.settings import Settings
+from worker.store import ArtifactExists, ArtifactStore, StoreUnavailable, artifact_key
+
+log = logging.getLogger(__name__)
+
+PROGRESS_DB_INTERVAL_S = 0.2
+PROGRESS_EVENT_INTERVAL_S = 0.5
+PROGRESS_EVENT_STEP = 0.05
+CANCEL_POLL_S = 0.5
+CANCEL_GRACE_S = 2.0
+
+
+class TransientError(Exception):
+    """The store, database or broker failed in a way worth retrying."""
+
+
+@dataclass
+class _LiveState:
+    lost_claim: bool = False
+    canceled: bool = False
+    running: bool = True
+
+
+def _content_type(file: str) -> str:
+    if file.endswith(".glb"):
+        return "model/gltf-binary"
+    if file.endswith(".ply"):
+        return "application/octet-stream"
+    return mimetypes.guess_type(file)[0] or "application/octet-stream"
+
+
+def _commit_and_notify(settings: Settings, job_id: str) -> None:
+    with session_scope(settings.resolved_database_url()) as session:
+        last = session.scalar(select(JobEvent.id).where(JobEvent.job_id == job_id)
+                              .order_by(JobEvent.id.desc()).limit(1))
+    notify_job(settings, job_id, last or 0)
+
+
+class StageExecution:
+    """One attempt at one stage; ``run()`` returns the next stage to enqueue (or None)."""
+
+    def __init__(self, settings: Settings, store: ArtifactStore, job_id: str, stage_name: str, worker: str) -> None:
+        self.settings = settings
+        self.db_url = settings.resolved_database_url()
+        self.store = store
+        self.job_id = job_id
+        self.stage = get_stage(stage_name)
+        self.worker = worker
+        self.live = _LiveState()
+        self._last_db_progress = 0.0
+        self._last_event_at = 0.0
+        self._last_event_fraction = -1.0
+        self._last_cancel_poll = 0.0
+        self._preview_count = 0
+        self._workdir: Path | None = None
+
+    # ---- lifecycle -------------------------------------------------------------------------------------------
+
+    def run(self) -> str | None:
+        claim = self._claim()
+        if claim is None:
+            return None
+        self.claim = claim
+        heartbeat = threading.Thread(target=self._heartbeat, name=f"lease-{self.job_id[:8]}", daemon=True)
+        heartbeat.start()
+        try:
+            return self._run_claimed()
+        finally:
+            self.live.running = False
+            if self._workdir is not None:
+                shutil.rmtree(self._workdir, ignore_errors=True)
+
+    def _claim(self) -> jobs.Claim | None:
+        try:
+            with session_scope(self.db_url) as session:
+                claim = jobs.claim_stage(session, self.job_id, self.stage.name, worker=self.worker,
+                                         lease_s=self.settings.stage_lease_s)
+                if claim is not None and claim.attempt > self.settings.max_stage_attempts:
+                    jobs.end_stage(session, claim, state="failed", code="attempts_exhausted",
+                                   message=f"stage {self.stage.name!r} was started {claim.attempt - 1} times "
+                                           "without finishing (its worker died or was killed each time)")
+                    claim = None
+        except OperationalError as exc:
+            raise TransientError(str(exc)) from exc
+        _commit_and_notify(self.settings, self.job_id)
+        return claim
+
+    def _run_claimed(self) -> str | None:
+        from celery.exceptions import SoftTimeLimitExceeded
+
+        try:
+            params = self._params()
+            self._workdir = Path(tempfile.mkdtemp(prefix=f"{self.job_id[:8]}-{self.stage.name}-",
+                                                  dir=self._ensure_work_root()))
+            self._fetch_inputs(self._workdir)
+            result = run_one_stage(self.stage, self._workdir, params, on_event=self._on_event,
+                                   is_canceled=self._is_canceled)
+            if self.live.lost_claim:
+                return None
+            recorded = self._upload(self._workdir, result.files)
+            return self._finish(recorded)
+        except (StoreUnavailable, OperationalError) as exc:
+            self._release()
+            raise TransientError(str(exc)) from exc
+        except (StageCanceled, SoftTimeLimitExceeded) as exc:
+            if self.live.lost_claim:
+                return None
+            if self.live.canceled or isinstance(exc, StageCanceled):
+                self._end("canceled", "canceled", "canceled by the caller")
+            else:
+                limit = self.settings.soft_limit_s(self.stage.name)
+                self._end("failed", "time_limit", f"stage {self.stage.name!r} ran past its {limit} s limit")
+            return None
+        except PipelineError as exc:
+            self._end("failed", exc.code, exc.message)
+            return None
+        except Exception as exc:  # a bug in a stage must fail the job visibly, not hang it
+            log.exception("stage %s of job %s crashed", self.stage.name, self.job_id)
+            self._end("failed", "internal_error", f"{type(exc).__name__}: {exc}")
+            return None
+
+    def _ensure_work_root(self) -> Path:
+        root = self.settings.work_dir()
+        root.mkdir(parents=True, exist_ok=True)
+        return root
+
+    def _params(self) -> JobParams:
+        with session_scope(self.db_url) as session:
+            job = jobs.job_by_id(session, self.job_id)
+            return JobParams.from_dict(job.params)
+
+    # ---- inputs and outputs ----------------------------------------------------------------------------------
+
+    def _fetch_inputs(self, workdir: Path) -> None:
+        """Each input file from the latest earlier stage of this job that wrote it (metrics.json too)."""
+        wanted = (*self.stage.inputs, *self.stage.optional_inputs, METRICS_FILE)
+        with session_scope(self.db_url) as session:
+            job = jobs.job_by_id(session, self.job_id)
+            earlier = job.plan[: job.plan.index(self.stage.name)]
+            rows = session.scalars(
+                select(Artifact).where(Artifact.job_id == self.job_id, Artifact.preview.is_(False),
+                                       Artifact.file.in_(wanted), Artifact.stage.in_(earlier))
+            ).all()
+        latest: dict[str, Artifact] = {}
+        for row in rows:
+            current = latest.get(row.file)
+            if current is None or earlier.index(row.stage) > earlier.index(current.stage):
+                latest[row.file] = row
+        for file, row in latest.items():
+            self.store.download(row.key, workdir / file)
+
+    def _put(self, key: str, path: Path) -> Any:
+        try:
+            return self.store.put_file(key, path)
+        except ArtifactExists:
+            # Only an attempt that died before recording leaves an object at a key no job record names.
+            return self.store.put_file(key, path, overwrite=True)
+
+    def _upload(self, workdir: Path, files: tuple[str, ...]) -> list[dict[str, Any]]:
+        recorded = []
+        for file in files:
+            key = artifact_key(self.job_id, self.stage.name, file)
+            stored = self._put(key, workdir / file)
+            recorded.append(dict(stage=self.stage.name, file=file, name=f"{self.stage.name}/{file}", key=key,
+                                 size_bytes=stored.size_bytes, sha256=stored.sha256,
+                                 content_type=_content_type(file), preview=False))
+        return recorded
+
+    def _finish(self, recorded: list[dict[str, Any]]) -> str | None:
+        with session_scope(self.db_url) as session:
+            run = session.scalar(select(StageRun).where(StageRun.job_id == self.job_id,
+                                                        StageRun.stage == self.stage.name))
+            seconds = (utcnow() - as_utc(run.started_at)).total_seconds()
+            if run.claim_token != self.claim.token:
+                return None
+            for row in recorded:
+                jobs.record_artifact(session, self.job_id, **row)
+            next_stage = jobs.finish_stage(session, self.claim, seconds=seconds,
+                                           files=[row["file"] for row in recorded])
+        _commit_and_notify(self.settings, self.job_id)
+        return next_stage
+
+    def _end(self, state: str, code: str, message: str) -> None:
+        with session_scope(self.db_url) as session:
+            jobs.end_stage(session, self.claim, state=state, code=code, message=message)
+        _commit_and_notify(self.settings, self.job_id)
+
+    def _release(self) -> None:
+        try:
+            with session_scope(self.db_url) as session:
+                jobs.release_claim(session, self.claim)
+        except OperationalError:
+            pass  # the lease runs out and the stage is re-queued anyway
+
+    # ---- live channels ---------------------------------------------------------------------------------------
+
+    def _on_event(self, event: dict[str, Any]) -> None:
+        if event["type"] == "progress":
+            self._on_progress(float(event["progress"]), str(event.get("message", "")))
+        elif event["type"] == "preview":
+            self._on_preview(str(event["artifact"]))
+
+    def _on_progress(self, fraction: float, message: str) -> None:
+        now = time.monotonic()
+        if now - self._last_db_progress < PROGRESS_DB_INTERVAL_S and fraction < 1.0:
+            return
+        self._last_db_progress = now
+        store_event = (
+            fraction >= 1.0
+            or now - self._last_event_at >= PROGRESS_EVENT_INTERVAL_S
+            or fraction - self._last_event_fraction >= PROGRESS_EVENT_STEP
+        )
+        if store_event:
+            self._last_event_at, self._last_event_fraction = now, fraction
+        with session_scope(self.db_url) as session:
+            jobs.record_progress(session, self.claim, fraction, message, store_event)
+        if store_event:
+            _commit_and_notify(self.settings, self.job_id)
+
+    def _on_preview(self, file: str) -> None:
+        """Store a snapshot of a preview file now (``<stage>/preview-<n>-<file>``) so a viewer can show it."""
+        self._preview_count += 1
+        snapshot = f"preview-{self._preview_count}-{file}"
+        key = artifact_key(self.job_id, self.stage.name, snapshot)
+        stored = self._put(key, self._workdir / file)
+        name = f"{self.stage.name}/{snapshot}"
+        with session_scope(self.db_url) as session:
+            jobs.record_artifact(session, self.job_id, stage=self.stage.name, file=snapshot, name=name, key=key,
+                                 size_bytes=stored.size_bytes, sha256=stored.sha256,
+                                 content_type=_content_type(file), preview=True)
+            job = jobs.job_by_id(session, self.job_id)
+            jobs.add_event(session, job, "preview", stage=self.stage.name, artifact=name, file=file,
+                           progress=round(job.progress, 4))
+        _commit_and_notify(self.settings, self.job_id)
+
+    def _is_canceled(self) -> bool:
+        if self.live.canceled or self.live.lost_claim:
+            return True
+        now = time.monotonic()
+        if now - self._last_cancel_poll >= CANCEL_POLL_S:
+            self._last_cancel_poll = now
+            with session_scope(self.db_url) as session:
+                self.live.canceled = jobs.is_canceled(session, self.job_id)
+        return self.live.canceled
+
+    def _heartbeat(self) -> None:
+        """Renew the lease; on cancel, give the stage a grace period, then interrupt it (prefork children only)."""
+        interval = min(self.settings.stage_lease_s / 4, CANCEL_POLL_S * 2)
+        last_renew = 0.0
+        canceled_at: float | None = None
+        while self.live.running:
+            time.sleep(interval)
+            if not self.live.running:
+                return
+            try:
+                with session_scope(self.db_url) as session:
+                    if time.monotonic() - last_renew >= self.settings.stage_lease_s / 4:
+                        if not jobs.renew_lease(session, self.claim, self.settings.stage_lease_s):
+                            self.live.lost_claim = True
+                        last_renew = time.monotonic()
+                    if jobs.is_canceled(session, self.job_id):
+                        self.live.canceled = True
+            except OperationalError:
+                continue
+            if self.live.canceled or self.live.lost_claim:
+                canceled_at = canceled_at or time.monotonic()
+                if time.monotonic() - canceled_at >= CANCEL_GRACE_S:
+                    _interrupt_main_thread()
+                    return
+
+
+def _interrupt_main_thread() -> None:
+    # In a Celery prefork child SIGUSR1 is the soft-time-limit signal: it raises SoftTimeLimitExceeded in the
+    # stage's thread even when the stage never reports progress. Elsewhere (eager tests) there is no such handler.
+    handler = signal.getsignal(signal.SIGUSR1)
+    if callable(handler):
+        os.kill(os.getpid(), signal.SIGUSR1)
+
+
+def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tuple[str, str]]:
+    """Put back in the queue every running stage whose worker is gone; returns (job id, stage) to send.
+
+    A stage is orphaned when its lease ran out, or when ``worker`` (this worker's name, just started) held it:
+    a worker name runs once at a time, so its old claims died with it.
+    """
+    now = utcnow()
+    requeued: list[tuple[str, str]] = []
+    with session_scope(settings.resolved_database_url()) as session:
+        runs = session.scalars(
+            select(StageRun).join(Job, Job.id == StageRun.job_id)
+            .where(StageRun.state == "running", Job.state.in_(("queued", "running")))
+        ).all()
+        for run in runs:
+            expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
+            if not (expired or (worker is not None and run.worker == worker)):
+                continue
+            result = session.execute(
+                update(StageRun).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
+                                       StageRun.state == "running")
+                .values(state="queued", claim_token=None, lease_expires_at=None, queued_at=now)
+            )
+            if result.rowcount == 1:
+                requeued.append((run.job_id, run.stage))
+    return requeued

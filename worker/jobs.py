@@ -1,0 +1,328 @@
+"""Job-record operations shared by the API (create, read, cancel) and the workers (claim, progress, finish).
+
+Every state change writes a ``JobEvent`` in the same transaction, so the SSE stream replays exactly what happened.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import json
+import uuid
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import func, select, update
+from sqlalchemy.orm import Session
+
+from pipeline.registry import plan
+from pipeline.stage import JobParams
+from worker.db import ACTIVE_STATES, TERMINAL_STATES, Artifact, Job, JobEvent, StageRun, utcnow
+
+
+def owner_of(api_key: str | None) -> str:
+    """What a job records as its owner: the key's sha256 (``anonymous`` without auth)."""
+    return hashlib.sha256(api_key.encode()).hexdigest() if api_key else "anonymous"
+
+
+def request_digest(params: JobParams) -> str:
+    return hashlib.sha256(json.dumps(params.to_dict(), sort_keys=True).encode()).hexdigest()
+
+
+def add_event(session: Session, job: Job, event_type: str, **data: Any) -> JobEvent:
+    """Store one event of ``job`` (flushed, so its id is known before commit)."""
+    payload = {"type": event_type, "job_id": job.id, **data}
+    record = JobEvent(job_id=job.id, type=event_type, data=payload)
+    session.add(record)
+    session.flush()
+    record.data = {**payload, "id": record.id}
+    return record
+
+
+def _state_event(session: Session, job: Job) -> None:
+    error = error_of(job)
+    add_event(session, job, "state", state=job.state, stage=job.stage, progress=job.progress, error=error)
+
+
+def error_of(job: Job) -> dict[str, Any] | None:
+    if job.error_code is None:
+        return None
+    return {"code": job.error_code, "message": job.error_message, "stage": job.error_stage}
+
+
+def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None) -> Job:
+    """A queued job with one pending stage run per planned stage (the caller commits, then enqueues)."""
+    until = params.options.get("until")
+    stages = plan(until)
+    job = Job(
+        id=uuid.uuid4().hex,
+        owner=owner,
+        idempotency_key=idempotency_key,
+        request_sha256=request_digest(params),
+        state="queued",
+        stage=stages[0].name,
+        progress=0.0,
+        stage_progress=0.0,
+        params=params.to_dict(),
+        plan=[s.name for s in stages],
+    )
+    session.add(job)
+    session.flush()
+    for position, stage in enumerate(stages):
+        session.add(StageRun(job_id=job.id, stage=stage.name, position=position, queue=stage.queue, state="pending"))
+    session.flush()
+    _state_event(session, job)
+    return job
+
+
+def find_idempotent(session: Session, owner: str, idempotency_key: str) -> Job | None:
+    return session.scalar(select(Job).where(Job.owner == owner, Job.idempotency_key == idempotency_key))
+
+
+def get_owned_job(session: Session, job_id: str, owner: str) -> Job | None:
+    """The job if ``owner`` owns it; another key's job reads as missing."""
+    return session.scalar(select(Job).where(Job.id == job_id, Job.owner == owner))
+
+
+def count_active(session: Session, owner: str) -> int:
+    return session.scalar(select(func.count()).select_from(Job).where(Job.owner == owner,
+                                                                       Job.state.in_(ACTIVE_STATES))) or 0
+
+
+def list_jobs(session: Session, owner: str, *, state: str | None, limit: int, cursor: int | None) -> list[Job]:
+    """The owner's jobs, newest first; ``cursor`` is the ``seq`` of the last job of the previous page."""
+    query = select(Job).where(Job.owner == owner)
+    if state:
+        query = query.where(Job.state == state)
+    if cursor is not None:
+        query = query.where(Job.seq < cursor)
+    return list(session.scalars(query.order_by(Job.seq.desc()).limit(limit)))
+
+
+def queue_position(session: Session, job: Job) -> int | None:
+    """1 + how many queued jobs were submitted before this one (None unless queued)."""
+    if job.state != "queued":
+        return None
+    ahead = session.scalar(select(func.count()).select_from(Job).where(Job.state == "queued", Job.seq < job.seq))
+    return int(ahead or 0) + 1
+
+
+def stage_runs(session: Session, job_id: str) -> list[StageRun]:
+    return list(session.scalars(select(StageRun).where(StageRun.job_id == job_id).order_by(StageRun.position)))
+
+
+def artifacts_of(session: Session, job_id: str) -> list[Artifact]:
+    return list(session.scalars(select(Artifact).where(Artifact.job_id == job_id).order_by(Artifact.id)))
+
+
+def find_artifact(session: Session, job_id: str, name: str) -> Artifact | None:
+    """By ``<stage>/<file>``, or by bare ``<file>``: the newest non-preview one of that name."""
+    if "/" in name:
+        return session.scalar(select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
+    return session.scalar(
+        select(Artifact)
+        .where(Artifact.job_id == job_id, Artifact.file == name, Artifact.preview.is_(False))
+        .order_by(Artifact.id.desc())
+        .limit(1)
+    )
+
+
+def events_after(session: Session, job_id: str, after_id: int, limit: int = 500) -> list[JobEvent]:
+    return list(
+        session.scalars(
+            select(JobEvent).where(JobEvent.job_id == job_id, JobEvent.id > after_id).order_by(JobEvent.id).limit(limit)
+        )
+    )
+
+
+def mark_queued(session: Session, job_id: str, stage: str) -> None:
+    """The stage's task is about to be sent (called in the transaction that precedes the send)."""
+    session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == job_id, StageRun.stage == stage, StageRun.state.in_(("pending", "queued")))
+        .values(state="queued", queued_at=utcnow())
+    )
+
+
+def cancel_job(session: Session, job: Job) -> bool:
+    """Cancel a queued or running job now; the running stage notices within a progress tick. False if it had ended."""
+    if job.state in TERMINAL_STATES:
+        return False
+    now = utcnow()
+    job.state = "canceled"
+    job.finished_at = now
+    job.updated_at = now
+    job.error_code, job.error_message, job.error_stage = "canceled", "canceled by the caller", job.stage
+    session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == job.id, StageRun.state.in_(("pending", "queued")))
+        .values(state="canceled", finished_at=now)
+    )
+    _state_event(session, job)
+    return True
+
+
+def fail_job(session: Session, job: Job, *, code: str, message: str, stage: str | None) -> None:
+    now = utcnow()
+    job.state = "failed"
+    job.error_code, job.error_message, job.error_stage = code, message, stage
+    job.finished_at = job.updated_at = now
+    session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == job.id, StageRun.state.in_(("pending", "queued")))
+        .values(state="canceled", finished_at=now)
+    )
+    _state_event(session, job)
+
+
+# ---- worker side ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A worker's hold on one stage run; only the holder of ``token`` may renew or finish it."""
+
+    job_id: str
+    stage: str
+    token: str
+    attempt: int
+
+
+def claim_stage(session: Session, job_id: str, stage: str, *, worker: str, lease_s: float) -> Claim | None:
+    """Take a queued stage, or a running one whose lease ran out (its worker died). None: not ours to run."""
+    now = utcnow()
+    token = uuid.uuid4().hex
+    result = session.execute(
+        update(StageRun)
+        .where(
+            StageRun.job_id == job_id,
+            StageRun.stage == stage,
+            (StageRun.state == "queued") | ((StageRun.state == "running") & (StageRun.lease_expires_at < now)),
+        )
+        .values(
+            state="running",
+            attempts=StageRun.attempts + 1,
+            claim_token=token,
+            worker=worker,
+            started_at=now,
+            lease_expires_at=now + dt.timedelta(seconds=lease_s),
+        )
+    )
+    if result.rowcount != 1:
+        return None
+    job = session.scalar(select(Job).where(Job.id == job_id).with_for_update())
+    run = session.scalar(select(StageRun).where(StageRun.job_id == job_id, StageRun.stage == stage))
+    if job is None or job.state in TERMINAL_STATES:
+        run.state, run.finished_at = "canceled", now
+        return None
+    position = job.plan.index(stage)
+    job.stage, job.stage_progress = stage, 0.0
+    job.progress = position / len(job.plan)
+    job.updated_at = now
+    if job.state == "queued":
+        job.state, job.started_at = "running", now
+        _state_event(session, job)
+    add_event(session, job, "stage_started", stage=stage, attempt=run.attempts, progress=job.progress)
+    return Claim(job_id=job_id, stage=stage, token=token, attempt=run.attempts)
+
+
+def renew_lease(session: Session, claim: Claim, lease_s: float) -> bool:
+    result = session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token,
+               StageRun.state == "running")
+        .values(lease_expires_at=utcnow() + dt.timedelta(seconds=lease_s))
+    )
+    return result.rowcount == 1
+
+
+def release_claim(session: Session, claim: Claim) -> None:
+    """Give a stage back to the queue (a transient error; the task retries)."""
+    session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)
+        .values(state="queued", claim_token=None, lease_expires_at=None)
+    )
+
+
+def record_progress(session: Session, claim: Claim, stage_fraction: float, message: str, store_event: bool) -> None:
+    job = job_by_id(session, claim.job_id)
+    if job is None or job.state in TERMINAL_STATES:
+        return
+    position = job.plan.index(claim.stage)
+    job.stage_progress = stage_fraction
+    job.progress = (position + stage_fraction) / len(job.plan)
+    job.updated_at = utcnow()
+    if store_event:
+        add_event(session, job, "progress", stage=claim.stage, stage_progress=round(stage_fraction, 4),
+                  progress=round(job.progress, 4), message=message)
+
+
+def job_by_id(session: Session, job_id: str) -> Job | None:
+    return session.scalar(select(Job).where(Job.id == job_id))
+
+
+def is_canceled(session: Session, job_id: str) -> bool:
+    return session.scalar(select(Job.state).where(Job.id == job_id)) == "canceled"
+
+
+def record_artifact(session: Session, job_id: str, *, stage: str, file: str, name: str, key: str, size_bytes: int,
+                    sha256: str, content_type: str, preview: bool) -> Artifact:
+    artifact = Artifact(job_id=job_id, name=name, stage=stage, file=file, key=key, size_bytes=size_bytes,
+                        sha256=sha256, content_type=content_type, preview=preview)
+    session.add(artifact)
+    session.flush()
+    return artifact
+
+
+def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Sequence[str]) -> str | None:
+    """Mark the stage done (if the claim still holds) and return the next stage to enqueue, or None."""
+    now = utcnow()
+    result = session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token,
+               StageRun.state == "running")
+        .values(state="succeeded", finished_at=now, seconds=seconds, lease_expires_at=None)
+    )
+    if result.rowcount != 1:
+        return None
+    job = session.scalar(select(Job).where(Job.id == claim.job_id).with_for_update())
+    position = job.plan.index(claim.stage)
+    if job.state in TERMINAL_STATES:
+        return None
+    job.progress = (position + 1) / len(job.plan)
+    job.stage_progress = 1.0
+    job.updated_at = now
+    add_event(session, job, "stage_finished", stage=claim.stage, seconds=round(seconds, 4), files=list(files),
+              progress=round(job.progress, 4))
+    if position + 1 < len(job.plan):
+        next_stage = job.plan[position + 1]
+        job.stage, job.stage_progress = next_stage, 0.0
+        mark_queued(session, job.id, next_stage)
+        return next_stage
+    job.state, job.finished_at = "succeeded", now
+    _state_event(session, job)
+    return None
+
+
+def end_stage(session: Session, claim: Claim, *, state: str, code: str, message: str) -> None:
+    """A stage stopped without finishing: ``canceled`` (the job already is) or ``failed`` (the job fails)."""
+    now = utcnow()
+    session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)
+        .values(state=state, finished_at=now, lease_expires_at=None)
+    )
+    job = session.scalar(select(Job).where(Job.id == claim.job_id).with_for_update())
+    if state == "failed" and job.state not in TERMINAL_STATES:
+        fail_job(session, job, code=code, message=message, stage=claim.stage)
+
+
+def orphaned_runs(session: Session, now: dt.datetime | None = None) -> list[StageRun]:
+    """Running stages whose lease ran out: their worker died mid-stage."""
+    now = now or utcnow()
+    return list(session.scalars(
+        select(StageRun).join(Job, Job.id == StageRun.job_id)
+        .where(StageRun.state == "running", StageRun.lease_expires_at < now, Job.state.in_(ACTIVE_STATES))
+    ))

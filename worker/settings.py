@@ -1,0 +1,100 @@
+"""One settings object for the API and the workers, read from ``GARMENTDREAMER_*`` environment variables.
+
+Left unset, every server setting falls back to the embedded default under ``data_dir``: SQLite, a local artifact
+folder and Celery's filesystem broker, so one laptop runs the service with no servers at all.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Every setting of the service; the README's settings table lists the same names and defaults."""
+
+    model_config = SettingsConfigDict(env_prefix="GARMENTDREAMER_", extra="ignore")
+
+    data_dir: Path = Path("./data")
+    """Root of everything the embedded mode stores (database, artifacts, broker folders, work folders)."""
+
+    database_url: str | None = None
+    """SQLAlchemy URL of the job records; unset: ``sqlite:///<data_dir>/jobs.sqlite3``."""
+    broker_url: str | None = None
+    """Celery broker; unset: kombu's filesystem transport under ``<data_dir>/broker`` (no server)."""
+    redis_url: str | None = None
+    """Redis for live progress fan-out (pub/sub); unset: SSE streams poll the database."""
+    redis_key_prefix: str = "garmentdreamer:"
+
+    store: Literal["local", "s3"] = "local"
+    store_dir: Path | None = None
+    """Local artifact folder; unset: ``<data_dir>/artifacts``."""
+    s3_bucket: str = "garmentdreamer"
+    s3_endpoint_url: str | None = None
+    """Endpoint the service talks to (e.g. ``http://s3:8333``); unset: AWS."""
+    s3_public_endpoint_url: str | None = None
+    """Endpoint written into presigned download URLs (what clients can reach); unset: ``s3_endpoint_url``."""
+    s3_region: str = "us-east-1"
+    s3_access_key_id: str | None = None
+    s3_secret_access_key: str | None = None
+    s3_presign_expiry_s: int = Field(600, ge=1)
+
+    api_keys: str = ""
+    """Comma-separated Bearer keys; empty: no auth (only allowed when bound to 127.0.0.1)."""
+    max_active_jobs_per_key: int = Field(4, ge=1)
+    """Queued + running jobs one key may have; more answer 429."""
+    rate_limit_per_minute: int = Field(600, ge=1)
+    """Requests per key per minute (token bucket, per API process); more answer 429 with Retry-After."""
+    max_prompt_chars: int = Field(500, ge=1)
+
+    stage_soft_time_limit_s: int = Field(3600, ge=1)
+    """A stage running longer is stopped and the job fails with ``time_limit``."""
+    stage_hard_time_limit_s: int = Field(3660, ge=1)
+    """The worker child is killed past this (a stage that ignores the soft limit)."""
+    stage_time_limits_s: dict[str, int] = {}
+    """Per-stage soft limits (JSON, e.g. ``{"deform": 7200}``); the hard limit is 60 s more."""
+    stage_lease_s: float = Field(60.0, gt=0)
+    """A running stage renews its lease every lease/4; one not renewed for this long is re-queued."""
+    max_stage_attempts: int = Field(3, ge=1)
+    """A stage started this many times without finishing fails the job (``attempts_exhausted``)."""
+    broker_visibility_timeout_s: int = Field(7200, ge=1)
+    """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
+
+    web_dir: Path = Path("web")
+    three_dir: Path = Path("node_modules/three")
+
+    def resolved_database_url(self) -> str:
+        return self.database_url or f"sqlite:///{(self.data_dir / 'jobs.sqlite3').resolve()}"
+
+    def resolved_broker_url(self) -> str:
+        return self.broker_url or "filesystem://"
+
+    def resolved_store_dir(self) -> Path:
+        return (self.store_dir or self.data_dir / "artifacts").resolve()
+
+    def broker_dir(self) -> Path:
+        return (self.data_dir / "broker").resolve()
+
+    def work_dir(self) -> Path:
+        return (self.data_dir / "work").resolve()
+
+    def api_key_list(self) -> list[str]:
+        return [key.strip() for key in self.api_keys.split(",") if key.strip()]
+
+    def soft_limit_s(self, stage: str) -> int:
+        return self.stage_time_limits_s.get(stage, self.stage_soft_time_limit_s)
+
+    def hard_limit_s(self, stage: str) -> int:
+        if stage in self.stage_time_limits_s:
+            return self.stage_time_limits_s[stage] + 60
+        return self.stage_hard_time_limit_s
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process's settings, read once from the environment."""
+    return Settings()
