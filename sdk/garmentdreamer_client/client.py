@@ -1,0 +1,282 @@
+"""``Client`` (blocking) and ``AsyncClient``: submit, get, list, cancel, events, wait, download."""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import os
+import time
+from collections.abc import AsyncIterator, Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+from garmentdreamer_client.errors import ApiError
+from garmentdreamer_client.models import Artifact, Event, Job, JobPage, event_from_sse
+from garmentdreamer_client.sse import SseParser
+
+DEFAULT_URL = "http://127.0.0.1:8000"
+RECONNECT_DELAY_S = 1.0
+ProgressFn = Callable[[Event], None]
+
+
+def _headers(api_key: str | None) -> dict[str, str]:
+    return {"Authorization": f"Bearer {api_key}"} if api_key else {}
+
+
+def _submit_body(prompt: str, seed: int | None, preset: str | None, until: str | None,
+                 options: dict[str, Any] | None) -> dict[str, Any]:
+    body: dict[str, Any] = {"prompt": prompt}
+    if seed is not None:
+        body["seed"] = seed
+    if preset is not None:
+        body["preset"] = preset
+    merged = dict(options or {})
+    if until is not None:
+        merged["until"] = until
+    if merged:
+        body["options"] = merged
+    return body
+
+
+def _checked(response: httpx.Response) -> Any:
+    if response.status_code >= 400:
+        try:
+            body = response.json()
+        except ValueError:
+            body = response.text
+        raise ApiError.from_response(response.status_code, body, response.headers)
+    return response.json() if response.content else None
+
+
+def _list_params(state: str | None, limit: int, cursor: str | None) -> dict[str, Any]:
+    params: dict[str, Any] = {"limit": limit}
+    if state:
+        params["state"] = state
+    if cursor:
+        params["cursor"] = cursor
+    return params
+
+
+def _page(data: dict[str, Any]) -> JobPage:
+    return JobPage(items=[Job.from_json(item) for item in data["items"]], next_cursor=data.get("next_cursor"))
+
+
+def _final_artifacts(items: list[Artifact]) -> list[Artifact]:
+    """The newest artifact of each file name (metrics.json is rewritten by every stage), previews left out."""
+    latest: dict[str, Artifact] = {}
+    for artifact in items:
+        if not artifact.preview:
+            latest[artifact.file] = artifact
+    return list(latest.values())
+
+
+class _Verifier:
+    def __init__(self, expected_sha256: str | None) -> None:
+        self.expected = expected_sha256
+        self.digest = hashlib.sha256()
+
+    def update(self, chunk: bytes) -> None:
+        self.digest.update(chunk)
+
+    def check(self, name: str) -> None:
+        if self.expected and self.digest.hexdigest() != self.expected:
+            raise ApiError(200, "checksum_mismatch", f"{name}: downloaded bytes do not match the recorded sha256")
+
+
+class Client:
+    """Blocking client. ``api_key`` may be None when the service runs without keys (embedded default)."""
+
+    def __init__(self, base_url: str = DEFAULT_URL, api_key: str | None = None, timeout_s: float = 30.0,
+                 transport: httpx.BaseTransport | None = None) -> None:
+        self._http = httpx.Client(base_url=base_url.rstrip("/"), headers=_headers(api_key), timeout=timeout_s,
+                                  transport=transport)
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None, until: str | None = None,
+               options: dict[str, Any] | None = None, idempotency_key: str | None = None) -> Job:
+        """Queue a job; the same ``idempotency_key`` returns the same job."""
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
+        return Job.from_json(_checked(self._http.post("/v1/jobs", json=_submit_body(prompt, seed, preset, until,
+                                                                                       options), headers=headers)))
+
+    def get(self, job_id: str) -> Job:
+        return Job.from_json(_checked(self._http.get(f"/v1/jobs/{job_id}")))
+
+    def list(self, *, state: str | None = None, limit: int = 20, cursor: str | None = None) -> JobPage:
+        """One page of the caller's jobs, newest first; pass ``next_cursor`` for the next."""
+        return _page(_checked(self._http.get("/v1/jobs", params=_list_params(state, limit, cursor))))
+
+    def cancel(self, job_id: str) -> Job:
+        return Job.from_json(_checked(self._http.post(f"/v1/jobs/{job_id}/cancel")))
+
+    def artifacts(self, job_id: str) -> list[Artifact]:
+        data = _checked(self._http.get(f"/v1/jobs/{job_id}/artifacts"))
+        return [Artifact.from_json(item) for item in data["items"]]
+
+    def events(self, job_id: str, last_event_id: int | None = None) -> Iterator[Event]:
+        """The job's events until it ends; a dropped connection resumes after the last event seen."""
+        last = last_event_id
+        while True:
+            headers = {"Last-Event-ID": str(last)} if last is not None else {}
+            try:
+                with self._http.stream("GET", f"/v1/jobs/{job_id}/events", headers=headers,
+                                       timeout=httpx.Timeout(30.0, read=60.0)) as response:
+                    if response.status_code == 204:
+                        return
+                    if response.status_code >= 400:
+                        response.read()
+                        _checked(response)
+                    parser = SseParser()
+                    for line in response.iter_lines():
+                        message = parser.feed(line)
+                        if message is None:
+                            continue
+                        event = event_from_sse(message.id, message.event, message.data)
+                        last = event.id
+                        yield event
+                        if event.ends_job:
+                            return
+            except (httpx.TransportError, httpx.RemoteProtocolError):
+                time.sleep(RECONNECT_DELAY_S)
+
+    def wait(self, job_id: str, on_progress: ProgressFn | None = None, timeout_s: float | None = None) -> Job:
+        """Follow the job until it ends (calling ``on_progress`` with each event); returns the final job."""
+        deadline = time.monotonic() + timeout_s if timeout_s else None
+        for event in self.events(job_id):
+            if on_progress is not None:
+                on_progress(event)
+            if deadline is not None and time.monotonic() > deadline:
+                raise TimeoutError(f"job {job_id} did not end within {timeout_s} s")
+        return self.get(job_id)
+
+    def download(self, job_id: str, name: str, dest: str | os.PathLike, sha256: str | None = None) -> Path:
+        """Write one artifact to ``dest`` (a file path, or a folder to put it in); checks ``sha256`` if given."""
+        path = Path(dest)
+        if path.is_dir():
+            path = path / name.rsplit("/", 1)[-1]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        verifier = _Verifier(sha256)
+        with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}", follow_redirects=True) as response:
+            if response.status_code >= 400:
+                response.read()
+                _checked(response)
+            with path.open("wb") as handle:
+                for chunk in response.iter_bytes():
+                    verifier.update(chunk)
+                    handle.write(chunk)
+        verifier.check(name)
+        return path
+
+    def download_all(self, job_id: str, dest_dir: str | os.PathLike) -> list[Path]:
+        """Every final artifact of the job into ``dest_dir`` (by file name), each checked against its sha256."""
+        folder = Path(dest_dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        return [self.download(job_id, a.name, folder / a.file, a.sha256)
+                for a in _final_artifacts(self.artifacts(job_id))]
+
+
+class AsyncClient:
+    """The same API as ``Client``, with ``async`` methods and an async ``events`` iterator."""
+
+    def __init__(self, base_url: str = DEFAULT_URL, api_key: str | None = None, timeout_s: float = 30.0,
+                 transport: httpx.AsyncBaseTransport | None = None) -> None:
+        self._http = httpx.AsyncClient(base_url=base_url.rstrip("/"), headers=_headers(api_key), timeout=timeout_s,
+                                       transport=transport)
+
+    async def __aenter__(self) -> "AsyncClient":
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.aclose()
+
+    async def aclose(self) -> None:
+        await self._http.aclose()
+
+    async def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None,
+                     until: str | None = None, options: dict[str, Any] | None = None,
+                     idempotency_key: str | None = None) -> Job:
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
+        response = await self._http.post("/v1/jobs", json=_submit_body(prompt, seed, preset, until, options),
+                                         headers=headers)
+        return Job.from_json(_checked(response))
+
+    async def get(self, job_id: str) -> Job:
+        return Job.from_json(_checked(await self._http.get(f"/v1/jobs/{job_id}")))
+
+    async def list(self, *, state: str | None = None, limit: int = 20, cursor: str | None = None) -> JobPage:
+        return _page(_checked(await self._http.get("/v1/jobs", params=_list_params(state, limit, cursor))))
+
+    async def cancel(self, job_id: str) -> Job:
+        return Job.from_json(_checked(await self._http.post(f"/v1/jobs/{job_id}/cancel")))
+
+    async def artifacts(self, job_id: str) -> list[Artifact]:
+        data = _checked(await self._http.get(f"/v1/jobs/{job_id}/artifacts"))
+        return [Artifact.from_json(item) for item in data["items"]]
+
+    async def events(self, job_id: str, last_event_id: int | None = None) -> AsyncIterator[Event]:
+        last = last_event_id
+        while True:
+            headers = {"Last-Event-ID": str(last)} if last is not None else {}
+            try:
+                async with self._http.stream("GET", f"/v1/jobs/{job_id}/events", headers=headers,
+                                             timeout=httpx.Timeout(30.0, read=60.0)) as response:
+                    if response.status_code == 204:
+                        return
+                    if response.status_code >= 400:
+                        await response.aread()
+                        _checked(response)
+                    parser = SseParser()
+                    async for line in response.aiter_lines():
+                        message = parser.feed(line)
+                        if message is None:
+                            continue
+                        event = event_from_sse(message.id, message.event, message.data)
+                        last = event.id
+                        yield event
+                        if event.ends_job:
+                            return
+            except (httpx.TransportError, httpx.RemoteProtocolError):
+                await asyncio.sleep(RECONNECT_DELAY_S)
+
+    async def wait(self, job_id: str, on_progress: ProgressFn | None = None, timeout_s: float | None = None) -> Job:
+        async def follow() -> None:
+            async for event in self.events(job_id):
+                if on_progress is not None:
+                    on_progress(event)
+
+        await asyncio.wait_for(follow(), timeout_s)
+        return await self.get(job_id)
+
+    async def download(self, job_id: str, name: str, dest: str | os.PathLike, sha256: str | None = None) -> Path:
+        path = Path(dest)
+        if path.is_dir():
+            path = path / name.rsplit("/", 1)[-1]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        verifier = _Verifier(sha256)
+        async with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}",
+                                     follow_redirects=True) as response:
+            if response.status_code >= 400:
+                await response.aread()
+                _checked(response)
+            with path.open("wb") as handle:
+                async for chunk in response.aiter_bytes():
+                    verifier.update(chunk)
+                    handle.write(chunk)
+        verifier.check(name)
+        return path
+
+    async def download_all(self, job_id: str, dest_dir: str | os.PathLike) -> list[Path]:
+        folder = Path(dest_dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        return [await self.download(job_id, a.name, folder / a.file, a.sha256)
+                for a in _final_artifacts(await self.artifacts(job_id))]
