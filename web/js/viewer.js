@@ -79,6 +79,8 @@ export class GarmentViewer {
       object.userData.originalMaterial = object.material;
       object.userData.originalMaps = materials.map((m) => m.map ?? null);
       const geometry = object.geometry;
+      // Lighting and the normals view need vertex normals; a GLB may leave them out (glTF says: flat shading).
+      if (!geometry.attributes.normal) geometry.computeVertexNormals();
       vertices += geometry.attributes.position.count;
       triangles += (geometry.index ? geometry.index.count : geometry.attributes.position.count) / 3;
     });
@@ -169,22 +171,24 @@ export class GarmentViewer {
     this.render();
   }
 
-  /** Put the camera in front of the garment, its whole height in view. */
+  /** Put the camera in front of the garment, all of it in view whatever the canvas's shape. */
   frame() {
     const box = new THREE.Box3();
     for (const mesh of this.garmentMeshes) box.expandByObject(mesh);
     if (box.isEmpty()) box.setFromCenterAndSize(new THREE.Vector3(0, 1, 0), new THREE.Vector3(1, 1, 1));
-    const centre = box.getCenter(new THREE.Vector3());
-    const size = box.getSize(new THREE.Vector3());
-    const radius = Math.max(size.x, size.y, size.z) * 0.5 || 0.5;
-    const distance = radius / Math.sin(THREE.MathUtils.degToRad(this.camera.fov / 2)) * 1.1;
+    const sphere = box.getBoundingSphere(new THREE.Sphere());
+    const radius = sphere.radius || 0.5;
+    const verticalHalfRad = THREE.MathUtils.degToRad(this.camera.fov / 2);
+    const horizontalHalfRad = Math.atan(Math.tan(verticalHalfRad) * this.camera.aspect);
+    const distance = (radius / Math.sin(Math.min(verticalHalfRad, horizontalHalfRad))) * 1.05;
     this.camera.near = distance / 100;
     this.camera.far = distance * 100;
-    this.camera.position.set(centre.x, centre.y + radius * 0.2, centre.z + distance);
+    // Slightly from above, as a garment is usually looked at.
+    this.camera.position.set(sphere.center.x, sphere.center.y + distance * 0.25, sphere.center.z + distance);
     this.camera.updateProjectionMatrix();
-    this.controls.target.copy(centre);
+    this.controls.target.copy(sphere.center);
     this.controls.update();
-    this.home = { position: this.camera.position.clone(), target: centre.clone() };
+    this.home = { position: this.camera.position.clone(), target: sphere.center.clone() };
   }
 
   resetView() {
@@ -201,9 +205,10 @@ export class GarmentViewer {
       ArrowRight: () => this.controls.rotateLeft(-KEY_ROTATE_RAD),
       ArrowUp: () => this.controls.rotateUp(KEY_ROTATE_RAD),
       ArrowDown: () => this.controls.rotateUp(-KEY_ROTATE_RAD),
-      "+": () => this.controls.dollyIn(KEY_ZOOM),
-      "=": () => this.controls.dollyIn(KEY_ZOOM),
-      "-": () => this.controls.dollyOut(KEY_ZOOM),
+      // OrbitControls' "dollyOut" divides the camera distance (its wheel-up zoom), so it is the zoom in.
+      "+": () => this.controls.dollyOut(KEY_ZOOM),
+      "=": () => this.controls.dollyOut(KEY_ZOOM),
+      "-": () => this.controls.dollyIn(KEY_ZOOM),
       0: () => this.resetView(),
     };
     const action = actions[event.key];

@@ -1,0 +1,60 @@
+"""A small textured garment GLB for the viewer tests: an open tube (waist and hem openings) around a box body."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+import trimesh
+from PIL import Image
+
+TUBE_RADIUS_M = 0.2
+TUBE_BOTTOM_M = 0.6
+TUBE_TOP_M = 1.0
+# Texture stripes: the viewer test tells rotation and texture on/off apart by these colours.
+BLUE_RGB = (30, 60, 200)
+YELLOW_RGB = (220, 200, 40)
+
+
+def _tube(around: int = 32, rows: int = 9) -> trimesh.Trimesh:
+    """Open tube with a UV seam (the seam column duplicated, as exporters write it)."""
+    angles = np.linspace(0.0, 2.0 * np.pi, around + 1)
+    heights = np.linspace(TUBE_BOTTOM_M, TUBE_TOP_M, rows)
+    a, h = np.meshgrid(angles, heights)
+    vertices = np.stack([TUBE_RADIUS_M * np.cos(a), h, TUBE_RADIUS_M * np.sin(a)], axis=-1).reshape(-1, 3)
+    uv = np.stack([a / (2.0 * np.pi), (h - TUBE_BOTTOM_M) / (TUBE_TOP_M - TUBE_BOTTOM_M)], axis=-1).reshape(-1, 2)
+    v = np.arange(rows * (around + 1)).reshape(rows, around + 1)
+    quads = np.stack([v[:-1, :-1], v[1:, :-1], v[:-1, 1:], v[:-1, 1:], v[1:, :-1], v[1:, 1:]], axis=-1)
+    faces = quads.reshape(-1, 3)
+    # Quarter-turn stripes: seen from +Z, the tube's left front is one colour and its right front the other, and a
+    # quarter turn swaps them.
+    texture = np.zeros((64, 64, 3), np.uint8)
+    for quarter in range(4):
+        texture[:, quarter * 16 : (quarter + 1) * 16] = YELLOW_RGB if quarter % 2 else BLUE_RGB
+    material = trimesh.visual.material.PBRMaterial(
+        baseColorTexture=Image.fromarray(texture), baseColorFactor=[255, 255, 255, 255], metallicFactor=0.0
+    )
+    visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
+    return trimesh.Trimesh(vertices=vertices, faces=faces, visual=visual, process=False)
+
+
+def write_garment_glb(path: Path, with_body: bool = True) -> Path:
+    """Write the test garment to ``path``; its node extras label the openings as the exporter does."""
+    scene = trimesh.Scene()
+    scene.add_geometry(_tube(), node_name="garment", geom_name="garment")
+    if with_body:
+        body = trimesh.creation.box(extents=(0.25, 1.6, 0.15))
+        body.apply_translation((0.0, 0.8, 0.0))
+        scene.add_geometry(body, node_name="body", geom_name="body")
+    gltf = pygltflib.GLTF2.load_from_bytes(scene.export(file_type="glb"))
+    for node in gltf.nodes:
+        if node.name == "garment":
+            node.extras = {
+                "openings": {
+                    "waist": {"center": [0.0, TUBE_TOP_M, 0.0]},
+                    "hem": {"center": [0.0, TUBE_BOTTOM_M, 0.0]},
+                }
+            }
+    path.write_bytes(b"".join(gltf.save_to_bytes()))
+    return path

@@ -1,0 +1,140 @@
+"""The three.js viewer in chromium: it draws a real GLB, and every toggle and key changes the pixels as it should."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from tests.browser.garment_glb import BLUE_RGB, YELLOW_RGB, write_garment_glb
+
+BACKGROUND_RGB = np.array([0xE9, 0xEC, 0xF1])
+OPENING_RGB = np.array([[0xE6, 0x19, 0x4B], [0x3C, 0xB4, 0x4B]])  # the first two colours of the opening palette
+
+
+@pytest.fixture
+def viewer_page(page, static_server, static_files_dir):
+    write_garment_glb(static_files_dir / "skirt.glb")
+    page.goto(f"{static_server}/__harness__.html")
+    info = page.evaluate(
+        """async () => {
+            const { GarmentViewer } = await import('/js/viewer.js');
+            const bytes = await (await fetch('/__files__/skirt.glb')).arrayBuffer();
+            window.viewer = new GarmentViewer(document.getElementById('c'));
+            return await window.viewer.showGarment(bytes);
+        }"""
+    )
+    page.viewer_info = info
+    yield page
+    assert page.console.errors == []
+
+
+def canvas_rgb(page) -> np.ndarray:
+    """[H, W, 3] uint8: what the canvas shows, read back as a PNG screenshot."""
+    png = page.locator("#c").screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int32)
+
+
+def foreground(rgb: np.ndarray) -> np.ndarray:
+    """[H, W] bool: pixels that are not the viewer's background."""
+    return np.abs(rgb - BACKGROUND_RGB).sum(axis=-1) > 24
+
+
+def near(rgb: np.ndarray, colour, tol: int = 60) -> np.ndarray:
+    return np.abs(rgb - np.asarray(colour)).sum(axis=-1) < tol
+
+
+def toggle(page, name: str, on: bool) -> np.ndarray:
+    page.evaluate("([name, on]) => window.viewer.setFlag(name, on)", [name, on])
+    return canvas_rgb(page)
+
+
+def test_viewer_reports_the_glb_and_its_labelled_openings(viewer_page):
+    info = viewer_page.viewer_info
+    assert info["vertices"] == 9 * 33
+    assert info["triangles"] == 8 * 32 * 2
+    assert sorted(o["label"] for o in info["openings"]) == ["hem", "waist"]
+    assert info["hasBody"] is True
+
+
+def test_viewer_draws_the_textured_garment(viewer_page):
+    rgb = canvas_rgb(viewer_page)
+    drawn = foreground(rgb)
+    assert 0.05 < drawn.mean() < 0.9, f"garment covers {drawn.mean():.1%} of the canvas"
+    # Both texture halves are lit and visible from the default camera (lighting darkens, so compare hue).
+    blueish = (rgb[..., 2] > rgb[..., 0] + 60) & drawn
+    yellowish = (rgb[..., 0] > rgb[..., 2] + 60) & (rgb[..., 1] > rgb[..., 2] + 40) & drawn
+    assert blueish.sum() > 200 and yellowish.sum() > 200, (blueish.sum(), yellowish.sum())
+
+
+def test_texture_toggle_removes_the_colours(viewer_page):
+    toggle(viewer_page, "openings", False)
+    off = toggle(viewer_page, "texture", False)
+    drawn = foreground(off)
+    chroma = off.max(axis=-1) - off.min(axis=-1)
+    # Untextured, the white base colour shades to greys: hardly any saturated pixel is left.
+    assert (chroma[drawn] > 40).mean() < 0.02
+    on = toggle(viewer_page, "texture", True)
+    assert ((on.max(axis=-1) - on.min(axis=-1))[foreground(on)] > 40).mean() > 0.5
+
+
+def test_normals_toggle_shows_normal_colours(viewer_page):
+    toggle(viewer_page, "openings", False)
+    textured = canvas_rgb(viewer_page)
+    normals = toggle(viewer_page, "normals", True)
+    drawn = foreground(normals)
+    assert np.abs(normals - textured).sum(axis=-1)[drawn].mean() > 30
+    # MeshNormalMaterial maps view-space normal n to (n + 1) / 2: the side facing the camera (n_z ~ 1) is blue-violet.
+    centre = normals[normals.shape[0] // 2, normals.shape[1] // 2]
+    assert centre[2] > 200 and centre[2] > centre[1] + 40, centre
+
+
+def test_wireframe_toggle_leaves_gaps(viewer_page):
+    toggle(viewer_page, "openings", False)
+    solid = foreground(canvas_rgb(viewer_page)).sum()
+    wire = foreground(toggle(viewer_page, "wireframe", True)).sum()
+    assert 0 < wire < 0.8 * solid, (wire, solid)
+
+
+def test_openings_toggle_draws_coloured_loops(viewer_page):
+    on = canvas_rgb(viewer_page)
+    off = toggle(viewer_page, "openings", False)
+    for colour in OPENING_RGB:
+        assert near(on, colour).sum() > 30 + near(off, colour).sum(), colour
+
+
+def test_body_toggle_shows_the_body(viewer_page):
+    hidden = canvas_rgb(viewer_page)
+    shown = toggle(viewer_page, "body", True)
+    # The body box reaches above and below the tube, so it adds pixels rather than only replacing them.
+    assert foreground(shown).sum() > foreground(hidden).sum() + 500
+
+
+def yellow_left_share(rgb: np.ndarray) -> float:
+    """Share of the yellow stripe's pixels that lie in the canvas's left half."""
+    yellow = (rgb[..., 0] > rgb[..., 2] + 60) & (rgb[..., 1] > rgb[..., 2] + 40)
+    return yellow[:, : rgb.shape[1] // 2].sum() / max(yellow.sum(), 1)
+
+
+def test_keyboard_orbits_and_resets(viewer_page):
+    toggle(viewer_page, "openings", False)
+    viewer_page.locator("#c").focus()  # first, so the focus ring is in every screenshot compared
+    before = canvas_rgb(viewer_page)
+    for _ in range(12):  # 12 x 7.5 degrees: a quarter turn
+        viewer_page.keyboard.press("ArrowLeft")
+    turned = canvas_rgb(viewer_page)
+    # A quarter turn swaps which side of the screen the yellow stripe is on.
+    assert yellow_left_share(before) > 0.7 and yellow_left_share(turned) < 0.3, (
+        yellow_left_share(before),
+        yellow_left_share(turned),
+    )
+    viewer_page.keyboard.press("+")
+    zoomed = foreground(canvas_rgb(viewer_page)).sum()
+    assert zoomed > foreground(turned).sum() * 1.1
+    viewer_page.keyboard.press("-")
+    assert foreground(canvas_rgb(viewer_page)).sum() < zoomed
+    viewer_page.keyboard.press("0")
+    reset = canvas_rgb(viewer_page)
+    assert np.abs(reset - before).sum(axis=-1).mean() < 2.0
