@@ -58,10 +58,21 @@ def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
     return JSONResponse(status_code=exc.status_code, content={"error": detail}, headers=exc.headers)
 
 
+class OptionalStaticFiles(StaticFiles):
+    """Static files from a folder that may not exist (yet): missing, every path is a 404."""
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] == "http" and not Path(self.directory).is_dir():
+            await JSONResponse({"error": {"code": "not_found", "message": "not found"}}, status_code=404)(
+                scope, receive, send)
+            return
+        await super().__call__(scope, receive, send)
+
+
 def _mount_static(app: FastAPI, settings: Settings) -> None:
     """The viewer at ``/`` and three.js at ``/vendor/three/``; a missing folder serves nothing (404), no crash."""
-    app.mount("/vendor/three", StaticFiles(directory=Path(settings.three_dir), check_dir=False), name="three")
-    app.mount("/", StaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
+    app.mount("/vendor/three", OptionalStaticFiles(directory=Path(settings.three_dir), check_dir=False), name="three")
+    app.mount("/", OptionalStaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

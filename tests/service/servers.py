@@ -1,0 +1,155 @@
+"""Real servers for the service tests: an S3 server (seaweedfs), Celery worker processes, a live uvicorn API."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import uvicorn
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def settings_env(config: dict[str, Any]) -> dict[str, str]:
+    """``GARMENTDREAMER_*`` variables for a settings mapping (what a worker process reads)."""
+    import json
+
+    env = {}
+    for key, value in config.items():
+        env[f"GARMENTDREAMER_{key.upper()}"] = json.dumps(value) if isinstance(value, dict) else str(value)
+    return env
+
+
+def wait_for(predicate, timeout_s: float, interval_s: float = 0.05, what: str = "condition"):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval_s)
+    raise TimeoutError(f"{what} not reached within {timeout_s} s")
+
+
+class SeaweedS3:
+    """``weed server -s3`` on loopback with free ports; ``endpoint`` once started."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.process: subprocess.Popen | None = None
+        self.endpoint = ""
+
+    def start(self, timeout_s: float = 60.0) -> None:
+        weed = shutil.which("weed") or str(Path(sys.executable).with_name("weed"))
+        ports = {name: (free_port(), free_port()) for name in ("master", "volume", "filer", "s3")}
+        args = [weed, "server", "-ip=127.0.0.1", "-ip.bind=127.0.0.1", f"-dir={self.folder}", "-s3",
+                "-volume.max=4", "-master.telemetry=false", "-s3.port.iceberg=0", "-s3.port.lance=0"]
+        for name, (http_port, grpc_port) in ports.items():
+            args += [f"-{name}.port={http_port}", f"-{name}.port.grpc={grpc_port}"]
+        self.folder.mkdir(parents=True, exist_ok=True)
+        log = (self.folder / "weed.log").open("wb")
+        self.process = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        self.endpoint = f"http://127.0.0.1:{ports['s3'][0]}"
+        import boto3
+
+        client = boto3.client("s3", endpoint_url=self.endpoint, region_name="us-east-1",
+                              aws_access_key_id="test", aws_secret_access_key="test")
+
+        def bucket_made() -> bool:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"weed exited ({self.process.returncode}); see {self.folder / 'weed.log'}")
+            try:
+                client.create_bucket(Bucket="garmentdreamer-test")
+                return True
+            except Exception:
+                return False
+
+        wait_for(bucket_made, timeout_s, 0.3, "S3 server up")
+
+    def stop(self) -> None:
+        stop_process_group(self.process)
+
+
+def stop_process_group(process: subprocess.Popen | None, grace_s: float = 10.0) -> None:
+    if process is None or process.poll() is not None:
+        return
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+        process.wait(grace_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    except ProcessLookupError:
+        pass
+
+
+class WorkerProcess:
+    """A real Celery worker (its own process group, so SIGKILL takes the pool children with it)."""
+
+    def __init__(self, env: dict[str, str], log_path: Path, name: str, queues: str = "cpu,gpu") -> None:
+        self.env, self.log_path, self.name, self.queues = env, log_path, name, queues
+        self.process: subprocess.Popen | None = None
+
+    def start(self, timeout_s: float = 60.0) -> "WorkerProcess":
+        full_env = {**os.environ, **self.env}
+        self._offset = self.log_path.stat().st_size if self.log_path.exists() else 0
+        log = self.log_path.open("ab")
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "celery", "-A", "worker.celery_app:app", "worker", "-Q", self.queues, "-c", "1",
+             "-n", self.name, "--without-gossip", "--without-mingle", "--without-heartbeat", "-l", "INFO"],
+            cwd=REPO, env=full_env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+        )
+
+        def ready() -> bool:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"worker exited ({self.process.returncode}): {self.log_tail()}")
+            with self.log_path.open("rb") as handle:
+                handle.seek(self._offset)
+                return b" ready." in handle.read()
+
+        wait_for(ready, timeout_s, 0.1, "worker ready")
+        return self
+
+    def log_tail(self, chars: int = 3000) -> str:
+        return self.log_path.read_text(errors="replace")[-chars:] if self.log_path.exists() else ""
+
+    def kill(self) -> None:
+        """SIGKILL the whole worker (main process and pool children), as a machine dying would."""
+        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.wait()
+
+    def stop(self) -> None:
+        stop_process_group(self.process)
+
+
+class LiveServer:
+    """The API app served by uvicorn in a thread on a free loopback port."""
+
+    def __init__(self, app) -> None:
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning",
+                                                    lifespan="off"))
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    def __enter__(self) -> "LiveServer":
+        self.thread.start()
+        wait_for(lambda: self.server.started, 20, 0.05, "uvicorn started")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.server.should_exit = True
+        self.thread.join(10)
