@@ -30,6 +30,10 @@ export class ApiError extends Error {
 // FastAPI answers 422 with {detail: [{loc: [..., field], msg}]}; our own errors with {detail: "..."} or
 // {error: {code, message, field}}. One readable line either way.
 function errorFromBody(status, body) {
+  const own = body?.error;
+  if (own && typeof own === "object" && own.message) {
+    return new ApiError(status, own.message, own.field ?? null);
+  }
   const detail = body && (body.detail ?? body.error);
   if (Array.isArray(detail) && detail.length) {
     const first = detail[0];
@@ -62,11 +66,12 @@ async function request(method, path, body) {
   return parsed;
 }
 
-/** POST /v1/jobs: {prompt, seed?, preset?} -> the job record (202). */
-export function createJob({ prompt, seed, preset }) {
+/** POST /v1/jobs: {prompt, seed?, preset?, options.until?} -> the job record (202). */
+export function createJob({ prompt, seed, preset, until }) {
   const body = { prompt };
   if (seed !== null && seed !== undefined) body.seed = seed;
   if (preset) body.preset = preset;
+  if (until) body.options = { until };
   return request("POST", "/v1/jobs", body);
 }
 
@@ -92,10 +97,16 @@ export async function listArtifacts(jobId) {
   return items.map(normaliseArtifact);
 }
 
+// The API names artifacts "<stage>/<file>"; the page finds them by file and fetches them by full name.
 function normaliseArtifact(item) {
-  if (typeof item === "string") return { name: baseName(item), key: item, size: null };
-  const key = item.key ?? item.name ?? "";
-  return { name: baseName(item.name ?? key), key, size: item.size ?? item.size_bytes ?? null };
+  if (typeof item === "string") return { name: baseName(item), key: item, size: null, preview: false };
+  const key = item.name ?? item.key ?? "";
+  return {
+    name: item.file ?? baseName(key),
+    key,
+    size: item.size_bytes ?? item.size ?? null,
+    preview: Boolean(item.preview),
+  };
 }
 
 export function baseName(path) {
@@ -103,8 +114,10 @@ export function baseName(path) {
   return parts[parts.length - 1];
 }
 
+/** URL path of artifact ``name`` ("<stage>/<file>" or a bare "<file>": the newest of that name). */
 export function artifactPath(jobId, name) {
-  return `/v1/jobs/${encodeURIComponent(jobId)}/artifacts/${encodeURIComponent(name)}`;
+  const encoded = String(name).split("/").map(encodeURIComponent).join("/");
+  return `/v1/jobs/${encodeURIComponent(jobId)}/artifacts/${encoded}`;
 }
 
 /** One artifact's bytes, following a redirect to a presigned URL when the store is S3. */

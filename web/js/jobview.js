@@ -116,6 +116,8 @@ export class JobView {
     byId("viewer-toggles").disabled = true;
     for (const id of ["download-glb", "download-obj", "download-ply"]) byId(id).disabled = true;
     byId("download-note").textContent = "";
+    byId("result-block").hidden = true;
+    byId("result-pending").hidden = false;
     this.artifacts = [];
   }
 
@@ -136,7 +138,9 @@ export class JobView {
     this.renderTimes();
     if (m.state === "failed" || m.state === "canceled") this.showError(m.error ?? { message: `The job was ${m.state}.` }, m.state);
     else byId("job-error").hidden = true;
+    byId("result-pending").hidden = TERMINAL_STATES.has(m.state);
     if (m.state === "succeeded" && this.resultShownFor !== m.id) {
+      byId("result-block").hidden = false;
       this.resultShownFor = m.id;
       this.showResult(m.id);
     }
@@ -212,13 +216,18 @@ export class JobView {
       byId("download-note").textContent = `Could not list the files: ${error.message}`;
       return;
     }
+    // Preview snapshots are stored too (as "preview-<n>-<file>"); downloads use the final files only.
+    this.artifacts = this.artifacts.filter((a) => !a.preview);
     const names = new Set(this.artifacts.map((a) => a.name));
     byId("download-glb").disabled = !names.has("garment.glb");
     byId("download-obj").disabled = !names.has("garment.obj");
     byId("download-ply").disabled = !names.has("gaussians.ply");
     const missing = ["garment.glb", "garment.obj", "gaussians.ply"].filter((n) => !names.has(n));
     byId("download-note").textContent = missing.length ? `Not made by this job: ${missing.join(", ")}.` : "";
-    for (const a of this.artifacts) if (a.name === "preview.png") this.addPreview(a.name, "export");
+    const finalPreview = this.artifacts.find((a) => a.name === "preview.png");
+    if (finalPreview && !this.model.previews.some((p) => p.file === "preview.png")) {
+      this.addPreview(finalPreview.key, finalPreview.key.split("/")[0]);
+    }
     if (names.has("garment.glb")) await this.showGarment(jobId);
   }
 
@@ -241,7 +250,7 @@ export class JobView {
       const info = await this.viewer.showGarment(bytes);
       const bodyArtifact = this.artifacts.find((a) => BODY_ARTIFACT.test(a.name));
       if (!info.hasBody && bodyArtifact) {
-        await this.viewer.showBody(await (await fetchArtifact(jobId, bodyArtifact.name)).arrayBuffer());
+        await this.viewer.showBody(await (await fetchArtifact(jobId, bodyArtifact.key)).arrayBuffer());
         info.hasBody = true;
       }
       this.syncToggles(info.hasBody);
@@ -289,6 +298,8 @@ export class JobView {
   // garment.obj with its .mtl and every texture the .mtl names, as one zip the cloth tools can open.
   async downloadObjZip() {
     const jobId = this.model.id;
+    // Preview snapshots are stored too (as "preview-<n>-<file>"); downloads use the final files only.
+    this.artifacts = this.artifacts.filter((a) => !a.preview);
     const names = new Set(this.artifacts.map((a) => a.name));
     const wanted = ["garment.obj"];
     if (names.has("garment.mtl")) {

@@ -35,9 +35,15 @@ async function refreshJobs() {
   let jobs;
   try {
     jobs = await listJobs();
-  } catch {
-    return; // the next refresh tries again; a failing list must not break the job view
+  } catch (error) {
+    // The next refresh tries again; a failing list must not break the job view. Only a missing key needs the user.
+    if (error.status === 401) {
+      byId("jobs-empty").textContent = "This server needs an API key: enter it under “API key” above.";
+      byId("jobs-empty").hidden = false;
+    }
+    return;
   }
+  byId("jobs-empty").textContent = "No jobs yet.";
   const items = jobs.map((job) => {
     const item = document.createElement("li");
     const link = document.createElement("a");
@@ -73,7 +79,10 @@ function showFormError(message, field) {
   const box = byId("form-error");
   box.textContent = message;
   box.hidden = !message;
-  for (const id of ["prompt", "seed", "preset"]) {
+  // The server names "options.until" for the stage select.
+  const fieldIds = { "options.until": "until", until: "until" };
+  field = fieldIds[field] ?? field;
+  for (const id of ["prompt", "seed", "preset", "until"]) {
     byId(id).setAttribute("aria-invalid", String(id === field));
   }
   if (field && byId(field)) byId(field).focus();
@@ -88,8 +97,10 @@ async function submit(event) {
     const seed = readSeed();
     showFormError("", null);
     button.disabled = true;
-    const job = await createJob({ prompt, seed, preset: byId("preset").value });
+    const job = await createJob({ prompt, seed, preset: byId("preset").value, until: byId("until").value });
     location.hash = `#/jobs/${encodeURIComponent(job.id)}`;
+    // Keyboard and screen-reader users land on the job they just started (it must be shown to take focus).
+    byId("job-view").hidden = false;
     byId("job-view").focus();
     refreshJobs();
   } catch (error) {
@@ -105,6 +116,10 @@ byId("prompt").addEventListener("keydown", (event) => {
   if (event.key === "Enter" && (event.ctrlKey || event.metaKey)) byId("job-form").requestSubmit();
 });
 byId("api-key").value = apiKey();
+byId("key-form").addEventListener("submit", (event) => {
+  event.preventDefault();
+  byId("api-key").dispatchEvent(new Event("change"));
+});
 byId("api-key").addEventListener("change", (event) => {
   setApiKey(event.target.value.trim());
   refreshJobs();

@@ -17,9 +17,22 @@ function stageEntry(name) {
   return { name, status: "pending", progress: 0, startedMs: null, seconds: null, message: "" };
 }
 
+// The API's stage-run states, as the view names them.
+const RUN_STATUS = { succeeded: "done", running: "running", failed: "failed", canceled: "canceled" };
+
 function stageNames(list) {
   if (!Array.isArray(list)) return [];
   return list.map((s) => (typeof s === "string" ? s : s?.name)).filter(Boolean);
+}
+
+function stageFromRecord(record) {
+  const stage = stageEntry(typeof record === "string" ? record : record.name);
+  if (typeof record === "object") {
+    stage.status = RUN_STATUS[record.state] ?? "pending";
+    stage.seconds = record.seconds ?? null;
+    if (stage.status === "done") stage.progress = 1;
+  }
+  return stage;
 }
 
 /**
@@ -28,13 +41,13 @@ function stageNames(list) {
  *            startedMs: number|null, finishedMs: number|null, error: object|null, previews: object[]}}
  */
 export function modelFromJob(job) {
-  const names = stageNames(job.stages ?? job.plan);
+  const records = (Array.isArray(job.stages) && job.stages.length ? job.stages : job.plan) ?? [];
   const model = {
     id: job.id,
     prompt: job.prompt ?? job.params?.prompt ?? "",
     state: job.state ?? "queued",
     queuePosition: job.queue_position ?? null,
-    stages: names.map(stageEntry),
+    stages: records.filter((r) => r && (typeof r === "string" || r.name)).map(stageFromRecord),
     current: job.stage ?? null,
     overall: clamp01(job.progress ?? 0),
     startedMs: parseTimeMs(job.started_at ?? job.created_at),
@@ -43,6 +56,8 @@ export function modelFromJob(job) {
     previews: [],
   };
   if (TERMINAL_STATES.has(model.state) && model.finishedMs === null) model.finishedMs = parseTimeMs(job.updated_at);
+  const running = model.stages.find((s) => s.name === model.current && s.status === "running");
+  if (running) running.progress = clamp01(job.stage_progress ?? 0);
   return model;
 }
 
@@ -117,7 +132,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       if (data.stage) {
         const stage = ensureStage(model, data.stage);
         if (stage.status === "pending") stage.status = "running";
-        stage.progress = Math.max(stage.progress, clamp01(data.progress ?? data.stage_progress ?? 0));
+        stage.progress = Math.max(stage.progress, clamp01(stageFraction(data)));
         if (data.message) stage.message = data.message;
         model.current = data.stage;
       }
@@ -133,7 +148,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
     case "preview": {
       const artifact = data.artifact ?? data.name;
       if (artifact && !model.previews.some((p) => p.artifact === artifact)) {
-        model.previews.push({ artifact, stage: data.stage ?? "" });
+        model.previews.push({ artifact, stage: data.stage ?? "", file: data.file ?? artifact.split("/").pop() });
       }
       break;
     }
@@ -148,11 +163,23 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       break;
   }
 
-  const overall = data.overall ?? data.overall_progress ?? (kind === "state" ? data.progress : undefined);
+  const overall = overallOf(kind, data);
   // Overall never moves backwards: a server figure wins when given, else the stage count estimates it.
   if (overall !== undefined && overall !== null) model.overall = Math.max(model.overall, clamp01(overall));
   else model.overall = Math.max(model.overall, overallFromStages(model));
   return model;
+}
+
+// The service sends "stage_progress" (within the stage) and "progress" (overall) on every event; a bare pipeline
+// progress event (pipeline/stage.py) has only "progress", and it is the stage's own fraction.
+function stageFraction(data) {
+  return "stage_progress" in data ? data.stage_progress : data.progress ?? 0;
+}
+
+function overallOf(kind, data) {
+  if (data.overall !== undefined) return data.overall;
+  if (kind === "progress" && !("stage_progress" in data)) return undefined;
+  return data.progress;
 }
 
 function markFailed(model, stageName) {

@@ -74,6 +74,8 @@ export function followEvents(
       error.status = response.status;
       throw error;
     }
+    // 204: the job had already ended and everything was sent; nothing more will come.
+    if (response.status === 204 || !response.body) return;
     const parser = new SseParser();
     const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
     for (;;) {

@@ -1,0 +1,217 @@
+"""The whole page against `garmentdreamer serve`: submit with the keyboard, follow the stages, view and download.
+
+Jobs stop after the template stage (options.until, the form's "Stop after stage"), so the exports follow at once and
+the suite stays within its time budget; the stream, viewer and downloads are the same for a full run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import zipfile
+
+import httpx
+import numpy as np
+import pygltflib
+import pytest
+from PIL import Image
+
+JOB_TIMEOUT_MS = 150_000
+BACKGROUND_RGB = np.array([0xE9, 0xEC, 0xF1])
+
+# Samples the job view at every DOM change, so a stage that lasts 50 ms is still seen running.
+SAMPLER_JS = """() => {
+    window.__samples = [];
+    const sample = () => window.__samples.push({
+        state: document.getElementById('job-state').dataset.state,
+        overall: document.getElementById('overall-progress').value,
+        rows: [...document.querySelectorAll('#stage-list li')].map((li) => [li.dataset.stage, li.dataset.status]),
+    });
+    new MutationObserver(sample).observe(document.getElementById('job-view'),
+        { subtree: true, childList: true, attributes: true, characterData: true });
+}"""
+
+
+def wait_for_state(page, states: tuple[str, ...]) -> str:
+    page.wait_for_function(
+        "(states) => states.includes(document.getElementById('job-state').dataset.state)",
+        arg=list(states),
+        timeout=JOB_TIMEOUT_MS,
+    )
+    return page.locator("#job-state").get_attribute("data-state")
+
+
+def job_id_of(page) -> str:
+    page.wait_for_function("() => location.hash.startsWith('#/jobs/')")
+    return page.evaluate("() => decodeURIComponent(location.hash.slice('#/jobs/'.length))")
+
+
+def submit_with_keyboard(page, prompt: str, seed: int, until: str) -> str:
+    """Fill and send the form with keys only (Tab order: prompt, preset, seed, stage); returns the new job's id."""
+    page.locator("#prompt").focus()
+    page.keyboard.type(prompt)
+    page.keyboard.press("Tab")
+    page.keyboard.press("Tab")
+    page.keyboard.type(str(seed))
+    page.keyboard.press("Tab")
+    # On a focused, closed <select> the arrow keys step through the options.
+    while page.locator("#until").input_value() != until:
+        before = page.locator("#until").input_value()
+        page.keyboard.press("ArrowDown")
+        assert page.locator("#until").input_value() != before, f"no stage option {until!r}"
+    page.keyboard.press("Tab")
+    assert page.evaluate("() => document.activeElement.id") == "submit-button"
+    page.keyboard.press("Enter")
+    return job_id_of(page)
+
+
+@pytest.fixture(scope="module")
+def finished_job(browser_context, embedded_server, artifact_dir):
+    """One job made through the page; the tests below look at what it left on screen and on the server."""
+    page = browser_context.new_page()
+    page.console_errors = []
+    page.on("console", lambda m: page.console_errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: page.console_errors.append(f"uncaught: {e}"))
+    page.goto(f"{embedded_server}/")
+    page.evaluate(SAMPLER_JS)
+    job_id = submit_with_keyboard(page, "a red t-shirt", seed=3, until="template")
+    assert page.evaluate("() => document.activeElement.id") == "job-view", "focus moves to the job view"
+    final = wait_for_state(page, ("succeeded", "failed", "canceled"))
+    error_text = page.locator("#job-error-text").text_content()
+    assert final == "succeeded", f"the job ended {final}: {error_text}"
+    page.wait_for_selector("#viewer[data-state='ready']", timeout=60_000)
+    page.screenshot(path=str(artifact_dir / "web-finished-job.png"), full_page=True)
+    yield {"page": page, "job_id": job_id, "url": embedded_server}
+    page.close()
+
+
+def test_progress_advances_through_the_stages(finished_job):
+    page = finished_job["page"]
+    samples = page.evaluate("() => window.__samples")
+    job = httpx.get(f"{finished_job['url']}/v1/jobs/{finished_job['job_id']}").json()
+    planned = [s["name"] for s in job["stages"]]
+    assert planned[:2] == ["parse", "template"] and planned[-1] == "export"
+
+    overall = [s["overall"] for s in samples]
+    assert overall == sorted(overall), "the overall bar moved backwards"
+    assert overall[-1] == 1.0
+    assert len(set(overall)) >= len(planned), f"overall took only {sorted(set(overall))}"
+
+    # Every stage was seen running, in plan order, and all ended done.
+    first_running = {}
+    for i, sample in enumerate(samples):
+        for stage, status in sample["rows"]:
+            if status == "running":
+                first_running.setdefault(stage, i)
+    assert sorted(first_running, key=first_running.get) == planned
+    assert samples[-1]["rows"] == [[name, "done"] for name in planned]
+    assert [s["state"] for s in samples if s["state"]][-1] == "succeeded"
+    assert page.locator("#job-eta").text_content() == "done"
+
+
+def test_viewer_draws_the_garment(finished_job):
+    page = finished_job["page"]
+    png = page.locator("#viewer-canvas").screenshot()
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int32)
+    drawn = np.abs(rgb - BACKGROUND_RGB).sum(axis=-1) > 24
+    assert drawn.mean() > 0.03, f"only {drawn.mean():.2%} of the canvas differs from the background"
+    assert int(page.locator("#viewer").get_attribute("data-openings")) >= 1
+
+
+def test_glb_download_parses_and_matches_the_server(finished_job, tmp_path):
+    page = finished_job["page"]
+    with page.expect_download() as download_info:
+        page.click("#download-glb")
+    download = download_info.value
+    assert download.suggested_filename == "garment.glb"
+    path = tmp_path / "garment.glb"
+    download.save_as(path)
+    gltf = pygltflib.GLTF2().load(str(path))
+    positions = gltf.accessors[gltf.meshes[0].primitives[0].attributes.POSITION]
+    assert positions.count == int(page.locator("#viewer").get_attribute("data-vertices"))
+    served = httpx.get(f"{finished_job['url']}/v1/jobs/{finished_job['job_id']}/artifacts/garment.glb").content
+    assert hashlib.sha256(path.read_bytes()).digest() == hashlib.sha256(served).digest()
+
+
+def test_obj_zip_download_holds_obj_and_mtl(finished_job, tmp_path):
+    page = finished_job["page"]
+    with page.expect_download() as download_info:
+        page.click("#download-obj")
+    path = tmp_path / "garment-obj.zip"
+    download_info.value.save_as(path)
+    archive = zipfile.ZipFile(path)
+    assert archive.testzip() is None
+    assert {"garment.obj", "garment.mtl"} <= set(archive.namelist())
+    obj = archive.read("garment.obj").decode()
+    assert "mtllib garment.mtl" in obj and obj.count("\nf ") > 100
+
+
+def test_reload_resumes_the_job_view(finished_job):
+    page = finished_job["page"]
+    before = page.evaluate("() => [...document.querySelectorAll('#stage-list li')].map((li) => li.dataset.status)")
+    page.reload()
+    assert wait_for_state(page, ("succeeded",)) == "succeeded"
+    page.wait_for_selector("#viewer[data-state='ready']", timeout=60_000)
+    after = page.evaluate("() => [...document.querySelectorAll('#stage-list li')].map((li) => li.dataset.status)")
+    assert after == before
+    assert page.evaluate("() => document.getElementById('overall-progress').value") == 1.0
+    assert page.console_errors == []
+
+
+def test_failed_job_shows_its_error(page, embedded_server):
+    page.goto(f"{embedded_server}/")
+    page.fill("#prompt", "a wooden kitchen table")
+    page.click("#submit-button")
+    job_id_of(page)
+    assert wait_for_state(page, ("succeeded", "failed", "canceled")) == "failed"
+    error = page.locator("#job-error")
+    assert error.is_visible()
+    text = page.locator("#job-error-text").text_content()
+    assert "not a garment" in text and "(stage parse)" in text, text
+    assert page.locator("#stage-list li[data-stage='parse']").get_attribute("data-status") == "failed"
+    assert page.locator("#result-block").is_hidden()
+    assert page.console.errors == []
+
+
+def test_empty_prompt_is_refused_in_the_form(page, embedded_server):
+    page.goto(f"{embedded_server}/")
+    jobs_before = len(httpx.get(f"{embedded_server}/v1/jobs").json()["items"])
+    page.click("#submit-button")
+    assert page.locator("#form-error").is_visible()
+    assert page.locator("#form-error").text_content().startswith("prompt:")
+    assert page.evaluate("() => document.activeElement.id") == "prompt"
+    page.fill("#prompt", "a blue skirt")
+    page.fill("#seed", "-4")
+    page.click("#submit-button")
+    assert page.locator("#form-error").text_content().startswith("seed:")
+    assert len(httpx.get(f"{embedded_server}/v1/jobs").json()["items"]) == jobs_before
+    assert page.console.errors == []
+
+
+def test_cancel_button_cancels_a_queued_job(page, embedded_server):
+    # The embedded worker runs one job at a time: the second job waits in the queue while the first runs.
+    first = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a green hoodie", "options": {"until": "template"}})
+    second = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "black shorts", "options": {"until": "template"}})
+    assert first.status_code == second.status_code == 202
+    page.goto(f"{embedded_server}/#/jobs/{second.json()['id']}")
+    page.locator("#cancel-button").click()
+    assert wait_for_state(page, ("succeeded", "failed", "canceled")) == "canceled"
+    assert page.locator("#job-error h3").text_content() == "The job was canceled"
+    assert page.locator("#cancel-button").is_hidden()
+    assert page.console.errors == []
+
+
+def test_phone_width_has_no_sideways_scroll(page, embedded_server, artifact_dir):
+    httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a yellow dress", "options": {"until": "template"}})
+    page.set_viewport_size({"width": 390, "height": 844})
+    page.goto(f"{embedded_server}/")
+    page.wait_for_function("() => document.querySelectorAll('#job-list li').length > 0")
+    page.locator("#job-list a").first.click()
+    page.wait_for_function("() => document.getElementById('job-state').dataset.state !== ''")
+    widths = page.evaluate("() => [document.documentElement.scrollWidth, window.innerWidth]")
+    assert widths[0] <= widths[1], f"page is {widths[0]} px wide in a {widths[1]} px window"
+    for selector in ("#prompt", "#submit-button", "#overall-progress", "#job-list"):
+        box = page.locator(selector).bounding_box()
+        assert box["x"] >= 0 and box["x"] + box["width"] <= 390, (selector, box)
+    page.screenshot(path=str(artifact_dir / "web-phone.png"), full_page=True)
+    assert page.console.errors == []
