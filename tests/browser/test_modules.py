@@ -77,11 +77,37 @@ def test_progress_model_follows_stages_and_estimates_time_left(harness):
     overalls = [s["overall"] for s in snaps]
     assert overalls == sorted(overalls), "overall progress went backwards"
     assert snaps[-1] == {"state": "succeeded", "overall": 1, "current": "template", "statuses": "done,done,done"}
-    assert result["previews"] == [{"artifact": "template.png", "stage": "template"}]
+    assert result["previews"] == [{"artifact": "template.png", "stage": "template", "file": "template.png"}]
     assert result["templateSeconds"] == pytest.approx(3.5)
     assert result["elapsed"] == pytest.approx(6.0), "elapsed must stop when the job ends"
     assert result["leftAfter"] is None
     assert result["fmt"] == ["42 s", "3 min 05 s", "1 h 02 min"]
+
+
+def test_progress_model_reads_the_service_payloads(harness):
+    # As api/routes/events.py sends them: "progress" is overall, "stage_progress" is within the stage; the record
+    # lists every planned stage with its run state.
+    result = harness.evaluate(
+        """async () => {
+            const p = await import('/js/progress.js');
+            const m = p.modelFromJob({ id: 'j3', state: 'running', stage: 'template', progress: 0.4,
+                stage_progress: 0.2, started_at: '2026-01-01T00:00:00Z',
+                stages: [{ name: 'parse', state: 'succeeded', seconds: 0.5 }, { name: 'template', state: 'running' },
+                         { name: 'export', state: 'pending' }] });
+            const start = m.stages.map((s) => [s.name, s.status, s.progress, s.seconds]);
+            p.applyEvent(m, 'progress', { type: 'progress', stage: 'template', stage_progress: 0.5, progress: 0.5,
+                                          message: 'fitting the body' });
+            const mid = { overall: m.overall, template: m.stages[1].progress, message: m.stages[1].message };
+            p.applyEvent(m, 'stage_finished', { stage: 'template', seconds: 2.0, progress: 0.6667 });
+            p.applyEvent(m, 'preview', { stage: 'export', artifact: 'export/preview-1-preview.png',
+                                         file: 'preview.png', progress: 0.7 });
+            return { start, mid, overall: m.overall, previews: m.previews };
+        }"""
+    )
+    assert result["start"] == [["parse", "done", 1, 0.5], ["template", "running", 0.2, None], ["export", "pending", 0, None]]
+    assert result["mid"] == {"overall": 0.5, "template": 0.5, "message": "fitting the body"}
+    assert result["overall"] == pytest.approx(0.7)
+    assert result["previews"] == [{"artifact": "export/preview-1-preview.png", "stage": "export", "file": "preview.png"}]
 
 
 def test_progress_model_shows_failure_with_its_stage(harness):
