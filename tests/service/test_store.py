@@ -1,0 +1,75 @@
+"""Artifact stores: the local folder and S3 on a real seaweedfs server, behind one interface."""
+
+from __future__ import annotations
+
+import hashlib
+
+import httpx
+import pytest
+
+from pipeline.errors import InvalidInput
+from worker.settings import Settings
+from worker.store import ArtifactExists, LocalStore, S3Store, artifact_key
+
+
+@pytest.fixture(params=["local", "s3"])
+def store(request, tmp_path):
+    if request.param == "local":
+        return LocalStore(tmp_path / "artifacts")
+    server = request.getfixturevalue("s3_server")
+    return S3Store(Settings(store="s3", s3_bucket="garmentdreamer-test", s3_endpoint_url=server.endpoint,
+                            s3_access_key_id="test", s3_secret_access_key="test"))
+
+
+def test_put_records_size_and_sha_and_reads_back_the_bytes(store, tmp_path):
+    payload = bytes(range(256)) * 4099  # > 1 MiB: several chunks
+    source = tmp_path / "garment.glb"
+    source.write_bytes(payload)
+    key = artifact_key(f"job{tmp_path.name[-8:]}", "export", "garment.glb")
+    stored = store.put_file(key, source)
+    assert stored.size_bytes == len(payload) and stored.sha256 == hashlib.sha256(payload).hexdigest()
+    assert store.exists(key) and not store.exists(key + "x")
+    assert b"".join(store.iter_bytes(key)) == payload
+    store.download(key, tmp_path / "back.glb")
+    assert (tmp_path / "back.glb").read_bytes() == payload
+
+
+def test_an_existing_key_is_never_replaced_silently(store, tmp_path):
+    first, second = tmp_path / "a.json", tmp_path / "b.json"
+    first.write_text('{"v": 1}')
+    second.write_text('{"v": 2}')
+    key = artifact_key(f"job{tmp_path.name[-8:]}", "parse", "spec.json")
+    store.put_file(key, first)
+    with pytest.raises(ArtifactExists):
+        store.put_file(key, second)
+    assert b"".join(store.iter_bytes(key)) == b'{"v": 1}'
+    store.put_file(key, second, overwrite=True)
+    assert b"".join(store.iter_bytes(key)) == b'{"v": 2}'
+
+
+def test_s3_presigned_url_serves_the_object(s3_server, tmp_path):
+    store = S3Store(Settings(store="s3", s3_bucket="garmentdreamer-test", s3_endpoint_url=s3_server.endpoint,
+                             s3_access_key_id="test", s3_secret_access_key="test", s3_presign_expiry_s=60))
+    source = tmp_path / "preview.png"
+    source.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\x00" * 100)
+    key = artifact_key("presignjob", "export", "preview.png")
+    store.put_file(key, source)
+    url = store.presigned_url(key)
+    assert "X-Amz-Signature=" in url and "X-Amz-Expires=60" in url
+    assert httpx.get(url).content == source.read_bytes()
+    store.check()
+
+
+@pytest.mark.parametrize(("job", "stage", "file"), [
+    ("..", "parse", "spec.json"), ("job", "../other", "x"), ("job", "parse", "../../etc/passwd"),
+    ("job", "parse", "a/b"), ("job", "parse", ""), ("job/../x", "parse", "f"), ("job", "parse", ".hidden"),
+])
+def test_keys_cannot_leave_their_job(job, stage, file):
+    with pytest.raises(InvalidInput):
+        artifact_key(job, stage, file)
+
+
+def test_local_store_refuses_a_raw_key_outside_its_root(tmp_path):
+    store = LocalStore(tmp_path / "artifacts")
+    with pytest.raises(InvalidInput):
+        store.exists("../../outside")
