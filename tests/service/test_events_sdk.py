@@ -1,0 +1,85 @@
+"""SSE over a live server read by the SDK: order, ids, Last-Event-ID replay, the end of the stream, 204 after."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+
+import httpx
+import pytest
+
+from garmentdreamer_client import ApiError, AsyncClient, Client
+from garmentdreamer_client.sse import SseParser
+from worker import jobs
+from worker.db import session_scope
+from worker.execute import StageExecution
+from worker.store import make_store
+
+
+def test_sse_parser_handles_multiline_data_comments_and_ids():
+    parser = SseParser()
+    lines = [": ping", "id: 7", "event: progress", "data: {\"a\":", "data: 1}", "", "data: x", ""]
+    messages = [m for m in (parser.feed(line) for line in lines) if m is not None]
+    assert [(m.id, m.event, m.data) for m in messages] == [("7", "progress", '{"a":\n1}'), ("7", None, "x")]
+
+
+def test_sdk_follows_a_job_to_its_end_and_replays_after_last_event_id(embedded_settings, live_server):
+    with live_server(embedded_settings) as server, Client(server.url) as client:
+        job = client.submit("a red denim mini skirt with pleats", seed=2, idempotency_key="k1")
+        assert client.submit("a red denim mini skirt with pleats", seed=2, idempotency_key="k1").id == job.id
+        seen = []
+
+        def follow() -> None:
+            seen.extend(client.events(job.id))
+
+        follower = threading.Thread(target=follow)
+        follower.start()
+        # the real parse stage runs here (the test stands in for the worker), then the caller cancels
+        StageExecution(embedded_settings, make_store(embedded_settings), job.id, "parse", worker="t@test").run()
+        assert client.cancel(job.id).state == "canceled"
+        follower.join(20)
+        assert not follower.is_alive()
+
+        types = [e.type for e in seen]
+        assert types[0] == "state" and seen[0].data["state"] == "queued"
+        assert "stage_started" in types and "stage_finished" in types
+        finished = next(e for e in seen if e.type == "stage_finished")
+        assert finished.data["stage"] == "parse" and "spec.json" in finished.data["files"]
+        assert seen[-1].ends_job and seen[-1].data["state"] == "canceled"
+        assert [e.id for e in seen] == sorted({e.id for e in seen})  # increasing, no repeats
+
+        replay = list(client.events(job.id, last_event_id=seen[2].id))
+        assert [e.id for e in replay] == [e.id for e in seen[3:]]
+        assert list(client.events(job.id, last_event_id=seen[-1].id)) == []
+        raw = httpx.get(f"{server.url}/v1/jobs/{job.id}/events", headers={"Last-Event-ID": str(seen[-1].id)})
+        assert raw.status_code == 204
+
+        final = client.wait(job.id)
+        assert final.state == "canceled" and final.error.code == "canceled"
+        names = {a.name for a in client.artifacts(job.id)}
+        assert names == {"parse/spec.json", "parse/metrics.json"}
+        paths = client.download_all(job.id, embedded_settings.data_dir / "dl")
+        assert sorted(p.name for p in paths) == ["metrics.json", "spec.json"]
+        assert b'"category": "skirt"' in (embedded_settings.data_dir / "dl" / "spec.json").read_bytes()
+
+
+def test_async_client_and_error_mapping(embedded_settings, live_server):
+    async def scenario(url: str) -> None:
+        async with AsyncClient(url) as client:
+            job = await client.submit("a blue t-shirt", until="template")
+            assert job.options == {"until": "template"}
+            page = await client.list(limit=5)
+            assert page.items[0].id == job.id
+            await client.cancel(job.id)
+            events = [e async for e in client.events(job.id)]
+            assert events[-1].data["state"] == "canceled"
+            assert (await client.wait(job.id, timeout_s=10)).state == "canceled"
+            with pytest.raises(ApiError) as caught:
+                await client.submit("")
+            assert caught.value.status == 422 and caught.value.field == "prompt"
+            with pytest.raises(ApiError) as missing:
+                await client.get("0" * 32)
+            assert missing.value.status == 404
+
+    with live_server(embedded_settings) as server:
+        asyncio.run(scenario(server.url))
