@@ -208,6 +208,12 @@ def srgb_to_linear(srgb: Sequence[float]) -> SRGB:
     return (r, g, b)
 
 
+def linear_to_srgb(linear: np.ndarray) -> np.ndarray:
+    """Apply the sRGB transfer curve to linear values in 0..1 (any shape): the inverse of ``srgb_to_linear``."""
+    c = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055)
+
+
 def relative_luminance(srgb: Sequence[float]) -> float:
     """Luminance Y (0..1) of an sRGB colour, for picking a contrasting second colour."""
     r, g, b = srgb_to_linear(srgb)

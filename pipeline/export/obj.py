@@ -1,0 +1,61 @@
+"""garment.obj + garment.mtl, the pair garment CAD tools (Marvelous Designer, CLO) and DCC tools import.
+
+Written by hand because the format is a few lines and the details matter to those importers: one ``v`` and one
+``vn`` per vertex in the same order (so ``f a//a`` pairs them), 1-based indices, ``mtllib`` before ``usemtl``.
+MTL prescribes no colour encoding; ``Kd`` is written gamma-encoded sRGB, which is how most readers (three.js,
+obj2gltf, Preview, the CAD tools' colour pickers) read it, not linear as Blender's own exporter writes it.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.export.gltf import vertex_normals
+from pipeline.export.material import GarmentMaterial
+
+
+def mtl_text(material: GarmentMaterial) -> str:
+    """The MTL file for one matte cloth material (plus the PBR roughness extension ``Pr`` readers may use)."""
+    r, g, b = material.base_color_srgb
+    # A rough cloth has a faint, broad highlight: Phong exponent falls as roughness rises.
+    shininess = max(1.0, (1.0 - material.roughness) * 200.0)
+    return (
+        f"# GarmentDreamer material\n"
+        f"newmtl {material.name}\n"
+        f"Ka 0.000000 0.000000 0.000000\n"
+        f"Kd {r:.6f} {g:.6f} {b:.6f}\n"
+        f"Ks 0.040000 0.040000 0.040000\n"
+        f"Ns {shininess:.3f}\n"
+        f"d 1.000000\n"
+        f"illum 2\n"
+        f"Pr {material.roughness:.6f}\n"
+        f"Pm {material.metallic:.6f}\n"
+    )
+
+
+def obj_text(vertices: np.ndarray, faces: np.ndarray, material: GarmentMaterial, mtl_name: str,
+             object_name: str = "garment") -> str:
+    """The OBJ file: ``[V, 3]`` positions (metres, Y up) with their normals, ``[F, 3]`` triangles."""
+    normals = vertex_normals(vertices, faces)
+    out = io.StringIO()
+    out.write(f"# GarmentDreamer garment: {len(vertices)} vertices, {len(faces)} triangles, metres, Y up\n")
+    out.write(f"mtllib {mtl_name}\no {object_name}\n")
+    np.savetxt(out, np.asarray(vertices, dtype=np.float64), fmt="v %.6f %.6f %.6f")
+    np.savetxt(out, normals.astype(np.float64), fmt="vn %.6f %.6f %.6f")
+    out.write(f"usemtl {material.name}\ns 1\n")
+    one_based = np.asarray(faces, dtype=np.int64) + 1
+    np.savetxt(out, np.repeat(one_based, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    return out.getvalue()
+
+
+def write_obj(obj_path: Path, mtl_path: Path, vertices: np.ndarray, faces: np.ndarray,
+              material: GarmentMaterial) -> tuple[int, int]:
+    """Write the OBJ and its MTL side by side; returns their byte counts."""
+    obj_bytes = obj_text(vertices, faces, material, mtl_path.name).encode("ascii")
+    mtl_bytes = mtl_text(material).encode("ascii")
+    obj_path.write_bytes(obj_bytes)
+    mtl_path.write_bytes(mtl_bytes)
+    return len(obj_bytes), len(mtl_bytes)

@@ -1,0 +1,151 @@
+"""preview.png: the garment on the reference body from a 3/4 front view, shaded, through pipeline.render."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.export.gltf import vertex_normals
+from pipeline.parse.colors import linear_to_srgb, srgb_to_linear
+
+BACKGROUND_SRGB = (0.95, 0.95, 0.96)
+BODY_SRGB = (0.80, 0.76, 0.72)
+"""A neutral skin-grey, so the garment's colour is the only strong one in the picture."""
+INSIDE_SHADE = 0.6
+"""The inside of the garment (seen through its openings) is darker, so it reads as inside."""
+
+
+@dataclass(frozen=True)
+class PreviewView:
+    """Where the preview camera stands: a 3/4 front view from slightly above, framing the garment."""
+
+    azimuth_deg: float = 35.0
+    elevation_deg: float = 12.0
+    fov_deg: float = 30.0
+    margin: float = 1.2
+    """Frame radius over the garment's bounding-sphere radius: a little body shows around the garment."""
+    supersample: int = 2
+    """Rendered at this many pixels per output pixel side and box-filtered, for smooth edges."""
+    max_render_px: int = 1536
+    """Supersampling stops at this rendered side (a 1024 px preview renders at 1x), to bound time and memory."""
+
+    def factor(self, size_px: int) -> int:
+        """The supersampling factor used for a ``size_px`` preview."""
+        return max(1, min(self.supersample, self.max_render_px // max(size_px, 1)))
+
+
+@dataclass(frozen=True)
+class Preview:
+    """A rendered preview.
+
+    Attributes:
+        rgb: ``[H, W, 3]`` uint8 sRGB.
+        garment_coverage: ``[H, W]`` float in 0..1, the share of each pixel the garment covers.
+        body_coverage: ``[H, W]`` float in 0..1, the same for the body.
+    """
+
+    rgb: np.ndarray
+    garment_coverage: np.ndarray
+    body_coverage: np.ndarray
+
+
+def preview_cameras(garment_vertices: np.ndarray, size_px: int, view: PreviewView):
+    """One camera looking at the garment's bounding-sphere centre, far enough to frame it with ``view.margin``."""
+    from pipeline.render import orbit_cameras
+
+    lo, hi = garment_vertices.min(axis=0), garment_vertices.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    radius = max(float(np.linalg.norm(hi - lo)) * 0.5, 1e-3)
+    distance = radius * view.margin / np.sin(np.radians(view.fov_deg) * 0.5)
+    return orbit_cameras(
+        view.elevation_deg, view.azimuth_deg, distance, view.fov_deg, size_px * view.factor(size_px),
+        target=tuple(float(c) for c in centre), near_m=max(0.01, distance - 4.0 * radius), far_m=distance + 4.0 * radius,
+    )
+
+
+def render_preview(
+    garment_vertices: np.ndarray,
+    garment_faces: np.ndarray,
+    garment_srgb: tuple[float, float, float],
+    body_vertices: np.ndarray | None = None,
+    body_faces: np.ndarray | None = None,
+    size_px: int = 512,
+    view: PreviewView = PreviewView(),
+) -> Preview:
+    """Render the garment (``[V, 3]``, ``[F, 3]``, metres) over the body with Lambert shading and a headlight.
+
+    The garment is lit on both sides; its inside is darkened by ``INSIDE_SHADE``.
+    """
+    import torch
+
+    from pipeline.render import interpolate, rasterize
+
+    g_v = np.asarray(garment_vertices, dtype=np.float64)
+    g_f = np.asarray(garment_faces, dtype=np.int64)
+    parts_v, parts_f, parts_n = [g_v], [g_f], [vertex_normals(g_v, g_f)]
+    if body_vertices is not None and body_faces is not None:
+        b_v = np.asarray(body_vertices, dtype=np.float64)
+        b_f = np.asarray(body_faces, dtype=np.int64)
+        parts_v.append(b_v)
+        parts_f.append(b_f + len(g_v))
+        parts_n.append(vertex_normals(b_v, b_f))
+    verts = np.concatenate(parts_v)
+    faces = np.concatenate(parts_f)
+    normals = np.concatenate(parts_n).astype(np.float64)
+    garment_face_count = len(g_f)
+
+    cameras = preview_cameras(g_v, size_px, view)
+    verts_t = torch.from_numpy(verts).float()
+    raster = rasterize(verts_t, torch.from_numpy(faces), cameras=cameras)
+    with torch.no_grad():
+        position = interpolate(verts_t, raster)[0].numpy().astype(np.float64)
+        normal = interpolate(torch.from_numpy(normals).float(), raster)[0].numpy().astype(np.float64)
+    face_id = raster.face_id[0].numpy()
+    eye = cameras.centers[0].numpy().astype(np.float64)
+
+    to_eye = eye - position
+    to_eye /= np.maximum(np.linalg.norm(to_eye, axis=-1, keepdims=True), 1e-12)
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
+    facing = np.sum(normal * to_eye, axis=-1)
+    normal = np.where(facing[..., None] < 0.0, -normal, normal)  # light both sides of an open surface
+
+    # A key light above and to the left of the camera (a headlight alone flattens the folds).
+    centre = 0.5 * (g_v.min(axis=0) + g_v.max(axis=0))
+    view_dir = (eye - centre) / np.linalg.norm(eye - centre)
+    right = np.cross(np.array([0.0, 1.0, 0.0]), view_dir)
+    right /= max(np.linalg.norm(right), 1e-12)
+    light = view_dir + np.array([0.0, 0.7, 0.0]) - 0.6 * right
+    light /= np.linalg.norm(light)
+    diffuse = np.clip(np.sum(normal * light, axis=-1), 0.0, 1.0)
+    shade = 0.3 + 0.7 * diffuse
+
+    is_garment = (face_id >= 0) & (face_id < garment_face_count)
+    is_body = face_id >= garment_face_count
+    albedo = np.zeros(face_id.shape + (3,))
+    albedo[is_garment] = srgb_to_linear(garment_srgb)
+    albedo[is_body] = srgb_to_linear(BODY_SRGB)
+    # The garment's outward normals point away from the body; seen from behind, it is its inside.
+    inside = is_garment & (facing < 0.0)
+    shade = np.where(inside, shade * INSIDE_SHADE, shade)
+    linear = albedo * shade[..., None]
+    background = ~(is_garment | is_body)
+    linear[background] = srgb_to_linear(BACKGROUND_SRGB)
+
+    s = view.factor(size_px)
+    h, w = face_id.shape[0] // s, face_id.shape[1] // s
+    # Average in linear light (a box filter on sRGB values would darken edges).
+    linear_small = linear.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    rgb = np.round(linear_to_srgb(linear_small) * 255.0).astype(np.uint8)
+    garment_cov = is_garment.reshape(h, s, w, s).mean(axis=(1, 3))
+    body_cov = is_body.reshape(h, s, w, s).mean(axis=(1, 3))
+    return Preview(rgb=rgb, garment_coverage=garment_cov, body_coverage=body_cov)
+
+
+def write_png(path: Path, rgb: np.ndarray) -> int:
+    """Write ``[H, W, 3]`` uint8 as PNG; returns the byte count."""
+    from PIL import Image
+
+    Image.fromarray(rgb, mode="RGB").save(path, format="PNG", optimize=True)
+    return path.stat().st_size
