@@ -11,7 +11,6 @@ from PIL import Image
 from tests.browser.garment_glb import BLUE_RGB, YELLOW_RGB, write_garment_glb
 
 BACKGROUND_RGB = np.array([0xE9, 0xEC, 0xF1])
-OPENING_RGB = np.array([[0xE6, 0x19, 0x4B], [0x3C, 0xB4, 0x4B]])  # the first two colours of the opening palette
 
 
 @pytest.fixture
@@ -99,10 +98,13 @@ def test_wireframe_toggle_leaves_gaps(viewer_page):
 
 
 def test_openings_toggle_draws_coloured_loops(viewer_page):
+    colours = [bytes.fromhex(o["colour"].lstrip("#")) for o in viewer_page.viewer_info["openings"]]
+    assert len(set(colours)) == 2, "each opening has its own colour"
     on = canvas_rgb(viewer_page)
     off = toggle(viewer_page, "openings", False)
-    for colour in OPENING_RGB:
-        assert near(on, colour).sum() > 30 + near(off, colour).sum(), colour
+    for colour in colours:
+        # Two loops of ~0.35 m radius drawn 3 px wide: hundreds of pixels each.
+        assert near(on, tuple(colour)).sum() > 300 + near(off, tuple(colour)).sum(), tuple(colour)
 
 
 def test_body_toggle_shows_the_body(viewer_page):

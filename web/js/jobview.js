@@ -72,7 +72,9 @@ export class JobView {
     }
     const before = this.model.state;
     applyEvent(this.model, event.event, data);
-    if (event.event === "preview" || data.type === "preview") this.addPreview(data.artifact ?? data.name, data.stage);
+    if (event.event === "preview" || data.type === "preview") {
+      this.addPreview(data.artifact ?? data.name, data.stage, data.file);
+    }
     this.renderAll();
     if (before !== this.model.state) this.onStateChange({ id: jobId, state: this.model.state });
   }
@@ -188,7 +190,7 @@ export class JobView {
     byId("job-error-text").textContent = `${code}${error.message ?? "no reason given"}${where}`;
   }
 
-  async addPreview(artifact, stage) {
+  async addPreview(artifact, stage, file = baseName(artifact)) {
     if (!artifact || !IMAGE_NAME.test(artifact)) return;
     const jobId = this.model.id;
     const gallery = byId("previews");
@@ -196,7 +198,7 @@ export class JobView {
     const figure = document.createElement("figure");
     figure.dataset.artifact = artifact;
     const img = document.createElement("img");
-    img.alt = `${stage ? `${stage}: ` : ""}${baseName(artifact)}`;
+    img.alt = `${stage ? `${stage}: ` : ""}${file}`;
     const caption = document.createElement("figcaption");
     caption.textContent = img.alt;
     figure.append(img, caption);
@@ -254,7 +256,9 @@ export class JobView {
         info.hasBody = true;
       }
       this.syncToggles(info.hasBody);
+      const kind = [info.garment?.category, info.garment?.material].filter(Boolean).join(", ");
       byId("viewer-info").textContent =
+        `${kind ? `${kind}: ` : ""}` +
         `${info.vertices} vertices, ${Math.round(info.triangles)} triangles, ${info.openings.length} openings` +
         (info.hasBody ? "" : " · no body model in this job's files, so the body toggle is off");
       this.renderLegend(info.openings);

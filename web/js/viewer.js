@@ -4,10 +4,15 @@
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { Line2 } from "three/addons/lines/Line2.js";
+import { LineGeometry } from "three/addons/lines/LineGeometry.js";
+import { LineMaterial } from "three/addons/lines/LineMaterial.js";
 import { boundaryLoops, labelLoops, openingsFromExtras } from "./openings.js";
 
 export const BACKGROUND_HEX = 0xe9ecf1;
 const OPENING_COLOURS = [0xe6194b, 0x3cb44b, 0x4363d8, 0xf58231, 0x911eb4, 0x42d4f4, 0xf032e6, 0x9a6324];
+// WebGL draws 1 px lines only; Line2 draws them this wide (screen pixels), enough to find an opening at a glance.
+const OPENING_LINE_PX = 3;
 const BODY_NAME = /body|mannequin|avatar/i;
 const KEY_ROTATE_RAD = Math.PI / 24;
 const KEY_ZOOM = 1.15;
@@ -50,7 +55,8 @@ export class GarmentViewer {
    * Show a garment GLB, replacing any shown before.
    * @param {ArrayBuffer} glbBytes
    * @returns {Promise<{vertices: number, triangles: number, openings: {label: string, colour: string}[],
-   *                    hasBody: boolean}>}
+   *                    hasBody: boolean, garment: object|null}>} ``garment``: the exporter's extras
+   *                    (category, material), when it wrote them
    */
   async showGarment(glbBytes) {
     const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
@@ -61,8 +67,10 @@ export class GarmentViewer {
 
     const labelled = [];
     let embeddedBody = null;
+    let summary = null;
     this.garment.traverse((object) => {
       labelled.push(...openingsFromExtras(object.userData));
+      summary = summary ?? object.userData?.garment ?? null;
       if (!embeddedBody && object !== this.garment && BODY_NAME.test(object.name || "")) embeddedBody = object;
     });
     labelled.push(...openingsFromExtras(gltf.userData));
@@ -88,7 +96,7 @@ export class GarmentViewer {
     const openings = this.buildOpenings(labelled);
     this.frame();
     this.applyFlags();
-    return { vertices, triangles, openings, hasBody: this.body !== null };
+    return { vertices, triangles, openings, hasBody: this.body !== null, garment: summary };
   }
 
   /** Show a separate body GLB (the job's body artifact), shown or hidden by the body toggle. */
@@ -121,17 +129,36 @@ export class GarmentViewer {
       }
     }
     const named = labelLoops(found.map((f) => f.loop), labelled);
+    const palette = contrastingPalette(this.garmentColour());
     return named.map((loop, i) => {
-      const colour = OPENING_COLOURS[i % OPENING_COLOURS.length];
-      const geometry = new THREE.BufferGeometry().setFromPoints(loop.points.map((p) => new THREE.Vector3(...p)));
+      const colour = palette[i % palette.length];
+      const geometry = new LineGeometry();
+      const closed = [...loop.points, loop.points[0]];
+      geometry.setPositions(closed.flat());
       // Drawn through the cloth so an opening on the far side still shows.
-      const material = new THREE.LineBasicMaterial({ color: colour, depthTest: false });
-      const line = new THREE.LineLoop(geometry, material);
+      const material = new LineMaterial({ color: colour, linewidth: OPENING_LINE_PX, depthTest: false });
+      const line = new Line2(geometry, material);
       line.renderOrder = 10;
       found[i].mesh.add(line);
       this.openingLines.push(line);
       return { label: loop.label, colour: `#${colour.toString(16).padStart(6, "0")}` };
     });
+  }
+
+  /** The garment's base colour (linear RGB) averaged over its materials: opening colours are picked against it. */
+  garmentColour() {
+    const sum = new THREE.Color(0, 0, 0);
+    let count = 0;
+    for (const mesh of this.garmentMeshes) {
+      const materials = Array.isArray(mesh.material) ? mesh.material : [mesh.material];
+      for (const material of materials) {
+        if (material.color) {
+          sum.add(material.color);
+          count += 1;
+        }
+      }
+    }
+    return count ? sum.multiplyScalar(1 / count) : new THREE.Color(1, 1, 1);
   }
 
   clearGarment() {
@@ -230,6 +257,15 @@ export class GarmentViewer {
   render() {
     this.renderer.render(this.scene, this.camera);
   }
+}
+
+// The palette reordered so the colours furthest from the garment's come first (no red loop on a red skirt).
+function contrastingPalette(garment) {
+  const distance = (hex) => {
+    const c = new THREE.Color(hex);
+    return (c.r - garment.r) ** 2 + (c.g - garment.g) ** 2 + (c.b - garment.b) ** 2;
+  };
+  return [...OPENING_COLOURS].sort((a, b) => distance(b) - distance(a));
 }
 
 function isInside(object, ancestor) {
