@@ -61,7 +61,9 @@ def preview_cameras(garment_vertices: np.ndarray, size_px: int, view: PreviewVie
     distance = radius * view.margin / np.sin(np.radians(view.fov_deg) * 0.5)
     return orbit_cameras(
         view.elevation_deg, view.azimuth_deg, distance, view.fov_deg, size_px * view.factor(size_px),
-        target=tuple(float(c) for c in centre), near_m=max(0.01, distance - 4.0 * radius), far_m=distance + 4.0 * radius,
+        target=tuple(float(c) for c in centre),
+        near_m=max(0.01, distance - 4.0 * radius),
+        far_m=distance + 4.0 * radius,
     )
 
 

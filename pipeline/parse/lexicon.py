@@ -28,6 +28,8 @@ class GarmentWord:
     """A top whose sleeves decide the category ("a shirt with short sleeves" is a t-shirt)."""
 
 
+_BIB_OVERALLS = GarmentWord("jumpsuit", material="denim", color="denim blue", sleeve_length="none", details=("straps",))
+
 GARMENT_WORDS: dict[str, GarmentWord] = {
     # t-shirt
     "t shirt": GarmentWord("t-shirt"),
@@ -169,9 +171,9 @@ GARMENT_WORDS: dict[str, GarmentWord] = {
     "bike shorts": GarmentWord("shorts", material="polyester", fit="tight", length="above_knee"),
     # jumpsuit
     "jumpsuit": GarmentWord("jumpsuit"),
-    "overalls": GarmentWord("jumpsuit", material="denim", color="denim blue", sleeve_length="none", details=("straps",)),
-    "overall": GarmentWord("jumpsuit", material="denim", color="denim blue", sleeve_length="none", details=("straps",)),
-    "dungarees": GarmentWord("jumpsuit", material="denim", color="denim blue", sleeve_length="none", details=("straps",)),
+    "overalls": _BIB_OVERALLS,
+    "overall": _BIB_OVERALLS,
+    "dungarees": _BIB_OVERALLS,
     "boiler suit": GarmentWord("jumpsuit", sleeve_length="long", details=("zipper", "pockets")),
     "boilersuit": GarmentWord("jumpsuit", sleeve_length="long", details=("zipper", "pockets")),
     "coveralls": GarmentWord("jumpsuit", sleeve_length="long", details=("zipper", "pockets")),

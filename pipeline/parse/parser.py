@@ -154,7 +154,7 @@ def _choose_garment(
     garments = [f for f in found if f.kind == "garment"]
     if garments:
         head = _head_garment(tokens, garments)
-        others = [g.phrase for g in garments if g is not head and g.value.category != head.value.category]  # type: ignore[attr-defined]
+        others = [g.phrase for g in garments if g is not head and _category(g) != _category(head)]
         if others:
             notes.append(f"makes one garment, the {head.phrase}; also named: {', '.join(others)}")
         return head.value, "lexicon", None  # type: ignore[return-value]
@@ -172,6 +172,10 @@ def _choose_garment(
         raise _refuse(f"{residual!r} is not a garment this product makes")
     notes.append(f"read {residual!r} as a {match.category} (like {match.example!r}, similarity {match.similarity:.2f})")
     return lx.GarmentWord(match.category), "sentence model", match.similarity  # type: ignore[arg-type]
+
+
+def _category(found: Found) -> str:
+    return found.value.category  # type: ignore[attr-defined]
 
 
 def _head_garment(tokens: Sequence[str], garments: list[Found]) -> Found:

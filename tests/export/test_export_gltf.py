@@ -22,7 +22,9 @@ needs_validator = pytest.mark.skipif(not validator_available(), reason="node + g
 def _glb(vertices, faces, prompt="a crimson silk skirt", extras=None):
     material = material_for(parse_prompt(prompt))
     extras = extras if extras is not None else {"openings": [{"label": "waist", "center": [0.0, 1.0, 0.0]}]}
-    return build_glb(vertices=vertices, faces=faces, material=material, node_extras=extras, generator="GarmentDreamer test"), material
+    data = build_glb(vertices=vertices, faces=faces, material=material, node_extras=extras,
+                     generator="GarmentDreamer test")
+    return data, material
 
 
 def test_glb_reads_back_with_its_material_and_extras(tube):
