@@ -158,6 +158,62 @@ def test_reload_resumes_the_job_view(finished_job):
     assert page.console_errors == []
 
 
+FOLLOW_JS = """async ([jobId, lastEventId]) => {
+    const { followEvents } = await import('/js/sse.js');
+    return await new Promise((resolve) => {
+        const ids = [];
+        followEvents(`/v1/jobs/${jobId}/events`, { lastEventId, retryMs: 100,
+            onEvent: (e) => ids.push(e.id), onEnd: () => resolve({ ids, end: true }),
+            onError: (err) => resolve({ ids, error: String(err) }) });
+    });
+}"""
+
+
+def test_stream_resumes_after_last_event_id(finished_job):
+    page = finished_job["page"]
+    everything = page.evaluate(FOLLOW_JS, [finished_job["job_id"], ""])
+    assert everything["end"] and len(everything["ids"]) > 6
+    ids = [int(i) for i in everything["ids"]]
+    assert ids == sorted(ids)
+    resumed = page.evaluate(FOLLOW_JS, [finished_job["job_id"], str(ids[3])])
+    assert [int(i) for i in resumed["ids"]] == ids[4:]
+
+
+def test_stream_reconnects_after_a_dropped_connection(page, embedded_server, finished_job):
+    page.goto(f"{embedded_server}/")
+    dropped = []
+
+    def drop_first(route):
+        if not dropped:
+            dropped.append(route.request.url)
+            route.abort("connectionreset")
+        else:
+            route.continue_()
+
+    page.route("**/events*", drop_first)
+    result = page.evaluate(FOLLOW_JS, [finished_job["job_id"], ""])
+    assert dropped, "the first connection was not dropped"
+    assert result.get("end") and len(result["ids"]) > 6, result
+    # The browser logs the dropped request itself; nothing else may be in the console.
+    assert [e for e in page.console.errors if "ERR_CONNECTION_RESET" not in e] == []
+
+
+def test_reload_mid_job_follows_it_to_the_end(page, embedded_server):
+    job = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a white tank top", "options": {"until": "template"}})
+    job_id = job.json()["id"]
+    page.goto(f"{embedded_server}/#/jobs/{job_id}")
+    wait_for_state(page, ("running", "succeeded"))
+    page.reload()
+    page.evaluate(SAMPLER_JS)
+    assert wait_for_state(page, ("succeeded", "failed", "canceled")) == "succeeded"
+    statuses = page.evaluate("() => [...document.querySelectorAll('#stage-list li')].map((li) => li.dataset.status)")
+    assert statuses and set(statuses) == {"done"}
+    overall = [s["overall"] for s in page.evaluate("() => window.__samples")]
+    assert overall == sorted(overall) and overall[-1] == 1.0
+    page.wait_for_selector("#viewer[data-state='ready']", timeout=60_000)
+    assert page.console.errors == []
+
+
 def test_failed_job_shows_its_error(page, embedded_server):
     page.goto(f"{embedded_server}/")
     page.fill("#prompt", "a wooden kitchen table")
