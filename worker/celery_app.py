@@ -59,8 +59,6 @@ def make_celery(settings: Settings) -> Celery:
         broker_transport_options=_broker_options(settings),
         broker_connection_retry_on_startup=True,
         worker_hijack_root_logger=False,
-        worker_send_task_events=True,
-        task_send_sent_event=True,
     )
     return app
 

@@ -141,6 +141,7 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     # API and worker are separate processes writing one file: WAL lets readers run beside the writer.
     cursor = dbapi_conn.cursor()
     cursor.execute("PRAGMA journal_mode=WAL")
+    cursor.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: no fsync per commit, still crash-safe
     cursor.execute("PRAGMA busy_timeout=10000")
     cursor.execute("PRAGMA foreign_keys=ON")
     cursor.close()

@@ -31,12 +31,9 @@ def request_digest(params: JobParams) -> str:
 
 
 def add_event(session: Session, job: Job, event_type: str, **data: Any) -> JobEvent:
-    """Store one event of ``job`` (flushed, so its id is known before commit)."""
-    payload = {"type": event_type, "job_id": job.id, **data}
-    record = JobEvent(job_id=job.id, type=event_type, data=payload)
+    """Store one event of ``job``; its id (the SSE id) is added to the payload when it is read."""
+    record = JobEvent(job_id=job.id, type=event_type, data={"type": event_type, "job_id": job.id, **data})
     session.add(record)
-    session.flush()
-    record.data = {**payload, "id": record.id}
     return record
 
 
@@ -52,7 +49,7 @@ def error_of(job: Job) -> dict[str, Any] | None:
 
 
 def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None) -> Job:
-    """A queued job with one pending stage run per planned stage (the caller commits, then enqueues)."""
+    """A queued job with one stage run per planned stage, the first queued (the caller commits, then enqueues)."""
     until = params.options.get("until")
     stages = plan(until)
     job = Job(
@@ -69,9 +66,11 @@ def create_job(session: Session, *, owner: str, params: JobParams, idempotency_k
     )
     session.add(job)
     session.flush()
-    for position, stage in enumerate(stages):
-        session.add(StageRun(job_id=job.id, stage=stage.name, position=position, queue=stage.queue, state="pending"))
-    session.flush()
+    session.add_all([
+        StageRun(job_id=job.id, stage=stage.name, position=position, queue=stage.queue,
+                 state="queued" if position == 0 else "pending", queued_at=utcnow() if position == 0 else None)
+        for position, stage in enumerate(stages)
+    ])
     _state_event(session, job)
     return job
 

@@ -42,7 +42,7 @@ def _read(settings: Settings, job_id: str, after_id: int) -> tuple[str, list[tup
         job = jobs.job_by_id(session, job_id)
         state = job.state if job else "canceled"
         rows = jobs.events_after(session, job_id, after_id)
-        return state, [(row.id, row.type, row.data) for row in rows]
+        return state, [(row.id, row.type, {**row.data, "id": row.id}) for row in rows]
 
 
 class _Wakeup:

@@ -71,7 +71,6 @@ def submit_job(
         try:
             job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key)
             first_stage = job.plan[0]
-            jobs.mark_queued(session, job.id, first_stage)
             session.commit()
         except IntegrityError:
             # the same key raced us: answer with the job that won
@@ -84,7 +83,7 @@ def submit_job(
     request.app.state.enqueue(job.id, first_stage)
     response.headers["Location"] = f"/v1/jobs/{job.id}"
     with session_scope(url) as session:
-        return job_public(session, jobs.job_by_id(session, job.id))
+        return job_public(session, session.merge(job, load=False))
 
 
 def _replay(session, existing, params: JobParams) -> JobPublic:

@@ -1,0 +1,193 @@
+"""``python -m bench.service``: submit latency and status-read throughput of the API on loopback, while a
+worker computes, against a bare FastAPI endpoint served the same way in the same run (the baseline).
+
+Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the service runs its embedded mode
+(SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
+Bounded: ``--submits`` requests for latency, ``--seconds`` per throughput window. Last line: one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+from fastapi import FastAPI
+from pydantic import BaseModel
+
+REPO = Path(__file__).resolve().parents[1]
+PROMPTS = ("a red t-shirt", "a navy blue knee-length skirt", "black leather trousers", "a green hoodie")
+
+
+class BareBody(BaseModel):
+    prompt: str
+    seed: int | None = None
+
+
+def create_bare_app() -> FastAPI:
+    """The baseline: FastAPI with one JSON endpoint per verb and no database."""
+    app = FastAPI()
+
+    @app.post("/v1/jobs", status_code=202)
+    def submit(body: BareBody) -> dict:
+        return {"id": "0" * 32, "state": "queued", "prompt": body.prompt}
+
+    @app.get("/v1/jobs/{job_id}")
+    def get(job_id: str) -> dict:
+        return {"id": job_id, "state": "running", "progress": 0.5}
+
+    return app
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _serve(factory: str, env: dict[str, str]) -> tuple[subprocess.Popen, str]:
+    port = _free_port()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "uvicorn", "--factory", factory, "--host", "127.0.0.1", "--port", str(port),
+         "--log-level", "warning", "--no-access-log"],
+        cwd=REPO, env={**os.environ, **env}, start_new_session=True,
+    )
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            httpx.get(url + "/v1/jobs/x", timeout=1)
+            return process, url
+        except httpx.TransportError:
+            time.sleep(0.1)
+    raise RuntimeError(f"{factory} did not start")
+
+
+def _percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]
+
+
+def submit_latency_ms(url: str, count: int) -> list[float]:
+    times = []
+    with httpx.Client(base_url=url, timeout=30) as client:
+        for i in range(count):
+            started = time.perf_counter()
+            response = client.post("/v1/jobs", json={"prompt": PROMPTS[i % len(PROMPTS)], "seed": i})
+            times.append((time.perf_counter() - started) * 1000)
+            if response.status_code != 202:
+                raise RuntimeError(f"submit answered {response.status_code}: {response.text[:300]}")
+    return times
+
+
+async def _reader(client: httpx.AsyncClient, path: str, stop_at: float) -> int:
+    done = 0
+    while time.perf_counter() < stop_at:
+        response = await client.get(path)
+        if response.status_code != 200:
+            raise RuntimeError(f"status read answered {response.status_code}")
+        done += 1
+    return done
+
+
+def read_throughput(url: str, path: str, seconds: float, concurrency: int) -> float:
+    async def run() -> float:
+        limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+        async with httpx.AsyncClient(base_url=url, timeout=30, limits=limits) as client:
+            started = time.perf_counter()
+            counts = await asyncio.gather(*[_reader(client, path, started + seconds) for _ in range(concurrency)])
+            return sum(counts) / (time.perf_counter() - started)
+
+    return asyncio.run(run())
+
+
+def _stop(process: subprocess.Popen) -> None:
+    import signal
+
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+        process.wait(15)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    except ProcessLookupError:
+        pass
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--submits", type=int, default=200)
+    parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--concurrency", type=int, default=8)
+    args = parser.parse_args(argv)
+
+    data_dir = Path(tempfile.mkdtemp(prefix="bench-service-"))
+    env = {"GARMENTDREAMER_DATA_DIR": str(data_dir), "GARMENTDREAMER_MAX_ACTIVE_JOBS_PER_KEY": "100000",
+           "GARMENTDREAMER_RATE_LIMIT_PER_MINUTE": "100000000"}
+    subprocess.run([sys.executable, "-m", "worker.migrate"], cwd=REPO, env={**os.environ, **env}, check=True,
+                   capture_output=True)
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "celery", "-A", "worker.celery_app:app", "worker", "-Q", "cpu,gpu", "-c", "1",
+         "-n", "bench@%h", "--without-gossip", "--without-mingle", "-l", "WARNING"],
+        cwd=REPO, env={**os.environ, **env}, start_new_session=True,
+    )
+    api, api_url = _serve("api.main:create_app", env)
+    bare, bare_url = _serve("bench.service:create_bare_app", {})
+    try:
+        with httpx.Client(base_url=api_url) as client:
+            warm = client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).json()["id"]
+        bare_submit = submit_latency_ms(bare_url, args.submits)
+        api_submit = submit_latency_ms(api_url, args.submits)
+        with httpx.Client(base_url=api_url) as client:
+            running = client.get(f"/v1/jobs/{warm}").json()
+            finished_before = _finished_stages(client, api_url)
+        bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency)
+        api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency)
+        with httpx.Client(base_url=api_url) as client:
+            stages_during = _finished_stages(client, api_url) - finished_before
+    finally:
+        for process in (api, bare, worker):
+            _stop(process)
+
+    figures = {
+        "submit_p50_ms": round(_percentile(api_submit, 0.50), 2),
+        "submit_p99_ms": round(_percentile(api_submit, 0.99), 2),
+        "bare_post_p50_ms": round(_percentile(bare_submit, 0.50), 2),
+        "bare_post_p99_ms": round(_percentile(bare_submit, 0.99), 2),
+        "submit_p50_ratio": round(_percentile(api_submit, 0.5) / _percentile(bare_submit, 0.5), 2),
+        "status_reads_per_s": round(api_reads, 1),
+        "bare_reads_per_s": round(bare_reads, 1),
+        "status_read_ratio": round(api_reads / bare_reads, 3),
+        "stages_finished_during_reads": stages_during,
+        "first_job_state_at_reads": running["state"],
+        "submits": args.submits,
+        "seconds": args.seconds,
+        "concurrency": args.concurrency,
+    }
+    print(f"{'figure':32s} {'service':>10s} {'bare FastAPI':>13s}")
+    print(f"{'submit latency p50 (ms)':32s} {figures['submit_p50_ms']:10.2f} {figures['bare_post_p50_ms']:13.2f}")
+    print(f"{'submit latency p99 (ms)':32s} {figures['submit_p99_ms']:10.2f} {figures['bare_post_p99_ms']:13.2f}")
+    print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}")
+    print(f"stage runs the worker finished during the read windows: {stages_during}")
+    print(json.dumps(figures))
+
+
+def _finished_stages(client: httpx.Client, url: str) -> int:
+    text = client.get(f"{url}/metrics").text
+    total = 0
+    for line in text.splitlines():
+        if line.startswith("garmentdreamer_stage_duration_seconds_count"):
+            total += int(float(line.rsplit(" ", 1)[1]))
+    return total
+
+
+if __name__ == "__main__":
+    main()
