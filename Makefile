@@ -14,8 +14,9 @@ $(PY):
 	$(PIP) install -q --upgrade pip
 
 # Re-install only when the project's dependency files change.
-$(VENV)/.installed: pyproject.toml $(PY)
+$(VENV)/.installed: pyproject.toml sdk/pyproject.toml $(PY)
 	$(PIP) install -q -e '.[test]'
+	$(PIP) install -q -e sdk
 	touch $@
 
 node_modules/.installed: package.json package-lock.json
