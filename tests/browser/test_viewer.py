@@ -140,3 +140,21 @@ def test_keyboard_orbits_and_resets(viewer_page):
     viewer_page.keyboard.press("0")
     reset = canvas_rgb(viewer_page)
     assert np.abs(reset - before).sum(axis=-1).mean() < 2.0
+
+
+def test_second_garment_replaces_the_first(viewer_page, static_files_dir):
+    write_garment_glb(static_files_dir / "skirt-no-body.glb", with_body=False)
+    result = viewer_page.evaluate(
+        """async () => {
+            const before = window.viewer.scene.children.length;
+            const bytes = await (await fetch('/__files__/skirt-no-body.glb')).arrayBuffer();
+            const info = await window.viewer.showGarment(bytes);
+            return { info, before, after: window.viewer.scene.children.length,
+                     body: window.viewer.scene.getObjectByName('body') !== undefined };
+        }"""
+    )
+    assert result["info"]["hasBody"] is False
+    assert len(result["info"]["openings"]) == 2
+    assert result["after"] == result["before"], "the new garment took the old one's place"
+    assert result["body"] is False, "the old garment's body left with it"
+    assert foreground(toggle(viewer_page, "body", True)).sum() == foreground(toggle(viewer_page, "body", False)).sum()

@@ -120,6 +120,8 @@ export class JobView {
     byId("download-note").textContent = "";
     byId("result-block").hidden = true;
     byId("result-pending").hidden = false;
+    this.viewer?.clearGarment();
+    this.viewer?.render();
     this.artifacts = [];
   }
 

@@ -161,9 +161,13 @@ export class GarmentViewer {
     return count ? sum.multiplyScalar(1 / count) : new THREE.Color(1, 1, 1);
   }
 
+  /** Remove the garment (and body) and free their GPU buffers and textures: the page may open many jobs. */
   clearGarment() {
-    if (this.garment) this.garment.removeFromParent();
-    if (this.body) this.body.removeFromParent();
+    for (const root of [this.garment, this.body]) {
+      if (!root) continue;
+      root.removeFromParent();
+      root.traverse(disposeObject);
+    }
     this.garment = null;
     this.body = null;
     this.garmentMeshes = [];
@@ -266,6 +270,16 @@ function contrastingPalette(garment) {
     return (c.r - garment.r) ** 2 + (c.g - garment.g) ** 2 + (c.b - garment.b) ** 2;
   };
   return [...OPENING_COLOURS].sort((a, b) => distance(b) - distance(a));
+}
+
+function disposeObject(object) {
+  object.geometry?.dispose();
+  const materials = [object.material, object.userData?.originalMaterial].flat().filter(Boolean);
+  for (const material of materials) {
+    for (const value of Object.values(material)) if (value?.isTexture) value.dispose();
+    material.dispose();
+  }
+  for (const map of object.userData?.originalMaps ?? []) map?.dispose();
 }
 
 function isInside(object, ancestor) {
