@@ -6,6 +6,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 EXAMPLE_PROMPT ?= a red t-shirt
 OUT ?= out/example
+PORT ?= 8000
 
 .PHONY: run test install install-test node clean
 
@@ -29,7 +30,7 @@ install-test: install
 	@bash tools/install_test_system_deps.sh chromium fonts-dejavu-core
 
 run: install
-	$(VENV)/bin/garmentdreamer generate "$(EXAMPLE_PROMPT)" --out $(OUT) --until template
+	$(VENV)/bin/garmentdreamer serve --host 127.0.0.1 --port $(PORT)
 
 test: install-test
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -36,10 +36,10 @@ def _broker_options(settings: Settings) -> dict:
             "store_processed": False,
         }
     if url.startswith(("redis", "rediss")):
-        return {
-            "visibility_timeout": settings.broker_visibility_timeout_s,
-            "global_keyprefix": settings.redis_key_prefix,
-        }
+        options: dict = {"visibility_timeout": settings.broker_visibility_timeout_s}
+        if settings.broker_key_prefix:
+            options["global_keyprefix"] = settings.broker_key_prefix
+        return options
     return {}
 
 

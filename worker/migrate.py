@@ -8,7 +8,8 @@ from alembic import command
 from alembic.config import Config
 
 from worker.db import get_engine
-from worker.settings import get_settings
+from worker.settings import Settings, get_settings
+from worker.store import S3Store
 
 ALEMBIC_INI = Path(__file__).with_name("alembic.ini")
 
@@ -28,8 +29,15 @@ def upgrade_database(database_url: str) -> None:
         command.upgrade(config, "head")
 
 
+def prepare_store(settings: Settings) -> None:
+    """Create the S3 bucket if it is missing (the local store makes its folder on first write)."""
+    if settings.store == "s3":
+        S3Store(settings).ensure_bucket()
+
+
 if __name__ == "__main__":
     settings = get_settings()
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     upgrade_database(settings.resolved_database_url())
-    print("database is at the newest schema")
+    prepare_store(settings)
+    print("database is at the newest schema; store ready")

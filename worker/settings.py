@@ -29,6 +29,9 @@ class Settings(BaseSettings):
     redis_url: str | None = None
     """Redis for live progress fan-out (pub/sub); unset: SSE streams poll the database."""
     redis_key_prefix: str = "garmentdreamer:"
+    """Prefix of the progress pub/sub channels."""
+    broker_key_prefix: str = ""
+    """Redis broker: prefix of every Celery key (isolates deployments sharing one Redis; Flower must match)."""
 
     store: Literal["local", "s3"] = "local"
     store_dir: Path | None = None

@@ -9,6 +9,8 @@ import sys
 from dataclasses import asdict
 from typing import TextIO
 
+import httpx
+
 from garmentdreamer_client.client import DEFAULT_URL, Client
 from garmentdreamer_client.errors import ApiError
 from garmentdreamer_client.models import Event
@@ -117,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except ApiError as exc:
         print(f"garmentdreamer-client: error: {exc}", file=sys.stderr)
+        return 2
+    except httpx.TransportError as exc:
+        print(f"garmentdreamer-client: error: cannot reach {args.url} ({exc})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

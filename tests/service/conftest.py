@@ -113,6 +113,7 @@ def distributed_config(tmp_path, pg_url, redis_url, s3_server) -> dict[str, Any]
         "broker_url": url,
         "redis_url": url,
         "redis_key_prefix": test_prefix,
+        "broker_key_prefix": test_prefix,
         "store": "s3",
         "s3_bucket": "garmentdreamer-test",
         "s3_endpoint_url": s3_server.endpoint,
