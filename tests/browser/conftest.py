@@ -76,8 +76,12 @@ class ConsoleLog:
         self.errors: list[str] = []
 
     def attach(self, page) -> None:
-        page.on("console", lambda msg: self.errors.append(f"console.{msg.type}: {msg.text}") if msg.type == "error" else None)
+        page.on("console", self._on_console)
         page.on("pageerror", lambda exc: self.errors.append(f"uncaught: {exc}"))
+
+    def _on_console(self, msg) -> None:
+        if msg.type == "error":
+            self.errors.append(f"console.error: {msg.text}")
 
 
 @pytest.fixture
@@ -119,7 +123,7 @@ def static_files_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def static_server(static_files_dir: Path) -> Iterator[str]:
     """Base URL of a server for web/ alone (no API): the module and viewer tests run against it."""
     handler = type("Handler", (_StaticHandler,), {"files_dir": static_files_dir})
-    handler.extensions_map = {**SimpleHTTPRequestHandler.extensions_map, ".js": "text/javascript", ".mjs": "text/javascript"}
+    handler.extensions_map = {**SimpleHTTPRequestHandler.extensions_map, ".js": "text/javascript"}
     server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()

@@ -104,10 +104,16 @@ def test_progress_model_reads_the_service_payloads(harness):
             return { start, mid, overall: m.overall, previews: m.previews };
         }"""
     )
-    assert result["start"] == [["parse", "done", 1, 0.5], ["template", "running", 0.2, None], ["export", "pending", 0, None]]
+    assert result["start"] == [
+        ["parse", "done", 1, 0.5],
+        ["template", "running", 0.2, None],
+        ["export", "pending", 0, None],
+    ]
     assert result["mid"] == {"overall": 0.5, "template": 0.5, "message": "fitting the body"}
     assert result["overall"] == pytest.approx(0.7)
-    assert result["previews"] == [{"artifact": "export/preview-1-preview.png", "stage": "export", "file": "preview.png"}]
+    assert result["previews"] == [
+        {"artifact": "export/preview-1-preview.png", "stage": "export", "file": "preview.png"}
+    ]
 
 
 def test_progress_model_shows_failure_with_its_stage(harness):
@@ -144,7 +150,8 @@ def test_boundary_loops_of_open_tube_with_uv_seam(harness):
                 index.push(v(r, a), v(r + 1, a), v(r, a + 1), v(r, a + 1), v(r + 1, a), v(r + 1, a + 1));
             }
             const loops = boundaryLoops(new Float32Array(positions), new Uint32Array(index));
-            const labelled = openingsFromExtras({ openings: { waist: { center: [0, 1.0, 0] }, hem: [[0.2, 0.6, 0], [-0.2, 0.6, 0]] } });
+            const labelled = openingsFromExtras({ openings: {
+                waist: { center: [0, 1.0, 0] }, hem: [[0.2, 0.6, 0], [-0.2, 0.6, 0]] } });
             const named = labelLoops(loops, labelled);
             return named.map((l) => ({ label: l.label, n: l.points.length, y: l.centroid[1], length: l.length }));
         }"""

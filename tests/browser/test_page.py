@@ -41,6 +41,13 @@ def wait_for_state(page, states: tuple[str, ...]) -> str:
     return page.locator("#job-state").get_attribute("data-state")
 
 
+def submit_by_api(url: str, prompt: str) -> str:
+    """A job stopping after the template stage, sent straight to the API; returns its id."""
+    response = httpx.post(f"{url}/v1/jobs", json={"prompt": prompt, "options": {"until": "template"}})
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
+
 def job_id_of(page) -> str:
     page.wait_for_function("() => location.hash.startsWith('#/jobs/')")
     return page.evaluate("() => decodeURIComponent(location.hash.slice('#/jobs/'.length))")
@@ -199,8 +206,7 @@ def test_stream_reconnects_after_a_dropped_connection(page, embedded_server, fin
 
 
 def test_reload_mid_job_follows_it_to_the_end(page, embedded_server):
-    job = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a white tank top", "options": {"until": "template"}})
-    job_id = job.json()["id"]
+    job_id = submit_by_api(embedded_server, "a white tank top")
     page.goto(f"{embedded_server}/#/jobs/{job_id}")
     wait_for_state(page, ("running", "succeeded"))
     page.reload()
@@ -246,10 +252,9 @@ def test_empty_prompt_is_refused_in_the_form(page, embedded_server):
 
 def test_cancel_button_cancels_a_queued_job(page, embedded_server):
     # The embedded worker runs one job at a time: the second job waits in the queue while the first runs.
-    first = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a green hoodie", "options": {"until": "template"}})
-    second = httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "black shorts", "options": {"until": "template"}})
-    assert first.status_code == second.status_code == 202
-    page.goto(f"{embedded_server}/#/jobs/{second.json()['id']}")
+    submit_by_api(embedded_server, "a green hoodie")
+    second = submit_by_api(embedded_server, "black shorts")
+    page.goto(f"{embedded_server}/#/jobs/{second}")
     page.locator("#cancel-button").click()
     assert wait_for_state(page, ("succeeded", "failed", "canceled")) == "canceled"
     assert page.locator("#job-error h3").text_content() == "The job was canceled"
@@ -258,7 +263,7 @@ def test_cancel_button_cancels_a_queued_job(page, embedded_server):
 
 
 def test_phone_width_has_no_sideways_scroll(page, embedded_server, artifact_dir):
-    httpx.post(f"{embedded_server}/v1/jobs", json={"prompt": "a yellow dress", "options": {"until": "template"}})
+    submit_by_api(embedded_server, "a yellow dress")
     page.set_viewport_size({"width": 390, "height": 844})
     page.goto(f"{embedded_server}/")
     page.wait_for_function("() => document.querySelectorAll('#job-list li').length > 0")

@@ -140,8 +140,11 @@ export class JobView {
     byId("job-stage-line").textContent = stageLine(m);
     this.renderStages();
     this.renderTimes();
-    if (m.state === "failed" || m.state === "canceled") this.showError(m.error ?? { message: `The job was ${m.state}.` }, m.state);
-    else byId("job-error").hidden = true;
+    if (m.state === "failed" || m.state === "canceled") {
+      this.showError(m.error ?? { message: `The job was ${m.state}.` }, m.state);
+    } else {
+      byId("job-error").hidden = true;
+    }
     byId("result-pending").hidden = TERMINAL_STATES.has(m.state);
     if (m.state === "succeeded" && this.resultShownFor !== m.id) {
       byId("result-block").hidden = false;
@@ -165,7 +168,7 @@ export class JobView {
       bar.setAttribute("aria-label", `${stage.name} progress`);
       const time = document.createElement("span");
       time.className = "stage-time";
-      time.textContent = stage.seconds !== null ? formatSeconds(stage.seconds) : stage.status === "running" ? `${Math.round(stage.progress * 100)}%` : "";
+      time.textContent = stageTime(stage);
       row.append(name, bar, time);
       return row;
     });
@@ -319,6 +322,11 @@ export class JobView {
     }
     saveBlob(new Blob([storedZip(files)], { type: "application/zip" }), "garment-obj.zip");
   }
+}
+
+function stageTime(stage) {
+  if (stage.seconds !== null) return formatSeconds(stage.seconds);
+  return stage.status === "running" ? `${Math.round(stage.progress * 100)}%` : "";
 }
 
 function stageLine(m) {

@@ -93,7 +93,9 @@ async function submit(event) {
   const button = byId("submit-button");
   const prompt = byId("prompt").value.trim();
   try {
-    if (!prompt) throw Object.assign(new Error("prompt: describe the garment, e.g. “a blue linen shirt”"), { field: "prompt" });
+    if (!prompt) {
+      throw Object.assign(new Error("prompt: describe the garment, e.g. “a blue linen shirt”"), { field: "prompt" });
+    }
     const seed = readSeed();
     showFormError("", null);
     button.disabled = true;

@@ -82,7 +82,8 @@ function eventTimeMs(data, nowMs) {
 // Without an overall figure from the server: finished stages count whole, the running one by its fraction.
 function overallFromStages(model) {
   if (!model.stages.length) return model.overall;
-  const sum = model.stages.reduce((acc, s) => acc + (s.status === "done" ? 1 : s.status === "running" ? s.progress : 0), 0);
+  const worth = (s) => (s.status === "done" ? 1 : s.status === "running" ? s.progress : 0);
+  const sum = model.stages.reduce((acc, s) => acc + worth(s), 0);
   return clamp01(sum / model.stages.length);
 }
 
