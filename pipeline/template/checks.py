@@ -1,0 +1,53 @@
+"""The template's guarantees, measured: these numbers land in metrics.json and the tests assert on them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.body import Body
+from pipeline.geometry import (
+    degenerate_face_count,
+    edge_length_cv,
+    is_connected_manifold_with_boundary,
+    min_angle_deg,
+    self_intersection_count,
+)
+from pipeline.geometry.clearance import vertex_clearance_m
+from pipeline.template.params import BOTTOMS
+
+FIT_ZONE_RADIUS_M = 0.08
+"""Vertices this close to the fitted landmarks (shoulder tops for tops, the waistband for bottoms) form the
+fit zone whose median clearance says whether the garment rests on the body or floats."""
+
+
+def fit_zone_mask(body: Body, vertices: np.ndarray, category: str) -> np.ndarray:
+    """Vertices [V] bool in the zone the garment hangs from."""
+    lm = body.landmarks
+    if category in BOTTOMS:
+        top = vertices[:, 1].max()
+        return vertices[:, 1] > top - 0.04
+    mask = np.zeros(len(vertices), dtype=bool)
+    for side in "lr":
+        mid = 0.5 * (lm[f"shoulder_{side}"] + lm["neck_base"])
+        mask |= (np.linalg.norm(vertices - mid, axis=1) < FIT_ZONE_RADIUS_M) & (vertices[:, 1] > mid[1] - 0.02)
+    return mask
+
+
+def template_metrics(body: Body, vertices: np.ndarray, faces: np.ndarray, labels: list[str], category: str) -> dict:
+    """Opening count and labels, manifold flag, smallest angle, edge CV, self-intersections, clearance, counts."""
+    clearance = vertex_clearance_m(body, vertices)
+    zone = fit_zone_mask(body, vertices, category)
+    return {
+        "category": category,
+        "opening_count": len(labels),
+        "opening_labels": list(labels),
+        "manifold_with_boundary": bool(is_connected_manifold_with_boundary(vertices, faces)),
+        "min_angle_deg": round(min_angle_deg(vertices, faces), 4),
+        "edge_length_cv": round(edge_length_cv(vertices, faces), 5),
+        "degenerate_faces": degenerate_face_count(vertices, faces),
+        "self_intersections": self_intersection_count(vertices, faces),
+        "min_body_clearance_m": round(float(clearance.min()), 6),
+        "fit_zone_median_clearance_m": round(float(np.median(clearance[zone])), 6) if zone.any() else None,
+        "vertex_count": int(len(vertices)),
+        "face_count": int(len(faces)),
+    }

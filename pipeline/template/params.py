@@ -1,0 +1,189 @@
+"""What a template is made of: the spec's category, lengths and fit turned into metres on a given body, with the
+seed's variation (same seed, same numbers; another seed moves hems, ease, necklines, flare and sleeve ends)."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.body import Body
+from pipeline.parse.spec import GarmentSpec
+from pipeline.presets import TemplateConfig
+
+TOPS = ("t-shirt", "long-sleeve shirt", "tank top", "hoodie")
+BOTTOMS = ("skirt", "trousers", "shorts")
+
+OPENINGS: dict[str, tuple[str, ...]] = {
+    "t-shirt": ("neck", "arm_l", "arm_r", "hem"),
+    "long-sleeve shirt": ("neck", "arm_l", "arm_r", "hem"),
+    "tank top": ("neck", "arm_l", "arm_r", "hem"),
+    "hoodie": ("neck", "arm_l", "arm_r", "hem"),
+    "dress": ("neck", "arm_l", "arm_r", "hem"),
+    "skirt": ("waist", "hem"),
+    "trousers": ("waist", "leg_l", "leg_r"),
+    "shorts": ("waist", "leg_l", "leg_r"),
+    "jumpsuit": ("neck", "arm_l", "arm_r", "leg_l", "leg_r"),
+}
+"""The openings (boundary loops) each category's template has. ``arm_l`` / ``leg_l`` are on the garment's own
+left, the +X side of a body facing +Z."""
+
+SLEEVE_FRACTION: dict[str, float] = {"cap": 0.17, "short": 0.36, "elbow": 0.56, "three_quarter": 0.78, "long": 0.97}
+"""Sleeve end, as a fraction of the shoulder-to-wrist length measured along the arm from the shoulder joint."""
+
+DEFAULT_SLEEVE = {"t-shirt": "short", "long-sleeve shirt": "long", "hoodie": "long", "tank top": "none"}
+"""Used where the spec's sleeve length contradicts the category (a 'sleeveless t-shirt' is still honoured)."""
+
+
+@dataclass(frozen=True)
+class TemplateParams:
+    """Every number that shapes one template, in metres on the body it was derived for."""
+
+    category: str
+    ease_m: float
+    """Body-to-garment gap at the fitted zones (shoulders for tops, waist for bottoms)."""
+    lower_ease_m: float
+    """Gap at the hem of tops / below the hips (loose tops widen downwards)."""
+    sleeve_end_m: float | None
+    """Distance along the arm from the shoulder joint where the sleeve ends; None: sleeveless (armholes)."""
+    armhole_x_m: float
+    """Armhole plane's offset from the body midline at armpit height."""
+    strap_tilt: float
+    """How far the armhole plane leans in towards the neck (0 = vertical; larger = narrower straps)."""
+    neck_drop_m: float
+    """How far the front of the neckline dips below the back neck point."""
+    neck_width_m: float
+    """Half-width of the neckline scoop."""
+    hem_y_m: float | None
+    """Height of the hem of tops, dresses and skirts."""
+    waist_y_m: float | None
+    """Height of the waistband of skirts, trousers and shorts."""
+    leg_hem_y_m: float | None
+    """Height of the leg openings of trousers, shorts and jumpsuits."""
+    flare: float
+    """Skirt widening (m of radius per m of drop below the hips) or trouser leg widening below the knee."""
+    hem_tilt_m: float
+    """High-low hem: how much higher the front hem is than the back."""
+
+
+def seed_rng(seed: int, category: str) -> np.random.Generator:
+    """The seed's random stream for one category (a stable hash, independent of Python's hash seed)."""
+    digest = hashlib.sha256(f"{seed}|{category}".encode()).digest()
+    return np.random.default_rng(int.from_bytes(digest[:8], "little"))
+
+
+def _sleeve(spec: GarmentSpec) -> str:
+    if spec.category in ("skirt", "trousers", "shorts"):
+        return "none"
+    if spec.category == "tank top":
+        return "none"
+    return spec.sleeve_length
+
+
+def _top_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+    h = body.measurements.heights_m
+    by_length = {
+        "cropped": h["waist"] + 0.07,
+        "waist": h["waist"] - 0.01,
+        "hip": h["hip"] + 0.02,
+    }
+    # tunic lengths for tops are capped above the crotch: below it a top would have to split into legs
+    y = by_length.get(spec.length, h["crotch"] + 0.05)
+    return float(max(y + rng.uniform(-0.025, 0.025), h["crotch"] + 0.04))
+
+
+def _skirt_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+    h = body.measurements.heights_m
+    knee, ankle, crotch = h["knee"], h["ankle"], h["crotch"]
+    by_length = {
+        "cropped": crotch - 0.06,
+        "waist": crotch - 0.06,
+        "hip": crotch - 0.06,
+        "mini": crotch - 0.09,
+        "above_knee": knee + 0.11,
+        "knee": knee,
+        "midi": 0.5 * (knee + ankle),
+        "ankle": ankle + 0.05,
+        "floor": 0.045,
+    }
+    return float(max(by_length[spec.length] + rng.uniform(-0.025, 0.025), 0.035))
+
+
+def _leg_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+    h = body.measurements.heights_m
+    knee, ankle, crotch = h["knee"], h["ankle"], h["crotch"]
+    if spec.category == "shorts":
+        by_length = {"mini": crotch - 0.07, "above_knee": knee + 0.12, "knee": knee + 0.03}
+        y = by_length.get(spec.length, crotch - 0.12)
+    else:
+        by_length = {"knee": knee, "midi": 0.5 * (knee + ankle), "above_knee": knee + 0.1}
+        y = by_length.get(spec.length, ankle + 0.035)
+    return float(max(y + rng.uniform(-0.02, 0.02), ankle + 0.02))
+
+
+def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConfig) -> TemplateParams:
+    """Turn the spec into metres on ``body``; ``seed`` drives the variation."""
+    rng = seed_rng(seed, spec.category)
+    h = body.measurements.heights_m
+    fit_index = {"tight": 0, "regular": 1, "loose": 2}[spec.fit]
+    ease = config.ease_m[fit_index] * (1.0 + rng.uniform(-config.ease_jitter, config.ease_jitter))
+    lower_ease = ease * (1.0 + rng.uniform(0.0, 0.6 if spec.fit == "loose" else 0.25))
+    if spec.category == "hoodie":
+        ease, lower_ease = max(ease, config.ease_m[1]), max(lower_ease, config.ease_m[2])
+
+    sleeve = _sleeve(spec)
+    arm_len = body.measurements.arm_length_m
+    sleeve_end = None
+    if sleeve != "none" and spec.category not in BOTTOMS:
+        sleeve_end = float(arm_len * SLEEVE_FRACTION[sleeve] + rng.uniform(-0.012, 0.012))
+        sleeve_end = min(sleeve_end, arm_len * 0.98)
+
+    torso_half_width = _torso_half_width(body)
+    armhole_x = torso_half_width + ease + 0.012 + rng.uniform(0.0, 0.012)
+    strap_tilt = float(rng.uniform(0.25, 0.6)) if sleeve == "none" else 0.0
+
+    hem_y = waist_y = leg_y = None
+    category = spec.category
+    if category in TOPS:
+        hem_y = _top_hem_y(spec, body, rng)
+    if category in ("dress", "skirt"):
+        hem_y = _skirt_hem_y(spec, body, rng)
+    if category in BOTTOMS:
+        waist_y = float(h["waist"] + rng.uniform(-0.05, 0.01))
+    if category in ("trousers", "shorts", "jumpsuit"):
+        leg_y = _leg_hem_y(spec, body, rng)
+
+    flare_range = {"tight": (0.02, 0.1), "regular": (0.08, 0.25), "loose": (0.2, 0.45)}[spec.fit]
+    if category in ("trousers", "jumpsuit"):
+        flare_range = {"tight": (0.0, 0.03), "regular": (0.0, 0.08), "loose": (0.05, 0.15)}[spec.fit]
+    if category == "shorts":
+        flare_range = (0.0, 0.05)
+    return TemplateParams(
+        category=category,
+        ease_m=float(ease),
+        lower_ease_m=float(lower_ease),
+        sleeve_end_m=sleeve_end,
+        armhole_x_m=float(armhole_x),
+        strap_tilt=strap_tilt,
+        neck_drop_m=float(rng.uniform(0.035, 0.09)),
+        neck_width_m=float(rng.uniform(0.06, 0.1)),
+        hem_y_m=hem_y,
+        waist_y_m=waist_y,
+        leg_hem_y_m=leg_y,
+        flare=float(rng.uniform(*flare_range)),
+        hem_tilt_m=float(rng.uniform(-0.01, 0.04)) if category in ("dress", "skirt") else 0.0,
+    )
+
+
+def _torso_half_width(body: Body) -> float:
+    """Widest half-width of the torso between the hips and the armpits (arms excluded)."""
+    from pipeline.body.sections import central_component, section_components
+
+    h = body.measurements.heights_m
+    widest = 0.0
+    for y in np.linspace(h["waist"], h["armpit"] - 0.02, 8):
+        piece = central_component(section_components(body.vertices, body.faces, float(y)))
+        if piece is not None:
+            widest = max(widest, float(np.abs(piece[:, 0]).max()))
+    return widest

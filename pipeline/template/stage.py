@@ -1,0 +1,34 @@
+"""Template stage (paper §3.1): spec.json + seed -> template.ply + template.openings.json + metrics."""
+
+from __future__ import annotations
+
+from pipeline.errors import InvalidInput
+from pipeline.parse.spec import GarmentSpec
+from pipeline.stage import StageContext, StageResult
+from pipeline.template.io import OPENINGS_NAME, PLY_NAME, write_openings, write_template_ply
+
+
+def run_template(ctx: StageContext) -> StageResult:
+    """Build the garment template on the reference body and write it with its labelled openings."""
+    from pipeline.body import load_body
+    from pipeline.template.build import build_template
+    from pipeline.template.checks import template_metrics
+
+    spec_path = ctx.path("spec.json")
+    try:
+        spec = GarmentSpec.from_json(spec_path.read_text(encoding="utf-8"))
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, InvalidInput):
+            raise
+        raise InvalidInput(f"spec.json: not a garment spec ({exc})", field="spec") from None
+    ctx.progress(0.0, "loading the body")
+    body = load_body()
+    template = build_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+    ctx.progress(0.9, "writing files")
+    write_template_ply(ctx.path(PLY_NAME), template.vertices, template.faces)
+    write_openings(ctx.path(OPENINGS_NAME), spec.category, template.openings)
+    metrics = template_metrics(
+        body, template.vertices, template.faces, [o.label for o in template.openings], spec.category
+    )
+    ctx.progress(1.0, "template ready")
+    return StageResult(files=(PLY_NAME, OPENINGS_NAME), metrics=metrics)
