@@ -12,27 +12,27 @@ import torch
 
 
 def facing_away_score(normals_px: torch.Tensor, positions_px: torch.Tensor, cam_centers: torch.Tensor) -> torch.Tensor:
-    """``n · (x - c) / |x - c|`` per pixel ``[B, H, W]``: positive where the surface faces away from the camera.
+    """``n · (x - c) / |x - c|`` per pixel ``[...]``: positive where the surface faces away from the camera.
 
     Args:
-        normals_px: ``[B, H, W, 3]`` interpolated unit normals.
-        positions_px: ``[B, H, W, 3]`` interpolated world positions.
-        cam_centers: ``[B, 3]`` camera centres.
+        normals_px: ``[..., 3]`` interpolated unit normals (pixels of any layout: images or covered-pixel lists).
+        positions_px: ``[..., 3]`` interpolated world positions.
+        cam_centers: ``[..., 3]`` each pixel's camera centre (broadcastable).
     """
-    view = positions_px - cam_centers[:, None, None, :]
+    view = positions_px - cam_centers
     view = view / view.norm(dim=-1, keepdim=True).clamp_min(1e-12)
     return (normals_px * view).sum(-1)
 
 
 def hole_mask(score: torch.Tensor, coverage: torch.Tensor) -> torch.Tensor:
-    """Binary facing-away mask ``[B, H, W]`` with a straight-through gradient to ``score``.
+    """Binary facing-away mask (same shape as ``score``) with a straight-through gradient to ``score``.
 
     The forward value is ``(score > 0)`` on covered pixels; the backward pass treats the step as the identity
     (paper Eq. 7), which points each score in the direction that flips its pixel.
 
     Args:
-        score: ``[B, H, W]`` from :func:`facing_away_score`.
-        coverage: ``[B, H, W]`` 1 where a face covers the pixel, 0 on background (no gradient needed).
+        score: ``[...]`` from :func:`facing_away_score`.
+        coverage: ``[...]`` 1 where a face covers the pixel, 0 on background (no gradient needed).
     """
     hard = (score > 0).to(score.dtype)
     binary = score + (hard - score).detach()

@@ -11,7 +11,7 @@ def mask_loss(rendered_mask: torch.Tensor, target_mask: torch.Tensor) -> torch.T
 
 
 def sample_pixels(valid: torch.Tensor, fraction: float, generator: torch.Generator) -> torch.Tensor:
-    """A random ``fraction`` of the ``valid`` pixels ``[B, H, W]`` bool, as a bool mask of the same shape.
+    """A random ``fraction`` of the ``valid`` pixels (bool, any shape), as a bool mask of the same shape.
 
     The reference shades 75% of pixels per step: a cheap stochastic estimate that also decorrelates steps.
     """
@@ -21,11 +21,11 @@ def sample_pixels(valid: torch.Tensor, fraction: float, generator: torch.Generat
     return valid & keep
 
 
-def rgb_l1_loss(rendered_rgb: torch.Tensor, target_rgb: torch.Tensor, pixels: torch.Tensor) -> torch.Tensor:
-    """Mean absolute error over the selected ``pixels`` of ``[B, H, W, 3]`` images (shading loss)."""
-    if not bool(pixels.any()):
-        return rendered_rgb.sum() * 0.0
-    return (rendered_rgb[pixels] - target_rgb[pixels]).abs().mean()
+def rgb_l1_loss(rendered_rgb: torch.Tensor, target_rgb: torch.Tensor) -> torch.Tensor:
+    """Mean absolute error between shaded and guidance colours of the sampled pixels, both ``[N, 3]``."""
+    if rendered_rgb.shape[0] == 0:
+        return rendered_rgb.sum()
+    return (rendered_rgb - target_rgb).abs().mean()
 
 
 def normal_loss(
@@ -42,10 +42,10 @@ def normal_loss(
     which the exponential weight also says.
 
     Args:
-        rendered_normals: ``[B, H, W, 3]`` interpolated unit normals of the mesh.
-        target_normals: ``[B, H, W, 3]`` guidance unit normals (world frame).
-        view_dirs: ``[B, H, W, 3]`` unit directions from the camera to the surface.
-        pixels: ``[B, H, W]`` bool, pixels covered by both the mesh and the guidance.
+        rendered_normals: ``[..., 3]`` interpolated unit normals of the mesh (images or covered-pixel lists).
+        target_normals: ``[..., 3]`` guidance unit normals (world frame).
+        view_dirs: ``[..., 3]`` unit directions from the camera to the surface.
+        pixels: ``[...]`` bool, pixels covered by both the mesh and the guidance.
         facing_eps: the reference's eps.
     """
     facing = (target_normals * view_dirs).sum(-1)

@@ -8,7 +8,7 @@ def _one_pixel(normal, position, center):
     return (
         torch.tensor(normal, dtype=torch.float64).view(1, 1, 1, 3),
         torch.tensor(position, dtype=torch.float64).view(1, 1, 1, 3),
-        torch.tensor(center, dtype=torch.float64).view(1, 3),
+        torch.tensor(center, dtype=torch.float64).view(1, 1, 1, 3),
     )
 
 
@@ -37,7 +37,7 @@ def test_hole_mask_is_binary_forward_and_straight_through_backward():
 def test_hole_gradient_turns_a_normal_to_face_away():
     normal = torch.tensor([[[[0.0, 0.6, 0.8]]]], dtype=torch.float64, requires_grad=True)
     position = torch.zeros(1, 1, 1, 3, dtype=torch.float64)
-    center = torch.tensor([[0.0, 0.0, 3.0]], dtype=torch.float64)
+    center = torch.tensor([0.0, 0.0, 3.0], dtype=torch.float64)
     mask = hole_mask(facing_away_score(normal, position, center), torch.ones(1, 1, 1, dtype=torch.float64))
     hole_loss(mask, torch.ones(1, 1, 1, dtype=torch.float64)).backward()
     # Descent direction -grad has a negative z: the normal rotates away from the camera at +z.
@@ -59,11 +59,11 @@ def test_sample_pixels_keeps_about_the_fraction_and_only_valid_pixels():
     assert 0.72 < share < 0.78
 
 
-def test_rgb_l1_uses_only_selected_pixels():
-    rendered = torch.zeros(1, 1, 2, 3)
-    target = torch.tensor([[[[0.5, 0.5, 0.5], [1.0, 1.0, 1.0]]]])
-    pixels = torch.tensor([[[True, False]]])
-    assert float(rgb_l1_loss(rendered, target, pixels)) == 0.5
+def test_rgb_l1_is_the_mean_absolute_colour_error_and_zero_without_pixels():
+    rendered = torch.zeros(2, 3)
+    target = torch.tensor([[0.5, 0.5, 0.5], [1.0, 0.0, 1.0]])
+    assert abs(float(rgb_l1_loss(rendered, target)) - (1.5 + 2.0) / 6.0) < 1e-7
+    assert float(rgb_l1_loss(torch.zeros(0, 3), torch.zeros(0, 3))) == 0.0
 
 
 def test_normal_loss_weights_frontal_pixels_and_skips_grazing_ones():

@@ -1,0 +1,100 @@
+"""Fine stage (paper §3.3.2): shading, normal and hole losses add the guidance's detail, openings held open."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+
+from pipeline.deform.coarse import regulariser_loss
+from pipeline.deform.config import DeformConfig
+from pipeline.deform.frame import UnitFrame
+from pipeline.deform.guidance import Guidance
+from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
+from pipeline.deform.losses import mask_loss, normal_loss, rgb_l1_loss, sample_pixels
+from pipeline.deform.mesh_state import DeformMesh
+from pipeline.deform.optimise import VertexOffsets, visible_vertices
+from pipeline.deform.render_ops import GeometryRender, render_geometry
+from pipeline.deform.shader import NeuralShader
+
+ProgressFn = Callable[[float], None]
+
+
+def facing_away_masks(mesh: DeformMesh, frame: UnitFrame, guidance: Guidance, chunk: int = 8) -> torch.Tensor:
+    """``[B, H, W]`` binary facing-away (hole) masks of ``mesh`` in every guidance view, no gradients."""
+    verts_world = frame.to_world_torch(torch.tensor(mesh.verts, dtype=torch.float32))
+    masks = []
+    with torch.no_grad():
+        for start in range(0, len(guidance), chunk):
+            cams = guidance.cameras[list(range(start, min(start + chunk, len(guidance))))]
+            render = render_geometry(verts_world, mesh.faces_torch, cams, True, mesh.edges)
+            score = facing_away_score(render.normals, render.positions, render.cam_centers)
+            masks.append(render.to_image((score > 0).float()))
+    return torch.cat(masks)
+
+
+def _image_terms(
+    render: GeometryRender,
+    batch: Guidance,
+    reference_holes: torch.Tensor | None,
+    shader: NeuralShader,
+    frame: UnitFrame,
+    config: DeformConfig,
+    generator: torch.Generator,
+) -> dict[str, torch.Tensor]:
+    """The fine stage's image losses on one batch of views (zero-weight terms skipped)."""
+    weights = config.fine_weights
+    terms: dict[str, torch.Tensor] = {}
+    on_garment = batch.mask.reshape(-1)[render.fg_index] > 0.5  # [P]
+    if weights.mask:
+        terms["mask"] = weights.mask * mask_loss(render.mask, batch.mask)
+    if weights.shading:
+        pixels = sample_pixels(on_garment, config.shading_pixel_fraction, generator)
+        rgb = shader(frame.to_unit_torch(render.positions[pixels]), render.normals[pixels], render.view_dirs[pixels])
+        target = batch.rgb.reshape(-1, 3)[render.fg_index[pixels]]
+        terms["shading"] = weights.shading * rgb_l1_loss(rgb, target)
+    if weights.normal:
+        target_normals = batch.normals.reshape(-1, 3)[render.fg_index]
+        terms["normal"] = weights.normal * normal_loss(
+            render.normals, target_normals, render.view_dirs, on_garment, config.normal_facing_eps
+        )
+    if weights.hole and reference_holes is not None:
+        score = facing_away_score(render.normals, render.positions, render.cam_centers)
+        current = render.to_image(hole_mask(score, torch.ones_like(score)))
+        terms["hole"] = weights.hole * hole_loss(current, reference_holes)
+    return terms
+
+
+def run_fine(
+    coarse: DeformMesh,
+    frame: UnitFrame,
+    guidance: Guidance,
+    config: DeformConfig,
+    generator: torch.Generator,
+    progress: ProgressFn = lambda _: None,
+) -> tuple[DeformMesh, list[dict[str, float]]]:
+    """Jointly fit vertex offsets and a neural shader; only vertices visible in a step's views move.
+
+    The hole reference is the coarse mesh's facing-away mask in every view, frozen at the start.
+    Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
+    """
+    reference_holes = facing_away_masks(coarse, frame, guidance) if config.fine_weights.hole else None
+    params = VertexOffsets(coarse, config.fine_lr)
+    shader = NeuralShader(config.shader_hidden, config.shader_layers, config.shader_octaves)
+    shader_opt = torch.optim.Adam(shader.parameters(), lr=config.shader_lr)
+    history: list[dict[str, float]] = []
+    for step in range(config.fine_iterations):
+        views = torch.randperm(len(guidance), generator=generator)[: config.fine_views_per_step]
+        batch = guidance.select(views)
+        verts_unit = params.positions()
+        render = render_geometry(frame.to_world_torch(verts_unit), coarse.faces_torch, batch.cameras, True, coarse.edges)
+        holes = reference_holes[views] if reference_holes is not None else None
+        terms = _image_terms(render, batch, holes, shader, frame, config, generator)
+        terms.update(regulariser_loss(params, coarse, config.fine_weights))
+        sum(terms.values()).backward()
+        params.step(visible_vertices(render.raster.face_id, coarse.faces_torch, len(coarse.verts)))
+        shader_opt.step()
+        shader_opt.zero_grad(set_to_none=True)
+        history.append({name: float(value.detach()) for name, value in terms.items()})
+        progress((step + 1) / config.fine_iterations)
+    return coarse.with_verts(params.current_verts()), history

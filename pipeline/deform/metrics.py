@@ -1,0 +1,33 @@
+"""Surface accuracy figures: Chamfer distance and normal consistency between two meshes, by surface sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
+
+
+def _samples(verts: np.ndarray, faces: np.ndarray, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    mesh = trimesh.Trimesh(verts, faces, process=False)
+    points, face_index = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    return np.asarray(points), np.asarray(mesh.face_normals[face_index])
+
+
+def surface_distance(
+    verts_a: np.ndarray, faces_a: np.ndarray, verts_b: np.ndarray, faces_b: np.ndarray, count: int = 20000, seed: int = 0
+) -> dict[str, float]:
+    """Symmetric Chamfer distance (mean of both directions' mean nearest-sample distance, metres) and normal
+    consistency (mean ``|cos|`` between each sample's normal and its nearest neighbour's, both directions)."""
+    pa, na = _samples(verts_a, faces_a, count, seed)
+    pb, nb = _samples(verts_b, faces_b, count, seed + 1)
+    dist_ab, idx_ab = cKDTree(pb).query(pa)
+    dist_ba, idx_ba = cKDTree(pa).query(pb)
+    chamfer = 0.5 * (dist_ab.mean() + dist_ba.mean())
+    nc = 0.5 * (np.abs((na * nb[idx_ab]).sum(1)).mean() + np.abs((nb * na[idx_ba]).sum(1)).mean())
+    return {"chamfer_m": float(chamfer), "normal_consistency": float(nc)}
+
+
+def loop_perimeter(verts: np.ndarray, loop: np.ndarray) -> float:
+    """Length of a closed vertex loop (mesh units)."""
+    ring = verts[loop]
+    return float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum())

@@ -1,0 +1,109 @@
+"""The deform stage: template + guidance views -> coarse.ply, fine.ply (+ their openings and normal previews)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import torch
+
+from pipeline.deform.coarse import run_coarse
+from pipeline.deform.config import DeformConfig, DeformLossWeights
+from pipeline.deform.fine import run_fine
+from pipeline.deform.frame import UnitFrame
+from pipeline.deform.guidance import read_views, resize_guidance
+from pipeline.deform.io import read_garment, write_garment, write_normal_preview
+from pipeline.deform.mesh_state import DeformMesh
+from pipeline.deform.metrics import loop_perimeter
+from pipeline.deform.quality import ensure_min_angle, mesh_report
+from pipeline.errors import InvalidInput
+from pipeline.stage import StageContext, StageResult
+
+LOSS_NAMES = ("mask", "normal_consistency", "laplacian", "shading", "normal", "hole")
+OFF_OPTION = "deform.off"
+"""Job option naming losses to switch off in both stages, comma-separated (ablations), e.g. ``hole,shading``."""
+
+
+def losses_switched_off(options: dict[str, Any]) -> tuple[str, ...]:
+    """The loss names in the ``deform.off`` option; an unknown name is refused, naming the option."""
+    raw = options.get(OFF_OPTION, "")
+    names = [n.strip() for n in (raw.split(",") if isinstance(raw, str) else list(raw)) if n and n.strip()]
+    unknown = sorted(set(names) - set(LOSS_NAMES))
+    if unknown:
+        raise InvalidInput(
+            f"{OFF_OPTION}: unknown loss {', '.join(unknown)}; expected names from {', '.join(LOSS_NAMES)}",
+            field=f"options.{OFF_OPTION}",
+        )
+    return tuple(names)
+
+
+def without_losses(config: DeformConfig, names: tuple[str, ...]) -> DeformConfig:
+    """``config`` with the named losses' weights set to 0 in both stages."""
+    zero = {name: 0.0 for name in names}
+
+    def strip(weights: DeformLossWeights) -> DeformLossWeights:
+        return replace(weights, **zero)
+
+    return replace(config, coarse_weights=strip(config.coarse_weights), fine_weights=strip(config.fine_weights))
+
+
+def deform_config(ctx: StageContext) -> DeformConfig:
+    """The preset's deformer config with the job's ablation switches applied."""
+    base = getattr(ctx.preset, "deform", None) or DeformConfig()
+    return without_losses(base, losses_switched_off(dict(ctx.params.options)))
+
+
+def _perimeters(verts_m: np.ndarray, openings: dict[str, np.ndarray]) -> dict[str, float]:
+    return {label: round(loop_perimeter(verts_m, loop), 5) for label, loop in openings.items()}
+
+
+def run_deform(ctx: StageContext) -> StageResult:
+    """Coarse then fine deformation of ``template.ply`` against ``views.npz``; see the module doc for outputs."""
+    config = deform_config(ctx)
+    verts_m, faces, openings = read_garment(ctx.path("template.ply"), ctx.path("template.openings.json"))
+    guidance = resize_guidance(read_views(ctx.path("views.npz")), config.render_size_px)
+    frame = UnitFrame.fit(verts_m)
+    generator = torch.Generator().manual_seed(ctx.params.seed)
+    torch.manual_seed(ctx.params.seed)
+    template = DeformMesh(frame.to_unit(verts_m), faces, openings)
+    ctx.progress(0.0, "coarse")
+
+    started = time.perf_counter()
+    coarse, coarse_log = run_coarse(template, frame, guidance, config, generator, lambda p: ctx.progress(0.5 * p))
+    coarse_s = time.perf_counter() - started
+    coarse_m = frame.to_world(coarse.verts)
+    write_garment(coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"))
+    write_normal_preview(coarse_m, coarse.faces, ctx.path("coarse_normals.png"))
+    ctx.preview("coarse_normals.png")
+
+    started = time.perf_counter()
+    fine, fine_log = run_fine(coarse, frame, guidance, config, generator, lambda p: ctx.progress(0.5 + 0.45 * p))
+    fine = ensure_min_angle(fine, config.min_angle_deg)
+    fine_s = time.perf_counter() - started
+    fine_m = frame.to_world(fine.verts)
+    write_garment(fine_m, fine.faces, fine.openings, ctx.path("fine.ply"), ctx.path("fine.openings.json"))
+    write_normal_preview(fine_m, fine.faces, ctx.path("fine_normals.png"))
+    ctx.preview("fine_normals.png")
+    ctx.progress(1.0, "fine")
+
+    metrics = {
+        "losses_off": sorted(losses_switched_off(dict(ctx.params.options))),
+        "coarse_seconds": round(coarse_s, 3),
+        "fine_seconds": round(fine_s, 3),
+        "coarse_final_losses": {k: round(v, 6) for k, v in coarse_log[-1].items()} if coarse_log else {},
+        "fine_final_losses": {k: round(v, 6) for k, v in fine_log[-1].items()} if fine_log else {},
+        "opening_perimeter_m": {
+            "template": _perimeters(verts_m, openings),
+            "coarse": _perimeters(coarse_m, coarse.openings),
+            "fine": _perimeters(fine_m, fine.openings),
+        },
+        "coarse": mesh_report(coarse_m, coarse.faces),
+        "fine": mesh_report(fine_m, fine.faces),
+    }
+    files = (
+        "coarse.ply", "coarse.openings.json", "coarse_normals.png",
+        "fine.ply", "fine.openings.json", "fine_normals.png",
+    )
+    return StageResult(files=files, metrics=metrics)
