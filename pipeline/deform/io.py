@@ -27,11 +27,23 @@ def read_garment(mesh_path: Path, openings_path: Path) -> tuple[np.ndarray, np.n
     return verts, faces, read_openings(openings_path, len(verts))
 
 
+def read_openings_header(openings_path: Path) -> dict[str, object]:
+    """The openings file's keys other than the loops (category, convention), to carry into later files."""
+    data = json.loads(openings_path.read_text(encoding="utf-8"))
+    return {k: v for k, v in data.items() if k != "openings"} if isinstance(data, dict) else {}
+
+
 def write_garment(
-    verts_m: np.ndarray, faces: np.ndarray, openings: dict[str, np.ndarray], mesh_path: Path, openings_path: Path
+    verts_m: np.ndarray,
+    faces: np.ndarray,
+    openings: dict[str, np.ndarray],
+    mesh_path: Path,
+    openings_path: Path,
+    header: dict[str, object] | None = None,
 ) -> None:
-    """Write a PLY and its openings JSON (``{"openings": [{label, loop, perimeter_m, center_m}]}``)."""
-    trimesh.Trimesh(verts_m, faces, process=False).export(mesh_path)
+    """Write a binary PLY and its openings JSON (``header`` keys + ``openings: [{label, loop, perimeter_m,
+    center_m}]``, the template's layout)."""
+    mesh_path.write_bytes(trimesh.Trimesh(verts_m, faces, process=False).export(file_type="ply", encoding="binary"))
     records = [
         {
             "label": label,
@@ -41,7 +53,8 @@ def write_garment(
         }
         for label, loop in openings.items()
     ]
-    openings_path.write_text(json.dumps({"openings": records}, indent=2) + "\n", encoding="utf-8")
+    document = {**(header or {}), "openings": records}
+    openings_path.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
 
 
 def write_normal_preview(verts_m: np.ndarray, faces: np.ndarray, path: Path, size_px: int = 256) -> None:

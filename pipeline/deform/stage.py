@@ -14,7 +14,7 @@ from pipeline.deform.config import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import read_views, resize_guidance
-from pipeline.deform.io import read_garment, write_garment, write_normal_preview
+from pipeline.deform.io import read_garment, read_openings_header, write_garment, write_normal_preview
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter
 from pipeline.deform.quality import ensure_min_angle, mesh_report
@@ -63,6 +63,7 @@ def run_deform(ctx: StageContext) -> StageResult:
     """Coarse then fine deformation of ``template.ply`` against ``views.npz``; see the module doc for outputs."""
     config = deform_config(ctx)
     verts_m, faces, openings = read_garment(ctx.path("template.ply"), ctx.path("template.openings.json"))
+    header = read_openings_header(ctx.path("template.openings.json"))
     guidance = resize_guidance(read_views(ctx.path("views.npz")), config.render_size_px)
     frame = UnitFrame.fit(verts_m)
     generator = torch.Generator().manual_seed(ctx.params.seed)
@@ -74,7 +75,7 @@ def run_deform(ctx: StageContext) -> StageResult:
     coarse, coarse_log = run_coarse(template, frame, guidance, config, generator, lambda p: ctx.progress(0.5 * p))
     coarse_s = time.perf_counter() - started
     coarse_m = frame.to_world(coarse.verts)
-    write_garment(coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"))
+    write_garment(coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"), header)
     write_normal_preview(coarse_m, coarse.faces, ctx.path("coarse_normals.png"))
     ctx.preview("coarse_normals.png")
 
@@ -83,7 +84,7 @@ def run_deform(ctx: StageContext) -> StageResult:
     fine = ensure_min_angle(fine, config.min_angle_deg)
     fine_s = time.perf_counter() - started
     fine_m = frame.to_world(fine.verts)
-    write_garment(fine_m, fine.faces, fine.openings, ctx.path("fine.ply"), ctx.path("fine.openings.json"))
+    write_garment(fine_m, fine.faces, fine.openings, ctx.path("fine.ply"), ctx.path("fine.openings.json"), header)
     write_normal_preview(fine_m, fine.faces, ctx.path("fine_normals.png"))
     ctx.preview("fine_normals.png")
     ctx.progress(1.0, "fine")

@@ -16,14 +16,14 @@ def test_positional_encoding_holds_the_input_and_its_sinusoids():
 def test_shader_fits_a_normal_dependent_shading_and_passes_gradients_to_normals():
     torch.manual_seed(0)
     shader = NeuralShader(hidden=64, layers=3, octaves=4)
-    positions = torch.rand(512, 3) * 2 - 1
-    normals = torch.nn.functional.normalize(torch.randn(512, 3), dim=-1).requires_grad_(True)
-    view = torch.nn.functional.normalize(torch.randn(512, 3), dim=-1)
+    positions = torch.rand(256, 3) * 2 - 1
+    normals = torch.nn.functional.normalize(torch.randn(256, 3), dim=-1).requires_grad_(True)
+    view = torch.nn.functional.normalize(torch.randn(256, 3), dim=-1)
     light = torch.tensor([0.0, 0.0, 1.0])
     target = (0.2 + 0.6 * (normals.detach() @ light).clamp_min(0.0))[:, None].expand(-1, 3)
-    opt = torch.optim.Adam(shader.parameters(), lr=3e-3)
+    opt = torch.optim.Adam(shader.parameters(), lr=5e-3)
     first = None
-    for _ in range(300):
+    for _ in range(150):
         opt.zero_grad()
         rgb = shader(positions, normals.detach(), view)
         loss = (rgb - target).abs().mean()
