@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import torch
 
-from pipeline.deform.config import DeformConfig, DeformLossWeights
+from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.losses import mask_loss

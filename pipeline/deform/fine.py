@@ -7,7 +7,7 @@ from collections.abc import Callable
 import torch
 
 from pipeline.deform.coarse import regulariser_loss
-from pipeline.deform.config import DeformConfig
+from pipeline.presets import DeformConfig
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask

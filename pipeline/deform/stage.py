@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from pipeline.deform.coarse import run_coarse
-from pipeline.deform.config import DeformConfig, DeformLossWeights
+from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import read_views, resize_guidance
@@ -51,7 +51,7 @@ def without_losses(config: DeformConfig, names: tuple[str, ...]) -> DeformConfig
 
 def deform_config(ctx: StageContext) -> DeformConfig:
     """The preset's deformer config with the job's ablation switches applied."""
-    base = getattr(ctx.preset, "deform", None) or DeformConfig()
+    base = ctx.preset.deform
     return without_losses(base, losses_switched_off(dict(ctx.params.options)))
 
 
