@@ -16,7 +16,10 @@ STAGES: tuple[Stage, ...] = (
         "export",
         "pipeline.export.stage:run_export",
         inputs=("spec.json",),
-        optional_inputs=("template.ply", "template.openings.json"),
+        optional_inputs=(
+            "template.ply", "template.openings.json",
+            "coarse.ply", "coarse.openings.json", "fine.ply", "fine.openings.json",
+        ),
         final=True,
     ),
 )
