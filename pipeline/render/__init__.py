@@ -16,19 +16,51 @@ Conventions (every stage relies on these):
 Mesh ops chain as in nvdiffrast: ``rasterize`` -> ``interpolate`` -> ``antialias``. Gaussians:
 ``render_gaussians`` (numba tile compositor, hand-written backward) with ``render_gaussians_reference`` as its
 pure-torch twin. Each public function takes ``backend=None`` ("cpu" or "cuda", see ``backends``).
+
+Processes that import torch before this package should set ``OMP_WAIT_POLICY=PASSIVE`` in their environment,
+or the numba kernels run single-threaded (see ``_threads``).
 """
 
-from pipeline.render.cameras import Cameras, eval_ring, look_at, orbit_cameras, paper_views, random_views
-from pipeline.render.mesh_raster import Raster, interpolate, rasterize
+from pipeline.render._threads import prefer_passive_openmp
+
+prefer_passive_openmp()  # before torch loads: see pipeline.render._threads
+
+from pipeline.render.antialias import MeshTopology, antialias, mesh_topology  # noqa: E402
+from pipeline.render.cameras import (  # noqa: E402
+    Cameras,
+    eval_ring,
+    look_at,
+    orbit_cameras,
+    paper_views,
+    random_views,
+)
+from pipeline.render.mesh_raster import Raster, interpolate, rasterize  # noqa: E402
+from pipeline.render.mesh_views import (  # noqa: E402
+    face_normals,
+    render_mask,
+    render_normals,
+    render_positions,
+    vertex_normals,
+    view_dot_normal,
+)
 
 __all__ = [
     "Cameras",
+    "MeshTopology",
     "Raster",
+    "antialias",
     "eval_ring",
+    "face_normals",
     "interpolate",
     "look_at",
+    "mesh_topology",
     "orbit_cameras",
     "paper_views",
     "random_views",
     "rasterize",
+    "render_mask",
+    "render_normals",
+    "render_positions",
+    "vertex_normals",
+    "view_dot_normal",
 ]

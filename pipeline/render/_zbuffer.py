@@ -3,27 +3,26 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
 def zbuffer_faces(
-    screen_xy: np.ndarray, ndc_z: np.ndarray, valid: np.ndarray, faces: np.ndarray, height: int, width: int
-) -> np.ndarray:
-    """Nearest triangle per pixel centre, two-sided.
+    screen_xy: np.ndarray, ndc_z: np.ndarray, valid: np.ndarray, faces: np.ndarray, face_id: np.ndarray,
+    view_start: int, view_stop: int,
+) -> None:
+    """Nearest triangle per pixel centre, two-sided, for views ``[view_start, view_stop)``.
 
     Args:
         screen_xy: ``[B, V, 2]`` float32 vertex positions in pixels (x right, y = image row direction).
         ndc_z: ``[B, V]`` float32 NDC depth in [-1, 1] (linear in screen space, smaller is nearer).
         valid: ``[B, V]`` bool, False for vertices behind the near plane (their triangles are dropped).
         faces: ``[F, 3]`` int32 vertex indices.
-    Returns:
-        ``[B, H, W]`` int32 face index, -1 where no triangle covers the pixel centre.
+        face_id: ``[B, H, W]`` int32 output, filled with -1 by the caller; gets the face index per pixel.
     """
-    n_views = screen_xy.shape[0]
     n_faces = faces.shape[0]
-    face_id = np.full((n_views, height, width), -1, dtype=np.int32)
-    for b in prange(n_views):
+    height, width = face_id.shape[1], face_id.shape[2]
+    for b in range(view_start, view_stop):
         zbuf = np.full((height, width), np.inf, dtype=np.float32)
         for f in range(n_faces):
             i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
@@ -58,4 +57,3 @@ def zbuffer_faces(
                         continue
                     zbuf[row, col] = z
                     face_id[b, row, col] = f
-    return face_id

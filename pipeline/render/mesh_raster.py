@@ -12,10 +12,12 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
+import numpy as np
 import torch
 
 from pipeline.errors import InvalidInput
 from pipeline.render import _zbuffer
+from pipeline.render._threads import run_chunks
 from pipeline.render.backends import resolve_backend
 from pipeline.render.cameras import Cameras
 
@@ -168,10 +170,11 @@ def rasterize(
         safe_w = torch.where(valid, w, torch.ones_like(w))
         screen = torch.stack([(clip[..., 0] / safe_w + 1.0) * (0.5 * width),
                               (clip[..., 1] / safe_w + 1.0) * (0.5 * height)], dim=-1)
-        face_id_np = _zbuffer.zbuffer_faces(
-            screen.cpu().numpy(), (clip[..., 2] / safe_w).cpu().numpy(), valid.cpu().numpy(),
-            faces.cpu().numpy().astype("int32"), height, width,
-        )
+        face_id_np = np.full((verts_clip.shape[0], height, width), -1, dtype=np.int32)
+        screen_np, ndc_z_np = screen.cpu().numpy(), (clip[..., 2] / safe_w).cpu().numpy()
+        valid_np, faces_np = valid.cpu().numpy(), faces.cpu().numpy().astype(np.int32)
+        run_chunks(lambda start, stop: _zbuffer.zbuffer_faces(screen_np, ndc_z_np, valid_np, faces_np,
+                                                              face_id_np, start, stop), len(face_id_np))
     face_id = torch.from_numpy(face_id_np).long().to(verts_clip.device)
     fg_index = torch.nonzero(face_id.reshape(-1) >= 0).squeeze(1)
     fg_face = face_id.reshape(-1)[fg_index]

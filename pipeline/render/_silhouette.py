@@ -1,0 +1,146 @@
+"""Numba search for the pixel pairs a silhouette edge passes between (the discrete half of antialiasing)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def _crossing(ax, ay, bx, by, front_x, front_y, other_x, other_y, horizontal):
+    """Fraction along front->other where the edge a-b crosses the segment, or -1 if it does not."""
+    if horizontal:
+        if ay == by:
+            return -1.0
+        s = (front_y - ay) / (by - ay)
+        if s < 0.0 or s > 1.0:
+            return -1.0
+        x_cross = ax + s * (bx - ax)
+        t = (x_cross - front_x) / (other_x - front_x)
+    else:
+        if ax == bx:
+            return -1.0
+        s = (front_x - ax) / (bx - ax)
+        if s < 0.0 or s > 1.0:
+            return -1.0
+        y_cross = ay + s * (by - ay)
+        t = (y_cross - front_y) / (other_y - front_y)
+    if t < 0.0 or t > 1.0:
+        return -1.0
+    return t
+
+
+@njit(cache=True)
+def _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+    if not edge_is_silhouette[b, e]:
+        return False
+    va, vb = edges[e, 0], edges[e, 1]
+    ax, ay = screen_xy[b, va, 0], screen_xy[b, va, 1]
+    bx, by = screen_xy[b, vb, 0], screen_xy[b, vb, 1]
+    if (abs(by - ay) >= abs(bx - ax)) != horizontal:
+        return False
+    return _crossing(ax, ay, bx, by, fc + 0.5, fr + 0.5, ocol + 0.5, orow + 0.5, horizontal) >= 0.0
+
+
+@njit(cache=True)
+def _silhouette_edge_near(b, face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
+                          vertex_edges, edge_is_silhouette, rings):
+    """A silhouette edge crossing the pair among the edges within ``rings`` (2 or 3) vertex rings of ``face``.
+
+    The triangle at the nearer pixel centre is often not the one on the silhouette: near a contour the
+    surface is foreshortened, and the thin triangles that touch it cover no pixel centre. Returns -1 if none.
+    """
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            if _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                return e
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            u = edges[e, 0] if edges[e, 1] == v else edges[e, 1]
+            for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
+                e2 = vertex_edges[j]
+                if _edge_crosses(b, e2, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                    return e2
+    if rings < 3:
+        return -1
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            u = edges[e, 0] if edges[e, 1] == v else edges[e, 1]
+            for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
+                e2 = vertex_edges[j]
+                w = edges[e2, 0] if edges[e2, 1] == u else edges[e2, 1]
+                for m in range(vertex_edge_start[w], vertex_edge_start[w + 1]):
+                    e3 = vertex_edges[m]
+                    if _edge_crosses(b, e3, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                        return e3
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def find_silhouette_pairs(
+    face_id: np.ndarray,
+    depth: np.ndarray,
+    screen_xy: np.ndarray,
+    faces: np.ndarray,
+    edges: np.ndarray,
+    vertex_edge_start: np.ndarray,
+    vertex_edges: np.ndarray,
+    edge_is_silhouette: np.ndarray,
+    found: np.ndarray,
+    counts: np.ndarray,
+    view_start: int,
+    view_stop: int,
+) -> None:
+    """Every neighbouring pixel pair that a silhouette edge of the nearer pixel's triangle separates.
+
+    The edge is searched among the edges within two vertex rings of the nearer pixel's triangle (three
+    where the other pixel is background). Each edge is handled by one pair direction only: horizontal pairs
+    take edges steeper than 45 degrees, vertical pairs the others (counting both would double its gradient).
+
+    Args:
+        face_id: ``[B, H, W]`` int32, -1 background.
+        depth: ``[B, H, W]`` float32 camera depth (ignored on background).
+        screen_xy: ``[B, V, 2]`` float32 vertex pixel positions.
+        faces: ``[F, 3]`` int32; edges: ``[E, 2]`` int32 vertex ids.
+        vertex_edge_start, vertex_edges: CSR lists of the edges at each vertex (``[V + 1]``, ``[2E]`` int64).
+        edge_is_silhouette: ``[B, E]`` bool.
+        found: ``[B, 2 H W, 4]`` int64 output rows ``(front pixel flat index, other pixel flat index, edge id,
+            horizontal)``; counts: ``[B]`` int64 output, rows used per view.
+    """
+    height, width = face_id.shape[1], face_id.shape[2]
+    for b in range(view_start, view_stop):
+        n_found = 0
+        for row in range(height):
+            for col in range(width):
+                for horizontal in (True, False):
+                    other_row = row if horizontal else row + 1
+                    other_col = col + 1 if horizontal else col
+                    if other_row >= height or other_col >= width:
+                        continue
+                    fa = face_id[b, row, col]
+                    fb = face_id[b, other_row, other_col]
+                    if fa == fb:
+                        continue
+                    a_in_front = fb < 0 or (fa >= 0 and depth[b, row, col] <= depth[b, other_row, other_col])
+                    if a_in_front:
+                        front_face, fr, fc, orow, ocol = fa, row, col, other_row, other_col
+                    else:
+                        front_face, fr, fc, orow, ocol = fb, other_row, other_col, row, col
+                    edge = _silhouette_edge_near(
+                        b, front_face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
+                        vertex_edges, edge_is_silhouette, 3 if fa < 0 or fb < 0 else 2,
+                    )
+                    if edge < 0:
+                        continue
+                    found[b, n_found, 0] = (b * height + fr) * width + fc
+                    found[b, n_found, 1] = (b * height + orow) * width + ocol
+                    found[b, n_found, 2] = edge
+                    found[b, n_found, 3] = 1 if horizontal else 0
+                    n_found += 1
+        counts[b] = n_found
