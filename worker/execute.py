@@ -48,6 +48,7 @@ class TransientError(Exception):
 class _LiveState:
     lost_claim: bool = False
     canceled: bool = False
+    timed_out: bool = False
     running: bool = True
 
 
@@ -83,6 +84,8 @@ class StageExecution:
         self._last_cancel_poll = 0.0
         self._preview_count = 0
         self._workdir: Path | None = None
+        self._soft_limit_s = settings.soft_limit_s(stage_name)
+        self._started = time.monotonic()
 
     # ---- lifecycle -------------------------------------------------------------------------------------------
 
@@ -123,10 +126,13 @@ class StageExecution:
             self._workdir = Path(tempfile.mkdtemp(prefix=f"{self.job_id[:8]}-{self.stage.name}-",
                                                   dir=self._ensure_work_root()))
             self._fetch_inputs(self._workdir)
+            self._started = time.monotonic()
             result = run_one_stage(self.stage, self._workdir, params, on_event=self._on_event,
                                    is_canceled=self._is_canceled)
             if self.live.lost_claim:
                 return None
+            if self._over_time():  # the soft-limit signal can land in library code that swallows it
+                raise SoftTimeLimitExceeded()
             recorded = self._upload(self._workdir, result.files)
             return self._finish(recorded)
         except (StoreUnavailable, OperationalError) as exc:
@@ -135,7 +141,7 @@ class StageExecution:
         except (StageCanceled, SoftTimeLimitExceeded) as exc:
             if self.live.lost_claim:
                 return None
-            if self.live.canceled or isinstance(exc, StageCanceled):
+            if self.live.canceled and not self.live.timed_out:
                 self._end("canceled", "canceled", "canceled by the caller")
             else:
                 limit = self.settings.soft_limit_s(self.stage.name)
@@ -263,8 +269,14 @@ class StageExecution:
                            progress=round(job.progress, 4))
         _commit_and_notify(self.settings, self.job_id)
 
+    def _over_time(self) -> bool:
+        if time.monotonic() - self._started > self._soft_limit_s:
+            self.live.timed_out = True
+        return self.live.timed_out
+
     def _is_canceled(self) -> bool:
-        if self.live.canceled or self.live.lost_claim:
+        """Checked at every progress report: cancel, a lost lease, or the stage's time limit stop it."""
+        if self.live.canceled or self.live.lost_claim or self._over_time():
             return True
         now = time.monotonic()
         if now - self._last_cancel_poll >= CANCEL_POLL_S:

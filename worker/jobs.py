@@ -32,6 +32,9 @@ def request_digest(params: JobParams) -> str:
 
 def add_event(session: Session, job: Job, event_type: str, **data: Any) -> JobEvent:
     """Store one event of ``job``; its id (the SSE id) is added to the payload when it is read."""
+    for name in ("progress", "stage_progress"):
+        if isinstance(data.get(name), float):
+            data[name] = round(data[name], 4)
     record = JobEvent(job_id=job.id, type=event_type, data={"type": event_type, "job_id": job.id, **data})
     session.add(record)
     return record
