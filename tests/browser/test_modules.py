@@ -166,6 +166,27 @@ def test_boundary_loops_of_open_tube_with_uv_seam(harness):
     assert by_label == {"waist": pytest.approx(1.0), "hem": pytest.approx(0.6)}
 
 
+def test_boundary_loops_ignore_face_winding(harness):
+    # The same open tube with every other triangle wound the other way: still two loops of 12, none at the seam.
+    counts = harness.evaluate(
+        """async () => {
+            const { boundaryLoops } = await import('/js/openings.js');
+            const around = 12, rows = 3, positions = [], index = [];
+            for (let r = 0; r < rows; r++) for (let a = 0; a < around; a++) {
+                const t = a / around * 2 * Math.PI;
+                positions.push(Math.cos(t), r, Math.sin(t));
+            }
+            const v = (r, a) => r * around + (a % around);
+            for (let r = 0; r + 1 < rows; r++) for (let a = 0; a < around; a++) {
+                index.push(v(r, a), v(r + 1, a), v(r, a + 1));
+                index.push(v(r + 1, a), v(r, a + 1), v(r + 1, a + 1));  // reversed winding
+            }
+            return boundaryLoops(new Float32Array(positions), new Uint32Array(index)).map((l) => l.points.length);
+        }"""
+    )
+    assert counts == [12, 12]
+
+
 def test_boundary_loops_of_closed_surface_is_empty(harness):
     loops = harness.evaluate(
         """async () => {

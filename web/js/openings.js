@@ -18,43 +18,64 @@ export function boundaryLoops(positions, index, weldM = 1e-6) {
   const corners = index ?? Array.from({ length: vertexCount }, (_, i) => i);
   const weldOf = weldVertices(positions, weldM);
 
-  // Count each undirected edge; keep the direction of its first use so loops come out consistently oriented.
-  const edgeUses = new Map();
-  for (let f = 0; f + 2 < corners.length; f += 3) {
+  // Each edge use filed under its lower vertex (a CSR list per vertex, a few entries each); within one vertex's
+  // list an edge used once is boundary. Mesh-order memory access keeps this fast on 100k faces, where a Map of
+  // edges is many times slower. The boundary edge keeps the direction of its use, so loops come out consistently
+  // oriented.
+  const faceCount = Math.floor(corners.length / 3);
+  const rowStart = new Int32Array(vertexCount + 1);
+  for (let f = 0; f < faceCount; f += 1) {
     for (let k = 0; k < 3; k += 1) {
-      const a = weldOf[corners[f + k]];
-      const b = weldOf[corners[f + ((k + 1) % 3)]];
-      if (a === b) continue;
-      const key = a < b ? `${a},${b}` : `${b},${a}`;
-      const entry = edgeUses.get(key);
-      if (entry) entry.count += 1;
-      else edgeUses.set(key, { from: a, to: b, count: 1 });
+      const a = weldOf[corners[f * 3 + k]];
+      const b = weldOf[corners[f * 3 + ((k + 1) % 3)]];
+      if (a !== b) rowStart[(a < b ? a : b) + 1] += 1;
     }
   }
-
+  for (let v = 0; v < vertexCount; v += 1) rowStart[v + 1] += rowStart[v];
+  const fill = rowStart.slice(0, vertexCount);
+  const other = new Int32Array(rowStart[vertexCount]);
+  const forward = new Uint8Array(rowStart[vertexCount]);
+  for (let f = 0; f < faceCount; f += 1) {
+    for (let k = 0; k < 3; k += 1) {
+      const a = weldOf[corners[f * 3 + k]];
+      const b = weldOf[corners[f * 3 + ((k + 1) % 3)]];
+      if (a === b) continue;
+      const lo = a < b ? a : b;
+      const at = fill[lo];
+      fill[lo] += 1;
+      other[at] = a < b ? b : a;
+      forward[at] = a < b ? 1 : 0;
+    }
+  }
   const next = new Map();
-  for (const { from, to, count } of edgeUses.values()) {
-    if (count !== 1) continue;
-    if (!next.has(from)) next.set(from, []);
-    next.get(from).push(to);
+  for (let lo = 0; lo < vertexCount; lo += 1) {
+    for (let i = rowStart[lo]; i < rowStart[lo + 1]; i += 1) {
+      let uses = 0;
+      for (let j = rowStart[lo]; j < rowStart[lo + 1]; j += 1) if (other[j] === other[i]) uses += 1;
+      if (uses !== 1) continue;
+      const [from, to] = forward[i] ? [lo, other[i]] : [other[i], lo];
+      if (!next.has(from)) next.set(from, []);
+      next.get(from).push(to);
+    }
   }
 
   const loops = [];
   const usedEdge = new Set();
+  const edgeId = (from, to) => from * vertexCount + to;
   for (const start of next.keys()) {
     for (const firstTo of next.get(start)) {
-      if (usedEdge.has(`${start}>${firstTo}`)) continue;
+      if (usedEdge.has(edgeId(start, firstTo))) continue;
       const chain = [start];
       let from = start;
       let to = firstTo;
       // Walk until back at the start; a non-manifold vertex (two loops touching) offers several exits, any unused
       // one continues the walk.
       while (to !== undefined) {
-        usedEdge.add(`${from}>${to}`);
+        usedEdge.add(edgeId(from, to));
         if (to === start) break;
         chain.push(to);
         from = to;
-        to = (next.get(from) ?? []).find((n) => !usedEdge.has(`${from}>${n}`));
+        to = (next.get(from) ?? []).find((n) => !usedEdge.has(edgeId(from, n)));
       }
       if (chain.length >= 3) loops.push(chain);
     }
@@ -68,21 +89,40 @@ export function boundaryLoops(positions, index, weldM = 1e-6) {
     .sort((a, b) => b.length - a.length);
 }
 
-// Representative (lowest original index) for every vertex, by quantised position.
+// log2 of a power-of-two table size at least twice ``count``, so open addressing stays short.
+function tableBits(count) {
+  let bits = 4;
+  while (1 << bits < 2 * count) bits += 1;
+  return bits;
+}
+
+// Representative (lowest original index) for every vertex, by position quantised to ``weldM`` cells, through an
+// open-addressing table over the cells' integer coordinates.
 function weldVertices(positions, weldM) {
   const vertexCount = positions.length / 3;
+  const bits = tableBits(vertexCount);
+  const mask = (1 << bits) - 1;
+  const cellX = new Int32Array(mask + 1);
+  const cellY = new Int32Array(mask + 1);
+  const cellZ = new Int32Array(mask + 1);
+  const owner = new Int32Array(mask + 1).fill(-1);
   const weldOf = new Int32Array(vertexCount);
-  const seen = new Map();
-  const q = (x) => Math.round(x / weldM);
   for (let v = 0; v < vertexCount; v += 1) {
-    const key = `${q(positions[v * 3])},${q(positions[v * 3 + 1])},${q(positions[v * 3 + 2])}`;
-    const rep = seen.get(key);
-    if (rep === undefined) {
-      seen.set(key, v);
-      weldOf[v] = v;
-    } else {
-      weldOf[v] = rep;
+    const qx = Math.round(positions[v * 3] / weldM);
+    const qy = Math.round(positions[v * 3 + 1] / weldM);
+    const qz = Math.round(positions[v * 3 + 2] / weldM);
+    const hash = Math.imul(Math.imul(qx, 0x9e3779b1) ^ Math.imul(qy, 0x85ebca77) ^ qz, 0xc2b2ae3d);
+    let slot = hash >>> (32 - bits);
+    while (owner[slot] !== -1 && (cellX[slot] !== qx || cellY[slot] !== qy || cellZ[slot] !== qz)) {
+      slot = (slot + 1) & mask;
     }
+    if (owner[slot] === -1) {
+      owner[slot] = v;
+      cellX[slot] = qx;
+      cellY[slot] = qy;
+      cellZ[slot] = qz;
+    }
+    weldOf[v] = owner[slot];
   }
   return weldOf;
 }

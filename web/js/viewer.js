@@ -37,6 +37,8 @@ export class GarmentViewer {
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.addEventListener("change", () => this.render());
+    // While a garment is being set up several steps would each draw a frame; only the last one is worth drawing.
+    this.holdRendering = false;
 
     this.garment = null;
     this.garmentMeshes = [];
@@ -60,6 +62,16 @@ export class GarmentViewer {
    */
   async showGarment(glbBytes) {
     const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
+    this.holdRendering = true;
+    try {
+      return this.setUpGarment(gltf);
+    } finally {
+      this.holdRendering = false;
+      this.render();
+    }
+  }
+
+  setUpGarment(gltf) {
     this.clearGarment();
     this.garment = gltf.scene;
     this.scene.add(this.garment);
@@ -259,7 +271,7 @@ export class GarmentViewer {
   }
 
   render() {
-    this.renderer.render(this.scene, this.camera);
+    if (!this.holdRendering) this.renderer.render(this.scene, this.camera);
   }
 }
 
