@@ -1,0 +1,166 @@
+"""The embedded guidance plug-in: target views of the dressed template, and the loss against them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, RenderedViews
+from pipeline.guidance.embedded.chart import GarmentFrame
+from pipeline.guidance.embedded.surface import SurfaceLook, calibrated, lit_srgb
+from pipeline.guidance.plugins import Plugin
+from pipeline.render.cameras import Cameras
+from pipeline.render.mesh_raster import interpolate, rasterize
+
+INIT_FOOTPRINT_M = 0.004
+"""Footprint used for colours sampled at Gaussian centres (about the initial Gaussian spacing)."""
+
+
+@dataclass(frozen=True)
+class EmbeddedOptions:
+    """Job options of the ``embedded`` guidance (``guidance.<name>=...``)."""
+
+    supersample: int = 2
+    """Target views are rendered at this many samples per pixel side and averaged (soft, alias-free edges)."""
+    mask_weight: float = 1.0
+    """Weight of the alpha-vs-coverage MSE in the loss."""
+    normal_weight: float = 0.05
+    """Weight of the (1 - cos) normal term in the loss."""
+    background: float = 1.0
+    """Grey level of the background the views are composited over (white, as SDS models expect)."""
+
+
+@dataclass
+class TargetViews:
+    """What the guide says the garment looks like from ``B`` cameras."""
+
+    rgb: torch.Tensor
+    """``[B, H, W, 3]`` sRGB in [0, 1], composited over the background."""
+    alpha: torch.Tensor
+    """``[B, H, W]`` coverage in [0, 1] (fractional on silhouette pixels)."""
+    normals: torch.Tensor
+    """``[B, H, W, 3]`` world normals facing the camera, times coverage (zero on background)."""
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``[V, 3]`` area-weighted unit vertex normals."""
+    tri = vertices[faces]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    vn = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(vn, faces[:, k], fn)
+    return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-12)
+
+
+def scaled_cameras(cameras: Cameras, factor: int) -> Cameras:
+    """The same cameras with ``factor`` times as many pixels per side."""
+    return Cameras(
+        cameras.world_to_cam, cameras.fx * factor, cameras.fy * factor, cameras.cx * factor, cameras.cy * factor,
+        cameras.width * factor, cameras.height * factor, cameras.near_m, cameras.far_m,
+    )
+
+
+class EmbeddedGuidance(Guidance):
+    """The template dressed procedurally after the spec; views rendered through the mesh rasterizer."""
+
+    def __init__(self, scene: GuidanceScene, options: EmbeddedOptions | None = None) -> None:
+        self.options = options or EmbeddedOptions()
+        self.background_rgb = (self.options.background,) * 3
+        self.scene = scene
+        self.vertices = np.asarray(scene.vertices_m, dtype=np.float64)
+        self.faces = np.asarray(scene.faces, dtype=np.int64)
+        self.normals = vertex_normals(self.vertices, self.faces)
+        frame = GarmentFrame.from_mesh(self.vertices, scene.openings)
+        self.look = calibrated(SurfaceLook.create(scene.spec, frame, scene.seed), self.normals)
+        self._verts_t = torch.from_numpy(self.vertices).float()
+        self._faces_t = torch.from_numpy(self.faces)
+        self._normals_t = torch.from_numpy(self.normals).float()
+        self._cache: dict[bytes, TargetViews] = {}
+
+    def render_targets(self, cameras: Cameras) -> TargetViews:
+        """Target RGB, coverage and normals for ``cameras`` (cached per camera set)."""
+        key = _camera_key(cameras)
+        cached = self._cache.get(key)
+        if cached is None:
+            cached = self._render(cameras)
+            self._cache[key] = cached
+        return cached
+
+    @torch.no_grad()
+    def _render(self, cameras: Cameras) -> TargetViews:
+        ss = max(int(self.options.supersample), 1)
+        hi = scaled_cameras(cameras, ss)
+        raster = rasterize(self._verts_t, self._faces_t, cameras=hi)
+        b, h, w = raster.shape
+        points = interpolate(self._verts_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
+        normals = interpolate(self._normals_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        view = raster.fg_view.numpy()
+        depth = raster.depth.reshape(-1)[raster.fg_index].double().numpy()
+        footprint = depth / hi.fx.double().numpy()[view]
+        colour, bent = lit_srgb(self.look, points, normals, footprint)
+        to_camera = hi.centers.double().numpy()[view] - points
+        bent = np.where(((bent * to_camera).sum(-1) < 0)[:, None], -bent, bent)
+        rgb = torch.full((b * h * w, 3), float(self.options.background), dtype=torch.float64)
+        nrm = torch.zeros((b * h * w, 3), dtype=torch.float64)
+        cov = torch.zeros(b * h * w, dtype=torch.float64)
+        rgb[raster.fg_index] = torch.from_numpy(colour)
+        nrm[raster.fg_index] = torch.from_numpy(bent)
+        cov[raster.fg_index] = 1.0
+        return TargetViews(
+            rgb=_box_down(rgb.reshape(b, h, w, 3), ss).float(),
+            alpha=_box_down(cov.reshape(b, h, w, 1), ss)[..., 0].float(),
+            normals=_box_down(nrm.reshape(b, h, w, 3), ss).float(),
+        )
+
+    def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
+        target = self.render_targets(views.cameras)
+        rgb_l1 = (views.rgb - target.rgb).abs().mean()
+        mask_mse = F.mse_loss(views.alpha, target.alpha)
+        total = rgb_l1 + self.options.mask_weight * mask_mse
+        terms = {"rgb_l1": float(rgb_l1.detach()), "mask_mse": float(mask_mse.detach())}
+        if views.normals is not None and self.options.normal_weight > 0:
+            cos = F.cosine_similarity(views.normals, target.normals, dim=-1, eps=1e-6)
+            normal = ((1.0 - cos) * target.alpha).sum() / target.alpha.sum().clamp_min(1.0)
+            total = total + self.options.normal_weight * normal
+            terms["normal"] = float(normal.detach())
+        return GuidanceLoss(total=total, terms=terms)
+
+    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        colour, _ = lit_srgb(self.look, np.asarray(points_m, np.float64), np.asarray(normals, np.float64),
+                             np.full(len(points_m), INIT_FOOTPRINT_M))
+        return colour
+
+    def metrics(self) -> dict[str, Any]:
+        spec = self.scene.spec
+        return {"kind": "embedded", "material": spec.material, "pattern": spec.pattern, "details": list(spec.details)}
+
+
+def _box_down(image: torch.Tensor, factor: int) -> torch.Tensor:
+    """Average ``factor x factor`` pixel blocks of ``[B, H, W, C]``."""
+    if factor == 1:
+        return image
+    b, h, w, c = image.shape
+    return image.reshape(b, h // factor, factor, w // factor, factor, c).mean(dim=(2, 4))
+
+
+def _camera_key(cameras: Cameras) -> bytes:
+    parts = [cameras.world_to_cam, cameras.fx, cameras.fy, cameras.cx, cameras.cy]
+    head = np.array([cameras.width, cameras.height], dtype=np.int64).tobytes()
+    return head + b"".join(p.detach().cpu().numpy().tobytes() for p in parts)
+
+
+def _factory(options: EmbeddedOptions, *, scene: GuidanceScene, preset: Any = None) -> EmbeddedGuidance:
+    return EmbeddedGuidance(scene, options)
+
+
+PLUGIN = Plugin(
+    name="embedded",
+    options_cls=EmbeddedOptions,
+    factory=_factory,
+    summary="procedural fabric, pattern and details on the template, rendered as targets (no weights needed)",
+)
