@@ -9,6 +9,7 @@ opening lines). Last line: one JSON object.
 from __future__ import annotations
 
 import json
+import statistics
 import sys
 import tempfile
 import threading
@@ -23,7 +24,10 @@ sys.path.insert(0, str(REPO))
 from tests.browser.conftest import CHROMIUM, CHROMIUM_FLAGS  # noqa: E402  (one list of chromium flags)
 
 FACE_COUNTS = (10_000, 40_000, 160_000)
-ORBIT_FRAMES = 30
+ORBIT_FRAMES = 15
+REPEATS = 3
+"""Each figure is the median over this many fresh renderers (a first frame includes compiling its shaders)."""
+TIMINGS = ("baseFirst", "baseFrame", "viewerFirst", "viewerFrame")
 CANVAS_PX = 640
 
 PAGE = """<!doctype html><html><head><meta charset="utf-8"><link rel="icon" href="data:,">
@@ -148,8 +152,9 @@ def main() -> None:
             page = context.new_page()
             page.goto(f"{base}/bench.html")
             page.evaluate(MEASURE_JS, [f"/files/tube-{faces}.glb", 3])  # warm-up: compile shaders
-            result = page.evaluate(MEASURE_JS, [f"/files/tube-{faces}.glb", ORBIT_FRAMES])
-            rows.append({"faces": int(result["triangles"]), **result})
+            runs = [page.evaluate(MEASURE_JS, [f"/files/tube-{faces}.glb", ORBIT_FRAMES]) for _ in range(REPEATS)]
+            medians = {k: statistics.median(r[k] for r in runs) for k in TIMINGS}
+            rows.append({"faces": int(runs[0]["triangles"]), "openings": runs[0]["openings"], **medians})
             page.close()
         context.close()
     server.shutdown()
