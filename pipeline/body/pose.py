@@ -1,8 +1,10 @@
 """Posing the anny body: linear blend skinning through anny's own skeleton, many frames at once.
 
 Poses are per-bone rotation vectors (radians) in anny's ``local-ref`` parameterisation: each bone turns about its
-head, around axes aligned with anny's world (X to the body's left, Y to its back, Z up). Outputs are in the
-product's body frame (metres, Y up, feet on y = 0 at rest, facing +Z), the frame ``load_body`` uses.
+head, around axes aligned with anny's world (X to the body's left, Y to its back, Z up). They are applied on top of
+the dressing pose that ``load_body`` uses (straight elbows, legs spread a little), so the all-zero pose gives exactly
+``load_body(shape).vertices``. Outputs are in the product's body frame (metres, Y up, feet on y = 0 in the dressing
+pose, facing +Z).
 
 For contact, a coarser body is enough: ``SkinnedProxy`` decimates the rest mesh once and carries each proxy vertex
 as a fixed barycentric point of the full mesh, so every posed full mesh gives its posed proxy.
@@ -15,18 +17,17 @@ from functools import lru_cache
 
 import numpy as np
 
+from pipeline.body.anny_build import ANNY_TO_OURS, _dressing_pose
 from pipeline.body.shape import BodyShape
 from pipeline.errors import InvalidInput
-
-# anny is Z up and faces -Y; the product is Y up and faces +Z: x stays, y <- z, z <- -y.
-_ANNY_TO_BODY = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 
 @lru_cache(maxsize=1)
 def _anny_model():
     import anny  # heavy: torch + warp; loaded only when a body is posed
+    import torch
 
-    return anny.Anny()
+    return anny.Anny().to(dtype=torch.float64)
 
 
 def bone_labels() -> tuple[str, ...]:
@@ -63,20 +64,34 @@ def pose_body(rotvecs_rad: np.ndarray, shape: BodyShape | None = None, batch: in
     rotvecs = np.asarray(rotvecs_rad, dtype=np.float64)
     if rotvecs.ndim != 3 or rotvecs.shape[1:] != (model.bone_count, 3):
         raise InvalidInput(f"pose: expected rotations of shape [F, {model.bone_count}, 3], got {rotvecs.shape}", field="pose")
-    phenotype = (shape or BodyShape()).to_dict()
+    phenotype = {k: torch.tensor([v], dtype=torch.float64) for k, v in (shape or BodyShape()).to_dict().items()}
+    labels = list(model.bone_labels)
     frames = []
     with torch.no_grad():
-        rest = model(phenotype_kwargs=phenotype)["vertices"][0].numpy()
+        rest = model(phenotype_kwargs=phenotype)
+        heads = {b: rest["bone_poses"][0, i, :3, 3].numpy() for i, b in enumerate(labels)}
+        dressing = torch.eye(3, dtype=torch.float64).repeat(model.bone_count, 1, 1)
+        for bone, rotation in _dressing_pose(heads).items():
+            dressing[labels.index(bone)] = torch.from_numpy(rotation)
         for start in range(0, len(rotvecs), batch):
             chunk = torch.as_tensor(rotvecs[start : start + batch])
             transforms = torch.eye(4, dtype=torch.float64).repeat(len(chunk), model.bone_count, 1, 1)
-            transforms[..., :3, :3] = roma.rotvec_to_rotmat(chunk)
+            # motion turns are about world-aligned axes, so they compose on the left of the dressing pose
+            transforms[..., :3, :3] = roma.rotvec_to_rotmat(chunk) @ dressing
             posed = model(pose_parameters=transforms, phenotype_kwargs=phenotype)["vertices"]
             frames.append(posed.numpy())
-    vertices = np.concatenate(frames) @ _ANNY_TO_BODY.T
-    feet_y = (rest @ _ANNY_TO_BODY.T)[:, 1].min()
-    vertices[..., 1] -= feet_y
+        dressed = model(pose_parameters={b: _as_homogeneous(dressing[i]) for i, b in enumerate(labels)}, phenotype_kwargs=phenotype)
+    vertices = np.concatenate(frames) @ ANNY_TO_OURS.T
+    vertices[..., 1] -= float((dressed["vertices"][0].numpy() @ ANNY_TO_OURS.T)[:, 1].min())
     return PosedFrames(vertices_m=vertices, faces=model.get_triangular_faces().numpy().astype(np.int64))
+
+
+def _as_homogeneous(rotation):
+    import torch
+
+    m = torch.eye(4, dtype=torch.float64)
+    m[:3, :3] = rotation
+    return m[None]
 
 
 @dataclass(frozen=True)
