@@ -17,9 +17,10 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     v = np.asarray(vertices, dtype=np.float64)
     tri = v[faces]
     face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # length = 2 x area: area weighting
-    normals = np.zeros_like(v)
-    for corner in range(3):
-        np.add.at(normals, faces[:, corner], face_normals)
+    corners = np.asarray(faces, dtype=np.int64).reshape(-1)
+    per_corner = np.repeat(face_normals, 3, axis=0)
+    # bincount sums per vertex in one pass (np.add.at is several times slower on 50k faces).
+    normals = np.stack([np.bincount(corners, weights=per_corner[:, k], minlength=len(v)) for k in range(3)], axis=1)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     unit = np.where(length > 1e-20, normals / np.maximum(length, 1e-20), np.array([0.0, 1.0, 0.0]))
     return unit.astype(np.float32)

@@ -76,13 +76,13 @@ def render_preview(
     size_px: int = 512,
     view: PreviewView = PreviewView(),
 ) -> Preview:
-    """Render the garment (``[V, 3]``, ``[F, 3]``, metres) over the body with Lambert shading and a headlight.
+    """Render the garment (``[V, 3]``, ``[F, 3]``, metres) over the body with Lambert shading and a key light.
 
     The garment is lit on both sides; its inside is darkened by ``INSIDE_SHADE``.
     """
     import torch
 
-    from pipeline.render import interpolate, rasterize
+    from pipeline.render import rasterize
 
     g_v = np.asarray(garment_vertices, dtype=np.float64)
     g_f = np.asarray(garment_faces, dtype=np.int64)
@@ -93,56 +93,64 @@ def render_preview(
         parts_v.append(b_v)
         parts_f.append(b_f + len(g_v))
         parts_n.append(vertex_normals(b_v, b_f))
-    verts = np.concatenate(parts_v)
+    verts = np.concatenate(parts_v).astype(np.float32)
     faces = np.concatenate(parts_f)
-    normals = np.concatenate(parts_n).astype(np.float64)
-    garment_face_count = len(g_f)
+    normals = np.concatenate(parts_n).astype(np.float32)
 
     cameras = preview_cameras(g_v, size_px, view)
-    verts_t = torch.from_numpy(verts).float()
-    raster = rasterize(verts_t, torch.from_numpy(faces), cameras=cameras)
-    with torch.no_grad():
-        position = interpolate(verts_t, raster)[0].numpy().astype(np.float64)
-        normal = interpolate(torch.from_numpy(normals).float(), raster)[0].numpy().astype(np.float64)
-    face_id = raster.face_id[0].numpy()
-    eye = cameras.centers[0].numpy().astype(np.float64)
-
-    to_eye = eye - position
-    to_eye /= np.maximum(np.linalg.norm(to_eye, axis=-1, keepdims=True), 1e-12)
-    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
-    facing = np.sum(normal * to_eye, axis=-1)
-    normal = np.where(facing[..., None] < 0.0, -normal, normal)  # light both sides of an open surface
-
-    # A key light above and to the left of the camera (a headlight alone flattens the folds).
+    raster = rasterize(torch.from_numpy(verts), torch.from_numpy(faces), cameras=cameras)
+    # Shade only the covered pixels, straight from the raster's barycentrics: most of the frame is background.
+    pixel = raster.fg_index.numpy()
+    pixel_face = raster.fg_face.numpy()
+    bary = raster.fg_bary.detach().numpy().astype(np.float32)[..., None]  # [P, 3, 1]
+    corners = faces[pixel_face]
+    position = (verts[corners] * bary).sum(axis=1)
+    normal = (normals[corners] * bary).sum(axis=1)
+    is_garment = pixel_face < len(g_f)
+    eye = cameras.centers[0].numpy().astype(np.float32)
     centre = 0.5 * (g_v.min(axis=0) + g_v.max(axis=0))
-    view_dir = (eye - centre) / np.linalg.norm(eye - centre)
-    right = np.cross(np.array([0.0, 1.0, 0.0]), view_dir)
-    right /= max(np.linalg.norm(right), 1e-12)
-    light = view_dir + np.array([0.0, 0.7, 0.0]) - 0.6 * right
-    light /= np.linalg.norm(light)
-    diffuse = np.clip(np.sum(normal * light, axis=-1), 0.0, 1.0)
-    shade = 0.3 + 0.7 * diffuse
+    shade = _shade(position, normal, eye, _key_light(eye, centre), is_garment)
 
-    is_garment = (face_id >= 0) & (face_id < garment_face_count)
-    is_body = face_id >= garment_face_count
-    albedo = np.zeros(face_id.shape + (3,))
-    albedo[is_garment] = srgb_to_linear(garment_srgb)
-    albedo[is_body] = srgb_to_linear(BODY_SRGB)
-    # The garment's outward normals point away from the body; seen from behind, it is its inside.
-    inside = is_garment & (facing < 0.0)
-    shade = np.where(inside, shade * INSIDE_SHADE, shade)
-    linear = albedo * shade[..., None]
-    background = ~(is_garment | is_body)
-    linear[background] = srgb_to_linear(BACKGROUND_SRGB)
+    albedo = np.where(is_garment[:, None], srgb_to_linear(garment_srgb), srgb_to_linear(BODY_SRGB))
+    _, height, width = raster.shape
+    linear = np.empty((height * width, 3), dtype=np.float32)
+    linear[:] = srgb_to_linear(BACKGROUND_SRGB)
+    linear[pixel] = albedo * shade[:, None]
+    garment_mask = np.zeros(height * width, dtype=np.float32)
+    garment_mask[pixel[is_garment]] = 1.0
+    body_mask = np.zeros(height * width, dtype=np.float32)
+    body_mask[pixel[~is_garment]] = 1.0
 
     s = view.factor(size_px)
-    h, w = face_id.shape[0] // s, face_id.shape[1] // s
+    h, w = height // s, width // s
     # Average in linear light (a box filter on sRGB values would darken edges).
     linear_small = linear.reshape(h, s, w, s, 3).mean(axis=(1, 3))
     rgb = np.round(linear_to_srgb(linear_small) * 255.0).astype(np.uint8)
-    garment_cov = is_garment.reshape(h, s, w, s).mean(axis=(1, 3))
-    body_cov = is_body.reshape(h, s, w, s).mean(axis=(1, 3))
+    garment_cov = garment_mask.reshape(h, s, w, s).mean(axis=(1, 3))
+    body_cov = body_mask.reshape(h, s, w, s).mean(axis=(1, 3))
     return Preview(rgb=rgb, garment_coverage=garment_cov, body_coverage=body_cov)
+
+
+def _key_light(eye: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """A unit direction towards a light above and to the left of the camera (a headlight flattens folds)."""
+    view_dir = (eye - centre) / np.linalg.norm(eye - centre)
+    right = np.cross(np.array([0.0, 1.0, 0.0]), view_dir)
+    right /= max(float(np.linalg.norm(right)), 1e-12)
+    light = view_dir + np.array([0.0, 0.7, 0.0]) - 0.6 * right
+    return (light / np.linalg.norm(light)).astype(np.float32)
+
+
+def _shade(
+    position: np.ndarray, normal: np.ndarray, eye: np.ndarray, light: np.ndarray, is_garment: np.ndarray
+) -> np.ndarray:
+    """Lambert shade ``[P]`` of surface points ``[P, 3]`` with normals ``[P, 3]``, lit on the side facing the eye."""
+    to_eye = eye - position
+    normal = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    facing = np.einsum("pc,pc->p", normal, to_eye)
+    normal = np.where(facing[:, None] < 0.0, -normal, normal)  # an open surface is lit on both sides
+    shade = 0.3 + 0.7 * np.clip(normal @ light, 0.0, 1.0)
+    # The garment's outward normals point away from the body; seen from behind, it is its inside.
+    return np.where(is_garment & (facing < 0.0), shade * INSIDE_SHADE, shade)
 
 
 def write_png(path: Path, rgb: np.ndarray) -> int:
