@@ -132,7 +132,8 @@ class WorkerProcess:
         self.process.wait()
 
     def stop(self) -> None:
-        stop_process_group(self.process)
+        # a test's worker has nothing left to finish: a short warm-shutdown grace, then the whole group goes
+        stop_process_group(self.process, grace_s=3.0)
 
 
 class LiveServer:
