@@ -12,6 +12,8 @@ from pipeline.stage import Stage
 STAGES: tuple[Stage, ...] = (
     Stage("parse", "pipeline.parse.stage:run_parse"),
     Stage("template", "pipeline.template.stage:run_template", inputs=("spec.json",)),
+    # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
+    Stage("drape", "pipeline.drape.stage:run_drape", optional_inputs=("template.ply", "coarse.ply", "fine.ply")),
     Stage(
         "export",
         "pipeline.export.stage:run_export",
@@ -23,6 +25,14 @@ STAGES: tuple[Stage, ...] = (
         final=True,
     ),
 )
+
+OPTIONAL_STAGES: dict[str, str] = {"drape": "drape"}
+"""Stages that run only when the job's options set this key to true (e.g. ``{"drape": true, "motion": "walk"}``)."""
+
+
+def _option_on(options, key: str) -> bool:
+    value = (options or {}).get(key, False)
+    return value.strip().lower() in ("1", "true", "yes", "on") if isinstance(value, str) else bool(value)
 
 
 def _check_unique(stages: tuple[Stage, ...]) -> None:
@@ -45,8 +55,11 @@ def get_stage(name: str) -> Stage:
     raise KeyError(name)
 
 
-def plan(until: str | None = None) -> list[Stage]:
-    """Stages to run, in order, for ``--until`` (``None``: every stage). Final stages always close the plan."""
+def plan(until: str | None = None, options=None) -> list[Stage]:
+    """Stages to run, in order, for ``--until`` (``None``: every stage). Final stages always close the plan.
+
+    An optional stage (``OPTIONAL_STAGES``) joins only when ``options`` (the job's options) switch it on.
+    """
     if until is not None and until not in STOPPABLE_STAGES:
         raise InvalidInput(
             f"until: unknown stage {until!r}; expected one of {', '.join(STOPPABLE_STAGES)}", field="until"
@@ -55,7 +68,8 @@ def plan(until: str | None = None) -> list[Stage]:
     for stage in STAGES:
         if stage.final:
             continue
-        steps.append(stage)
+        if stage.name not in OPTIONAL_STAGES or _option_on(options, OPTIONAL_STAGES[stage.name]):
+            steps.append(stage)
         if stage.name == until:
             break
     return steps + [s for s in STAGES if s.final]

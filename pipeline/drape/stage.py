@@ -1,0 +1,131 @@
+"""The optional ``drape`` stage and the ``garmentdreamer drape`` command's core: options in, GLBs + metrics out.
+
+Job options (all but ``drape`` optional): ``{"drape": true, "motion": "walk", "body": {"height": 0.7, ...},
+"tightness": 1.0, "seconds": 2.0, "fps": 12, "pose": {"upperarm01.L": [0, -40, 0]}}``. Values may also be
+strings, as ``--option KEY=VALUE`` gives them (``body`` and ``pose`` as JSON).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.body.shape import BodyShape
+from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
+from pipeline.drape.gltf import MeshPart, write_animation, write_still
+from pipeline.drape.motion import MOTIONS
+from pipeline.errors import InvalidInput
+from pipeline.stage import StageContext, StageResult
+
+DRAPED_FILE = "draped.glb"
+ANIMATION_FILE = "animation.glb"
+GARMENT_RGBA = (0.55, 0.16, 0.18, 1.0)
+BODY_RGBA = (0.80, 0.70, 0.62, 1.0)
+
+
+def _json_option(options: Mapping[str, Any], key: str) -> Mapping[str, Any] | None:
+    value = options.get(key)
+    if value is None or isinstance(value, Mapping):
+        return value
+    try:
+        parsed = json.loads(value) if isinstance(value, str) else None
+    except json.JSONDecodeError:
+        parsed = None
+    if not isinstance(parsed, Mapping):
+        raise InvalidInput(f"{key}: expected a JSON object, got {value!r}", field=key)
+    return parsed
+
+
+def _float_option(options: Mapping[str, Any], key: str, low: float, high: float) -> float | None:
+    value = options.get(key)
+    if value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    if not low <= number <= high:
+        raise InvalidInput(f"{key}: expected a number in [{low}, {high}], got {value!r}", field=key)
+    return number
+
+
+def request_from_options(options: Mapping[str, Any]) -> tuple[DrapeRequest, DrapeConfig]:
+    """The drape request and config a job's options describe; bad values name their field."""
+    motion = str(options.get("motion", "walk"))
+    if motion not in MOTIONS:
+        raise InvalidInput(f"motion: unknown motion {motion!r}; expected one of {', '.join(MOTIONS)}", field="motion")
+    body = _json_option(options, "body")
+    pose = _json_option(options, "pose")
+    if pose is not None and motion == "walk" and "motion" not in options:
+        motion = "pose"
+    request = DrapeRequest(
+        motion=motion,
+        seconds=_float_option(options, "seconds", 0.05, 10.0),
+        shape=BodyShape.from_dict(dict(body)) if body is not None else None,
+        pose=pose,
+    )
+    config = DrapeConfig()
+    tightness = _float_option(options, "tightness", 0.8, 1.2)
+    fps = _float_option(options, "fps", 1.0, 30.0)
+    if tightness is not None:
+        config = dataclasses.replace(config, tightness=tightness)
+    if fps is not None:
+        config = dataclasses.replace(config, fps=fps)
+    return request, config
+
+
+def write_outputs(result: DrapeResult, out_dir: Path) -> tuple[str, ...]:
+    """draped.glb (garment at rest + body, two nodes) and animation.glb (both playing the motion)."""
+    garment = MeshPart("garment", result.garment_frames_m, result.garment_faces, GARMENT_RGBA, double_sided=True)
+    body = MeshPart("body", result.body_frames_m, result.body_faces, BODY_RGBA)
+    write_still(out_dir / DRAPED_FILE, [garment, body])
+    write_animation(out_dir / ANIMATION_FILE, [garment, body], result.times_s)
+    return DRAPED_FILE, ANIMATION_FILE
+
+
+def drape_metrics(result: DrapeResult) -> dict[str, Any]:
+    """What lands under ``drape`` in metrics.json: the summary plus one record per frame."""
+    return {**result.summary, "per_frame": result.frame_metrics}
+
+
+def weld(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices at the same position (UV seams split them in GLB/OBJ files; cloth must be one sheet)."""
+    _, first, inverse = np.unique(np.round(vertices / 1e-7).astype(np.int64), axis=0, return_index=True, return_inverse=True)
+    welded_faces = inverse.reshape(-1)[faces]
+    keep = (welded_faces[:, 0] != welded_faces[:, 1]) & (welded_faces[:, 1] != welded_faces[:, 2]) & (
+        welded_faces[:, 0] != welded_faces[:, 2]
+    )
+    return vertices[first], welded_faces[keep]
+
+
+def load_garment_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A garment mesh from .ply / .obj / .glb / .gltf / .stl (all nodes merged), welded, in metres."""
+    import trimesh
+
+    if not path.is_file():
+        raise InvalidInput(f"garment: no such file {str(path)!r}", field="garment")
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for unreadable files
+        raise InvalidInput(f"garment: could not read {path.name} as a mesh ({exc})", field="garment") from None
+    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
+    if faces.ndim != 2 or len(faces) == 0:
+        raise InvalidInput(f"garment: {path.name} holds no triangles", field="garment")
+    return weld(np.asarray(mesh.vertices, dtype=np.float64), faces)
+
+
+def run_drape(ctx: StageContext) -> StageResult:
+    """Drape the job's most refined garment mesh on the body and play the requested motion."""
+    from pipeline.export.mesh_source import load_garment
+
+    request, config = request_from_options(ctx.params.options)
+    garment = load_garment(ctx.workdir)
+    result = drape_garment(garment.vertices, garment.faces, request, config, progress=ctx.progress)
+    files = write_outputs(result, ctx.workdir)
+    ctx.preview(DRAPED_FILE)
+    return StageResult(files=files, metrics=drape_metrics(result))
