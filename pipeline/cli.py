@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from pipeline.drape.cli import add_drape_parser, run_drape_command
 from pipeline.errors import PipelineError
 from pipeline.presets import DEFAULT_PRESET, PRESETS
 from pipeline.registry import STOPPABLE_STAGES, plan
@@ -25,6 +26,8 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET)
     gen.add_argument("--until", choices=STOPPABLE_STAGES, default=None, help="last stage to run (exports follow)")
     gen.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="stage option (repeatable)")
+
+    add_drape_parser(sub)
 
     serve = sub.add_parser("serve", help="start the embedded service (API + worker, no external servers)")
     serve.add_argument("--host", default="127.0.0.1")
@@ -68,7 +71,7 @@ def _generate(args: argparse.Namespace) -> int:
     from pipeline.runner import run_pipeline
 
     params = JobParams(prompt=args.prompt, seed=args.seed, preset=args.preset, options=_parse_options(args.option))
-    stages = [s.name for s in plan(args.until)]
+    stages = [s.name for s in plan(args.until, params.options)]
     run_pipeline(params, args.out, until=args.until, on_event=_StageLines(stages))
     print(f"garment: {(args.out / 'garment.glb').resolve()}")
     return 0
@@ -88,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "generate":
             return _generate(args)
+        if args.command == "drape":
+            return run_drape_command(args)
         return _serve(args)
     except PipelineError as exc:
         print(f"garmentdreamer: error: {exc.message}", file=sys.stderr)
