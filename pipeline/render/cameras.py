@@ -142,14 +142,16 @@ class Cameras:
     def world_to_camera_points(self, points_world: torch.Tensor) -> torch.Tensor:
         """``[N, 3]`` or ``[B, N, 3]`` world points -> ``[B, N, 3]`` camera-space points."""
         pts = points_world.expand(len(self), -1, -1) if points_world.ndim == 2 else points_world
-        return torch.einsum("bij,bnj->bni", self.rotations, pts) + self.world_to_cam[:, None, :3, 3]
+        w2c = self.world_to_cam.to(pts.dtype)
+        return torch.einsum("bij,bnj->bni", w2c[:, :3, :3], pts) + w2c[:, None, :3, 3]
 
     def project(self, points_world: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Pixel coordinates ``[B, N, 2]`` (u right, v down) and camera depth ``[B, N]`` in metres."""
         cam = self.world_to_camera_points(points_world)
         z = cam[..., 2]
-        u = self.fx[:, None] * cam[..., 0] / z + self.cx[:, None]
-        v = self.fy[:, None] * cam[..., 1] / z + self.cy[:, None]
+        fx, fy, cx, cy = (t.to(cam.dtype)[:, None] for t in (self.fx, self.fy, self.cx, self.cy))
+        u = fx * cam[..., 0] / z + cx
+        v = fy * cam[..., 1] / z + cy
         return torch.stack([u, v], dim=-1), z
 
     def to_clip(self, points_world: torch.Tensor) -> torch.Tensor:

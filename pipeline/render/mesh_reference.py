@@ -5,11 +5,19 @@ from __future__ import annotations
 import torch
 
 
-def zbuffer_faces_reference(verts_clip: torch.Tensor, faces: torch.Tensor, height: int, width: int) -> torch.Tensor:
+def zbuffer_faces_reference(
+    verts_clip: torch.Tensor,
+    faces: torch.Tensor,
+    height: int,
+    width: int,
+    window: tuple[int, int, int, int] | None = None,
+) -> torch.Tensor:
     """``[B, H, W]`` int64 nearest covering triangle per pixel centre, -1 for none; same rules as the kernel.
 
-    Memory is ``B * H * W * F``: meant for tests, not for renders.
+    ``window = (row0, col0, rows, cols)`` restricts it to that block of the ``height x width`` image (the output
+    is then ``[B, rows, cols]``). Memory is ``B * pixels * F``: meant for tests and small blocks.
     """
+    row0, col0, rows, cols = (0, 0, height, width) if window is None else window
     clip = verts_clip.detach().double()
     w = clip[..., 3]
     valid = (w > 1e-8) & (clip[..., 2] >= -w)
@@ -22,8 +30,8 @@ def zbuffer_faces_reference(verts_clip: torch.Tensor, faces: torch.Tensor, heigh
     y = sy[:, faces]
     z = sz[:, faces]
     face_ok = valid[:, faces].all(-1)  # [B, F]
-    px = (torch.arange(width, dtype=torch.float64) + 0.5).view(1, 1, width, 1)
-    py = (torch.arange(height, dtype=torch.float64) + 0.5).view(1, height, 1, 1)
+    px = (torch.arange(col0, col0 + cols, dtype=torch.float64) + 0.5).view(1, 1, cols, 1)
+    py = (torch.arange(row0, row0 + rows, dtype=torch.float64) + 0.5).view(1, rows, 1, 1)
 
     def corner(t: torch.Tensor, k: int) -> torch.Tensor:
         return t[:, :, k].reshape(t.shape[0], 1, 1, -1)
