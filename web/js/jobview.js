@@ -1,6 +1,6 @@
 // The job view: follows one job's event stream and draws its stages, previews, errors, 3D result and downloads.
 
-import { baseName, cancelJob, fetchArtifact, getJob, listArtifacts } from "./api.js";
+import { artifactPath, baseName, cancelJob, fetchArtifact, getJob, listArtifacts } from "./api.js";
 import { applyEvent, elapsedSeconds, formatSeconds, modelFromJob, secondsLeft, TERMINAL_STATES } from "./progress.js";
 import { followEvents } from "./sse.js";
 import { mtlTextureNames, storedZip } from "./zip.js";
@@ -21,9 +21,12 @@ export class JobView {
     this.artifacts = [];
     this.clock = setInterval(() => this.renderTimes(), 1000);
     byId("cancel-button").addEventListener("click", () => this.cancel());
-    byId("download-glb").addEventListener("click", () => this.download("garment.glb"));
-    byId("download-ply").addEventListener("click", () => this.download("gaussians.ply"));
-    byId("download-obj").addEventListener("click", () => this.downloadObjZip());
+    const reportFailure = (error) => {
+      byId("download-note").textContent = `Download failed: ${error.message}`;
+    };
+    byId("download-glb").addEventListener("click", () => this.download("garment.glb").catch(reportFailure));
+    byId("download-ply").addEventListener("click", () => this.download("gaussians.ply").catch(reportFailure));
+    byId("download-obj").addEventListener("click", () => this.downloadObjZip().catch(reportFailure));
     for (const name of ["texture", "normals", "wireframe", "openings", "body"]) {
       byId(`toggle-${name}`).addEventListener("change", (event) => this.viewer?.setFlag(name, event.target.checked));
     }
@@ -138,6 +141,8 @@ export class JobView {
     overall.value = m.overall;
     overall.setAttribute("aria-valuetext", `${Math.round(m.overall * 100)}%`);
     byId("job-stage-line").textContent = stageLine(m);
+    const running = m.state === "running" ? m.stages.find((s) => s.name === m.current) : null;
+    byId("job-stage-message").textContent = running?.message ?? "";
     this.renderStages();
     this.renderTimes();
     if (m.state === "failed" || m.state === "canceled") {
@@ -300,7 +305,15 @@ export class JobView {
   }
 
   async download(name) {
-    const blob = await fetchArtifact(this.model.id, name);
+    let blob;
+    try {
+      blob = await fetchArtifact(this.model.id, name);
+    } catch (error) {
+      if (!(error instanceof TypeError)) throw error;
+      // A network-level refusal, e.g. an S3 presigned redirect without CORS: a plain link follows redirects.
+      saveUrl(artifactPath(this.model.id, name), name);
+      return;
+    }
     saveBlob(blob, name);
   }
 
@@ -332,21 +345,26 @@ function stageTime(stage) {
 function stageLine(m) {
   if (m.state === "queued") return "Queued";
   if (m.state === "running") {
-    const stage = m.stages.find((s) => s.name === m.current);
-    const message = stage?.message ? `: ${stage.message}` : "";
-    return m.current ? `Stage ${m.current}${message}` : "Starting";
+    const at = m.stages.findIndex((s) => s.name === m.current);
+    const of = at >= 0 ? ` (${at + 1} of ${m.stages.length})` : "";
+    return m.current ? `Stage ${m.current}${of}` : "Starting";
   }
   if (m.state === "succeeded") return "Finished";
   return m.state === "canceled" ? "Canceled" : "Failed";
 }
 
-function saveBlob(blob, name) {
-  const url = URL.createObjectURL(blob);
+function saveUrl(url, name) {
   const link = document.createElement("a");
   link.href = url;
   link.download = name;
   document.body.append(link);
   link.click();
   link.remove();
+}
+
+function saveBlob(blob, name) {
+  const url = URL.createObjectURL(blob);
+  saveUrl(url, name);
+  // The click has handed the blob to the download by now; free it a little later, not at once.
   setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
