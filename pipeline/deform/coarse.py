@@ -71,7 +71,8 @@ def run_coarse(
         verts_unit = params.positions()
         terms = regulariser_loss(params, mesh, weights)
         if weights.mask:
-            render = render_geometry(frame.to_world_torch(verts_unit), mesh.faces_torch, batch.cameras, False, mesh.edges)
+            verts_world = frame.to_world_torch(verts_unit)
+            render = render_geometry(verts_world, mesh.faces_torch, batch.cameras, False, mesh.edges)
             terms["mask"] = weights.mask * mask_loss(render.mask, batch.mask)
         total = sum(terms.values())
         total.backward()

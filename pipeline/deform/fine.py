@@ -87,7 +87,8 @@ def run_fine(
         views = torch.randperm(len(guidance), generator=generator)[: config.fine_views_per_step]
         batch = guidance.select(views)
         verts_unit = params.positions()
-        render = render_geometry(frame.to_world_torch(verts_unit), coarse.faces_torch, batch.cameras, True, coarse.edges)
+        verts_world = frame.to_world_torch(verts_unit)
+        render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges)
         holes = reference_holes[views] if reference_holes is not None else None
         terms = _image_terms(render, batch, holes, shader, frame, config, generator)
         terms.update(regulariser_loss(params, coarse, config.fine_weights))

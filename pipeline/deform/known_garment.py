@@ -2,7 +2,9 @@
 
 The known garment is the smooth template subdivided and displaced along its normals by a hem flare (a contour
 change the masks show), pleats and a horizontal fold (detail only shading and normals show). Its guidance is
-rendered as the splats stage would deliver it: a mask, camera-facing normals and Lambert-shaded RGB.
+rendered as the splats stage would deliver it: a mask, camera-facing normals and Lambert-shaded RGB. Like the
+Gaussians' renders, which are blurry where an opening shows the garment's inside, the guidance sees each opening
+as covered by a lid: this is the unreliable hole-region guidance the paper's hole loss exists for.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import trimesh
 
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.render_ops import vertex_normals
+from pipeline.deform.topology import boundary_loops_of
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import interpolate, rasterize
 
@@ -44,8 +47,28 @@ def detailed_garment(
     return sub_v + normals * offset[:, None], np.asarray(sub_f, dtype=np.int64)
 
 
-def render_guidance(verts: np.ndarray, faces: np.ndarray, cameras: Cameras, albedo=(0.7, 0.25, 0.2)) -> Guidance:
-    """Guidance views of a known mesh: binary mask, camera-facing world normals, Lambert RGB on white."""
+def cap_openings(verts: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Close every boundary loop with a fan around its centroid, oriented like the surface around it."""
+    new_verts, new_faces = [np.asarray(verts, float)], [np.asarray(faces, np.int64)]
+    count = len(verts)
+    for loop in boundary_loops_of(faces):
+        nxt = np.roll(loop, -1)
+        # The loop follows its faces' half-edges a -> b; the lid uses each edge the other way round.
+        new_faces.append(np.stack([nxt, loop, np.full_like(loop, count)], axis=1))
+        new_verts.append(np.asarray(verts, float)[loop].mean(0, keepdims=True))
+        count += 1
+    return np.concatenate(new_verts), np.concatenate(new_faces)
+
+
+def render_guidance(
+    verts: np.ndarray, faces: np.ndarray, cameras: Cameras, albedo=(0.7, 0.25, 0.2), lidded_openings: bool = True
+) -> Guidance:
+    """Guidance views of a known mesh: binary mask, camera-facing world normals, Lambert RGB on white.
+
+    With ``lidded_openings`` (the default) the openings are rendered closed, as blurry Gaussians show them.
+    """
+    if lidded_openings:
+        verts, faces = cap_openings(verts, faces)
     v = torch.as_tensor(verts, dtype=torch.float32)
     f = torch.as_tensor(faces, dtype=torch.int64)
     with torch.no_grad():

@@ -14,7 +14,12 @@ def _samples(verts: np.ndarray, faces: np.ndarray, count: int, seed: int) -> tup
 
 
 def surface_distance(
-    verts_a: np.ndarray, faces_a: np.ndarray, verts_b: np.ndarray, faces_b: np.ndarray, count: int = 20000, seed: int = 0
+    verts_a: np.ndarray,
+    faces_a: np.ndarray,
+    verts_b: np.ndarray,
+    faces_b: np.ndarray,
+    count: int = 20000,
+    seed: int = 0,
 ) -> dict[str, float]:
     """Symmetric Chamfer distance (mean of both directions' mean nearest-sample distance, metres) and normal
     consistency (mean ``|cos|`` between each sample's normal and its nearest neighbour's, both directions)."""
@@ -31,3 +36,9 @@ def loop_perimeter(verts: np.ndarray, loop: np.ndarray) -> float:
     """Length of a closed vertex loop (mesh units)."""
     ring = verts[loop]
     return float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum())
+
+
+def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two boolean masks of one shape (1.0 when both are empty)."""
+    union = np.logical_or(a, b).sum()
+    return float(np.logical_and(a, b).sum() / union) if union else 1.0

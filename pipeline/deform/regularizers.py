@@ -92,7 +92,8 @@ def laplacian_matrix(verts: np.ndarray, topo: MeshTopology, kind: LaplacianKind 
     diag = np.where(isolated, 0.0, 1.0)
     idx = np.concatenate([np.stack([rows, cols]), np.stack([np.arange(n), np.arange(n)])], axis=1)
     val = np.concatenate([off, diag])
-    return torch.sparse_coo_tensor(torch.from_numpy(idx), torch.from_numpy(val), (n, n), check_invariants=False).coalesce()
+    matrix = torch.sparse_coo_tensor(torch.from_numpy(idx), torch.from_numpy(val), (n, n), check_invariants=False)
+    return matrix.coalesce()
 
 
 def laplacian_loss(verts: torch.Tensor, laplacian: torch.Tensor) -> torch.Tensor:

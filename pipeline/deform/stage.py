@@ -75,7 +75,9 @@ def run_deform(ctx: StageContext) -> StageResult:
     coarse, coarse_log = run_coarse(template, frame, guidance, config, generator, lambda p: ctx.progress(0.5 * p))
     coarse_s = time.perf_counter() - started
     coarse_m = frame.to_world(coarse.verts)
-    write_garment(coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"), header)
+    write_garment(
+        coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"), header
+    )
     write_normal_preview(coarse_m, coarse.faces, ctx.path("coarse_normals.png"))
     ctx.preview("coarse_normals.png")
 

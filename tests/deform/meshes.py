@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def tube(n_around: int = 24, n_rows: int = 10, radius: float = 0.3, height: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
+def tube(
+    n_around: int = 24, n_rows: int = 10, radius: float = 0.3, height: float = 0.6
+) -> tuple[np.ndarray, np.ndarray]:
     """An open cylinder along Y, outward-facing, with two boundary loops (top y = height/2, bottom -height/2)."""
     theta = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
     ys = np.linspace(-height / 2, height / 2, n_rows)

@@ -7,7 +7,7 @@ import trimesh
 from PIL import Image
 
 import pipeline.deform.stage as deform_stage
-from pipeline.deform.config import DeformConfig
+from pipeline.presets import DeformConfig
 from pipeline.deform.guidance import write_views
 from pipeline.deform.known_garment import detailed_garment, render_guidance
 from pipeline.deform.metrics import surface_distance
@@ -32,7 +32,8 @@ def _write_inputs(workdir):
     verts[:, 1] += 1.0  # garments sit on the body, not at the origin
     trimesh.Trimesh(verts, faces, process=False).export(workdir / "template.ply")
     loops = boundary_loops_of(faces)
-    labelled = {"waist": max(loops, key=lambda l: verts[l, 1].mean()), "hem": min(loops, key=lambda l: verts[l, 1].mean())}
+    by_height = sorted(loops, key=lambda loop: verts[loop, 1].mean())
+    labelled = {"waist": by_height[-1], "hem": by_height[0]}
     doc = {"category": "skirt", "openings": [{"label": k, "loop": v.tolist()} for k, v in labelled.items()]}
     (workdir / "template.openings.json").write_text(json.dumps(doc))
     known_v, known_f = detailed_garment(verts, faces)
