@@ -22,7 +22,7 @@ class TemplateConfig:
     """Smallest allowed gap between garment and body at rest."""
     ease_m: tuple[float, float, float] = (0.008, 0.018, 0.032)
     """Gap between body and garment for a tight, regular and loose fit at the fitted zones (before seed jitter)."""
-    ease_jitter: float = 0.15
+    ease_jitter: float = 0.2
     """Seeded relative variation of the ease (+/-)."""
     min_angle_deg: float = 20.0
     """Smallest corner angle every template triangle must keep (simulation-ready)."""
@@ -60,6 +60,62 @@ class SDSConfig:
     """Unconditional branch of classifier-free guidance (ref: empty)."""
     model_size_px: int | None = None
     """Side the renders are resized to before the VAE; None = the model's native size (ref: 512 for SD 2.1 base)."""
+
+
+@dataclass(frozen=True)
+class SplatsConfig:
+    """3D Gaussian generation around the template (paper §3.2; ref: a GaussianDreamer fork, 3DGS schedule)."""
+
+    iterations: int = 240
+    """Optimisation steps (ref: 1200 at batch 4 on a GPU)."""
+    init_points: int = 12000
+    """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface)."""
+    init_jitter_m: float = 0.002
+    """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene)."""
+    views_per_step: int = 1
+    """Views rendered per step (ref: batch 4)."""
+    train_view_pool: int = 32
+    """Distinct training cameras drawn at the start (the embedded guide renders each target once)."""
+    train_elevation_deg: tuple[float, float] = (-40.0, 60.0)
+    """Training elevation range (ref: -22 to 70; ours reaches the -36 deg row of the 24 output views)."""
+    train_distance_scale: tuple[float, float] = (0.85, 1.25)
+    """Camera distance range as multiples of the framing distance (ref: 1.5-4.0 in scene units)."""
+    fov_deg: float = 40.0
+    """Vertical field of view of training and output views (ref: 40-70 training, 70 test)."""
+    resolution_schedule_px: tuple[int, ...] = (64, 128, 192)
+    """Coarse-to-fine render sizes (ref: 1024 fixed; DreamGaussian 128 -> 256 -> 512)."""
+    resolution_steps_at: tuple[float, ...] = (0.0, 0.3, 0.6)
+    """Fractions of training at which each size starts (ref: DreamGaussian 30% / 60%)."""
+    output_size_px: int = 256
+    """Side of the 24 output views (ref: 1024)."""
+    lr_position: tuple[float, float] = (2e-4, 2e-5)
+    """Position learning rate, start -> end, exponential (ref: 5e-5 -> 2.5e-5 in a unit scene; ours in metres)."""
+    lr_color: float = 0.0125
+    """Colour learning rate (ref: 0.0125)."""
+    lr_opacity: float = 0.05
+    """Opacity (logit) learning rate (ref: 0.01; 3DGS 0.05; ours recovers from the reset in fewer steps)."""
+    lr_scale: float = 0.005
+    """Log-scale learning rate (ref: 0.005)."""
+    lr_rotation: float = 0.001
+    """Quaternion learning rate (ref: 0.001)."""
+    densify_from_to: tuple[float, float] = (0.25, 0.75)
+    """Densify between these fractions of training (ref: steps 300-900 of 1200)."""
+    densify_every_fraction: float = 1 / 12
+    """Densify interval as a fraction of training (ref: every 100 of 1200 steps)."""
+    densify_grad_threshold: float = 2e-4
+    """Mean screen-space position gradient (NDC units) above which a Gaussian is cloned or split (ref: 2e-4)."""
+    min_opacity: float = 0.05
+    """Gaussians fainter than this are pruned (ref: 0.05)."""
+    opacity_reset_at: tuple[float, ...] = (0.5,)
+    """Fractions of training at which opacities are clamped down (ref: 3DGS resets every 3000 of 30000 steps)."""
+    opacity_reset_value: float = 0.3
+    """Opacity ceiling of a reset (ref: 3DGS 0.01; ours higher, so few steps recover)."""
+    max_gaussians: int = 40000
+    """Densification stops growing past this count (memory and time on 2 cores)."""
+    mask_threshold: float = 0.8
+    """Alpha at or above which a pixel is in the garment mask (ref: alpha >= 0.8)."""
+    sh_degree: int = 0
+    """Spherical-harmonic degree of the colours (ref: 0)."""
 
 
 @dataclass(frozen=True)
@@ -145,6 +201,7 @@ class Preset:
     template: TemplateConfig = field(default_factory=TemplateConfig)
     export: ExportConfig = field(default_factory=ExportConfig)
     sds: SDSConfig = field(default_factory=SDSConfig)
+    splats: SplatsConfig = field(default_factory=SplatsConfig)
     vsd: VSDConfig = field(default_factory=VSDConfig)
     deform: DeformConfig = field(default_factory=DeformConfig)
 

@@ -15,11 +15,12 @@ from pipeline.template.openings import Opening, TemplateError, cut_openings, lab
 from pipeline.template.params import TemplateParams, derive_params
 from pipeline.template.quality_fix import repair_small_angles
 from pipeline.template.remesh import remesh_open_surface
-from pipeline.geometry.quality import face_areas_m2
+from pipeline.geometry.quality import face_areas_m2, min_angle_deg
 from pipeline.geometry.topology import boundary_loops
 
 BUDGET_FILL = 0.85
 """Aim at this fraction of the vertex budget (the remesher lands within a few percent of its target)."""
+REMESH_ATTEMPTS = 4
 
 
 @dataclass(frozen=True)
@@ -108,11 +109,21 @@ def build_template(
     progress(0.45, "remeshing")
     edge_m = edge_length_for_budget(float(face_areas_m2(verts, faces).sum()), config.vertex_budget)
     reference = _Projector(verts, faces)
-    verts, faces = remesh_open_surface(verts, faces, edge_m, config.remesh_iterations)
-    progress(0.75, "fitting and checks")
-    verts = push_outside(body, verts, config.min_clearance_m)
-    verts, faces = repair_small_angles(verts, faces, config.min_angle_deg, reference)
-    verts = push_outside(body, verts, config.min_clearance_m)
+    for attempt in range(REMESH_ATTEMPTS):
+        # a retry at a slightly different edge length gives the remesher a different, usually clean, start
+        out_v, out_f = remesh_open_surface(verts, faces, edge_m * (1.0 + 0.035 * attempt), config.remesh_iterations)
+        progress(0.75, "fitting and checks")
+        out_v = push_outside(body, out_v, config.min_clearance_m)
+        out_v, out_f = repair_small_angles(out_v, out_f, config.min_angle_deg, reference)
+        out_v = push_outside(body, out_v, config.min_clearance_m)
+        if min_angle_deg(out_v, out_f) >= config.min_angle_deg:
+            break
+    else:
+        raise TemplateError(
+            f"template: {params.category} kept a triangle under {config.min_angle_deg} deg after "
+            f"{REMESH_ATTEMPTS} remeshing attempts"
+        )
+    verts, faces = out_v, out_f
     faces = _orient_outwards(body, verts, faces)
     openings = label_loops(verts, boundary_loops(faces), params, body)
     if len(verts) > config.vertex_budget:

@@ -46,7 +46,13 @@ def garment_box(params: TemplateParams, body: Body) -> tuple[np.ndarray, np.ndar
     top = (lm["neck_base"][1] + 0.12) if params.category not in BOTTOMS else max(cut_heights) + 0.08
     vlo, vhi = body.vertices.min(axis=0), body.vertices.max(axis=0)
     half_x = vhi[0] + 0.1 if params.category not in BOTTOMS else 0.42
-    return np.array([-half_x, max(bottom, -0.05), vlo[2] - 0.12]), np.array([half_x, top, vhi[2] + 0.12])
+    z_lo, z_hi = vlo[2] - 0.12, vhi[2] + 0.12
+    if params.category in ("skirt", "dress"):
+        cone = skirt_cone(params, body)
+        ax, az = cone.semi_axes(np.array([bottom]))
+        half_x = max(half_x, float(ax[0]) + 0.05)
+        z_lo, z_hi = min(z_lo, cone.zc - float(az[0]) - 0.05), max(z_hi, cone.zc + float(az[0]) + 0.05)
+    return np.array([-half_x, max(bottom, -0.05), z_lo]), np.array([half_x, top, z_hi])
 
 
 def _ease_field(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
@@ -72,27 +78,46 @@ def _section_extent(body: Body, y: float) -> tuple[float, float, float]:
     return float(np.abs(piece[:, 0]).max()), float(piece[:, 1].min()), float(piece[:, 1].max())
 
 
-def _skirt_cone(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
-    """Approximate signed distance [N] to an elliptic cone hanging from the hips, wide enough to hold the legs."""
+@dataclass(frozen=True)
+class SkirtCone:
+    """An elliptic cone hanging from the hips: semi-axes ``ax0``, ``az0`` at ``hip_y``, growing by ``flare`` (x)
+    and 0.8 ``flare`` (z) per metre of drop."""
+
+    hip_y: float
+    zc: float
+    ax0: float
+    az0: float
+    flare: float
+
+    def semi_axes(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        drop = np.clip(self.hip_y - y, 0.0, None)
+        return self.ax0 + self.flare * drop, self.az0 + 0.8 * self.flare * drop
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Approximate signed distance [N]; the cone is capped at the hips (the body offset takes over above)."""
+        ax, az = self.semi_axes(points[:, 1])
+        radial = np.sqrt((points[:, 0] / ax) ** 2 + ((points[:, 2] - self.zc) / az) ** 2)
+        return np.maximum((radial - 1.0) * np.minimum(ax, az), points[:, 1] - self.hip_y)
+
+
+def skirt_cone(params: TemplateParams, body: Body) -> SkirtCone:
+    """The cone for a skirt or dress, widened from the seed's flare until it holds the legs with ease to spare."""
     hip_y = body.measurements.heights_m["hip"]
     half_x, z_lo, z_hi = _section_extent(body, hip_y)
     zc = 0.5 * (z_lo + z_hi)
     ax0 = half_x + params.lower_ease_m
     az0 = 0.5 * (z_hi - z_lo) + params.lower_ease_m
     legs = body.vertices
-    legs = legs[(legs[:, 1] < hip_y) & (legs[:, 1] > (params.hem_y_m or 0) - 0.05) & (np.abs(legs[:, 0]) < 0.32)]
+    legs = legs[(legs[:, 1] < hip_y) & (legs[:, 1] > (params.hem_y_m or 0.0) - 0.05) & (np.abs(legs[:, 0]) < 0.32)]
     flare = params.flare
-    for _ in range(60):  # widen until every leg point sits inside the cone with the ease to spare
-        drop = hip_y - legs[:, 1]
-        ax, az = ax0 + flare * drop - params.ease_m, az0 + 0.8 * flare * drop - params.ease_m
-        if np.all((legs[:, 0] / ax) ** 2 + ((legs[:, 2] - zc) / az) ** 2 <= 1.0):
+    for _ in range(60):
+        cone = SkirtCone(hip_y=hip_y, zc=zc, ax0=ax0, az0=az0, flare=flare)
+        ax, az = cone.semi_axes(legs[:, 1])
+        inside = (legs[:, 0] / (ax - params.ease_m)) ** 2 + ((legs[:, 2] - zc) / (az - params.ease_m)) ** 2
+        if np.all(inside <= 1.0):
             break
         flare += 0.01
-    drop = np.clip(hip_y - points[:, 1], 0.0, None)
-    ax, az = ax0 + flare * drop, az0 + 0.8 * flare * drop
-    radial = np.sqrt((points[:, 0] / ax) ** 2 + ((points[:, 2] - zc) / az) ** 2)
-    lateral = (radial - 1.0) * np.minimum(ax, az)
-    return np.maximum(lateral, points[:, 1] - hip_y)
+    return cone
 
 
 def _trouser_flares(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
@@ -113,20 +138,29 @@ def _trouser_flares(params: TemplateParams, body: Body, points: np.ndarray) -> n
     return out
 
 
+def _grid_block(values: np.ndarray, i0: np.ndarray, i1: np.ndarray, spacing_m: float) -> np.ndarray:
+    """values[i0:i1] per axis; beyond the grid, the edge value plus the distance to the grid (a lower bound
+    of the true distance, which is all a far-away flare needs)."""
+    index = [np.arange(i0[d], i1[d]) for d in range(3)]
+    clipped = [np.clip(index[d], 0, values.shape[d] - 1) for d in range(3)]
+    block = values[np.ix_(*clipped)].astype(np.float64)
+    over = [((index[d] - clipped[d]) * spacing_m) ** 2 for d in range(3)]
+    return block + np.sqrt(over[0][:, None, None] + over[1][None, :, None] + over[2][None, None, :])
+
+
 def garment_field(params: TemplateParams, body: Body, blur_cells: float) -> GarmentField:
     """Sample the garment field on the body grid inside ``garment_box``."""
     grid = body.distance_grid()
     lo, hi = garment_box(params, body)
-    shape = np.array(grid.values.shape)
-    i0 = np.clip(np.floor((lo - grid.origin_m) / grid.spacing_m).astype(int), 0, shape - 1)
-    i1 = np.clip(np.ceil((hi - grid.origin_m) / grid.spacing_m).astype(int) + 1, 1, shape)
-    distance = grid.values[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]].astype(np.float64)
+    i0 = np.floor((lo - grid.origin_m) / grid.spacing_m).astype(int)
+    i1 = np.ceil((hi - grid.origin_m) / grid.spacing_m).astype(int) + 1
+    distance = _grid_block(grid.values, i0, i1, grid.spacing_m)
     origin = grid.origin_m + i0 * grid.spacing_m
     axes = [origin[d] + grid.spacing_m * np.arange(distance.shape[d]) for d in range(3)]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     field = distance.reshape(-1) - _ease_field(params, body, points)
     if params.category in ("skirt", "dress"):
-        field = smooth_min(field, _skirt_cone(params, body, points), BLEND_M)
+        field = smooth_min(field, skirt_cone(params, body).distance(points), BLEND_M)
     if params.category in ("trousers", "jumpsuit") and params.flare > 0.005:
         field = smooth_min(field, _trouser_flares(params, body, points), BLEND_M)
     values = field.reshape(distance.shape)

@@ -32,8 +32,8 @@ left, the +X side of a body facing +Z."""
 SLEEVE_FRACTION: dict[str, float] = {"cap": 0.17, "short": 0.36, "elbow": 0.56, "three_quarter": 0.78, "long": 0.97}
 """Sleeve end, as a fraction of the shoulder-to-wrist length measured along the arm from the shoulder joint."""
 
-DEFAULT_SLEEVE = {"t-shirt": "short", "long-sleeve shirt": "long", "hoodie": "long", "tank top": "none"}
-"""Used where the spec's sleeve length contradicts the category (a 'sleeveless t-shirt' is still honoured)."""
+MIN_STRAP_X_M = 0.12
+"""The armhole plane stays this far from the midline at neck-base height, so the shoulder straps survive."""
 
 
 @dataclass(frozen=True)
@@ -67,10 +67,42 @@ class TemplateParams:
     """High-low hem: how much higher the front hem is than the back."""
 
 
-def seed_rng(seed: int, category: str) -> np.random.Generator:
-    """The seed's random stream for one category (a stable hash, independent of Python's hash seed)."""
-    digest = hashlib.sha256(f"{seed}|{category}".encode()).digest()
-    return np.random.default_rng(int.from_bytes(digest[:8], "little"))
+class SeedVariation:
+    """Seeded, quasi-random choices: each named parameter walks its range by an irrational step per seed.
+
+    A plain random draw can give two seeds nearly the same garment; stepping by sqrt(p) mod 1 (a different prime
+    p per parameter) from a hashed start spreads consecutive seeds across every range, so seed 0 and seed 1
+    always differ visibly, while the same seed always gives the same numbers.
+    """
+
+    def __init__(self, seed: int, category: str) -> None:
+        self.seed = seed
+        self.category = category
+
+    def fraction(self, name: str) -> float:
+        digest = hashlib.sha256(f"{self.category}|{name}".encode()).digest()
+        start = int.from_bytes(digest[:8], "little") / 2.0**64
+        prime = VARIATION_PRIMES[name]
+        return float((start + self.seed * (np.sqrt(prime) % 1.0)) % 1.0)
+
+    def uniform(self, name: str, lo: float, hi: float) -> float:
+        return lo + (hi - lo) * self.fraction(name)
+
+
+VARIATION_PRIMES = {
+    "ease": 2,
+    "widening": 3,
+    "hem": 5,
+    "leg_hem": 7,
+    "sleeve": 11,
+    "armhole": 13,
+    "strap": 17,
+    "waist": 19,
+    "neck_drop": 23,
+    "neck_width": 29,
+    "flare": 31,
+    "hem_tilt": 37,
+}
 
 
 def _sleeve(spec: GarmentSpec) -> str:
@@ -81,7 +113,7 @@ def _sleeve(spec: GarmentSpec) -> str:
     return spec.sleeve_length
 
 
-def _top_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+def _top_hem_y(spec: GarmentSpec, body: Body, rng: "SeedVariation") -> float:
     h = body.measurements.heights_m
     by_length = {
         "cropped": h["waist"] + 0.07,
@@ -90,10 +122,10 @@ def _top_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float
     }
     # tunic lengths for tops are capped above the crotch: below it a top would have to split into legs
     y = by_length.get(spec.length, h["crotch"] + 0.05)
-    return float(max(y + rng.uniform(-0.025, 0.025), h["crotch"] + 0.04))
+    return float(max(y + rng.uniform("hem", -0.03, 0.03), h["crotch"] + 0.04))
 
 
-def _skirt_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+def _skirt_hem_y(spec: GarmentSpec, body: Body, rng: "SeedVariation") -> float:
     h = body.measurements.heights_m
     knee, ankle, crotch = h["knee"], h["ankle"], h["crotch"]
     by_length = {
@@ -107,10 +139,10 @@ def _skirt_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> flo
         "ankle": ankle + 0.05,
         "floor": 0.045,
     }
-    return float(max(by_length[spec.length] + rng.uniform(-0.025, 0.025), 0.035))
+    return float(max(by_length[spec.length] + rng.uniform("hem", -0.025, 0.025), 0.035))
 
 
-def _leg_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float:
+def _leg_hem_y(spec: GarmentSpec, body: Body, rng: "SeedVariation") -> float:
     h = body.measurements.heights_m
     knee, ankle, crotch = h["knee"], h["ankle"], h["crotch"]
     if spec.category == "shorts":
@@ -119,16 +151,17 @@ def _leg_hem_y(spec: GarmentSpec, body: Body, rng: np.random.Generator) -> float
     else:
         by_length = {"knee": knee, "midi": 0.5 * (knee + ankle), "above_knee": knee + 0.1}
         y = by_length.get(spec.length, ankle + 0.035)
-    return float(max(y + rng.uniform(-0.02, 0.02), ankle + 0.02))
+    return float(max(y + rng.uniform("leg_hem", -0.02, 0.02), ankle + 0.02))
 
 
 def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConfig) -> TemplateParams:
     """Turn the spec into metres on ``body``; ``seed`` drives the variation."""
-    rng = seed_rng(seed, spec.category)
+    rng = SeedVariation(seed, spec.category)
     h = body.measurements.heights_m
     fit_index = {"tight": 0, "regular": 1, "loose": 2}[spec.fit]
-    ease = config.ease_m[fit_index] * (1.0 + rng.uniform(-config.ease_jitter, config.ease_jitter))
-    lower_ease = ease * (1.0 + rng.uniform(0.0, 0.6 if spec.fit == "loose" else 0.25))
+    ease = config.ease_m[fit_index] * (1.0 + rng.uniform("ease", -config.ease_jitter, config.ease_jitter))
+    widening = {"tight": 0.3, "regular": 0.8, "loose": 1.2}[spec.fit]
+    lower_ease = ease * (1.0 + rng.uniform("widening", 0.0, widening))
     if spec.category == "hoodie":
         ease, lower_ease = max(ease, config.ease_m[1]), max(lower_ease, config.ease_m[2])
 
@@ -136,12 +169,17 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
     arm_len = body.measurements.arm_length_m
     sleeve_end = None
     if sleeve != "none" and spec.category not in BOTTOMS:
-        sleeve_end = float(arm_len * SLEEVE_FRACTION[sleeve] + rng.uniform(-0.012, 0.012))
+        sleeve_end = float(arm_len * SLEEVE_FRACTION[sleeve] + rng.uniform("sleeve", -0.02, 0.02))
         sleeve_end = min(sleeve_end, arm_len * 0.98)
 
     torso_half_width = _torso_half_width(body)
-    armhole_x = torso_half_width + ease + 0.012 + rng.uniform(0.0, 0.012)
-    strap_tilt = float(rng.uniform(0.25, 0.6)) if sleeve == "none" else 0.0
+    armhole_x = torso_half_width + ease + 0.012 + rng.uniform("armhole", 0.0, 0.012)
+    strap_tilt = 0.0
+    if sleeve == "none":
+        # lean the armholes in for narrower straps, but keep the strap's inner edge clear of the neckline
+        rise_m = body.landmarks["neck_base"][1] - h["armpit"]
+        widest_tilt = max(0.0, (armhole_x - MIN_STRAP_X_M) / rise_m)
+        strap_tilt = min(float(rng.uniform("strap", 0.15, 0.45)), widest_tilt)
 
     hem_y = waist_y = leg_y = None
     category = spec.category
@@ -150,7 +188,7 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
     if category in ("dress", "skirt"):
         hem_y = _skirt_hem_y(spec, body, rng)
     if category in BOTTOMS:
-        waist_y = float(h["waist"] + rng.uniform(-0.05, 0.01))
+        waist_y = float(h["waist"] + rng.uniform("waist", -0.05, 0.01))
     if category in ("trousers", "shorts", "jumpsuit"):
         leg_y = _leg_hem_y(spec, body, rng)
 
@@ -166,13 +204,13 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
         sleeve_end_m=sleeve_end,
         armhole_x_m=float(armhole_x),
         strap_tilt=strap_tilt,
-        neck_drop_m=float(rng.uniform(0.035, 0.09)),
-        neck_width_m=float(rng.uniform(0.06, 0.1)),
+        neck_drop_m=float(rng.uniform("neck_drop", 0.035, 0.09)),
+        neck_width_m=float(rng.uniform("neck_width", 0.06, 0.1)),
         hem_y_m=hem_y,
         waist_y_m=waist_y,
         leg_hem_y_m=leg_y,
-        flare=float(rng.uniform(*flare_range)),
-        hem_tilt_m=float(rng.uniform(-0.01, 0.04)) if category in ("dress", "skirt") else 0.0,
+        flare=float(rng.uniform("flare", *flare_range)),
+        hem_tilt_m=float(rng.uniform("hem_tilt", -0.01, 0.04)) if category in ("dress", "skirt") else 0.0,
     )
 
 

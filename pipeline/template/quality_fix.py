@@ -121,14 +121,92 @@ def relax_bad_vertices(
     return v
 
 
+def clip_boundary_ears(vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float) -> np.ndarray:
+    """Drop bad faces that hang on the boundary by a vertex used by no other face (the loop then skips it)."""
+    use_count = np.bincount(faces.ravel(), minlength=len(vertices))
+    angles = corner_angles_deg(vertices, faces)
+    bad = angles.min(axis=1) < min_angle_deg
+    lonely = (use_count[faces] == 1).any(axis=1)
+    drop = bad & lonely
+    return faces[~drop] if drop.any() else faces
+
+
+def _vertex_faces(faces: np.ndarray, v: int) -> np.ndarray:
+    return np.flatnonzero(np.any(faces == v, axis=1))
+
+
+def collapse_short_edges(
+    vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, project
+) -> tuple[np.ndarray, np.ndarray]:
+    """Collapse the shortest edge of each bad face where that removes it without folding or pinching."""
+    vertices = vertices.copy()
+    angles = corner_angles_deg(vertices, faces)
+    bad = np.flatnonzero(angles.min(axis=1) < min_angle_deg)
+    if len(bad) == 0:
+        return vertices, faces
+    on_boundary = np.zeros(len(vertices), dtype=bool)
+    boundary_pairs = set()
+    for loop in boundary_loops(faces):
+        on_boundary[loop] = True
+        for i in range(len(loop)):
+            a, b = int(loop[i]), int(loop[(i + 1) % len(loop)])
+            boundary_pairs.add((min(a, b), max(a, b)))
+    alive = np.ones(len(faces), dtype=bool)
+    faces = faces.copy()
+    for f in bad.tolist():
+        if not alive[f]:
+            continue
+        tri = faces[f]
+        lengths = [np.linalg.norm(vertices[tri[k]] - vertices[tri[(k + 1) % 3]]) for k in range(3)]
+        k = int(np.argmin(lengths))
+        u, w = int(tri[k]), int(tri[(k + 1) % 3])
+        if on_boundary[u] and on_boundary[w] and (min(u, w), max(u, w)) not in boundary_pairs:
+            continue  # collapsing a chord would pinch the surface
+        if on_boundary[u] and not on_boundary[w]:
+            u, w = w, u  # keep the boundary vertex where it is
+        live = np.flatnonzero(alive)
+        ring_u = set(faces[live[np.any(faces[live] == u, axis=1)]].ravel().tolist()) - {u}
+        ring_w = set(faces[live[np.any(faces[live] == w, axis=1)]].ravel().tolist()) - {w}
+        shared_faces = live[np.any(faces[live] == u, axis=1) & np.any(faces[live] == w, axis=1)]
+        opposite = set(faces[shared_faces].ravel().tolist()) - {u, w}
+        if (ring_u & ring_w) != opposite:
+            continue  # link condition: the collapse would glue two sheets together
+        target = vertices[w] if on_boundary[w] else 0.5 * (vertices[u] + vertices[w])
+        moved = live[np.any(faces[live] == u, axis=1) & ~np.any(faces[live] == w, axis=1)]
+        moved_w = live[np.any(faces[live] == w, axis=1) & ~np.any(faces[live] == u, axis=1)]
+        trial = vertices.copy()
+        trial[w] = target
+        new_faces = faces[moved].copy()
+        new_faces[new_faces == u] = w
+        candidates = np.vstack([new_faces, faces[moved_w]])
+        old = np.vstack([faces[moved], faces[moved_w]])
+        if len(candidates) == 0:
+            continue
+        old_n = np.array([_normal(vertices, t) for t in old])
+        new_n = np.array([_normal(trial, t) for t in candidates])
+        if np.min(np.einsum("ij,ij->i", old_n, new_n)) < FLAT_COS:
+            continue
+        if corner_angles_deg(trial, candidates).min() < corner_angles_deg(vertices, faces[[f]]).min():
+            continue
+        vertices[w] = target
+        faces[moved] = new_faces
+        alive[shared_faces] = False
+    faces = faces[alive]
+    return vertices, faces
+
+
 def repair_small_angles(
-    vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, project, rounds: int = 12
+    vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, project, rounds: int = 20
 ) -> tuple[np.ndarray, np.ndarray]:
     """Flip and relax until every corner reaches ``min_angle_deg`` (plus a small margin) or rounds run out."""
     target = min_angle_deg + 0.5
     for _ in range(rounds):
         if corner_angles_deg(vertices, faces).min() >= target:
             break
+        faces = clip_boundary_ears(vertices, faces, target)
         faces, _ = flip_bad_edges(vertices, faces, target)
         vertices = relax_bad_vertices(vertices, faces, target, project)
-    return vertices, faces
+        vertices, faces = collapse_short_edges(vertices, faces, target, project)
+    from pipeline.template.cut import remove_unreferenced
+
+    return remove_unreferenced(vertices, faces)
