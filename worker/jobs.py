@@ -240,12 +240,22 @@ def renew_lease(session: Session, claim: Claim, lease_s: float) -> bool:
 
 
 def release_claim(session: Session, claim: Claim) -> None:
-    """Give a stage back to the queue (a transient error; the task retries)."""
+    """Give a stage back to the queue (a transient error; the task retries). Not counted as an attempt."""
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)
-        .values(state="queued", claim_token=None, lease_expires_at=None)
+        .values(state="queued", claim_token=None, lease_expires_at=None, attempts=StageRun.attempts - 1)
     )
+
+
+def fail_queued_stage(session: Session, job_id: str, stage: str, *, code: str, message: str) -> None:
+    """Fail a job whose next stage cannot be run (e.g. the store stayed unreachable through every retry)."""
+    job = job_by_id(session, job_id)
+    if job is None or job.state in TERMINAL_STATES:
+        return
+    session.execute(update(StageRun).where(StageRun.job_id == job_id, StageRun.stage == stage)
+                    .values(state="failed", finished_at=utcnow()))
+    fail_job(session, job, code=code, message=message, stage=stage)
 
 
 def record_progress(session: Session, claim: Claim, stage_fraction: float, message: str, store_event: bool) -> None:

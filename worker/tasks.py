@@ -29,6 +29,15 @@ def send_stage(job_id: str, stage: str) -> None:
     app.send_task(stage_task_name(stage), args=[job_id], retry=True, retry_policy=SEND_RETRY_POLICY)
 
 
+def _give_up(job_id: str, stage_name: str, exc: Exception) -> None:
+    from worker import jobs
+    from worker.db import session_scope
+
+    with session_scope(get_settings().resolved_database_url()) as session:
+        jobs.fail_queued_stage(session, job_id, stage_name, code="service_unavailable",
+                               message=f"the store or database stayed unreachable: {exc}")
+
+
 def _make_stage_task(stage_name: str) -> Task:
     settings = get_settings()
 
@@ -38,6 +47,9 @@ def _make_stage_task(stage_name: str) -> Task:
         try:
             next_stage = execution.run()
         except TransientError as exc:
+            if self.request.retries >= MAX_TRANSIENT_RETRIES:
+                _give_up(job_id, stage_name, exc)
+                return
             # exponential backoff: 1, 2, 4, ... s (capped at 60 s)
             raise self.retry(exc=exc, countdown=min(2 ** self.request.retries, 60), max_retries=MAX_TRANSIENT_RETRIES)
         if next_stage is not None:

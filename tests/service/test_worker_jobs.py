@@ -68,6 +68,10 @@ def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_c
         body = httpx.get(raw.headers["location"]).content
         assert body[:4] == GLB_MAGIC and hashlib.sha256(body).hexdigest() == glb.sha256
         assert len(body) == glb.size_bytes
+        previews = [e.data["artifact"] for e in events if e.type == "preview"]
+        assert previews == ["export/preview-1-preview.png"]  # announced mid-stage, stored at once
+        png = client.download(job.id, previews[0], settings.data_dir / "preview.png", artifacts[previews[0]].sha256)
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and artifacts[previews[0]].preview
         paths = client.download_all(job.id, settings.data_dir / "download")  # each checked against its sha256
         assert {p.name for p in paths} >= {"spec.json", "template.ply", "garment.glb", "metrics.json"}
         metrics = json.loads((settings.data_dir / "download" / "metrics.json").read_text())
