@@ -134,7 +134,7 @@ def sh_to_rgb(sh: torch.Tensor, means: torch.Tensor, cameras: Cameras) -> torch.
                           + SH_C3[3] * z * (2 * zz - 3 * xx - 3 * yy) * sh[:, 12]
                           + SH_C3[4] * x * (4 * zz - xx - yy) * sh[:, 13]
                           + SH_C3[5] * z * (xx - yy) * sh[:, 14] + SH_C3[6] * x * (xx - 3 * yy) * sh[:, 15])
-    return torch.clamp(result + 0.5, min=0.0)
+    return torch.clamp(result + 0.5, min=0.0).expand(len(cameras), -1, -1)
 
 
 def rgb_to_sh_dc(rgb: torch.Tensor) -> torch.Tensor:

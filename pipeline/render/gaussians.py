@@ -174,7 +174,9 @@ def _composite_band(means2d, conics, opacities, features, row0: int, row1: int, 
     after = torch.cumprod(1.0 - alpha, dim=1)
     before = torch.cat([torch.ones_like(after[:, :1]), after[:, :-1]], dim=1)
     weights = alpha * before
-    return weights @ features, after[:, -1] if after.shape[1] else torch.ones_like(dx[:, 0])
+    if after.shape[1] == 0:  # no Gaussian reaches this band
+        return weights @ features, torch.ones(after.shape[0], dtype=after.dtype, device=after.device)
+    return weights @ features, after[:, -1]
 
 
 def render_gaussians_reference(
