@@ -12,10 +12,10 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api.ratelimit import TokenBuckets
-from api.routes import artifacts, events, health, jobs as jobs_routes
+from api.routes import artifacts, choices, events, health, jobs as jobs_routes
 from pipeline.errors import InvalidInput
 from worker import jobs
-from worker.celery_app import make_celery, stage_task_name
+from worker.celery_config import make_celery, stage_task_name
 from worker.db import session_scope
 from worker.notify import notify_job
 from worker.settings import Settings, get_settings
@@ -114,5 +114,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs_routes.router)
     app.include_router(events.router)
     app.include_router(artifacts.router)
+    app.include_router(choices.router)
     _mount_static(app, settings)
     return app

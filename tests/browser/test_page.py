@@ -262,6 +262,19 @@ def test_cancel_button_cancels_a_queued_job(page, embedded_server):
     assert page.console.errors == []
 
 
+def test_form_offers_the_servers_choices(page, embedded_server):
+    choices = httpx.get(f"{embedded_server}/v1/choices").json()
+    page.goto(f"{embedded_server}/")
+    page.wait_for_function(
+        "(n) => document.querySelectorAll('#until option').length === n", arg=len(choices["until_stages"]) + 1
+    )
+    values = lambda sel: page.eval_on_selector_all(f"{sel} option", "(os) => os.map((o) => o.value)")  # noqa: E731
+    assert values("#preset") == choices["presets"]
+    assert values("#until") == ["", *choices["until_stages"]]
+    assert page.locator("#preset").input_value() == choices["default_preset"]
+    assert page.console.errors == []
+
+
 def test_phone_width_has_no_sideways_scroll(page, embedded_server, artifact_dir):
     submit_by_api(embedded_server, "a yellow dress")
     page.set_viewport_size({"width": 390, "height": 844})

@@ -75,6 +75,11 @@ export function createJob({ prompt, seed, preset, until }) {
   return request("POST", "/v1/jobs", body);
 }
 
+/** GET /v1/choices: {presets, default_preset, until_stages}, what this server accepts for a job. */
+export function getChoices() {
+  return request("GET", "/v1/choices");
+}
+
 /** GET /v1/jobs: the caller's jobs, newest first, as a plain array whatever page shape the API uses. */
 export async function listJobs(limit = 20) {
   const page = await request("GET", `/v1/jobs?limit=${limit}`);

@@ -1,6 +1,6 @@
 // Page wiring: the prompt form, the job list and the route (#/jobs/<id>), so a reload reopens the same job.
 
-import { apiKey, createJob, listJobs, setApiKey } from "./api.js";
+import { apiKey, createJob, getChoices, listJobs, setApiKey } from "./api.js";
 import { JobView } from "./jobview.js";
 
 const byId = (id) => document.getElementById(id);
@@ -112,6 +112,31 @@ async function submit(event) {
   }
 }
 
+function replaceOptions(select, entries, selected) {
+  const options = entries.map(([value, label]) => {
+    const option = document.createElement("option");
+    option.value = value;
+    option.textContent = label;
+    option.selected = value === selected;
+    return option;
+  });
+  select.replaceChildren(...options);
+}
+
+// The form offers what this server accepts; the choices written in index.html stay if it cannot say.
+async function loadChoices() {
+  let choices;
+  try {
+    choices = await getChoices();
+  } catch {
+    return;
+  }
+  const presets = choices.presets.map((name, i) => [name, i === 0 ? `${name} (fastest)` : name]);
+  replaceOptions(byId("preset"), presets, choices.default_preset);
+  const stages = [["", "run every stage"], ...choices.until_stages.map((name) => [name, name])];
+  replaceOptions(byId("until"), stages, "");
+}
+
 byId("job-form").addEventListener("submit", submit);
 // Ctrl+Enter in the prompt box submits, as in most chat-style inputs.
 byId("prompt").addEventListener("keydown", (event) => {
@@ -132,5 +157,6 @@ setInterval(() => {
   if (!document.hidden) refreshJobs();
 }, LIST_REFRESH_MS);
 
+loadChoices();
 refreshJobs();
 route();
