@@ -34,6 +34,8 @@ from pipeline.render.cameras import (  # noqa: E402
     paper_views,
     random_views,
 )
+from pipeline.render.gaussian_project import project_gaussians, rgb_to_sh_dc, sh_to_rgb  # noqa: E402
+from pipeline.render.gaussians import render_gaussians, render_gaussians_reference  # noqa: E402
 from pipeline.render.mesh_raster import Raster, interpolate, rasterize  # noqa: E402
 from pipeline.render.mesh_views import (  # noqa: E402
     face_normals,
@@ -43,11 +45,13 @@ from pipeline.render.mesh_views import (  # noqa: E402
     vertex_normals,
     view_dot_normal,
 )
+from pipeline.render.splat_ply import SplatCloud, read_splat_ply, write_splat_ply  # noqa: E402
 
 __all__ = [
     "Cameras",
     "MeshTopology",
     "Raster",
+    "SplatCloud",
     "antialias",
     "eval_ring",
     "face_normals",
@@ -56,11 +60,18 @@ __all__ = [
     "mesh_topology",
     "orbit_cameras",
     "paper_views",
+    "project_gaussians",
     "random_views",
     "rasterize",
+    "read_splat_ply",
+    "render_gaussians",
+    "render_gaussians_reference",
     "render_mask",
     "render_normals",
     "render_positions",
+    "rgb_to_sh_dc",
+    "sh_to_rgb",
     "vertex_normals",
     "view_dot_normal",
+    "write_splat_ply",
 ]
