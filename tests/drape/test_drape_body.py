@@ -1,0 +1,99 @@
+"""A skirt on the anny body: posing matches load_body, the drape never crosses, the GLBs validate and read back."""
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+import pytest
+
+from pipeline.body import load_body
+from pipeline.body.pose import bone_labels, make_proxy, pose_body
+from pipeline.cli import main
+from pipeline.drape.drape import DrapeConfig, DrapeRequest, drape_garment
+from pipeline.drape.motion import motion_rotations
+from pipeline.drape.stage import drape_metrics, write_outputs
+from tests.drape.garments import skirt_around
+
+REPO = Path(__file__).resolve().parents[2]
+SMALL = DrapeConfig(fps=8.0, substeps=1, settle_steps=2, body_faces=1500)
+
+
+@pytest.fixture(scope="module")
+def body():
+    return load_body()
+
+
+@pytest.fixture(scope="module")
+def skirt(body):
+    return skirt_around(body.vertices, body.landmarks["waist"][1], body.landmarks["knee_l"][1] + 0.1, 24, 8)
+
+
+@pytest.fixture(scope="module")
+def walked(skirt):
+    vertices, faces = skirt
+    return drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=0.25), SMALL)
+
+
+def test_zero_pose_is_the_loaded_body_and_raising_arms_lifts_the_wrists(body):
+    labels = bone_labels()
+    rotations = motion_rotations("arms_raised", labels, fps=2.0, seconds=2.0)
+    frames = pose_body(rotations)
+    assert np.abs(frames.vertices_m[0] - body.vertices).max() < 1e-9
+    wrist = np.argmin(np.linalg.norm(body.vertices - body.landmarks["wrist_l"], axis=1))
+    assert frames.vertices_m[-1, wrist, 1] > body.vertices[wrist, 1] + 0.2
+    feet = body.vertices[:, 1] < 0.05
+    assert np.abs(frames.vertices_m[-1, feet] - body.vertices[feet]).max() < 1e-6  # the legs did not move
+
+
+def test_proxy_vertices_ride_on_the_full_mesh(body):
+    proxy = make_proxy(body.vertices, body.faces, 1500)
+    rest = proxy.apply(body.vertices)
+    assert 600 < len(rest) < 1000 and len(proxy.faces) <= 1500
+    distance = body.distance_query().signed_distance(rest)
+    assert np.abs(distance).max() < 1e-6
+
+
+def test_walk_is_penetration_free_every_frame(walked, skirt):
+    assert len(walked.frame_metrics) == 3
+    for frame in walked.frame_metrics:
+        assert frame["garment_body_intersections"] == 0
+        assert frame["garment_self_intersections"] == 0
+        assert frame["min_distance_m"] > 0.0
+        assert frame["max_stretch"] < 1.3
+    assert walked.summary["body_lag_m"] == 0.0
+    # the body really moved between frames, and the garment with it
+    assert np.abs(walked.body_frames_m[-1] - walked.body_frames_m[0]).max() > 0.02
+    assert walked.garment_frames_m.shape == (3, len(skirt[0]), 3)
+
+
+def test_glbs_validate_and_read_back(walked, tmp_path):
+    files = write_outputs(walked, tmp_path)
+    assert files == ("draped.glb", "animation.glb")
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "animation.glb"))
+    assert [n.name for n in gltf.nodes] == ["garment", "body"]
+    garment = gltf.meshes[0].primitives[0]
+    assert len(garment.targets) == 2 and len(gltf.animations[0].channels) == 2
+    blob = gltf.binary_blob()
+    last = gltf.accessors[garment.targets[-1]["POSITION"]]
+    view = gltf.bufferViews[last.bufferView]
+    delta = np.frombuffer(blob[view.byteOffset : view.byteOffset + view.byteLength], dtype=np.float32).reshape(-1, 3)
+    expected = walked.garment_frames_m[-1] - walked.garment_frames_m[0]
+    assert np.abs(delta - expected).max() < 1e-6
+    still = pygltflib.GLTF2().load(str(tmp_path / "draped.glb"))
+    assert len(still.nodes) == 2 and not still.animations
+    metrics = drape_metrics(walked)
+    assert json.loads(json.dumps(metrics))["per_frame"][0]["garment_body_intersections"] == 0
+    if shutil.which("node") and (REPO / "node_modules" / "gltf-validator").is_dir():
+        for name in files:
+            run = subprocess.run(["node", str(REPO / "tools/validate_gltf.mjs"), str(tmp_path / name)],
+                                 capture_output=True, text=True, timeout=120)
+            report = json.loads(run.stdout)
+            assert report["issues"]["numErrors"] == 0, report["issues"]["messages"][:5]
+
+
+def test_cli_refuses_a_missing_garment_naming_it(tmp_path, capsys):
+    assert main(["drape", str(tmp_path / "nothing.glb"), "--motion", "walk", "--out", str(tmp_path / "out")]) == 2
+    assert "garment" in capsys.readouterr().err
