@@ -158,3 +158,22 @@ def test_second_garment_replaces_the_first(viewer_page, static_files_dir):
     assert result["after"] == result["before"], "the new garment took the old one's place"
     assert result["body"] is False, "the old garment's body left with it"
     assert foreground(toggle(viewer_page, "body", True)).sum() == foreground(toggle(viewer_page, "body", False)).sum()
+
+
+def test_body_from_a_draped_glb_takes_only_its_body_node(viewer_page, static_files_dir):
+    # draped.glb as pipeline/drape writes it: a garment node and a body node; the viewer keeps its own garment.
+    write_garment_glb(static_files_dir / "plain.glb", with_body=False)
+    write_garment_glb(static_files_dir / "draped.glb", with_body=True)
+    result = viewer_page.evaluate(
+        """async () => {
+            const load = async (name) => (await fetch(`/__files__/${name}`)).arrayBuffer();
+            await window.viewer.showGarment(await load('plain.glb'));
+            await window.viewer.showBody(await load('draped.glb'));
+            let garments = 0;
+            window.viewer.scene.traverse((o) => { if (o.name === 'garment') garments += 1; });
+            return { garments, body: window.viewer.body?.name };
+        }"""
+    )
+    assert result == {"garments": 1, "body": "body"}
+    hidden = foreground(canvas_rgb(viewer_page)).sum()
+    assert foreground(toggle(viewer_page, "body", True)).sum() > hidden + 500

@@ -8,6 +8,7 @@ import { mtlTextureNames, storedZip } from "./zip.js";
 const byId = (id) => document.getElementById(id);
 const IMAGE_NAME = /\.(png|jpe?g|webp|gif)$/i;
 const BODY_ARTIFACT = /^body.*\.glb$/i;
+const DRAPED_ARTIFACT = "draped.glb"; // pipeline/drape: the draped garment and the body, one node each
 
 export class JobView {
   /** @param {{onStateChange: (job: object) => void}} hooks */
@@ -260,7 +261,9 @@ export class JobView {
       const bytes = await (await fetchArtifact(jobId, "garment.glb")).arrayBuffer();
       if (this.model?.id !== jobId) return;
       const info = await this.viewer.showGarment(bytes);
-      const bodyArtifact = this.artifacts.find((a) => BODY_ARTIFACT.test(a.name));
+      const bodyArtifact =
+        this.artifacts.find((a) => BODY_ARTIFACT.test(a.name)) ??
+        this.artifacts.find((a) => a.name === DRAPED_ARTIFACT);
       if (!info.hasBody && bodyArtifact) {
         await this.viewer.showBody(await (await fetchArtifact(jobId, bodyArtifact.key)).arrayBuffer());
         info.hasBody = true;

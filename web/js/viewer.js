@@ -111,11 +111,20 @@ export class GarmentViewer {
     return { vertices, triangles, openings, hasBody: this.body !== null, garment: summary };
   }
 
-  /** Show a separate body GLB (the job's body artifact), shown or hidden by the body toggle. */
+  /**
+   * Show the body from a separate GLB, shown or hidden by the body toggle: its node named like a body when it has
+   * one (draped.glb holds the draped garment beside the body; only the body is wanted), else the whole file.
+   */
   async showBody(glbBytes) {
     const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
-    this.useBody(gltf.scene);
-    this.scene.add(gltf.scene);
+    let body = null;
+    gltf.scene.traverse((object) => {
+      if (!body && object !== gltf.scene && BODY_NAME.test(object.name || "")) body = object;
+    });
+    gltf.scene.updateMatrixWorld(true);
+    // attach() keeps the node's place in the file's frame, which is the garment's (both metres, Y up).
+    this.scene.attach(body ?? gltf.scene);
+    this.useBody(body ?? gltf.scene);
     this.applyFlags();
   }
 
