@@ -1,4 +1,4 @@
-"""garment.glb: one node, one triangle primitive with normals, one double-sided PBR material (glTF 2.0)."""
+"""garment.glb: one node, one triangle primitive with normals (and UVs), one double-sided PBR material (glTF 2.0)."""
 
 from __future__ import annotations
 
@@ -37,6 +37,8 @@ def build_glb(
     node_extras: dict[str, Any],
     generator: str,
     node_name: str = "garment",
+    uvs: np.ndarray | None = None,
+    texture_png: bytes | None = None,
 ) -> bytes:
     """GLB bytes for one garment mesh.
 
@@ -47,48 +49,93 @@ def build_glb(
             an open garment shows its inside through its openings.
         node_extras: JSON-serialisable data for the node's ``extras`` (the labelled openings).
         generator: ``asset.generator``.
+        uvs: optional ``[V, 2]`` texture coordinates, OBJ/xatlas convention (v up, origin bottom-left).
+        texture_png: the base-colour texture (PNG bytes, sRGB) those UVs address; both or neither.
     """
     import pygltflib as g
 
+    if (uvs is None) != (texture_png is None):
+        raise ValueError("uvs and texture_png come together: a texture needs coordinates and the reverse")
     positions = np.ascontiguousarray(vertices, dtype=np.float32)
-    normals = vertex_normals(vertices, faces)
     index_type = (np.uint16, g.UNSIGNED_SHORT) if len(positions) < 65535 else (np.uint32, g.UNSIGNED_INT)
     indices = np.ascontiguousarray(faces, dtype=index_type[0]).reshape(-1)
 
-    chunks = [_pad(positions.tobytes()), _pad(normals.tobytes()), _pad(indices.tobytes())]
-    offsets = np.cumsum([0] + [len(c) for c in chunks[:-1]]).tolist()
-    views = [
-        g.BufferView(buffer=0, byteOffset=offsets[0], byteLength=positions.nbytes, target=g.ARRAY_BUFFER),
-        g.BufferView(buffer=0, byteOffset=offsets[1], byteLength=normals.nbytes, target=g.ARRAY_BUFFER),
-        g.BufferView(buffer=0, byteOffset=offsets[2], byteLength=indices.nbytes, target=g.ELEMENT_ARRAY_BUFFER),
-    ]
+    blob = _BlobBuilder()
     accessors = [
-        g.Accessor(bufferView=0, componentType=g.FLOAT, count=len(positions), type=g.VEC3,
-                   min=positions.min(axis=0).tolist(), max=positions.max(axis=0).tolist()),
-        g.Accessor(bufferView=1, componentType=g.FLOAT, count=len(normals), type=g.VEC3),
-        g.Accessor(bufferView=2, componentType=index_type[1], count=len(indices), type=g.SCALAR,
-                   min=[int(indices.min())], max=[int(indices.max())]),
+        g.Accessor(bufferView=blob.add(positions, g.ARRAY_BUFFER), componentType=g.FLOAT, count=len(positions),
+                   type=g.VEC3, min=positions.min(axis=0).tolist(), max=positions.max(axis=0).tolist()),
+        g.Accessor(bufferView=blob.add(vertex_normals(vertices, faces), g.ARRAY_BUFFER), componentType=g.FLOAT,
+                   count=len(positions), type=g.VEC3),
+        g.Accessor(bufferView=blob.add(indices, g.ELEMENT_ARRAY_BUFFER), componentType=index_type[1],
+                   count=len(indices), type=g.SCALAR, min=[int(indices.min())], max=[int(indices.max())]),
     ]
+    attributes = g.Attributes(POSITION=0, NORMAL=1)
     pbr = g.PbrMetallicRoughness(
         baseColorFactor=[*(float(c) for c in material.base_color_linear), 1.0],
         metallicFactor=float(material.metallic),
         roughnessFactor=float(material.roughness),
     )
+    images, textures, samplers = [], [], []
+    if uvs is not None and texture_png is not None:
+        # glTF puts the UV origin at the image's top-left; OBJ and xatlas at the bottom-left.
+        texcoords = np.ascontiguousarray(np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]]), dtype=np.float32)
+        accessors.append(g.Accessor(bufferView=blob.add(texcoords, g.ARRAY_BUFFER), componentType=g.FLOAT,
+                                    count=len(texcoords), type=g.VEC2))
+        attributes.TEXCOORD_0 = len(accessors) - 1
+        images.append(g.Image(bufferView=blob.add_bytes(texture_png), mimeType="image/png"))
+        samplers.append(g.Sampler(magFilter=g.LINEAR, minFilter=g.LINEAR_MIPMAP_LINEAR))
+        textures.append(g.Texture(source=0, sampler=0))
+        pbr.baseColorTexture = g.TextureInfo(index=0)
+        pbr.baseColorFactor = [1.0, 1.0, 1.0, 1.0]  # the texture carries the colour
+
     gltf = g.GLTF2(
         asset=g.Asset(version="2.0", generator=generator),
         scene=0,
         scenes=[g.Scene(nodes=[0])],
         nodes=[g.Node(mesh=0, name=node_name, extras=node_extras)],
         meshes=[g.Mesh(name=node_name, primitives=[
-            g.Primitive(attributes=g.Attributes(POSITION=0, NORMAL=1), indices=2, material=0, mode=g.TRIANGLES)
+            g.Primitive(attributes=attributes, indices=2, material=0, mode=g.TRIANGLES)
         ])],
         materials=[g.Material(name=material.name, pbrMetallicRoughness=pbr, doubleSided=True)],
-        buffers=[g.Buffer(byteLength=sum(len(c) for c in chunks))],
-        bufferViews=views,
+        images=images,
+        samplers=samplers,
+        textures=textures,
+        buffers=[g.Buffer(byteLength=blob.size)],
+        bufferViews=blob.views,
         accessors=accessors,
     )
-    gltf.set_binary_blob(b"".join(chunks))
+    gltf.set_binary_blob(blob.data())
     return b"".join(gltf.save_to_bytes())
+
+
+class _BlobBuilder:
+    """The GLB's one binary buffer, built view by view (each 4-byte aligned)."""
+
+    def __init__(self) -> None:
+        import pygltflib as g
+
+        self._g = g
+        self._chunks: list[bytes] = []
+        self.views: list[Any] = []
+        self.size = 0
+
+    def add(self, array: np.ndarray, target: int) -> int:
+        """Append an array as a bufferView for vertex data or indices; returns the view index."""
+        return self._append(np.ascontiguousarray(array).tobytes(), target)
+
+    def add_bytes(self, data: bytes) -> int:
+        """Append opaque bytes (an image) as a bufferView with no target; returns the view index."""
+        return self._append(data, None)
+
+    def _append(self, data: bytes, target: int | None) -> int:
+        self.views.append(self._g.BufferView(buffer=0, byteOffset=self.size, byteLength=len(data), target=target))
+        padded = _pad(data)
+        self._chunks.append(padded)
+        self.size += len(padded)
+        return len(self.views) - 1
+
+    def data(self) -> bytes:
+        return b"".join(self._chunks)
 
 
 def write_glb(path: Path, **kwargs: Any) -> int:

@@ -13,10 +13,12 @@ from pipeline.errors import InvalidInput, MissingArtifact
 
 @dataclass(frozen=True)
 class MeshSource:
-    """One stage's garment mesh file and the JSON file that labels its openings."""
+    """One stage's garment mesh file, the JSON file that labels its openings, and its base-colour texture."""
 
     mesh_file: str
     openings_file: str
+    texture_file: str | None = None
+    """A PNG the mesh's per-vertex UVs (PLY ``s``/``t``, v up) address; used when both are present."""
 
 
 MESH_SOURCES: tuple[MeshSource, ...] = (
@@ -24,7 +26,9 @@ MESH_SOURCES: tuple[MeshSource, ...] = (
     MeshSource("coarse.ply", "coarse.openings.json"),
     MeshSource("template.ply", "template.openings.json"),
 )
-"""Most refined first. A stage that writes a better garment mesh adds its line at the top."""
+"""Most refined first. A stage that writes a better garment mesh adds its line at the top; a textured mesh
+names its PNG too (``MeshSource("textured.ply", "textured.openings.json", "texture.png")``) and its PLY carries
+per-vertex UVs, and the exports then embed the texture."""
 
 
 @dataclass(frozen=True)
@@ -36,28 +40,34 @@ class GarmentMesh:
         faces: ``[F, 3]`` int64 triangles.
         openings: label -> ordered vertex indices of that boundary loop.
         source: the file it was read from.
+        uvs: ``[V, 2]`` texture coordinates (v up, origin bottom-left) or None.
+        texture: path of the base-colour PNG the UVs address, or None.
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     openings: dict[str, np.ndarray]
     source: str
+    uvs: np.ndarray | None = None
+    texture: Path | None = None
 
 
-def choose_source(workdir: Path) -> MeshSource:
-    """The first source in ``MESH_SOURCES`` whose mesh file exists in ``workdir``."""
-    for source in MESH_SOURCES:
+def choose_source(workdir: Path, sources: tuple[MeshSource, ...] | None = None) -> MeshSource:
+    """The first of ``sources`` (default ``MESH_SOURCES``) whose mesh file exists in ``workdir``."""
+    sources = MESH_SOURCES if sources is None else sources
+    for source in sources:
         if (workdir / source.mesh_file).is_file():
             return source
-    names = ", ".join(s.mesh_file for s in MESH_SOURCES)
+    names = ", ".join(s.mesh_file for s in sources)
     raise MissingArtifact(f"export needs a garment mesh ({names}); no earlier stage wrote one")
 
 
-def load_garment(workdir: Path) -> GarmentMesh:
-    """The most refined garment mesh in ``workdir`` with its openings (boundary loops named when unlabelled)."""
+def load_garment(workdir: Path, sources: tuple[MeshSource, ...] | None = None) -> GarmentMesh:
+    """The most refined garment mesh in ``workdir`` with its openings (boundary loops named when unlabelled)
+    and, when its source has one, its texture."""
     import trimesh
 
-    source = choose_source(workdir)
+    source = choose_source(workdir, sources)
     # process=False keeps vertex order, which the openings file indexes.
     mesh = trimesh.load(workdir / source.mesh_file, process=False, force="mesh")
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
@@ -69,7 +79,26 @@ def load_garment(workdir: Path) -> GarmentMesh:
         openings = read_openings(openings_path, len(vertices))
     else:
         openings = {f"opening_{i + 1}": loop for i, loop in enumerate(boundary_loops(faces))}
-    return GarmentMesh(vertices=vertices, faces=faces, openings=openings, source=source.mesh_file)
+    uvs, texture = _texture_of(mesh, workdir, source)
+    return GarmentMesh(
+        vertices=vertices, faces=faces, openings=openings, source=source.mesh_file, uvs=uvs, texture=texture
+    )
+
+
+def _texture_of(mesh, workdir: Path, source: MeshSource) -> tuple[np.ndarray | None, Path | None]:
+    """The mesh's UVs and texture path when the source names a texture and both are there."""
+    if source.texture_file is None or not (workdir / source.texture_file).is_file():
+        return None, None
+    uv = getattr(mesh.visual, "uv", None)
+    if uv is None:
+        raise InvalidInput(
+            f"{source.mesh_file}: {source.texture_file} is there but the mesh has no texture coordinates",
+            field=source.mesh_file,
+        )
+    uv = np.asarray(uv, dtype=np.float64)
+    if uv.shape != (len(mesh.vertices), 2) or not np.all(np.isfinite(uv)):
+        raise InvalidInput(f"{source.mesh_file}: expected one finite (u, v) per vertex", field=source.mesh_file)
+    return uv, workdir / source.texture_file
 
 
 def read_openings(path: Path, vertex_count: int) -> dict[str, np.ndarray]:

@@ -17,45 +17,62 @@ from pipeline.export.gltf import vertex_normals
 from pipeline.export.material import GarmentMaterial
 
 
-def mtl_text(material: GarmentMaterial) -> str:
-    """The MTL file for one matte cloth material (plus the PBR roughness extension ``Pr`` readers may use)."""
-    r, g, b = material.base_color_srgb
+def mtl_text(material: GarmentMaterial, texture_name: str | None = None) -> str:
+    """The MTL file for one matte cloth material (plus the PBR roughness extension ``Pr`` readers may use).
+
+    With ``texture_name`` the colour comes from that image (``map_Kd``) and ``Kd`` is white, so tools that
+    multiply the two show the texture as baked.
+    """
+    r, g, b = (1.0, 1.0, 1.0) if texture_name else material.base_color_srgb
     # A rough cloth has a faint, broad highlight: Phong exponent falls as roughness rises.
     shininess = max(1.0, (1.0 - material.roughness) * 200.0)
-    return (
-        f"# GarmentDreamer material\n"
-        f"newmtl {material.name}\n"
-        f"Ka 0.000000 0.000000 0.000000\n"
-        f"Kd {r:.6f} {g:.6f} {b:.6f}\n"
-        f"Ks 0.040000 0.040000 0.040000\n"
-        f"Ns {shininess:.3f}\n"
-        f"d 1.000000\n"
-        f"illum 2\n"
-        f"Pr {material.roughness:.6f}\n"
-        f"Pm {material.metallic:.6f}\n"
-    )
+    lines = [
+        "# GarmentDreamer material",
+        f"newmtl {material.name}",
+        "Ka 0.000000 0.000000 0.000000",
+        f"Kd {r:.6f} {g:.6f} {b:.6f}",
+        "Ks 0.040000 0.040000 0.040000",
+        f"Ns {shininess:.3f}",
+        "d 1.000000",
+        "illum 2",
+        f"Pr {material.roughness:.6f}",
+        f"Pm {material.metallic:.6f}",
+    ]
+    if texture_name:
+        lines.append(f"map_Kd {texture_name}")
+    return "\n".join(lines) + "\n"
 
 
 def obj_text(vertices: np.ndarray, faces: np.ndarray, material: GarmentMaterial, mtl_name: str,
-             object_name: str = "garment") -> str:
-    """The OBJ file: ``[V, 3]`` positions (metres, Y up) with their normals, ``[F, 3]`` triangles."""
+             object_name: str = "garment", uvs: np.ndarray | None = None) -> str:
+    """The OBJ file: ``[V, 3]`` positions (metres, Y up) with their normals (and ``[V, 2]`` UVs), ``[F, 3]``
+    triangles. One ``vt`` per vertex, so every face corner uses the same index for ``v``, ``vt`` and ``vn``."""
     normals = vertex_normals(vertices, faces)
     out = io.StringIO()
     out.write(f"# GarmentDreamer garment: {len(vertices)} vertices, {len(faces)} triangles, metres, Y up\n")
     out.write(f"mtllib {mtl_name}\no {object_name}\n")
     np.savetxt(out, np.asarray(vertices, dtype=np.float64), fmt="v %.6f %.6f %.6f")
+    if uvs is not None:
+        np.savetxt(out, np.asarray(uvs, dtype=np.float64), fmt="vt %.6f %.6f")
     np.savetxt(out, normals.astype(np.float64), fmt="vn %.6f %.6f %.6f")
     out.write(f"usemtl {material.name}\ns 1\n")
     one_based = np.asarray(faces, dtype=np.int64) + 1
-    np.savetxt(out, np.repeat(one_based, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    if uvs is None:
+        np.savetxt(out, np.repeat(one_based, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    else:
+        np.savetxt(out, np.repeat(one_based, 3, axis=1), fmt="f %d/%d/%d %d/%d/%d %d/%d/%d")
     return out.getvalue()
 
 
 def write_obj(obj_path: Path, mtl_path: Path, vertices: np.ndarray, faces: np.ndarray,
-              material: GarmentMaterial) -> tuple[int, int]:
-    """Write the OBJ and its MTL side by side; returns their byte counts."""
-    obj_bytes = obj_text(vertices, faces, material, mtl_path.name).encode("ascii")
-    mtl_bytes = mtl_text(material).encode("ascii")
+              material: GarmentMaterial, uvs: np.ndarray | None = None, texture_name: str | None = None
+              ) -> tuple[int, int]:
+    """Write the OBJ and its MTL side by side (the texture image, if any, is the caller's to write beside them);
+    returns their byte counts."""
+    if (uvs is None) != (texture_name is None):
+        raise ValueError("uvs and texture_name come together")
+    obj_bytes = obj_text(vertices, faces, material, mtl_path.name, uvs=uvs).encode("ascii")
+    mtl_bytes = mtl_text(material, texture_name).encode("ascii")
     obj_path.write_bytes(obj_bytes)
     mtl_path.write_bytes(mtl_bytes)
     return len(obj_bytes), len(mtl_bytes)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.export.gltf import vertex_normals
-from pipeline.parse.colors import linear_to_srgb, srgb_to_linear
+from pipeline.parse.colors import linear_to_srgb, srgb_array_to_linear, srgb_to_linear
 
 BACKGROUND_SRGB = (0.95, 0.95, 0.96)
 BODY_SRGB = (0.80, 0.76, 0.72)
@@ -75,10 +75,14 @@ def render_preview(
     body_faces: np.ndarray | None = None,
     size_px: int = 512,
     view: PreviewView = PreviewView(),
+    garment_uvs: np.ndarray | None = None,
+    garment_texture: np.ndarray | None = None,
 ) -> Preview:
     """Render the garment (``[V, 3]``, ``[F, 3]``, metres) over the body with Lambert shading and a key light.
 
-    The garment is lit on both sides; its inside is darkened by ``INSIDE_SHADE``.
+    The garment is lit on both sides; its inside is darkened by ``INSIDE_SHADE``. With ``garment_uvs``
+    (``[V, 2]``, v up) and ``garment_texture`` (``[H, W, 3]`` uint8 sRGB) its colour is the texture's
+    (nearest texel) instead of ``garment_srgb``.
     """
     import torch
 
@@ -112,6 +116,10 @@ def render_preview(
     shade = _shade(position, normal, eye, _key_light(eye, centre), is_garment)
 
     albedo = np.where(is_garment[:, None], srgb_to_linear(garment_srgb), srgb_to_linear(BODY_SRGB))
+    if garment_uvs is not None and garment_texture is not None:
+        garment_pixels = np.nonzero(is_garment)[0]
+        uv = (np.asarray(garment_uvs, dtype=np.float32)[corners[garment_pixels]] * bary[garment_pixels]).sum(axis=1)
+        albedo[garment_pixels] = _sample_texture(garment_texture, uv)
     _, height, width = raster.shape
     linear = np.empty((height * width, 3), dtype=np.float32)
     linear[:] = srgb_to_linear(BACKGROUND_SRGB)
@@ -129,6 +137,14 @@ def render_preview(
     garment_cov = garment_mask.reshape(h, s, w, s).mean(axis=(1, 3))
     body_cov = body_mask.reshape(h, s, w, s).mean(axis=(1, 3))
     return Preview(rgb=rgb, garment_coverage=garment_cov, body_coverage=body_cov)
+
+
+def _sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Linear colours ``[P, 3]`` of the nearest texels of ``image`` (``[H, W, 3]`` uint8 sRGB) at ``uv`` (v up)."""
+    height, width = image.shape[:2]
+    col = np.clip((uv[:, 0] * width).astype(np.int64), 0, width - 1)
+    row = np.clip(((1.0 - uv[:, 1]) * height).astype(np.int64), 0, height - 1)
+    return srgb_array_to_linear(image[row, col, :3] / 255.0)
 
 
 def _key_light(eye: np.ndarray, centre: np.ndarray) -> np.ndarray:

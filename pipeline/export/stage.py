@@ -21,6 +21,8 @@ GLB_FILE = "garment.glb"
 OBJ_FILE = "garment.obj"
 MTL_FILE = "garment.mtl"
 PREVIEW_FILE = "preview.png"
+TEXTURE_FILE = "garment.png"
+"""The base-colour texture beside garment.obj (and inside garment.glb), when the mesh has one."""
 
 
 def generator_name() -> str:
@@ -58,11 +60,19 @@ def run_export(ctx: StageContext) -> StageResult:
         "openings": openings_extras(mesh),
         "garment": {"category": spec.category, "material": spec.material, "source": mesh.source},
     }
+    texture_png = mesh.texture.read_bytes() if mesh.texture is not None else None
     glb_bytes = write_glb(
         ctx.path(GLB_FILE), vertices=mesh.vertices, faces=mesh.faces, material=material,
-        node_extras=extras, generator=generator_name(),
+        node_extras=extras, generator=generator_name(), uvs=mesh.uvs, texture_png=texture_png,
     )
-    obj_bytes, mtl_bytes = write_obj(ctx.path(OBJ_FILE), ctx.path(MTL_FILE), mesh.vertices, mesh.faces, material)
+    files = [GLB_FILE, OBJ_FILE, MTL_FILE, PREVIEW_FILE]
+    if texture_png is not None:
+        ctx.path(TEXTURE_FILE).write_bytes(texture_png)
+        files.append(TEXTURE_FILE)
+    obj_bytes, mtl_bytes = write_obj(
+        ctx.path(OBJ_FILE), ctx.path(MTL_FILE), mesh.vertices, mesh.faces, material,
+        uvs=mesh.uvs, texture_name=TEXTURE_FILE if texture_png is not None else None,
+    )
     ctx.progress(0.3, "glb and obj written")
 
     from pipeline.body import load_body
@@ -70,7 +80,7 @@ def run_export(ctx: StageContext) -> StageResult:
     body = load_body()
     preview = render_preview(
         mesh.vertices, mesh.faces, material.base_color_srgb, body.vertices, body.faces,
-        size_px=ctx.preset.export.preview_size_px,
+        size_px=ctx.preset.export.preview_size_px, garment_uvs=mesh.uvs, garment_texture=_texture_pixels(mesh),
     )
     preview_bytes = write_png(ctx.path(PREVIEW_FILE), preview.rgb)
     ctx.preview(PREVIEW_FILE)
@@ -90,10 +100,20 @@ def run_export(ctx: StageContext) -> StageResult:
         "preview_garment_pixels": int(round(float(preview.garment_coverage.sum()))),
         "base_color_linear": [round(c, 6) for c in material.base_color_linear],
         "roughness": material.roughness,
+        "textured": texture_png is not None,
     }
     metrics.update(_validation_metrics(ctx))
     ctx.progress(1.0, "exports validated")
-    return StageResult(files=(GLB_FILE, OBJ_FILE, MTL_FILE, PREVIEW_FILE), metrics=metrics)
+    return StageResult(files=tuple(files), metrics=metrics)
+
+
+def _texture_pixels(mesh: GarmentMesh) -> np.ndarray | None:
+    if mesh.texture is None:
+        return None
+    from PIL import Image
+
+    with Image.open(mesh.texture) as image:
+        return np.asarray(image.convert("RGB"))
 
 
 def _validation_metrics(ctx: StageContext) -> dict[str, Any]:

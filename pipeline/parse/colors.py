@@ -202,10 +202,14 @@ def delta_e_2000(srgb_a: Sequence[float], srgb_b: Sequence[float]) -> float:
 
 def srgb_to_linear(srgb: Sequence[float]) -> SRGB:
     """Undo the sRGB transfer curve (IEC 61966-2-1): what glTF's baseColorFactor expects."""
-    c = np.asarray(srgb, dtype=np.float64)
-    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    r, g, b = (float(v) for v in linear)
+    r, g, b = (float(v) for v in srgb_array_to_linear(np.asarray(srgb, dtype=np.float64)))
     return (r, g, b)
+
+
+def srgb_array_to_linear(srgb: np.ndarray) -> np.ndarray:
+    """``srgb_to_linear`` for an array of any shape (values 0..1)."""
+    c = np.asarray(srgb, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

@@ -1,0 +1,129 @@
+"""Textured garments: UVs and the base-colour PNG travel into the GLB, the OBJ/MTL and the preview."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pygltflib
+import pytest
+import trimesh
+from PIL import Image
+
+from export_meshes import open_tube, write_template
+from pipeline.errors import InvalidInput
+from pipeline.export import mesh_source
+from pipeline.export.gltf import build_glb
+from pipeline.export.material import material_for
+from pipeline.export.mesh_source import MeshSource, load_garment
+from pipeline.export.obj import write_obj
+from pipeline.export.preview import render_preview
+from pipeline.export.stage import run_export
+from pipeline.export.validate import validate_gltf, validator_available
+from pipeline.parse.parser import parse_prompt
+from pipeline.stage import JobParams, StageContext
+
+RED, BLUE = (220, 30, 30), (30, 30, 220)
+
+
+def _textured_tube():
+    """The test tube with u around it and v up it, and a texture red on its lower half, blue on its upper."""
+    vertices, faces, rims = open_tube()
+    angle = np.arctan2(vertices[:, 0], vertices[:, 2]) % (2 * np.pi)
+    heights = vertices[:, 1]
+    uvs = np.column_stack([angle / (2 * np.pi), (heights - heights.min()) / np.ptp(heights)])
+    image = np.zeros((64, 64, 3), dtype=np.uint8)
+    image[:32] = BLUE  # image rows run downwards: the top half of the picture is v > 0.5
+    image[32:] = RED
+    buffer = io.BytesIO()
+    Image.fromarray(image).save(buffer, format="PNG")
+    return vertices, faces, rims, uvs, image, buffer.getvalue()
+
+
+def test_glb_embeds_the_texture_and_flips_v_to_gltf(tmp_path):
+    vertices, faces, _, uvs, _, png = _textured_tube()
+    material = material_for(parse_prompt("a red cotton skirt"))
+    data = build_glb(vertices=vertices, faces=faces, material=material, node_extras={}, generator="t",
+                     uvs=uvs, texture_png=png)
+    gltf = pygltflib.GLTF2.load_from_bytes(data)
+    pbr = gltf.materials[0].pbrMetallicRoughness
+    assert pbr.baseColorTexture.index == 0 and pbr.baseColorFactor == [1.0, 1.0, 1.0, 1.0]
+    view = gltf.bufferViews[gltf.images[0].bufferView]
+    blob = gltf.binary_blob()
+    assert blob[view.byteOffset:view.byteOffset + view.byteLength] == png
+    accessor = gltf.accessors[gltf.meshes[0].primitives[0].attributes.TEXCOORD_0]
+    view = gltf.bufferViews[accessor.bufferView]
+    texcoords = np.frombuffer(blob, dtype=np.float32, count=accessor.count * 2, offset=view.byteOffset)
+    assert np.allclose(texcoords.reshape(-1, 2), np.column_stack([uvs[:, 0], 1 - uvs[:, 1]]), atol=1e-6)
+    # An independent reader undoes the flip: trimesh gives back the OBJ-convention UVs.
+    mesh = trimesh.load(io.BytesIO(data), file_type="glb", process=False)
+    mesh = mesh.to_geometry() if hasattr(mesh, "to_geometry") else mesh.dump(concatenate=True)
+    assert np.allclose(mesh.visual.uv, uvs, atol=1e-6)
+    if validator_available():
+        (tmp_path / "t.glb").write_bytes(data)
+        report = validate_gltf(tmp_path / "t.glb")
+        assert report.errors == 0 and report.warnings == 0, report.messages
+
+
+def test_uvs_and_texture_come_together():
+    vertices, faces, _, uvs, _, _ = _textured_tube()
+    material = material_for(parse_prompt("a red skirt"))
+    with pytest.raises(ValueError):
+        build_glb(vertices=vertices, faces=faces, material=material, node_extras={}, generator="t", uvs=uvs)
+
+
+def test_obj_carries_uvs_and_the_mtl_names_the_texture(tmp_path):
+    vertices, faces, _, uvs, _, png = _textured_tube()
+    (tmp_path / "garment.png").write_bytes(png)
+    material = material_for(parse_prompt("a red skirt"))
+    write_obj(tmp_path / "garment.obj", tmp_path / "garment.mtl", vertices, faces, material, uvs=uvs,
+              texture_name="garment.png")
+    lines = (tmp_path / "garment.obj").read_text().splitlines()
+    assert sum(line.startswith("vt ") for line in lines) == len(vertices)
+    a, b, c = faces[0] + 1
+    assert next(line for line in lines if line.startswith("f ")) == f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}"
+    mtl = (tmp_path / "garment.mtl").read_text().splitlines()
+    assert "map_Kd garment.png" in mtl and "Kd 1.000000 1.000000 1.000000" in mtl
+    mesh = trimesh.load(tmp_path / "garment.obj", process=False, force="mesh")
+    assert len(mesh.vertices) == len(vertices) and len(mesh.faces) == len(faces)
+    assert np.allclose(mesh.visual.uv, uvs, atol=1e-6)
+    assert mesh.visual.material.image is not None  # trimesh found the PNG through map_Kd
+
+
+def test_preview_samples_the_texture_the_right_way_up():
+    vertices, faces, _, uvs, image, _ = _textured_tube()
+    preview = render_preview(vertices, faces, (0.5, 0.5, 0.5), size_px=96, garment_uvs=uvs, garment_texture=image)
+    rows, cols = np.nonzero(preview.garment_coverage == 1.0)
+    rgb = preview.rgb[rows, cols].astype(int)
+    middle = 0.5 * (rows.min() + rows.max())
+    upper, lower = rgb[rows < middle - 8], rgb[rows > middle + 8]
+    assert (upper[:, 2] > upper[:, 0] + 40).mean() > 0.95  # blue on top (v up)
+    assert (lower[:, 0] > lower[:, 2] + 40).mean() > 0.95  # red below
+
+
+def test_stage_exports_a_textured_mesh(tmp_path, monkeypatch):
+    vertices, faces, rims, uvs, _, png = _textured_tube()
+    mesh = trimesh.Trimesh(vertices, faces, process=False, visual=trimesh.visual.TextureVisuals(uv=uvs))
+    mesh.export(tmp_path / "textured.ply")
+    write_template(tmp_path, vertices, faces, rims)  # a less refined mesh beside it, to be passed over
+    (tmp_path / "textured.openings.json").write_text((tmp_path / "template.openings.json").read_text())
+    (tmp_path / "texture.png").write_bytes(png)
+    sources = (MeshSource("textured.ply", "textured.openings.json", "texture.png"), *mesh_source.MESH_SOURCES)
+    monkeypatch.setattr(mesh_source, "MESH_SOURCES", sources)
+    (tmp_path / "spec.json").write_text(parse_prompt("a skirt").to_json())
+
+    result = run_export(StageContext(workdir=tmp_path, params=JobParams(prompt="a skirt"), stage_name="export"))
+    assert "garment.png" in result.files and result.metrics["textured"] is True
+    assert result.metrics["source"] == "textured.ply"
+    assert (tmp_path / "garment.png").read_bytes() == png
+    if validator_available():
+        assert result.metrics["gltf_errors"] == 0 and result.metrics["gltf_warnings"] == 0
+
+
+def test_a_texture_without_uvs_is_refused(tmp_path):
+    vertices, faces, rims, _, _, png = _textured_tube()
+    write_template(tmp_path, vertices, faces, rims)
+    (tmp_path / "texture.png").write_bytes(png)
+    with pytest.raises(InvalidInput) as info:
+        load_garment(tmp_path, (MeshSource("template.ply", "template.openings.json", "texture.png"),))
+    assert "texture coordinates" in info.value.message
