@@ -27,7 +27,9 @@ def min_angle_deg(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 def unique_edge_lengths_m(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     faces = np.asarray(faces, dtype=np.int64)
-    edges = np.unique(np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], -1).reshape(-1, 2), axis=1), axis=0)
+    from pipeline.geometry.topology import unique_pairs
+
+    edges = unique_pairs(np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], -1).reshape(-1, 2), axis=1))
     return np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
 
 

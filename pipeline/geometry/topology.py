@@ -7,6 +7,20 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 
+def unique_pairs(pairs: np.ndarray, return_inverse: bool = False, return_counts: bool = False):
+    """``np.unique(pairs, axis=0)`` for non-negative integer pairs [N, 2], through one int64 key per row (much
+    faster than numpy's row-wise unique). Returns the unique pairs, then the inverse and counts if asked."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    base = int(pairs.max()) + 1 if len(pairs) else 1
+    keys, inverse, counts = np.unique(pairs[:, 0] * base + pairs[:, 1], return_inverse=True, return_counts=True)
+    out = [np.stack([keys // base, keys % base], axis=1)]
+    if return_inverse:
+        out.append(inverse.reshape(-1))
+    if return_counts:
+        out.append(counts)
+    return out[0] if len(out) == 1 else tuple(out)
+
+
 def directed_edges(faces: np.ndarray) -> np.ndarray:
     """Half-edges [3F, 2] (a -> b) of ``faces`` [F, 3], face f's edges at rows 3f .. 3f+2."""
     faces = np.asarray(faces, dtype=np.int64)
@@ -16,7 +30,7 @@ def directed_edges(faces: np.ndarray) -> np.ndarray:
 def edge_face_counts(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Undirected edges [E, 2] (sorted pairs) and how many faces use each [E]."""
     und = np.sort(directed_edges(faces), axis=1)
-    edges, counts = np.unique(und, axis=0, return_counts=True)
+    edges, counts = unique_pairs(und, return_counts=True)
     return edges, counts
 
 
@@ -24,7 +38,7 @@ def boundary_edges(faces: np.ndarray) -> np.ndarray:
     """Directed boundary half-edges [B, 2], oriented as their one face walks them."""
     half = directed_edges(faces)
     und = np.sort(half, axis=1)
-    _, inverse, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    _, inverse, counts = unique_pairs(und, return_inverse=True, return_counts=True)
     return half[counts[inverse] == 1]
 
 
@@ -65,7 +79,7 @@ def connected_component_labels(faces: np.ndarray, vertex_count: int | None = Non
     faces = np.asarray(faces, dtype=np.int64)
     f_count = len(faces)
     und = np.sort(directed_edges(faces), axis=1)
-    _, inverse = np.unique(und, axis=0, return_inverse=True)
+    _, inverse = unique_pairs(und, return_inverse=True)
     face_of = np.repeat(np.arange(f_count), 3)
     order = np.argsort(inverse, kind="stable")
     inv_sorted = inverse[order]
@@ -84,7 +98,7 @@ def _vertices_are_single_fans(faces: np.ndarray, vertex_count: int) -> bool:
     f_of = np.repeat(np.arange(len(faces)), 3)
     # each half-edge (a, b) of face f links the corner (f, a) and (f, b) to the other face using edge {a, b}
     und = np.sort(half, axis=1)
-    _, inverse, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    _, inverse, counts = unique_pairs(und, return_inverse=True, return_counts=True)
     order = np.argsort(inverse, kind="stable")
     inv_sorted = inverse[order]
     pair = inv_sorted[1:] == inv_sorted[:-1]
@@ -105,7 +119,7 @@ def _vertices_are_single_fans(faces: np.ndarray, vertex_count: int) -> bool:
     _, corner_label = connected_components(graph, directed=False)
     fans_per_vertex = np.zeros(vertex_count, dtype=np.int64)
     vertex_of_corner = faces.ravel()
-    pairs = np.unique(np.stack([vertex_of_corner, corner_label], axis=1), axis=0)
+    pairs = unique_pairs(np.stack([vertex_of_corner, corner_label], axis=1))
     np.add.at(fans_per_vertex, pairs[:, 0], 1)
     return bool(np.all(fans_per_vertex <= 1))
 
@@ -116,7 +130,7 @@ def manifold_report(vertices: np.ndarray, faces: np.ndarray) -> dict[str, int | 
     vertex_count = len(vertices)
     _, counts = edge_face_counts(faces)
     half = directed_edges(faces)
-    _, half_counts = np.unique(half, axis=0, return_counts=True)
+    _, half_counts = unique_pairs(half, return_counts=True)
     labels = connected_component_labels(faces)
     used = np.zeros(vertex_count, dtype=bool)
     used[faces.ravel()] = True

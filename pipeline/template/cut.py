@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.geometry.topology import connected_component_labels
+from pipeline.geometry.topology import connected_component_labels, unique_pairs
 
 SNAP_FRACTION = 0.15
 """A crossing this close (fraction of the edge) to a vertex moves that vertex onto the zero line instead, so the
@@ -21,7 +21,7 @@ def _snap_near_zero(vertices: np.ndarray, faces: np.ndarray, values: np.ndarray)
     """Move vertices that sit just beside the zero line onto it (value 0, position at the crossing)."""
     vertices = vertices.copy()
     values = values.copy()
-    edges = np.unique(np.sort(np.stack([faces, np.roll(faces, -1, 1)], -1).reshape(-1, 2), 1), axis=0)
+    edges = unique_pairs(np.sort(np.stack([faces, np.roll(faces, -1, 1)], -1).reshape(-1, 2), 1))
     a, b = edges[:, 0], edges[:, 1]
     crossing = (values[a] > 0) != (values[b] > 0)
     a, b = a[crossing], b[crossing]

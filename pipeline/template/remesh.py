@@ -12,7 +12,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from pipeline.geometry.topology import boundary_loops, directed_edges
+from pipeline.geometry.topology import boundary_loops, directed_edges, unique_pairs
 from pipeline.template.cut import remove_unreferenced
 
 FOLD_COS = 0.0
@@ -51,7 +51,7 @@ def split_chords(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
         on_boundary[loop] = True
     half = directed_edges(faces)
     und = np.sort(half, axis=1)
-    edges, counts = np.unique(und, axis=0, return_counts=True)
+    edges, counts = unique_pairs(und, return_counts=True)
     chords = edges[(counts == 2) & on_boundary[edges[:, 0]] & on_boundary[edges[:, 1]]]
     if len(chords) == 0:
         return vertices, faces
