@@ -319,6 +319,14 @@ def _interrupt_main_thread() -> None:
         os.kill(os.getpid(), signal.SIGUSR1)
 
 
+def give_up_stage(settings: Settings, job_id: str, stage: str, exc: Exception) -> None:
+    """The stage's retries ran out on transient errors: fail the job rather than leave it queued forever."""
+    with session_scope(settings.resolved_database_url()) as session:
+        jobs.fail_queued_stage(session, job_id, stage, code="service_unavailable",
+                               message=f"the store or database stayed unreachable: {exc}")
+    _commit_and_notify(settings, job_id)
+
+
 def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tuple[str, str]]:
     """Put back in the queue every running stage whose worker is gone; returns (job id, stage) to send.
 

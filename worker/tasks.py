@@ -1,7 +1,7 @@
 """The Celery tasks: one per pipeline stage, each taking only a job id, each sending the next stage when done.
 
 Registered from ``pipeline.registry.STAGES`` in one loop (no import-order registration); the queue of each comes
-from the routing table in ``worker.celery_app``.
+from the routing table in ``worker.celery_config``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from celery.signals import worker_ready, worker_shutdown
 
 from pipeline.registry import STAGES
 from worker.celery_app import app, stage_task_name
-from worker.execute import StageExecution, TransientError, requeue_orphans
+from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
 from worker.settings import get_settings
 from worker.store import make_store
 
@@ -29,15 +29,6 @@ def send_stage(job_id: str, stage: str) -> None:
     app.send_task(stage_task_name(stage), args=[job_id], retry=True, retry_policy=SEND_RETRY_POLICY)
 
 
-def _give_up(job_id: str, stage_name: str, exc: Exception) -> None:
-    from worker import jobs
-    from worker.db import session_scope
-
-    with session_scope(get_settings().resolved_database_url()) as session:
-        jobs.fail_queued_stage(session, job_id, stage_name, code="service_unavailable",
-                               message=f"the store or database stayed unreachable: {exc}")
-
-
 def _make_stage_task(stage_name: str) -> Task:
     settings = get_settings()
 
@@ -48,7 +39,7 @@ def _make_stage_task(stage_name: str) -> Task:
             next_stage = execution.run()
         except TransientError as exc:
             if self.request.retries >= MAX_TRANSIENT_RETRIES:
-                _give_up(job_id, stage_name, exc)
+                give_up_stage(get_settings(), job_id, stage_name, exc)
                 return
             # exponential backoff: 1, 2, 4, ... s (capped at 60 s)
             raise self.retry(exc=exc, countdown=min(2 ** self.request.retries, 60), max_retries=MAX_TRANSIENT_RETRIES)

@@ -12,6 +12,7 @@ from api.presenters import job_public
 from api.ratelimit import retry_after_header
 from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
 from pipeline.errors import InvalidInput
+from pipeline.presets import DEFAULT_PRESET
 from pipeline.stage import JobParams
 from worker import jobs
 from worker.db import session_scope
@@ -35,7 +36,7 @@ def _params(body: JobCreate, settings) -> JobParams:
             f"prompt: expected at most {settings.max_prompt_chars} characters, got {len(body.prompt)}", field="prompt"
         )
     options = body.options.model_dump(exclude_none=True)
-    return JobParams(prompt=body.prompt, seed=body.seed or 0, preset=body.preset or "draft", options=options)
+    return JobParams(prompt=body.prompt, seed=body.seed or 0, preset=body.preset or DEFAULT_PRESET, options=options)
 
 
 @router.post(

@@ -169,3 +169,13 @@ def test_static_viewer_and_three_are_served(embedded_config, tmp_path):
         assert client.get("/").text == "<html>viewer</html>"
         assert "REVISION" in client.get("/vendor/three/build/three.module.js").text
         assert client.get("/v1/jobs").status_code == 200
+
+
+def test_choices_list_what_submit_accepts(client):
+    choices = client.get("/v1/choices").json()
+    assert choices["default_preset"] in choices["presets"]
+    for preset in choices["presets"]:
+        assert client.post("/v1/jobs", json={"prompt": "a red t-shirt", "preset": preset}).status_code == 202
+    for stage in choices["until_stages"]:
+        body = {"prompt": "a red t-shirt", "options": {"until": stage}}
+        assert client.post("/v1/jobs", json=body).status_code in (202, 429)  # 429: the active-job limit

@@ -17,7 +17,8 @@ def _modules_after(code: str) -> set[str]:
 
 def test_api_app_does_not_import_torch():
     modules = _modules_after("from api.main import create_app\napp = create_app()\nimport api.embedded")
-    assert "fastapi" in modules and "worker.celery_app" in modules
+    assert "fastapi" in modules and "worker.celery_config" in modules
+    assert "worker.celery_app" not in modules  # no app built from the environment at import
     assert "torch" not in modules
     assert "worker.tasks" not in modules  # the API sends tasks by name
 

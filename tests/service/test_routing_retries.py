@@ -8,9 +8,9 @@ from sqlalchemy import select
 from pipeline.registry import STAGES
 from pipeline.stage import JobParams
 from worker import jobs
-from worker.celery_app import make_celery, routing_table, stage_task_name
+from worker.celery_config import make_celery, routing_table, stage_task_name
 from worker.db import StageRun, session_scope
-from worker.execute import StageExecution, TransientError
+from worker.execute import StageExecution, TransientError, give_up_stage
 from worker.settings import Settings
 from worker.store import S3Store
 from tests.service.servers import free_port
@@ -43,14 +43,11 @@ def test_an_unreachable_store_releases_the_stage_for_a_retry(embedded_settings):
     assert job.state == "running" and job.error_code is None
 
 
-def test_a_task_that_exhausts_its_retries_fails_the_job(embedded_settings, monkeypatch):
-    from worker import tasks
-
+def test_a_task_that_exhausts_its_retries_fails_the_job(embedded_settings):
     with session_scope(embedded_settings.resolved_database_url()) as session:
         job_id = jobs.create_job(session, owner="anonymous", params=JobParams(prompt="a red t-shirt"),
                                  idempotency_key=None).id
-    monkeypatch.setattr(tasks, "get_settings", lambda: embedded_settings)
-    tasks._give_up(job_id, "parse", TransientError("connection refused"))
+    give_up_stage(embedded_settings, job_id, "parse", TransientError("connection refused"))
     with session_scope(embedded_settings.resolved_database_url()) as session:
         job = jobs.job_by_id(session, job_id)
         runs = {r.stage: r.state for r in jobs.stage_runs(session, job_id)}

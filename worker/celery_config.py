@@ -1,0 +1,64 @@
+"""Celery configuration and the one routing table; ``worker.celery_app`` builds the workers' app from it.
+
+Importable by the API without torch and without side effects: the API builds its own app from its settings and
+only ``send_task``s by name, so it never loads the stage code.
+"""
+
+from __future__ import annotations
+
+from celery import Celery
+
+from pipeline.registry import STAGES
+from worker.settings import Settings
+
+QUEUES = ("cpu", "gpu")
+
+
+def stage_task_name(stage: str) -> str:
+    return f"garmentdreamer.stage.{stage}"
+
+
+def routing_table() -> dict[str, dict[str, str]]:
+    """Task name -> queue, from each stage's ``queue``: the only place routing is decided."""
+    return {stage_task_name(s.name): {"queue": s.queue} for s in STAGES}
+
+
+def _broker_options(settings: Settings) -> dict:
+    url = settings.resolved_broker_url()
+    if url.startswith("filesystem"):
+        folder = settings.broker_dir()
+        for sub in ("queue", "processed", "control"):
+            (folder / sub).mkdir(parents=True, exist_ok=True)
+        return {
+            "data_folder_in": str(folder / "queue"),
+            "data_folder_out": str(folder / "queue"),
+            "processed_folder": str(folder / "processed"),
+            "control_folder": str(folder / "control"),
+            "store_processed": False,
+        }
+    if url.startswith(("redis", "rediss")):
+        options: dict = {"visibility_timeout": settings.broker_visibility_timeout_s}
+        if settings.broker_key_prefix:
+            options["global_keyprefix"] = settings.broker_key_prefix
+        return options
+    return {}
+
+
+def make_celery(settings: Settings) -> Celery:
+    """A Celery app configured from ``settings`` (long tasks: late acks, one prefetched task per worker)."""
+    app = Celery("garmentdreamer", broker=settings.resolved_broker_url(), include=["worker.tasks"])
+    app.conf.update(
+        task_serializer="json",
+        accept_content=["json"],
+        task_ignore_result=True,
+        task_acks_late=True,
+        task_reject_on_worker_lost=True,
+        worker_prefetch_multiplier=1,
+        task_routes=routing_table(),
+        task_default_queue="cpu",
+        task_create_missing_queues=True,
+        broker_transport_options=_broker_options(settings),
+        broker_connection_retry_on_startup=True,
+        worker_hijack_root_logger=False,
+    )
+    return app
