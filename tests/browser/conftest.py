@@ -177,13 +177,26 @@ def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         _wait_until_up(url, process, log_path, timeout_s=60)
         yield url
     finally:
-        # The server runs its worker in child processes: stop the whole process group it leads (started above).
-        os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
+        _stop_server(process)
+
+
+def _stop_server(process: subprocess.Popen) -> None:
+    """Stop `serve` as a user would (SIGTERM: it stops its worker), then anything left in its process group.
+
+    The group is the one ``start_new_session`` made for this server, so only processes this fixture started are
+    hit. A worker that outlives the server (one restarted as the server went down, or one stuck in Celery's warm
+    shutdown) would otherwise linger after the tests.
+    """
+    process.terminate()
+    try:
+        process.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 @pytest.fixture(scope="session")
