@@ -22,6 +22,9 @@ CLAUSE_WORDS = frozenset({"with", "and", "featuring", "plus", "having", "includi
 
 MAX_COLOR_WORDS = 4
 
+NEGATIONS = frozenset({"no", "without", "not", "non", "minus"})
+"""Words that remove what follows them ("a dress without pockets", "a hoodie with no hood")."""
+
 
 @dataclass(frozen=True)
 class Found:
@@ -61,6 +64,11 @@ def read_prompt(prompt: str) -> Reading:
     tokens = words(text)
     found, leftover = scan(tokens)
     notes: list[str] = []
+    refused_details = {f.value for f in found if f.kind == "detail" and _negated(tokens, f)}
+    dropped = [f.phrase for f in found if f.kind not in ("garment", "unsupported") and _negated(tokens, f)]
+    if dropped:
+        notes.append(f"left out as asked: {', '.join(dropped)}")
+    found = [f for f in found if f.kind in ("garment", "unsupported") or not _negated(tokens, f)]
 
     garment_word, source, similarity = _choose_garment(text, tokens, found, leftover, notes)
     explicit = _explicit_values(found)
@@ -73,7 +81,7 @@ def read_prompt(prompt: str) -> Reading:
     fit = explicit["fit"][-1] if explicit["fit"] else (garment_word.fit or "regular")
     pattern = explicit["pattern"][0] if explicit["pattern"] else (garment_word.pattern or "solid")
     material = _material(category, garment_word, explicit["material"], found)
-    details = tuple(dict.fromkeys((*garment_word.details, *explicit["detail"])))
+    details = tuple(d for d in dict.fromkeys((*garment_word.details, *explicit["detail"])) if d not in refused_details)
     colors, color_given = _colors(found, garment_word, material, pattern, notes)
     ignored = [w for w in leftover if w not in lx.STOPWORDS]
     if ignored and source == "lexicon":
@@ -174,6 +182,12 @@ def _choose_garment(
     return lx.GarmentWord(match.category), "sentence model", match.similarity  # type: ignore[arg-type]
 
 
+def _negated(tokens: Sequence[str], found: Found) -> bool:
+    """Whether a negation stands just before ``found`` (an article may sit between: "without a hood")."""
+    before = [w for w in tokens[max(0, found.start - 3) : found.start] if w not in ("a", "an", "any")]
+    return bool(before) and before[-1] in NEGATIONS
+
+
 def _category(found: Found) -> str:
     return found.value.category  # type: ignore[attr-defined]
 
@@ -209,7 +223,8 @@ def _sleeve_and_category(
         by_sleeve = {"none": "tank top", "long": "long-sleeve shirt", "three_quarter": "long-sleeve shirt"}
         implied = by_sleeve.get(sleeve, "t-shirt")
         if implied != category:
-            notes.append(f"read as a {implied}: {category} with {sleeve.replace('_', '-')} sleeves")
+            sleeve_words = "no" if sleeve == "none" else sleeve.replace("_", "-")
+            notes.append(f"read as a {implied}: a {category} with {sleeve_words} sleeves")
             category = implied
     return sleeve, category
 

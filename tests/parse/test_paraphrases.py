@@ -138,3 +138,24 @@ def test_unknown_words_are_reported_not_dropped_silently():
 def test_a_garment_named_after_with_is_a_part_not_the_garment():
     assert parse_prompt("a dress with a shirt collar").category == "dress"
     assert parse_prompt("a blue skirt and a white top").category == "skirt"
+
+
+@pytest.mark.parametrize(
+    "prompt,absent",
+    [
+        ("a dress without pockets", "pockets"),
+        ("a hoodie with no hood", "hood"),
+        ("a skirt with pockets but no pleats", "pleats"),
+    ],
+)
+def test_negated_details_are_left_out(prompt, absent):
+    spec = parse_prompt(prompt)
+    assert absent not in spec.details
+    assert any("left out as asked" in note for note in spec.notes)
+    assert not any(note.startswith("ignored") for note in spec.notes)
+
+
+def test_negated_pattern_and_material_fall_back_to_defaults():
+    assert parse_prompt("a plain dress, not floral").pattern == "solid"
+    assert parse_prompt("a non-denim skirt").material == "cotton"
+    assert parse_prompt("a skirt with pockets but no pleats").details == ("pockets",)
