@@ -10,7 +10,7 @@ from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
-from api.ratelimit import TokenBuckets, retry_after_header
+from api.ratelimit import RedisWindows, TokenBuckets, retry_after_header
 from worker.db import session_scope
 from worker.jobs import owner_of
 from worker.settings import Settings
@@ -53,7 +53,7 @@ def get_owner(
 
 def rate_limited_owner(request: Request, owner: Annotated[str, Depends(get_owner)]) -> str:
     """The caller, after spending one request from its rate budget (429 with Retry-After when empty)."""
-    buckets: TokenBuckets = request.app.state.rate_buckets
+    buckets: TokenBuckets | RedisWindows = request.app.state.rate_buckets
     wait_s = buckets.take(owner)
     if wait_s > 0:
         raise HTTPException(

@@ -11,7 +11,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from api.ratelimit import TokenBuckets
+from api.ratelimit import RedisWindows, TokenBuckets
 from api.routes import artifacts, choices, events, health, jobs as jobs_routes
 from pipeline.errors import InvalidInput
 from worker import jobs
@@ -86,7 +86,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.store = make_store(settings)
     app.state.celery = make_celery(settings)
-    app.state.rate_buckets = TokenBuckets(settings.rate_limit_per_minute)
+    app.state.rate_buckets = (
+        RedisWindows(settings.redis_url, settings.redis_key_prefix, settings.rate_limit_per_minute)
+        if settings.redis_url else TokenBuckets(settings.rate_limit_per_minute)
+    )
     app.state.metrics_registry = health.metrics_registry(settings)
 
     def enqueue(job_id: str, stage: str) -> None:

@@ -331,8 +331,11 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
     """Put back in the queue every running stage whose worker is gone; returns (job id, stage) to send.
 
     A stage is orphaned when its lease ran out, or when ``worker`` (this worker's name, just started) held it:
-    a worker name runs once at a time, so its old claims died with it.
+    a worker name runs once at a time, so its old claims died with it. An orphan that started longer ago than
+    its hard time limit was killed by that limit (Celery acknowledges such a task): the job fails instead.
     """
+    import datetime as dt
+
     now = utcnow()
     requeued: list[tuple[str, str]] = []
     with session_scope(settings.resolved_database_url()) as session:
@@ -343,6 +346,12 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
         for run in runs:
             expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
             if not (expired or (worker is not None and run.worker == worker)):
+                continue
+            hard_limit_s = settings.hard_limit_s(run.stage)
+            if run.started_at is not None and as_utc(run.started_at) + dt.timedelta(seconds=hard_limit_s) < now:
+                claim = jobs.Claim(job_id=run.job_id, stage=run.stage, token=run.claim_token or "", attempt=run.attempts)
+                jobs.end_stage(session, claim, state="failed", code="time_limit",
+                               message=f"stage {run.stage!r} ran past its {hard_limit_s} s hard limit")
                 continue
             result = session.execute(
                 update(StageRun).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,

@@ -121,3 +121,19 @@ def test_a_stage_error_fails_the_job_naming_code_and_stage(embedded_settings):
     assert "spec.json" in job.error_message
     assert last.type == "state" and last.data["state"] == "failed" and last.data["error"]["code"] == "missing_artifact"
     assert _runs(embedded_settings, job_id)["template"].state == "failed"
+
+
+def test_an_orphan_older_than_its_hard_limit_fails_the_job_instead_of_rerunning(embedded_config):
+    from tests.service.conftest import make_settings
+
+    settings = make_settings({**embedded_config, "stage_time_limits_s": {"parse": 5}})
+    job_id = _new_job(settings)
+    with session_scope(settings.resolved_database_url()) as session:
+        jobs.claim_stage(session, job_id, "parse", worker="dead@host", lease_s=60)
+        session.execute(update(StageRun).where(StageRun.job_id == job_id, StageRun.stage == "parse")
+                        .values(started_at=utcnow() - dt.timedelta(seconds=70)))  # hard limit: 5 + 60 s
+    assert requeue_orphans(settings, worker="dead@host") == []
+    with session_scope(settings.resolved_database_url()) as session:
+        job = jobs.job_by_id(session, job_id)
+        assert (job.state, job.error_code, job.error_stage) == ("failed", "time_limit", "parse")
+        assert "65 s" in job.error_message

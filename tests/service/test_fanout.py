@@ -28,3 +28,18 @@ def test_cancel_publishes_on_the_jobs_channel_and_sse_ends(embedded_config, redi
         stream = client.get(f"/v1/jobs/{job_id}/events")
         assert stream.status_code == 200 and stream.text.count("event: state") == 2
     listener.close()
+
+
+def test_rate_limit_is_shared_by_api_processes_through_redis(embedded_config, redis_url):
+    url, prefix = redis_url
+    config = {**embedded_config, "redis_url": url, "redis_key_prefix": f"{prefix}rate-{time.time_ns()}:",
+              "rate_limit_per_minute": 4, "api_keys": "key-a"}
+    settings = make_settings(config)
+    headers = {"Authorization": "Bearer key-a"}
+    with TestClient(create_app(settings)) as first, TestClient(create_app(settings)) as second:
+        if time.time() % 60 > 50:  # keep the requests inside one clock-minute window
+            time.sleep(61 - time.time() % 60)
+        codes = [client.get("/v1/jobs", headers=headers).status_code for client in (first, second) * 3]
+        assert codes == [200] * 4 + [429, 429]
+        limited = second.get("/v1/jobs", headers=headers)
+        assert limited.status_code == 429 and 1 <= int(limited.headers["retry-after"]) <= 60
