@@ -72,6 +72,13 @@ class Guidance(abc.ABC):
         """
         return None
 
+    def reference_views(self, cameras: Cameras) -> RenderedViews | None:
+        """What the garment should look like from ``cameras``, where the guide can say (embedded); else None.
+
+        The Gaussian stage scores its output views against these (held-out PSNR and mask IoU in metrics.json).
+        """
+        return None
+
     def after_backward(self) -> None:
         """Called after each backward pass: a guidance with weights of its own (VSD's LoRA) steps them here."""
 

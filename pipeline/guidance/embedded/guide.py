@@ -117,6 +117,10 @@ class EmbeddedGuidance(Guidance):
             normals=_box_down(nrm.reshape(b, h, w, 3), ss).float(),
         )
 
+    def reference_views(self, cameras: Cameras) -> RenderedViews:
+        target = self.render_targets(cameras)
+        return RenderedViews(cameras, target.rgb, target.alpha, target.normals)
+
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
         target = self.render_targets(views.cameras)
         rgb_l1 = (views.rgb - target.rgb).abs().mean()

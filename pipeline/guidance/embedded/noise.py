@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 
 @njit(cache=True, inline="always")
@@ -16,10 +16,11 @@ def _lattice_value(ix: int, iy: int, iz: int, salt: int) -> float:
     return (h & 0xFFFF) / 32767.5 - 1.0
 
 
-@njit(cache=True, parallel=True)
+# Serial on purpose: numba's parallel regions fight torch's OpenMP threads for the cores (see pipeline.render._threads).
+@njit(cache=True, nogil=True)
 def _value_noise(points: np.ndarray, cell_m: float, salt: int) -> np.ndarray:
     out = np.empty(points.shape[0])
-    for i in prange(points.shape[0]):
+    for i in range(points.shape[0]):
         x, y, z = points[i, 0] / cell_m, points[i, 1] / cell_m, points[i, 2] / cell_m
         bx, by, bz = np.floor(x), np.floor(y), np.floor(z)
         fx, fy, fz = x - bx, y - by, z - bz

@@ -1,0 +1,123 @@
+"""Gaussian stage (paper §3.2): spec.json + template -> gaussians.ply, views.npz, previews and metrics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from pipeline.errors import InvalidInput
+from pipeline.guidance.base import Guidance, GuidanceScene
+from pipeline.guidance.registry import guidance_from_job
+from pipeline.normals.base import NormalInputs
+from pipeline.normals.registry import normals_from_job
+from pipeline.parse.spec import GarmentSpec
+from pipeline.presets import SplatsConfig
+from pipeline.render.cameras import paper_views
+from pipeline.splats.gaussians import GaussianSet, init_from_template
+from pipeline.splats.optimize import Framing, TrainLog, optimise
+from pipeline.splats.views import mask_iou, psnr_db, render_views, write_grid_png, write_views_npz
+from pipeline.stage import StageContext, StageResult
+
+PLY_NAME = "gaussians.ply"
+VIEWS_NAME = "views.npz"
+PREVIEW_RGB = "splats_preview.png"
+PREVIEW_NORMALS = "splats_normals.png"
+
+
+def read_openings(path: Path) -> dict[str, np.ndarray]:
+    """Opening label -> vertex loop from template.openings.json (empty when the file is absent)."""
+    if not path.is_file():
+        return {}
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        return {o["label"]: np.asarray(o["loop"], dtype=np.int64) for o in doc["openings"]}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InvalidInput(f"template.openings.json: expected {{'openings': [{{label, loop}}]}} ({exc})",
+                           field="template.openings.json") from None
+
+
+def load_scene(workdir: Path, seed: int) -> GuidanceScene:
+    """The spec and template this stage starts from."""
+    from pipeline.template.io import read_template_ply
+
+    spec = GarmentSpec.from_json((workdir / "spec.json").read_text(encoding="utf-8"))
+    vertices, faces = read_template_ply(workdir / "template.ply")
+    if len(faces) == 0:
+        raise InvalidInput("template.ply: expected a triangle mesh, got no faces", field="template.ply")
+    return GuidanceScene(spec=spec, vertices_m=vertices, faces=faces,
+                         openings=read_openings(workdir / "template.openings.json"), seed=seed)
+
+
+def initial_gaussians(scene: GuidanceScene, guidance: Guidance, config: SplatsConfig, seed: int) -> GaussianSet:
+    """Gaussians on the template, coloured by the guide where it can say (else grey)."""
+    gaussians, points, normals = init_from_template(
+        scene.vertices_m, scene.faces, config.init_points, config.init_jitter_m, seed)
+    colours = guidance.surface_rgb(points, normals)
+    if colours is not None:
+        gaussians.colors = torch.tensor(np.clip(colours, 0, 1), dtype=torch.float32)
+    return gaussians
+
+
+def score_views(guidance: Guidance, cameras, rendered: dict[str, torch.Tensor], threshold: float) -> dict[str, Any]:
+    """Held-out agreement with the guide's own views, where the guide can render them."""
+    reference = guidance.reference_views(cameras)
+    if reference is None:
+        return {}
+    psnrs = [psnr_db(rendered["rgb"][i], reference.rgb[i]) for i in range(len(cameras))]
+    ious = [mask_iou(rendered["alpha"][i] >= threshold, reference.alpha[i] >= 0.5) for i in range(len(cameras))]
+    return {"heldout_psnr_db": round(float(np.mean(psnrs)), 3), "heldout_psnr_min_db": round(float(np.min(psnrs)), 3),
+            "mask_iou": round(float(np.mean(ious)), 4), "mask_iou_min": round(float(np.min(ious)), 4)}
+
+
+def write_ply(path: Path, gaussians: GaussianSet) -> None:
+    """gaussians.ply in the standard 3DGS layout, through the renderer's PLY writer."""
+    from pipeline.render.gaussian_ply import write_gaussian_ply
+
+    write_gaussian_ply(path, gaussians.means.detach(), gaussians.quats.detach(), gaussians.scales.detach(),
+                       gaussians.opacities.detach(), gaussians.colors.detach())
+
+
+def run_splats(ctx: StageContext) -> StageResult:
+    """Grow the Gaussians under the job's guidance and write the 24 guidance views."""
+    config = ctx.preset.splats
+    seed = ctx.params.seed
+    torch.manual_seed(seed)
+    scene = load_scene(ctx.workdir, seed)
+    ctx.progress(0.01, "preparing guidance")
+    guidance = guidance_from_job(ctx.params.options, scene, ctx.preset)
+    estimator = normals_from_job(ctx.params.options)
+    framing = Framing.of(np.asarray(scene.vertices_m), config.fov_deg)
+    gaussians = initial_gaussians(scene, guidance, config, seed)
+    n_init = len(gaussians)
+    log: TrainLog = optimise(gaussians, guidance, config, framing, seed,
+                             progress=lambda f, m: ctx.progress(0.05 + 0.85 * f, m))
+    ctx.progress(0.92, "rendering the 24 views")
+    cameras = paper_views(framing.distance_m, config.fov_deg, config.output_size_px, target=framing.center_m)
+    rendered = render_views(gaussians, cameras, guidance.background_rgb)
+    normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
+    write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
+    write_ply(ctx.path(PLY_NAME), gaussians)
+    write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
+    ctx.preview(PREVIEW_RGB)
+    write_grid_png(ctx.path(PREVIEW_NORMALS), (normals[8:16].numpy() * 0.5 + 0.5), columns=4)
+    ctx.preview(PREVIEW_NORMALS)
+    metrics = {
+        "guidance": guidance.metrics(),
+        "gaussians_initial": n_init,
+        "gaussians_final": len(gaussians),
+        "iterations": log.steps,
+        "seconds_per_iteration": round(log.seconds_per_step, 4),
+        "optimise_seconds": round(log.seconds, 3),
+        "final_loss_terms": {k: round(v, 6) for k, v in log.final_terms.items()},
+        "density_rounds": log.density_rounds,
+        "views": len(cameras),
+        "view_size_px": config.output_size_px,
+        "mask_threshold": config.mask_threshold,
+        **score_views(guidance, cameras, rendered, config.mask_threshold),
+    }
+    ctx.progress(1.0, "done")
+    return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
