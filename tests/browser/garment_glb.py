@@ -58,3 +58,22 @@ def write_garment_glb(path: Path, with_body: bool = True) -> Path:
             }
     path.write_bytes(b"".join(gltf.save_to_bytes()))
     return path
+
+
+def write_motion_glb(path: Path, frames: int = 5, step_m: float = 0.05) -> Path:
+    """animation.glb as the drape stage writes it (its own writer): the tube sliding along +X by ``step_m`` a frame
+    over one second, beside a still box body."""
+    from pipeline.drape.gltf import MeshPart, write_animation
+
+    tube = _tube()
+    body = trimesh.creation.box(extents=(0.25, 1.6, 0.15))
+    body.apply_translation((0.0, 0.8, 0.0))
+    shifts = np.arange(frames)[:, None, None] * np.array([step_m, 0.0, 0.0])
+    garment_frames = np.asarray(tube.vertices)[None] + shifts
+    body_frames = np.repeat(np.asarray(body.vertices)[None], frames, axis=0)
+    parts = [
+        MeshPart("garment", garment_frames, np.asarray(tube.faces), (0.8, 0.1, 0.1, 1.0), double_sided=True),
+        MeshPart("body", body_frames, np.asarray(body.faces), (0.6, 0.5, 0.4, 1.0)),
+    ]
+    write_animation(path, parts, np.linspace(0.0, 1.0, frames))
+    return path

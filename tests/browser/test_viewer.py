@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.browser.garment_glb import BLUE_RGB, YELLOW_RGB, write_garment_glb
+from tests.browser.garment_glb import write_garment_glb, write_motion_glb
 
 BACKGROUND_RGB = np.array([0xE9, 0xEC, 0xF1])
 
@@ -177,3 +177,30 @@ def test_body_from_a_draped_glb_takes_only_its_body_node(viewer_page, static_fil
     assert result == {"garments": 1, "body": "body"}
     hidden = foreground(canvas_rgb(viewer_page)).sum()
     assert foreground(toggle(viewer_page, "body", True)).sum() > hidden + 500
+
+
+def foreground_centre_x(rgb: np.ndarray) -> float:
+    """Mean column of the non-background pixels, in pixels."""
+    return float(np.nonzero(foreground(rgb))[1].mean())
+
+
+def test_motion_plays_the_drape_animation_and_scrubs(viewer_page, static_files_dir):
+    write_motion_glb(static_files_dir / "animation.glb")
+    toggle(viewer_page, "openings", False)
+    still = canvas_rgb(viewer_page)
+    duration = viewer_page.evaluate(
+        """async () => window.viewer.loadMotion(await (await fetch('/__files__/animation.glb')).arrayBuffer())"""
+    )
+    assert duration == pytest.approx(1.0)
+    first = toggle(viewer_page, "motion", True)
+    viewer_page.wait_for_timeout(400)
+    later = canvas_rgb(viewer_page)
+    assert np.abs(later - first).sum(axis=-1).mean() > 1.0, "the motion does not play"
+    # Stopped and scrubbed: the garment is 4 x 5 cm further along +X at the end than at the start.
+    viewer_page.evaluate("() => { window.viewer.playMotion(false); window.viewer.setMotionTime(0); }")
+    start_x = foreground_centre_x(canvas_rgb(viewer_page))
+    viewer_page.evaluate("() => window.viewer.setMotionTime(0.999)")
+    end_x = foreground_centre_x(canvas_rgb(viewer_page))
+    assert end_x > start_x + 10, (start_x, end_x)
+    back = toggle(viewer_page, "motion", False)
+    assert np.abs(back - still).sum(axis=-1).mean() < 2.0, "turning motion off shows the still garment again"

@@ -9,6 +9,8 @@ const byId = (id) => document.getElementById(id);
 const IMAGE_NAME = /\.(png|jpe?g|webp|gif)$/i;
 const BODY_ARTIFACT = /^body.*\.glb$/i;
 const DRAPED_ARTIFACT = "draped.glb"; // pipeline/drape: the draped garment and the body, one node each
+const MOTION_ARTIFACT = "animation.glb"; // pipeline/drape: both through the motion, as morph-target frames
+const TOGGLES = ["texture", "normals", "wireframe", "openings", "body", "motion"];
 
 export class JobView {
   /** @param {{onStateChange: (job: object) => void}} hooks */
@@ -28,7 +30,7 @@ export class JobView {
     byId("download-glb").addEventListener("click", () => this.download("garment.glb").catch(reportFailure));
     byId("download-ply").addEventListener("click", () => this.download("gaussians.ply").catch(reportFailure));
     byId("download-obj").addEventListener("click", () => this.downloadObjZip().catch(reportFailure));
-    for (const name of ["texture", "normals", "wireframe", "openings", "body"]) {
+    for (const name of TOGGLES) {
       byId(`toggle-${name}`).addEventListener("change", (event) => this.viewer?.setFlag(name, event.target.checked));
     }
   }
@@ -268,7 +270,11 @@ export class JobView {
         await this.viewer.showBody(await (await fetchArtifact(jobId, bodyArtifact.key)).arrayBuffer());
         info.hasBody = true;
       }
-      this.syncToggles(info.hasBody);
+      const motionArtifact = this.artifacts.find((a) => a.name === MOTION_ARTIFACT);
+      const motionSeconds = motionArtifact
+        ? await this.viewer.loadMotion(await (await fetchArtifact(jobId, motionArtifact.key)).arrayBuffer())
+        : 0;
+      this.syncToggles(info.hasBody, motionSeconds > 0);
       const kind = [info.garment?.category, info.garment?.material].filter(Boolean).join(", ");
       byId("viewer-info").textContent =
         `${kind ? `${kind}: ` : ""}` +
@@ -284,15 +290,18 @@ export class JobView {
     }
   }
 
-  syncToggles(hasBody) {
+  // A toggle whose data the job lacks stays visible but disabled, with the reason as its tooltip.
+  syncToggles(hasBody, hasMotion) {
     byId("viewer-toggles").disabled = false;
-    const body = byId("toggle-body");
-    body.disabled = !hasBody;
-    body.checked = hasBody && body.checked;
-    body.parentElement.title = hasBody ? "" : "This job has no body model to show";
-    for (const name of ["texture", "normals", "wireframe", "openings", "body"]) {
-      this.viewer.setFlag(name, byId(`toggle-${name}`).checked);
+    const available = { body: [hasBody, "This job has no body model to show"],
+      motion: [hasMotion, "This job was not draped, so there is no motion to play"] };
+    for (const [name, [present, reason]] of Object.entries(available)) {
+      const box = byId(`toggle-${name}`);
+      box.disabled = !present;
+      box.checked = present && box.checked;
+      box.parentElement.title = present ? "" : reason;
     }
+    for (const name of TOGGLES) this.viewer.setFlag(name, byId(`toggle-${name}`).checked);
   }
 
   renderLegend(openings) {

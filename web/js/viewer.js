@@ -45,7 +45,10 @@ export class GarmentViewer {
     this.body = null;
     this.openingLines = [];
     this.normalMaterial = new THREE.MeshNormalMaterial({ side: THREE.DoubleSide });
-    this.flags = { texture: true, normals: false, wireframe: false, openings: true, body: false };
+    this.flags = { texture: true, normals: false, wireframe: false, openings: true, body: false, motion: false };
+    this.motion = null; // {root, mixer, duration} once a drape animation is loaded
+    this.motionFrame = 0;
+    this.clock = new THREE.Clock(false);
 
     canvas.addEventListener("keydown", (event) => this.onKey(event));
     this.resizeObserver = new ResizeObserver(() => this.resize());
@@ -128,6 +131,67 @@ export class GarmentViewer {
     this.applyFlags();
   }
 
+  /**
+   * Load the drape's animation (animation.glb: garment and body as morph-target frames played by a weights
+   * animation). The motion toggle then plays it in place of the still garment.
+   * @returns {Promise<number>} its length in seconds (0: the file holds no animation)
+   */
+  async loadMotion(glbBytes) {
+    const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
+    const clip = gltf.animations[0];
+    if (!clip) return 0;
+    this.clearMotion();
+    const root = gltf.scene;
+    root.traverse((object) => {
+      if (!object.isMesh) return;
+      if (BODY_NAME.test(object.name || "")) {
+        object.material = new THREE.MeshStandardMaterial({ color: 0xc9b8a8, roughness: 0.9 });
+      } else {
+        object.material.side = THREE.DoubleSide;
+      }
+    });
+    root.visible = false;
+    this.scene.add(root);
+    const mixer = new THREE.AnimationMixer(root);
+    mixer.clipAction(clip).play();
+    mixer.setTime(0);
+    this.motion = { root, mixer, duration: clip.duration };
+    this.applyFlags();
+    return clip.duration;
+  }
+
+  /** Show the motion at ``seconds`` (wrapped to its length) and draw it: for scrubbing, and for tests. */
+  setMotionTime(seconds) {
+    if (!this.motion) return;
+    this.motion.mixer.setTime(seconds % Math.max(this.motion.duration, 1e-6));
+    this.render();
+  }
+
+  // While the motion toggle is on, one mixer step and one frame per display refresh; nothing runs when it is off.
+  playMotion(on) {
+    cancelAnimationFrame(this.motionFrame);
+    if (!on || !this.motion) {
+      this.clock.stop();
+      return;
+    }
+    this.clock.start();
+    const tick = () => {
+      this.motion.mixer.update(this.clock.getDelta());
+      this.render();
+      this.motionFrame = requestAnimationFrame(tick);
+    };
+    this.motionFrame = requestAnimationFrame(tick);
+  }
+
+  clearMotion() {
+    this.playMotion(false);
+    if (!this.motion) return;
+    this.motion.mixer.stopAllAction();
+    this.motion.root.removeFromParent();
+    this.motion.root.traverse(disposeObject);
+    this.motion = null;
+  }
+
   useBody(object) {
     if (this.body && this.body !== object) this.body.removeFromParent();
     this.body = object;
@@ -184,6 +248,7 @@ export class GarmentViewer {
 
   /** Remove the garment (and body) and free their GPU buffers and textures: the page may open many jobs. */
   clearGarment() {
+    this.clearMotion();
     for (const root of [this.garment, this.body]) {
       if (!root) continue;
       root.removeFromParent();
@@ -218,8 +283,13 @@ export class GarmentViewer {
       });
       mesh.material = normals ? this.normalMaterial : original;
     }
-    for (const line of this.openingLines) line.visible = openings;
-    if (this.body) this.body.visible = body;
+    // The motion replaces the still garment (and its openings, which belong to the rest shape) while it plays.
+    const moving = this.flags.motion && this.motion !== null;
+    if (this.garment) this.garment.visible = !moving;
+    for (const line of this.openingLines) line.visible = openings && !moving;
+    if (this.body) this.body.visible = body && !moving;
+    if (this.motion) this.motion.root.visible = moving;
+    if (moving !== this.clock.running) this.playMotion(moving);
     this.render();
   }
 
