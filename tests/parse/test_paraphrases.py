@@ -70,6 +70,11 @@ CASES: list[tuple[str, dict[str, object]]] = [
     ("Women's BLACK T-Shirt!!!", {"category": "t-shirt", "colour": "black"}),
     ("a red and white striped t-shirt", {"category": "t-shirt", "colour": "red", "pattern": "stripes"}),
     ("a polka dot dress", {"category": "dress", "pattern": "polka dots", "color_given": False}),
+    ("cargo shorts", {"category": "shorts", "details": {"pockets"}}),
+    ("a pleated tennis skirt", {"category": "skirt", "length": "mini", "details": {"pleats"}}),
+    ("an off-white linen button-down shirt", {"category": "long-sleeve shirt", "colour": "offwhite",
+                                              "details": {"buttons", "collar"}, "material": "linen"}),
+    ("dark navy chinos", {"category": "trousers", "color_given": True}),
 ]
 
 
@@ -159,3 +164,11 @@ def test_negated_pattern_and_material_fall_back_to_defaults():
     assert parse_prompt("a plain dress, not floral").pattern == "solid"
     assert parse_prompt("a non-denim skirt").material == "cotton"
     assert parse_prompt("a skirt with pockets but no pleats").details == ("pockets",)
+
+
+def test_a_modifier_on_a_colour_with_no_css_name_moves_it_in_lab():
+    from pipeline.parse.colors import srgb_to_lab
+
+    dark_navy = parse_prompt("dark navy chinos").colors[0]
+    assert dark_navy.name == "dark navy"
+    assert srgb_to_lab(dark_navy.srgb)[0] < srgb_to_lab(lookup_color(["navy"]))[0] - 5

@@ -63,6 +63,7 @@ def test_the_sentence_model_itself_refuses_non_garments(phrase):
         ("a blue leotard", "jumpsuit"),
         ("a silk kimono", "dress"),
         ("red swim trunks", "shorts"),
+        ("a jean jacket", "long-sleeve shirt"),
     ],
 )
 def test_garment_words_outside_the_lexicon_find_their_category(prompt, category):
@@ -71,6 +72,12 @@ def test_garment_words_outside_the_lexicon_find_their_category(prompt, category)
     assert reading.spec.category == category
     assert reading.similarity is not None and reading.similarity >= 0.5
     assert any("similarity" in note for note in reading.spec.notes)
+
+
+def test_a_modifier_word_is_not_taken_for_the_garment():
+    # "jean" qualifies the jacket (denim); it must not make trousers of it.
+    spec = parse_prompt("a jean jacket")
+    assert spec.category == "long-sleeve shirt" and spec.material == "denim"
 
 
 def test_unicode_accents_and_emoji_do_not_crash():
