@@ -94,6 +94,11 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
         print(f"GarmentDreamer is running at http://{shown_host}:{port}/  (API docs: /docs, data: {data_dir})",
               flush=True)
 
+    @app.on_event("shutdown")
+    def _stop_worker() -> None:
+        # uvicorn re-raises SIGTERM / SIGINT after its shutdown, which ends this process before any ``finally``
+        supervisor.stop()
+
     try:
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:

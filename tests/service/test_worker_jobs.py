@@ -136,8 +136,8 @@ def test_embedded_serve_runs_a_job_for_the_command_line_client(tmp_path):
         stored = list((tmp_path / "data" / "artifacts" / "jobs").glob("*/export/garment.glb"))
         assert len(stored) == 1 and stored[0].read_bytes() == (tmp_path / "out" / "garment.glb").read_bytes()
     finally:
-        serve.send_signal(signal.SIGINT)
-        serve.wait(30)
+        serve.send_signal(signal.SIGTERM)  # what a process manager sends; uvicorn re-raises it after shutdown
+        serve.wait(40)
     workers = subprocess.run(["pgrep", "-g", str(serve.pid)], capture_output=True, text=True).stdout.split()
     assert workers == []  # serve took its worker down with it
 
