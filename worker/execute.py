@@ -320,10 +320,10 @@ def _interrupt_main_thread() -> None:
 
 
 def give_up_stage(settings: Settings, job_id: str, stage: str, exc: Exception) -> None:
-    """The stage's retries ran out on transient errors: fail the job rather than leave it queued forever."""
+    """Retries ran out on transient errors (store, database, broker): fail the job rather than leave it queued."""
     with session_scope(settings.resolved_database_url()) as session:
         jobs.fail_queued_stage(session, job_id, stage, code="service_unavailable",
-                               message=f"the store or database stayed unreachable: {exc}")
+                               message=f"the store, database or broker stayed unreachable: {exc}")
     _commit_and_notify(settings, job_id)
 
 

@@ -44,7 +44,10 @@ def _make_stage_task(stage_name: str) -> Task:
             # exponential backoff: 1, 2, 4, ... s (capped at 60 s)
             raise self.retry(exc=exc, countdown=min(2 ** self.request.retries, 60), max_retries=MAX_TRANSIENT_RETRIES)
         if next_stage is not None:
-            send_stage(job_id, next_stage)
+            try:
+                send_stage(job_id, next_stage)
+            except Exception as exc:  # the broker stayed down through every send retry: say so on the job
+                give_up_stage(get_settings(), job_id, next_stage, exc)
 
     run_stage.__name__ = f"run_{stage_name}"
     run_stage.__doc__ = f"Run the {stage_name!r} stage of one job."

@@ -156,6 +156,10 @@ def test_missing_static_folders_serve_404_not_500(client):
     assert client.get("/").status_code == 404
     assert client.get("/vendor/three/build/three.module.js").status_code == 404
     assert client.get("/docs").status_code == 200
+    paths = client.get("/openapi.json").json()["paths"]
+    assert {"/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/cancel",
+            "/v1/jobs/{job_id}/artifacts", "/v1/jobs/{job_id}/artifacts/{name}", "/healthz", "/readyz",
+            "/metrics"} <= set(paths)
 
 
 def test_static_viewer_and_three_are_served(embedded_config, tmp_path):

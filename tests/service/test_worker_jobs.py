@@ -138,8 +138,8 @@ def test_embedded_serve_runs_a_job_for_the_command_line_client(tmp_path):
     finally:
         serve.send_signal(signal.SIGTERM)  # what a process manager sends; uvicorn re-raises it after shutdown
         serve.wait(40)
-    workers = subprocess.run(["pgrep", "-g", str(serve.pid)], capture_output=True, text=True).stdout.split()
-    assert workers == []  # serve took its worker down with it
+    with pytest.raises(ProcessLookupError):  # serve took its worker down with it: the group is empty
+        os.killpg(serve.pid, 0)
 
 
 def test_serve_refuses_a_public_host_without_keys(tmp_path):
