@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import threading
 
 import httpx
@@ -83,3 +84,24 @@ def test_async_client_and_error_mapping(embedded_settings, live_server):
 
     with live_server(embedded_settings) as server:
         asyncio.run(scenario(server.url))
+
+
+def test_command_line_get_list_cancel_download(embedded_settings, live_server, capsys, tmp_path):
+    from garmentdreamer_client.cli import main
+
+    with live_server(embedded_settings) as server:
+        url = ["--url", server.url]
+        assert main([*url, "submit", "a navy blue knee-length skirt", "--seed", "4"]) == 0
+        job_id = capsys.readouterr().out.strip()
+        assert main([*url, "list"]) == 0 and job_id in capsys.readouterr().out
+        StageExecution(embedded_settings, make_store(embedded_settings), job_id, "parse", worker="t@test").run()
+        assert main([*url, "cancel", job_id]) == 0
+        assert json.loads(capsys.readouterr().out)["state"] == "canceled"
+        assert main([*url, "get", job_id]) == 0
+        shown = json.loads(capsys.readouterr().out)
+        assert shown["id"] == job_id and shown["seed"] == 4
+        assert main([*url, "download", job_id, "--out", str(tmp_path / "one"), "--name", "spec.json"]) == 0
+        assert json.loads((tmp_path / "one").read_text())["category"] == "skirt"
+        assert main([*url, "get", "f" * 32]) == 2 and "404" in capsys.readouterr().err
+        assert main(["--url", "http://127.0.0.1:9", "list"]) == 2
+        assert "cannot reach" in capsys.readouterr().err

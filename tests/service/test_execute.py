@@ -137,3 +137,23 @@ def test_an_orphan_older_than_its_hard_limit_fails_the_job_instead_of_rerunning(
         job = jobs.job_by_id(session, job_id)
         assert (job.state, job.error_code, job.error_stage) == ("failed", "time_limit", "parse")
         assert "65 s" in job.error_message
+
+
+def test_concurrent_claims_on_postgres_leave_exactly_one_winner(pg_url, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tests.service.conftest import make_settings
+
+    settings = make_settings({"data_dir": str(tmp_path / "d"), "database_url": pg_url})
+    job_id = _new_job(settings)
+
+    def claim(i: int):
+        with session_scope(settings.resolved_database_url()) as session:
+            return jobs.claim_stage(session, job_id, "parse", worker=f"w{i}@host", lease_s=60)
+
+    with ThreadPoolExecutor(8) as pool:
+        claims = [c for c in pool.map(claim, range(16)) if c is not None]
+    assert len(claims) == 1 and claims[0].attempt == 1
+    with session_scope(settings.resolved_database_url()) as session:
+        started = [e for e in jobs.events_after(session, job_id, 0) if e.type == "stage_started"]
+    assert len(started) == 1
