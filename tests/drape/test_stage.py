@@ -1,0 +1,50 @@
+"""The drape stage through the runner, on a real (small) skirt template: GLBs written, metrics all-zero crossings."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipeline.body import load_body
+from pipeline.drape import stage as drape_stage
+from pipeline.drape.drape import DrapeConfig
+from pipeline.presets import TemplateConfig
+from pipeline.registry import get_stage, plan
+from pipeline.runner import run_one_stage
+from pipeline.stage import JobParams
+from pipeline.template.build import build_template
+from pipeline.template.io import write_template_ply
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "template"))
+from template_cases import make_spec  # noqa: E402
+
+
+def test_plan_adds_drape_only_when_asked():
+    assert "drape" not in [s.name for s in plan(None)]
+    assert "drape" in [s.name for s in plan(None, {"drape": True})]
+    assert "drape" in [s.name for s in plan(None, {"drape": "true"})]
+    assert "drape" not in [s.name for s in plan(None, {"drape": "false"})]
+
+
+def test_stage_drapes_a_template_skirt(tmp_path, monkeypatch):
+    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=500), load_body())
+    write_template_ply(tmp_path / "template.ply", template.vertices, template.faces)
+    # the stage's own defaults (6000-triangle body, 12 settle steps) are for real jobs; keep CI short
+    small = DrapeConfig(fps=8.0, substeps=1, settle_steps=2, body_faces=1500)
+    monkeypatch.setattr(drape_stage, "DrapeConfig", lambda: small)
+    params = JobParams(prompt="a mini skirt", options={"drape": True, "motion": "turn", "seconds": 0.25})
+    result = run_one_stage(get_stage("drape"), tmp_path, params)
+    assert set(result.files) == {"draped.glb", "animation.glb", "metrics.json"}
+    metrics = json.loads((tmp_path / "metrics.json").read_text())["drape"]
+    assert metrics["frames"] == 3 and metrics["garment_vertices"] == len(template.vertices)
+    assert all(f["garment_body_intersections"] == 0 and f["garment_self_intersections"] == 0 for f in metrics["per_frame"])
+    assert metrics["min_distance_m"] > 0
+    assert (tmp_path / "animation.glb").stat().st_size > (tmp_path / "draped.glb").stat().st_size
+
+
+def test_stage_refuses_a_bad_motion_before_any_work(tmp_path):
+    params = JobParams(prompt="x", options={"drape": True, "motion": "moonwalk"})
+    with pytest.raises(Exception) as err:
+        run_one_stage(get_stage("drape"), tmp_path, params)
+    assert getattr(err.value, "field", None) == "motion"
