@@ -77,12 +77,15 @@ def render_preview(
     view: PreviewView = PreviewView(),
     garment_uvs: np.ndarray | None = None,
     garment_texture: np.ndarray | None = None,
+    roughness: float = 0.85,
+    specular: float = 0.04,
 ) -> Preview:
     """Render the garment (``[V, 3]``, ``[F, 3]``, metres) over the body with Lambert shading and a key light.
 
     The garment is lit on both sides; its inside is darkened by ``INSIDE_SHADE``. With ``garment_uvs``
     (``[V, 2]``, v up) and ``garment_texture`` (``[H, W, 3]`` uint8 sRGB) its colour is the texture's
-    (nearest texel) instead of ``garment_srgb``.
+    (nearest texel) instead of ``garment_srgb``. ``specular`` (a dielectric's 4% reflectance; 0 turns it off)
+    adds a highlight as broad as ``roughness`` makes it, so dark cloth still shows its shape.
     """
     import torch
 
@@ -113,7 +116,9 @@ def render_preview(
     is_garment = pixel_face < len(g_f)
     eye = cameras.centers[0].numpy().astype(np.float32)
     centre = 0.5 * (g_v.min(axis=0) + g_v.max(axis=0))
-    shade = _shade(position, normal, eye, _key_light(eye, centre), is_garment)
+    light = _key_light(eye, centre)
+    shade = _shade(position, normal, eye, light, is_garment)
+    highlight = _highlight(position, normal, eye, light, roughness) * specular
 
     albedo = np.where(is_garment[:, None], srgb_to_linear(garment_srgb), srgb_to_linear(BODY_SRGB))
     if garment_uvs is not None and garment_texture is not None:
@@ -123,7 +128,7 @@ def render_preview(
     _, height, width = raster.shape
     linear = np.empty((height * width, 3), dtype=np.float32)
     linear[:] = srgb_to_linear(BACKGROUND_SRGB)
-    linear[pixel] = albedo * shade[:, None]
+    linear[pixel] = albedo * shade[:, None] + np.where(is_garment, highlight, 0.0)[:, None]
     garment_mask = np.zeros(height * width, dtype=np.float32)
     garment_mask[pixel[is_garment]] = 1.0
     body_mask = np.zeros(height * width, dtype=np.float32)
@@ -145,6 +150,22 @@ def _sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     col = np.clip((uv[:, 0] * width).astype(np.int64), 0, width - 1)
     row = np.clip(((1.0 - uv[:, 1]) * height).astype(np.int64), 0, height - 1)
     return srgb_array_to_linear(image[row, col, :3] / 255.0)
+
+
+def _highlight(position: np.ndarray, normal: np.ndarray, eye: np.ndarray, light: np.ndarray,
+               roughness: float) -> np.ndarray:
+    """Normalised Blinn-Phong lobe ``[P]`` of the key light; exponent from roughness as for GGX (alpha = r^2)."""
+    to_eye = eye - position
+    to_eye = to_eye / np.maximum(np.linalg.norm(to_eye, axis=1, keepdims=True), 1e-12)
+    normal = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    normal = np.where(np.einsum("pc,pc->p", normal, to_eye)[:, None] < 0.0, -normal, normal)
+    half = to_eye + light
+    half = half / np.maximum(np.linalg.norm(half, axis=1, keepdims=True), 1e-12)
+    alpha = max(float(roughness), 0.05) ** 2
+    exponent = max(2.0 / alpha**2 - 2.0, 1.0)
+    lit = (normal @ light) > 0.0
+    cos_half = np.clip(np.einsum("pc,pc->p", normal, half), 0.0, 1.0)
+    return np.where(lit, cos_half**exponent * (exponent + 8.0) / 8.0, 0.0)
 
 
 def _key_light(eye: np.ndarray, centre: np.ndarray) -> np.ndarray:

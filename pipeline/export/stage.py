@@ -81,6 +81,7 @@ def run_export(ctx: StageContext) -> StageResult:
     preview = render_preview(
         mesh.vertices, mesh.faces, material.base_color_srgb, body.vertices, body.faces,
         size_px=ctx.preset.export.preview_size_px, garment_uvs=mesh.uvs, garment_texture=_texture_pixels(mesh),
+        roughness=material.roughness,
     )
     preview_bytes = write_png(ctx.path(PREVIEW_FILE), preview.rgb)
     ctx.preview(PREVIEW_FILE)

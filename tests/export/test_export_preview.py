@@ -30,7 +30,8 @@ def preview():
 
     vertices, faces, _ = open_tube()
     body_v, body_f = _stand_in_body()
-    return render_preview(vertices, faces, GARMENT_SRGB, body_v, body_f, size_px=96)
+    # No highlight here: the tests below read the albedo back through the shading.
+    return render_preview(vertices, faces, GARMENT_SRGB, body_v, body_f, size_px=96, specular=0.0)
 
 
 def test_size_and_type(preview):
@@ -81,3 +82,17 @@ def test_png_round_trip(preview, tmp_path):
 def test_supersampling_stops_for_large_previews():
     view = PreviewView()
     assert view.factor(512) == 2 and view.factor(1024) == 1
+
+
+def test_black_cloth_still_shows_its_shape_through_the_highlight():
+    from export_meshes import open_tube
+
+    vertices, faces, _ = open_tube()
+    shiny = render_preview(vertices, faces, (0.0, 0.0, 0.0), size_px=96, roughness=0.85)
+    flat = render_preview(vertices, faces, (0.0, 0.0, 0.0), size_px=96, specular=0.0)
+    inside = shiny.garment_coverage == 1.0
+    assert flat.rgb[inside].max() == 0  # without it, a black garment is a silhouette
+    luminance = shiny.rgb[inside].astype(int).sum(axis=1)
+    assert luminance.max() > 60 and np.ptp(luminance) > 40
+    # The highlight is grey (a dielectric's reflection keeps the light's colour), never tinted.
+    assert np.abs(shiny.rgb[inside].astype(int) - shiny.rgb[inside].mean(axis=1, keepdims=True)).max() <= 1
