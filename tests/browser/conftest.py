@@ -6,6 +6,7 @@ Chromium is never downloaded: the tests launch /usr/bin/chromium (CI installs it
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -154,13 +155,12 @@ def _wait_until_up(url: str, process: subprocess.Popen, log_path: Path, timeout_
     pytest.fail(f"`garmentdreamer serve` not up after {timeout_s} s:\n{log_path.read_text()[-3000:]}")
 
 
-@pytest.fixture(scope="session")
-def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """Base URL of `garmentdreamer serve` on a free port, with its data in a fresh GARMENTDREAMER_DATA_DIR."""
-    data_dir = tmp_path_factory.mktemp("garmentdreamer-data")
+@contextlib.contextmanager
+def running_server(data_dir: Path, extra_env: dict[str, str] | None = None) -> Iterator[str]:
+    """`garmentdreamer serve` on a free port with its data in ``data_dir``; yields its base URL."""
     log_path = data_dir / "serve.log"
     port = _free_port()
-    env = {**os.environ, "GARMENTDREAMER_DATA_DIR": str(data_dir)}
+    env = {**os.environ, "GARMENTDREAMER_DATA_DIR": str(data_dir), **(extra_env or {})}
     exe = shutil.which("garmentdreamer", path=str(Path(sys.executable).parent))
     command = [exe] if exe else [sys.executable, "-m", "pipeline"]
     with log_path.open("w") as log:
@@ -178,6 +178,13 @@ def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         yield url
     finally:
         _stop_server(process)
+
+
+@pytest.fixture(scope="session")
+def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """Base URL of `garmentdreamer serve` without API keys, data in a fresh GARMENTDREAMER_DATA_DIR."""
+    with running_server(tmp_path_factory.mktemp("garmentdreamer-data")) as url:
+        yield url
 
 
 def _stop_server(process: subprocess.Popen) -> None:
