@@ -195,6 +195,55 @@ def collapse_short_edges(
     return vertices, faces
 
 
+def _incident_min_angle(vertices: np.ndarray, faces: np.ndarray) -> float:
+    return float(corner_angles_deg(vertices, faces).min()) if len(faces) else 180.0
+
+
+def optimize_bad_vertices(vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, project) -> np.ndarray:
+    """Pattern search per vertex of a bad face: try small tangential moves (boundary vertices: along the loop)
+    and keep the one that most raises the smallest angle of the faces around the vertex."""
+    v = vertices.copy()
+    bad = np.flatnonzero(corner_angles_deg(v, faces).min(axis=1) < min_angle_deg)
+    if len(bad) == 0:
+        return v
+    boundary_next: dict[int, tuple[int, int]] = {}
+    for loop in boundary_loops(faces):
+        n = len(loop)
+        for i in range(n):
+            boundary_next[int(loop[i])] = (int(loop[i - 1]), int(loop[(i + 1) % n]))
+    for m in np.unique(faces[bad]).tolist():
+        around = faces[np.any(faces == m, axis=1)]
+        edges = np.linalg.norm(v[around.ravel()] - v[m], axis=1)
+        step = 0.25 * float(edges[edges > 0].mean())
+        if m in boundary_next:
+            prev, nxt = boundary_next[m]
+            tangent = v[nxt] - v[prev]
+            directions = [tangent, -tangent]
+        else:
+            normal = np.sum([_normal(v, t) for t in around], axis=0)
+            normal /= max(np.linalg.norm(normal), 1e-300)
+            seed_dir = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+            seed_dir /= np.linalg.norm(seed_dir)
+            other = np.cross(normal, seed_dir)
+            directions = [np.cos(a) * seed_dir + np.sin(a) * other for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)]
+        directions = [d / max(np.linalg.norm(d), 1e-300) for d in directions]
+        best = _incident_min_angle(v, around)
+        for _ in range(6):
+            improved = False
+            for d in directions:
+                trial = v.copy()
+                trial[m] = v[m] + step * d
+                if m not in boundary_next:
+                    trial[m] = project(trial[m][None])[0]
+                normals_ok = all(np.dot(_normal(trial, t), _normal(v, t)) > FLAT_COS for t in around)
+                score = _incident_min_angle(trial, around)
+                if normals_ok and score > best + 1e-6:
+                    best, v, improved = score, trial, True
+            if not improved:
+                step *= 0.5
+    return v
+
+
 def repair_small_angles(
     vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, project, rounds: int = 20
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -207,6 +256,7 @@ def repair_small_angles(
         faces, _ = flip_bad_edges(vertices, faces, target)
         vertices = relax_bad_vertices(vertices, faces, target, project)
         vertices, faces = collapse_short_edges(vertices, faces, target, project)
+        vertices = optimize_bad_vertices(vertices, faces, target, project)
     from pipeline.template.cut import remove_unreferenced
 
     return remove_unreferenced(vertices, faces)
