@@ -13,7 +13,6 @@ Medians of ``--repeats`` runs. Last line: one JSON object.
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import statistics
 import tempfile
