@@ -149,6 +149,7 @@ def mark_queued(session: Session, job_id: str, stage: str) -> None:
 
 def cancel_job(session: Session, job: Job) -> bool:
     """Cancel a queued or running job now; the running stage notices within a progress tick. False if it had ended."""
+    job = _lock_job(session, job.id)
     if job.state in TERMINAL_STATES:
         return False
     now = utcnow()
@@ -195,6 +196,9 @@ def claim_stage(session: Session, job_id: str, stage: str, *, worker: str, lease
     """Take a queued stage, or a running one whose lease ran out (its worker died). None: not ours to run."""
     now = utcnow()
     token = uuid.uuid4().hex
+    job = _lock_job(session, job_id)  # every writer locks the job row first: one lock order, no deadlocks
+    if job is None or job.state in TERMINAL_STATES:
+        return None
     result = session.execute(
         update(StageRun)
         .where(
@@ -213,11 +217,7 @@ def claim_stage(session: Session, job_id: str, stage: str, *, worker: str, lease
     )
     if result.rowcount != 1:
         return None
-    job = session.scalar(select(Job).where(Job.id == job_id).with_for_update())
     run = session.scalar(select(StageRun).where(StageRun.job_id == job_id, StageRun.stage == stage))
-    if job is None or job.state in TERMINAL_STATES:
-        run.state, run.finished_at = "canceled", now
-        return None
     position = job.plan.index(stage)
     job.stage, job.stage_progress = stage, 0.0
     job.progress = position / len(job.plan)
@@ -250,7 +250,7 @@ def release_claim(session: Session, claim: Claim) -> None:
 
 def fail_queued_stage(session: Session, job_id: str, stage: str, *, code: str, message: str) -> None:
     """Fail a job whose next stage cannot be run (e.g. the store stayed unreachable through every retry)."""
-    job = job_by_id(session, job_id)
+    job = _lock_job(session, job_id)
     if job is None or job.state in TERMINAL_STATES:
         return
     session.execute(update(StageRun).where(StageRun.job_id == job_id, StageRun.stage == stage)
@@ -269,6 +269,12 @@ def record_progress(session: Session, claim: Claim, stage_fraction: float, messa
     if store_event:
         add_event(session, job, "progress", stage=claim.stage, stage_progress=round(stage_fraction, 4),
                   progress=round(job.progress, 4), message=message)
+
+
+def _lock_job(session: Session, job_id: str) -> Job | None:
+    """The job row, locked until commit (PostgreSQL; SQLite serialises writers anyway)."""
+    return session.scalar(select(Job).where(Job.id == job_id).with_for_update().execution_options(
+        populate_existing=True))
 
 
 def job_by_id(session: Session, job_id: str) -> Job | None:
@@ -291,6 +297,7 @@ def record_artifact(session: Session, job_id: str, *, stage: str, file: str, nam
 def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Sequence[str]) -> str | None:
     """Mark the stage done (if the claim still holds) and return the next stage to enqueue, or None."""
     now = utcnow()
+    job = _lock_job(session, claim.job_id)
     result = session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token,
@@ -299,7 +306,6 @@ def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Seque
     )
     if result.rowcount != 1:
         return None
-    job = session.scalar(select(Job).where(Job.id == claim.job_id).with_for_update())
     position = job.plan.index(claim.stage)
     if job.state in TERMINAL_STATES:
         return None
@@ -321,12 +327,12 @@ def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Seque
 def end_stage(session: Session, claim: Claim, *, state: str, code: str, message: str) -> None:
     """A stage stopped without finishing: ``canceled`` (the job already is) or ``failed`` (the job fails)."""
     now = utcnow()
+    job = _lock_job(session, claim.job_id)
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)
         .values(state=state, finished_at=now, lease_expires_at=None)
     )
-    job = session.scalar(select(Job).where(Job.id == claim.job_id).with_for_update())
     if state == "failed" and job.state not in TERMINAL_STATES:
         fail_job(session, job, code=code, message=message, stage=claim.stage)
 
