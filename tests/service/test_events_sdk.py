@@ -11,8 +11,6 @@ import pytest
 
 from garmentdreamer_client import ApiError, AsyncClient, Client
 from garmentdreamer_client.sse import SseParser
-from worker import jobs
-from worker.db import session_scope
 from worker.execute import StageExecution
 from worker.store import make_store
 
