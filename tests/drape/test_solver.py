@@ -58,3 +58,21 @@ def test_a_moving_body_pushes_the_cloth_ahead_of_it():
         assert garment_body_crossings(solver.x, faces, solver.body, body_faces) == 0
     centre = np.argmin(np.linalg.norm(vertices[:, [0, 2]], axis=1))
     assert solver.x[centre, 1] > 0.095 + 3 * 0.02  # carried up 6 cm with the sphere, resting on its facets
+
+
+def test_two_stacked_sheets_land_on_each_other_not_through():
+    lower, faces = grid(8, size_m=0.3)
+    lower[:, 1] = 0.104
+    upper = lower + np.array([0.0, 0.004, 0.0])
+    vertices = np.concatenate([lower, upper])
+    both = np.concatenate([faces, faces + len(lower)])
+    sphere = trimesh.creation.icosphere(2, radius=0.1)
+    body, body_faces = np.asarray(sphere.vertices), np.asarray(sphere.faces)
+    solver, scene = make_solver(vertices, both, body, body_faces)
+    for _ in range(5):
+        solver.step(body, 1 / 24)
+        assert garment_self_crossings(solver.x, both) == 0
+        assert garment_body_crossings(solver.x, both, body, body_faces) == 0
+    gap = solver.x[len(lower):, 1] - solver.x[: len(lower), 1]
+    assert gap.min() > 0.0  # every upper vertex is still above its twin in the lower sheet
+    assert solver.x[:, 1].min() < 0.09  # and both sheets did fall around the sphere
