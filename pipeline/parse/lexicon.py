@@ -418,6 +418,8 @@ UNSUPPORTED_WORDS: dict[str, str] = {
     "hat": "headwear",
     "cap": "headwear",
     "baseball cap": "headwear",
+    "top hat": "headwear",
+    "bikini top": "swimwear",
     "beanie": "headwear",
     "beret": "headwear",
     "helmet": "headwear",

@@ -159,17 +159,16 @@ def _refuse(what: str) -> UnsupportedGarment:
 def _choose_garment(
     text: str, tokens: Sequence[str], found: list[Found], leftover: list[str], notes: list[str]
 ) -> tuple[lx.GarmentWord, str, float | None]:
-    garments = [f for f in found if f.kind == "garment"]
-    if garments:
-        head = _head_garment(tokens, garments)
-        others = [g.phrase for g in garments if g is not head and _category(g) != _category(head)]
+    items = [f for f in found if f.kind in ("garment", "unsupported")]
+    if items:
+        # "dress shoes", "a top hat": a garment word before the head noun only qualifies it.
+        head = _head_item(tokens, items)
+        if head.kind == "unsupported":
+            raise _refuse(f"{head.phrase!r} is {head.value}, which is not a garment this product makes")
+        others = [g.phrase for g in items if g.kind == "garment" and _category(g) != _category(head)]
         if others:
             notes.append(f"makes one garment, the {head.phrase}; also named: {', '.join(others)}")
         return head.value, "lexicon", None  # type: ignore[return-value]
-    unsupported = [f for f in found if f.kind == "unsupported"]
-    if unsupported:
-        first = unsupported[0]
-        raise _refuse(f"{first.phrase!r} is {first.value}, which is not a garment this product makes")
     residual = " ".join(w for w in leftover if w not in lx.STOPWORDS)
     if not residual:
         raise _refuse(f"{text!r} names no garment")
@@ -192,11 +191,11 @@ def _category(found: Found) -> str:
     return found.value.category  # type: ignore[attr-defined]
 
 
-def _head_garment(tokens: Sequence[str], garments: list[Found]) -> Found:
-    """The garment word English makes the head: the last one before the first clause word, else the first."""
+def _head_item(tokens: Sequence[str], items: list[Found]) -> Found:
+    """The item English makes the head noun: the last one before the first clause word, else the first."""
     clause_end = next((k for k, w in enumerate(tokens) if w in CLAUSE_WORDS), len(tokens))
-    in_first_clause = [g for g in garments if g.start < clause_end]
-    return in_first_clause[-1] if in_first_clause else garments[0]
+    in_first_clause = [g for g in items if g.start < clause_end]
+    return in_first_clause[-1] if in_first_clause else items[0]
 
 
 def _explicit_values(found: list[Found]) -> dict[str, list[str]]:

@@ -38,7 +38,7 @@ def test_length_cap():
 @pytest.mark.parametrize(
     "prompt",
     ["a car", "a baseball cap", "a hat", "a pair of shoes", "a toaster", "a leather handbag", "red", "🚗🚗",
-     "a big friendly dog"],
+     "a big friendly dog", "black leather dress shoes", "a top hat", "a tote bag with a t-shirt print"],
 )
 def test_things_we_do_not_make_are_refused_with_the_categories(prompt):
     with pytest.raises(UnsupportedGarment) as info:
@@ -72,6 +72,11 @@ def test_garment_words_outside_the_lexicon_find_their_category(prompt, category)
     assert reading.spec.category == category
     assert reading.similarity is not None and reading.similarity >= 0.5
     assert any("similarity" in note for note in reading.spec.notes)
+
+
+def test_a_garment_with_an_accessory_after_with_is_still_made():
+    assert parse_prompt("a polo shirt with a matching cap").category == "t-shirt"
+    assert parse_prompt("a t-shirt and a hat").category == "t-shirt"
 
 
 def test_a_modifier_word_is_not_taken_for_the_garment():
