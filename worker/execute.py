@@ -349,7 +349,8 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
                 continue
             hard_limit_s = settings.hard_limit_s(run.stage)
             if run.started_at is not None and as_utc(run.started_at) + dt.timedelta(seconds=hard_limit_s) < now:
-                claim = jobs.Claim(job_id=run.job_id, stage=run.stage, token=run.claim_token or "", attempt=run.attempts)
+                claim = jobs.Claim(job_id=run.job_id, stage=run.stage, token=run.claim_token or "",
+                                   attempt=run.attempts)
                 jobs.end_stage(session, claim, state="failed", code="time_limit",
                                message=f"stage {run.stage!r} ran past its {hard_limit_s} s hard limit")
                 continue

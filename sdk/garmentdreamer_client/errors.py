@@ -11,7 +11,8 @@ class ApiError(Exception):
     def __init__(self, status: int, code: str, message: str, field: str | None = None,
                  retry_after_s: float | None = None) -> None:
         super().__init__(f"{status} {code}: {message}")
-        self.status, self.code, self.message, self.field, self.retry_after_s = status, code, message, field, retry_after_s
+        self.status, self.code, self.message = status, code, message
+        self.field, self.retry_after_s = field, retry_after_s
 
     @classmethod
     def from_response(cls, status: int, body: Any, headers: Any) -> "ApiError":
