@@ -97,3 +97,18 @@ def test_glbs_validate_and_read_back(walked, tmp_path):
 def test_cli_refuses_a_missing_garment_naming_it(tmp_path, capsys):
     assert main(["drape", str(tmp_path / "nothing.glb"), "--motion", "walk", "--out", str(tmp_path / "out")]) == 2
     assert "garment" in capsys.readouterr().err
+
+
+def test_fit_carries_the_garment_to_another_shape_and_pushes_it_out(body, skirt):
+    from pipeline.body.shape import BodyShape
+    from pipeline.drape.fit import FitConfig, pbd_fit, transfer_to_body
+
+    heavy = load_body(BodyShape(weight=0.95, height=0.7))
+    vertices, faces = skirt
+    assert (heavy.distance_query().signed_distance(vertices) < 0).any()  # as made, it cuts into the heavier body
+    proxy = make_proxy(body.vertices, body.faces, 3000)
+    placed = transfer_to_body(vertices, proxy.apply(body.vertices), proxy.apply(heavy.vertices), proxy.faces)
+    fitted, unresolved = pbd_fit(placed, faces, proxy.apply(heavy.vertices), proxy.faces, FitConfig())
+    assert unresolved == 0
+    assert heavy.distance_query().signed_distance(fitted).min() > -2e-3  # outside, to within the proxy's error
+    assert placed[:, 1].max() > vertices[:, 1].max() + 0.05  # carried up with the taller waist
