@@ -83,6 +83,32 @@ def baseline_remesh_seconds(body, repeats: int) -> float:
     return statistics.median(times)
 
 
+def distance_query_seconds(body, count: int, baseline_count: int) -> dict:
+    """signed_distance_to_body on ``count`` points near the skin, against trimesh's signed distance (same run,
+    on ``baseline_count`` of the points, scaled up: it is far slower) as the baseline."""
+    import trimesh
+
+    from pipeline.body import signed_distance_to_body
+
+    rng = np.random.default_rng(0)
+    points = body.vertices[rng.integers(0, len(body.vertices), count)] + rng.normal(scale=0.02, size=(count, 3))
+    body.distance_query()  # build the trees outside the timing, as a stage does once per body
+    ours, wall, _ = timed(lambda: signed_distance_to_body(body, points))
+    mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
+    theirs, base_wall, _ = timed(lambda: trimesh.proximity.signed_distance(mesh, points[:baseline_count]))
+    # trimesh counts inside as positive; compare magnitudes, and signs after flipping its convention
+    agree = float(np.max(np.abs(np.abs(ours[:baseline_count]) - np.abs(theirs))))
+    same_side = float(np.mean(np.sign(ours[:baseline_count]) == -np.sign(theirs)))
+    return {
+        "points": count,
+        "ours_s": round(wall, 4),
+        "trimesh_s_for_same_count": round(base_wall * count / baseline_count, 2),
+        "speedup": round(base_wall * count / baseline_count / wall, 1),
+        "max_abs_difference_m": agree,
+        "same_side_fraction": same_side,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -99,6 +125,15 @@ def main() -> None:
     baseline = baseline_remesh_seconds(body, args.repeats)
 
     rows, figures = [], {"baseline_remesh_s": round(baseline, 4), "body_load_s": round(load_wall, 4)}
+    figures["signed_distance"] = distance_query_seconds(body, 25000, 2000)
+    sd = figures["signed_distance"]
+    print(
+        f"signed_distance_to_body, {sd['points']} points near the skin: {sd['ours_s']:.3f} s; baseline "
+        f"trimesh.proximity.signed_distance: {sd['trimesh_s_for_same_count']:.1f} s for as many (timed on 2000), "
+        f"{sd['speedup']:.0f}x; largest |distance| difference "
+        f"{sd['max_abs_difference_m']:.1e} m; same inside/outside for {100 * sd['same_side_fraction']:.1f}%",
+        flush=True,
+    )
     all_ok = True
     for preset in args.presets.split(","):
         config = get_preset(preset).template
