@@ -110,7 +110,8 @@ def accuracy(workdir: Path, case: dict) -> dict:
 def step_costs(workdir: Path, preset: str, repeats: int) -> dict:
     """Median seconds of one fine-stage render + backward: covered-pixel path vs dense-image baseline."""
     from pipeline.deform.guidance import read_views
-    from pipeline.deform.render_ops import render_geometry
+    from pipeline.deform.render_ops import edge_topology, render_geometry
+    from pipeline.render.antialias import antialias
     from pipeline.render.mesh_raster import interpolate, rasterize
     from pipeline.render.mesh_views import vertex_normals
 
@@ -121,15 +122,18 @@ def step_costs(workdir: Path, preset: str, repeats: int) -> dict:
     x = torch.tensor(verts, dtype=torch.float32, requires_grad=True)
     f = torch.tensor(faces)
 
+    edges = edge_topology(f)
+
     def ours() -> None:
-        r = render_geometry(x, f, cams, True)
-        (r.normals.sum() + r.positions.sum()).backward()
+        r = render_geometry(x, f, cams, True, edges)
+        (r.mask.sum() + r.normals.sum() + r.positions.sum()).backward()
 
     def dense() -> None:
         raster = rasterize(x, f, cameras=cams)
+        mask = antialias(raster.coverage[..., None], raster, topology=edges)
         n = interpolate(vertex_normals(x, f), raster)
         n = n / n.norm(dim=-1, keepdim=True).clamp_min(1e-12)
-        (n.sum() + interpolate(x, raster).sum()).backward()
+        (mask.sum() + n.sum() + interpolate(x, raster).sum()).backward()
 
     def median(fn) -> float:
         fn()

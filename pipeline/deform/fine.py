@@ -72,13 +72,15 @@ def run_fine(
     config: DeformConfig,
     generator: torch.Generator,
     progress: ProgressFn = lambda _: None,
+    reference_holes: torch.Tensor | None = None,
 ) -> tuple[DeformMesh, list[dict[str, float]]]:
     """Jointly fit vertex offsets and a neural shader; only vertices visible in a step's views move.
 
-    The hole reference is the coarse mesh's facing-away mask in every view, frozen at the start.
-    Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
+    The hole reference ``[B, H, W]`` defaults to the coarse mesh's facing-away masks in every guidance view, frozen
+    at the start. Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
     """
-    reference_holes = facing_away_masks(coarse, frame, guidance) if config.fine_weights.hole else None
+    if reference_holes is None and config.fine_weights.hole:
+        reference_holes = facing_away_masks(coarse, frame, guidance)
     params = VertexOffsets(coarse, config.fine_lr)
     shader = NeuralShader(config.shader_hidden, config.shader_layers, config.shader_octaves)
     shader_opt = torch.optim.Adam(shader.parameters(), lr=config.shader_lr)

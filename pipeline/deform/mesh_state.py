@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from pipeline.deform.regularizers import LaplacianKind, laplacian_matrix
-from pipeline.deform.remesh import mean_edge_length, remesh_keep_openings, transfer_loop_labels
+from pipeline.deform.remesh import mean_edge_length, remesh_keep_openings, repair_angles, transfer_loop_labels
 from pipeline.deform.render_ops import EdgeTopology, edge_topology
 from pipeline.deform.topology import MeshTopology, build_topology
 
@@ -49,5 +49,11 @@ class DeformMesh:
         """Isotropic remesh to ``edge_factor`` x the mean edge, openings kept and relabelled."""
         target = edge_factor * mean_edge_length(self.verts, self.faces)
         new_v, new_f = remesh_keep_openings(self.verts, self.faces, target)
+        labels = transfer_loop_labels(self.verts, self.openings, new_v, new_f)
+        return DeformMesh(new_v, new_f, labels, self.laplacian_kind)
+
+    def angle_repaired(self, min_angle_deg: float) -> "DeformMesh":
+        """Slivers repaired in place (flips, relaxation on the surface, collapses), openings relabelled."""
+        new_v, new_f = repair_angles(self.verts, self.faces, min_angle_deg)
         labels = transfer_loop_labels(self.verts, self.openings, new_v, new_f)
         return DeformMesh(new_v, new_f, labels, self.laplacian_kind)

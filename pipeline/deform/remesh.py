@@ -1,8 +1,8 @@
 """Isotropic remeshing that keeps the garment's openings (the reference's one Botsch-Kobbelt pass, part-way).
 
-gpytoolbox's Botsch-Kobbelt remesher holds boundary vertices fixed and never splits boundary edges, so openings
-survive exactly but would keep their old, coarser edges beside a finer interior. Boundary edges are therefore split
-at their midpoints first (the new points lie on the old boundary polyline, so the opening's shape is unchanged).
+The template stage's open-surface remesher (pipeline.template.remesh) resamples the boundary loops along their
+own polylines, so openings keep their shape at the new edge length; its angle repair then clears the few slivers
+the remesher leaves. Loops are relabelled afterwards by position.
 """
 
 from __future__ import annotations
@@ -22,73 +22,64 @@ def mean_edge_length(verts: np.ndarray, faces: np.ndarray) -> float:
     return float(np.linalg.norm(verts[edges[:, 0]] - verts[edges[:, 1]], axis=1).mean())
 
 
-def split_boundary_edges(
-    verts: np.ndarray, faces: np.ndarray, max_edge_len: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Split every boundary edge longer than ``max_edge_len`` at its midpoint, splitting its face in two.
+class SurfaceProjector:
+    """Closest points on a fixed triangle surface: repaired vertices stay on the shape being remeshed."""
 
-    Repeats until no boundary edge is too long. Returns new ``verts`` ``[V', 3]`` and ``faces`` ``[F', 3]``;
-    the original vertices keep their indices.
-    """
-    verts = np.asarray(verts, dtype=np.float64)
-    faces = np.asarray(faces, dtype=np.int64)
-    while True:
-        loops = boundary_loops_of(faces)
-        long_edges: dict[tuple[int, int], int] = {}
-        new_points: list[np.ndarray] = []
-        for loop in loops:
-            nxt = np.roll(loop, -1)
-            length = np.linalg.norm(verts[loop] - verts[nxt], axis=1)
-            for a, b in zip(loop[length > max_edge_len], nxt[length > max_edge_len]):
-                long_edges[(int(a), int(b))] = len(verts) + len(new_points)
-                new_points.append(0.5 * (verts[a] + verts[b]))
-        if not long_edges:
-            return verts, faces
-        verts = np.concatenate([verts, np.asarray(new_points)])
-        faces = _split_faces(faces, long_edges)
+    def __init__(self, verts: np.ndarray, faces: np.ndarray) -> None:
+        self.verts = np.ascontiguousarray(verts, dtype=np.float64)
+        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
+        self.tree = gpytoolbox.squared_distance_precompute(self.verts, self.faces)
 
-
-def _split_faces(faces: np.ndarray, midpoint_of: Mapping[tuple[int, int], int]) -> np.ndarray:
-    """Replace each face holding a split boundary half-edge ``(a, b) -> m`` by ``(a, m, c), (m, b, c)``."""
-    out: list[list[int]] = []
-    for face in faces.tolist():
-        pending = [face]
-        done: list[list[int]] = []
-        while pending:
-            tri = pending.pop()
-            for k in range(3):
-                a, b, c = tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]
-                m = midpoint_of.get((a, b))
-                if m is not None:
-                    pending += [[a, m, c], [m, b, c]]
-                    break
-            else:
-                done.append(tri)
-        out += done
-    return np.asarray(out, dtype=np.int64)
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """``[N, 3]`` closest surface points of ``points`` ``[N, 3]``."""
+        _, index, bary = gpytoolbox.squared_distance(
+            np.ascontiguousarray(points, dtype=np.float64), self.verts, self.faces, use_cpp=True, cpp_aabb=self.tree
+        )
+        return np.einsum("nk,nkd->nd", bary, self.verts[self.faces[index]])
 
 
 def remesh_keep_openings(
-    verts: np.ndarray, faces: np.ndarray, target_edge_len: float, iterations: int = 10
+    verts: np.ndarray, faces: np.ndarray, target_edge_len: float, iterations: int = 10, min_angle_deg: float = 15.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Isotropic remesh of an open mesh to ``target_edge_len``; every opening keeps its vertices and shape.
+    """Isotropic remesh of an open mesh to ``target_edge_len``, boundary loops resampled along themselves.
 
     Args:
         verts: ``[V, 3]`` positions.
         faces: ``[F, 3]`` triangles.
         target_edge_len: wanted edge length (same units as ``verts``).
         iterations: Botsch-Kobbelt passes (split, collapse, flip, smooth, project back).
+        min_angle_deg: the angle repair's bound for every corner.
 
     Returns:
-        ``verts`` ``[V', 3]`` and ``faces`` ``[F', 3]``; the boundary loops are those of the input, with boundary edges
-        split down to about ``target_edge_len``.
+        ``verts`` ``[V', 3]`` and ``faces`` ``[F', 3]`` with as many boundary loops as the input.
     """
+    from pipeline.template.remesh import remesh_open_surface
+
     if not target_edge_len > 0:
         raise ValueError(f"target_edge_len: expected a positive length, got {target_edge_len}")
-    split_v, split_f = split_boundary_edges(verts, faces, 1.5 * target_edge_len)
-    out_v, out_f = gpytoolbox.remesh_botsch(
-        np.ascontiguousarray(split_v), np.ascontiguousarray(split_f.astype(np.int32)), iterations, target_edge_len, True
-    )
+    verts = np.asarray(verts, np.float64)
+    faces = np.asarray(faces, np.int64)
+    loop_count = len(boundary_loops_of(faces))
+    out_v, out_f = remesh_open_surface(verts, faces, target_edge_len, iterations)
+    if len(boundary_loops_of(out_f)) != loop_count:
+        # The pillow is cut apart where neighbouring faces turn away from each other; a deformed garment with
+        # deep folds can fool that, so fall back to remeshing with the boundary held where it is.
+        out_v, out_f = gpytoolbox.remesh_botsch(
+            np.ascontiguousarray(verts), np.ascontiguousarray(faces.astype(np.int32)), iterations, target_edge_len, True
+        )
+    return repair_angles(np.asarray(out_v, np.float64), np.asarray(out_f, np.int64), min_angle_deg,
+                         SurfaceProjector(verts, faces))
+
+
+def repair_angles(
+    verts: np.ndarray, faces: np.ndarray, min_angle_deg: float, project: SurfaceProjector | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flip, relax and collapse until every corner reaches ``min_angle_deg`` (the template stage's repair),
+    keeping moved vertices on ``project``'s surface (default: the input's own). Vertex indices may change."""
+    from pipeline.template.quality_fix import repair_small_angles
+
+    project = SurfaceProjector(verts, faces) if project is None else project
+    out_v, out_f = repair_small_angles(verts, faces, min_angle_deg, project)
     return np.asarray(out_v, dtype=np.float64), np.asarray(out_f, dtype=np.int64)
 
 
