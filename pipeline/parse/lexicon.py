@@ -550,7 +550,8 @@ STOPWORDS: frozenset[str] = frozenset(
     "a an the and or with without of in on for to by from that this some my me i want make please "
     "made style styled styles type kind look looking inspired like very really pair set piece one "
     "new nice cute pretty beautiful simple classic casual summer winter spring autumn fall warm cool "
-    "women womens woman men mens man girls boys kids unisex lady ladies s no not non minus but also just only".split()
+    "women womens woman men mens man girls boys kids unisex lady ladies s no not non minus but also just only "
+    "print printed pattern patterned fabric material colour color coloured colored tone shade cozy cosy soft".split()
 )
 """Words that carry nothing for the spec; anything else left over is reported in the notes."""
 

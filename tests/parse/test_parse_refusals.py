@@ -92,3 +92,11 @@ def test_unicode_accents_and_emoji_do_not_crash():
     assert parse_prompt("ａ ｒｅｄ ｔ-ｓｈｉｒｔ").colors[0].name == "red"
     assert words("Crème T-Shirt 👕, 3/4 sleeves") == ["creme", "t", "shirt", "3", "4", "sleeves"]
     assert parse_prompt("STRASSE dress ß").category == "dress"
+
+
+def test_only_the_garment_words_reach_the_sentence_model():
+    # Colours, cloths, patterns and filler words are read by the lexicon and kept out of the embedded phrase.
+    reading = read_prompt("a crimson-coloured silk kimono with floral print")
+    assert reading.spec.category == "dress"
+    assert (reading.spec.material, reading.spec.pattern, reading.spec.colors[0].name) == ("silk", "floral", "crimson")
+    assert any("read 'kimono' as a dress" in note for note in reading.spec.notes)
