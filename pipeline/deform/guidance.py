@@ -37,6 +37,8 @@ class Guidance:
 
 
 def _as_float_image(array: np.ndarray, field: str) -> torch.Tensor:
+    if array.dtype == np.bool_:
+        return torch.from_numpy(array.astype(np.float32))
     if array.dtype == np.uint8:
         return torch.from_numpy(array.astype(np.float32) / 255.0)
     if not np.issubdtype(array.dtype, np.floating):
@@ -45,8 +47,9 @@ def _as_float_image(array: np.ndarray, field: str) -> torch.Tensor:
 
 
 def read_views(path: Path) -> Guidance:
-    """Read the splats stage's ``views.npz``: ``world_to_cam [B,4,4]``, ``intrinsics [B,3,3]``, ``rgb [B,H,W,3]``,
-    ``mask [B,H,W]`` and ``normals [B,H,W,3]`` (world frame).
+    """Read the splats stage's ``views.npz`` (pipeline.splats.views.write_views_npz): ``world_to_cam [B,4,4]``,
+    ``intrinsics [B,3,3]``, ``rgb [B,H,W,3]``, ``mask [B,H,W]`` (bool, uint8 or float) and ``normals [B,H,W,3]``
+    (world frame, facing the camera, zero off the garment). Other arrays in the file are ignored.
     """
     with np.load(path) as data:
         missing = [k for k in ("world_to_cam", "intrinsics", "rgb", "mask", "normals") if k not in data.files]
