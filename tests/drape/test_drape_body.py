@@ -112,3 +112,20 @@ def test_fit_carries_the_garment_to_another_shape_and_pushes_it_out(body, skirt)
     assert unresolved == 0
     assert heavy.distance_query().signed_distance(fitted).min() > -2e-3  # outside, to within the proxy's error
     assert placed[:, 1].max() > vertices[:, 1].max() + 0.05  # carried up with the taller waist
+
+
+def test_cli_drapes_a_garment_file(skirt, tmp_path, monkeypatch, capsys):
+    import trimesh
+
+    from pipeline.drape import stage as drape_stage
+
+    monkeypatch.setattr(drape_stage, "DrapeConfig", lambda: SMALL)
+    garment = tmp_path / "skirt.ply"
+    trimesh.Trimesh(*skirt, process=False).export(garment)
+    out = tmp_path / "out"
+    code = main(["drape", str(garment), "--motion", "arms_raised", "--seconds", "0.125", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["drape"]["frames"] == 2 and metrics["seconds"]["drape"] > 0
+    assert metrics["drape"]["max_garment_body_intersections"] == 0
+    assert (out / "draped.glb").is_file() and (out / "animation.glb").is_file()
