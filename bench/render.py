@@ -1,12 +1,14 @@
 """``python -m bench.render``: the differentiable renderers, forward + backward, against same-run baselines.
 
 Workloads (issue 3):
+Medians of 7 runs after warm-up for ours, 2 for Mitsuba, 1 for the pure-torch twins (minutes each here).
 - 3DGS: 20k Gaussians on a garment-sized shell, one 256^2 view, RGB + alpha + depth + normal, loss on all four;
   baseline: ``render_gaussians_reference`` (pure torch, dense per 16-row band, checkpointed), same scene.
 - mesh: a 10k-face closed surface, 8 views at 256^2: rasterize, interpolate positions + normals, antialiased
   mask, loss on all; baseline: Mitsuba 3 ``llvm_ad_rgb`` with ``direct_projective`` (primary silhouettes) when
-  it imports, else the same pipeline with the dense pure-torch z-buffer twin (tiled) in place of the numba one.
-Medians over repeats after warm-up. Last line: one JSON object.
+  it imports (also reported: the same pipeline with the dense pure-torch z-buffer twin, tiled, in place of the
+  numba one; it is the baseline when Mitsuba is absent).
+Last line: one JSON object.
 """
 
 from __future__ import annotations
@@ -20,6 +22,10 @@ import time
 
 if "torch" not in sys.modules:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # see pipeline/render/_threads.py
+# drjit's LLVM backend needs libLLVM; Debian's libllvm19 puts it here.
+_DEBIAN_LLVM = "/usr/lib/x86_64-linux-gnu/libLLVM-19.so"
+if os.path.exists(_DEBIAN_LLVM):
+    os.environ.setdefault("DRJIT_LIBLLVM_PATH", _DEBIAN_LLVM)
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -34,7 +40,7 @@ SIZE_PX = 256
 N_GAUSSIANS = 20_000
 MESH_VIEWS = 8
 REPEATS = 7
-BASELINE_REPEATS = 3
+BASELINE_REPEATS = 2
 
 
 def _median_seconds(step, repeats: int, warmup: int = 1) -> float:
@@ -73,8 +79,8 @@ def gaussian_step(render, params, cameras) -> None:
 
 
 def mesh_scene():
-    """A ~10k-face ellipsoid (UV sphere) and 8 cameras around it."""
-    sphere = trimesh.creation.uv_sphere(radius=0.4, count=[51, 100])
+    """A 10k-face ellipsoid (UV sphere) and 8 cameras around it."""
+    sphere = trimesh.creation.uv_sphere(radius=0.4, count=[37, 70])  # 10080 faces
     verts = torch.tensor(sphere.vertices * np.array([1.0, 1.4, 0.8]), dtype=torch.float32)
     faces = torch.tensor(sphere.faces)
     cameras = orbit_cameras(np.repeat([-30.0, 30.0], 4), np.tile([0.0, 90.0, 180.0, 270.0], 2) + np.repeat([0, 45], 4),
@@ -165,8 +171,8 @@ def main() -> None:
     torch.manual_seed(0)
     params, cameras = gaussian_scene()
     gs_s = _median_seconds(lambda: gaussian_step(render_gaussians, params, cameras), REPEATS, warmup=2)
-    gs_base_s = _median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras),
-                                BASELINE_REPEATS)
+    # The dense reference takes minutes on 2 cores: one run, no warm-up (it has no compile step).
+    gs_base_s = _median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras), 1, warmup=0)
 
     verts, faces, mesh_cameras = mesh_scene()
     topology = mesh_topology(faces)
@@ -176,20 +182,22 @@ def main() -> None:
 
     mesh_s = _median_seconds(lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster), REPEATS,
                              warmup=2)
+    mesh_torch_s = _median_seconds(
+        lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1, warmup=0)
     mitsuba_step = _mitsuba_mesh_step()
     if mitsuba_step is not None:
         mesh_baseline = "mitsuba3 llvm_ad_rgb direct_projective"
         mesh_base_s = _median_seconds(mitsuba_step, BASELINE_REPEATS)
     else:
         mesh_baseline = "pure-torch tiled z-buffer twin + same interpolate/antialias"
-        mesh_base_s = _median_seconds(
-            lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), BASELINE_REPEATS)
+        mesh_base_s = mesh_torch_s
 
     rows = [
         ("3DGS 20k @256^2 fwd+bwd", "numba tiles", gs_s),
         ("", "pure-torch reference", gs_base_s),
         (f"mesh {len(faces)} faces x {MESH_VIEWS} views @256^2 + AA fwd+bwd", "numba z-buffer", mesh_s),
         ("", mesh_baseline, mesh_base_s),
+        ("", "pure-torch z-buffer twin (1 run)", mesh_torch_s),
     ]
     print(f"{'workload':<52} {'implementation':<42} {'median s':>9}")
     for workload, impl, seconds in rows:
@@ -202,6 +210,7 @@ def main() -> None:
         "mesh_baseline_s": round(mesh_base_s, 4),
         "mesh_speedup": round(mesh_base_s / mesh_s, 2),
         "mesh_baseline": mesh_baseline,
+        "mesh_torch_baseline_s": round(mesh_torch_s, 4),
         "mesh_faces": int(len(faces)),
         "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
         "machine": f"{platform.machine()} {os.cpu_count()} cores",

@@ -4,6 +4,11 @@ Where a silhouette edge of the nearer triangle passes between two neighbouring p
 are blended by how far past the midpoint the edge lies. The blend weight is a differentiable function of the
 edge's projected end points, which is what gives a mask (or any image) gradients with respect to vertex
 positions. The pair search runs in numba; the blend runs in torch.
+
+Limits (as nvdiffrast's): only silhouette edges near the triangle at a covered pixel centre are found (within
+two vertex rings, three against background), so meshes whose triangles are much smaller than a pixel lose some
+edge coverage; measured on a sphere at 64^2, coverage error was 0.1 px total at ~2.7 px triangles and grew
+again at ~1.3 px triangles. Open meshes work: their boundary edges are always silhouettes.
 """
 
 from __future__ import annotations
