@@ -22,7 +22,8 @@ ProgressFn = Callable[[float, str], None]
 
 @dataclass(frozen=True)
 class DrapeConfig:
-    """How a drape is run. Defaults suit 2 CPU cores; the paper (CIPC on GPU-less C++) gives no numbers."""
+    """How a drape is run. Defaults suit 2 CPU cores; the paper's physical parameters were "manually selected" and
+    not published, so ours are cloth-like values (cotton ~0.2 kg/m^2)."""
 
     fps: float = 12.0
     """Frames per second of animation.glb."""
