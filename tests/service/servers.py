@@ -80,7 +80,7 @@ class SeaweedS3:
         wait_for(bucket_made, timeout_s, 0.3, "S3 server up")
 
     def stop(self) -> None:
-        stop_process_group(self.process)
+        stop_process_group(self.process, grace_s=3.0)  # its data folder is thrown away: no need to flush
 
 
 def stop_process_group(process: subprocess.Popen | None, grace_s: float = 10.0) -> None:
