@@ -10,6 +10,7 @@ import numpy as np
 from pipeline.export.material import GarmentMaterial
 
 _ALIGN = 4  # glTF requires accessor data aligned to its component size; 4 covers float32 and uint32
+SHEEN = "KHR_materials_sheen"
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -88,15 +89,24 @@ def build_glb(
         pbr.baseColorTexture = g.TextureInfo(index=0)
         pbr.baseColorFactor = [1.0, 1.0, 1.0, 1.0]  # the texture carries the colour
 
+    material_extensions: dict[str, Any] = {}
+    if material.sheen_roughness is not None:
+        # The sheen takes the cloth's own colour: velvet glows in its hue at the silhouette, not white.
+        material_extensions[SHEEN] = {
+            "sheenColorFactor": [float(c) for c in material.base_color_linear],
+            "sheenRoughnessFactor": float(material.sheen_roughness),
+        }
     gltf = g.GLTF2(
         asset=g.Asset(version="2.0", generator=generator),
+        extensionsUsed=list(material_extensions),
         scene=0,
         scenes=[g.Scene(nodes=[0])],
         nodes=[g.Node(mesh=0, name=node_name, extras=node_extras)],
         meshes=[g.Mesh(name=node_name, primitives=[
             g.Primitive(attributes=attributes, indices=2, material=0, mode=g.TRIANGLES)
         ])],
-        materials=[g.Material(name=material.name, pbrMetallicRoughness=pbr, doubleSided=True)],
+        materials=[g.Material(name=material.name, pbrMetallicRoughness=pbr, doubleSided=True,
+                              extensions=material_extensions)],
         images=images,
         samplers=samplers,
         textures=textures,

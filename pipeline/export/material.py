@@ -27,6 +27,16 @@ ROUGHNESS_BY_MATERIAL: dict[str, float] = {
 """glTF roughnessFactor per cloth: woven matte fibres scatter light (high), smooth filament weaves shine (low)."""
 
 
+SHEEN_ROUGHNESS_BY_MATERIAL: dict[str, float] = {
+    "velvet": 0.35,
+    "fleece": 0.6,
+    "knit": 0.7,
+    "wool": 0.7,
+    "corduroy": 0.5,
+}
+"""Pile and napped cloths glow at grazing angles (KHR_materials_sheen); a lower value is a tighter rim."""
+
+
 @dataclass(frozen=True)
 class GarmentMaterial:
     """A cloth material: base colour in both encodings (glTF wants linear, MTL files sRGB), roughness."""
@@ -36,6 +46,8 @@ class GarmentMaterial:
     base_color_linear: tuple[float, float, float]
     roughness: float
     metallic: float = 0.0
+    sheen_roughness: float | None = None
+    """KHR_materials_sheen roughness for pile cloths (velvet, fleece, knits); None: no sheen."""
 
 
 def material_for(spec: GarmentSpec) -> GarmentMaterial:
@@ -47,4 +59,5 @@ def material_for(spec: GarmentSpec) -> GarmentMaterial:
         base_color_srgb=srgb,
         base_color_linear=srgb_to_linear(srgb),
         roughness=ROUGHNESS_BY_MATERIAL[spec.material],
+        sheen_roughness=SHEEN_ROUGHNESS_BY_MATERIAL.get(spec.material),
     )

@@ -90,3 +90,19 @@ def test_the_validator_does_catch_a_broken_file(tube, tmp_path):
     report = validate_gltf(tmp_path / "bad.glb")
     assert report.errors > 0
     assert "ACCESSOR_MAX_MISMATCH" in report.codes(0)
+
+
+def test_pile_cloths_get_a_sheen_in_their_own_colour(tmp_path):
+    vertices, faces, _ = open_tube(rings=4, segments=12)
+    data, material = _glb(vertices, faces, prompt="a burgundy velvet dress")
+    gltf = pygltflib.GLTF2.load_from_bytes(data)
+    assert gltf.extensionsUsed == ["KHR_materials_sheen"]
+    sheen = gltf.materials[0].extensions["KHR_materials_sheen"]
+    assert sheen["sheenColorFactor"] == pytest.approx(list(material.base_color_linear))
+    assert sheen["sheenRoughnessFactor"] == pytest.approx(material.sheen_roughness)
+    silk, _ = _glb(vertices, faces, prompt="a burgundy silk dress")
+    assert not pygltflib.GLTF2.load_from_bytes(silk).extensionsUsed  # smooth weaves have no sheen
+    if validator_available():
+        (tmp_path / "velvet.glb").write_bytes(data)
+        report = validate_gltf(tmp_path / "velvet.glb")
+        assert report.errors == 0 and report.warnings == 0, report.messages
