@@ -104,6 +104,9 @@ def test_boundary_loops_are_ordered_rims(tube):
         {"openings": {"neck": [0, 1, 2, 3]}},
         {"openings": [{"label": "neck", "vertices": [0, 1, 2, 3]}]},
         {"openings": {"neck": {"vertex_ids": [0, 1, 2, 3]}}},
+        # what pipeline.template writes
+        {"category": "t-shirt", "convention": "...", "openings": [
+            {"label": "neck", "loop": [0, 1, 2, 3], "perimeter_m": 0.4, "center_m": [0.0, 1.5, 0.0]}]},
     ],
 )
 def test_openings_file_shapes(tmp_path, payload):
