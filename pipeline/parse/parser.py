@@ -64,11 +64,7 @@ def read_prompt(prompt: str) -> Reading:
     tokens = words(text)
     found, leftover = scan(tokens)
     notes: list[str] = []
-    refused_details = {f.value for f in found if f.kind == "detail" and _negated(tokens, f)}
-    dropped = [f.phrase for f in found if f.kind not in ("garment", "unsupported") and _negated(tokens, f)]
-    if dropped:
-        notes.append(f"left out as asked: {', '.join(dropped)}")
-    found = [f for f in found if f.kind in ("garment", "unsupported") or not _negated(tokens, f)]
+    found, refused_details = _drop_negated(tokens, found, notes)
 
     garment_word, source, similarity = _choose_garment(text, tokens, found, leftover, notes)
     explicit = _explicit_values(found)
@@ -179,6 +175,16 @@ def _choose_garment(
         raise _refuse(f"{residual!r} is not a garment this product makes")
     notes.append(f"read {residual!r} as a {match.category} (like {match.example!r}, similarity {match.similarity:.2f})")
     return lx.GarmentWord(match.category), "sentence model", match.similarity  # type: ignore[arg-type]
+
+
+def _drop_negated(tokens: Sequence[str], found: list[Found], notes: list[str]) -> tuple[list[Found], set[str]]:
+    """``found`` without what the prompt negates ("without pockets"), and the negated details, which also
+    cancel a garment word's own ("a hoodie with no hood")."""
+    negated = [f for f in found if f.kind not in ("garment", "unsupported") and _negated(tokens, f)]
+    if negated:
+        notes.append(f"left out as asked: {', '.join(f.phrase for f in negated)}")
+    refused_details = {str(f.value) for f in negated if f.kind == "detail"}
+    return [f for f in found if f not in negated], refused_details
 
 
 def _negated(tokens: Sequence[str], found: Found) -> bool:
