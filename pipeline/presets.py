@@ -66,15 +66,15 @@ class SDSConfig:
 class SplatsConfig:
     """3D Gaussian generation around the template (paper §3.2; ref: a GaussianDreamer fork, 3DGS schedule)."""
 
-    iterations: int = 240
+    iterations: int = 160
     """Optimisation steps (ref: 1200 at batch 4 on a GPU)."""
-    init_points: int = 12000
+    init_points: int = 9000
     """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface)."""
     init_jitter_m: float = 0.002
     """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene)."""
     views_per_step: int = 1
     """Views rendered per step (ref: batch 4)."""
-    train_view_pool: int = 32
+    train_view_pool: int = 24
     """Distinct training cameras drawn at the start (the embedded guide renders each target once)."""
     train_elevation_deg: tuple[float, float] = (-40.0, 60.0)
     """Training elevation range (ref: -22 to 70; ours reaches the -36 deg row of the 24 output views)."""
@@ -110,10 +110,12 @@ class SplatsConfig:
     """Fractions of training at which opacities are clamped down (ref: 3DGS resets every 3000 of 30000 steps)."""
     opacity_reset_value: float = 0.3
     """Opacity ceiling of a reset (ref: 3DGS 0.01; ours higher, so few steps recover)."""
-    max_gaussians: int = 40000
+    max_gaussians: int = 16000
     """Densification stops growing past this count (memory and time on 2 cores)."""
     mask_threshold: float = 0.8
     """Alpha at or above which a pixel is in the garment mask (ref: alpha >= 0.8)."""
+    score_every_nth_view: int = 3
+    """Held-out PSNR / IoU are measured on every n-th of the 24 views (the guide renders each reference view)."""
     sh_degree: int = 0
     """Spherical-harmonic degree of the colours (ref: 0)."""
 
@@ -183,6 +185,8 @@ class DeformConfig:
     """Share of pixels the shading loss sees per step (ref: 0.75)."""
     normal_facing_eps: float = -0.1
     """Normal loss counts guidance normals with n·d below this (ref: eps -0.1)."""
+    antialias_renders: bool = True
+    """Antialias the shaded RGB and normal renders too, not only the mask (ref: neural deferred shading does)."""
     shader_hidden: int = 128
     """Neural shader width (ref: 256)."""
     shader_layers: int = 3
@@ -196,6 +200,49 @@ class DeformConfig:
 
 
 @dataclass(frozen=True)
+class TextureConfig:
+    """Neural texture field and UV bake (paper §3.4; ref: the paper's code, an instant-ngp hash grid + MLP)."""
+
+    levels: int = 16
+    """Hash-grid levels (ref: 16)."""
+    features_per_level: int = 2
+    """Features per level (ref: 2)."""
+    log2_table: int = 17
+    """log2 of entries per level (ref: 19; 2^17 draft keeps the dense Adam step cheap on 2 cores)."""
+    base_res: int = 16
+    """Coarsest grid cells per side of the garment's bounding cube (ref: 16)."""
+    max_res: int = 1024
+    """Finest grid cells per side (ref: 1024)."""
+    mlp_hidden: int = 32
+    """MLP width (ref: 32)."""
+    mlp_layers: int = 2
+    """MLP hidden layers (ref: 2)."""
+    iterations: int = 300
+    """Reconstruction steps (ref: 600, whole images per step; ours a pixel batch per step)."""
+    pixels_per_step: int = 16384
+    """Garment pixels drawn from all training views per step (ref: whole 1024² renders)."""
+    lr_hash: float = 1e-2
+    """Adam learning rate of the hash table (ref: 1e-2)."""
+    lr_mlp: float = 1e-3
+    """Adam learning rate of the MLP (ref: 1e-3)."""
+    train_views: int = 40
+    """Views the field is fitted to: views.npz's, plus extra renders of gaussians.ply up to this (ref: 40)."""
+    held_out_views: int = 4
+    """Gaussian renders between the training azimuths, used only to score the textured mesh (PSNR)."""
+    texture_size_px: int = 512
+    """Side of the baked base-colour texture (ref: 1024; ours 512 draft, 1024 standard, 2048 high)."""
+    gutter_px: int = 16
+    """Texels around each chart filled by dilation so bilinear and mip lookups see no background (ref: 16)."""
+    vsd_iterations: int = 200
+    """VSD refinement steps with the diffusion guidance (ref: 200 at 512²); none with the embedded guide."""
+    vsd_render_px: int = 64
+    """Side of the renders VSD scores (ref: 512)."""
+    turntable_frames: int = 24
+    """Frames of the turntable preview (animated WebP)."""
+    turntable_size_px: int = 256
+
+
+@dataclass(frozen=True)
 class Preset:
     name: str
     template: TemplateConfig = field(default_factory=TemplateConfig)
@@ -204,6 +251,7 @@ class Preset:
     splats: SplatsConfig = field(default_factory=SplatsConfig)
     vsd: VSDConfig = field(default_factory=VSDConfig)
     deform: DeformConfig = field(default_factory=DeformConfig)
+    texture: TextureConfig = field(default_factory=TextureConfig)
 
 
 PRESETS: dict[str, Preset] = {
@@ -211,10 +259,12 @@ PRESETS: dict[str, Preset] = {
     "standard": Preset(
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
         deform=DeformConfig(render_size_px=128, coarse_iterations=300, fine_iterations=240, shader_hidden=256),
+        texture=TextureConfig(log2_table=18, iterations=600, texture_size_px=1024),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
         deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256),
+        texture=TextureConfig(log2_table=19, iterations=600, pixels_per_step=65536, texture_size_px=2048),
     ),
 }
 

@@ -14,7 +14,7 @@ from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
 from pipeline.deform.losses import mask_loss, normal_loss, rgb_l1_loss, sample_pixels
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.optimise import VertexOffsets, visible_vertices
-from pipeline.deform.render_ops import GeometryRender, render_geometry
+from pipeline.deform.render_ops import GeometryRender, pixel_rays, render_geometry
 from pipeline.deform.shader import NeuralShader
 
 ProgressFn = Callable[[float], None]
@@ -33,6 +33,34 @@ def facing_away_masks(mesh: DeformMesh, frame: UnitFrame, guidance: Guidance, ch
     return torch.cat(masks)
 
 
+def _shading_term(
+    render: GeometryRender, batch: Guidance, shader: NeuralShader, frame: UnitFrame, config: DeformConfig,
+    generator: torch.Generator,
+) -> torch.Tensor:
+    """L1 between the shaded mesh and the guidance RGB on a random share of the guidance's garment pixels."""
+    if not config.antialias_renders:
+        on_garment = batch.mask.reshape(-1)[render.fg_index] > 0.5
+        pixels = sample_pixels(on_garment, config.shading_pixel_fraction, generator)
+        rgb = shader(frame.to_unit_torch(render.positions[pixels]), render.normals[pixels], render.view_dirs[pixels])
+        return rgb_l1_loss(rgb, batch.rgb.reshape(-1, 3)[render.fg_index[pixels]])
+    rgb = shader(frame.to_unit_torch(render.positions), render.normals, render.view_dirs)
+    on_white = render.to_image(rgb - 1.0) + 1.0  # the guidance's white background behind the mesh
+    image = render.antialiased(on_white)
+    pixels = sample_pixels(batch.mask > 0.5, config.shading_pixel_fraction, generator)
+    return rgb_l1_loss(image[pixels], batch.rgb[pixels])
+
+
+def _normal_term(render: GeometryRender, batch: Guidance, config: DeformConfig) -> torch.Tensor:
+    """Weighted ``1 - cos`` against the guidance normals on the guidance's garment pixels."""
+    if not config.antialias_renders:
+        on_garment = batch.mask.reshape(-1)[render.fg_index] > 0.5
+        target = batch.normals.reshape(-1, 3)[render.fg_index]
+        return normal_loss(render.normals, target, render.view_dirs, on_garment, config.normal_facing_eps)
+    image = render.antialiased(render.to_image(render.normals))
+    rays = pixel_rays(batch.cameras)
+    return normal_loss(image, batch.normals, rays, batch.mask > 0.5, config.normal_facing_eps)
+
+
 def _image_terms(
     render: GeometryRender,
     batch: Guidance,
@@ -42,22 +70,19 @@ def _image_terms(
     config: DeformConfig,
     generator: torch.Generator,
 ) -> dict[str, torch.Tensor]:
-    """The fine stage's image losses on one batch of views (zero-weight terms skipped)."""
+    """The fine stage's image losses on one batch of views (zero-weight terms skipped).
+
+    With ``antialias_renders`` (as the reference renders), shaded colours and normals are antialiased like the mask,
+    so silhouette edges, the openings' rims among them, also move to fit colours and normals.
+    """
     weights = config.fine_weights
     terms: dict[str, torch.Tensor] = {}
-    on_garment = batch.mask.reshape(-1)[render.fg_index] > 0.5  # [P]
     if weights.mask:
         terms["mask"] = weights.mask * mask_loss(render.mask, batch.mask)
     if weights.shading:
-        pixels = sample_pixels(on_garment, config.shading_pixel_fraction, generator)
-        rgb = shader(frame.to_unit_torch(render.positions[pixels]), render.normals[pixels], render.view_dirs[pixels])
-        target = batch.rgb.reshape(-1, 3)[render.fg_index[pixels]]
-        terms["shading"] = weights.shading * rgb_l1_loss(rgb, target)
+        terms["shading"] = weights.shading * _shading_term(render, batch, shader, frame, config, generator)
     if weights.normal:
-        target_normals = batch.normals.reshape(-1, 3)[render.fg_index]
-        terms["normal"] = weights.normal * normal_loss(
-            render.normals, target_normals, render.view_dirs, on_garment, config.normal_facing_eps
-        )
+        terms["normal"] = weights.normal * _normal_term(render, batch, config)
     if weights.hole and reference_holes is not None:
         score = facing_away_score(render.normals, render.positions, render.cam_centers)
         current = render.to_image(hole_mask(score, torch.ones_like(score)))

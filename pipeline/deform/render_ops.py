@@ -24,6 +24,7 @@ class GeometryRender:
 
     Attributes:
         raster: the rasterizer's output (face per pixel).
+        edges: the antialiasing op's edge adjacency (None: rebuilt per call).
         mask: ``[B, H, W]`` antialiased coverage, differentiable w.r.t. vertex positions at silhouettes.
         fg_index: ``[P]`` flat indices (into ``B*H*W``) of covered pixels.
         fg_view: ``[P]`` view of each covered pixel.
@@ -34,6 +35,7 @@ class GeometryRender:
     """
 
     raster: Raster
+    edges: EdgeTopology | None
     mask: torch.Tensor
     fg_index: torch.Tensor
     fg_view: torch.Tensor
@@ -47,6 +49,22 @@ class GeometryRender:
         b, h, w = self.raster.shape
         image = values.new_zeros((b * h * w,) + tuple(values.shape[1:]))
         return image.index_put((self.fg_index,), values).reshape((b, h, w) + tuple(values.shape[1:]))
+
+    def antialiased(self, image: torch.Tensor) -> torch.Tensor:
+        """``image`` ``[B, H, W, C]`` of this raster, blended across silhouettes (gradients to vertex positions)."""
+        return antialias(image, self.raster, topology=self.edges)
+
+
+def pixel_rays(cameras: Cameras) -> torch.Tensor:
+    """``[B, H, W, 3]`` unit world directions from each camera through its pixel centres."""
+    rows = torch.arange(cameras.height, dtype=torch.float32) + 0.5
+    cols = torch.arange(cameras.width, dtype=torch.float32) + 0.5
+    v, u = torch.meshgrid(rows, cols, indexing="ij")
+    x = (u[None] - cameras.cx[:, None, None]) / cameras.fx[:, None, None]
+    y = (v[None] - cameras.cy[:, None, None]) / cameras.fy[:, None, None]
+    cam_dirs = torch.stack([x, y, torch.ones_like(x)], dim=-1)
+    world = torch.einsum("bji,bhwj->bhwi", cameras.rotations.float(), cam_dirs)
+    return world / world.norm(dim=-1, keepdim=True)
 
 
 def interpolate_covered(attr: torch.Tensor, raster: Raster) -> torch.Tensor:
@@ -87,11 +105,11 @@ def render_geometry(
     fg_view = raster.fg_view
     empty = verts_world.new_zeros(0, 3)
     if not need_shading:
-        return GeometryRender(raster, mask, raster.fg_index, fg_view, empty, empty, empty, empty)
+        return GeometryRender(raster, edges, mask, raster.fg_index, fg_view, empty, empty, empty, empty)
     normals = interpolate_covered(vertex_normals(verts_world, faces), raster)
     normals = normals / normals.norm(dim=-1, keepdim=True).clamp_min(1e-12)
     positions = interpolate_covered(verts_world, raster)
     cam_centers = cameras.centers.to(positions.dtype)[fg_view]
     view = positions - cam_centers
     view_dirs = view / view.norm(dim=-1, keepdim=True).clamp_min(1e-12)
-    return GeometryRender(raster, mask, raster.fg_index, fg_view, normals, positions, view_dirs, cam_centers)
+    return GeometryRender(raster, edges, mask, raster.fg_index, fg_view, normals, positions, view_dirs, cam_centers)

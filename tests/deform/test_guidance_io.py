@@ -48,3 +48,17 @@ def test_a_views_file_without_normals_is_refused_naming_the_file(tmp_path):
     with pytest.raises(InvalidInput) as err:
         read_views(tmp_path / "views.npz")
     assert err.value.field == "views.npz" and "normals" in err.value.message
+
+
+def test_pixel_rays_point_from_the_camera_through_a_projected_point():
+    from pipeline.deform.render_ops import pixel_rays
+
+    cams = paper_views(2.0, 30.0, 32)
+    point = torch.tensor([[0.13, -0.21, 0.07]])
+    uv, _ = cams.project(point)
+    rays = pixel_rays(cams)
+    for view in (0, 9, 20):
+        col, row = int(uv[view, 0, 0]), int(uv[view, 0, 1])
+        towards = torch.nn.functional.normalize(point[0] - cams.centers[view], dim=0)
+        # The pixel's centre ray is within half a pixel of the point's ray.
+        assert float(torch.dot(rays[view, row, col], towards)) > np.cos(np.radians(30.0 / 32))
