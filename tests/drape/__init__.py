@@ -1,1 +1,1 @@
-"""Drape tests (a package so its module names do not clash with other folders\x27 tests)."""
+"""Drape tests (a package, so module names do not clash with other folders' tests)."""
