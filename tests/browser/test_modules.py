@@ -116,6 +116,39 @@ def test_progress_model_reads_the_service_payloads(harness):
     ]
 
 
+def test_replayed_stream_does_not_undo_the_record(harness):
+    # After a reload the stream replays from its first event; the record read just before is newer.
+    result = harness.evaluate(
+        """async () => {
+            const p = await import('/js/progress.js');
+            const replay = [['state', { state: 'queued', progress: 0 }], ['state', { state: 'running', progress: 0 }],
+                ['stage_started', { stage: 'parse', attempt: 1, progress: 0 }],
+                ['progress', { stage: 'parse', stage_progress: 0.5, progress: 0.25 }],
+                ['stage_finished', { stage: 'parse', seconds: 1, progress: 0.5 }],
+                ['stage_started', { stage: 'export', attempt: 1, progress: 0.5 }],
+                ['preview', { stage: 'export', artifact: 'export/preview-1-preview.png', file: 'preview.png' }]];
+            const seen = (record) => {
+                const m = p.modelFromJob(record);
+                const states = [];
+                for (const [type, data] of replay) {
+                    p.applyEvent(m, type, data);
+                    states.push([m.state, ...m.stages.map((s) => s.status)].join(' '));
+                }
+                return { states: [...new Set(states)], previews: m.previews.length, overall: m.overall };
+            };
+            const stages = (a, b) => [{ name: 'parse', state: a }, { name: 'export', state: b }];
+            return {
+                ended: seen({ id: 'a', state: 'succeeded', progress: 1, stages: stages('succeeded', 'succeeded') }),
+                running: seen({ id: 'b', state: 'running', stage: 'export', progress: 0.6, stage_progress: 0.2,
+                                stages: stages('succeeded', 'running') }),
+            };
+        }"""
+    )
+    assert result["ended"] == {"states": ["succeeded done done"], "previews": 1, "overall": 1}
+    assert result["running"]["states"] == ["running done running"]
+    assert result["running"]["overall"] == pytest.approx(0.6)
+
+
 def test_progress_model_shows_failure_with_its_stage(harness):
     result = harness.evaluate(
         """async () => {

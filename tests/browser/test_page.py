@@ -156,11 +156,16 @@ def test_obj_zip_download_holds_obj_and_mtl(finished_job, tmp_path):
 def test_reload_resumes_the_job_view(finished_job):
     page = finished_job["page"]
     before = page.evaluate("() => [...document.querySelectorAll('#stage-list li')].map((li) => li.dataset.status)")
+    page.add_init_script(f"document.addEventListener('DOMContentLoaded', {SAMPLER_JS});")  # in the new document
     page.reload()
     assert wait_for_state(page, ("succeeded",)) == "succeeded"
     page.wait_for_selector("#viewer[data-state='ready']", timeout=60_000)
     after = page.evaluate("() => [...document.querySelectorAll('#stage-list li')].map((li) => li.dataset.status)")
     assert after == before
+    # The stream replays from its start; the view must not flicker back through queued / running meanwhile.
+    samples = page.evaluate("() => window.__samples")
+    assert {s["state"] for s in samples} <= {"", "succeeded"}, sorted({s["state"] for s in samples})
+    assert {status for s in samples for _, status in s["rows"]} <= {"done"}
     assert page.evaluate("() => document.getElementById('overall-progress').value") == 1.0
     assert page.console_errors == []
 
@@ -222,14 +227,14 @@ def test_reload_mid_job_follows_it_to_the_end(page, embedded_server):
 
 def test_failed_job_shows_its_error(page, embedded_server):
     page.goto(f"{embedded_server}/")
-    page.fill("#prompt", "a wooden kitchen table")
+    page.fill("#prompt", "a red handbag")  # refused by the lexicon itself, no model to load
     page.click("#submit-button")
     job_id_of(page)
     assert wait_for_state(page, ("succeeded", "failed", "canceled")) == "failed"
     error = page.locator("#job-error")
     assert error.is_visible()
     text = page.locator("#job-error-text").text_content()
-    assert "not a garment" in text and "(stage parse)" in text, text
+    assert "handbag" in text and "not a garment" in text and "(stage parse)" in text, text
     assert page.locator("#stage-list li[data-stage='parse']").get_attribute("data-status") == "failed"
     assert page.locator("#result-block").is_hidden()
     assert page.console.errors == []

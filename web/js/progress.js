@@ -2,6 +2,9 @@
 // functions over plain objects, so a reload (which replays the stream from its start) lands on the same state.
 
 export const TERMINAL_STATES = new Set(["succeeded", "failed", "canceled"]);
+// A job only moves forward: queued -> running -> an end. The stream replays from its start after a reload, so
+// an old "queued" must not undo a "succeeded" read from the job record.
+const STATE_RANK = { queued: 0, running: 1, succeeded: 2, failed: 2, canceled: 2 };
 
 /** A wall-clock instant in ms from the API's ISO strings or epoch seconds; null when absent or unreadable. */
 export function parseTimeMs(value) {
@@ -102,11 +105,15 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
   }
   if (data.queue_position !== undefined) model.queuePosition = data.queue_position;
 
+  // An ended job's stages are settled (the record said how); replayed events may still bring its previews.
+  const settled = TERMINAL_STATES.has(model.state);
   switch (kind) {
     case "state":
     case "state_changed":
     case "job":
-      if (data.state) model.state = data.state;
+      if (data.state && !settled && (STATE_RANK[data.state] ?? 0) >= (STATE_RANK[model.state] ?? 0)) {
+        model.state = data.state;
+      }
       if (model.state === "running" && model.startedMs === null) model.startedMs = at;
       if (TERMINAL_STATES.has(model.state)) {
         model.finishedMs = model.finishedMs ?? at;
@@ -115,13 +122,18 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
           model.overall = 1;
         }
       }
-      if (data.error) model.error = data.error;
-      if (model.state === "failed") markFailed(model, data.error?.stage ?? data.stage ?? model.current);
+      if (data.error && !settled) model.error = data.error;
+      if (model.state === "failed" && !settled) markFailed(model, data.error?.stage ?? data.stage ?? model.current);
       break;
     case "stage_started": {
+      if (settled) break;
       const stage = ensureStage(model, data.stage);
+      // A replayed start of a stage the record already counts as done (or running) must not set it back; a
+      // re-run after its worker died (attempt 2+) does start over.
+      const rerun = (data.attempt ?? 1) > 1;
+      if (stage.status === "done" && !rerun) break;
+      if (stage.status !== "running" || rerun) stage.progress = 0;
       stage.status = "running";
-      stage.progress = 0;
       stage.startedMs = at;
       model.current = data.stage;
       if (model.state === "queued") model.state = "running";
@@ -130,7 +142,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       break;
     }
     case "progress": {
-      if (data.stage) {
+      if (data.stage && !settled) {
         const stage = ensureStage(model, data.stage);
         if (stage.status === "pending") stage.status = "running";
         stage.progress = Math.max(stage.progress, clamp01(stageFraction(data)));
@@ -140,6 +152,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       break;
     }
     case "stage_finished": {
+      if (settled) break;
       const stage = ensureStage(model, data.stage);
       stage.status = "done";
       stage.progress = 1;
@@ -155,6 +168,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
     }
     case "error":
     case "failed":
+      if (settled) break;
       model.state = "failed";
       model.error = data.error ?? data;
       model.finishedMs = model.finishedMs ?? at;
