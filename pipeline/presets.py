@@ -185,8 +185,9 @@ class DeformConfig:
     """Share of pixels the shading loss sees per step (ref: 0.75)."""
     normal_facing_eps: float = -0.1
     """Normal loss counts guidance normals with n·d below this (ref: eps -0.1)."""
-    antialias_renders: bool = True
-    """Antialias the shaded RGB and normal renders too, not only the mask (ref: neural deferred shading does)."""
+    antialias_renders: bool = False
+    """Antialias the shaded RGB and normal renders too, not only the mask (ref: neural deferred shading does; off
+    here: on the tube benchmark it left the fine mesh further from the known garment than the coarse one)."""
     shader_hidden: int = 128
     """Neural shader width (ref: 256)."""
     shader_layers: int = 3

@@ -75,3 +75,32 @@ def test_normal_loss_weights_frontal_pixels_and_skips_grazing_ones():
     loss = normal_loss(rendered, target, view, pixels, facing_eps=-0.1)
     # Pixel 1 is grazing (n.d = -0.0998 > -0.1) and skipped; pixels 0 and 2 both weigh e^1: (1 + 0) / 2.
     assert abs(float(loss) - 0.5) < 1e-6
+
+
+def test_antialiased_fine_renders_give_finite_losses_and_move_the_mesh():
+    from dataclasses import replace
+
+    import numpy as np
+
+    from pipeline.deform.fine import run_fine
+    from pipeline.deform.frame import UnitFrame
+    from pipeline.deform.known_garment import detailed_garment, render_guidance
+    from pipeline.deform.mesh_state import DeformMesh
+    from pipeline.deform.topology import boundary_loops_of
+    from pipeline.presets import DeformConfig
+    from pipeline.render.cameras import paper_views
+
+    from .meshes import tube
+
+    verts, faces = tube(n_around=16, n_rows=6, radius=0.25, height=0.6)
+    known_v, known_f = detailed_garment(verts, faces)
+    guidance = render_guidance(known_v, known_f, paper_views(2.0, 30.0, 32))
+    loops = boundary_loops_of(faces)
+    frame = UnitFrame.fit(verts)
+    mesh = DeformMesh(frame.to_unit(verts), faces, {"a": loops[0], "b": loops[1]})
+    config = replace(DeformConfig(), antialias_renders=True, fine_iterations=3, fine_views_per_step=4,
+                     shader_hidden=16)
+    out, log = run_fine(mesh, frame, guidance, config, torch.Generator().manual_seed(0))
+    assert all(np.isfinite(list(step.values())).all() for step in log)
+    assert {"shading", "normal", "hole", "mask"} <= set(log[0])
+    assert float(np.abs(out.verts - mesh.verts).max()) > 1e-4
