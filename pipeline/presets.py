@@ -166,6 +166,8 @@ class DeformConfig:
     """Where in the coarse stage the one isotropic remesh happens (ref: part-way)."""
     remesh_edge_factor: float = 0.5
     """Target edge = mean edge x this (ref: mean / 2)."""
+    remesh_max_vertices: int = 12000
+    """The remesh never makes more vertices than about this (ref: no cap; ours keeps 2 cores within budget)."""
     remesh_regulariser_factor: float = 4.0
     """After the remesh, Laplacian and normal consistency x this (ref: x4)."""
     remesh_lr_factor: float = 0.25
@@ -259,12 +261,14 @@ PRESETS: dict[str, Preset] = {
     "draft": Preset(name="draft", template=TemplateConfig(vertex_budget=3000), export=ExportConfig(512)),
     "standard": Preset(
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
-        deform=DeformConfig(render_size_px=128, coarse_iterations=300, fine_iterations=240, shader_hidden=256),
+        deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
+                            remesh_max_vertices=20000),
         texture=TextureConfig(log2_table=18, iterations=600, texture_size_px=1024),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
-        deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256),
+        deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256,
+                            remesh_max_vertices=50000),
         texture=TextureConfig(log2_table=19, iterations=600, pixels_per_step=65536, texture_size_px=2048),
     ),
 }

@@ -62,7 +62,9 @@ def run_coarse(
     history: list[dict[str, float]] = []
     for step in range(config.coarse_iterations):
         if step == remesh_step and step > 0:
-            mesh = mesh.with_verts(params.current_verts()).remeshed(config.remesh_edge_factor)
+            mesh = mesh.with_verts(params.current_verts()).remeshed(
+                config.remesh_edge_factor, config.remesh_max_vertices
+            )
             weights = scaled_after_remesh(weights, config.remesh_regulariser_factor)
             lr *= config.remesh_lr_factor
             params = VertexOffsets(mesh, lr)

@@ -34,3 +34,15 @@ def test_remesh_halves_edges_keeps_openings_and_their_labels():
         assert abs(perimeter - old_perimeter) < 0.02 * old_perimeter
     angles = np.degrees(trimesh.triangles.angles(mesh.triangles))
     assert angles.min() >= 15.0
+
+
+def test_remesh_vertex_cap_coarsens_the_target_edge():
+    from pipeline.deform.mesh_state import DeformMesh
+
+    verts, faces, labelled = _labelled_tube()
+    mesh = DeformMesh(verts, faces, labelled)
+    capped = mesh.remeshed(0.5, max_vertices=len(verts))
+    free = mesh.remeshed(0.5)
+    assert len(capped.verts) < 0.6 * len(free.verts)
+    assert 0.6 * len(verts) < len(capped.verts) < 1.6 * len(verts)
+    assert set(capped.openings) == {"waist", "hem"}
