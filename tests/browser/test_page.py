@@ -123,6 +123,9 @@ def test_viewer_draws_the_garment(finished_job):
     drawn = np.abs(rgb - BACKGROUND_RGB).sum(axis=-1) > 24
     assert drawn.mean() > 0.03, f"only {drawn.mean():.2%} of the canvas differs from the background"
     assert int(page.locator("#viewer").get_attribute("data-openings")) >= 1
+    # Toggles follow what the job made: no drape here, so neither body nor motion; wireframe always.
+    assert page.locator("#toggle-body").is_disabled() and page.locator("#toggle-motion").is_disabled()
+    assert page.locator("#toggle-wireframe").is_enabled()
 
 
 def test_glb_download_parses_and_matches_the_server(finished_job, tmp_path):

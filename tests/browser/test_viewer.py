@@ -56,6 +56,7 @@ def test_viewer_reports_the_glb_and_its_labelled_openings(viewer_page):
     assert info["triangles"] == 8 * 32 * 2
     assert sorted(o["label"] for o in info["openings"]) == ["hem", "waist"]
     assert info["hasBody"] is True
+    assert info["hasTexture"] is True
 
 
 def test_viewer_draws_the_textured_garment(viewer_page):

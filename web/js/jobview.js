@@ -274,7 +274,7 @@ export class JobView {
       const motionSeconds = motionArtifact
         ? await this.viewer.loadMotion(await (await fetchArtifact(jobId, motionArtifact.key)).arrayBuffer())
         : 0;
-      this.syncToggles(info.hasBody, motionSeconds > 0);
+      this.syncToggles({ body: info.hasBody, motion: motionSeconds > 0, texture: info.hasTexture });
       const kind = [info.garment?.category, info.garment?.material].filter(Boolean).join(", ");
       byId("viewer-info").textContent =
         `${kind ? `${kind}: ` : ""}` +
@@ -291,15 +291,19 @@ export class JobView {
   }
 
   // A toggle whose data the job lacks stays visible but disabled, with the reason as its tooltip.
-  syncToggles(hasBody, hasMotion) {
+  syncToggles(present) {
     byId("viewer-toggles").disabled = false;
-    const available = { body: [hasBody, "This job has no body model to show"],
-      motion: [hasMotion, "This job was not draped, so there is no motion to play"] };
-    for (const [name, [present, reason]] of Object.entries(available)) {
+    const reasons = {
+      body: "This job has no body model to show",
+      motion: "This job was not draped, so there is no motion to play",
+      texture: "This garment has a plain colour, no texture image",
+    };
+    for (const [name, reason] of Object.entries(reasons)) {
       const box = byId(`toggle-${name}`);
-      box.disabled = !present;
-      box.checked = present && box.checked;
-      box.parentElement.title = present ? "" : reason;
+      box.disabled = !present[name];
+      // A texture toggle keeps its "on" while disabled: the garment shows its colour either way.
+      if (name !== "texture") box.checked = present[name] && box.checked;
+      box.parentElement.title = present[name] ? "" : reason;
     }
     for (const name of TOGGLES) this.viewer.setFlag(name, byId(`toggle-${name}`).checked);
   }

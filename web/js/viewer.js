@@ -60,8 +60,8 @@ export class GarmentViewer {
    * Show a garment GLB, replacing any shown before.
    * @param {ArrayBuffer} glbBytes
    * @returns {Promise<{vertices: number, triangles: number, openings: {label: string, colour: string}[],
-   *                    hasBody: boolean, garment: object|null}>} ``garment``: the exporter's extras
-   *                    (category, material), when it wrote them
+   *                    hasBody: boolean, hasTexture: boolean, garment: object|null}>}
+   *   ``garment``: the exporter's extras (category, material), when it wrote them
    */
   async showGarment(glbBytes) {
     const gltf = await new GLTFLoader().parseAsync(glbBytes, "");
@@ -111,7 +111,8 @@ export class GarmentViewer {
     const openings = this.buildOpenings(labelled);
     this.frame();
     this.applyFlags();
-    return { vertices, triangles, openings, hasBody: this.body !== null, garment: summary };
+    const hasTexture = this.garmentMeshes.some((mesh) => mesh.userData.originalMaps.some(Boolean));
+    return { vertices, triangles, openings, hasBody: this.body !== null, hasTexture, garment: summary };
   }
 
   /**
