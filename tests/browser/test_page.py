@@ -170,6 +170,10 @@ def test_reload_resumes_the_job_view(finished_job):
     assert {s["state"] for s in samples} <= {"", "succeeded"}, sorted({s["state"] for s in samples})
     assert {status for s in samples for _, status in s["rows"]} <= {"done"}
     assert page.evaluate("() => document.getElementById('overall-progress').value") == 1.0
+    # The replayed preview event and the final preview.png are one figure, not two.
+    page.wait_for_function("() => document.querySelector('#previews img')?.naturalWidth > 0")
+    captions = page.eval_on_selector_all("#previews figcaption", "(fs) => fs.map((f) => f.textContent)")
+    assert captions.count("export: preview.png") == 1, captions
     assert page.console_errors == []
 
 

@@ -22,6 +22,8 @@ export class JobView {
     this.viewer = null;
     this.resultShownFor = null;
     this.artifacts = [];
+    this.previewUrls = [];
+    this.opening = 0; // counts open() calls: an answer for a job no longer shown is dropped
     this.clock = setInterval(() => this.renderTimes(), 1000);
     byId("cancel-button").addEventListener("click", () => this.cancel());
     const reportFailure = (error) => {
@@ -38,15 +40,18 @@ export class JobView {
   /** Show job ``jobId``: its record now, then every event of its stream (replayed from the start). */
   async open(jobId) {
     this.close();
+    const opening = ++this.opening;
     this.section.hidden = false;
     this.resetDom();
     let job;
     try {
       job = await getJob(jobId);
     } catch (error) {
+      if (opening !== this.opening) return;
       this.showError({ message: error.status === 404 ? `No job ${jobId} for this key.` : error.message });
       return;
     }
+    if (opening !== this.opening) return; // another job was opened meanwhile
     this.model = modelFromJob(job);
     this.renderAll();
     this.follow(jobId, "");
@@ -62,6 +67,7 @@ export class JobView {
   }
 
   close() {
+    this.opening += 1;
     this.stream?.stop();
     this.stream = null;
     this.model = null;
@@ -111,6 +117,9 @@ export class JobView {
   }
 
   resetDom() {
+    for (const url of this.previewUrls) URL.revokeObjectURL(url);
+    this.previewUrls = [];
+    byId("cancel-button").disabled = false;
     byId("job-title").textContent = "Job";
     byId("job-prompt").textContent = "";
     byId("stage-list").replaceChildren();
@@ -203,24 +212,35 @@ export class JobView {
     byId("job-error-text").textContent = `${code}${error.message ?? "no reason given"}${where}`;
   }
 
+  // One figure per stage and file: a stage that re-announces a file (a progressive preview, or the final file
+  // after its snapshot on reload) updates that figure in place.
   async addPreview(artifact, stage, file = baseName(artifact)) {
-    if (!artifact || !IMAGE_NAME.test(artifact)) return;
+    if (!artifact || !IMAGE_NAME.test(file)) return;
     const jobId = this.model.id;
+    const key = `${stage ?? ""}/${file}`;
     const gallery = byId("previews");
-    if (gallery.querySelector(`[data-artifact="${CSS.escape(artifact)}"]`)) return;
-    const figure = document.createElement("figure");
+    let figure = [...gallery.children].find((f) => f.dataset.key === key);
+    if (figure?.dataset.artifact === artifact) return;
+    if (!figure) {
+      figure = document.createElement("figure");
+      figure.dataset.key = key;
+      const img = document.createElement("img");
+      img.alt = `${stage ? `${stage}: ` : ""}${file}`;
+      const caption = document.createElement("figcaption");
+      caption.textContent = img.alt;
+      figure.append(img, caption);
+      gallery.append(figure);
+      byId("previews-empty").hidden = true;
+    }
     figure.dataset.artifact = artifact;
-    const img = document.createElement("img");
-    img.alt = `${stage ? `${stage}: ` : ""}${file}`;
-    const caption = document.createElement("figcaption");
-    caption.textContent = img.alt;
-    figure.append(img, caption);
-    gallery.append(figure);
-    byId("previews-empty").hidden = true;
+    const img = figure.querySelector("img");
     try {
-      img.src = URL.createObjectURL(await fetchArtifact(jobId, artifact));
+      const url = URL.createObjectURL(await fetchArtifact(jobId, artifact));
+      this.previewUrls.push(url);
+      // A newer snapshot may have landed while this one loaded; keep the newest.
+      if (figure.dataset.artifact === artifact) img.src = url;
     } catch (error) {
-      caption.textContent = `${img.alt} (could not load: ${error.message})`;
+      figure.querySelector("figcaption").textContent = `${img.alt} (could not load: ${error.message})`;
     }
   }
 
@@ -240,9 +260,7 @@ export class JobView {
     const missing = ["garment.glb", "garment.obj", "gaussians.ply"].filter((n) => !names.has(n));
     byId("download-note").textContent = missing.length ? `Not made by this job: ${missing.join(", ")}.` : "";
     const finalPreview = this.artifacts.find((a) => a.name === "preview.png");
-    if (finalPreview && !this.model.previews.some((p) => p.file === "preview.png")) {
-      this.addPreview(finalPreview.key, finalPreview.key.split("/")[0]);
-    }
+    if (finalPreview) this.addPreview(finalPreview.key, finalPreview.key.split("/")[0], "preview.png");
     if (names.has("garment.glb")) await this.showGarment(jobId);
   }
 
