@@ -55,7 +55,7 @@ def garment_box(params: TemplateParams, body: Body) -> tuple[np.ndarray, np.ndar
     return np.array([-half_x, max(bottom, -0.05), z_lo]), np.array([half_x, top, z_hi])
 
 
-def _ease_field(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
+def ease_at(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
     """Ease [N] at each point: the fitted value at the top of the garment, widening to ``lower_ease_m`` below."""
     h = body.measurements.heights_m
     y = points[:, 1]
@@ -158,7 +158,7 @@ def garment_field(params: TemplateParams, body: Body, blur_cells: float) -> Garm
     origin = grid.origin_m + i0 * grid.spacing_m
     axes = [origin[d] + grid.spacing_m * np.arange(distance.shape[d]) for d in range(3)]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    field = distance.reshape(-1) - _ease_field(params, body, points)
+    field = distance.reshape(-1) - ease_at(params, body, points)
     if params.category in ("skirt", "dress"):
         field = smooth_min(field, skirt_cone(params, body).distance(points), BLEND_M)
     if params.category in ("trousers", "jumpsuit") and params.flare > 0.005:

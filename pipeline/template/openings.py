@@ -13,7 +13,15 @@ from scipy.optimize import linear_sum_assignment
 from pipeline.body import Body
 from pipeline.errors import PipelineError
 from pipeline.template.cut import cut_away, largest_piece
+from pipeline.template.field import smooth_min
 from pipeline.template.params import BOTTOMS, OPENINGS, TemplateParams
+
+
+CUT_ROUNDING_M = 0.025
+"""Where two cutting surfaces meet, their smooth minimum rounds the opening's corner over this width (a sharp
+corner in a boundary loop would force a triangle under the 20 deg bound)."""
+NECK_TUBE_MARGIN_M = 0.035
+"""The neck opening reaches at most this far beyond the garment's neck tube (ease included)."""
 
 
 class TemplateError(PipelineError):
@@ -60,15 +68,21 @@ def sleeve_values(params: TemplateParams, body: Body, side: str, points: np.ndar
     """Positive beyond the sleeve end (a plane across the arm) and outside the armhole plane."""
     shoulder, axis = _arm_axis(body, side)
     along = (points - shoulder) @ axis - params.sleeve_end_m
-    return np.minimum(along, _side_sign(side) * points[:, 0] - params.armhole_x_m)
+    return smooth_min(along, _side_sign(side) * points[:, 0] - params.armhole_x_m, CUT_ROUNDING_M)
 
 
 def neckline_values(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:
-    """Positive above the neckline: level at the back of the neck, dipping ``neck_drop_m`` at the front."""
+    """Positive above the neckline (level at the back of the neck, dipping ``neck_drop_m`` at the front) and
+    within an elliptic tube around the neck, so a loose fit's raised shoulders are not cut away with the head."""
     neck = body.landmarks["neck_base"]
     front = np.clip((points[:, 2] - neck[2] + 0.02) / 0.1, 0.0, 1.0)
     scoop = np.exp(-((points[:, 0] / params.neck_width_m) ** 2)) * front**2
-    return points[:, 1] - (neck[1] + 0.01 - params.neck_drop_m * scoop)
+    above = points[:, 1] - (neck[1] + 0.01 - params.neck_drop_m * scoop)
+    radius = body.measurements.neck_girth_m / (2 * np.pi) + params.ease_m + NECK_TUBE_MARGIN_M
+    across = points[:, 0] / radius
+    along = (points[:, 2] - neck[2] - 0.015) / (radius + 0.03)
+    inside_tube = (1.0 - np.sqrt(across**2 + along**2)) * radius
+    return smooth_min(above, inside_tube, CUT_ROUNDING_M)
 
 
 def _hem_height(params: TemplateParams, body: Body, points: np.ndarray) -> np.ndarray:

@@ -3,6 +3,7 @@ seed's variation (same seed, same numbers; another seed moves hems, ease, neckli
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from dataclasses import dataclass
 
@@ -172,14 +173,8 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
         sleeve_end = float(arm_len * SLEEVE_FRACTION[sleeve] + rng.uniform("sleeve", -0.02, 0.02))
         sleeve_end = min(sleeve_end, arm_len * 0.98)
 
-    torso_half_width = _torso_half_width(body)
-    armhole_x = torso_half_width + ease + 0.012 + rng.uniform("armhole", 0.0, 0.012)
+    armhole_x = 0.0  # set below, once the ease profile it must clear is known
     strap_tilt = 0.0
-    if sleeve == "none":
-        # lean the armholes in for narrower straps, but keep the strap's inner edge clear of the neckline
-        rise_m = body.landmarks["neck_base"][1] - h["armpit"]
-        widest_tilt = max(0.0, (armhole_x - MIN_STRAP_X_M) / rise_m)
-        strap_tilt = min(float(rng.uniform("strap", 0.15, 0.45)), widest_tilt)
 
     hem_y = waist_y = leg_y = None
     category = spec.category
@@ -197,7 +192,7 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
         flare_range = {"tight": (0.0, 0.03), "regular": (0.0, 0.08), "loose": (0.05, 0.15)}[spec.fit]
     if category == "shorts":
         flare_range = (0.0, 0.05)
-    return TemplateParams(
+    params = TemplateParams(
         category=category,
         ease_m=float(ease),
         lower_ease_m=float(lower_ease),
@@ -212,16 +207,32 @@ def derive_params(spec: GarmentSpec, body: Body, seed: int, config: TemplateConf
         flare=float(rng.uniform("flare", *flare_range)),
         hem_tilt_m=float(rng.uniform("hem_tilt", -0.01, 0.04)) if category in ("dress", "skirt") else 0.0,
     )
+    # the armhole plane must pass outside the torso (with its ease) everywhere from the hem up to the armpits,
+    # or the cut that frees the arm would take the torso's side with it
+    armhole_x = _torso_clearance_x(params, body) + 0.012 + rng.uniform("armhole", 0.0, 0.012)
+    strap_tilt = 0.0
+    if sleeve == "none":
+        # lean the armholes in for narrower straps, but keep the strap's inner edge clear of the neckline
+        rise_m = body.landmarks["neck_base"][1] - h["armpit"]
+        widest_tilt = max(0.0, (armhole_x - MIN_STRAP_X_M) / rise_m)
+        strap_tilt = min(float(rng.uniform("strap", 0.15, 0.45)), widest_tilt)
+    return dataclasses.replace(params, armhole_x_m=float(armhole_x), strap_tilt=float(strap_tilt))
 
 
-def _torso_half_width(body: Body) -> float:
-    """Widest half-width of the torso between the hips and the armpits (arms excluded)."""
+def _torso_clearance_x(params: TemplateParams, body: Body) -> float:
+    """Largest |x| of the garment's torso surface (body half-width plus local ease) from the hem (or a little
+    below the waist) up to the armpits."""
     from pipeline.body.sections import central_component, section_components
+    from pipeline.template.field import ease_at
 
     h = body.measurements.heights_m
+    low = max(params.hem_y_m if params.hem_y_m is not None else 0.0, h["waist"] - 0.1)
     widest = 0.0
-    for y in np.linspace(h["waist"], h["armpit"] - 0.02, 8):
+    for y in np.linspace(low, h["armpit"] - 0.01, 10):
         piece = central_component(section_components(body.vertices, body.faces, float(y)))
-        if piece is not None:
-            widest = max(widest, float(np.abs(piece[:, 0]).max()))
+        if piece is None:
+            continue
+        half_width = float(np.abs(piece[:, 0]).max())
+        point = np.array([[half_width, float(y), 0.0]])
+        widest = max(widest, half_width + float(ease_at(params, body, point)[0]))
     return widest
