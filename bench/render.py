@@ -43,14 +43,21 @@ REPEATS = 7
 BASELINE_REPEATS = 2
 
 
-def _median_seconds(step, repeats: int, warmup: int = 1) -> float:
+CPU_SECONDS: dict[str, float] = {}
+"""Median process CPU seconds per step, by workload: steadier than wall time on a machine others load."""
+
+
+def _median_seconds(step, repeats: int, warmup: int = 1, name: str | None = None) -> float:
     for _ in range(warmup):
         step()
-    times = []
+    times, cpu_times = [], []
     for _ in range(repeats):
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         step()
         times.append(time.perf_counter() - started)
+        cpu_times.append(time.process_time() - cpu_started)
+    if name is not None:
+        CPU_SECONDS[name] = statistics.median(cpu_times)
     return statistics.median(times)
 
 
@@ -170,7 +177,7 @@ def _mitsuba_mesh_step():
 def main() -> None:
     torch.manual_seed(0)
     params, cameras = gaussian_scene()
-    gs_s = _median_seconds(lambda: gaussian_step(render_gaussians, params, cameras), REPEATS, warmup=2)
+    gs_s = _median_seconds(lambda: gaussian_step(render_gaussians, params, cameras), REPEATS, warmup=2, name="gs")
     # The dense reference takes minutes on 2 cores: one run, no warm-up (it has no compile step).
     gs_base_s = _median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras), 1, warmup=0)
 
@@ -181,7 +188,7 @@ def main() -> None:
         return rasterize(v, f, cameras=c)
 
     mesh_s = _median_seconds(lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster), REPEATS,
-                             warmup=2)
+                             warmup=2, name="mesh")
     mesh_torch_s = _median_seconds(
         lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1, warmup=0)
     mitsuba_step = _mitsuba_mesh_step()
@@ -212,6 +219,9 @@ def main() -> None:
         "mesh_baseline": mesh_baseline,
         "mesh_torch_baseline_s": round(mesh_torch_s, 4),
         "mesh_faces": int(len(faces)),
+        "gs_fwdbwd_cpu_s": round(CPU_SECONDS["gs"], 4),
+        "mesh_fwdbwd_cpu_s": round(CPU_SECONDS["mesh"], 4),
+        "load_average_1min": round(os.getloadavg()[0], 1),
         "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
         "machine": f"{platform.machine()} {os.cpu_count()} cores",
     }))
