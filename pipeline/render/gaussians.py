@@ -151,7 +151,7 @@ def render_gaussians(
         order = torch.argsort(depth_key, dim=1, stable=True)
     features_img, transmittance = _TileComposite.apply(
         projected.means2d.reshape(-1, 2), projected.conics.reshape(-1, 3),
-        opacities[None].expand(n_views, -1).reshape(-1), features.reshape(n_views * n, -1),
+        opacities[None].expand(n_views, -1).reshape(-1), features.reshape(n_views * n, features.shape[-1]),
         projected.radii.reshape(-1), order, (n_views, n, cameras.height, cameras.width),
     )
     return _outputs(features_img, transmittance, bg)

@@ -192,3 +192,15 @@ def test_cuda_backend_matches_cpu():
     gpu = render_gaussians(*[p.cuda() for p in params], cams.to("cuda"))
     assert torch.allclose(gpu["alpha"].cpu(), cpu["alpha"], atol=2e-3)
     assert torch.allclose(gpu["rgb"].cpu(), cpu["rgb"], atol=2e-3)
+
+
+def test_empty_cloud_and_gaussians_behind_the_camera_render_background():
+    cams = orbit_cameras(0.0, 0.0, 2.0, 45.0, 16)
+    empty = render_gaussians(torch.zeros(0, 3), torch.zeros(0, 4), torch.zeros(0, 3), torch.zeros(0),
+                             torch.zeros(0, 3), cams, background=(1.0, 0.5, 0.0))
+    assert torch.equal(empty["rgb"], torch.tensor([1.0, 0.5, 0.0]).expand(1, 16, 16, 3))
+    behind = torch.tensor([[0.0, 0.0, 3.0]], requires_grad=True)  # the camera sits at z = 2
+    out = render_gaussians(behind, torch.tensor([[1.0, 0, 0, 0]]), torch.full((1, 3), 0.1), torch.tensor([0.5]),
+                           torch.ones(1, 3), cams)
+    out["rgb"].sum().backward()
+    assert out["alpha"].sum() == 0 and torch.equal(behind.grad, torch.zeros(1, 3))
