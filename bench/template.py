@@ -93,7 +93,7 @@ def distance_query_seconds(body, count: int, baseline_count: int) -> dict:
     rng = np.random.default_rng(0)
     points = body.vertices[rng.integers(0, len(body.vertices), count)] + rng.normal(scale=0.02, size=(count, 3))
     body.distance_query()  # build the trees outside the timing, as a stage does once per body
-    ours, wall, _ = timed(lambda: signed_distance_to_body(body, points))
+    ours, wall, cpu = timed(lambda: signed_distance_to_body(body, points))
     mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
     theirs, base_wall, _ = timed(lambda: trimesh.proximity.signed_distance(mesh, points[:baseline_count]))
     # trimesh counts inside as positive; compare magnitudes, and signs after flipping its convention
@@ -102,6 +102,7 @@ def distance_query_seconds(body, count: int, baseline_count: int) -> dict:
     return {
         "points": count,
         "ours_s": round(wall, 4),
+        "ours_cpu_s": round(cpu, 4),
         "trimesh_s_for_same_count": round(base_wall * count / baseline_count, 2),
         "speedup": round(base_wall * count / baseline_count / wall, 1),
         "max_abs_difference_m": agree,
@@ -128,7 +129,8 @@ def main() -> None:
     figures["signed_distance"] = distance_query_seconds(body, 25000, 2000)
     sd = figures["signed_distance"]
     print(
-        f"signed_distance_to_body, {sd['points']} points near the skin: {sd['ours_s']:.3f} s; baseline "
+        f"signed_distance_to_body, {sd['points']} points near the skin: {sd['ours_s']:.3f} s wall, "
+        f"{sd['ours_cpu_s']:.3f} s CPU; baseline "
         f"trimesh.proximity.signed_distance: {sd['trimesh_s_for_same_count']:.1f} s for as many (timed on 2000), "
         f"{sd['speedup']:.0f}x; largest |distance| difference "
         f"{sd['max_abs_difference_m']:.1e} m; same inside/outside for {100 * sd['same_side_fraction']:.1f}%",
