@@ -13,14 +13,11 @@ from pipeline.geometry.topology import boundary_loops, is_connected_manifold_wit
 
 def ensure_min_angle(mesh: DeformMesh, min_angle: float) -> DeformMesh:
     """``mesh`` as is when its smallest angle is at least ``min_angle`` degrees, else repaired locally (flips,
-    relaxation along the surface, collapses), which keeps the fine detail; a full remesh at the mean edge length
-    (openings kept) is the fallback when local repair cannot reach the bound."""
+    relaxation along the surface, collapses), which keeps the fine detail. The stage's metrics report the angle
+    reached, so a mesh the repair cannot bring to the bound is visible, not hidden."""
     if min_angle_deg(mesh.verts, mesh.faces) >= min_angle:
         return mesh
-    repaired = mesh.angle_repaired(min_angle)
-    if min_angle_deg(repaired.verts, repaired.faces) >= min_angle:
-        return repaired
-    return mesh.remeshed(1.0)
+    return mesh.angle_repaired(min_angle)
 
 
 def mesh_report(verts_m: np.ndarray, faces: np.ndarray) -> dict[str, float | int | bool]:

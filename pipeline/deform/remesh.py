@@ -61,7 +61,7 @@ def remesh_keep_openings(
     faces = np.asarray(faces, np.int64)
     loop_count = len(boundary_loops_of(faces))
     out_v, out_f = remesh_open_surface(verts, faces, target_edge_len, iterations)
-    if len(boundary_loops_of(out_f)) != loop_count:
+    if len(boundary_loops_of(out_f)) != loop_count or not _same_surface(verts, faces, out_v, out_f, target_edge_len):
         # The pillow is cut apart where neighbouring faces turn away from each other; a deformed garment with
         # deep folds can fool that, so fall back to remeshing with the boundary held where it is.
         out_v, out_f = gpytoolbox.remesh_botsch(
@@ -69,6 +69,16 @@ def remesh_keep_openings(
         )
     return repair_angles(np.asarray(out_v, np.float64), np.asarray(out_f, np.int64), min_angle_deg,
                          SurfaceProjector(verts, faces))
+
+
+def _same_surface(
+    verts: np.ndarray, faces: np.ndarray, out_v: np.ndarray, out_f: np.ndarray, edge_len: float
+) -> bool:
+    """Whether a remesh kept the shape: surfaces within a fraction of an edge and normals still agreeing."""
+    from pipeline.deform.metrics import surface_distance
+
+    figures = surface_distance(verts, faces, out_v, out_f, count=4000)
+    return figures["chamfer_m"] < 0.25 * edge_len and figures["normal_consistency"] > 0.9
 
 
 def repair_angles(
