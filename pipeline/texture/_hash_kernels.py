@@ -31,9 +31,10 @@ def encode_forward(
     """Trilinear lookup of points ``[N, 3]`` (in [0, 1]) in ``table [L, T, F]``; writes ``out [N, L * F]``."""
     n_levels, table_size, n_feat = table.shape
     mask = table_size - 1
-    for n in range(start, stop):
-        for level in range(n_levels):
-            res = resolutions[level]
+    # Level-major, as in the backward: one level's table slice stays in cache while the points stream past.
+    for level in range(n_levels):
+        res = resolutions[level]
+        for n in range(start, stop):
             px, py, pz = points[n, 0] * res, points[n, 1] * res, points[n, 2] * res
             x0, y0, z0 = min(max(int(np.floor(px)), 0), res - 1), min(max(int(np.floor(py)), 0), res - 1), \
                 min(max(int(np.floor(pz)), 0), res - 1)

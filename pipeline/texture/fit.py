@@ -1,0 +1,111 @@
+"""Fitting the NeTF to the Gaussian renders through the mesh rasterizer (paper §3.4, the reconstruction loss).
+
+The mesh does not move in this stage, so every training view is rasterized once: each garment pixel becomes a
+(surface point, target colour) pair and the fit draws batches of pairs, an MSE on colour per step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from pipeline.errors import InvalidInput
+from pipeline.presets import TextureConfig
+from pipeline.render.cameras import Cameras
+from pipeline.render.mesh_raster import rasterize
+from pipeline.texture.field import TextureField
+
+
+@dataclass
+class PixelSamples:
+    """Garment pixels seen by the mesh and the Gaussians alike.
+
+    Attributes:
+        points_m: ``[P, 3]`` float32 surface points under the pixel centres.
+        rgb: ``[P, 3]`` float32 target colours in [0, 1].
+        view: ``[P]`` int64 view each pixel came from.
+    """
+
+    points_m: torch.Tensor
+    rgb: torch.Tensor
+    view: torch.Tensor
+
+    def __len__(self) -> int:
+        return int(self.points_m.shape[0])
+
+
+@torch.no_grad()
+def surface_samples(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras, rgb: torch.Tensor,
+                    mask: torch.Tensor, chunk: int = 8) -> PixelSamples:
+    """Rasterize ``verts_m [V, 3]`` into each view; keep pixels the mesh covers where ``mask [B, H, W]`` > 0.5.
+
+    ``rgb [B, H, W, 3]`` are the Gaussian renders the colours are read from.
+    """
+    if rgb.shape[:3] != mask.shape or rgb.shape[0] != len(cameras):
+        raise InvalidInput(f"views: rgb {list(rgb.shape)} and mask {list(mask.shape)} do not match "
+                           f"{len(cameras)} cameras", field="views.npz")
+    points, colours, views = [], [], []
+    for start in range(0, len(cameras), chunk):
+        index = list(range(start, min(start + chunk, len(cameras))))
+        raster = rasterize(verts_m, faces, cameras=cameras[index])
+        tri = raster.faces[raster.fg_face]
+        surface = (raster.fg_bary[..., None] * verts_m[tri]).sum(1)
+        view_local = raster.fg_view
+        pixel = raster.fg_index - view_local * (cameras.height * cameras.width)
+        flat_rgb = rgb[index].reshape(len(index), -1, 3)
+        flat_mask = mask[index].reshape(len(index), -1)
+        keep = flat_mask[view_local, pixel] > 0.5
+        points.append(surface[keep].float())
+        colours.append(flat_rgb[view_local, pixel][keep].float())
+        views.append(view_local[keep] + start)
+    return PixelSamples(torch.cat(points), torch.cat(colours), torch.cat(views))
+
+
+@dataclass
+class FitLog:
+    losses: list[float]
+    seconds_per_step: float
+
+
+def fit_field(field: TextureField, samples: PixelSamples, config: TextureConfig, seed: int = 0,
+              on_step: Callable[[int], None] | None = None) -> FitLog:
+    """Adam on MSE(field(points), rgb) over random pixel batches, hash table and MLP at their own rates."""
+    import time
+
+    if len(samples) == 0:
+        raise InvalidInput("views.npz: no garment pixel of the views falls on the mesh", field="views.npz")
+    optimizer = torch.optim.Adam([
+        {"params": field.hash_parameters(), "lr": config.lr_hash},
+        {"params": field.mlp.parameters(), "lr": config.lr_mlp},
+    ], betas=(0.9, 0.99), eps=1e-15, fused=True)
+    gen = torch.Generator().manual_seed(int(seed))
+    batch = min(config.pixels_per_step, len(samples))
+    losses: list[float] = []
+    started = time.perf_counter()
+    for step in range(config.iterations):
+        pick = torch.randint(0, len(samples), (batch,), generator=gen)
+        loss = torch.nn.functional.mse_loss(field(samples.points_m[pick]), samples.rgb[pick])
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+        if on_step is not None:
+            on_step(step)
+    seconds = (time.perf_counter() - started) / max(config.iterations, 1)
+    return FitLog(losses, seconds)
+
+
+def render_field(field: TextureField, verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras,
+                 background: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> torch.Tensor:
+    """``[B, H, W, 3]`` the field's colours on the mesh over ``background``, differentiable w.r.t. the field."""
+    raster = rasterize(verts_m, faces, cameras=cameras)
+    with torch.no_grad():
+        tri = raster.faces[raster.fg_face]
+        surface = (raster.fg_bary[..., None] * verts_m[tri]).sum(1)
+    b, h, w = raster.shape
+    image = torch.tensor(background, dtype=torch.float32).repeat(b * h * w, 1)
+    image = image.index_put((raster.fg_index,), field(surface))
+    return image.reshape(b, h, w, 3)

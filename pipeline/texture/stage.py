@@ -1,0 +1,140 @@
+"""The ``texture`` stage (paper §3.4): fine mesh + Gaussian renders -> NeTF, xatlas UVs, baked texture.png.
+
+Writes ``textured.ply`` (the mesh split along UV seams, per-vertex ``s``/``t`` with v up), its openings file
+and ``texture.png``, which the export stage embeds; ``netf.pt`` (the field's weights) and ``turntable.webp``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from PIL import Image
+
+from pipeline.export.mesh_source import MESH_SOURCES, choose_source, load_garment
+from pipeline.presets import TextureConfig
+from pipeline.render.cameras import orbit_cameras
+from pipeline.stage import StageContext, StageResult
+from pipeline.texture.bake import bake_texture
+from pipeline.texture.field import TextureField, save_field
+from pipeline.texture.fit import fit_field, surface_samples
+from pipeline.texture.seams import seam_report
+from pipeline.texture.textured_render import render_textured, write_turntable
+from pipeline.texture.uv import UVMesh, split_openings, unwrap
+from pipeline.texture.views import ViewSet, look_target, training_and_held_out
+
+MESH_FILE = "textured.ply"
+OPENINGS_FILE = "textured.openings.json"
+TEXTURE_FILE = "texture.png"
+FIELD_FILE = "netf.pt"
+TURNTABLE_FILE = "turntable.webp"
+CHART_PADDING_PX = 4
+"""Texels xatlas leaves between charts; the 16 px dilation then fills them from both sides."""
+
+
+def psnr_db(image: torch.Tensor, reference: torch.Tensor, mask: torch.Tensor) -> float:
+    """PSNR over the pixels of ``mask [B, H, W]`` of images ``[B, H, W, 3]`` in [0, 1]."""
+    mse = float(((image - reference)[mask.bool()] ** 2).mean()) if mask.any() else 0.0
+    return float("inf") if mse == 0 else 10.0 * float(np.log10(1.0 / mse))
+
+
+def untextured_sources():
+    """The mesh stages' outputs, most refined first (never this stage's own textured.ply)."""
+    return tuple(s for s in MESH_SOURCES if s.texture_file is None)
+
+
+def write_textured_mesh(mesh: UVMesh, openings: dict[str, np.ndarray], header: dict[str, Any], workdir: Path
+                        ) -> None:
+    """``textured.ply`` with per-vertex UVs and ``textured.openings.json`` indexing its vertices."""
+    import trimesh
+
+    tm = trimesh.Trimesh(mesh.vertices_m, mesh.faces, process=False,
+                         visual=trimesh.visual.TextureVisuals(uv=mesh.uvs))
+    (workdir / MESH_FILE).write_bytes(tm.export(file_type="ply", encoding="binary"))
+    records = [{"label": label, "loop": [int(i) for i in loop]} for label, loop in openings.items()]
+    document = {**header, "openings": records}
+    (workdir / OPENINGS_FILE).write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+
+
+def _openings_header(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    data = json.loads(path.read_text(encoding="utf-8"))
+    return {k: v for k, v in data.items() if k != "openings"} if isinstance(data, dict) else {}
+
+
+def turntable(mesh: UVMesh, texture: np.ndarray, train: ViewSet, config: TextureConfig) -> torch.Tensor:
+    """Frames ``[N, S, S, 3]`` of the textured mesh turning once, seen from 10 deg above."""
+    target = look_target(train.cameras)
+    distance = float((train.cameras.centers - torch.as_tensor(target, dtype=torch.float32)).norm(dim=-1).mean())
+    fov = float(np.degrees(2.0 * np.arctan(0.5 * train.cameras.height / float(train.cameras.fy.mean()))))
+    azim = np.arange(config.turntable_frames) * (360.0 / config.turntable_frames)
+    cams = orbit_cameras(10.0, azim, distance, fov, config.turntable_size_px, tuple(target))
+    frames = []
+    for start in range(0, len(cams), 6):
+        frames.append(render_textured(mesh, texture, cams[list(range(start, min(start + 6, len(cams))))])[0])
+    return torch.cat(frames)
+
+
+def run_texture(ctx: StageContext) -> StageResult:
+    """Fit the NeTF to the Gaussian renders, unwrap, bake, score and write the textured garment."""
+    config = ctx.preset.texture
+    seed = ctx.params.seed
+    source = choose_source(ctx.workdir, untextured_sources())
+    garment = load_garment(ctx.workdir, (source,))
+    verts = torch.as_tensor(garment.vertices, dtype=torch.float32)
+    faces = torch.as_tensor(garment.faces)
+    ctx.progress(0.02, f"texturing {garment.source}")
+
+    train, held_out = training_and_held_out(ctx.workdir, config.train_views, config.held_out_views, seed)
+    samples = surface_samples(verts, faces, train.cameras, train.rgb, train.mask)
+    ctx.progress(0.1, f"{len(samples)} garment pixels from {len(train)} views")
+
+    field = TextureField.around(garment.vertices, config, seed)
+    every = max(config.iterations // 20, 1)
+    log = fit_field(field, samples, config, seed,
+                    on_step=lambda s: ctx.progress(0.1 + 0.6 * s / config.iterations, "fitting the texture field")
+                    if s % every == 0 else None)
+    save_field(field, ctx.path(FIELD_FILE))
+
+    uv_mesh = unwrap(garment.vertices, garment.faces, config.texture_size_px, CHART_PADDING_PX)
+    texture, filled = bake_texture(field.colours, uv_mesh, config.texture_size_px, config.gutter_px)
+    Image.fromarray((np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
+    header = _openings_header(ctx.workdir / source.openings_file)
+    write_textured_mesh(uv_mesh, split_openings(garment.openings, uv_mesh.source_vertex), header, ctx.workdir)
+    ctx.progress(0.8, "texture baked")
+
+    # Score what the exports carry: the 8-bit PNG on the UV mesh, against Gaussian renders it never saw.
+    baked = np.asarray(Image.open(ctx.path(TEXTURE_FILE)).convert("RGB"), dtype=np.float32) / 255.0
+    rendered, coverage = render_textured(uv_mesh, baked, held_out.cameras)
+    seams = seam_report(uv_mesh, baked, seed=seed)
+    frames = turntable(uv_mesh, baked, train, config)
+    turntable_bytes = write_turntable(ctx.path(TURNTABLE_FILE), frames)
+    ctx.preview(TURNTABLE_FILE)
+    ctx.progress(1.0, "texture scored")
+
+    metrics: dict[str, Any] = {
+        "source": garment.source,
+        "train_views": len(train),
+        "held_out_views": len(held_out),
+        "train_pixels": len(samples),
+        "fit_mse_first": round(log.losses[0], 6),
+        "fit_mse_last": round(float(np.mean(log.losses[-10:])), 6),
+        "fit_seconds_per_step": round(log.seconds_per_step, 4),
+        "held_out_psnr_db": round(psnr_db(rendered, held_out.rgb, (coverage > 0) & (held_out.mask > 0)), 3),
+        "texture_size_px": config.texture_size_px,
+        "charts": uv_mesh.charts,
+        "uv_utilization": round(uv_mesh.utilization, 4),
+        "texel_coverage": round(float(filled.mean()), 4),
+        "seam_jump": round(seams.seam_jump, 5),
+        "interior_jump": round(seams.interior_jump, 5),
+        "seam_ratio": round(seams.ratio, 3),
+        "textured_vertices": int(len(uv_mesh.vertices_m)),
+        "turntable_frames": int(len(frames)),
+        "turntable_bytes": int(turntable_bytes),
+    }
+    files = (MESH_FILE, OPENINGS_FILE, TEXTURE_FILE, FIELD_FILE, TURNTABLE_FILE)
+    return StageResult(files=files, metrics=metrics)

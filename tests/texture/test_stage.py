@@ -1,0 +1,51 @@
+"""The texture stage end to end on a tube with a known colour field: files, fidelity, seams, exports."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import trimesh
+from PIL import Image
+
+from pipeline import presets
+from pipeline.export.mesh_source import boundary_loops
+from pipeline.stage import JobParams, StageContext
+from pipeline.texture.stage import run_texture
+
+
+def _fast_draft(monkeypatch):
+    draft = presets.PRESETS["draft"]
+    quick = dataclasses.replace(draft.texture, iterations=120, texture_size_px=256, turntable_frames=6,
+                                turntable_size_px=64)
+    monkeypatch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))
+
+
+def test_stage_writes_a_textured_mesh_that_matches_held_out_views(stage_folder, monkeypatch):
+    _fast_draft(monkeypatch)
+    ctx = StageContext(workdir=stage_folder, params=JobParams(prompt="a striped skirt"), stage_name="texture")
+    result = run_texture(ctx)
+    m = result.metrics
+    assert set(result.files) == {"textured.ply", "textured.openings.json", "texture.png", "netf.pt",
+                                 "turntable.webp"}
+    assert m["held_out_views"] == 4 and m["train_views"] == 20
+    assert m["held_out_psnr_db"] >= 26.0, m
+    assert m["fit_mse_last"] < 0.1 * m["fit_mse_first"]
+    # Seams: the jump across chart borders stays of the order of the jump between texels inside a chart.
+    assert m["seam_ratio"] < 2.0, m
+
+    mesh = trimesh.load(stage_folder / "textured.ply", process=False, force="mesh")
+    uv = np.asarray(mesh.visual.uv)
+    assert uv.shape == (len(mesh.vertices), 2) and uv.min() >= 0 and uv.max() <= 1
+    welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)  # merge the seam copies
+    assert len(boundary_loops(np.asarray(welded.faces))) == 2  # still the tube's two openings
+    openings = json.loads((stage_folder / "textured.openings.json").read_text())
+    assert openings["category"] == "skirt"
+    for record in openings["openings"]:
+        assert np.allclose(np.asarray(mesh.vertices)[record["loop"]][:, 1].std(), 0, atol=1e-6)  # a rim is flat
+
+    texture = np.asarray(Image.open(stage_folder / "texture.png"))
+    assert texture.shape == (256, 256, 3)
+    with Image.open(stage_folder / "turntable.webp") as anim:
+        assert anim.n_frames == 6 and anim.is_animated

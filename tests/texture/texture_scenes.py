@@ -1,0 +1,58 @@
+"""A small open garment-like tube and views of a known colour field on it, built here (no other stage runs).
+
+A uniquely named module (not conftest) so tests can import it under pytest's default import mode."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from pipeline.render.cameras import Cameras, orbit_cameras
+from pipeline.render.mesh_raster import rasterize
+
+
+def open_tube(radius_m=0.2, height_m=0.6, rings=16, segments=40, y0_m=-0.3):
+    """An open cylinder around Y with a flared lower half: vertices ``[V, 3]``, faces ``[F, 3]``, its two rims."""
+    angles = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
+    heights = np.linspace(y0_m, y0_m + height_m, rings)
+    rows = []
+    for y in heights:
+        r = radius_m * (1.0 + 0.4 * max(0.0, -y) / height_m)
+        rows += [[r * np.sin(a), y, r * np.cos(a)] for a in angles]
+    vertices = np.array(rows)
+    faces = []
+    for ring in range(rings - 1):
+        for s in range(segments):
+            a, b = ring * segments + s, ring * segments + (s + 1) % segments
+            faces += [[a, b, b + segments], [a, b + segments, a + segments]]
+    rims = {"hem": np.arange(segments), "waist": np.arange(segments) + (rings - 1) * segments}
+    return vertices, np.array(faces, dtype=np.int64), rims
+
+
+def stripe_colour(points_m: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """A smooth colour field: soft horizontal stripes (5 cm) and a colour drift around the tube."""
+    p = torch.as_tensor(points_m, dtype=torch.float32)
+    stripes = 0.5 + 0.5 * torch.sin(p[:, 1] * (2 * np.pi / 0.1))
+    drift = 0.5 + 0.5 * torch.sin(torch.atan2(p[:, 0], p[:, 2]))
+    return torch.stack([0.2 + 0.7 * stripes, 0.15 + 0.6 * drift, 0.8 - 0.5 * stripes * drift], dim=-1)
+
+
+def ring_cameras(n_views: int, size_px: int, azimuth_offset_deg: float = 0.0, elevations=(-30.0, 0.0, 30.0)
+                 ) -> Cameras:
+    per_row = -(-n_views // len(elevations))
+    elev = np.repeat(np.asarray(elevations), per_row)[:n_views]
+    azim = (np.tile(np.arange(per_row) * 360.0 / per_row, len(elevations))[:n_views] + azimuth_offset_deg)
+    return orbit_cameras(elev, azim, 1.6, 40.0, size_px)
+
+
+@torch.no_grad()
+def field_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras) -> tuple[torch.Tensor, torch.Tensor]:
+    """Views of ``stripe_colour`` on the mesh over white: rgb ``[B, H, W, 3]`` and mask ``[B, H, W]``."""
+    verts = torch.as_tensor(vertices_m, dtype=torch.float32)
+    raster = rasterize(verts, torch.as_tensor(faces), cameras=cameras)
+    tri = raster.faces[raster.fg_face]
+    surface = (raster.fg_bary[..., None] * verts[tri]).sum(1)
+    b, h, w = raster.shape
+    rgb = torch.ones(b * h * w, 3)
+    rgb[raster.fg_index] = stripe_colour(surface)
+    return rgb.reshape(b, h, w, 3), raster.coverage
