@@ -210,8 +210,8 @@ class TextureConfig:
     """Hash-grid levels (ref: 16)."""
     features_per_level: int = 2
     """Features per level (ref: 2)."""
-    log2_table: int = 17
-    """log2 of entries per level (ref: 19; 2^17 draft keeps the dense Adam step cheap on 2 cores)."""
+    log2_table: int = 16
+    """log2 of entries per level (ref: 19; 2^16 draft keeps the dense Adam step cheap on 2 cores)."""
     base_res: int = 16
     """Coarsest grid cells per side of the garment's bounding cube (ref: 16)."""
     max_res: int = 1024
@@ -220,9 +220,9 @@ class TextureConfig:
     """MLP width (ref: 32)."""
     mlp_layers: int = 2
     """MLP hidden layers (ref: 2)."""
-    iterations: int = 300
+    iterations: int = 200
     """Reconstruction steps (ref: 600, whole images per step; ours a pixel batch per step)."""
-    pixels_per_step: int = 16384
+    pixels_per_step: int = 8192
     """Garment pixels drawn from all training views per step (ref: whole 1024² renders)."""
     lr_hash: float = 1e-2
     """Adam learning rate of the hash table (ref: 1e-2)."""
@@ -263,7 +263,7 @@ PRESETS: dict[str, Preset] = {
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
         deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
                             remesh_max_vertices=20000),
-        texture=TextureConfig(log2_table=18, iterations=600, texture_size_px=1024),
+        texture=TextureConfig(log2_table=18, iterations=600, pixels_per_step=16384, texture_size_px=1024),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),

@@ -12,6 +12,9 @@ from pipeline.stage import Stage
 STAGES: tuple[Stage, ...] = (
     Stage("parse", "pipeline.parse.stage:run_parse"),
     Stage("template", "pipeline.template.stage:run_template", inputs=("spec.json",)),
+    Stage("texture", "pipeline.texture.stage:run_texture", inputs=("views.npz",), optional_inputs=(
+        "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
+        "template.openings.json", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
     Stage("drape", "pipeline.drape.stage:run_drape", optional_inputs=("template.ply", "coarse.ply", "fine.ply")),
     Stage(
@@ -21,6 +24,7 @@ STAGES: tuple[Stage, ...] = (
         optional_inputs=(
             "template.ply", "template.openings.json",
             "coarse.ply", "coarse.openings.json", "fine.ply", "fine.openings.json",
+            "textured.ply", "textured.openings.json", "texture.png",
         ),
         final=True,
     ),

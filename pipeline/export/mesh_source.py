@@ -22,6 +22,7 @@ class MeshSource:
 
 
 MESH_SOURCES: tuple[MeshSource, ...] = (
+    MeshSource("textured.ply", "textured.openings.json", "texture.png"),  # the texture stage's
     MeshSource("fine.ply", "fine.openings.json"),
     MeshSource("coarse.ply", "coarse.openings.json"),
     MeshSource("template.ply", "template.openings.json"),
