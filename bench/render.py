@@ -117,7 +117,7 @@ def _tiled_reference_raster(verts_world, faces, cameras) -> Raster:
     fg_index = torch.nonzero(face_id.reshape(-1) >= 0).squeeze(1)
     fg_face = face_id.reshape(-1)[fg_index]
     fg_bary = perspective_barycentrics(clip, faces, fg_index, fg_face, h, w)
-    return Raster(face_id=face_id, verts_clip=clip, faces=faces, fg_index=fg_index, fg_bary=fg_bary)
+    return Raster(face_id=face_id, verts_clip=clip, faces=faces, fg_index=fg_index, fg_face=fg_face, fg_bary=fg_bary)
 
 
 def mesh_step(verts, faces, cameras, topology, raster_fn) -> None:

@@ -40,8 +40,8 @@ def rasterize(verts_clip: torch.Tensor, faces: torch.Tensor, height: int, width:
     uv = rast[..., :2].reshape(-1, 2)[fg_index]
     # nvdiffrast's (u, v) weight the triangle's first and second vertex; the third gets 1 - u - v.
     fg_bary = torch.cat([uv, 1.0 - uv.sum(-1, keepdim=True)], dim=-1)
-    return Raster(face_id=face_id, verts_clip=verts_clip, faces=faces, fg_index=fg_index, fg_bary=fg_bary,
-                  native=rast)
+    return Raster(face_id=face_id, verts_clip=verts_clip, faces=faces, fg_index=fg_index,
+                  fg_face=face_id.reshape(-1)[fg_index], fg_bary=fg_bary, native=rast)
 
 
 def interpolate(attr: torch.Tensor, raster, faces: torch.Tensor) -> torch.Tensor:

@@ -92,6 +92,7 @@ def find_silhouette_pairs(
     vertex_edge_start: np.ndarray,
     vertex_edges: np.ndarray,
     edge_is_silhouette: np.ndarray,
+    face_near_silhouette: np.ndarray,
     found: np.ndarray,
     counts: np.ndarray,
     view_start: int,
@@ -110,6 +111,8 @@ def find_silhouette_pairs(
         faces: ``[F, 3]`` int32; edges: ``[E, 2]`` int32 vertex ids.
         vertex_edge_start, vertex_edges: CSR lists of the edges at each vertex (``[V + 1]``, ``[2E]`` int64).
         edge_is_silhouette: ``[B, E]`` bool.
+        face_near_silhouette: ``[B, F]`` bool, False where no silhouette edge lies within two vertex rings of the
+            face (then pairs between two covered pixels skip the search).
         found: ``[B, 2 H W, 4]`` int64 output rows ``(front pixel flat index, other pixel flat index, edge id,
             horizontal)``; counts: ``[B]`` int64 output, rows used per view.
     """
@@ -132,9 +135,12 @@ def find_silhouette_pairs(
                         front_face, fr, fc, orow, ocol = fa, row, col, other_row, other_col
                     else:
                         front_face, fr, fc, orow, ocol = fb, other_row, other_col, row, col
+                    against_background = fa < 0 or fb < 0
+                    if not against_background and not face_near_silhouette[b, front_face]:
+                        continue
                     edge = _silhouette_edge_near(
                         b, front_face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
-                        vertex_edges, edge_is_silhouette, 3 if fa < 0 or fb < 0 else 2,
+                        vertex_edges, edge_is_silhouette, 3 if against_background else 2,
                     )
                     if edge < 0:
                         continue

@@ -95,10 +95,28 @@ def silhouette_edges(screen_xy: torch.Tensor, faces: torch.Tensor, topology: Mes
     return boundary[None, :] | (facing[:, left] != facing[:, np.where(boundary, left, right)])
 
 
+def _faces_near_silhouettes(is_silhouette: np.ndarray, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
+    """``[B, F]`` bool: faces with a vertex within one edge of a silhouette edge's end (the two-ring search area)."""
+    n_views = is_silhouette.shape[0]
+    n_verts = len(topology.vertex_edge_start) - 1
+    on_silhouette = np.zeros((n_views, n_verts), dtype=bool)
+    for v in range(n_views):
+        ends = topology.edges[is_silhouette[v]].reshape(-1)
+        on_silhouette[v, ends] = True
+    near = on_silhouette.copy()
+    a, e = topology.edges[:, 0], topology.edges[:, 1]
+    for v in range(n_views):  # bincount, because a buffered |= would drop repeated vertex indices
+        near[v] |= np.bincount(a, weights=on_silhouette[v, e], minlength=n_verts) > 0
+        near[v] |= np.bincount(e, weights=on_silhouette[v, a], minlength=n_verts) > 0
+    tri = faces.cpu().numpy()
+    return near[:, tri].any(axis=-1)
+
+
 def _find_pairs(raster: Raster, screen: torch.Tensor, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
     """``[K, 5]`` int64 rows ``(view, front pixel, other pixel, edge, horizontal)`` for the blend."""
     b, h, w = raster.shape
     is_silhouette = silhouette_edges(screen, faces, topology)
+    near = _faces_near_silhouettes(is_silhouette, faces, topology)
     face_id = raster.face_id.to(torch.int32).cpu().numpy()
     depth = raster.depth.detach().float().cpu().numpy()
     screen_np = screen.float().cpu().numpy()
@@ -107,7 +125,7 @@ def _find_pairs(raster: Raster, screen: torch.Tensor, faces: torch.Tensor, topol
     counts = np.zeros(b, dtype=np.int64)
     run_chunks(lambda start, stop: _silhouette.find_silhouette_pairs(
         face_id, depth, screen_np, faces_np, topology.edges, topology.vertex_edge_start, topology.vertex_edges,
-        is_silhouette, found, counts, start, stop), b)
+        is_silhouette, near, found, counts, start, stop), b)
     rows = [np.concatenate([np.full((counts[v], 1), v, dtype=np.int64), found[v, :counts[v]]], axis=1)
             for v in range(b)]
     return np.concatenate(rows, axis=0)
@@ -177,6 +195,5 @@ def antialias(
     # short of it the other side shows through in the front pixel.
     spill = (t - 0.5).clamp(min=0.0)[:, None]
     shortfall = (0.5 - t).clamp(min=0.0)[:, None]
-    out = flat.index_add(0, other, spill * (c_front - c_other))
-    out = out.index_add(0, front, shortfall * (c_other - c_front))
-    return out.reshape(color.shape)
+    delta = torch.cat([spill * (c_front - c_other), shortfall * (c_other - c_front)])
+    return flat.index_add(0, torch.cat([other, front]), delta).reshape(color.shape)

@@ -31,6 +31,7 @@ class Raster:
         verts_clip: ``[B, V, 4]`` the clip-space vertices it was rasterized from.
         faces: ``[F, 3]`` int64 triangles.
         fg_index: ``[P]`` flat indices (into ``B*H*W``) of covered pixels.
+        fg_face: ``[P]`` triangle index of each covered pixel.
         fg_bary: ``[P, 3]`` perspective-correct barycentrics of those pixel centres (differentiable).
         native: the backend's own raster output (nvdiffrast's ``rast``) or None on CPU.
     """
@@ -39,6 +40,7 @@ class Raster:
     verts_clip: torch.Tensor
     faces: torch.Tensor
     fg_index: torch.Tensor
+    fg_face: torch.Tensor
     fg_bary: torch.Tensor
     native: Any = field(default=None, repr=False)
 
@@ -52,11 +54,6 @@ class Raster:
     def coverage(self) -> torch.Tensor:
         """``[B, H, W]`` float hard mask (1 where a triangle covers the pixel centre); no gradients."""
         return (self.face_id >= 0).to(self.verts_clip.dtype)
-
-    @cached_property
-    def fg_face(self) -> torch.Tensor:
-        """``[P]`` triangle index of each covered pixel."""
-        return self.face_id.reshape(-1)[self.fg_index]
 
     @cached_property
     def fg_view(self) -> torch.Tensor:
@@ -121,7 +118,11 @@ def perspective_barycentrics(
     q = torch.stack([(2.0 * col.to(dtype) + 1.0) / width - 1.0, (2.0 * row.to(dtype) + 1.0) / height - 1.0,
                      torch.ones_like(col, dtype=dtype)], dim=-1)
     tri = faces[fg_face]
-    corners = verts_clip[view[:, None], tri][..., (0, 1, 3)]  # [P, 3 corners, (x, y, w)]
+    # index_select, not advanced indexing: its backward is an index_add, far cheaper on CPU than index_put.
+    n_verts = verts_clip.shape[1]
+    corner_rows = (view[:, None] * n_verts + tri).reshape(-1)
+    xyw = verts_clip[..., (0, 1, 3)].reshape(-1, 3)
+    corners = torch.index_select(xyw, 0, corner_rows).reshape(-1, 3, 3)  # [P, 3 corners, (x, y, w)]
     c0, c1, c2 = corners.unbind(1)
     weights = torch.stack([
         (torch.linalg.cross(c1, c2) * q).sum(-1),
@@ -179,9 +180,8 @@ def rasterize(
     fg_index = torch.nonzero(face_id.reshape(-1) >= 0).squeeze(1)
     fg_face = face_id.reshape(-1)[fg_index]
     fg_bary = perspective_barycentrics(verts_clip, faces, fg_index, fg_face, height, width)
-    raster = Raster(face_id=face_id, verts_clip=verts_clip, faces=faces, fg_index=fg_index, fg_bary=fg_bary)
-    raster.__dict__["fg_face"] = fg_face
-    return raster
+    return Raster(face_id=face_id, verts_clip=verts_clip, faces=faces, fg_index=fg_index, fg_face=fg_face,
+                  fg_bary=fg_bary)
 
 
 def interpolate(attr: torch.Tensor, raster: Raster, faces: torch.Tensor | None = None) -> torch.Tensor:
@@ -202,6 +202,9 @@ def interpolate(attr: torch.Tensor, raster: Raster, faces: torch.Tensor | None =
 
         return _cuda.interpolate(attr, raster, faces)
     tri = faces[raster.fg_face]  # [P, 3]
-    corner_values = attr[tri] if attr.ndim == 2 else attr[raster.fg_view[:, None], tri]  # [P, 3, C]
+    if attr.ndim == 3:
+        tri = raster.fg_view[:, None] * n_verts + tri
+    table = attr.reshape(-1, attr.shape[-1])
+    corner_values = torch.index_select(table, 0, tri.reshape(-1)).reshape(-1, 3, attr.shape[-1])  # [P, 3, C]
     values = (raster.fg_bary.to(attr.dtype)[..., None] * corner_values).sum(1)
     return _scatter_to_image(values, raster.fg_index, raster.shape)
