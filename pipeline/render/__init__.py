@@ -13,12 +13,18 @@ Conventions (every stage relies on these):
 - Gaussians: ``quats`` are ``[N, 4]`` w-x-y-z (not necessarily normalised), ``scales`` linear metres,
   ``opacities`` in [0, 1]; the PLY file stores logit opacity and log scales (the 3DGS layout).
 
-Mesh ops chain as in nvdiffrast: ``rasterize`` -> ``interpolate`` -> ``antialias``. Gaussians:
-``render_gaussians`` (numba tile compositor, hand-written backward) with ``render_gaussians_reference`` as its
-pure-torch twin. Each public function takes ``backend=None`` ("cpu" or "cuda", see ``backends``).
+Mesh ops chain as in nvdiffrast: ``rasterize`` -> ``interpolate`` -> ``antialias``. A training step rasterizes
+once and passes the ``Raster`` (and a ``mesh_topology(faces)`` built once per mesh) to ``render_mask``,
+``render_positions``, ``render_normals`` and ``view_dot_normal``. Two-sided; triangles with a vertex behind the
+near plane are dropped (no clipping). Gaussians: ``render_gaussians`` (numba tile compositor, hand-written
+backward) with ``render_gaussians_reference`` as its pure-torch twin; ``read_splat_ply`` / ``write_splat_ply``.
 
-Processes that import torch before this package should set ``OMP_WAIT_POLICY=PASSIVE`` in their environment,
-or the numba kernels run single-threaded (see ``_threads``).
+``rasterize`` and ``render_gaussians`` take ``backend=None`` ("cpu", or "cuda" = nvdiffrast / gsplat, chosen by
+the tensors' device when None, see ``backends``); ``interpolate`` and ``antialias`` follow their ``Raster``.
+
+Processes that import torch before this package should set ``OMP_WAIT_POLICY=PASSIVE`` in their environment:
+otherwise the numba kernels run single-threaded, and torch's own ops slow down badly on a loaded machine
+(see ``_threads``).
 """
 
 from pipeline.render._threads import prefer_passive_openmp
