@@ -64,8 +64,10 @@ class Guidance(abc.ABC):
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
         """Differentiable loss for ``views``."""
 
-    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray, footprint_m: float = 0.004) -> np.ndarray | None:
         """Colour ``[N, 3]`` the guide expects at surface points ``[N, 3]``, or None when it cannot say.
+
+        ``footprint_m`` is the size of surface each point stands for: detail finer than it is averaged away.
 
         Lets the Gaussian stage start from the guide's colours where the guide is a 3D field (embedded); an
         image-space guide (diffusion) returns None and the Gaussians start grey.

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import torch
 
+from pipeline.splats.adam import RowAdam
 from pipeline.splats.gaussians import PARAM_NAMES, GaussianSet
 
 
@@ -35,32 +36,8 @@ class GradientStats:
         return self.total / self.seen.clamp_min(1.0)
 
 
-def _new_leaf(t: torch.Tensor) -> torch.Tensor:
-    return t.detach().contiguous().requires_grad_(True)
-
-
-def apply_to_optimizer(
-    optimizer: torch.optim.Adam, gaussians: GaussianSet, keep: torch.Tensor, added: dict[str, torch.Tensor]
-) -> None:
-    """Keep rows ``keep`` (bool ``[N]``) of every parameter, append ``added`` rows, and carry Adam's state along."""
-    new_tensors = {}
-    for group in optimizer.param_groups:
-        name = group["name"]
-        old = group["params"][0]
-        extra = added[name].to(old.dtype) if added else old.new_zeros((0,) + tuple(old.shape[1:]))
-        fresh = _new_leaf(torch.cat([old.detach()[keep], extra]))
-        state = optimizer.state.pop(old, None)
-        if state:
-            for key in ("exp_avg", "exp_avg_sq"):
-                state[key] = torch.cat([state[key][keep], torch.zeros_like(extra)])
-            optimizer.state[fresh] = state
-        group["params"] = [fresh]
-        new_tensors[name] = fresh
-    gaussians.replace(new_tensors)
-
-
 def densify_and_prune(
-    optimizer: torch.optim.Adam,
+    optimizer: RowAdam,
     gaussians: GaussianSet,
     stats: GradientStats,
     grad_threshold: float,
@@ -97,27 +74,17 @@ def densify_and_prune(
         huge = max_scale > 0.1 * extent_m
         keep = ~(split | faint | huge)
         # Newly added rows are judged next round; prune only among the old ones.
-        apply_to_optimizer(optimizer, gaussians, keep, added)
+        gaussians.replace(optimizer.resize(keep, added))
     return {"cloned": int(clone.sum()), "split": int(split.sum()), "pruned": int((~keep).sum() - split.sum())}
 
 
-def reset_opacity(optimizer: torch.optim.Adam, gaussians: GaussianSet, ceiling: float) -> None:
+def reset_opacity(optimizer: RowAdam, gaussians: GaussianSet, ceiling: float) -> None:
     """Clamp every opacity to at most ``ceiling`` and clear its Adam moments (3DGS's opacity reset)."""
     with torch.no_grad():
-        logit = float(torch.logit(torch.tensor(ceiling)))
-        gaussians.opacity_logits.clamp_(max=logit)
-        for group in optimizer.param_groups:
-            if group["name"] == "opacity_logits":
-                state = optimizer.state.get(group["params"][0])
-                if state:
-                    state["exp_avg"].zero_()
-                    state["exp_avg_sq"].zero_()
+        gaussians.opacity_logits.clamp_(max=float(torch.logit(torch.tensor(ceiling))))
+    optimizer.clear_moments("opacity_logits")
 
 
-def make_optimizer(gaussians: GaussianSet, lrs: dict[str, float]) -> torch.optim.Adam:
-    """Adam with one named group per parameter (so density control can find and resize each)."""
-    groups = []
-    for name, tensor in gaussians.tensors().items():
-        tensor.requires_grad_(True)
-        groups.append({"params": [tensor], "lr": lrs[name], "name": name})
-    return torch.optim.Adam(groups, lr=0.0, eps=1e-15)
+def make_optimizer(gaussians: GaussianSet, lrs: dict[str, float]) -> RowAdam:
+    """Adam with one learning rate per parameter tensor, resizable by density control."""
+    return RowAdam(gaussians.tensors(), lrs)

@@ -92,17 +92,17 @@ def init_from_template(
     seed: int,
     colors_rgb: np.ndarray | None = None,
     opacity: float = 0.9,
-) -> tuple[GaussianSet, np.ndarray, np.ndarray]:
+) -> tuple[GaussianSet, np.ndarray, np.ndarray, float]:
     """Flat Gaussians on the template surface: discs along it (about the sample spacing wide), thin along the normal.
 
-    Returns the set and the surface points and normals it was sampled from (``colors_rgb`` may be computed from
-    them by the caller and passed back in through ``set_colors``).
+    Returns the set, the points and normals it was sampled from, and the mean sample spacing in metres.
     """
     rng = np.random.default_rng(seed)
     points, normals, spacing = sample_template(vertices, faces, count, seed)
     offsets = rng.normal(0.0, jitter_m, (len(points), 1)) * normals
     rot = _frames_from_normals(normals, rng)
-    scales = np.tile(np.array([[0.9 * spacing, 0.9 * spacing, 0.15 * spacing]]), (len(points), 1))
+    # Discs about half the sample spacing wide overlap into a closed, still sharp surface.
+    scales = np.tile(np.array([[0.6 * spacing, 0.6 * spacing, 0.1 * spacing]]), (len(points), 1))
     colors = np.full((len(points), 3), 0.5) + rng.normal(0, 0.05, (len(points), 3)) if colors_rgb is None else colors_rgb
     gaussians = GaussianSet(
         means=torch.tensor(points + offsets, dtype=torch.float32),
@@ -111,4 +111,4 @@ def init_from_template(
         opacity_logits=torch.full((len(points),), float(np.log(opacity / (1 - opacity)))),
         colors=torch.tensor(np.clip(colors, 0, 1), dtype=torch.float32),
     )
-    return gaussians, points + offsets, normals
+    return gaussians, points + offsets, normals, spacing

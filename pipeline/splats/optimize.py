@@ -125,15 +125,13 @@ def optimise(
         batch = cameras[rng.choice(len(cameras), size=config.views_per_step, replace=False).tolist()]
         out = render(gaussians, batch, guidance.background_rgb)
         result = guidance.loss(RenderedViews(batch, out["rgb"], out["alpha"], out["normal"]), fraction)
-        optimizer.zero_grad(set_to_none=True)
+        optimizer.zero_grad()
         result.total.backward()
         guidance.after_backward()
         with torch.no_grad():
             depth = (gaussians.means[None] - batch.centers[:, None]).norm(dim=-1).mean(0)
             stats.add(gaussians.means.grad, depth, tan_half)
-        for group in optimizer.param_groups:
-            if group["name"] == "means":
-                group["lr"] = _position_lr(config, fraction)
+        optimizer.lrs["means"] = _position_lr(config, fraction)
         optimizer.step()
         with torch.no_grad():
             gaussians.colors.clamp_(0.0, 1.0)

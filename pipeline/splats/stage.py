@@ -54,31 +54,37 @@ def load_scene(workdir: Path, seed: int) -> GuidanceScene:
 
 def initial_gaussians(scene: GuidanceScene, guidance: Guidance, config: SplatsConfig, seed: int) -> GaussianSet:
     """Gaussians on the template, coloured by the guide where it can say (else grey)."""
-    gaussians, points, normals = init_from_template(
+    gaussians, points, normals, spacing_m = init_from_template(
         scene.vertices_m, scene.faces, config.init_points, config.init_jitter_m, seed)
-    colours = guidance.surface_rgb(points, normals)
+    # Each Gaussian stands for about one sample spacing of surface: take the colour averaged over that much.
+    colours = guidance.surface_rgb(points, normals, footprint_m=spacing_m)
     if colours is not None:
         gaussians.colors = torch.tensor(np.clip(colours, 0, 1), dtype=torch.float32)
     return gaussians
 
 
-def score_views(guidance: Guidance, cameras, rendered: dict[str, torch.Tensor], threshold: float) -> dict[str, Any]:
-    """Held-out agreement with the guide's own views, where the guide can render them."""
-    reference = guidance.reference_views(cameras)
+def score_views(
+    guidance: Guidance, cameras, rendered: dict[str, torch.Tensor], threshold: float, every_nth: int
+) -> dict[str, Any]:
+    """Held-out agreement with the guide's own views (every n-th output view), where the guide can render them."""
+    picked = list(range(0, len(cameras), max(every_nth, 1)))
+    reference = guidance.reference_views(cameras[picked])
     if reference is None:
         return {}
-    psnrs = [psnr_db(rendered["rgb"][i], reference.rgb[i]) for i in range(len(cameras))]
-    ious = [mask_iou(rendered["alpha"][i] >= threshold, reference.alpha[i] >= 0.5) for i in range(len(cameras))]
+    psnrs = [psnr_db(rendered["rgb"][i], reference.rgb[j]) for j, i in enumerate(picked)]
+    ious = [mask_iou(rendered["alpha"][i] >= threshold, reference.alpha[j] >= 0.5) for j, i in enumerate(picked)]
     return {"heldout_psnr_db": round(float(np.mean(psnrs)), 3), "heldout_psnr_min_db": round(float(np.min(psnrs)), 3),
             "mask_iou": round(float(np.mean(ious)), 4), "mask_iou_min": round(float(np.min(ious)), 4)}
 
 
 def write_ply(path: Path, gaussians: GaussianSet) -> None:
-    """gaussians.ply in the standard 3DGS layout, through the renderer's PLY writer."""
-    from pipeline.render.gaussian_ply import write_gaussian_ply
+    """gaussians.ply in the standard 3DGS layout (SH degree 0), through the renderer's PLY writer."""
+    from pipeline.render.gaussian_project import rgb_to_sh_dc
+    from pipeline.render.splat_ply import SplatCloud, write_splat_ply
 
-    write_gaussian_ply(path, gaussians.means.detach(), gaussians.quats.detach(), gaussians.scales.detach(),
-                       gaussians.opacities.detach(), gaussians.colors.detach())
+    g = gaussians.detached()
+    write_splat_ply(path, SplatCloud(means=g.means, quats=g.quats, scales=g.scales, opacities=g.opacities,
+                                     sh=rgb_to_sh_dc(g.colors)[:, None, :]))
 
 
 def run_splats(ctx: StageContext) -> StageResult:
@@ -117,7 +123,7 @@ def run_splats(ctx: StageContext) -> StageResult:
         "views": len(cameras),
         "view_size_px": config.output_size_px,
         "mask_threshold": config.mask_threshold,
-        **score_views(guidance, cameras, rendered, config.mask_threshold),
+        **score_views(guidance, cameras, rendered, config.mask_threshold, config.score_every_nth_view),
     }
     ctx.progress(1.0, "done")
     return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)

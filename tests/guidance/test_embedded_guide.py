@@ -179,7 +179,7 @@ def test_waistband_sits_at_the_waist():
 def test_loss_is_zero_on_the_targets_and_grows_with_error():
     guide = EmbeddedGuidance(skirt_scene(pattern="checks"))
     cams = _front(64)
-    target = guide.render_targets(cams)
+    target = guide.render_targets(cams, guide.options.train_supersample)
     exact = guide.loss(RenderedViews(cams, target.rgb, target.alpha, target.normals), 0.5)
     assert float(exact.total) < 1e-6
     rgb = target.rgb.clone().requires_grad_(True)

@@ -9,6 +9,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
+LOOP_REACH_M = 0.25
+"""Distances to openings beyond this are reported as infinite (no detail reaches that far)."""
+
+
 @dataclass(frozen=True)
 class GarmentFrame:
     """The garment's vertical axis, height range, reference radius and opening loops."""
@@ -62,7 +66,12 @@ class GarmentFrame:
         if tree is None:
             tree = cKDTree(np.concatenate([_resample_loop(loop, 0.004) for loop in chosen]))
             self._trees[labels] = tree
-        return tree.data[tree.query(points, k=1, workers=-1)[1]]
+        # Details reach at most ~0.15 m from an opening; farther points need no exact answer (and cost the most).
+        dist, idx = tree.query(points, k=1, distance_upper_bound=LOOP_REACH_M)
+        nearest = np.full((len(points), 3), np.inf)
+        found = np.isfinite(dist)
+        nearest[found] = tree.data[idx[found]]
+        return nearest
 
     def loop_distance(self, points: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
         """``[N]`` distance in metres to the nearest of the named opening loops (inf when none exists)."""

@@ -25,7 +25,9 @@ class EmbeddedOptions:
     """Job options of the ``embedded`` guidance (``guidance.<name>=...``)."""
 
     supersample: int = 2
-    """Target views are rendered at this many samples per pixel side and averaged (soft, alias-free edges)."""
+    """Reference (scoring) views are rendered at this many samples per pixel side and averaged (soft edges)."""
+    train_supersample: int = 1
+    """Samples per pixel side of the training targets (1: hard edges, a quarter of the cost)."""
     mask_weight: float = 1.0
     """Weight of the alpha-vs-coverage MSE in the loss."""
     normal_weight: float = 0.05
@@ -81,18 +83,21 @@ class EmbeddedGuidance(Guidance):
         self._normals_t = torch.from_numpy(self.normals).float()
         self._cache: dict[bytes, TargetViews] = {}
 
-    def render_targets(self, cameras: Cameras) -> TargetViews:
-        """Target RGB, coverage and normals for ``cameras`` (cached per camera set)."""
-        key = _camera_key(cameras)
-        cached = self._cache.get(key)
-        if cached is None:
-            cached = self._render(cameras)
-            self._cache[key] = cached
-        return cached
+    def render_targets(self, cameras: Cameras, supersample: int | None = None) -> TargetViews:
+        """Target RGB, coverage and normals for ``cameras``, each view rendered once and cached."""
+        ss = max(int(self.options.supersample if supersample is None else supersample), 1)
+        keys = [_camera_key(cameras[i]) + bytes([ss]) for i in range(len(cameras))]
+        missing = [i for i, key in enumerate(keys) if key not in self._cache]
+        if missing:
+            fresh = self._render(cameras[missing], ss)
+            for j, i in enumerate(missing):
+                self._cache[keys[i]] = TargetViews(fresh.rgb[j], fresh.alpha[j], fresh.normals[j])
+        views = [self._cache[key] for key in keys]
+        return TargetViews(torch.stack([v.rgb for v in views]), torch.stack([v.alpha for v in views]),
+                           torch.stack([v.normals for v in views]))
 
     @torch.no_grad()
-    def _render(self, cameras: Cameras) -> TargetViews:
-        ss = max(int(self.options.supersample), 1)
+    def _render(self, cameras: Cameras, ss: int) -> TargetViews:
         hi = scaled_cameras(cameras, ss)
         raster = rasterize(self._verts_t, self._faces_t, cameras=hi)
         b, h, w = raster.shape
@@ -122,7 +127,7 @@ class EmbeddedGuidance(Guidance):
         return RenderedViews(cameras, target.rgb, target.alpha, target.normals)
 
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
-        target = self.render_targets(views.cameras)
+        target = self.render_targets(views.cameras, self.options.train_supersample)
         rgb_l1 = (views.rgb - target.rgb).abs().mean()
         mask_mse = F.mse_loss(views.alpha, target.alpha)
         total = rgb_l1 + self.options.mask_weight * mask_mse
@@ -134,9 +139,9 @@ class EmbeddedGuidance(Guidance):
             terms["normal"] = float(normal.detach())
         return GuidanceLoss(total=total, terms=terms)
 
-    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray, footprint_m: float = INIT_FOOTPRINT_M) -> np.ndarray:
         colour, _ = lit_srgb(self.look, np.asarray(points_m, np.float64), np.asarray(normals, np.float64),
-                             np.full(len(points_m), INIT_FOOTPRINT_M))
+                             np.full(len(points_m), float(footprint_m)))
         return colour
 
     def metrics(self) -> dict[str, Any]:

@@ -134,11 +134,16 @@ PATTERNS: dict[str, tuple[PatternFn, float]] = {
 """Pattern name -> (weights function, base period in metres)."""
 
 
+PRINT_EDGE_M = 0.004
+"""Softest edge of a print, in metres: ink and weave blur a few millimetres, and Gaussians (millimetres wide)
+can reproduce such an edge; on coarser pixels the pixel footprint softens it further."""
+
+
 def pattern_weights(
     name: str, frame: GarmentFrame, points: np.ndarray, footprint_m: np.ndarray, params: PatternParams
 ) -> np.ndarray:
     """``[N, 3]`` palette weights of pattern ``name`` at ``points [N, 3]``."""
     fn, _ = PATTERNS[name]
     u, v = frame.uv(points)
-    soft = np.maximum(np.asarray(footprint_m, dtype=np.float64) * np.ones(len(points)), 1e-4)
+    soft = np.maximum(np.asarray(footprint_m, dtype=np.float64) * np.ones(len(points)), PRINT_EDGE_M)
     return np.clip(fn(frame, u, v, points, soft, params), 0.0, 1.0)

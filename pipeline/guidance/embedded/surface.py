@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.guidance.embedded.chart import GarmentFrame, Probe
-from pipeline.guidance.embedded.details import DetailParams, detail_layers
+from pipeline.guidance.embedded.details import DetailLayers, DetailParams, detail_layers
 from pipeline.guidance.embedded.materials import FABRICS, fabric_albedo_gain, fabric_height
 from pipeline.guidance.embedded.palette import linear_to_srgb, palette_linear
 from pipeline.guidance.embedded.patterns import PATTERNS, PatternParams, pattern_weights
@@ -42,12 +42,15 @@ class SurfaceLook:
         return cls(spec, frame, PatternParams.draw(rng, PATTERNS[spec.pattern][1]), DetailParams.draw(rng), seed)
 
 
-def albedo_linear(look: SurfaceLook, points: np.ndarray, footprint_m: np.ndarray) -> np.ndarray:
+def albedo_linear(
+    look: SurfaceLook, points: np.ndarray, footprint_m: np.ndarray, layers: DetailLayers | None = None
+) -> np.ndarray:
     """``[N, 3]`` linear albedo: pattern over the palette, times the fabric's variation, under the details' paint."""
     weights = pattern_weights(look.spec.pattern, look.frame, points, footprint_m, look.pattern)
-    base = weights @ palette_linear(look.spec)
+    base = np.einsum("nk,kc->nc", weights, palette_linear(look.spec))
     gain = fabric_albedo_gain(look.spec.material, look.frame, points, footprint_m, look.seed)
-    layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details)
+    if layers is None:
+        layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details)
     albedo = base * gain[:, None]
     w = layers.paint_weight[:, None]
     return albedo * (1.0 - w) + layers.paint_linear * w
@@ -59,30 +62,36 @@ def surface_height(look: SurfaceLook, probe: Probe, footprint_m: np.ndarray) -> 
     return layers.height_m + fabric_height(look.spec.material, look.frame, probe.points, footprint_m, look.seed)
 
 
-def detail_normals(look: SurfaceLook, points: np.ndarray, normals: np.ndarray, footprint_m: np.ndarray) -> np.ndarray:
-    """``[N, 3]`` unit normals bent by the relief: n - grad_tangent(h), by central differences.
+def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``[N, 3]`` perpendicular to each normal and to each other."""
+    helper = np.where(np.abs(normals[:, 1:2]) < 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
+    t1 = np.cross(helper, normals)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-12)
+    return t1, np.cross(normals, t1)
 
-    The difference step is the pixel footprint (at least 1 mm), which also low-passes relief finer than a pixel.
+
+def detail_normals(
+    look: SurfaceLook, probe: Probe, normals: np.ndarray, footprint_m: np.ndarray, height_m: np.ndarray
+) -> np.ndarray:
+    """``[N, 3]`` unit normals bent by the relief: n - grad_tangent(h), by differences along two tangents.
+
+    ``height_m`` is the relief at the probe's points. The difference step is the pixel footprint (at least
+    1 mm), which also low-passes relief finer than a pixel.
     """
-    step = np.maximum(np.asarray(footprint_m, dtype=np.float64) * np.ones(len(points)), 0.001)
-    grad = np.zeros_like(points)
-    probe = Probe(look.frame, points)
-    for axis in range(3):
-        offset = np.zeros(3)
-        offset[axis] = 1.0
-        delta = step[:, None] * offset
-        hi = surface_height(look, probe.shifted(delta), footprint_m)
-        lo = surface_height(look, probe.shifted(-delta), footprint_m)
-        grad[:, axis] = (hi - lo) / (2.0 * step)
-    tangential = grad - (grad * normals).sum(-1, keepdims=True) * normals
-    bent = normals - tangential
+    step = np.maximum(np.asarray(footprint_m, dtype=np.float64) * np.ones(len(normals)), 0.001)
+    bent = normals.copy()
+    for tangent in tangent_frame(normals):
+        shifted = surface_height(look, probe.shifted(step[:, None] * tangent), footprint_m)
+        bent -= ((shifted - height_m) / step)[:, None] * tangent
     return bent / np.maximum(np.linalg.norm(bent, axis=-1, keepdims=True), 1e-9)
 
 
 def shading(look: SurfaceLook, normals: np.ndarray) -> np.ndarray:
     """``[N]`` two-sided diffuse shading plus the fabric's sheen, scaled by ``look.shade_scale``."""
-    diffuse = AMBIENT + np.abs(normals @ LIGHT_DIRS.T) @ LIGHT_GAINS
-    sheen = FABRICS[look.spec.material].sheen * np.abs(normals @ SHEEN_DIR) ** 12
+    # Elementwise products, not matmuls: BLAS threads on [N, 3] x [3, 3] cost more than the arithmetic.
+    cosines = np.abs(np.einsum("nc,lc->nl", normals, LIGHT_DIRS))
+    diffuse = AMBIENT + np.einsum("nl,l->n", cosines, LIGHT_GAINS)
+    sheen = FABRICS[look.spec.material].sheen * np.abs(np.einsum("nc,c->n", normals, SHEEN_DIR)) ** 12
     return look.shade_scale * (diffuse + sheen)
 
 
@@ -94,6 +103,9 @@ def calibrated(look: SurfaceLook, template_normals: np.ndarray) -> SurfaceLook:
 
 def lit_srgb(look: SurfaceLook, points: np.ndarray, normals: np.ndarray, footprint_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lit colour ``[N, 3]`` (sRGB, [0, 1]) and detail normals ``[N, 3]`` at surface points."""
-    bent = detail_normals(look, points, normals, footprint_m)
-    colour = albedo_linear(look, points, footprint_m) * shading(look, bent)[:, None]
+    probe = Probe(look.frame, points)
+    layers = detail_layers(look.frame, probe, look.spec, look.details)
+    height = layers.height_m + fabric_height(look.spec.material, look.frame, points, footprint_m, look.seed)
+    bent = detail_normals(look, probe, normals, footprint_m, height)
+    colour = albedo_linear(look, points, footprint_m, layers) * shading(look, bent)[:, None]
     return linear_to_srgb(colour), bent
