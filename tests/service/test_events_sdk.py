@@ -81,7 +81,25 @@ def test_async_client_and_error_mapping(embedded_settings, live_server):
             assert missing.value.status == 404
 
     with live_server(embedded_settings) as server:
-        asyncio.run(scenario(server.url))
+        _run_in_own_loop(scenario(server.url))
+
+
+def _run_in_own_loop(coro) -> None:
+    """asyncio.run on a thread of its own: the browser tests' Playwright keeps a loop running on the main thread."""
+    errors: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            asyncio.run(coro)
+        except BaseException as exc:  # re-raised on the test's thread so pytest reports it
+            errors.append(exc)
+
+    thread = threading.Thread(target=target)
+    thread.start()
+    thread.join(timeout=120)
+    assert not thread.is_alive(), "the async scenario did not finish in 120 s"
+    if errors:
+        raise errors[0]
 
 
 def test_command_line_get_list_cancel_download(embedded_settings, live_server, capsys, tmp_path):
