@@ -24,7 +24,8 @@ from pipeline.texture.fit import fit_field, surface_samples
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
 from pipeline.texture.uv import UVMesh, split_openings, unwrap
-from pipeline.texture.views import ViewSet, look_target, training_and_held_out
+from pipeline.texture.refine import refine_with_vsd, vsd_guidance_from_job
+from pipeline.texture.views import Framing, framing_of, look_target, training_and_held_out
 
 MESH_FILE = "textured.ply"
 OPENINGS_FILE = "textured.openings.json"
@@ -66,17 +67,29 @@ def _openings_header(path: Path) -> dict[str, Any]:
     return {k: v for k, v in data.items() if k != "openings"} if isinstance(data, dict) else {}
 
 
-def turntable(mesh: UVMesh, texture: np.ndarray, train: ViewSet, config: TextureConfig) -> torch.Tensor:
+def turntable(mesh: UVMesh, texture: np.ndarray, framing: Framing, config: TextureConfig) -> torch.Tensor:
     """Frames ``[N, S, S, 3]`` of the textured mesh turning once, seen from 10 deg above."""
-    target = look_target(train.cameras)
-    distance = float((train.cameras.centers - torch.as_tensor(target, dtype=torch.float32)).norm(dim=-1).mean())
-    fov = float(np.degrees(2.0 * np.arctan(0.5 * train.cameras.height / float(train.cameras.fy.mean()))))
     azim = np.arange(config.turntable_frames) * (360.0 / config.turntable_frames)
-    cams = orbit_cameras(10.0, azim, distance, fov, config.turntable_size_px, tuple(target))
+    cams = orbit_cameras(10.0, azim, framing.distance_m, framing.fov_deg, config.turntable_size_px, framing.target)
     frames = []
     for start in range(0, len(cams), 6):
         frames.append(render_textured(mesh, texture, cams[list(range(start, min(start + 6, len(cams))))])[0])
     return torch.cat(frames)
+
+
+def refine_stage(ctx: StageContext, field: TextureField, verts: torch.Tensor, faces: torch.Tensor,
+                 samples, framing: Framing) -> list[dict[str, float]]:
+    """VSD refinement when the job's guidance is the diffusion model; nothing with the embedded guide."""
+    config = ctx.preset.texture
+    guidance = vsd_guidance_from_job(ctx.params.options, ctx.params.prompt, ctx.preset, ctx.params.seed)
+    if guidance is None or config.vsd_iterations == 0:
+        return []
+    every = max(config.vsd_iterations // 10, 1)
+    return refine_with_vsd(
+        field, verts, faces, samples, guidance, framing, config.vsd_iterations, config.vsd_render_px,
+        config.lr_hash, config.lr_mlp, config.pixels_per_step, ctx.params.seed,
+        on_step=lambda s: ctx.progress(0.7 + 0.05 * s / config.vsd_iterations, "VSD refinement")
+        if s % every == 0 else None)
 
 
 def run_texture(ctx: StageContext) -> StageResult:
@@ -98,6 +111,8 @@ def run_texture(ctx: StageContext) -> StageResult:
     log = fit_field(field, samples, config, seed,
                     on_step=lambda s: ctx.progress(0.1 + 0.6 * s / config.iterations, "fitting the texture field")
                     if s % every == 0 else None)
+    framing = framing_of(train.cameras, look_target(train.cameras))
+    vsd_log = refine_stage(ctx, field, verts, faces, samples, framing)
     save_field(field, ctx.path(FIELD_FILE))
 
     uv_mesh = unwrap(garment.vertices, garment.faces, config.texture_size_px, CHART_PADDING_PX)
@@ -111,7 +126,7 @@ def run_texture(ctx: StageContext) -> StageResult:
     baked = np.asarray(Image.open(ctx.path(TEXTURE_FILE)).convert("RGB"), dtype=np.float32) / 255.0
     rendered, coverage = render_textured(uv_mesh, baked, held_out.cameras)
     seams = seam_report(uv_mesh, baked, seed=seed)
-    frames = turntable(uv_mesh, baked, train, config)
+    frames = turntable(uv_mesh, baked, framing, config)
     turntable_bytes = write_turntable(ctx.path(TURNTABLE_FILE), frames)
     ctx.preview(TURNTABLE_FILE)
     ctx.progress(1.0, "texture scored")
@@ -135,6 +150,9 @@ def run_texture(ctx: StageContext) -> StageResult:
         "textured_vertices": int(len(uv_mesh.vertices_m)),
         "turntable_frames": int(len(frames)),
         "turntable_bytes": int(turntable_bytes),
+        "vsd_steps": len(vsd_log),
     }
+    if vsd_log:
+        metrics["vsd_reconstruction_last"] = round(vsd_log[-1]["reconstruction"], 6)
     files = (MESH_FILE, OPENINGS_FILE, TEXTURE_FILE, FIELD_FILE, TURNTABLE_FILE)
     return StageResult(files=files, metrics=metrics)
