@@ -1,7 +1,7 @@
 """Seam visibility of a baked texture: colour jumps across UV seams against jumps across edges inside charts.
 
 For every mesh edge shared by two triangles, points along it are looked up in the texture from each side, each a
-fixed step into its own triangle (in UV, perpendicular to the edge). Inside a chart both lookups read
+quarter texel into its own triangle (in UV, perpendicular to the edge). Inside a chart both lookups read
 neighbouring texels of one picture; across a seam they read two charts that may sit far apart in the atlas.
 A bake without visible seams gives the two kinds of edge about the same mean jump.
 """
@@ -69,8 +69,12 @@ def _lookup_points(mesh: UVMesh, face: np.ndarray, corner_slots: np.ndarray, wel
 
 
 def seam_report(mesh: UVMesh, texture: np.ndarray, samples_per_edge: int = 4, max_edges: int = 20000,
-                seed: int = 0) -> SeamReport:
-    """Mean colour jump across seams and inside charts of ``texture [S, S, 3]`` (floats in [0, 1])."""
+                step_texels: float = 0.25, seed: int = 0) -> SeamReport:
+    """Mean colour jump across seams and inside charts of ``texture [S, S, 3]`` (floats in [0, 1]).
+
+    ``step_texels`` inside each triangle: closer to the edge than half a texel, a bilinear lookup blends in
+    texels whose centres lie outside the chart, which is where an unfilled gutter shows as a seam.
+    """
     faces, corner_slots, same = _edge_sides(mesh)
     rng = np.random.default_rng(seed)
     size = texture.shape[0]
@@ -87,7 +91,7 @@ def seam_report(mesh: UVMesh, texture: np.ndarray, samples_per_edge: int = 4, ma
         first = mesh.faces[faces[index, 0][:, None], corner_slots[index, 0]]
         welded_order = mesh.source_vertex[first[:, 0]]
         sides = [
-            _lookup_points(mesh, faces[index, s], corner_slots[index, s], welded_order, t, 1.0 / size)
+            _lookup_points(mesh, faces[index, s], corner_slots[index, s], welded_order, t, step_texels / size)
             for s in (0, 1)
         ]
         colours = [sample_texture(image, torch.as_tensor(p.reshape(-1, 2), dtype=torch.float32)) for p in sides]
