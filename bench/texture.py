@@ -5,7 +5,7 @@
 - one NeTF fit step (encoding + MLP + Adam) at the draft batch;
 - the bake (UV raster at texel centres + field + 16 px dilation) at 512² / 1024² / 2048², against a plain
   ``rasterize`` of the same UV triangles (the floor under it);
-- the whole stage in draft on a 3k-vertex tube with 24 views of a known colour field (PSNR on held-out views).
+- the whole stage in draft (wall and process CPU seconds) on a 640-vertex tube with 24 views of a known colour field (PSNR on held-out views).
 
 Medians of ``--repeats`` runs. Last line: one JSON object.
 """
@@ -98,9 +98,10 @@ def bench_stage() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as folder:
         write_stage_inputs(Path(folder), size_px=256)
         ctx = StageContext(workdir=Path(folder), params=JobParams(prompt="a skirt"), stage_name="texture")
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         metrics = run_texture(ctx).metrics
-        return {"stage_draft_s": time.perf_counter() - started, "stage_psnr_db": metrics["held_out_psnr_db"],
+        return {"stage_draft_s": time.perf_counter() - started, "stage_draft_cpu_s": time.process_time() - cpu_started,
+                "stage_psnr_db": metrics["held_out_psnr_db"],
                 "stage_seam_ratio": metrics["seam_ratio"], "fit_step_in_stage_s": metrics["fit_seconds_per_step"]}
 
 
