@@ -17,6 +17,9 @@ from pipeline.texture.bake import sample_texture
 from pipeline.texture.uv import UVMesh
 
 
+EIGHT_BIT_STEP = 1.0 / 255.0
+
+
 @dataclass(frozen=True)
 class SeamReport:
     seam_jump: float
@@ -28,7 +31,9 @@ class SeamReport:
 
     @property
     def ratio(self) -> float:
-        return self.seam_jump / max(self.interior_jump, 1e-6)
+        """Seam jump over interior jump, the interior floored at one 8-bit step: below it the PNG holds no
+        difference, so a ratio of two smaller numbers would only measure quantisation noise."""
+        return self.seam_jump / max(self.interior_jump, EIGHT_BIT_STEP)
 
 
 def _edge_sides(mesh: UVMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

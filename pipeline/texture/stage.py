@@ -20,7 +20,7 @@ from pipeline.render.cameras import orbit_cameras
 from pipeline.stage import StageContext, StageResult
 from pipeline.texture.bake import bake_texture
 from pipeline.texture.field import TextureField, save_field
-from pipeline.texture.fit import fit_field, surface_samples
+from pipeline.texture.fit import fit_field, render_field, surface_samples
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
 from pipeline.texture.uv import UVMesh, split_openings, unwrap
@@ -125,6 +125,8 @@ def run_texture(ctx: StageContext) -> StageResult:
     # Score what the exports carry: the 8-bit PNG on the UV mesh, against Gaussian renders it never saw.
     baked = np.asarray(Image.open(ctx.path(TEXTURE_FILE)).convert("RGB"), dtype=np.float32) / 255.0
     rendered, coverage = render_textured(uv_mesh, baked, held_out.cameras)
+    with torch.no_grad():  # the field itself on the mesh: what the bake had to keep
+        field_rendered = render_field(field, verts, faces, held_out.cameras)
     seams = seam_report(uv_mesh, baked, seed=seed)
     frames = turntable(uv_mesh, baked, framing, config)
     turntable_bytes = write_turntable(ctx.path(TURNTABLE_FILE), frames)
@@ -140,6 +142,8 @@ def run_texture(ctx: StageContext) -> StageResult:
         "fit_mse_last": round(float(np.mean(log.losses[-10:])), 6),
         "fit_seconds_per_step": round(log.seconds_per_step, 4),
         "held_out_psnr_db": round(psnr_db(rendered, held_out.rgb, (coverage > 0) & (held_out.mask > 0)), 3),
+        "held_out_psnr_field_db": round(
+            psnr_db(field_rendered, held_out.rgb, (coverage > 0) & (held_out.mask > 0)), 3),
         "texture_size_px": config.texture_size_px,
         "charts": uv_mesh.charts,
         "uv_utilization": round(uv_mesh.utilization, 4),

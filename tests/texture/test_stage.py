@@ -31,6 +31,8 @@ def test_stage_writes_a_textured_mesh_that_matches_held_out_views(stage_folder, 
                                  "turntable.webp"}
     assert m["held_out_views"] == 4 and m["train_views"] == 20
     assert m["held_out_psnr_db"] >= 26.0, m
+    assert m["held_out_psnr_db"] > m["held_out_psnr_field_db"] - 3.0  # the 8-bit bake keeps the field's detail
+    assert m["vsd_steps"] == 0  # embedded guidance: no refinement
     assert m["fit_mse_last"] < 0.1 * m["fit_mse_first"]
     # Seams: the jump across chart borders stays of the order of the jump between texels inside a chart.
     assert m["seam_ratio"] < 2.0, m
