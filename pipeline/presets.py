@@ -68,7 +68,7 @@ class SplatsConfig:
 
     iterations: int = 160
     """Optimisation steps (ref: 1200 at batch 4 on a GPU)."""
-    init_points: int = 9000
+    init_points: int = 12000
     """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface)."""
     init_jitter_m: float = 0.002
     """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene)."""
@@ -110,7 +110,7 @@ class SplatsConfig:
     """Fractions of training at which opacities are clamped down (ref: 3DGS resets every 3000 of 30000 steps)."""
     opacity_reset_value: float = 0.3
     """Opacity ceiling of a reset (ref: 3DGS 0.01; ours higher, so few steps recover)."""
-    max_gaussians: int = 16000
+    max_gaussians: int = 20000
     """Densification stops growing past this count (memory and time on 2 cores)."""
     mask_threshold: float = 0.8
     """Alpha at or above which a pixel is in the garment mask (ref: alpha >= 0.8)."""
@@ -264,12 +264,16 @@ PRESETS: dict[str, Preset] = {
         deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
                             remesh_max_vertices=20000),
         texture=TextureConfig(log2_table=18, iterations=600, pixels_per_step=16384, texture_size_px=1024),
+        splats=SplatsConfig(iterations=300, init_points=20000, max_gaussians=36000, train_view_pool=32,
+                            resolution_schedule_px=(96, 192, 320), output_size_px=512),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
         deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256,
                             remesh_max_vertices=50000),
         texture=TextureConfig(log2_table=19, iterations=600, pixels_per_step=65536, texture_size_px=2048),
+        splats=SplatsConfig(iterations=800, init_points=40000, max_gaussians=100000, train_view_pool=48,
+                            views_per_step=2, resolution_schedule_px=(128, 256, 512), output_size_px=768),
     ),
 }
 

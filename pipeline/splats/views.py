@@ -52,7 +52,7 @@ def write_views_npz(
     normals: torch.Tensor,
 ) -> None:
     """views.npz: cameras (``world_to_cam [B, 4, 4]``, ``intrinsics [B, 3, 3]``, ``image_size`` (H, W)), ``rgb``
-    uint8 ``[B, H, W, 3]``, ``alpha`` float16 ``[B, H, W]``, ``mask`` bool (alpha >= ``mask_threshold``),
+    uint8 ``[B, H, W, 3]``, ``alpha`` float32 ``[B, H, W]``, ``mask`` bool (alpha >= ``mask_threshold``),
     ``normals`` float16 ``[B, H, W, 3]`` (world, unit, zero off the garment), ``elevation_deg``/``azimuth_deg``."""
     elev, azim = paper_view_angles() if len(cameras) == 24 else (np.zeros(len(cameras)), np.zeros(len(cameras)))
     np.savez_compressed(
@@ -61,7 +61,7 @@ def write_views_npz(
         intrinsics=cameras.intrinsics.numpy().astype(np.float32),
         image_size=np.array([cameras.height, cameras.width], dtype=np.int32),
         rgb=np.round(rgb.clamp(0, 1).numpy() * 255).astype(np.uint8),
-        alpha=alpha.numpy().astype(np.float16),
+        alpha=alpha.numpy().astype(np.float32),
         mask=(alpha >= mask_threshold).numpy(),
         mask_threshold=np.float32(mask_threshold),
         normals=normals.numpy().astype(np.float16),

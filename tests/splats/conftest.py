@@ -28,13 +28,14 @@ def write_template_folder(folder: Path, **spec_kwargs) -> Path:
 
 @pytest.fixture(scope="session")
 def splats_run(tmp_path_factory):
-    """The draft splats stage run once through the runner on a striped red cotton skirt."""
+    """The draft splats stage run once through the runner on a red-and-maroon striped cotton skirt."""
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
     from pipeline.stage import JobParams
 
     folder = write_template_folder(tmp_path_factory.mktemp("splats"), pattern="stripes", material="cotton",
-                                   details=("waistband",))
+                                   details=("waistband",),
+                                   colors=[("red", (0.8, 0.1, 0.12)), ("maroon", (0.5, 0.0, 0.05))])
     events: list[dict] = []
     result = run_one_stage(get_stage("splats"), folder, JobParams(prompt="a red striped skirt", seed=3),
                            on_event=events.append)

@@ -36,7 +36,7 @@ def test_views_npz_holds_24_cameras_images_masks_and_normals(splats_run):
     assert views["world_to_cam"].shape == (24, 4, 4) and views["intrinsics"].shape == (24, 3, 3)
     mask, alpha = views["mask"], views["alpha"].astype(np.float32)
     assert np.array_equal(mask, alpha >= float(views["mask_threshold"]))
-    assert float(views["mask_threshold"]) == 0.8
+    assert np.isclose(float(views["mask_threshold"]), 0.8)
     assert 0.05 < mask.mean() < 0.6  # the garment fills part of every frame
     assert sorted(set(views["elevation_deg"].tolist())) == [-36.0, 0.0, 36.0]
     normals = views["normals"].astype(np.float32)
@@ -66,8 +66,8 @@ def test_stripes_survive_into_the_gaussian_views(splats_run):
     rows, cols = np.nonzero(mask)
     mid = int(np.median(cols))
     band = front[rows.min() + 8:rows.max() - 8, mid - 10:mid + 10].mean(axis=1)
-    whiteness = band.min(axis=1)  # white stripes on red: the green/blue channels carry them
-    spectrum = np.abs(np.fft.rfft((whiteness - whiteness.mean()) * np.hanning(len(whiteness)))) ** 2
+    redness = band[:, 0]  # red and maroon stripes differ most in the red channel
+    spectrum = np.abs(np.fft.rfft((redness - redness.mean()) * np.hanning(len(redness)))) ** 2
     assert spectrum[2:].max() > 10 * np.median(spectrum[2:])
 
 

@@ -57,8 +57,8 @@ def stripes(frame, u, v, points, soft, p):
 def checks(frame, u, v, points, soft, p):
     """Gingham: bands in both directions, their crossings in the accent colour."""
     period_u = frame.snap_period(p.period_m)
-    bu = _band(u, period_u, p.phase_u, 0.16, soft)
-    bv = _band(v, p.period_m, p.phase_v, 0.16, soft)
+    bu = _band(u, period_u, p.phase_u, 0.12, soft)
+    bv = _band(v, p.period_m, p.phase_v, 0.12, soft)
     return _weights(bu + bv - 2.0 * bu * bv, bu * bv)
 
 
@@ -66,7 +66,7 @@ def plaid(frame, u, v, points, soft, p):
     """Tartan: a wide band and a thin accent line in each direction, at a large sett."""
     sett = 2.5 * p.period_m
     sett_u = frame.snap_period(sett)
-    wide = np.maximum(_band(u, sett_u, p.phase_u, 0.16, soft), _band(v, sett, p.phase_v, 0.16, soft))
+    wide = np.maximum(_band(u, sett_u, p.phase_u, 0.12, soft), _band(v, sett, p.phase_v, 0.12, soft))
     thin = np.maximum(_band(u, sett_u, p.phase_u + 0.5, 0.05, soft), _band(v, sett, p.phase_v + 0.5, 0.05, soft))
     return _weights(wide * (1.0 - thin), thin)
 
@@ -134,7 +134,7 @@ PATTERNS: dict[str, tuple[PatternFn, float]] = {
 """Pattern name -> (weights function, base period in metres)."""
 
 
-PRINT_EDGE_M = 0.004
+PRINT_EDGE_M = 0.008
 """Softest edge of a print, in metres: ink and weave blur a few millimetres, and Gaussians (millimetres wide)
 can reproduce such an edge; on coarser pixels the pixel footprint softens it further."""
 
