@@ -5,7 +5,8 @@
 - one NeTF fit step (encoding + MLP + Adam) at the draft batch;
 - the bake (UV raster at texel centres + field + 16 px dilation) at 512² / 1024² / 2048², against a plain
   ``rasterize`` of the same UV triangles (the floor under it);
-- the whole stage in draft (wall and process CPU seconds) on a 640-vertex tube with 24 views of a known colour field (PSNR on held-out views).
+- the whole stage in draft (wall and process CPU seconds) on a 640-vertex tube with 24 views of a known colour
+  field (PSNR on held-out views).
 
 Medians of ``--repeats`` runs. Last line: one JSON object.
 """
