@@ -1,7 +1,7 @@
 """Gaussian stage figures: seconds per preset and per iteration, held-out PSNR / IoU, against a same-run baseline.
 
 ``python -m bench.splats`` prints a table, then one JSON line. The workload is the splats stage on a 0.45 m cone
-skirt (striped red cotton with a waistband). Baseline, measured in the same run: one optimisation step with the
+skirt (red and maroon striped cotton, waistband). Baseline, measured in the same run: one optimisation step with the
 renderer's pure-torch reference compositor (``render_gaussians_reference``) instead of the numba tile kernel.
 """
 
@@ -67,19 +67,25 @@ def _step_seconds(folder: Path, reference: bool, repeats: int = 3) -> float:
 
 
 def main() -> None:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "splats"))
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "guidance"))
-    from conftest import write_template_folder
+    import importlib.util
+
+    # The workload is the tests' cone skirt, written as template files by the splats tests' helper.
+    helper = Path(__file__).resolve().parents[1] / "tests" / "splats" / "conftest.py"
+    spec = importlib.util.spec_from_file_location("splats_test_fixtures", helper)
+    fixtures = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fixtures)
+    write_template_folder = fixtures.write_template_folder
 
     presets = [p for p in os.environ.get("BENCH_SPLATS_PRESETS", "draft,standard").split(",") if p]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        base = write_template_folder(Path(tmp) / "base", pattern="stripes", material="cotton", details=("waistband",))
+        look = {"pattern": "stripes", "material": "cotton", "details": ("waistband",),
+                "colors": [("red", (0.8, 0.1, 0.12)), ("maroon", (0.5, 0.0, 0.05))]}
+        base = write_template_folder(Path(tmp) / "base", **look)
         step_s = _step_seconds(base, reference=False)
         baseline_step_s = _step_seconds(base, reference=True)
         for preset in presets:
-            folder = write_template_folder(Path(tmp) / preset, pattern="stripes", material="cotton",
-                                           details=("waistband",))
+            folder = write_template_folder(Path(tmp) / preset, **look)
             rows.append(_stage_run(preset, folder))
     print(f"{'preset':<10}{'stage s':>9}{'s/iter':>9}{'iters':>7}{'gauss.':>8}{'PSNR dB':>9}{'IoU':>8}")
     for r in rows:

@@ -114,10 +114,9 @@ class SplatsConfig:
     """Densification stops growing past this count (memory and time on 2 cores)."""
     mask_threshold: float = 0.8
     """Alpha at or above which a pixel is in the garment mask (ref: alpha >= 0.8)."""
+    # Colours are SH degree 0 (ref: 0): plain RGB per Gaussian, written as f_dc in gaussians.ply.
     score_every_nth_view: int = 3
     """Held-out PSNR / IoU are measured on every n-th of the 24 views (the guide renders each reference view)."""
-    sh_degree: int = 0
-    """Spherical-harmonic degree of the colours (ref: 0)."""
 
 
 @dataclass(frozen=True)

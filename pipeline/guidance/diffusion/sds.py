@@ -6,6 +6,7 @@ scale 100, t uniform in [0.02, 0.98] of the schedule, narrowed to [0.02, 0.55] p
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,8 +81,6 @@ class ScoreDistillation(Guidance):
 
 
 def _make_sds(options: DiffusionOptions, scene: GuidanceScene, config: SDSConfig) -> ScoreDistillation:
-    import dataclasses
-
     pipe = load_stable_diffusion(options.model_dir, device=options.device)
     if options.guidance_scale is not None:
         config = dataclasses.replace(config, guidance_scale=float(options.guidance_scale))
