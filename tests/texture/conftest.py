@@ -6,7 +6,6 @@ import json
 import sys
 from pathlib import Path
 
-import pytest
 import torch
 import trimesh
 
@@ -26,8 +25,3 @@ def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24) -> No
     rgb, mask = field_views(vertices, faces, cams)
     write_views(folder / "views.npz", Guidance(cams, rgb, mask, torch.zeros_like(rgb)))
 
-
-@pytest.fixture
-def stage_folder(tmp_path):
-    write_stage_inputs(tmp_path)
-    return tmp_path

@@ -6,26 +6,33 @@ import dataclasses
 import json
 
 import numpy as np
+import pytest
 import trimesh
 from PIL import Image
 
+from conftest import write_stage_inputs
 from pipeline import presets
 from pipeline.export.mesh_source import boundary_loops
 from pipeline.stage import JobParams, StageContext
 from pipeline.texture.stage import run_texture
 
 
-def _fast_draft(monkeypatch):
+@pytest.fixture(scope="module")
+def textured(tmp_path_factory):
+    """The stage run once on the tube (a quick draft: 120 steps, 256² texture): its folder and result."""
+    folder = tmp_path_factory.mktemp("texture_stage")
+    write_stage_inputs(folder)
     draft = presets.PRESETS["draft"]
     quick = dataclasses.replace(draft.texture, iterations=120, texture_size_px=256, turntable_frames=6,
                                 turntable_size_px=64)
-    monkeypatch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))
+        ctx = StageContext(workdir=folder, params=JobParams(prompt="a striped skirt"), stage_name="texture")
+        return folder, run_texture(ctx)
 
 
-def test_stage_writes_a_textured_mesh_that_matches_held_out_views(stage_folder, monkeypatch):
-    _fast_draft(monkeypatch)
-    ctx = StageContext(workdir=stage_folder, params=JobParams(prompt="a striped skirt"), stage_name="texture")
-    result = run_texture(ctx)
+def test_stage_writes_a_textured_mesh_that_matches_held_out_views(textured):
+    stage_folder, result = textured
     m = result.metrics
     assert set(result.files) == {"textured.ply", "textured.openings.json", "texture.png", "netf.pt",
                                  "turntable.webp"}
@@ -51,3 +58,19 @@ def test_stage_writes_a_textured_mesh_that_matches_held_out_views(stage_folder, 
     assert texture.shape == (256, 256, 3)
     with Image.open(stage_folder / "turntable.webp") as anim:
         assert anim.n_frames == 6 and anim.is_animated
+
+
+def test_export_embeds_the_baked_texture(textured):
+    from pipeline.export.stage import run_export
+    from pipeline.export.validate import validator_available
+    from pipeline.parse.parser import parse_prompt
+
+    folder, _ = textured
+    (folder / "spec.json").write_text(parse_prompt("a striped skirt").to_json())
+    result = run_export(StageContext(workdir=folder, params=JobParams(prompt="a striped skirt"), stage_name="export"))
+    assert result.metrics["source"] == "textured.ply" and result.metrics["textured"] is True
+    assert (folder / "garment.png").read_bytes() == (folder / "texture.png").read_bytes()
+    glb = trimesh.load(folder / "garment.glb", force="mesh", process=False)
+    assert glb.visual.uv.shape == (len(glb.vertices), 2)
+    if validator_available():
+        assert result.metrics["gltf_errors"] == 0
