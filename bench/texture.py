@@ -91,7 +91,7 @@ def bench_bake(repeats: int) -> dict[str, float]:
 
 def bench_stage() -> dict[str, float]:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "texture"))
-    from conftest import write_stage_inputs
+    from texture_scenes import write_stage_inputs
 
     from pipeline.stage import JobParams, StageContext
     from pipeline.texture.stage import run_texture

@@ -50,7 +50,7 @@ def test_embedded_guidance_means_no_refinement():
 
 
 def test_stage_refines_with_vsd_when_the_job_uses_diffusion(tmp_path, tiny_sd, monkeypatch):
-    from conftest import write_stage_inputs
+    from texture_scenes import write_stage_inputs
 
     write_stage_inputs(tmp_path, size_px=32, n_views=8)
     draft = presets.PRESETS["draft"]

@@ -10,7 +10,7 @@ import pytest
 import trimesh
 from PIL import Image
 
-from conftest import write_stage_inputs
+from texture_scenes import write_stage_inputs
 from pipeline import presets
 from pipeline.export.mesh_source import boundary_loops
 from pipeline.stage import JobParams, StageContext

@@ -6,7 +6,7 @@ import numpy as np
 import torch
 import trimesh
 
-from conftest import write_stage_inputs
+from texture_scenes import write_stage_inputs
 from texture_scenes import open_tube, stripe_colour
 from pipeline.render.gaussian_project import rgb_to_sh_dc
 from pipeline.render.mesh_raster import rasterize

@@ -4,9 +4,14 @@ A uniquely named module (not conftest) so tests can import it under pytest's def
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import torch
+import trimesh
 
+from pipeline.deform.guidance import Guidance, write_views
 from pipeline.render.cameras import Cameras, orbit_cameras
 from pipeline.render.mesh_raster import rasterize
 
@@ -56,3 +61,14 @@ def field_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras) -> 
     rgb = torch.ones(b * h * w, 3)
     rgb[raster.fg_index] = stripe_colour(surface)
     return rgb.reshape(b, h, w, 3), raster.coverage
+
+
+def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24) -> None:
+    """A texture stage's inputs in ``folder``: the tube as fine.ply (+ openings) and its views as views.npz."""
+    vertices, faces, rims = open_tube()
+    trimesh.Trimesh(vertices, faces, process=False).export(folder / "fine.ply")
+    (folder / "fine.openings.json").write_text(json.dumps(
+        {"category": "skirt", "openings": [{"label": k, "loop": [int(i) for i in v]} for k, v in rims.items()]}))
+    cams = ring_cameras(n_views, size_px)
+    rgb, mask = field_views(vertices, faces, cams)
+    write_views(folder / "views.npz", Guidance(cams, rgb, mask, torch.zeros_like(rgb)))
