@@ -75,3 +75,11 @@ def save_field(field: TextureField, path: Path) -> None:
     """The NeTF weights (table stored float16: the field is baked already, they are kept for refinement)."""
     state = {k: (v.half() if k == "table" else v) for k, v in field.state_dict().items()}
     torch.save(state, path)
+
+
+def load_field(path: Path, config: TextureConfig) -> TextureField:
+    """A CPU field from ``save_field``'s file (``config`` must give the layout it was saved with)."""
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    field = TextureField(config, state["lo_m"].numpy(), float(state["size_m"]))
+    field.load_state_dict({k: (v.float() if k == "table" else v) for k, v in state.items()})
+    return field

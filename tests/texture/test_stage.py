@@ -10,7 +10,7 @@ import pytest
 import trimesh
 from PIL import Image
 
-from texture_scenes import write_stage_inputs
+from texture_scenes import stripe_colour, write_stage_inputs
 from pipeline import presets
 from pipeline.export.mesh_source import boundary_loops
 from pipeline.stage import JobParams, StageContext
@@ -74,3 +74,14 @@ def test_export_embeds_the_baked_texture(textured):
     assert glb.visual.uv.shape == (len(glb.vertices), 2)
     if validator_available():
         assert result.metrics["gltf_errors"] == 0
+
+
+def test_saved_field_loads_back_with_the_same_colours(textured):
+    from pipeline.texture.field import load_field
+
+    folder, _ = textured
+    field = load_field(folder / "netf.pt", presets.PRESETS["draft"].texture)
+    mesh = trimesh.load(folder / "textured.ply", process=False, force="mesh")
+    points = np.asarray(mesh.vertices)[:200]
+    # The fitted field still reproduces the known colours at the mesh's vertices after the float16 round trip.
+    assert np.abs(field.colours(points) - stripe_colour(points).numpy()).mean() < 0.03
