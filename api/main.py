@@ -27,7 +27,8 @@ ENQUEUE_RETRY_POLICY = {"max_retries": 3, "interval_start": 0.2, "interval_step"
 
 
 def _field_of(loc: tuple) -> str:
-    parts = [str(p) for p in loc if p not in ("body", "query", "path", "header")]
+    # Only the first element says where the value came from; a field may itself be called "body" (options.body).
+    parts = [str(p) for p in (loc[1:] if loc and loc[0] in ("body", "query", "path", "header") else loc)]
     return ".".join(parts) or "body"
 
 

@@ -15,12 +15,38 @@ from pipeline.stage import MAX_SEED
 JobState = Literal["queued", "running", "succeeded", "failed", "canceled"]
 
 
+DrapeMotion = Literal["rest", "arms_raised", "walk", "turn", "pose"]
+"""The drape stage's motions (pipeline/drape/motion.py MOTIONS; a test keeps the two equal)."""
+
+
+class BodyShapeOptions(BaseModel):
+    """anny phenotype of the body a garment is draped on: each in [0, 1], 0.5 = the average adult."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    gender: float | None = Field(None, ge=0.0, le=1.0, description="0 female, 1 male")
+    age: float | None = Field(None, ge=0.0, le=1.0)
+    muscle: float | None = Field(None, ge=0.0, le=1.0)
+    weight: float | None = Field(None, ge=0.0, le=1.0)
+    height: float | None = Field(None, ge=0.0, le=1.0)
+    proportions: float | None = Field(None, ge=0.0, le=1.0)
+
+
 class JobOptions(BaseModel):
     """Options of a job; an unknown key is refused."""
 
     model_config = ConfigDict(extra="forbid")
 
     until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
+    drape: bool | None = Field(None, description="also drape the garment on a body and play a motion (drape stage)")
+    motion: DrapeMotion | None = Field(None, description="drape motion (default walk)")
+    body: BodyShapeOptions | None = Field(None, description="body shape to drape on (default: the reference body)")
+    pose: dict[str, tuple[float, float, float]] | None = Field(
+        None, description="with motion 'pose': {anny bone: [rx, ry, rz] degrees}"
+    )
+    tightness: float | None = Field(None, ge=0.8, le=1.2, description="scales the garment's rest shape")
+    seconds: float | None = Field(None, ge=0.05, le=10.0, description="length of the motion")
+    fps: float | None = Field(None, ge=1.0, le=30.0, description="frames per second of the animation")
 
     @field_validator("until")
     @classmethod

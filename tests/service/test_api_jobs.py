@@ -183,3 +183,36 @@ def test_choices_list_what_submit_accepts(client):
     for stage in choices["until_stages"]:
         body = {"prompt": "a red t-shirt", "options": {"until": stage}}
         assert client.post("/v1/jobs", json=body).status_code in (202, 429)  # 429: the active-job limit
+
+
+def test_drape_options_plan_the_drape_stage(client):
+    body = {"prompt": "a red skirt", "options": {"drape": True, "motion": "arms_raised", "body": {"height": 0.7}}}
+    job = client.post("/v1/jobs", json=body).json()
+    names = [s["name"] for s in job["stages"]]
+    assert names.index("drape") == names.index("export") - 1
+    assert job["options"] == {"drape": True, "motion": "arms_raised", "body": {"height": 0.7}}
+    plain = client.post("/v1/jobs", json={"prompt": "a red skirt"}).json()
+    assert "drape" not in [s["name"] for s in plain["stages"]]
+
+
+@pytest.mark.parametrize(
+    "options, field",
+    [
+        ({"drape": True, "motion": "dance"}, "options.motion"),
+        ({"drape": True, "body": {"height": 1.5}}, "options.body.height"),
+        ({"drape": True, "body": {"shoe_size": 0.5}}, "options.body.shoe_size"),
+        ({"drape": True, "tightness": 2.0}, "options.tightness"),
+    ],
+)
+def test_bad_drape_options_get_422_naming_the_field(client, options, field):
+    response = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": options})
+    assert response.status_code == 422 and response.json()["error"]["field"] == field
+
+
+def test_api_motions_are_the_drape_stage_motions():
+    from typing import get_args
+
+    from api.schemas import DrapeMotion
+    from pipeline.drape.motion import MOTIONS
+
+    assert set(get_args(DrapeMotion)) == set(MOTIONS)
