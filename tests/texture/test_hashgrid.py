@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
@@ -75,3 +76,18 @@ def test_bad_points_name_the_field():
     with pytest.raises(InvalidInput) as err:
         grid_layout(levels=0, features=2, log2_table=6, base_res=2, max_res=4)
     assert err.value.field == "levels"
+
+
+def test_field_round_trips_through_its_file(tmp_path):
+    from pipeline.presets import TextureConfig
+    from pipeline.texture.field import TextureField, load_field, save_field
+
+    config = TextureConfig(levels=4, log2_table=10, max_res=64)
+    field = TextureField(config, np.array([-0.5, -0.5, -0.5]), 1.0, seed=3)
+    with torch.no_grad():
+        field.table.normal_(0.0, 0.5, generator=torch.Generator().manual_seed(4))
+    save_field(field, tmp_path / "netf.pt")
+    loaded = load_field(tmp_path / "netf.pt", config)
+    points = np.random.default_rng(0).uniform(-0.5, 0.5, (500, 3))
+    np.testing.assert_allclose(loaded.colours(points), field.colours(points), atol=2e-3)  # float16 table
+    assert np.ptp(field.colours(points)) > 0.01  # not a constant field
