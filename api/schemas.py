@@ -38,6 +38,12 @@ class JobOptions(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
+    guidance: Literal["embedded", "diffusion"] | None = Field(
+        None, description="embedded (default, no weights) or diffusion (Stable Diffusion from the server's model folder)"
+    )
+    normals: Literal["embedded", "marigold"] | None = Field(
+        None, description="normal estimator: embedded (default) or marigold (from the server's model folder)"
+    )
     drape: bool | None = Field(None, description="also drape the garment on a body and play a motion (drape stage)")
     motion: DrapeMotion | None = Field(None, description="drape motion (default walk)")
     body: BodyShapeOptions | None = Field(None, description="body shape to drape on (default: the reference body)")

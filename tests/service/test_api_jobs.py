@@ -216,3 +216,24 @@ def test_api_motions_are_the_drape_stage_motions():
     from pipeline.drape.motion import MOTIONS
 
     assert set(get_args(DrapeMotion)) == set(MOTIONS)
+
+
+def test_guidance_and_normals_choices_are_the_plugin_registries():
+    from typing import get_args
+
+    from api.schemas import JobOptions
+    from pipeline.guidance.registry import GUIDANCE
+    from pipeline.normals.registry import NORMALS
+
+    def choices(name: str) -> set[str]:
+        return {a for a in get_args(get_args(JobOptions.model_fields[name].annotation)[0])}
+
+    assert choices("guidance") == set(GUIDANCE.names())
+    assert choices("normals") == set(NORMALS.names())
+
+
+def test_guidance_choice_is_validated(client):
+    accepted = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "diffusion"}})
+    assert accepted.status_code == 202 and accepted.json()["options"] == {"guidance": "diffusion"}
+    refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "dalle"}})
+    assert refused.status_code == 422 and refused.json()["error"]["field"] == "options.guidance"
