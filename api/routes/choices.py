@@ -1,10 +1,13 @@
-"""``GET /v1/choices``: what a job may ask for (presets, the stages ``options.until`` may name), for forms and SDKs."""
+"""``GET /v1/choices``: what a job may ask for (presets, stopping stages, plug-ins, motions), for forms and SDKs."""
 
 from __future__ import annotations
+
+from typing import get_args
 
 from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
+from api.schemas import DrapeMotion, JobOptions
 from pipeline.presets import DEFAULT_PRESET, PRESETS
 from pipeline.registry import STOPPABLE_STAGES
 
@@ -15,9 +18,25 @@ class Choices(BaseModel):
     presets: list[str] = Field(description="values for ``preset``, fastest first")
     default_preset: str
     until_stages: list[str] = Field(description="values for ``options.until``, in pipeline order")
+    guidance: list[str] = Field(description="values for ``options.guidance``, the default first")
+    normals: list[str] = Field(description="values for ``options.normals``, the default first")
+    motions: list[str] = Field(description="values for ``options.motion`` (with ``options.drape``)")
+
+
+def literal_option_values(field: str) -> list[str]:
+    """The values the ``Literal[...] | None`` option ``field`` of JobOptions accepts, in the order written there."""
+    literal = next(arg for arg in get_args(JobOptions.model_fields[field].annotation) if arg is not type(None))
+    return list(get_args(literal))
 
 
 @router.get("/choices", response_model=Choices)
 def job_choices() -> Choices:
-    """The presets and stopping stages this server knows, so a client offers only what it will accept."""
-    return Choices(presets=list(PRESETS), default_preset=DEFAULT_PRESET, until_stages=list(STOPPABLE_STAGES))
+    """The choices this server knows, so a client offers only what it will accept."""
+    return Choices(
+        presets=list(PRESETS),
+        default_preset=DEFAULT_PRESET,
+        until_stages=list(STOPPABLE_STAGES),
+        guidance=literal_option_values("guidance"),
+        normals=literal_option_values("normals"),
+        motions=list(get_args(DrapeMotion)),
+    )

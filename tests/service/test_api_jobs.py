@@ -185,6 +185,27 @@ def test_choices_list_what_submit_accepts(client):
         assert client.post("/v1/jobs", json=body).status_code in (202, 429)  # 429: the active-job limit
 
 
+def test_choices_list_the_plugins_and_motions_submit_accepts(client):
+    from pipeline.drape.motion import MOTIONS
+    from pipeline.guidance.registry import GUIDANCE
+    from pipeline.normals.registry import NORMALS
+
+    choices = client.get("/v1/choices").json()
+    assert choices["guidance"][0] == "embedded" and set(choices["guidance"]) == set(GUIDANCE.names())
+    assert choices["normals"][0] == "embedded" and set(choices["normals"]) == set(NORMALS.names())
+    assert choices["motions"] == list(MOTIONS)
+    for key, values in (("guidance", choices["guidance"]), ("normals", choices["normals"])):
+        for value in values:
+            response = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {key: value}})
+            assert response.status_code in (202, 429), response.text
+    for motion in choices["motions"]:
+        options = {"drape": True, "motion": motion}
+        response = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": options})
+        assert response.status_code in (202, 429), response.text
+    refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"drape": True, "motion": "jog"}})
+    assert refused.status_code == 422 and refused.json()["error"]["field"] == "options.motion"
+
+
 def test_drape_options_plan_the_drape_stage(client):
     body = {"prompt": "a red skirt", "options": {"drape": True, "motion": "arms_raised", "body": {"height": 0.7}}}
     job = client.post("/v1/jobs", json=body).json()
