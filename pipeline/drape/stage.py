@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.body.shape import BodyShape
+from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
 from pipeline.drape.motion import MOTIONS
@@ -93,16 +94,6 @@ def drape_metrics(result: DrapeResult) -> dict[str, Any]:
     return {**result.summary, "per_frame": result.frame_metrics}
 
 
-def weld(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Merge vertices at the same position (UV seams split them in GLB/OBJ files; cloth must be one sheet)."""
-    _, first, inverse = np.unique(np.round(vertices / 1e-7).astype(np.int64), axis=0, return_index=True, return_inverse=True)
-    welded_faces = inverse.reshape(-1)[faces]
-    keep = (welded_faces[:, 0] != welded_faces[:, 1]) & (welded_faces[:, 1] != welded_faces[:, 2]) & (
-        welded_faces[:, 0] != welded_faces[:, 2]
-    )
-    return vertices[first], welded_faces[keep]
-
-
 def load_garment_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """A garment mesh from .ply / .obj / .glb / .gltf / .stl (all nodes merged), welded, in metres."""
     import trimesh
@@ -125,7 +116,8 @@ def run_drape(ctx: StageContext) -> StageResult:
 
     request, config = request_from_options(ctx.params.options)
     garment = load_garment(ctx.workdir)
-    result = drape_garment(garment.vertices, garment.faces, request, config, progress=ctx.progress)
+    vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
+    result = drape_garment(vertices, faces, request, config, progress=ctx.progress)
     files = write_outputs(result, ctx.workdir)
     ctx.preview(DRAPED_FILE)
     return StageResult(files=files, metrics=drape_metrics(result))

@@ -1,7 +1,9 @@
 """garment.obj + garment.mtl, the pair garment CAD tools (Marvelous Designer, CLO) and DCC tools import.
 
 Written by hand because the format is a few lines and the details matter to those importers: one ``v`` and one
-``vn`` per vertex in the same order (so ``f a//a`` pairs them), 1-based indices, ``mtllib`` before ``usemtl``.
+``vn`` per welded vertex in the same order (so ``f a/t/a`` pairs them), 1-based indices, ``mtllib`` before
+``usemtl``. A textured mesh arrives split along its UV seams; OBJ indexes ``vt`` apart from ``v``, so the file keeps
+the positions welded and only the UVs split: a cloth tool then imports one sheet, not panels cut at the seams.
 MTL prescribes no colour encoding; ``Kd`` is written gamma-encoded sRGB, which is how most readers (three.js,
 obj2gltf, Preview, the CAD tools' colour pickers) read it, not linear as Blender's own exporter writes it.
 """
@@ -15,6 +17,7 @@ import numpy as np
 
 from pipeline.export.gltf import vertex_normals
 from pipeline.export.material import GarmentMaterial
+from pipeline.geometry.weld import weld_index
 
 
 def mtl_text(material: GarmentMaterial, texture_name: str | None = None) -> str:
@@ -45,22 +48,26 @@ def mtl_text(material: GarmentMaterial, texture_name: str | None = None) -> str:
 
 def obj_text(vertices: np.ndarray, faces: np.ndarray, material: GarmentMaterial, mtl_name: str,
              object_name: str = "garment", uvs: np.ndarray | None = None) -> str:
-    """The OBJ file: ``[V, 3]`` positions (metres, Y up) with their normals (and ``[V, 2]`` UVs), ``[F, 3]``
-    triangles. One ``vt`` per vertex, so every face corner uses the same index for ``v``, ``vt`` and ``vn``."""
-    normals = vertex_normals(vertices, faces)
+    """The OBJ file: ``[V, 3]`` positions (metres, Y up) and ``[V, 2]`` UVs per (possibly seam-split) vertex,
+    ``[F, 3]`` triangles. Positions and normals are written welded; ``vt`` keeps one entry per input vertex."""
+    first, inverse = weld_index(vertices)
+    welded = np.asarray(vertices, dtype=np.float64)[first]
+    corner_v = inverse[np.asarray(faces, dtype=np.int64)] + 1
+    normals = vertex_normals(vertices, faces)[first]
     out = io.StringIO()
-    out.write(f"# GarmentDreamer garment: {len(vertices)} vertices, {len(faces)} triangles, metres, Y up\n")
+    out.write(f"# GarmentDreamer garment: {len(welded)} vertices, {len(faces)} triangles, metres, Y up\n")
     out.write(f"mtllib {mtl_name}\no {object_name}\n")
-    np.savetxt(out, np.asarray(vertices, dtype=np.float64), fmt="v %.6f %.6f %.6f")
+    np.savetxt(out, welded, fmt="v %.6f %.6f %.6f")
     if uvs is not None:
         np.savetxt(out, np.asarray(uvs, dtype=np.float64), fmt="vt %.6f %.6f")
     np.savetxt(out, normals.astype(np.float64), fmt="vn %.6f %.6f %.6f")
     out.write(f"usemtl {material.name}\ns 1\n")
-    one_based = np.asarray(faces, dtype=np.int64) + 1
     if uvs is None:
-        np.savetxt(out, np.repeat(one_based, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+        np.savetxt(out, np.repeat(corner_v, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
     else:
-        np.savetxt(out, np.repeat(one_based, 3, axis=1), fmt="f %d/%d/%d %d/%d/%d %d/%d/%d")
+        corner_t = np.asarray(faces, dtype=np.int64) + 1
+        triples = np.stack([corner_v, corner_t, corner_v], axis=2).reshape(len(faces), 9)
+        np.savetxt(out, triples, fmt="f %d/%d/%d %d/%d/%d %d/%d/%d")
     return out.getvalue()
 
 

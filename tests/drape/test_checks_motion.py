@@ -5,7 +5,8 @@ import pytest
 
 from pipeline.drape.checks import garment_body_crossings, garment_self_crossings
 from pipeline.drape.motion import MOTIONS, motion_rotations, parse_pose
-from pipeline.drape.stage import request_from_options, weld
+from pipeline.drape.stage import request_from_options
+from pipeline.geometry.weld import weld
 from pipeline.errors import InvalidInput
 from tests.drape.garments import tube_faces
 

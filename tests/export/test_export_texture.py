@@ -127,3 +127,44 @@ def test_a_texture_without_uvs_is_refused(tmp_path):
     with pytest.raises(InvalidInput) as info:
         load_garment(tmp_path, (MeshSource("template.ply", "template.openings.json", "texture.png"),))
     assert "texture coordinates" in info.value.message
+
+
+def _split_along_seam(vertices, faces, uvs):
+    """The tube as a UV unwrap delivers it: vertices on the u = 0 seam duplicated for the faces that wrap round."""
+    wrapping = np.ptp(uvs[faces, 0], axis=1) > 0.5
+    on_seam = np.unique(faces[wrapping][uvs[faces[wrapping], 0] < 0.25])
+    copies = {int(i): len(vertices) + k for k, i in enumerate(on_seam)}
+    split_faces = faces.copy()
+    for f in np.nonzero(wrapping)[0]:
+        split_faces[f] = [copies.get(int(i), int(i)) if uvs[i, 0] < 0.25 else int(i) for i in faces[f]]
+    split_uvs = np.vstack([uvs, np.column_stack([np.ones(len(on_seam)), uvs[on_seam, 1]])])
+    return np.vstack([vertices, vertices[on_seam]]), split_faces, split_uvs
+
+
+def test_obj_of_a_seam_split_mesh_is_one_welded_sheet(tmp_path):
+    from pipeline.geometry import boundary_loops
+
+    vertices, faces, _, uvs, _, png = _textured_tube()
+    split_v, split_f, split_uv = _split_along_seam(vertices, faces, uvs)
+    assert len(boundary_loops(split_f)) == 1  # split: the seam opens the tube into one long loop
+    material = material_for(parse_prompt("a red skirt"))
+    write_obj(tmp_path / "garment.obj", tmp_path / "garment.mtl", split_v, split_f, material, uvs=split_uv,
+              texture_name="garment.png")
+    lines = (tmp_path / "garment.obj").read_text().splitlines()
+    assert sum(line.startswith("v ") for line in lines) == len(vertices)
+    assert sum(line.startswith("vn ") for line in lines) == len(vertices)
+    assert sum(line.startswith("vt ") for line in lines) == len(split_v)
+    face_v = np.array([[int(c.split("/")[0]) - 1 for c in line.split()[1:]] for line in lines if line.startswith("f ")])
+    assert len(boundary_loops(face_v)) == 2  # welded again: the two rims, no seam
+    face_t = np.array([[int(c.split("/")[1]) - 1 for c in line.split()[1:]] for line in lines if line.startswith("f ")])
+    assert np.array_equal(face_t, split_f)  # every corner keeps its own UV
+
+
+def test_normals_agree_across_a_uv_seam():
+    from pipeline.export.gltf import vertex_normals
+
+    vertices, faces, _, uvs, _, _ = _textured_tube()
+    split_v, split_f, _ = _split_along_seam(vertices, faces, uvs)
+    normals = vertex_normals(split_v, split_f)
+    assert np.allclose(normals[len(vertices):], normals[:len(vertices)][np.unique(faces[np.ptp(uvs[faces, 0], axis=1) > 0.5][uvs[faces[np.ptp(uvs[faces, 0], axis=1) > 0.5], 0] < 0.25])])
+    assert np.allclose(normals[: len(vertices)], vertex_normals(vertices, faces), atol=1e-6)
