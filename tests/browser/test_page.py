@@ -54,7 +54,8 @@ def job_id_of(page) -> str:
 
 
 def submit_with_keyboard(page, prompt: str, seed: int, until: str) -> str:
-    """Fill and send the form with keys only (Tab order: prompt, preset, seed, stage); returns the new job's id."""
+    """Fill and send the form with keys only (Tab order: prompt, preset, seed, stage, guidance, drape); returns the
+    new job's id."""
     page.locator("#prompt").focus()
     page.keyboard.type(prompt)
     page.keyboard.press("Tab")
@@ -66,8 +67,9 @@ def submit_with_keyboard(page, prompt: str, seed: int, until: str) -> str:
         before = page.locator("#until").input_value()
         page.keyboard.press("ArrowDown")
         assert page.locator("#until").input_value() != before, f"no stage option {until!r}"
-    page.keyboard.press("Tab")
-    assert page.evaluate("() => document.activeElement.id") == "submit-button"
+    for control in ("guidance", "drape", "submit-button"):  # left as they are: embedded guidance, no drape
+        page.keyboard.press("Tab")
+        assert page.evaluate("() => document.activeElement.id") == control
     page.keyboard.press("Enter")
     return job_id_of(page)
 

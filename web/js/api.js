@@ -66,16 +66,16 @@ async function request(method, path, body) {
   return parsed;
 }
 
-/** POST /v1/jobs: {prompt, seed?, preset?, options.until?} -> the job record (202). */
-export function createJob({ prompt, seed, preset, until }) {
+/** POST /v1/jobs: {prompt, seed?, preset?, options?} -> the job record (202); options as api/schemas.py JobOptions. */
+export function createJob({ prompt, seed, preset, options = {} }) {
   const body = { prompt };
   if (seed !== null && seed !== undefined) body.seed = seed;
   if (preset) body.preset = preset;
-  if (until) body.options = { until };
+  if (Object.keys(options).length) body.options = options;
   return request("POST", "/v1/jobs", body);
 }
 
-/** GET /v1/choices: {presets, default_preset, until_stages}, what this server accepts for a job. */
+/** GET /v1/choices: {presets, default_preset, until_stages, guidance, normals, motions}, what a job may ask for. */
 export function getChoices() {
   return request("GET", "/v1/choices");
 }

@@ -75,17 +75,50 @@ function readSeed() {
   return seed;
 }
 
+// A 422 names the option's path ("options.body.height"); the form's control for it has its own id.
+const FIELD_IDS = {
+  "options.until": "until",
+  until: "until",
+  "options.guidance": "guidance",
+  guidance: "guidance",
+  "options.motion": "motion",
+  motion: "motion",
+  "options.body.height": "body-height",
+  height: "body-height",
+};
+const FORM_FIELDS = ["prompt", "seed", "preset", "until", "guidance", "motion", "body-height"];
+
 function showFormError(message, field) {
   const box = byId("form-error");
   box.textContent = message;
   box.hidden = !message;
-  // The server names "options.until" for the stage select.
-  const fieldIds = { "options.until": "until", until: "until" };
-  field = fieldIds[field] ?? field;
-  for (const id of ["prompt", "seed", "preset", "until"]) {
+  field = FIELD_IDS[field] ?? field;
+  for (const id of FORM_FIELDS) {
     byId(id).setAttribute("aria-invalid", String(id === field));
   }
   if (field && byId(field)) byId(field).focus();
+}
+
+/** The job options the form describes (api/schemas.py JobOptions); a drape adds its motion and body height. */
+function readOptions() {
+  const options = { guidance: byId("guidance").value };
+  if (byId("until").value) options.until = byId("until").value;
+  if (byId("drape").checked) {
+    options.drape = true;
+    options.motion = byId("motion").value;
+    options.body = { height: Number(byId("body-height").value) };
+  }
+  return options;
+}
+
+function showDrapeSettings() {
+  const drape = byId("drape").checked;
+  byId("drape-settings").hidden = !drape;
+  byId("drape").setAttribute("aria-expanded", String(drape));
+}
+
+function showBodyHeight() {
+  byId("body-height-value").textContent = Number(byId("body-height").value).toFixed(2);
 }
 
 async function submit(event) {
@@ -99,7 +132,7 @@ async function submit(event) {
     const seed = readSeed();
     showFormError("", null);
     button.disabled = true;
-    const job = await createJob({ prompt, seed, preset: byId("preset").value, until: byId("until").value });
+    const job = await createJob({ prompt, seed, preset: byId("preset").value, options: readOptions() });
     location.hash = `#/jobs/${encodeURIComponent(job.id)}`;
     // Keyboard and screen-reader users land on the job they just started (it must be shown to take focus).
     byId("job-view").hidden = false;
@@ -135,9 +168,21 @@ async function loadChoices() {
   replaceOptions(byId("preset"), presets, choices.default_preset);
   const stages = [["", "run every stage"], ...choices.until_stages.map((name) => [name, name])];
   replaceOptions(byId("until"), stages, "");
+  if (choices.guidance?.length) {
+    const guidance = choices.guidance.map((name, i) => [name, i === 0 ? `${name} (default)` : name]);
+    replaceOptions(byId("guidance"), guidance, choices.guidance[0]);
+  }
+  // Motion "pose" needs a pose (bone -> angles) the form has no editor for, so the form leaves it to the API.
+  const motions = (choices.motions ?? []).filter((name) => name !== "pose");
+  if (motions.length) {
+    const selected = motions.includes(byId("motion").value) ? byId("motion").value : motions[0];
+    replaceOptions(byId("motion"), motions.map((name) => [name, name.replaceAll("_", " ")]), selected);
+  }
 }
 
 byId("job-form").addEventListener("submit", submit);
+byId("drape").addEventListener("change", showDrapeSettings);
+byId("body-height").addEventListener("input", showBodyHeight);
 // Ctrl+Enter in the prompt box submits, as in most chat-style inputs.
 byId("prompt").addEventListener("keydown", (event) => {
   if (event.key === "Enter" && (event.ctrlKey || event.metaKey)) byId("job-form").requestSubmit();
@@ -157,6 +202,9 @@ setInterval(() => {
   if (!document.hidden) refreshJobs();
 }, LIST_REFRESH_MS);
 
+// A reload may keep the checkbox's and slider's state: the page must show what will be sent.
+showDrapeSettings();
+showBodyHeight();
 loadChoices();
 refreshJobs();
 route();
