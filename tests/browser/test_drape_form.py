@@ -82,7 +82,8 @@ def test_drape_controls_send_the_drape_options_with_the_keyboard(page, embedded_
     httpx.post(f"{embedded_server}/v1/jobs/{job_id}/cancel")
 
     expected = {"guidance": "diffusion", "drape": True, "motion": "arms_raised", "body": {"height": 0.7}}
-    assert request_info.value.post_data_json == {"prompt": "a red pleated skirt", "preset": "draft", "options": expected}
+    sent = request_info.value.post_data_json
+    assert sent == {"prompt": "a red pleated skirt", "preset": "draft", "options": expected}
     job = httpx.get(f"{embedded_server}/v1/jobs/{job_id}").json()
     assert job["options"] == expected
     stages = [s["name"] for s in job["stages"]]
@@ -136,3 +137,28 @@ def test_drape_controls_are_readable_at_phone_width(page, embedded_server, artif
         assert box["x"] >= 0 and box["x"] + box["width"] <= PHONE_WIDTH_PX, (selector, box)
     page.screenshot(path=str(artifact_dir / "web-drape-form-phone.png"), full_page=True)
     assert page.console.errors == []
+
+
+def test_a_refused_drape_option_marks_its_control(page, embedded_server):
+    # The slider cannot leave [0, 1], so the server's 422 is played by a route: the form must map the field path.
+    def refuse_post(route):
+        if route.request.method != "POST":
+            route.continue_()
+            return
+        field = "options.body.height"
+        error = {"code": "invalid_input", "message": f"{field}: expected 0..1", "field": field}
+        route.fulfill(status=422, json={"error": error})
+
+    wait_for_choices(page, embedded_server)
+    page.route("**/v1/jobs", refuse_post)
+    page.locator("#prompt").fill("a green skirt")
+    page.locator("#drape").check()
+    page.locator("#submit-button").click()
+    page.wait_for_function("() => !document.getElementById('form-error').hidden")
+    assert page.locator("#form-error").text_content() == "options.body.height: expected 0..1"
+    assert page.locator("#body-height").get_attribute("aria-invalid") == "true"
+    assert page.locator("#motion").get_attribute("aria-invalid") == "false"
+    assert focused_id(page) == "body-height"
+    assert page.evaluate("() => location.hash") in ("", "#/")
+    # The browser logs the refused request itself; nothing else may be in the console.
+    assert [e for e in page.console.errors if "422" not in e] == []
