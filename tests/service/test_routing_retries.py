@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from sqlalchemy import select
 
-from pipeline.registry import STAGES
+from pipeline.registry import STAGES, plan
 from pipeline.stage import JobParams
 from worker import jobs
 from worker.celery_config import make_celery, routing_table, stage_task_name
@@ -52,4 +52,5 @@ def test_a_task_that_exhausts_its_retries_fails_the_job(embedded_settings):
         job = jobs.job_by_id(session, job_id)
         runs = {r.stage: r.state for r in jobs.stage_runs(session, job_id)}
     assert job.state == "failed" and job.error_code == "service_unavailable" and job.error_stage == "parse"
-    assert runs == {"parse": "failed", "template": "canceled", "export": "canceled"}
+    later = [s.name for s in plan(None)][1:]
+    assert runs == {"parse": "failed", **{name: "canceled" for name in later}}
