@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pygltflib as gl
 
+from pipeline.geometry.normals import vertex_normals
+
 
 @dataclass(frozen=True)
 class MeshPart:
@@ -60,7 +62,7 @@ class _GlbWriter:
         """Add a mesh node; returns the node index. Frames after the first become morph targets."""
         base = part.frames_m[0]
         position = self.accessor(base, "VEC3", gl.ARRAY_BUFFER)
-        normal = self.accessor(_vertex_normals(base, part.faces), "VEC3", gl.ARRAY_BUFFER)
+        normal = self.accessor(vertex_normals(base, part.faces), "VEC3", gl.ARRAY_BUFFER)
         indices = self.accessor(np.asarray(part.faces).ravel(), "SCALAR", gl.ELEMENT_ARRAY_BUFFER, with_bounds=False)
         targets = [{"POSITION": self.accessor(frame - base, "VEC3", gl.ARRAY_BUFFER)} for frame in part.frames_m[1:]]
         self.doc.materials.append(
@@ -100,17 +102,6 @@ class _GlbWriter:
         self.doc.buffers = [gl.Buffer(byteLength=len(self.blob))]
         self.doc.set_binary_blob(bytes(self.blob))
         self.doc.save_binary(str(path))
-
-
-def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = vertices[faces]
-    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = np.zeros_like(vertices)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], face_n)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    fallback = np.tile([0.0, 1.0, 0.0], (len(vertices), 1))
-    return np.where(length > 1e-12, normals / np.maximum(length, 1e-12), fallback)
 
 
 def write_still(path: Path, parts: list[MeshPart]) -> None:

@@ -8,29 +8,15 @@ from typing import Any
 import numpy as np
 
 from pipeline.export.material import GarmentMaterial
-from pipeline.geometry.weld import weld_index
+from pipeline.geometry.normals import vertex_normals as geometry_vertex_normals
 
 _ALIGN = 4  # glTF requires accessor data aligned to its component size; 4 covers float32 and uint32
 SHEEN = "KHR_materials_sheen"
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals ``[V, 3]`` (float32); an unused vertex gets +Y, never a zero vector.
-
-    Copies of a vertex split along a UV seam get the same normal (summed over the welded vertex), so no shading
-    line shows at the seams.
-    """
-    v = np.asarray(vertices, dtype=np.float64)
-    tri = v[faces]
-    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # length = 2 x area: area weighting
-    first, inverse = weld_index(v)
-    corners = inverse[np.asarray(faces, dtype=np.int64).reshape(-1)]
-    per_corner = np.repeat(face_normals, 3, axis=0)
-    # bincount sums per vertex in one pass (np.add.at is several times slower on 50k faces).
-    normals = np.stack([np.bincount(corners, weights=per_corner[:, k], minlength=len(first)) for k in range(3)], axis=1)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    unit = np.where(length > 1e-20, normals / np.maximum(length, 1e-20), np.array([0.0, 1.0, 0.0]))
-    return unit[inverse].astype(np.float32)
+    """``[V, 3]`` float32 unit vertex normals as glTF stores them (seam copies share theirs)."""
+    return geometry_vertex_normals(vertices, faces).astype(np.float32)
 
 
 def _pad(blob: bytes) -> bytes:

@@ -12,7 +12,8 @@ from garment_fixtures import skirt_scene
 from pipeline.guidance.base import RenderedViews
 from pipeline.guidance.embedded.details import DETAILS
 from pipeline.guidance.embedded.guide import EmbeddedGuidance
-from pipeline.guidance.embedded.palette import linear_to_srgb, palette_linear
+from pipeline.guidance.embedded.palette import palette_linear
+from pipeline.parse.colors import linear_to_srgb
 from pipeline.render.cameras import orbit_cameras
 
 SIZE = 192

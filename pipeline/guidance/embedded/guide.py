@@ -9,6 +9,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from pipeline.geometry.normals import vertex_normals
 from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, RenderedViews
 from pipeline.guidance.embedded.chart import GarmentFrame
 from pipeline.guidance.embedded.surface import SurfaceLook, calibrated, lit_srgb
@@ -46,16 +47,6 @@ class TargetViews:
     """``[B, H, W]`` coverage in [0, 1] (fractional on silhouette pixels)."""
     normals: torch.Tensor
     """``[B, H, W, 3]`` world normals facing the camera, times coverage (zero on background)."""
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """``[V, 3]`` area-weighted unit vertex normals."""
-    tri = vertices[faces]
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    vn = np.zeros_like(vertices)
-    for k in range(3):
-        np.add.at(vn, faces[:, k], fn)
-    return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-12)
 
 
 def scaled_cameras(cameras: Cameras, factor: int) -> Cameras:

@@ -1,20 +1,11 @@
-"""Colours: sRGB <-> linear, and the palette a pattern draws from (the spec's colours, else derived contrasts)."""
+"""Colours: the palette a pattern draws from (the spec's colours, else derived contrasts)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from pipeline.parse.colors import srgb_array_to_linear as srgb_to_linear
 from pipeline.parse.spec import GarmentSpec
-
-
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-def linear_to_srgb(c: np.ndarray) -> np.ndarray:
-    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
-    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
 
 
 def _luminance(srgb: np.ndarray) -> float:

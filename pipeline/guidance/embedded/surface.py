@@ -14,8 +14,9 @@ import numpy as np
 from pipeline.guidance.embedded.chart import GarmentFrame, Probe
 from pipeline.guidance.embedded.details import DetailLayers, DetailParams, detail_layers
 from pipeline.guidance.embedded.materials import FABRICS, fabric_albedo_gain, fabric_height
-from pipeline.guidance.embedded.palette import linear_to_srgb, palette_linear
+from pipeline.guidance.embedded.palette import palette_linear
 from pipeline.guidance.embedded.patterns import PATTERNS, PatternParams, pattern_weights
+from pipeline.parse.colors import linear_to_srgb
 from pipeline.parse.spec import GarmentSpec
 
 LIGHT_DIRS = np.array([[0.35, 0.75, 0.55], [-0.6, 0.3, -0.5], [0.0, -0.4, 0.9]])

@@ -1,0 +1,26 @@
+"""Vertex normals of numpy meshes, shared by the exporters, the embedded guide and the drape GLBs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.geometry.weld import weld_index
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals ``[V, 3]`` (float64); an unused vertex gets +Y, never a zero vector.
+
+    Copies of a vertex split along a UV seam get the same normal (summed over the welded vertex), so no shading
+    line shows at the seams.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    tri = v[faces]
+    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # length = 2 x area: area weighting
+    first, inverse = weld_index(v)
+    corners = inverse[np.asarray(faces, dtype=np.int64).reshape(-1)]
+    per_corner = np.repeat(face_normals, 3, axis=0)
+    # bincount sums per vertex in one pass (np.add.at is several times slower on 50k faces).
+    summed = np.stack([np.bincount(corners, weights=per_corner[:, k], minlength=len(first)) for k in range(3)], axis=1)
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    unit = np.where(length > 1e-20, summed / np.maximum(length, 1e-20), np.array([0.0, 1.0, 0.0]))
+    return unit[inverse]
