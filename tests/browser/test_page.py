@@ -106,13 +106,17 @@ def test_progress_advances_through_the_stages(finished_job):
     assert overall[-1] == 1.0
     assert len(set(overall)) >= len(planned), f"overall took only {sorted(set(overall))}"
 
-    # Every stage was seen running, in plan order, and all ended done.
+    # Stages were seen running in plan order, every stage that lasted long enough to be sampled among them (parse
+    # takes about a millisecond on a quiet machine, so the page may never paint it running), and all ended done.
     first_running = {}
     for i, sample in enumerate(samples):
         for stage, status in sample["rows"]:
             if status == "running":
                 first_running.setdefault(stage, i)
-    assert sorted(first_running, key=first_running.get) == planned
+    seen_in_order = sorted(first_running, key=first_running.get)
+    assert seen_in_order == [name for name in planned if name in first_running]
+    slow = [s["name"] for s in job["stages"] if (s["seconds"] or 0.0) >= 0.5]
+    assert slow and set(slow) <= set(first_running), f"seen running: {seen_in_order}; stages over 0.5 s: {slow}"
     assert samples[-1]["rows"] == [[name, "done"] for name in planned]
     assert [s["state"] for s in samples if s["state"]][-1] == "succeeded"
     assert page.locator("#job-eta").text_content() == "done"
