@@ -15,7 +15,7 @@ import trimesh
 
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.render_ops import vertex_normals
-from pipeline.deform.topology import boundary_loops_of
+from pipeline.geometry import boundary_loops
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import interpolate, rasterize
 
@@ -51,7 +51,7 @@ def cap_openings(verts: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
     """Close every boundary loop with a fan around its centroid, oriented like the surface around it."""
     new_verts, new_faces = [np.asarray(verts, float)], [np.asarray(faces, np.int64)]
     count = len(verts)
-    for loop in boundary_loops_of(faces):
+    for loop in boundary_loops(faces):
         nxt = np.roll(loop, -1)
         # The loop follows its faces' half-edges a -> b; the lid uses each edge the other way round.
         new_faces.append(np.stack([nxt, loop, np.full_like(loop, count)], axis=1))

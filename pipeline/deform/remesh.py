@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import gpytoolbox
 import numpy as np
 
-from pipeline.deform.topology import boundary_loops_of
+from pipeline.geometry import boundary_loops
 
 
 def mean_edge_length(verts: np.ndarray, faces: np.ndarray) -> float:
@@ -59,9 +59,9 @@ def remesh_keep_openings(
         raise ValueError(f"target_edge_len: expected a positive length, got {target_edge_len}")
     verts = np.asarray(verts, np.float64)
     faces = np.asarray(faces, np.int64)
-    loop_count = len(boundary_loops_of(faces))
+    loop_count = len(boundary_loops(faces))
     out_v, out_f = remesh_open_surface(verts, faces, target_edge_len, iterations)
-    if len(boundary_loops_of(out_f)) != loop_count or not _same_surface(verts, faces, out_v, out_f, target_edge_len):
+    if len(boundary_loops(out_f)) != loop_count or not _same_surface(verts, faces, out_v, out_f, target_edge_len):
         # The pillow is cut apart where neighbouring faces turn away from each other; a deformed garment with
         # deep folds can fool that, so fall back to remeshing with the boundary held where it is.
         out_v, out_f = gpytoolbox.remesh_botsch(
@@ -115,7 +115,7 @@ def transfer_loop_labels(
     Raises:
         ValueError: when the loop count changed or two new loops claim one label.
     """
-    new_loops = boundary_loops_of(new_faces)
+    new_loops = boundary_loops(new_faces)
     if len(new_loops) != len(old_loops):
         raise ValueError(f"remeshing changed the opening count: {len(old_loops)} -> {len(new_loops)}")
     labels = list(old_loops)

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from pipeline.geometry import boundary_loops
+
 
 @dataclass(frozen=True)
 class MeshTopology:
@@ -44,30 +46,6 @@ def _edge_faces(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return edges, half_face, edge_id.reshape(-1)
 
 
-def boundary_loops_of(faces: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Ordered boundary loops of a manifold-with-boundary mesh (each loop follows its half-edges' direction)."""
-    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=0)
-    undirected = np.sort(half, axis=1)
-    _, edge_id, counts = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
-    boundary_half = half[counts[edge_id.reshape(-1)] == 1]
-    next_of = {int(a): int(b) for a, b in boundary_half}
-    if len(next_of) != len(boundary_half):
-        raise ValueError("mesh has a non-manifold boundary vertex (two openings touch at one vertex)")
-    loops: list[np.ndarray] = []
-    unvisited = set(next_of)
-    while unvisited:
-        start = min(unvisited)
-        loop = [start]
-        unvisited.discard(start)
-        current = next_of[start]
-        while current != start:
-            loop.append(current)
-            unvisited.discard(current)
-            current = next_of[current]
-        loops.append(np.asarray(loop, dtype=np.int64))
-    return tuple(loops)
-
-
 def build_topology(faces: np.ndarray, vertex_count: int) -> MeshTopology:
     """Topology of ``faces`` ``[F, 3]`` over ``vertex_count`` vertices."""
     faces = np.asarray(faces, dtype=np.int64)
@@ -79,7 +57,7 @@ def build_topology(faces: np.ndarray, vertex_count: int) -> MeshTopology:
         raise ValueError("mesh is not manifold: an edge is shared by more than two faces")
     first = np.searchsorted(sorted_ids, np.nonzero(counts == 2)[0])
     face_pairs = np.stack([half_face[order[first]], half_face[order[first + 1]]], axis=1)
-    loops = boundary_loops_of(faces)
+    loops = tuple(boundary_loops(faces))
     boundary = np.zeros(vertex_count, dtype=bool)
     for loop in loops:
         boundary[loop] = True

@@ -86,7 +86,7 @@ def test_antialiased_fine_renders_give_finite_losses_and_move_the_mesh():
     from pipeline.deform.frame import UnitFrame
     from pipeline.deform.known_garment import detailed_garment, render_guidance
     from pipeline.deform.mesh_state import DeformMesh
-    from pipeline.deform.topology import boundary_loops_of
+    from pipeline.geometry import boundary_loops
     from pipeline.presets import DeformConfig
     from pipeline.render.cameras import paper_views
 
@@ -95,7 +95,7 @@ def test_antialiased_fine_renders_give_finite_losses_and_move_the_mesh():
     verts, faces = tube(n_around=16, n_rows=6, radius=0.25, height=0.6)
     known_v, known_f = detailed_garment(verts, faces)
     guidance = render_guidance(known_v, known_f, paper_views(2.0, 30.0, 32))
-    loops = boundary_loops_of(faces)
+    loops = boundary_loops(faces)
     frame = UnitFrame.fit(verts)
     mesh = DeformMesh(frame.to_unit(verts), faces, {"a": loops[0], "b": loops[1]})
     config = replace(DeformConfig(), antialias_renders=True, fine_iterations=3, fine_views_per_step=4,

@@ -8,7 +8,7 @@ from pipeline.deform.frame import UnitFrame
 from pipeline.deform.known_garment import render_guidance
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter, mask_iou
-from pipeline.deform.topology import boundary_loops_of
+from pipeline.geometry import boundary_loops
 from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.render.cameras import paper_views
 
@@ -35,7 +35,7 @@ def _funnel(verts: np.ndarray, top_rows: int, n_around: int, squeeze: float) -> 
 def test_hole_loss_reopens_a_squeezed_opening():
     n_around = 20
     verts, faces = tube(n_around=n_around, n_rows=8, radius=0.25, height=0.6)
-    loops = boundary_loops_of(faces)
+    loops = boundary_loops(faces)
     waist = max(loops, key=lambda loop: verts[loop, 1].mean())
     openings = {"waist": waist, "hem": min(loops, key=lambda loop: verts[loop, 1].mean())}
     frame = UnitFrame.fit(verts)

@@ -2,14 +2,14 @@ import numpy as np
 import trimesh
 
 from pipeline.deform.remesh import mean_edge_length, remesh_keep_openings, transfer_loop_labels
-from pipeline.deform.topology import boundary_loops_of
+from pipeline.geometry import boundary_loops
 
 from .meshes import tube
 
 
 def _labelled_tube():
     verts, faces = tube(n_around=16, n_rows=6)
-    loops = boundary_loops_of(faces)
+    loops = boundary_loops(faces)
     top = max(loops, key=lambda loop: verts[loop, 1].mean())
     bottom = min(loops, key=lambda loop: verts[loop, 1].mean())
     return verts, faces, {"waist": top, "hem": bottom}

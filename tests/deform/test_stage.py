@@ -10,7 +10,7 @@ from pipeline.presets import DeformConfig
 from pipeline.deform.guidance import write_views
 from pipeline.deform.known_garment import detailed_garment, render_guidance
 from pipeline.deform.metrics import surface_distance
-from pipeline.deform.topology import boundary_loops_of
+from pipeline.geometry import boundary_loops
 from pipeline.errors import InvalidInput
 from pipeline.geometry.intersections import self_intersection_count
 from pipeline.geometry.quality import min_angle_deg
@@ -30,7 +30,7 @@ def _write_inputs(workdir):
     verts, faces = tube(n_around=24, n_rows=10, radius=0.25, height=0.6)
     verts[:, 1] += 1.0  # garments sit on the body, not at the origin
     trimesh.Trimesh(verts, faces, process=False).export(workdir / "template.ply")
-    loops = boundary_loops_of(faces)
+    loops = boundary_loops(faces)
     by_height = sorted(loops, key=lambda loop: verts[loop, 1].mean())
     labelled = {"waist": by_height[-1], "hem": by_height[0]}
     doc = {"category": "skirt", "openings": [{"label": k, "loop": v.tolist()} for k, v in labelled.items()]}
@@ -80,7 +80,7 @@ def test_output_mesh_is_a_connected_manifold_with_the_labelled_openings(deformed
     doc = json.loads((workdir / f"{name}.openings.json").read_text())
     assert doc["category"] == "skirt"
     assert sorted(o["label"] for o in doc["openings"]) == ["hem", "waist"]
-    loops = {frozenset(map(int, l)) for l in boundary_loops_of(faces)}
+    loops = {frozenset(map(int, l)) for l in boundary_loops(faces)}
     assert {frozenset(o["loop"]) for o in doc["openings"]} == loops
     by_label = {o["label"]: np.asarray(o["loop"]) for o in doc["openings"]}
     assert verts[by_label["waist"], 1].mean() > verts[by_label["hem"], 1].mean()
