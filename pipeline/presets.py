@@ -199,6 +199,16 @@ class DeformConfig:
     """ref: 1e-3."""
     min_angle_deg: float = 15.0
     """Below this smallest triangle angle the fine mesh is remeshed (openings kept) before it is written."""
+    hole_edge_gradients: bool = True
+    """Antialias the hole mask, so the hole loss also moves the openings' rims (silhouette gradients), not only
+    the normals of mismatched pixels through the straight-through estimate (ref: straight-through only)."""
+    output_taubin_iterations: int = 10
+    """Taubin passes over the fine mesh before it is written, openings kept (ref: Taubin smoothing after a
+    quadric decimation to 40k faces, pass count not given; no decimation here, our meshes are under 40k faces)."""
+    taubin_lambda: float = 0.5
+    """Taubin's smoothing factor (ref: not given; Taubin 1995's usual pair 0.5 / -0.53)."""
+    taubin_mu: float = -0.53
+    """Taubin's inflating factor, |mu| > lambda."""
 
 
 @dataclass(frozen=True)
