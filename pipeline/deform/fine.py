@@ -14,7 +14,7 @@ from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
 from pipeline.deform.losses import mask_loss, normal_loss, rgb_l1_loss, sample_pixels
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.optimise import VertexOffsets, visible_vertices
-from pipeline.deform.render_ops import GeometryRender, pixel_rays, render_geometry
+from pipeline.deform.render_ops import GeometryRender, antialiased_mask_and, pixel_rays, render_geometry
 from pipeline.deform.shader import NeuralShader
 
 ProgressFn = Callable[[float], None]
@@ -61,6 +61,22 @@ def _normal_term(render: GeometryRender, batch: Guidance, config: DeformConfig) 
     return normal_loss(image, batch.normals, rays, batch.mask > 0.5, config.normal_facing_eps)
 
 
+def hole_image(render: GeometryRender, config: DeformConfig) -> torch.Tensor:
+    """``[B, H, W]`` facing-away mask of the current mesh, straight-through at covered pixels (paper Eq. 7).
+
+    With ``hole_edge_gradients`` the mask is also antialiased, and ``render.mask`` is filled by the same call. The
+    straight-through gradient alone only turns the normals of pixels that are wrong; an opening that has shrunk
+    is wrong along its rim, and only the rim edge's screen position decides those pixels, so without the
+    silhouette gradient the rim itself is never pushed back out.
+    """
+    score = facing_away_score(render.normals, render.positions, render.cam_centers)
+    image = render.to_image(hole_mask(score, torch.ones_like(score)))
+    if not config.hole_edge_gradients:
+        return image
+    render.mask, blended = antialiased_mask_and(render, image[..., None])
+    return blended[..., 0]
+
+
 def _image_terms(
     render: GeometryRender,
     batch: Guidance,
@@ -77,16 +93,14 @@ def _image_terms(
     """
     weights = config.fine_weights
     terms: dict[str, torch.Tensor] = {}
+    if weights.hole and reference_holes is not None:
+        terms["hole"] = weights.hole * hole_loss(hole_image(render, config), reference_holes)
     if weights.mask:
         terms["mask"] = weights.mask * mask_loss(render.mask, batch.mask)
     if weights.shading:
         terms["shading"] = weights.shading * _shading_term(render, batch, shader, frame, config, generator)
     if weights.normal:
         terms["normal"] = weights.normal * _normal_term(render, batch, config)
-    if weights.hole and reference_holes is not None:
-        score = facing_away_score(render.normals, render.positions, render.cam_centers)
-        current = render.to_image(hole_mask(score, torch.ones_like(score)))
-        terms["hole"] = weights.hole * hole_loss(current, reference_holes)
     return terms
 
 
@@ -115,8 +129,10 @@ def run_fine(
         batch = guidance.select(views)
         verts_unit = params.positions()
         verts_world = frame.to_world_torch(verts_unit)
-        render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges)
         holes = reference_holes[views] if reference_holes is not None else None
+        joint_mask = holes is not None and bool(config.fine_weights.hole) and config.hole_edge_gradients
+        render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges,
+                                 mask_now=not joint_mask)
         terms = _image_terms(render, batch, holes, shader, frame, config, generator)
         terms.update(regulariser_loss(params, coarse, config.fine_weights))
         sum(terms.values()).backward()

@@ -18,6 +18,7 @@ from pipeline.deform.io import read_garment, read_openings_header, write_garment
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter
 from pipeline.deform.quality import ensure_min_angle, mesh_report
+from pipeline.deform.smooth import taubin_smooth
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
 
@@ -83,6 +84,8 @@ def run_deform(ctx: StageContext) -> StageResult:
 
     started = time.perf_counter()
     fine, fine_log = run_fine(coarse, frame, guidance, config, generator, lambda p: ctx.progress(0.5 + 0.45 * p))
+    fine = fine.with_verts(taubin_smooth(fine.verts, fine.faces, config.output_taubin_iterations,
+                                         config.taubin_lambda, config.taubin_mu))
     fine = ensure_min_angle(fine, config.min_angle_deg)
     fine_s = time.perf_counter() - started
     fine_m = frame.to_world(fine.verts)
