@@ -1,15 +1,22 @@
 """``python -m bench.deform``: the deformer's accuracy, its hole-loss ablation and its speed.
 
-For each case a real template (pipeline.template, draft budget) is the starting mesh, and the *known garment* is
-that template subdivided and displaced (hem flare, pleats, a fold; pipeline.deform.known_garment), rendered to the
-paper's 24 views as mask, camera-facing normals and shaded RGB: the guidance the splats stage would deliver.
+For each case a real template (pipeline.template, the preset's budget) is the starting mesh, and the *known
+garment* is that template subdivided and displaced (hem flare, pleats, a fold; pipeline.deform.known_garment),
+rendered to the paper's 24 views as mask, camera-facing normals and shaded RGB with the openings lidded (as blurry
+Gaussians show them): the guidance the splats stage would deliver.
 
-- accuracy: Chamfer distance and normal consistency to the known garment, of the template, the coarse and the
-  fine mesh (the issue asks for a Chamfer cut of at least 60% and higher normal consistency);
-- ablation: the whole stage again with the hole loss off; for each opening the perimeter change from the coarse
-  mesh, and the hole-mask IoU (pixels where the surface faces away from the camera, fine vs coarse, 24 views);
-- speed: stage wall and CPU seconds; per-step cost of the fine stage's covered-pixel render against a baseline
-  in the same run, the same step through the renderer's dense ``interpolate`` images.
+- accuracy: Chamfer distance and normal consistency to the known garment, of the template, the coarse mesh, the
+  fine mesh before the output's Taubin smoothing and the written fine mesh (the issue asks for a Chamfer cut of
+  at least 60% and higher normal consistency);
+- ablation: the whole stage once per variant: ``on`` (the preset), ``off`` (``deform.off=hole``) and
+  ``straight`` (the hole loss with the straight-through gradient only, the paper's form, no rim gradients); for
+  each opening the perimeter of the fine mesh over the coarse mesh's, and the hole-mask IoU (pixels where the
+  surface faces away from the camera, fine vs coarse, 24 views);
+- gradient reach: on the ``off`` variant's fine mesh, against the coarse mesh's hole masks, how far the hole
+  loss's descent direction points each opening's rim outward, with and without the rim (silhouette) gradients;
+- ``--study``: from one coarse mesh, the fine stage with the hole loss off and each other loss off in turn, to
+  see which loss shrinks the openings;
+- speed: stage wall and CPU seconds, coarse and fine split.
 
 Last line: one JSON object.
 """
@@ -19,25 +26,29 @@ from __future__ import annotations
 import pipeline.render  # noqa: F401  (sets passive OpenMP waiting before torch loads)
 
 import argparse
+import contextlib
 import json
-import statistics
+import os
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 import trimesh
 
-from pipeline.deform.fine import facing_away_masks
+import pipeline.deform.stage as deform_stage
+from pipeline.deform.fine import facing_away_masks, hole_image, run_fine
 from pipeline.deform.frame import UnitFrame
-from pipeline.deform.guidance import resize_guidance, write_views
+from pipeline.deform.guidance import read_views, resize_guidance, write_views
+from pipeline.deform.hole import hole_loss
 from pipeline.deform.io import read_garment
 from pipeline.deform.known_garment import detailed_garment, render_guidance
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter, mask_iou, surface_distance
-from pipeline.deform.stage import run_deform
-from pipeline.presets import get_preset
+from pipeline.deform.render_ops import render_geometry
+from pipeline.presets import DeformConfig, get_preset
 from pipeline.stage import JobParams, StageContext
 
 GUIDANCE_PX = 192
@@ -46,12 +57,15 @@ SHRINK_RATIO = 0.95
 """An opening counts as shrunk when its perimeter falls below this share of the coarse mesh's."""
 CLOSING_IOU = 0.8
 """...or when the facing-away (hole) pixels keep less than this IoU with the coarse mesh's."""
+VARIANTS = ("on", "off", "straight")
+STUDY_LOSSES = ("mask", "normal_consistency", "laplacian", "shading", "normal")
 
 
 def make_case(category: str, preset: str, workdir: Path) -> dict:
     """Template, known garment and guidance of one category, written into ``workdir``."""
     from pipeline.body import load_body
     from pipeline.parse.parser import parse_prompt
+    from pipeline.render.cameras import paper_views
     from pipeline.template.build import build_template
     from pipeline.template.io import write_openings, write_template_ply
 
@@ -63,28 +77,57 @@ def make_case(category: str, preset: str, workdir: Path) -> dict:
     centre = 0.5 * (template.vertices.min(0) + template.vertices.max(0))
     radius = float(np.linalg.norm(template.vertices - centre, axis=1).max())
     distance = 1.1 * radius / np.sin(np.radians(FOV_DEG / 2))
-    from pipeline.render.cameras import paper_views
-
     cams = paper_views(distance, FOV_DEG, GUIDANCE_PX, target=tuple(centre))
     write_views(workdir / "views.npz", render_guidance(known_v, known_f, cams))
     return {"template": (template.vertices, template.faces), "known": (known_v, known_f)}
 
 
-def run_stage(workdir: Path, preset: str, options: dict) -> tuple[float, float, dict]:
-    """Run the deform stage in ``workdir``; returns wall seconds, CPU seconds and its metrics."""
+@contextlib.contextmanager
+def stage_config(edit):
+    """Run the stage with ``edit(config)`` as its deformer config (the ablation switches still applied)."""
+    original = deform_stage.deform_config
+    deform_stage.deform_config = lambda ctx: edit(original(ctx))
+    try:
+        yield
+    finally:
+        deform_stage.deform_config = original
+
+
+@contextlib.contextmanager
+def keep_unsmoothed(store: dict):
+    """Record the fine mesh the stage hands to its output smoothing (to measure what the smoothing changes)."""
+    original = deform_stage.taubin_smooth
+
+    def recording(verts, faces, *args, **kwargs):
+        store["verts_unit"], store["faces"] = np.array(verts), np.array(faces)
+        return original(verts, faces, *args, **kwargs)
+
+    deform_stage.taubin_smooth = recording
+    try:
+        yield
+    finally:
+        deform_stage.taubin_smooth = original
+
+
+def run_stage(workdir: Path, preset: str, variant: str, unsmoothed: dict) -> tuple[float, float, dict]:
+    """Run the deform stage in ``workdir`` as ``variant``; returns wall seconds, CPU seconds and its metrics."""
+    options = {"deform.off": "hole"} if variant == "off" else {}
+    edit = (lambda c: replace(c, hole_edge_gradients=False)) if variant == "straight" else (lambda c: c)
     ctx = StageContext(workdir=workdir, params=JobParams("bench", seed=0, preset=preset, options=options))
-    wall, cpu = time.perf_counter(), time.process_time()
-    result = run_deform(ctx)
-    return time.perf_counter() - wall, time.process_time() - cpu, dict(result.metrics)
+    with stage_config(edit), keep_unsmoothed(unsmoothed):
+        wall, cpu = time.perf_counter(), time.process_time()
+        result = deform_stage.run_deform(ctx)
+        return time.perf_counter() - wall, time.process_time() - cpu, dict(result.metrics)
 
 
-def hole_figures(workdir: Path, preset: str) -> dict:
+def load_guidance(workdir: Path, preset: str):
+    return resize_guidance(read_views(workdir / "views.npz"), get_preset(preset).deform.render_size_px)
+
+
+def hole_figures(workdir: Path, guidance) -> dict:
     """Per opening: fine/coarse perimeter ratio; and the hole-mask IoU, fine vs coarse, over the 24 views."""
-    from pipeline.deform.guidance import read_views
-
     coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
     fine_v, fine_f, fine_open = read_garment(workdir / "fine.ply", workdir / "fine.openings.json")
-    guidance = resize_guidance(read_views(workdir / "views.npz"), get_preset(preset).deform.render_size_px)
     frame = UnitFrame.fit(coarse_v)
     masks = [
         facing_away_masks(DeformMesh(frame.to_unit(v), f, o), frame, guidance).numpy() > 0.5
@@ -98,106 +141,160 @@ def hole_figures(workdir: Path, preset: str) -> dict:
             "hole_area_ratio": float(masks[1].sum() / max(masks[0].sum(), 1))}
 
 
-def accuracy(workdir: Path, case: dict) -> dict:
+def shrunk(h: dict) -> list[str]:
+    labels = [k for k, r in h["perimeter_ratio"].items() if r < SHRINK_RATIO]
+    return labels + (["hole-mask"] if h["hole_iou"] < CLOSING_IOU else [])
+
+
+def accuracy(workdir: Path, case: dict, unsmoothed: dict) -> dict:
     known_v, known_f = case["known"]
     out = {"template": surface_distance(*case["template"], known_v, known_f)}
     for name in ("coarse", "fine"):
         mesh = trimesh.load(workdir / f"{name}.ply", process=False, force="mesh")
         out[name] = surface_distance(np.asarray(mesh.vertices), np.asarray(mesh.faces), known_v, known_f)
+    if unsmoothed:
+        frame = UnitFrame.fit(read_garment(workdir / "template.ply", workdir / "template.openings.json")[0])
+        out["fine_unsmoothed"] = surface_distance(frame.to_world(unsmoothed["verts_unit"]), unsmoothed["faces"],
+                                                  known_v, known_f)
     return out
 
 
-def step_costs(workdir: Path, preset: str, repeats: int) -> dict:
-    """Median seconds of one fine-stage render + backward: covered-pixel path vs dense-image baseline."""
-    from pipeline.deform.guidance import read_views
-    from pipeline.deform.render_ops import edge_topology, render_geometry
-    from pipeline.render.antialias import antialias
-    from pipeline.render.mesh_raster import interpolate, rasterize
-    from pipeline.render.mesh_views import vertex_normals
+def _outward(verts: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """``[L, 3]`` unit directions in the loop's best-fit plane from its centroid to each loop vertex."""
+    ring = verts[loop]
+    centred = ring - ring.mean(0)
+    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    radial = centred - np.outer(centred @ normal, normal)
+    return radial / np.linalg.norm(radial, axis=1, keepdims=True).clip(1e-12)
 
-    config = get_preset(preset).deform
-    verts, faces, _ = read_garment(workdir / "fine.ply", workdir / "fine.openings.json")
-    guidance = resize_guidance(read_views(workdir / "views.npz"), config.render_size_px)
-    cams = guidance.cameras[list(range(config.fine_views_per_step))]
-    x = torch.tensor(verts, dtype=torch.float32, requires_grad=True)
-    f = torch.tensor(faces)
 
-    edges = edge_topology(f)
+def gradient_reach(workdir: Path, guidance, preset: str) -> dict:
+    """On this workdir's fine mesh, against its coarse mesh's hole masks: per opening, the mean outward
+    component of the hole loss's descent direction on the rim vertices (unit frame, x 1e3), and the rim's share
+    of the whole gradient's norm, with rim gradients (``edge``) and straight-through only (``straight``)."""
+    coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
+    fine_v, fine_f, fine_open = read_garment(workdir / "fine.ply", workdir / "fine.openings.json")
+    frame = UnitFrame.fit(coarse_v)
+    reference = facing_away_masks(DeformMesh(frame.to_unit(coarse_v), coarse_f, coarse_open), frame, guidance)
+    mesh = DeformMesh(frame.to_unit(fine_v), fine_f, fine_open)
+    rim = np.concatenate(list(fine_open.values()))
+    out: dict = {}
+    for mode, edge in (("edge", True), ("straight", False)):
+        config = replace(get_preset(preset).deform, hole_edge_gradients=edge)
+        verts = torch.tensor(mesh.verts, dtype=torch.float32, requires_grad=True)
+        total = 0.0
+        for start in range(0, len(guidance), 8):
+            views = list(range(start, min(start + 8, len(guidance))))
+            render = render_geometry(frame.to_world_torch(verts), mesh.faces_torch, guidance.cameras[views], True,
+                                     mesh.edges, mask_now=not edge)
+            loss = hole_loss(hole_image(render, config), reference[views]) * len(views) / len(guidance)
+            loss.backward()
+            total += float(loss.detach())
+        descent = -verts.grad.double().numpy()
+        norms = np.linalg.norm(descent, axis=1)
+        out[mode] = {
+            "loss": total,
+            "rim_share": float(norms[rim].sum() / max(norms.sum(), 1e-30)),
+            "outward_e3": {label: float(1e3 * (descent[loop] * _outward(mesh.verts, loop)).sum(1).mean())
+                           for label, loop in fine_open.items()},
+        }
+    return out
 
-    def ours() -> None:
-        r = render_geometry(x, f, cams, True, edges)
-        (r.mask.sum() + r.normals.sum() + r.positions.sum()).backward()
 
-    def dense() -> None:
-        raster = rasterize(x, f, cameras=cams)
-        mask = antialias(raster.coverage[..., None], raster, topology=edges)
-        n = interpolate(vertex_normals(x, f), raster)
-        n = n / n.norm(dim=-1, keepdim=True).clamp_min(1e-12)
-        (mask.sum() + n.sum() + interpolate(x, raster).sum()).backward()
-
-    def median(fn) -> float:
-        fn()
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t)
-        return statistics.median(times)
-
-    return {"fine_step_s": median(ours), "fine_step_dense_s": median(dense)}
+def loss_study(workdir: Path, guidance, preset: str, seed: int = 0) -> dict:
+    """Fine stage from ``workdir``'s coarse mesh, hole loss off, and each other loss off in turn: perimeter
+    ratios per opening (fine / coarse) and wall / CPU seconds."""
+    coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
+    frame = UnitFrame.fit(read_garment(workdir / "template.ply", workdir / "template.openings.json")[0])
+    coarse = DeformMesh(frame.to_unit(coarse_v), coarse_f, coarse_open)
+    base: DeformConfig = get_preset(preset).deform
+    out = {}
+    for removed in ("none",) + STUDY_LOSSES:
+        weights = replace(base.fine_weights, hole=0.0, **({} if removed == "none" else {removed: 0.0}))
+        config = replace(base, fine_weights=weights)
+        torch.manual_seed(seed)
+        wall, cpu = time.perf_counter(), time.process_time()
+        fine, _ = run_fine(coarse, frame, guidance, config, torch.Generator().manual_seed(seed))
+        out[removed] = {
+            "perimeter_ratio": {label: loop_perimeter(fine.verts, fine.openings[label]) /
+                                loop_perimeter(coarse.verts, loop) for label, loop in coarse.openings.items()},
+            "wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu,
+        }
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m bench.deform")
     parser.add_argument("--preset", default="draft")
-    parser.add_argument("--cases", default="skirt,t-shirt")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cases", default="skirt,t-shirt,long-sleeve shirt,trousers")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="on, off (no hole loss), straight")
+    parser.add_argument("--study", action="store_true", help="also the fine-stage loss-off study (hole off)")
     args = parser.parse_args(argv)
+    variants = [v for v in args.variants.split(",") if v]
+    if unknown := set(variants) - set(VARIANTS):
+        parser.error(f"--variants: unknown {sorted(unknown)}; expected {', '.join(VARIANTS)}")
 
-    figures: dict = {"preset": args.preset, "cases": {}}
-    rows = []
+    figures: dict = {"preset": args.preset, "load_average": list(os.getloadavg()), "cases": {}}
     for category in args.cases.split(","):
-        with tempfile.TemporaryDirectory() as on, tempfile.TemporaryDirectory() as off:
-            on_dir, off_dir = Path(on), Path(off)
-            case = make_case(category, args.preset, on_dir)
-            for name in ("template.ply", "template.openings.json", "views.npz"):
-                (off_dir / name).write_bytes((on_dir / name).read_bytes())
-            wall, cpu, metrics = run_stage(on_dir, args.preset, {})
-            acc = accuracy(on_dir, case)
-            holes_on = hole_figures(on_dir, args.preset)
-            _, _, _ = run_stage(off_dir, args.preset, {"deform.off": "hole"})
-            holes_off = hole_figures(off_dir, args.preset)
-            steps = step_costs(on_dir, args.preset, args.repeats)
-        cut = 1.0 - acc["fine"]["chamfer_m"] / acc["template"]["chamfer_m"]
-
-        def shrunk(h: dict) -> list[str]:
-            labels = [k for k, r in h["perimeter_ratio"].items() if r < SHRINK_RATIO]
-            return labels + (["hole-mask"] if h["hole_iou"] < CLOSING_IOU else [])
-
-        figures["cases"][category] = {
-            "stage_wall_s": round(wall, 2), "stage_cpu_s": round(cpu, 2),
-            "coarse_s": metrics["coarse_seconds"], "fine_s": metrics["fine_seconds"],
-            "chamfer_template_m": acc["template"]["chamfer_m"], "chamfer_coarse_m": acc["coarse"]["chamfer_m"],
-            "chamfer_fine_m": acc["fine"]["chamfer_m"], "chamfer_cut": cut,
-            "nc_template": acc["template"]["normal_consistency"], "nc_fine": acc["fine"]["normal_consistency"],
-            "hole_on": holes_on, "hole_off": holes_off,
-            "shrunk_with_hole_on": shrunk(holes_on), "shrunk_with_hole_off": shrunk(holes_off),
-            "fine_mesh": metrics["fine"], **steps,
-        }
-        rows.append((category, wall, cpu, acc, cut, holes_on, holes_off, steps))
-
-    print(f"{'case':<9} {'wall s':>7} {'cpu s':>7} {'CD tmpl mm':>10} {'CD coarse':>9} {'CD fine':>8} {'cut':>5} "
-          f"{'NC tmpl':>7} {'NC fine':>7} {'IoU on':>6} {'IoU off':>7} {'step s':>7} {'dense s':>7}")
-    for category, wall, cpu, acc, cut, on, off, steps in rows:
-        print(f"{category:<9} {wall:7.1f} {cpu:7.1f} {acc['template']['chamfer_m'] * 1e3:10.2f} "
-              f"{acc['coarse']['chamfer_m'] * 1e3:9.2f} {acc['fine']['chamfer_m'] * 1e3:8.2f} {cut:5.0%} "
-              f"{acc['template']['normal_consistency']:7.4f} {acc['fine']['normal_consistency']:7.4f} "
-              f"{on['hole_iou']:6.3f} {off['hole_iou']:7.3f} {steps['fine_step_s']:7.3f} "
-              f"{steps['fine_step_dense_s']:7.3f}")
-        for label in on["perimeter_ratio"]:
-            print(f"  opening {label:<6} perimeter fine/coarse: hole on {on['perimeter_ratio'][label]:.3f}, "
-                  f"off {off['perimeter_ratio'][label]:.3f}")
+        row: dict = {"variants": {}}
+        with tempfile.TemporaryDirectory() as root:
+            dirs = {v: Path(root) / v for v in variants}
+            for d in dirs.values():
+                d.mkdir()
+            first = dirs[variants[0]]
+            case = make_case(category, args.preset, first)
+            for d in dirs.values():
+                if d != first:
+                    for name in ("template.ply", "template.openings.json", "views.npz"):
+                        (d / name).write_bytes((first / name).read_bytes())
+            guidance = load_guidance(first, args.preset)
+            for variant, d in dirs.items():
+                unsmoothed: dict = {}
+                wall, cpu, metrics = run_stage(d, args.preset, variant, unsmoothed)
+                acc = accuracy(d, case, unsmoothed)
+                result = {
+                    "stage_wall_s": round(wall, 2), "stage_cpu_s": round(cpu, 2),
+                    "coarse_s": metrics["coarse_seconds"], "fine_s": metrics["fine_seconds"],
+                    "chamfer_m": {k: v["chamfer_m"] for k, v in acc.items()},
+                    "nc": {k: v["normal_consistency"] for k, v in acc.items()},
+                    "chamfer_cut": 1.0 - acc["fine"]["chamfer_m"] / acc["template"]["chamfer_m"],
+                    "holes": hole_figures(d, guidance), "fine_mesh": metrics["fine"],
+                }
+                result["shrunk"] = shrunk(result["holes"])
+                row["variants"][variant] = result
+            if "off" in dirs:
+                row["gradient_reach_on_off_mesh"] = gradient_reach(dirs["off"], guidance, args.preset)
+            if args.study:
+                row["study_hole_off"] = loss_study(first, guidance, args.preset)
+        figures["cases"][category] = row
+        report_case(category, row)
+    figures["load_average_end"] = list(os.getloadavg())
     print(json.dumps(figures, default=float))
+
+
+def report_case(category: str, row: dict) -> None:
+    print(f"== {category}")
+    print(f"{'variant':<9} {'wall s':>7} {'cpu s':>7} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'cut':>5} "
+          f"{'NC tmpl':>7} {'NC raw':>7} {'NC fine':>7} {'IoU':>6} {'min ang':>7} {'self-x':>6}  shrunk")
+    for variant, r in row["variants"].items():
+        cd, nc = r["chamfer_m"], r["nc"]
+        print(f"{variant:<9} {r['stage_wall_s']:7.1f} {r['stage_cpu_s']:7.1f} {cd['template'] * 1e3:7.2f} "
+              f"{cd['coarse'] * 1e3:7.2f} {cd['fine'] * 1e3:7.2f} {r['chamfer_cut']:5.0%} {nc['template']:7.4f} "
+              f"{nc.get('fine_unsmoothed', float('nan')):7.4f} {nc['fine']:7.4f} {r['holes']['hole_iou']:6.3f} "
+              f"{r['fine_mesh']['min_angle_deg']:7.1f} {r['fine_mesh']['self_intersections']:6d}  "
+              f"{','.join(r['shrunk']) or '-'}")
+    labels = list(next(iter(row["variants"].values()))["holes"]["perimeter_ratio"])
+    for label in labels:
+        ratios = ", ".join(f"{v} {r['holes']['perimeter_ratio'][label]:.3f}" for v, r in row["variants"].items())
+        print(f"  {label:<6} perimeter fine/coarse: {ratios}")
+    if "gradient_reach_on_off_mesh" in row:
+        for mode, g in row["gradient_reach_on_off_mesh"].items():
+            outward = ", ".join(f"{k} {v:+.3f}" for k, v in g["outward_e3"].items())
+            print(f"  hole-loss descent on the no-hole mesh, {mode:<8}: rim share {g['rim_share']:.3f}, "
+                  f"outward x1e3: {outward}")
+    for removed, s in row.get("study_hole_off", {}).items():
+        ratios = ", ".join(f"{k} {v:.3f}" for k, v in s["perimeter_ratio"].items())
+        print(f"  study, hole off, {removed:<18} off: {ratios}  ({s['cpu_s']:.1f} cpu s)")
 
 
 if __name__ == "__main__":
