@@ -13,6 +13,7 @@ from torch.utils.checkpoint import checkpoint
 
 from pipeline.errors import InvalidInput
 from pipeline.render import _gs_kernels as k
+from pipeline.render import _gs_project_kernels as pk
 from pipeline.render._threads import run_chunks
 from pipeline.render.backends import resolve_backend
 from pipeline.render.cameras import Cameras
@@ -20,6 +21,8 @@ from pipeline.render.gaussian_project import ProjectedGaussians, facing_normals,
 
 # Channels composited per pixel: RGB, camera depth, normal.
 _RGB, _DEPTH, _NORMAL = slice(0, 3), 3, slice(4, 7)
+# Gaussians per thread below which the projection kernels stay on one thread (a pool hand-off costs ~50 us).
+_PROJECT_CHUNK = 4096
 
 
 def _check_inputs(means, quats, scales, opacities, colors) -> None:
@@ -107,6 +110,61 @@ class _TileComposite(torch.autograd.Function):
                 None)
 
 
+class _Project(torch.autograd.Function):
+    """3D Gaussians -> per-view ``means2d``, ``conics``, ``features`` (RGB, depth, normal), ``radii`` and the
+    near-to-far ``order``, in numba (``_gs_project_kernels``); the torch twin is ``project_gaussians``."""
+
+    @staticmethod
+    def forward(ctx, means, quats, scales, rgb, cameras: Cameras):
+        dtype = means.dtype
+        m, q, s = (t.detach().cpu().contiguous().numpy() for t in (means, quats, scales))
+        rgb_np = rgb.detach().cpu().numpy()  # [B, N, 3], often a broadcast view: read in place
+        w2c = cameras.world_to_cam.detach().cpu().to(dtype).contiguous().numpy()
+        intrinsics = torch.stack([cameras.fx, cameras.fy, cameras.cx, cameras.cy], dim=-1).detach().cpu()
+        intrinsics = intrinsics.to(dtype).contiguous().numpy()
+        centers = cameras.centers.detach().cpu().to(dtype).contiguous().numpy()
+        n_views, n = len(cameras), len(m)
+        np_dtype = m.dtype
+        means2d = np.empty((n_views, n, 2), dtype=np_dtype)
+        conics = np.empty((n_views, n, 3), dtype=np_dtype)
+        features = np.empty((n_views, n, 7), dtype=np_dtype)
+        radii = np.empty((n_views, n), dtype=np.int64)
+        depth_key = np.empty((n_views, n), dtype=np_dtype)
+        size = (cameras.width, cameras.height)
+        run_chunks(lambda begin, end: pk.project_forward(
+            m, q, s, rgb_np, w2c, intrinsics, centers, size[0], size[1], cameras.near_m, means2d, conics, features,
+            radii, depth_key, begin, end), n, min_chunk=_PROJECT_CHUNK)
+        order = np.argsort(depth_key, axis=1, kind="stable")
+        ctx.kernel_inputs = (m, q, s, w2c, intrinsics, centers, size, radii)
+        ctx.device = means.device
+        radii_t, order_t = torch.from_numpy(radii).to(means.device), torch.from_numpy(order).to(means.device)
+        ctx.mark_non_differentiable(radii_t, order_t)
+        return (torch.from_numpy(means2d).to(means.device), torch.from_numpy(conics).to(means.device),
+                torch.from_numpy(features).to(means.device), radii_t, order_t)
+
+    @staticmethod
+    def backward(ctx, grad_means2d, grad_conics, grad_features, _grad_radii, _grad_order):
+        m, q, s, w2c, intrinsics, centers, size, radii = ctx.kernel_inputs
+        n_views, n = radii.shape
+        dtype = torch.from_numpy(m[:0]).dtype
+
+        def as_array(grad, channels):
+            if grad is None:
+                return np.zeros((n_views, n, channels), dtype=m.dtype)
+            return grad.detach().cpu().to(dtype).contiguous().numpy()
+
+        g_m2d, g_con, g_feat = as_array(grad_means2d, 2), as_array(grad_conics, 3), as_array(grad_features, 7)
+        grad_means = np.zeros_like(m)
+        grad_quats = np.zeros_like(q)
+        grad_scales = np.zeros_like(s)
+        run_chunks(lambda begin, end: pk.project_backward(
+            m, q, s, w2c, intrinsics, centers, size[0], size[1], radii, g_m2d, g_con, g_feat, grad_means,
+            grad_quats, grad_scales, begin, end), n, min_chunk=_PROJECT_CHUNK)
+        grad_rgb = None if grad_features is None else grad_features[..., _RGB]
+        return (torch.from_numpy(grad_means).to(ctx.device), torch.from_numpy(grad_quats).to(ctx.device),
+                torch.from_numpy(grad_scales).to(ctx.device), grad_rgb, None)
+
+
 def _prepare(means, quats, scales, opacities, colors, cameras):
     _check_inputs(means, quats, scales, opacities, colors)
     projected = project_gaussians(means, quats, scales, cameras)
@@ -144,15 +202,14 @@ def render_gaussians(
         _check_inputs(means, quats, scales, opacities, colors)
         rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors
         return _cuda.render_gaussians(means, quats, scales, opacities, rgb, cameras, bg, cameras.near_m)
-    projected, features = _prepare(means, quats, scales, opacities, colors, cameras)
+    _check_inputs(means, quats, scales, opacities, colors)
     n_views, n = len(cameras), means.shape[0]
-    with torch.no_grad():
-        depth_key = torch.where(projected.radii > 0, projected.depths, torch.full_like(projected.depths, np.inf))
-        order = torch.argsort(depth_key, dim=1, stable=True)
+    rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors[None].expand(n_views, -1, -1)
+    means2d, conics, features, radii, order = _Project.apply(means, quats, scales, rgb, cameras)
     features_img, transmittance = _TileComposite.apply(
-        projected.means2d.reshape(-1, 2), projected.conics.reshape(-1, 3),
-        opacities[None].expand(n_views, -1).reshape(-1), features.reshape(n_views * n, features.shape[-1]),
-        projected.radii.reshape(-1), order, (n_views, n, cameras.height, cameras.width),
+        means2d.reshape(-1, 2), conics.reshape(-1, 3), opacities[None].expand(n_views, -1).reshape(-1),
+        features.reshape(n_views * n, features.shape[-1]), radii.reshape(-1), order,
+        (n_views, n, cameras.height, cameras.width),
     )
     return _outputs(features_img, transmittance, bg)
 

@@ -203,3 +203,41 @@ def test_empty_cloud_and_gaussians_behind_the_camera_render_background():
                            torch.ones(1, 3), cams)
     out["rgb"].sum().backward()
     assert out["alpha"].sum() == 0 and torch.equal(behind.grad, torch.zeros(1, 3))
+
+
+def test_numba_projection_matches_the_torch_twin_on_and_off_screen():
+    """The fused projection kernel against ``project_gaussians`` + ``facing_normals``, values and gradients.
+
+    Spread wide so that some Gaussians sit beyond the clamped frustum (3DGS's 1.3x), some behind the camera.
+    """
+    from pipeline.render.gaussian_project import facing_normals, project_gaussians
+    from pipeline.render.gaussians import _Project
+
+    cams = orbit_cameras([0.0, 40.0], [0.0, 200.0], 1.2, 45.0, (20, 28))
+    means, quats, scales, _, colors = random_gaussians(400, seed=9)
+    means = means * 4.0
+    leaves = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
+    twin = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
+    rgb = leaves[3][None].expand(len(cams), -1, -1)
+    means2d, conics, features, radii, order = _Project.apply(leaves[0], leaves[1], leaves[2], rgb, cams)
+    ref = project_gaussians(twin[0], twin[1], twin[2], cams)
+    ref_features = torch.cat([twin[3][None].expand(len(cams), -1, -1), ref.depths[..., None],
+                              facing_normals(twin[0], twin[1], twin[2], cams)], dim=-1)
+    assert torch.equal(radii, ref.radii)
+    drawn = radii > 0
+    assert 0 < int(drawn.sum()) < drawn.numel()
+    assert not drawn[ref.depths <= cams.near_m].any()
+    # Some drawn Gaussians are clamped: their centre projects beyond 1.3x the half-width.
+    assert ((ref.means2d[..., 0] - 14.0).abs() > 1.3 * 14.0)[drawn].any()
+    assert torch.allclose(means2d[drawn], ref.means2d[drawn], atol=1e-10)
+    assert torch.allclose(conics[drawn], ref.conics[drawn], rtol=1e-10, atol=1e-12)
+    assert torch.allclose(features, ref_features, atol=1e-12)
+    key = torch.where(drawn, ref.depths, torch.full_like(ref.depths, math.inf))
+    assert torch.equal(order, torch.argsort(key, dim=1, stable=True))
+    gen = torch.Generator().manual_seed(4)
+    w = [torch.randn(t.shape, generator=gen, dtype=t.dtype) * drawn[..., None] for t in (means2d, conics, features)]
+    ((means2d * w[0]).sum() + (conics * w[1]).sum() + (features * w[2]).sum()).backward()
+    ((ref.means2d * w[0]).sum() + (ref.conics * w[1]).sum() + (ref_features * w[2]).sum()).backward()
+    for name, a, b in zip(("means", "quats", "scales", "colors"), leaves, twin):
+        assert b.grad.abs().max() > 0, name
+        assert torch.allclose(a.grad, b.grad, rtol=1e-8, atol=1e-10), name
