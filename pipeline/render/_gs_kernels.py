@@ -27,11 +27,39 @@ def _tile_range(mean, radius, tiles):
 
 
 @njit(cache=True, nogil=True)
-def bin_gaussians(means2d, radii, order, n_views, n_per_view, tiles_x, tiles_y):
+def pixel_extents(conics, opacities, radii):
+    """``[G, 2]`` half-widths (px) of the box around each mean outside which the Gaussian adds nothing.
+
+    A pixel counts only where ``power >= POWER_MIN`` and ``opacity * exp(power) >= ALPHA_MIN``, i.e. inside the
+    ellipse ``-power <= tau`` with ``tau = min(-POWER_MIN, ln(255 opacity))``; its bounding box has half-widths
+    ``sqrt(2 tau Sigma_xx)``, ``sqrt(2 tau Sigma_yy)`` (``Sigma`` the inverse of the conic). Much tighter than the
+    3-sigma square of ``radii`` for faint or thin Gaussians. ``-1`` where nothing is drawn. The compositing loops
+    still test every pixel exactly; the box only says where to look, so it carries a small safety margin.
+    """
+    n = len(radii)
+    out = np.empty((n, 2), dtype=conics.dtype)
+    for g in range(n):
+        out[g, 0] = -1.0
+        out[g, 1] = -1.0
+        o = opacities[g]
+        if radii[g] <= 0 or not o * 255.0 > 0.999:  # below ALPHA_MIN even at the mean (with rounding room)
+            continue
+        a, b, c = conics[g, 0], conics[g, 1], conics[g, 2]
+        det = a * c - b * b
+        if not det > 0.0:
+            continue
+        tau = max(min(-POWER_MIN, np.log(o * 255.0)), 0.0) * (1.0 + 1e-4) + 1e-4
+        out[g, 0] = np.sqrt(2.0 * tau * c / det) + 1e-3
+        out[g, 1] = np.sqrt(2.0 * tau * a / det) + 1e-3
+    return out
+
+
+@njit(cache=True, nogil=True)
+def bin_gaussians(means2d, extents, order, n_views, n_per_view, tiles_x, tiles_y):
     """Tile lists, each sorted near to far.
 
     Args:
-        means2d: ``[B*N, 2]`` pixel means; radii: ``[B*N]`` int64 (0 = skip).
+        means2d: ``[B*N, 2]`` pixel means; extents: ``[B*N, 2]`` from ``pixel_extents`` (negative = skip).
         order: ``[B, N]`` int64 per-view indices (into ``0..N``) sorted by depth.
     Returns:
         tile_start ``[B*T + 1]`` int64 and entries ``[M]`` int64 flattened Gaussian indices.
@@ -39,11 +67,10 @@ def bin_gaussians(means2d, radii, order, n_views, n_per_view, tiles_x, tiles_y):
     n_tiles = tiles_x * tiles_y
     counts = np.zeros(n_views * n_tiles + 1, dtype=np.int64)
     for g in range(n_views * n_per_view):
-        r = radii[g]
-        if r <= 0:
+        if extents[g, 0] < 0.0:
             continue
-        x0, x1 = _tile_range(means2d[g, 0], r, tiles_x)
-        y0, y1 = _tile_range(means2d[g, 1], r, tiles_y)
+        x0, x1 = _tile_range(means2d[g, 0], extents[g, 0], tiles_x)
+        y0, y1 = _tile_range(means2d[g, 1], extents[g, 1], tiles_y)
         if x0 > x1 or y0 > y1:
             continue
         base = (g // n_per_view) * n_tiles
@@ -57,11 +84,10 @@ def bin_gaussians(means2d, radii, order, n_views, n_per_view, tiles_x, tiles_y):
         base = b * n_tiles
         for k in range(n_per_view):
             g = b * n_per_view + order[b, k]
-            r = radii[g]
-            if r <= 0:
+            if extents[g, 0] < 0.0:
                 continue
-            x0, x1 = _tile_range(means2d[g, 0], r, tiles_x)
-            y0, y1 = _tile_range(means2d[g, 1], r, tiles_y)
+            x0, x1 = _tile_range(means2d[g, 0], extents[g, 0], tiles_x)
+            y0, y1 = _tile_range(means2d[g, 1], extents[g, 1], tiles_y)
             for ty in range(y0, y1 + 1):
                 for tx in range(x0, x1 + 1):
                     t = base + ty * tiles_x + tx
@@ -71,13 +97,14 @@ def bin_gaussians(means2d, radii, order, n_views, n_per_view, tiles_x, tiles_y):
 
 
 @njit(cache=True, nogil=True)
-def pack_entries(means2d, conics, opacities, features, entries):
-    """Per tile-list entry, the Gaussian's ``(x, y, a, b, c, opacity)`` ``[M, 6]`` and features ``[M, C]``.
+def pack_entries(means2d, conics, opacities, features, extents, entries):
+    """Per tile-list entry, the Gaussian's ``(x, y, a, b, c, opacity, extent x, extent y)`` ``[M, 8]`` and
+    features ``[M, C]``.
 
     Copied into tile order so the compositing loops stream through memory instead of gathering.
     """
     n = len(entries)
-    geometry = np.empty((n, 6), dtype=features.dtype)
+    geometry = np.empty((n, 8), dtype=features.dtype)
     packed_features = np.empty((n, features.shape[1]), dtype=features.dtype)
     for i in range(n):
         g = entries[i]
@@ -87,9 +114,19 @@ def pack_entries(means2d, conics, opacities, features, entries):
         geometry[i, 3] = conics[g, 1]
         geometry[i, 4] = conics[g, 2]
         geometry[i, 5] = opacities[g]
+        geometry[i, 6] = extents[g, 0]
+        geometry[i, 7] = extents[g, 1]
         for ch in range(features.shape[1]):
             packed_features[i, ch] = features[g, ch]
     return geometry, packed_features
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _span(mean, extent, lo, hi):
+    """Pixels ``[first, last]`` of ``[lo, hi)`` whose centres lie within ``extent`` of ``mean``."""
+    first = max(lo, int(np.ceil(mean - extent - 0.5)))
+    last = min(hi - 1, int(np.floor(mean + extent - 0.5)))
+    return first, last
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -97,47 +134,74 @@ def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, 
                       out_features, out_transmittance, out_last, tile_begin, tile_end):
     """Composite tiles ``[tile_begin, tile_end)`` (global ids) into the ``[B, H, W, ...]`` outputs.
 
-    ``geometry [M, 6]`` and ``features [M, C]`` are per tile-list entry (``pack_entries``).
+    ``geometry [M, 8]`` and ``features [M, C]`` are per tile-list entry (``pack_entries``). Gaussian-major: each
+    entry, near to far, updates only the tile's pixels inside its box, which keep their own transmittance and
+    stop (for good) at the entry that would take it under ``T_MIN``; per pixel this is the same sequence of
+    operations as walking the list pixel by pixel, without testing every entry at every pixel.
 
     ``out_last[b, y, x]`` gets one past the tile-list position of the last Gaussian composited (for backward).
     """
     n_channels = features.shape[1]
     n_tiles = tiles_x * tiles_y
-    acc = np.zeros(n_channels, dtype=features.dtype)
+    tile_pixels = TILE_PX * TILE_PX
+    trans = np.empty(tile_pixels, dtype=features.dtype)
+    acc = np.empty((tile_pixels, n_channels), dtype=features.dtype)
+    last = np.empty(tile_pixels, dtype=np.int64)
+    done = np.empty(tile_pixels, dtype=np.bool_)
     for t in range(tile_begin, tile_end):
         b = t // n_tiles
         local = t - b * n_tiles
         ty, tx = local // tiles_x, local % tiles_x
+        row0, col0 = ty * TILE_PX, tx * TILE_PX
+        row1, col1 = min(row0 + TILE_PX, height), min(col0 + TILE_PX, width)
+        span_w = col1 - col0
+        n_pix = (row1 - row0) * span_w
         start, stop = tile_start[t], tile_start[t + 1]
-        for row in range(ty * TILE_PX, min((ty + 1) * TILE_PX, height)):
-            py = row + 0.5
-            for col in range(tx * TILE_PX, min((tx + 1) * TILE_PX, width)):
-                px = col + 0.5
-                trans = 1.0
-                last = start
-                for ch in range(n_channels):
-                    acc[ch] = 0.0
-                for i in range(start, stop):
-                    dx = px - geometry[i, 0]
-                    dy = py - geometry[i, 1]
-                    power = -0.5 * (geometry[i, 2] * dx * dx + geometry[i, 4] * dy * dy) - geometry[i, 3] * dx * dy
+        for p in range(n_pix):
+            trans[p] = 1.0
+            last[p] = start
+            done[p] = False
+            for ch in range(n_channels):
+                acc[p, ch] = 0.0
+        n_done = 0
+        for i in range(start, stop):
+            if n_done == n_pix:
+                break
+            mx, my = geometry[i, 0], geometry[i, 1]
+            c_lo, c_hi = _span(mx, geometry[i, 6], col0, col1)
+            r_lo, r_hi = _span(my, geometry[i, 7], row0, row1)
+            a, bb, c, opacity = geometry[i, 2], geometry[i, 3], geometry[i, 4], geometry[i, 5]
+            for row in range(r_lo, r_hi + 1):
+                dy = row + 0.5 - my
+                base = (row - row0) * span_w - col0
+                for col in range(c_lo, c_hi + 1):
+                    p = base + col
+                    if done[p]:
+                        continue
+                    dx = col + 0.5 - mx
+                    power = -0.5 * (a * dx * dx + c * dy * dy) - bb * dx * dy
                     if power > 0.0 or power < POWER_MIN:
                         continue
-                    alpha = min(ALPHA_MAX, geometry[i, 5] * np.exp(power))
+                    alpha = min(ALPHA_MAX, opacity * np.exp(power))
                     if alpha < ALPHA_MIN:
                         continue
-                    next_trans = trans * (1.0 - alpha)
+                    next_trans = trans[p] * (1.0 - alpha)
                     if next_trans < T_MIN:
-                        break
-                    weight = alpha * trans
+                        done[p] = True
+                        n_done += 1
+                        continue
+                    weight = alpha * trans[p]
                     for ch in range(n_channels):
-                        acc[ch] += weight * features[i, ch]
-                    trans = next_trans
-                    last = i + 1
+                        acc[p, ch] += weight * features[i, ch]
+                    trans[p] = next_trans
+                    last[p] = i + 1
+        for row in range(row0, row1):
+            for col in range(col0, col1):
+                p = (row - row0) * span_w + col - col0
                 for ch in range(n_channels):
-                    out_features[b, row, col, ch] = acc[ch]
-                out_transmittance[b, row, col] = trans
-                out_last[b, row, col] = last
+                    out_features[b, row, col, ch] = acc[p, ch]
+                out_transmittance[b, row, col] = trans[p]
+                out_last[b, row, col] = last[p]
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -146,55 +210,104 @@ def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height,
                        grad_entries, tile_begin, tile_end):
     """Gradients per tile-list entry, ``grad_entries [M, 6 + C]``: d mean2d (2), d conic (3), d opacity, d f.
 
-    Entries belong to one tile, and a tile to one thread, so there are no write races; the caller sums the
-    rows of each Gaussian.
+    Gaussian-major like the forward, far to near: each pixel unwinds its own transmittance and the colour
+    composited behind the current entry. Entries belong to one tile, and a tile to one thread, so there are no
+    write races; the caller sums the rows of each Gaussian.
     """
     n_channels = features.shape[1]
     n_tiles = tiles_x * tiles_y
-    rec = np.zeros(n_channels, dtype=features.dtype)
+    tile_pixels = TILE_PX * TILE_PX
+    dtype = features.dtype
+    trans = np.empty(tile_pixels, dtype=dtype)  # transmittance after the entry being visited
+    final_trans = np.empty(tile_pixels, dtype=dtype)
+    grad_final = np.empty(tile_pixels, dtype=dtype)
+    rec = np.empty((tile_pixels, n_channels), dtype=dtype)  # colour composited behind the entry
+    grad_img = np.empty((tile_pixels, n_channels), dtype=dtype)
+    last = np.empty(tile_pixels, dtype=np.int64)
+    grad_f = np.empty(n_channels, dtype=dtype)
     for t in range(tile_begin, tile_end):
         b = t // n_tiles
         local = t - b * n_tiles
         ty, tx = local // tiles_x, local % tiles_x
+        row0, col0 = ty * TILE_PX, tx * TILE_PX
+        row1, col1 = min(row0 + TILE_PX, height), min(col0 + TILE_PX, width)
+        span_w = col1 - col0
         start = tile_start[t]
-        for row in range(ty * TILE_PX, min((ty + 1) * TILE_PX, height)):
-            py = row + 0.5
-            for col in range(tx * TILE_PX, min((tx + 1) * TILE_PX, width)):
-                px = col + 0.5
-                final_trans = out_transmittance[b, row, col]
-                grad_final_trans = grad_transmittance_img[b, row, col]
-                trans = final_trans  # transmittance after the Gaussian being visited
+        max_last = start
+        for row in range(row0, row1):
+            for col in range(col0, col1):
+                p = (row - row0) * span_w + col - col0
+                final_trans[p] = out_transmittance[b, row, col]
+                trans[p] = final_trans[p]
+                grad_final[p] = grad_transmittance_img[b, row, col]
+                last[p] = out_last[b, row, col]
+                max_last = max(max_last, last[p])
                 for ch in range(n_channels):
-                    rec[ch] = 0.0
-                for i in range(out_last[b, row, col] - 1, start - 1, -1):
-                    dx = px - geometry[i, 0]
-                    dy = py - geometry[i, 1]
-                    a, bb, c = geometry[i, 2], geometry[i, 3], geometry[i, 4]
+                    rec[p, ch] = 0.0
+                    grad_img[p, ch] = grad_features_img[b, row, col, ch]
+        for i in range(max_last - 1, start - 1, -1):
+            mx, my = geometry[i, 0], geometry[i, 1]
+            c_lo, c_hi = _span(mx, geometry[i, 6], col0, col1)
+            r_lo, r_hi = _span(my, geometry[i, 7], row0, row1)
+            a, bb, c, opacity = geometry[i, 2], geometry[i, 3], geometry[i, 4], geometry[i, 5]
+            g_mx = g_my = g_a = g_b = g_c = g_o = 0.0
+            for ch in range(n_channels):
+                grad_f[ch] = 0.0
+            touched = False
+            for row in range(r_lo, r_hi + 1):
+                dy = row + 0.5 - my
+                base = (row - row0) * span_w - col0
+                for col in range(c_lo, c_hi + 1):
+                    p = base + col
+                    if i >= last[p]:
+                        continue
+                    dx = col + 0.5 - mx
                     power = -0.5 * (a * dx * dx + c * dy * dy) - bb * dx * dy
                     if power > 0.0 or power < POWER_MIN:
                         continue
                     gauss = np.exp(power)
-                    raw_alpha = geometry[i, 5] * gauss
+                    raw_alpha = opacity * gauss
                     alpha = min(ALPHA_MAX, raw_alpha)
                     if alpha < ALPHA_MIN:
                         continue
+                    touched = True
                     one_minus = 1.0 - alpha
-                    trans_before = trans / one_minus
+                    trans_before = trans[p] / one_minus
                     weight = alpha * trans_before
                     grad_alpha = 0.0
                     for ch in range(n_channels):
-                        grad_c = grad_features_img[b, row, col, ch]
-                        grad_entries[i, 6 + ch] += weight * grad_c
-                        grad_alpha += (features[i, ch] - rec[ch]) * trans_before * grad_c
-                        rec[ch] = alpha * features[i, ch] + one_minus * rec[ch]
-                    grad_alpha -= grad_final_trans * final_trans / one_minus
-                    trans = trans_before
+                        grad_c = grad_img[p, ch]
+                        grad_f[ch] += weight * grad_c
+                        grad_alpha += (features[i, ch] - rec[p, ch]) * trans_before * grad_c
+                        rec[p, ch] = alpha * features[i, ch] + one_minus * rec[p, ch]
+                    grad_alpha -= grad_final[p] * final_trans[p] / one_minus
+                    trans[p] = trans_before
                     if raw_alpha >= ALPHA_MAX:
                         continue  # clamped: alpha does not move with this Gaussian's parameters
-                    grad_entries[i, 5] += gauss * grad_alpha
+                    g_o += gauss * grad_alpha
                     grad_power = alpha * grad_alpha
-                    grad_entries[i, 0] += grad_power * (a * dx + bb * dy)
-                    grad_entries[i, 1] += grad_power * (c * dy + bb * dx)
-                    grad_entries[i, 2] += grad_power * (-0.5 * dx * dx)
-                    grad_entries[i, 3] += grad_power * (-dx * dy)
-                    grad_entries[i, 4] += grad_power * (-0.5 * dy * dy)
+                    g_mx += grad_power * (a * dx + bb * dy)
+                    g_my += grad_power * (c * dy + bb * dx)
+                    g_a += grad_power * (-0.5 * dx * dx)
+                    g_b += grad_power * (-dx * dy)
+                    g_c += grad_power * (-0.5 * dy * dy)
+            if touched:
+                grad_entries[i, 0] = g_mx
+                grad_entries[i, 1] = g_my
+                grad_entries[i, 2] = g_a
+                grad_entries[i, 3] = g_b
+                grad_entries[i, 4] = g_c
+                grad_entries[i, 5] = g_o
+                for ch in range(n_channels):
+                    grad_entries[i, 6 + ch] = grad_f[ch]
+
+
+@njit(cache=True, nogil=True)
+def sum_entries(grad_entries, entries, n_gaussians):
+    """``[G, 6 + C]``: the rows of ``grad_entries`` summed per Gaussian."""
+    out = np.zeros((n_gaussians, grad_entries.shape[1]), dtype=grad_entries.dtype)
+    for i in range(len(entries)):
+        g = entries[i]
+        for ch in range(grad_entries.shape[1]):
+            out[g, ch] += grad_entries[i, ch]
+    return out

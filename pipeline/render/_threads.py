@@ -16,6 +16,8 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
+import numpy as np
+
 
 def prefer_passive_openmp() -> None:
     """Ask OpenMP for sleeping idle threads, if torch has not loaded its runtime yet (the setting is read once)."""
@@ -32,14 +34,23 @@ def _pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="render-kernel")
 
 
-def run_chunks(kernel: Callable[[int, int], None], n_items: int, min_chunk: int = 1) -> None:
-    """Call ``kernel(start, stop)`` over ``[0, n_items)``: in one call, or one chunk per core when allowed."""
+def run_chunks(kernel: Callable[[int, int], None], n_items: int, min_chunk: int = 1,
+               weights: np.ndarray | None = None) -> None:
+    """Call ``kernel(start, stop)`` over ``[0, n_items)``: in one call, or one chunk per core when allowed.
+
+    ``weights`` (``[n_items]``, the expected cost of each item) makes the chunks equal in cost, not in count.
+    """
     workers = os.cpu_count() or 1
     if n_items <= min_chunk or workers == 1 or not parallel_kernels_allowed():
         kernel(0, n_items)
         return
     n_chunks = min(workers, max(1, n_items // min_chunk))
-    bounds = [n_items * i // n_chunks for i in range(n_chunks + 1)]
-    futures = [_pool().submit(kernel, bounds[i], bounds[i + 1]) for i in range(n_chunks)]
+    if weights is None:
+        bounds = [n_items * i // n_chunks for i in range(n_chunks + 1)]
+    else:
+        cumulative = np.cumsum(weights, dtype=np.float64)
+        cuts = np.searchsorted(cumulative, cumulative[-1] * np.arange(1, n_chunks) / n_chunks)
+        bounds = [0, *(int(c) for c in cuts), n_items]
+    futures = [_pool().submit(kernel, start, stop) for start, stop in zip(bounds[:-1], bounds[1:]) if stop > start]
     for future in futures:
         future.result()

@@ -74,17 +74,20 @@ class _TileComposite(torch.autograd.Function):
         tiles_x, tiles_y = -(-width // k.TILE_PX), -(-height // k.TILE_PX)
         arrays = [t.detach().cpu().contiguous().numpy() for t in (means2d, conics, opacities, features)]
         m2d, con, opa, feat = arrays
-        tile_start, entries = k.bin_gaussians(m2d, radii.cpu().numpy(), order.cpu().numpy(), n_views, n_per_view,
-                                              tiles_x, tiles_y)
-        geometry, packed = k.pack_entries(m2d, con, opa, feat, entries)
+        extents = k.pixel_extents(con, opa, radii.cpu().numpy())
+        tile_start, entries = k.bin_gaussians(m2d, extents, order.cpu().numpy(), n_views, n_per_view, tiles_x,
+                                              tiles_y)
+        geometry, packed = k.pack_entries(m2d, con, opa, feat, extents, entries)
         dtype = feat.dtype
-        out_features = np.zeros((n_views, height, width, feat.shape[1]), dtype=dtype)
-        out_trans = np.ones((n_views, height, width), dtype=dtype)
-        out_last = np.zeros((n_views, height, width), dtype=np.int64)
+        out_features = np.empty((n_views, height, width, feat.shape[1]), dtype=dtype)
+        out_trans = np.empty((n_views, height, width), dtype=dtype)
+        out_last = np.empty((n_views, height, width), dtype=np.int64)
+        # A tile's cost grows with its list: split the tiles between threads by entries, not by count.
+        tile_cost = np.diff(tile_start) + 1
         run_chunks(lambda begin, end: k.composite_forward(
             geometry, packed, tile_start, tiles_x, tiles_y, height, width, out_features, out_trans,
-            out_last, begin, end), n_views * tiles_x * tiles_y, min_chunk=4)
-        ctx.kernel_inputs = (geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width)
+            out_last, begin, end), len(tile_cost), min_chunk=4, weights=tile_cost)
+        ctx.kernel_inputs = (geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost)
         ctx.n_gaussians = len(m2d)
         ctx.kernel_outputs = (out_trans, out_last)
         ctx.device = means2d.device
@@ -92,20 +95,18 @@ class _TileComposite(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx, grad_features_img, grad_trans_img):
-        geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width = ctx.kernel_inputs
+        geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost = ctx.kernel_inputs
         out_trans, out_last = ctx.kernel_outputs
         dtype = torch.from_numpy(packed[:0]).dtype
         grad_f = grad_features_img.detach().cpu().to(dtype).contiguous().numpy()
         grad_t = grad_trans_img.detach().cpu().to(dtype).contiguous().numpy()
         n_channels = packed.shape[1]
         grad_entries = np.zeros((len(entries), 6 + n_channels), dtype=packed.dtype)
-        n_tiles = len(tile_start) - 1
         run_chunks(lambda begin, end: k.composite_backward(
             geometry, packed, tile_start, tiles_x, tiles_y, height, width, out_trans, out_last,
-            grad_f, grad_t, grad_entries, begin, end), n_tiles, min_chunk=4)
-        per_gaussian = torch.zeros(ctx.n_gaussians, 6 + n_channels, dtype=grad_features_img.dtype)
-        per_gaussian.index_add_(0, torch.from_numpy(entries), torch.from_numpy(grad_entries).to(per_gaussian.dtype))
-        per_gaussian = per_gaussian.to(ctx.device)
+            grad_f, grad_t, grad_entries, begin, end), len(tile_cost), min_chunk=4, weights=tile_cost)
+        per_gaussian = torch.from_numpy(k.sum_entries(grad_entries, entries, ctx.n_gaussians))
+        per_gaussian = per_gaussian.to(device=ctx.device, dtype=grad_features_img.dtype)
         return (per_gaussian[:, 0:2], per_gaussian[:, 2:5], per_gaussian[:, 5], per_gaussian[:, 6:], None, None,
                 None)
 
@@ -267,7 +268,7 @@ def render_gaussians_reference(
         bands_f, bands_t = [], []
         for row0 in range(0, height, band_rows):
             row1 = min(row0 + band_rows, height)
-            # Same tile rule as the kernel, by rows: a Gaussian reaches the tiles its bounding box touches.
+            # A superset of the kernel's tile lists, by rows: every tile the 3-sigma square touches.
             tile_lo = torch.floor((m2d[:, 1] - rad) / k.TILE_PX) * k.TILE_PX
             tile_hi = (torch.floor((m2d[:, 1] + rad) / k.TILE_PX) + 1) * k.TILE_PX
             near = (tile_lo < row1) & (tile_hi > row0)
