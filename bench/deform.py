@@ -29,6 +29,7 @@ import argparse
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 import time
 from dataclasses import replace
@@ -109,11 +110,12 @@ def keep_unsmoothed(store: dict):
         deform_stage.taubin_smooth = original
 
 
-def run_stage(workdir: Path, preset: str, variant: str, unsmoothed: dict) -> tuple[float, float, dict]:
+def run_stage(workdir: Path, preset: str, variant: str, unsmoothed: dict, seed: int = 0
+              ) -> tuple[float, float, dict]:
     """Run the deform stage in ``workdir`` as ``variant``; returns wall seconds, CPU seconds and its metrics."""
     options = {"deform.off": "hole"} if variant == "off" else {}
     edit = (lambda c: replace(c, hole_edge_gradients=False)) if variant == "straight" else (lambda c: c)
-    ctx = StageContext(workdir=workdir, params=JobParams("bench", seed=0, preset=preset, options=options))
+    ctx = StageContext(workdir=workdir, params=JobParams("bench", seed=seed, preset=preset, options=options))
     with stage_config(edit), keep_unsmoothed(unsmoothed):
         wall, cpu = time.perf_counter(), time.process_time()
         result = deform_stage.run_deform(ctx)
@@ -124,8 +126,9 @@ def load_guidance(workdir: Path, preset: str):
     return resize_guidance(read_views(workdir / "views.npz"), get_preset(preset).deform.render_size_px)
 
 
-def hole_figures(workdir: Path, guidance) -> dict:
-    """Per opening: fine/coarse perimeter ratio; and the hole-mask IoU, fine vs coarse, over the 24 views."""
+def hole_figures(workdir: Path, guidance, unsmoothed: dict | None = None) -> dict:
+    """Per opening: fine/coarse perimeter ratio (also of the fine mesh before the output smoothing, which shortens
+    a jagged rim); and the hole-mask IoU, fine vs coarse, over the 24 views."""
     coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
     fine_v, fine_f, fine_open = read_garment(workdir / "fine.ply", workdir / "fine.openings.json")
     frame = UnitFrame.fit(coarse_v)
@@ -137,8 +140,15 @@ def hole_figures(workdir: Path, guidance) -> dict:
         label: loop_perimeter(fine_v, fine_open[label]) / loop_perimeter(coarse_v, loop)
         for label, loop in coarse_open.items()
     }
-    return {"perimeter_ratio": ratios, "hole_iou": mask_iou(masks[1], masks[0]),
-            "hole_area_ratio": float(masks[1].sum() / max(masks[0].sum(), 1))}
+    out = {"perimeter_ratio": ratios, "hole_iou": mask_iou(masks[1], masks[0]),
+           "hole_area_ratio": float(masks[1].sum() / max(masks[0].sum(), 1))}
+    if unsmoothed:
+        # The fine stage keeps the coarse mesh's connectivity, so the coarse loops index the unsmoothed mesh.
+        raw = UnitFrame.fit(read_garment(workdir / "template.ply", workdir / "template.openings.json")[0]).to_world(
+            unsmoothed["verts_unit"])
+        out["perimeter_ratio_unsmoothed"] = {
+            label: loop_perimeter(raw, loop) / loop_perimeter(coarse_v, loop) for label, loop in coarse_open.items()}
+    return out
 
 
 def shrunk(h: dict) -> list[str]:
@@ -228,29 +238,34 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--preset", default="draft")
     parser.add_argument("--cases", default="skirt,t-shirt,long-sleeve shirt,trousers")
     parser.add_argument("--variants", default=",".join(VARIANTS), help="on, off (no hole loss), straight")
+    parser.add_argument("--keep", type=Path, default=None, help="copy each run's stage folder under this folder")
+    parser.add_argument("--seeds", default="0", help="comma-separated job seeds; each variant runs once per seed")
     parser.add_argument("--study", action="store_true", help="also the fine-stage loss-off study (hole off)")
     args = parser.parse_args(argv)
     variants = [v for v in args.variants.split(",") if v]
     if unknown := set(variants) - set(VARIANTS):
         parser.error(f"--variants: unknown {sorted(unknown)}; expected {', '.join(VARIANTS)}")
 
-    figures: dict = {"preset": args.preset, "load_average": list(os.getloadavg()), "cases": {}}
+    seeds = [int(x) for x in args.seeds.split(",") if x]
+    figures: dict = {"preset": args.preset, "seeds": seeds, "load_average": list(os.getloadavg()), "cases": {}}
     for category in args.cases.split(","):
         row: dict = {"variants": {}}
+        runs = [(v, seed) for seed in seeds for v in variants]
+        name = {run: run[0] if len(seeds) == 1 else f"{run[0]}@{run[1]}" for run in runs}
         with tempfile.TemporaryDirectory() as root:
-            dirs = {v: Path(root) / v for v in variants}
+            dirs = {run: Path(root) / name[run] for run in runs}
             for d in dirs.values():
                 d.mkdir()
-            first = dirs[variants[0]]
+            first = dirs[runs[0]]
             case = make_case(category, args.preset, first)
             for d in dirs.values():
                 if d != first:
-                    for name in ("template.ply", "template.openings.json", "views.npz"):
-                        (d / name).write_bytes((first / name).read_bytes())
+                    for file in ("template.ply", "template.openings.json", "views.npz"):
+                        (d / file).write_bytes((first / file).read_bytes())
             guidance = load_guidance(first, args.preset)
-            for variant, d in dirs.items():
+            for run, d in dirs.items():
                 unsmoothed: dict = {}
-                wall, cpu, metrics = run_stage(d, args.preset, variant, unsmoothed)
+                wall, cpu, metrics = run_stage(d, args.preset, run[0], unsmoothed, run[1])
                 acc = accuracy(d, case, unsmoothed)
                 result = {
                     "stage_wall_s": round(wall, 2), "stage_cpu_s": round(cpu, 2),
@@ -258,12 +273,16 @@ def main(argv: list[str] | None = None) -> None:
                     "chamfer_m": {k: v["chamfer_m"] for k, v in acc.items()},
                     "nc": {k: v["normal_consistency"] for k, v in acc.items()},
                     "chamfer_cut": 1.0 - acc["fine"]["chamfer_m"] / acc["template"]["chamfer_m"],
-                    "holes": hole_figures(d, guidance), "fine_mesh": metrics["fine"],
+                    "holes": hole_figures(d, guidance, unsmoothed), "fine_mesh": metrics["fine"],
+                    "coarse_mesh": metrics["coarse"],
                 }
                 result["shrunk"] = shrunk(result["holes"])
-                row["variants"][variant] = result
-            if "off" in dirs:
-                row["gradient_reach_on_off_mesh"] = gradient_reach(dirs["off"], guidance, args.preset)
+                row["variants"][name[run]] = result
+                if args.keep:
+                    shutil.copytree(d, args.keep / category.replace(" ", "_") / name[run], dirs_exist_ok=True)
+            off_run = ("off", seeds[0])
+            if off_run in dirs:
+                row["gradient_reach_on_off_mesh"] = gradient_reach(dirs[off_run], guidance, args.preset)
             if args.study:
                 row["study_hole_off"] = loss_study(first, guidance, args.preset)
         figures["cases"][category] = row
@@ -285,8 +304,10 @@ def report_case(category: str, row: dict) -> None:
               f"{','.join(r['shrunk']) or '-'}")
     labels = list(next(iter(row["variants"].values()))["holes"]["perimeter_ratio"])
     for label in labels:
-        ratios = ", ".join(f"{v} {r['holes']['perimeter_ratio'][label]:.3f}" for v, r in row["variants"].items())
-        print(f"  {label:<6} perimeter fine/coarse: {ratios}")
+        ratios = ", ".join(f"{v} {r['holes']['perimeter_ratio'][label]:.3f}"
+                           f" ({r['holes'].get('perimeter_ratio_unsmoothed', {}).get(label, float('nan')):.3f})"
+                           for v, r in row["variants"].items())
+        print(f"  {label:<6} perimeter fine/coarse (before smoothing): {ratios}")
     if "gradient_reach_on_off_mesh" in row:
         for mode, g in row["gradient_reach_on_off_mesh"].items():
             outward = ", ".join(f"{k} {v:+.3f}" for k, v in g["outward_e3"].items())
