@@ -21,8 +21,9 @@ from pipeline.render.gaussian_project import ProjectedGaussians, facing_normals,
 
 # Channels composited per pixel: RGB, camera depth, normal.
 _RGB, _DEPTH, _NORMAL = slice(0, 3), 3, slice(4, 7)
-# Gaussians per thread below which the projection kernels stay on one thread (a pool hand-off costs ~50 us).
-_PROJECT_CHUNK = 4096
+# Gaussians per thread: below twice this the projection stays on one thread (~1.6 ms for 12k, where a second
+# thread measured no faster).
+_PROJECT_CHUNK = 16384
 
 
 def _check_inputs(means, quats, scales, opacities, colors) -> None:
