@@ -44,14 +44,18 @@ def _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_i
 
 @njit(cache=True)
 def _silhouette_edge_near(b, face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
-                          vertex_edges, edge_is_silhouette, rings):
+                          vertex_edges, edge_is_silhouette, vertex_on_silhouette, rings):
     """A silhouette edge crossing the pair among the edges within ``rings`` (2 or 3) vertex rings of ``face``.
 
     The triangle at the nearer pixel centre is often not the one on the silhouette: near a contour the
     surface is foreshortened, and the thin triangles that touch it cover no pixel centre. Returns -1 if none.
+    Vertices without a silhouette edge are not scanned (``vertex_on_silhouette``): the same edges are found
+    in the same order, with most of the ring walk skipped.
     """
     for k in range(3):
         v = faces[face, k]
+        if not vertex_on_silhouette[b, v]:
+            continue
         for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
             e = vertex_edges[i]
             if _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
@@ -61,6 +65,8 @@ def _silhouette_edge_near(b, face, fr, fc, orow, ocol, horizontal, screen_xy, fa
         for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
             e = vertex_edges[i]
             u = edges[e, 0] if edges[e, 1] == v else edges[e, 1]
+            if not vertex_on_silhouette[b, u]:
+                continue
             for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
                 e2 = vertex_edges[j]
                 if _edge_crosses(b, e2, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
@@ -75,6 +81,8 @@ def _silhouette_edge_near(b, face, fr, fc, orow, ocol, horizontal, screen_xy, fa
             for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
                 e2 = vertex_edges[j]
                 w = edges[e2, 0] if edges[e2, 1] == u else edges[e2, 1]
+                if not vertex_on_silhouette[b, w]:
+                    continue
                 for m in range(vertex_edge_start[w], vertex_edge_start[w + 1]):
                     e3 = vertex_edges[m]
                     if _edge_crosses(b, e3, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
@@ -92,6 +100,7 @@ def find_silhouette_pairs(
     vertex_edge_start: np.ndarray,
     vertex_edges: np.ndarray,
     edge_is_silhouette: np.ndarray,
+    vertex_on_silhouette: np.ndarray,
     face_near_silhouette: np.ndarray,
     found: np.ndarray,
     counts: np.ndarray,
@@ -110,7 +119,7 @@ def find_silhouette_pairs(
         screen_xy: ``[B, V, 2]`` float32 vertex pixel positions.
         faces: ``[F, 3]`` int32; edges: ``[E, 2]`` int32 vertex ids.
         vertex_edge_start, vertex_edges: CSR lists of the edges at each vertex (``[V + 1]``, ``[2E]`` int64).
-        edge_is_silhouette: ``[B, E]`` bool.
+        edge_is_silhouette: ``[B, E]`` bool; vertex_on_silhouette: ``[B, V]`` bool, True at the ends of those edges.
         face_near_silhouette: ``[B, F]`` bool, False where no silhouette edge lies within two vertex rings of the
             face (then pairs between two covered pixels skip the search).
         found: ``[B, 2 H W, 4]`` int64 output rows ``(front pixel flat index, other pixel flat index, edge id,
@@ -140,7 +149,7 @@ def find_silhouette_pairs(
                         continue
                     edge = _silhouette_edge_near(
                         b, front_face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
-                        vertex_edges, edge_is_silhouette, 3 if against_background else 2,
+                        vertex_edges, edge_is_silhouette, vertex_on_silhouette, 3 if against_background else 2,
                     )
                     if edge < 0:
                         continue
@@ -150,3 +159,48 @@ def find_silhouette_pairs(
                     found[b, n_found, 3] = 1 if horizontal else 0
                     n_found += 1
         counts[b] = n_found
+
+
+@njit(cache=True, nogil=True)
+def silhouettes(screen_xy, faces, edges, edge_faces, vertex_edge_start, vertex_edges, edge_is_silhouette,
+                vertex_on_silhouette, face_near_silhouette, view_start, view_stop):
+    """Per view: which edges are silhouettes, and which faces lie within two vertex rings of one.
+
+    An edge is a silhouette when it is a boundary edge (``edge_faces[e, 1] < 0``) or when one of its faces turns
+    its front to the camera and the other its back (the sign of the projected winding).
+
+    Args:
+        screen_xy: ``[B, V, 2]`` float64 vertex pixel positions.
+        faces: ``[F, 3]`` int32; edges: ``[E, 2]`` int32; edge_faces: ``[E, 2]`` int64.
+        edge_is_silhouette: ``[B, E]``, vertex_on_silhouette: ``[B, V]`` (an end of a silhouette edge) and
+            face_near_silhouette: ``[B, F]`` bool outputs.
+    """
+    n_faces, n_edges = faces.shape[0], edges.shape[0]
+    n_verts = len(vertex_edge_start) - 1
+    facing = np.empty(n_faces, dtype=np.bool_)
+    near = np.empty(n_verts, dtype=np.bool_)
+    for b in range(view_start, view_stop):
+        for f in range(n_faces):
+            i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+            e1x, e1y = screen_xy[b, i1, 0] - screen_xy[b, i0, 0], screen_xy[b, i1, 1] - screen_xy[b, i0, 1]
+            e2x, e2y = screen_xy[b, i2, 0] - screen_xy[b, i0, 0], screen_xy[b, i2, 1] - screen_xy[b, i0, 1]
+            facing[f] = (e1x * e2y - e1y * e2x) > 0.0
+        on_silhouette = vertex_on_silhouette[b]
+        on_silhouette[:] = False
+        for e in range(n_edges):
+            left, right = edge_faces[e, 0], edge_faces[e, 1]
+            sil = right < 0 or facing[left] != facing[right]
+            edge_is_silhouette[b, e] = sil
+            if sil:
+                on_silhouette[edges[e, 0]] = True
+                on_silhouette[edges[e, 1]] = True
+        for v in range(n_verts):
+            near[v] = on_silhouette[v]
+            if not near[v]:
+                for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+                    e = vertex_edges[i]
+                    if on_silhouette[edges[e, 0]] or on_silhouette[edges[e, 1]]:
+                        near[v] = True
+                        break
+        for f in range(n_faces):
+            face_near_silhouette[b, f] = near[faces[f, 0]] or near[faces[f, 1]] or near[faces[f, 2]]

@@ -82,50 +82,34 @@ def _screen_positions(verts_clip: torch.Tensor, height: int, width: int) -> torc
     return (ndc + 1.0) * scale
 
 
-def silhouette_edges(screen_xy: torch.Tensor, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
-    """``[B, E]`` bool: boundary edges, and edges between a front- and a back-facing triangle in each view."""
-    xy = screen_xy.detach().double()
-    corners = xy[:, faces]  # [B, F, 3, 2]
-    e1 = corners[:, :, 1] - corners[:, :, 0]
-    e2 = corners[:, :, 2] - corners[:, :, 0]
-    facing = (e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]) > 0  # [B, F]
-    facing = facing.cpu().numpy()
-    left, right = topology.edge_faces[:, 0], topology.edge_faces[:, 1]
-    boundary = right < 0
-    return boundary[None, :] | (facing[:, left] != facing[:, np.where(boundary, left, right)])
-
-
-def _faces_near_silhouettes(is_silhouette: np.ndarray, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
-    """``[B, F]`` bool: faces with a vertex within one edge of a silhouette edge's end (the two-ring search area)."""
-    n_views = is_silhouette.shape[0]
-    n_verts = len(topology.vertex_edge_start) - 1
-    on_silhouette = np.zeros((n_views, n_verts), dtype=bool)
-    for v in range(n_views):
-        ends = topology.edges[is_silhouette[v]].reshape(-1)
-        on_silhouette[v, ends] = True
-    near = on_silhouette.copy()
-    a, e = topology.edges[:, 0], topology.edges[:, 1]
-    for v in range(n_views):  # bincount, because a buffered |= would drop repeated vertex indices
-        near[v] |= np.bincount(a, weights=on_silhouette[v, e], minlength=n_verts) > 0
-        near[v] |= np.bincount(e, weights=on_silhouette[v, a], minlength=n_verts) > 0
-    tri = faces.cpu().numpy()
-    return near[:, tri].any(axis=-1)
+def _silhouettes(screen_xy: torch.Tensor, faces_np: np.ndarray, topology: MeshTopology
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per view (numba): silhouette edges ``[B, E]``, their end vertices ``[B, V]``, and the faces within two
+    vertex rings of one ``[B, F]``."""
+    xy = screen_xy.detach().double().cpu().contiguous().numpy()
+    n_views = xy.shape[0]
+    is_silhouette = np.empty((n_views, len(topology.edges)), dtype=bool)
+    on_silhouette = np.empty((n_views, len(topology.vertex_edge_start) - 1), dtype=bool)
+    near = np.empty((n_views, len(topology.face_edges)), dtype=bool)
+    run_chunks(lambda start, stop: _silhouette.silhouettes(
+        xy, faces_np, topology.edges, topology.edge_faces, topology.vertex_edge_start, topology.vertex_edges,
+        is_silhouette, on_silhouette, near, start, stop), n_views)
+    return is_silhouette, on_silhouette, near
 
 
 def _find_pairs(raster: Raster, screen: torch.Tensor, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
     """``[K, 5]`` int64 rows ``(view, front pixel, other pixel, edge, horizontal)`` for the blend."""
     b, h, w = raster.shape
-    is_silhouette = silhouette_edges(screen, faces, topology)
-    near = _faces_near_silhouettes(is_silhouette, faces, topology)
+    faces_np = faces.to(torch.int32).cpu().numpy()
+    is_silhouette, on_silhouette, near = _silhouettes(screen, faces_np, topology)
     face_id = raster.face_id.to(torch.int32).cpu().numpy()
     depth = raster.depth.detach().float().cpu().numpy()
     screen_np = screen.float().cpu().numpy()
-    faces_np = faces.to(torch.int32).cpu().numpy()
     found = np.empty((b, 2 * h * w, 4), dtype=np.int64)
     counts = np.zeros(b, dtype=np.int64)
     run_chunks(lambda start, stop: _silhouette.find_silhouette_pairs(
         face_id, depth, screen_np, faces_np, topology.edges, topology.vertex_edge_start, topology.vertex_edges,
-        is_silhouette, near, found, counts, start, stop), b)
+        is_silhouette, on_silhouette, near, found, counts, start, stop), b)
     rows = [np.concatenate([np.full((counts[v], 1), v, dtype=np.int64), found[v, :counts[v]]], axis=1)
             for v in range(b)]
     return np.concatenate(rows, axis=0)

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from pipeline.errors import InvalidInput
-from pipeline.render import _zbuffer
+from pipeline.render import _mesh_kernels, _zbuffer
 from pipeline.render._threads import run_chunks
 from pipeline.render.backends import resolve_backend
 from pipeline.render.cameras import Cameras
@@ -102,6 +102,27 @@ def _clip_vertices(verts: torch.Tensor, cameras: Cameras | None) -> torch.Tensor
     return cameras.to_clip(verts)
 
 
+class _Barycentrics(torch.autograd.Function):
+    """``perspective_barycentrics`` in numba (``_mesh_kernels``), differentiable w.r.t. ``verts_clip``."""
+
+    @staticmethod
+    def forward(ctx, verts_clip, faces, fg_index, fg_face, height, width):
+        clip = verts_clip.detach().contiguous().numpy()
+        index = (faces.numpy(), fg_index.numpy(), fg_face.numpy())
+        out = np.empty((len(index[1]), 3), dtype=clip.dtype)
+        _mesh_kernels.barycentrics_forward(clip, *index, height, width, out)
+        ctx.kernel_inputs = (clip, index, height, width)
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad_bary):
+        clip, index, height, width = ctx.kernel_inputs
+        grad_clip = np.zeros_like(clip)
+        grad = grad_bary.detach().to(torch.from_numpy(clip[:0]).dtype).contiguous().numpy()
+        _mesh_kernels.barycentrics_backward(clip, *index, height, width, grad, grad_clip)
+        return torch.from_numpy(grad_clip), None, None, None, None, None
+
+
 def perspective_barycentrics(
     verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int, width: int
 ) -> torch.Tensor:
@@ -109,7 +130,19 @@ def perspective_barycentrics(
 
     With clip columns ``c_k = (x_k, y_k, w_k)`` and the pixel's homogeneous NDC point ``q = (x_ndc, y_ndc, 1)``,
     the surface point satisfies ``sum_k b_k c_k = w q``, so ``b_k`` is proportional to ``(c_{k+1} x c_{k+2}) . q``.
+    Differentiable w.r.t. ``verts_clip [B, V, 4]``; CPU tensors go through a numba kernel, others through the
+    torch twin ``perspective_barycentrics_torch``.
     """
+    if verts_clip.device.type != "cpu":
+        return perspective_barycentrics_torch(verts_clip, faces, fg_index, fg_face, height, width)
+    return _Barycentrics.apply(verts_clip, faces.long().contiguous(), fg_index.contiguous(), fg_face.contiguous(),
+                               int(height), int(width))
+
+
+def perspective_barycentrics_torch(
+    verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int, width: int
+) -> torch.Tensor:
+    """Pure-torch twin of ``perspective_barycentrics`` (same arguments and result; autograd backward)."""
     view = torch.div(fg_index, height * width, rounding_mode="floor")
     pix = fg_index - view * (height * width)
     row = torch.div(pix, width, rounding_mode="floor")

@@ -6,8 +6,10 @@ Pass one ``Raster`` (and one ``MeshTopology``) to several helpers to rasterize o
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
+from pipeline.render import _mesh_kernels
 from pipeline.render.antialias import MeshTopology, antialias
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import Raster, interpolate, rasterize
@@ -19,8 +21,41 @@ def face_normals(verts: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
     return torch.linalg.cross(tri[..., 1, :] - tri[..., 0, :], tri[..., 2, :] - tri[..., 0, :])
 
 
+class _VertexNormals(torch.autograd.Function):
+    """``vertex_normals`` in numba (``_mesh_kernels``) for ``[B, V, 3]`` CPU tensors."""
+
+    @staticmethod
+    def forward(ctx, verts, faces):
+        v = verts.detach().contiguous().numpy()
+        f = faces.numpy()
+        summed, out = np.empty_like(v), np.empty_like(v)
+        _mesh_kernels.vertex_normals_forward(v, f, summed, out)
+        ctx.kernel_arrays = (v, f, summed, out)
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad_out):
+        v, f, summed, out = ctx.kernel_arrays
+        grad = grad_out.detach().to(torch.from_numpy(v[:0]).dtype).contiguous().numpy()
+        grad_verts = np.zeros_like(v)
+        _mesh_kernels.vertex_normals_backward(v, f, summed, out, grad, grad_verts)
+        return torch.from_numpy(grad_verts), None
+
+
 def vertex_normals(verts: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
-    """``[V, 3]`` (or ``[B, V, 3]``) area-weighted unit vertex normals (right-hand rule on the faces' corners)."""
+    """``[V, 3]`` (or ``[B, V, 3]``) area-weighted unit vertex normals (right-hand rule on the faces' corners).
+
+    Differentiable; CPU tensors go through a numba kernel, others through the torch twin ``vertex_normals_torch``.
+    """
+    if verts.device.type != "cpu" or verts.ndim not in (2, 3):
+        return vertex_normals_torch(verts, faces)
+    batched = verts if verts.ndim == 3 else verts[None]
+    normals = _VertexNormals.apply(batched, faces.long().contiguous())
+    return normals if verts.ndim == 3 else normals[0]
+
+
+def vertex_normals_torch(verts: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+    """Pure-torch twin of ``vertex_normals`` (same arguments and result; autograd backward)."""
     per_face = face_normals(verts, faces)
     normals = torch.zeros_like(verts)
     index = faces.long().reshape(-1)

@@ -147,3 +147,22 @@ def test_bad_inputs_name_the_field():
     with pytest.raises(InvalidInput) as err:
         rasterize(verts, faces, cameras=cams, backend="metal")
     assert err.value.field == "backend"
+
+
+def test_barycentric_kernel_matches_the_torch_twin_with_gradients():
+    from pipeline.render.mesh_raster import perspective_barycentrics, perspective_barycentrics_torch
+
+    verts, faces = icosphere(2, 0.5, dtype=torch.float64)
+    cams = orbit_cameras([10.0, -30.0], [20.0, 150.0], 1.8, 50.0, (22, 30))
+    raster = rasterize(verts, faces, cameras=cams)
+    clip = cams.to_clip(verts).detach()
+    fast, slow = clip.clone().requires_grad_(True), clip.clone().requires_grad_(True)
+    args = (faces, raster.fg_index, raster.fg_face, 22, 30)
+    a, b = perspective_barycentrics(fast, *args), perspective_barycentrics_torch(slow, *args)
+    assert len(a) > 250
+    assert torch.allclose(a, b, atol=1e-12)
+    weights = torch.randn(a.shape, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
+    (a * weights).sum().backward()
+    (b * weights).sum().backward()
+    assert slow.grad.abs().max() > 0.1
+    assert torch.allclose(fast.grad, slow.grad, rtol=1e-9, atol=1e-10)

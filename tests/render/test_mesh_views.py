@@ -49,3 +49,21 @@ def test_view_dot_normal_has_gradients_for_the_hole_loss():
     cams = orbit_cameras(20.0, 30.0, 2.0, 40.0, 24)
     view_dot_normal(v, faces, cams).sum().backward()
     assert v.grad is not None and v.grad.abs().sum() > 0
+
+
+def test_vertex_normals_kernel_matches_the_torch_twin_with_gradients():
+    from pipeline.render.mesh_views import vertex_normals_torch
+
+    verts, faces = icosphere(2, 0.5, dtype=torch.float64)
+    gen = torch.Generator().manual_seed(3)
+    verts = verts + 0.05 * torch.randn(verts.shape, generator=gen, dtype=torch.float64)
+    faces = faces[:-7]  # some vertices lose faces, an open boundary appears
+    for batch in (verts, torch.stack([verts, 1.5 * verts.flip(-1)])):
+        fast, slow = batch.clone().requires_grad_(True), batch.clone().requires_grad_(True)
+        a, b = vertex_normals(fast, faces), vertex_normals_torch(slow, faces)
+        assert torch.allclose(a, b, atol=1e-12)
+        weights = torch.randn(a.shape, generator=gen, dtype=torch.float64)
+        (a * weights).sum().backward()
+        (b * weights).sum().backward()
+        assert slow.grad.abs().max() > 0.1
+        assert torch.allclose(fast.grad, slow.grad, rtol=1e-9, atol=1e-10)
