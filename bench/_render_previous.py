@@ -5,6 +5,9 @@ ratio is measured in one process on one machine state. Nothing in ``pipeline/`` 
 
 Gaussians: torch projection / covariance / normals (``pipeline.render.gaussian_project``, autograd backward),
 pixel-major tile compositing over 3-sigma squares (the kernels below, copied verbatim).
+Mesh: the same numba z-buffer; barycentrics and vertex normals in torch (``perspective_barycentrics_torch``,
+``vertex_normals_torch``, the twins the pipeline keeps); antialiasing with silhouettes in torch / numpy and the
+unpruned ring search (copied verbatim).
 """
 
 from __future__ import annotations
@@ -13,9 +16,14 @@ import numpy as np
 import torch
 from numba import njit
 
+from pipeline.errors import InvalidInput
+from pipeline.render import _zbuffer
 from pipeline.render._threads import run_chunks
+from pipeline.render.antialias import MeshTopology, mesh_topology
 from pipeline.render.cameras import Cameras
 from pipeline.render.gaussians import _background, _outputs, _prepare
+from pipeline.render.mesh_raster import Raster, _check_faces, _clip_vertices, perspective_barycentrics_torch
+from pipeline.render.mesh_views import vertex_normals_torch as vertex_normals_previous  # noqa: F401 (re-export)
 
 TILE_PX = 16
 ALPHA_MIN = 1.0 / 255.0
@@ -265,3 +273,298 @@ def render_gaussians_previous(means, quats, scales, opacities, colors, cameras: 
         projected.radii.reshape(-1), order, (n_views, n, cameras.height, cameras.width),
     )
     return _outputs(features_img, transmittance, bg)
+
+
+# ---- mesh: antialiasing as of commit 9d0b624 ----
+
+@njit(cache=True, inline="always")
+def _crossing(ax, ay, bx, by, front_x, front_y, other_x, other_y, horizontal):
+    """Fraction along front->other where the edge a-b crosses the segment, or -1 if it does not."""
+    if horizontal:
+        if ay == by:
+            return -1.0
+        s = (front_y - ay) / (by - ay)
+        if s < 0.0 or s > 1.0:
+            return -1.0
+        x_cross = ax + s * (bx - ax)
+        t = (x_cross - front_x) / (other_x - front_x)
+    else:
+        if ax == bx:
+            return -1.0
+        s = (front_x - ax) / (bx - ax)
+        if s < 0.0 or s > 1.0:
+            return -1.0
+        y_cross = ay + s * (by - ay)
+        t = (y_cross - front_y) / (other_y - front_y)
+    if t < 0.0 or t > 1.0:
+        return -1.0
+    return t
+
+
+@njit(cache=True)
+def _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+    if not edge_is_silhouette[b, e]:
+        return False
+    va, vb = edges[e, 0], edges[e, 1]
+    ax, ay = screen_xy[b, va, 0], screen_xy[b, va, 1]
+    bx, by = screen_xy[b, vb, 0], screen_xy[b, vb, 1]
+    if (abs(by - ay) >= abs(bx - ax)) != horizontal:
+        return False
+    return _crossing(ax, ay, bx, by, fc + 0.5, fr + 0.5, ocol + 0.5, orow + 0.5, horizontal) >= 0.0
+
+
+@njit(cache=True)
+def _silhouette_edge_near(b, face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
+                          vertex_edges, edge_is_silhouette, rings):
+    """A silhouette edge crossing the pair among the edges within ``rings`` (2 or 3) vertex rings of ``face``.
+
+    The triangle at the nearer pixel centre is often not the one on the silhouette: near a contour the
+    surface is foreshortened, and the thin triangles that touch it cover no pixel centre. Returns -1 if none.
+    """
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            if _edge_crosses(b, e, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                return e
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            u = edges[e, 0] if edges[e, 1] == v else edges[e, 1]
+            for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
+                e2 = vertex_edges[j]
+                if _edge_crosses(b, e2, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                    return e2
+    if rings < 3:
+        return -1
+    for k in range(3):
+        v = faces[face, k]
+        for i in range(vertex_edge_start[v], vertex_edge_start[v + 1]):
+            e = vertex_edges[i]
+            u = edges[e, 0] if edges[e, 1] == v else edges[e, 1]
+            for j in range(vertex_edge_start[u], vertex_edge_start[u + 1]):
+                e2 = vertex_edges[j]
+                w = edges[e2, 0] if edges[e2, 1] == u else edges[e2, 1]
+                for m in range(vertex_edge_start[w], vertex_edge_start[w + 1]):
+                    e3 = vertex_edges[m]
+                    if _edge_crosses(b, e3, fr, fc, orow, ocol, horizontal, screen_xy, edges, edge_is_silhouette):
+                        return e3
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def find_silhouette_pairs(
+    face_id: np.ndarray,
+    depth: np.ndarray,
+    screen_xy: np.ndarray,
+    faces: np.ndarray,
+    edges: np.ndarray,
+    vertex_edge_start: np.ndarray,
+    vertex_edges: np.ndarray,
+    edge_is_silhouette: np.ndarray,
+    face_near_silhouette: np.ndarray,
+    found: np.ndarray,
+    counts: np.ndarray,
+    view_start: int,
+    view_stop: int,
+) -> None:
+    """Every neighbouring pixel pair that a silhouette edge of the nearer pixel's triangle separates.
+
+    The edge is searched among the edges within two vertex rings of the nearer pixel's triangle (three
+    where the other pixel is background). Each edge is handled by one pair direction only: horizontal pairs
+    take edges steeper than 45 degrees, vertical pairs the others (counting both would double its gradient).
+
+    Args:
+        face_id: ``[B, H, W]`` int32, -1 background.
+        depth: ``[B, H, W]`` float32 camera depth (ignored on background).
+        screen_xy: ``[B, V, 2]`` float32 vertex pixel positions.
+        faces: ``[F, 3]`` int32; edges: ``[E, 2]`` int32 vertex ids.
+        vertex_edge_start, vertex_edges: CSR lists of the edges at each vertex (``[V + 1]``, ``[2E]`` int64).
+        edge_is_silhouette: ``[B, E]`` bool.
+        face_near_silhouette: ``[B, F]`` bool, False where no silhouette edge lies within two vertex rings of the
+            face (then pairs between two covered pixels skip the search).
+        found: ``[B, 2 H W, 4]`` int64 output rows ``(front pixel flat index, other pixel flat index, edge id,
+            horizontal)``; counts: ``[B]`` int64 output, rows used per view.
+    """
+    height, width = face_id.shape[1], face_id.shape[2]
+    for b in range(view_start, view_stop):
+        n_found = 0
+        for row in range(height):
+            for col in range(width):
+                for horizontal in (True, False):
+                    other_row = row if horizontal else row + 1
+                    other_col = col + 1 if horizontal else col
+                    if other_row >= height or other_col >= width:
+                        continue
+                    fa = face_id[b, row, col]
+                    fb = face_id[b, other_row, other_col]
+                    if fa == fb:
+                        continue
+                    a_in_front = fb < 0 or (fa >= 0 and depth[b, row, col] <= depth[b, other_row, other_col])
+                    if a_in_front:
+                        front_face, fr, fc, orow, ocol = fa, row, col, other_row, other_col
+                    else:
+                        front_face, fr, fc, orow, ocol = fb, other_row, other_col, row, col
+                    against_background = fa < 0 or fb < 0
+                    if not against_background and not face_near_silhouette[b, front_face]:
+                        continue
+                    edge = _silhouette_edge_near(
+                        b, front_face, fr, fc, orow, ocol, horizontal, screen_xy, faces, edges, vertex_edge_start,
+                        vertex_edges, edge_is_silhouette, 3 if against_background else 2,
+                    )
+                    if edge < 0:
+                        continue
+                    found[b, n_found, 0] = (b * height + fr) * width + fc
+                    found[b, n_found, 1] = (b * height + orow) * width + ocol
+                    found[b, n_found, 2] = edge
+                    found[b, n_found, 3] = 1 if horizontal else 0
+                    n_found += 1
+        counts[b] = n_found
+
+
+def _screen_positions(verts_clip: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """``[B, V, 2]`` pixel positions of clip-space vertices (differentiable)."""
+    w = verts_clip[..., 3:4]
+    safe_w = torch.where(w.abs() > 1e-8, w, torch.ones_like(w))
+    ndc = verts_clip[..., :2] / safe_w
+    scale = torch.tensor([0.5 * width, 0.5 * height], dtype=verts_clip.dtype, device=verts_clip.device)
+    return (ndc + 1.0) * scale
+
+
+def silhouette_edges(screen_xy: torch.Tensor, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
+    """``[B, E]`` bool: boundary edges, and edges between a front- and a back-facing triangle in each view."""
+    xy = screen_xy.detach().double()
+    corners = xy[:, faces]  # [B, F, 3, 2]
+    e1 = corners[:, :, 1] - corners[:, :, 0]
+    e2 = corners[:, :, 2] - corners[:, :, 0]
+    facing = (e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]) > 0  # [B, F]
+    facing = facing.cpu().numpy()
+    left, right = topology.edge_faces[:, 0], topology.edge_faces[:, 1]
+    boundary = right < 0
+    return boundary[None, :] | (facing[:, left] != facing[:, np.where(boundary, left, right)])
+
+
+def _faces_near_silhouettes(is_silhouette: np.ndarray, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
+    """``[B, F]`` bool: faces with a vertex within one edge of a silhouette edge's end (the two-ring search area)."""
+    n_views = is_silhouette.shape[0]
+    n_verts = len(topology.vertex_edge_start) - 1
+    on_silhouette = np.zeros((n_views, n_verts), dtype=bool)
+    for v in range(n_views):
+        ends = topology.edges[is_silhouette[v]].reshape(-1)
+        on_silhouette[v, ends] = True
+    near = on_silhouette.copy()
+    a, e = topology.edges[:, 0], topology.edges[:, 1]
+    for v in range(n_views):  # bincount, because a buffered |= would drop repeated vertex indices
+        near[v] |= np.bincount(a, weights=on_silhouette[v, e], minlength=n_verts) > 0
+        near[v] |= np.bincount(e, weights=on_silhouette[v, a], minlength=n_verts) > 0
+    tri = faces.cpu().numpy()
+    return near[:, tri].any(axis=-1)
+
+
+def _find_pairs(raster: Raster, screen: torch.Tensor, faces: torch.Tensor, topology: MeshTopology) -> np.ndarray:
+    """``[K, 5]`` int64 rows ``(view, front pixel, other pixel, edge, horizontal)`` for the blend."""
+    b, h, w = raster.shape
+    is_silhouette = silhouette_edges(screen, faces, topology)
+    near = _faces_near_silhouettes(is_silhouette, faces, topology)
+    face_id = raster.face_id.to(torch.int32).cpu().numpy()
+    depth = raster.depth.detach().float().cpu().numpy()
+    screen_np = screen.float().cpu().numpy()
+    faces_np = faces.to(torch.int32).cpu().numpy()
+    found = np.empty((b, 2 * h * w, 4), dtype=np.int64)
+    counts = np.zeros(b, dtype=np.int64)
+    run_chunks(lambda start, stop: find_silhouette_pairs(
+        face_id, depth, screen_np, faces_np, topology.edges, topology.vertex_edge_start, topology.vertex_edges,
+        is_silhouette, near, found, counts, start, stop), b)
+    rows = [np.concatenate([np.full((counts[v], 1), v, dtype=np.int64), found[v, :counts[v]]], axis=1)
+            for v in range(b)]
+    return np.concatenate(rows, axis=0)
+
+
+def antialias_previous(
+    color: torch.Tensor,
+    raster: Raster,
+    verts_clip: torch.Tensor | None = None,
+    faces: torch.Tensor | None = None,
+    *,
+    topology: MeshTopology | None = None,
+) -> torch.Tensor:
+    """Blend colours across silhouette edges so the image is differentiable w.r.t. vertex positions.
+
+    Args:
+        color: ``[B, H, W, C]`` shaded image made from ``raster`` (e.g. by ``interpolate``).
+        raster: the ``Raster`` it was made from; ``verts_clip`` and ``faces`` default to the raster's.
+        topology: ``mesh_topology(faces)``, built here when omitted (pass it to save that work per call).
+    Returns:
+        ``[B, H, W, C]`` antialiased image.
+    """
+    b, h, w = raster.shape
+    if color.ndim != 4 or tuple(color.shape[:3]) != (b, h, w):
+        raise InvalidInput(f"color: expected [{b}, {h}, {w}, C], got {list(color.shape)}", field="color")
+    verts_clip = raster.verts_clip if verts_clip is None else verts_clip
+    faces = raster.faces if faces is None else faces.long()
+    topology = mesh_topology(faces) if topology is None else topology
+    if topology.face_edges.shape[0] != faces.shape[0]:
+        raise InvalidInput(f"topology: built for {topology.face_edges.shape[0]} faces, mesh has {faces.shape[0]}",
+                           field="topology")
+    screen = _screen_positions(verts_clip, h, w)
+    with torch.no_grad():
+        pairs = _find_pairs(raster, screen.detach(), faces, topology)
+    flat = color.reshape(b * h * w, -1)
+    if len(pairs) == 0:
+        return color
+    pairs_t = torch.from_numpy(pairs).to(color.device)
+    view, front, other, edge, horizontal = pairs_t.unbind(1)
+    horizontal = horizontal.bool()
+    edge_verts = torch.from_numpy(topology.edges).to(color.device).long()[edge]  # [K, 2]
+    a = screen[view, edge_verts[:, 0]]
+    e = screen[view, edge_verts[:, 1]]
+    # Pixel centres and the crossing, written for the horizontal case with (x, y) swapped for vertical pairs.
+    along = torch.where(horizontal, 0, 1)
+    across = 1 - along
+    pix_front = front - view * (h * w)
+    pix_other = other - view * (h * w)
+    front_centre = torch.stack([pix_front % w, torch.div(pix_front, w, rounding_mode="floor")], -1).to(a.dtype) + 0.5
+    other_centre = torch.stack([pix_other % w, torch.div(pix_other, w, rounding_mode="floor")], -1).to(a.dtype) + 0.5
+
+    def pick(t: torch.Tensor, axis: torch.Tensor) -> torch.Tensor:
+        return t.gather(1, axis[:, None]).squeeze(1)
+
+    a_along, a_across = pick(a, along), pick(a, across)
+    e_along, e_across = pick(e, along), pick(e, across)
+    s = (pick(front_centre, across) - a_across) / (e_across - a_across)
+    crossing = a_along + s * (e_along - a_along)
+    step = pick(other_centre, along) - pick(front_centre, along)  # +1 or -1
+    t = (crossing - pick(front_centre, along)) * step  # 0 at the front centre, 1 at the other
+    c_front, c_other = flat[front], flat[other]
+    # The front triangle covers [.., t] along the pair: past the midpoint it spills into the other pixel,
+    # short of it the other side shows through in the front pixel.
+    spill = (t - 0.5).clamp(min=0.0)[:, None]
+    shortfall = (0.5 - t).clamp(min=0.0)[:, None]
+    delta = torch.cat([spill * (c_front - c_other), shortfall * (c_other - c_front)])
+    return flat.index_add(0, torch.cat([other, front]), delta).reshape(color.shape)
+
+
+def rasterize_previous(verts_world: torch.Tensor, faces: torch.Tensor, cameras: Cameras) -> Raster:
+    """``rasterize(verts_world, faces, cameras=cameras)`` (CPU path) as of commit 9d0b624."""
+    height, width = cameras.height, cameras.width
+    verts_clip = _clip_vertices(verts_world, cameras)
+    faces = _check_faces(faces, verts_clip.shape[1])
+    with torch.no_grad():
+        clip = verts_clip.detach().float()
+        w = clip[..., 3]
+        valid = (w > 1e-8) & (clip[..., 2] >= -w)
+        safe_w = torch.where(valid, w, torch.ones_like(w))
+        screen = torch.stack([(clip[..., 0] / safe_w + 1.0) * (0.5 * width),
+                              (clip[..., 1] / safe_w + 1.0) * (0.5 * height)], dim=-1)
+        face_id_np = np.full((verts_clip.shape[0], height, width), -1, dtype=np.int32)
+        screen_np, ndc_z_np = screen.cpu().numpy(), (clip[..., 2] / safe_w).cpu().numpy()
+        valid_np, faces_np = valid.cpu().numpy(), faces.cpu().numpy().astype(np.int32)
+        run_chunks(lambda start, stop: _zbuffer.zbuffer_faces(screen_np, ndc_z_np, valid_np, faces_np,
+                                                              face_id_np, start, stop), len(face_id_np))
+    face_id = torch.from_numpy(face_id_np).long().to(verts_clip.device)
+    fg_index = torch.nonzero(face_id.reshape(-1) >= 0).squeeze(1)
+    fg_face = face_id.reshape(-1)[fg_index]
+    fg_bary = perspective_barycentrics_torch(verts_clip, faces, fg_index, fg_face, height, width)
+    return Raster(face_id=face_id, verts_clip=verts_clip, faces=faces, fg_index=fg_index, fg_face=fg_face,
+                  fg_bary=fg_bary)

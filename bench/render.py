@@ -1,6 +1,14 @@
 """``python -m bench.render``: the differentiable renderers, forward + backward, against same-run baselines.
 
-Workloads (issue 3):
+Per-step workloads of the stages (issues 5-7), each against the previous implementation (``bench/_render_previous``,
+the renderer as of commit 9d0b624) in the same run, repeats interleaved so that load changes hit both alike:
+- splats: 12k and 20k Gaussians at 64 / 128 / 192 px (the draft schedule), 36k at 320 px (standard's last size),
+  one view, loss on RGB + alpha + depth + normal;
+- deformer: a ~10k-vertex open garment-like mesh (a flared, folded skirt tube), 4 views at 96 px: rasterize,
+  antialiased mask, vertex normals, normals and positions at the covered pixels, loss on all.
+Medians of ``--repeats`` runs after warm-up; wall and process CPU seconds.
+
+Workloads (issue 3), with their external baselines (skipped with ``--quick``):
 Medians of 7 runs after warm-up for ours, 2 for Mitsuba, 1 for the pure-torch twins (minutes each here).
 - 3DGS: 20k Gaussians on a garment-sized shell, one 256^2 view, RGB + alpha + depth + normal, loss on all four;
   baseline: ``render_gaussians_reference`` (pure torch, dense per 16-row band, checkpointed), same scene.
@@ -13,6 +21,7 @@ Last line: one JSON object.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -36,6 +45,13 @@ from pipeline.render.gaussians import render_gaussians, render_gaussians_referen
 from pipeline.render.mesh_raster import Raster, perspective_barycentrics  # noqa: E402
 from pipeline.render.mesh_reference import zbuffer_faces_reference  # noqa: E402
 
+from bench._render_previous import (  # noqa: E402
+    antialias_previous,
+    rasterize_previous,
+    render_gaussians_previous,
+    vertex_normals_previous,
+)
+
 SIZE_PX = 256
 N_GAUSSIANS = 20_000
 MESH_VIEWS = 8
@@ -43,38 +59,32 @@ REPEATS = 7
 BASELINE_REPEATS = 2
 
 
-CPU_SECONDS: dict[str, float] = {}
-"""Median process CPU seconds per step, by workload: steadier than wall time on a machine others load."""
-
-
-def _median_seconds(step, repeats: int, warmup: int = 1, name: str | None = None) -> float:
+def _median_seconds(step, repeats: int, warmup: int = 1) -> float:
     for _ in range(warmup):
         step()
-    times, cpu_times = [], []
+    times = []
     for _ in range(repeats):
-        started, cpu_started = time.perf_counter(), time.process_time()
+        started = time.perf_counter()
         step()
         times.append(time.perf_counter() - started)
-        cpu_times.append(time.process_time() - cpu_started)
-    if name is not None:
-        CPU_SECONDS[name] = statistics.median(cpu_times)
     return statistics.median(times)
 
 
-def gaussian_scene(seed: int = 0):
-    """20k Gaussians on an ellipsoidal shell (a garment's size, metres) and one camera."""
+def gaussian_scene(seed: int = 0, n: int = N_GAUSSIANS, size_px: int = SIZE_PX, distance_m: float = 2.2,
+                   fov_deg: float = 45.0):
+    """``n`` Gaussians on an ellipsoidal shell (a garment's size, metres) and one camera."""
     rng = np.random.default_rng(seed)
-    dirs = rng.normal(size=(N_GAUSSIANS, 3))
+    dirs = rng.normal(size=(n, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-    means = dirs * np.array([0.35, 0.5, 0.25]) * rng.uniform(0.95, 1.05, (N_GAUSSIANS, 1))
+    means = dirs * np.array([0.35, 0.5, 0.25]) * rng.uniform(0.95, 1.05, (n, 1))
     params = [
         torch.tensor(means, dtype=torch.float32),
-        torch.tensor(rng.normal(size=(N_GAUSSIANS, 4)), dtype=torch.float32),
-        torch.tensor(rng.uniform(0.004, 0.02, (N_GAUSSIANS, 3)), dtype=torch.float32),
-        torch.tensor(rng.uniform(0.3, 0.95, N_GAUSSIANS), dtype=torch.float32),
-        torch.tensor(rng.uniform(0, 1, (N_GAUSSIANS, 3)), dtype=torch.float32),
+        torch.tensor(rng.normal(size=(n, 4)), dtype=torch.float32),
+        torch.tensor(rng.uniform(0.004, 0.02, (n, 3)), dtype=torch.float32),
+        torch.tensor(rng.uniform(0.3, 0.95, n), dtype=torch.float32),
+        torch.tensor(rng.uniform(0, 1, (n, 3)), dtype=torch.float32),
     ]
-    cameras = orbit_cameras(15.0, 30.0, 2.2, 45.0, SIZE_PX)
+    cameras = orbit_cameras(15.0, 30.0, distance_m, fov_deg, size_px)
     return params, cameras
 
 
@@ -120,14 +130,86 @@ def _tiled_reference_raster(verts_world, faces, cameras) -> Raster:
     return Raster(face_id=face_id, verts_clip=clip, faces=faces, fg_index=fg_index, fg_face=fg_face, fg_bary=fg_bary)
 
 
-def mesh_step(verts, faces, cameras, topology, raster_fn) -> None:
+def mesh_step(verts, faces, cameras, topology, raster_fn, normals_fn=vertex_normals, antialias_fn=antialias) -> None:
     v = verts.clone().requires_grad_(True)
     raster = raster_fn(v, faces, cameras)
-    normals = vertex_normals(v, faces)
+    normals = normals_fn(v, faces)
     shaded = interpolate(torch.cat([v, normals], dim=-1), raster)
     image = torch.cat([shaded, raster.coverage[..., None]], dim=-1)
-    out = antialias(image, raster, topology=topology)
+    out = antialias_fn(image, raster, topology=topology)
     out.square().mean().backward()
+
+
+def garment_mesh(rows: int = 70, cols: int = 144):
+    """An open, flared skirt tube with 12 folds (``rows * cols`` vertices), 0.55 m long, both ends open."""
+    t = np.linspace(0.0, 1.0, rows)[:, None]
+    angle = np.linspace(0.0, 2 * np.pi, cols, endpoint=False)[None]
+    radius = 0.16 + 0.14 * t + 0.012 * np.sin(12 * angle) * t
+    verts = np.stack(np.broadcast_arrays(radius * np.cos(angle), 0.27 - 0.55 * t, radius * np.sin(angle)), -1)
+    grid = np.arange(rows * cols).reshape(rows, cols)
+    a, b = grid[:-1], np.roll(grid, -1, axis=1)[:-1]
+    c, d = grid[1:], np.roll(grid, -1, axis=1)[1:]
+    faces = np.concatenate([np.stack([a, c, b], -1).reshape(-1, 3), np.stack([b, c, d], -1).reshape(-1, 3)])
+    return torch.tensor(verts.reshape(-1, 3), dtype=torch.float32), torch.tensor(faces)
+
+
+def deformer_step(verts, faces, cameras, topology, raster_fn, normals_fn, antialias_fn) -> None:
+    """One deformer render (as ``pipeline.deform.render_ops.render_geometry`` with shading): antialiased mask,
+    unit normals and positions at the covered pixels; a loss on all three; backward."""
+    v = verts.clone().requires_grad_(True)
+    raster = raster_fn(v, faces, cameras)
+    mask = antialias_fn(raster.coverage[..., None], raster, topology=topology)[..., 0]
+    corners = raster.faces[raster.fg_face].reshape(-1)
+    bary = raster.fg_bary[..., None]
+    normals = (bary * torch.index_select(normals_fn(v, faces), 0, corners).reshape(-1, 3, 3)).sum(1)
+    normals = normals / normals.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+    positions = (bary * torch.index_select(v, 0, corners).reshape(-1, 3, 3)).sum(1)
+    (mask.square().mean() + normals.square().sum() * 1e-3 + positions.sum() * 1e-3).backward()
+
+
+def paired_seconds(ours, previous, repeats: int) -> dict[str, float]:
+    """Median wall and CPU seconds of ``ours`` and ``previous``, run alternately after one warm-up each."""
+    ours(), previous()
+    times: dict[str, list[float]] = {"ours_s": [], "ours_cpu_s": [], "previous_s": [], "previous_cpu_s": []}
+    for _ in range(repeats):
+        for name, step in (("ours", ours), ("previous", previous)):
+            started, cpu_started = time.perf_counter(), time.process_time()
+            step()
+            times[f"{name}_s"].append(time.perf_counter() - started)
+            times[f"{name}_cpu_s"].append(time.process_time() - cpu_started)
+    out = {key: statistics.median(values) for key, values in times.items()}
+    out["ratio"] = out["previous_s"] / out["ours_s"]
+    out["cpu_ratio"] = out["previous_cpu_s"] / out["ours_cpu_s"]
+    return out
+
+
+SPLATS_SIZES = ((12_000, 64), (12_000, 128), (12_000, 192), (20_000, 64), (20_000, 128), (20_000, 192),
+                (36_000, 320))
+DEFORM_VIEWS, DEFORM_PX = 4, 96
+
+
+def stage_rows(repeats: int) -> list[dict]:
+    """The splats and deformer per-step workloads, ours against the previous implementation."""
+    rows = []
+    for n, px in SPLATS_SIZES:
+        params, cameras = gaussian_scene(n=n, size_px=px, distance_m=1.9, fov_deg=40.0)
+        figures = paired_seconds(lambda: gaussian_step(render_gaussians, params, cameras),
+                                 lambda: gaussian_step(render_gaussians_previous, params, cameras), repeats)
+        rows.append({"workload": f"splats {n // 1000}k @{px}^2 fwd+bwd", **figures})
+    verts, faces = garment_mesh()
+    cameras = orbit_cameras([20.0, -10.0, 0.0, 35.0], [0.0, 90.0, 200.0, 300.0], 1.6, 40.0, DEFORM_PX)
+    topology = mesh_topology(faces)
+
+    def numba_raster(v, f, c):
+        return rasterize(v, f, cameras=c)
+
+    figures = paired_seconds(
+        lambda: deformer_step(verts, faces, cameras, topology, numba_raster, vertex_normals, antialias),
+        lambda: deformer_step(verts, faces, cameras, topology, rasterize_previous, vertex_normals_previous,
+                              antialias_previous), repeats)
+    rows.append({"workload": f"deformer {len(verts) // 1000}k verts x {DEFORM_VIEWS} @{DEFORM_PX}^2 fwd+bwd",
+                 **figures})
+    return rows
 
 
 def _mitsuba_mesh_step():
@@ -174,10 +256,37 @@ def _mitsuba_mesh_step():
     return step
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m bench.render")
+    parser.add_argument("--quick", action="store_true",
+                        help="only the stage workloads against the previous implementation (no pure-torch or Mitsuba)")
+    parser.add_argument("--repeats", type=int, default=REPEATS)
+    args = parser.parse_args(argv)
     torch.manual_seed(0)
+    load_start = os.getloadavg()[0]
+    rows = stage_rows(args.repeats)
+    print(f"{'workload':<40} {'ours s':>8} {'cpu s':>7} {'previous s':>10} {'cpu s':>7} {'ratio':>6} {'cpu ratio':>9}")
+    for row in rows:
+        print(f"{row['workload']:<40} {row['ours_s']:8.4f} {row['ours_cpu_s']:7.4f} {row['previous_s']:10.4f} "
+              f"{row['previous_cpu_s']:7.4f} {row['ratio']:6.2f} {row['cpu_ratio']:9.2f}")
+    figures: dict = {"stage_rows": [{k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}
+                                    for row in rows]}
+    if not args.quick:
+        figures.update(external_baselines(args.repeats))
+    figures.update({
+        "load_average_1min_start": round(load_start, 1),
+        "load_average_1min": round(os.getloadavg()[0], 1),
+        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
+        "machine": f"{platform.machine()} {os.cpu_count()} cores",
+    })
+    print(json.dumps(figures))
+
+
+def external_baselines(repeats: int) -> dict:
+    """The issue-3 workloads: ours, the previous implementation, the pure-torch twins and Mitsuba 3."""
     params, cameras = gaussian_scene()
-    gs_s = _median_seconds(lambda: gaussian_step(render_gaussians, params, cameras), REPEATS, warmup=2, name="gs")
+    gs = paired_seconds(lambda: gaussian_step(render_gaussians, params, cameras),
+                        lambda: gaussian_step(render_gaussians_previous, params, cameras), repeats)
     # The dense reference takes minutes on 2 cores: one run, no warm-up (it has no compile step).
     gs_base_s = _median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras), 1, warmup=0)
 
@@ -187,8 +296,10 @@ def main() -> None:
     def numba_raster(v, f, c):
         return rasterize(v, f, cameras=c)
 
-    mesh_s = _median_seconds(lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster), REPEATS,
-                             warmup=2, name="mesh")
+    mesh = paired_seconds(
+        lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster),
+        lambda: mesh_step(verts, faces, mesh_cameras, topology, rasterize_previous, vertex_normals_previous,
+                          antialias_previous), repeats)
     mesh_torch_s = _median_seconds(
         lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1, warmup=0)
     mitsuba_step = _mitsuba_mesh_step()
@@ -200,31 +311,34 @@ def main() -> None:
         mesh_base_s = mesh_torch_s
 
     rows = [
-        ("3DGS 20k @256^2 fwd+bwd", "numba tiles", gs_s),
+        ("3DGS 20k @256^2 fwd+bwd", "numba (ours)", gs["ours_s"]),
+        ("", "previous numba (9d0b624)", gs["previous_s"]),
         ("", "pure-torch reference", gs_base_s),
-        (f"mesh {len(faces)} faces x {MESH_VIEWS} views @256^2 + AA fwd+bwd", "numba z-buffer", mesh_s),
+        (f"mesh {len(faces)} faces x {MESH_VIEWS} views @256^2 + AA fwd+bwd", "numba (ours)", mesh["ours_s"]),
+        ("", "previous numba (9d0b624)", mesh["previous_s"]),
         ("", mesh_baseline, mesh_base_s),
         ("", "pure-torch z-buffer twin (1 run)", mesh_torch_s),
     ]
     print(f"{'workload':<52} {'implementation':<42} {'median s':>9}")
     for workload, impl, seconds in rows:
         print(f"{workload:<52} {impl:<42} {seconds:>9.3f}")
-    print(json.dumps({
-        "gs_fwdbwd_s": round(gs_s, 4),
+    return {
+        "gs_fwdbwd_s": round(gs["ours_s"], 4),
+        "gs_fwdbwd_cpu_s": round(gs["ours_cpu_s"], 4),
+        "gs_previous_s": round(gs["previous_s"], 4),
+        "gs_previous_cpu_s": round(gs["previous_cpu_s"], 4),
         "gs_baseline_s": round(gs_base_s, 4),
-        "gs_speedup": round(gs_base_s / gs_s, 2),
-        "mesh_fwdbwd_s": round(mesh_s, 4),
+        "gs_speedup": round(gs_base_s / gs["ours_s"], 2),
+        "mesh_fwdbwd_s": round(mesh["ours_s"], 4),
+        "mesh_fwdbwd_cpu_s": round(mesh["ours_cpu_s"], 4),
+        "mesh_previous_s": round(mesh["previous_s"], 4),
+        "mesh_previous_cpu_s": round(mesh["previous_cpu_s"], 4),
         "mesh_baseline_s": round(mesh_base_s, 4),
-        "mesh_speedup": round(mesh_base_s / mesh_s, 2),
+        "mesh_speedup": round(mesh_base_s / mesh["ours_s"], 2),
         "mesh_baseline": mesh_baseline,
         "mesh_torch_baseline_s": round(mesh_torch_s, 4),
         "mesh_faces": int(len(faces)),
-        "gs_fwdbwd_cpu_s": round(CPU_SECONDS["gs"], 4),
-        "mesh_fwdbwd_cpu_s": round(CPU_SECONDS["mesh"], 4),
-        "load_average_1min": round(os.getloadavg()[0], 1),
-        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
-        "machine": f"{platform.machine()} {os.cpu_count()} cores",
-    }))
+    }
 
 
 if __name__ == "__main__":
