@@ -176,6 +176,9 @@ class DeformConfig:
     fine_views_per_step: int = 4
     fine_lr: float = 1e-3
     """Adam on vertex offsets in the fine stage (ref: 1e-3)."""
+    fine_step_smoothing: float = 10.0
+    """lambda of the fine stage's smoothed parametrisation ``u = (I + lambda L) offsets`` (Nicolet et al. 2021);
+    0 optimises the offsets directly (ref: directly; on the standard t-shirt that left 782 self-intersections)."""
     fine_weights: DeformLossWeights = field(
         default_factory=lambda: DeformLossWeights(
             mask=2.0, normal_consistency=0.1, laplacian=40.0, shading=1.0, normal=0.8, hole=2.0

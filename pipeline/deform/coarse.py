@@ -32,7 +32,7 @@ def regulariser_loss(params: VertexOffsets, mesh: DeformMesh, weights: DeformLos
             params.positions(), mesh.topology
         )
     if weights.laplacian:
-        terms["laplacian"] = weights.laplacian * laplacian_loss(params.offsets, mesh.laplacian)
+        terms["laplacian"] = weights.laplacian * laplacian_loss(params.displacement(), mesh.laplacian)
     return terms
 
 

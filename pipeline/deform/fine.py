@@ -13,7 +13,7 @@ from pipeline.deform.guidance import Guidance
 from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
 from pipeline.deform.losses import mask_loss, normal_loss, rgb_l1_loss, sample_pixels
 from pipeline.deform.mesh_state import DeformMesh
-from pipeline.deform.optimise import VertexOffsets, visible_vertices
+from pipeline.deform.optimise import SmoothedOffsets, VertexOffsets, visible_vertices
 from pipeline.deform.render_ops import GeometryRender, antialiased_mask_and, pixel_rays, render_geometry
 from pipeline.deform.shader import NeuralShader
 
@@ -120,7 +120,8 @@ def run_fine(
     """
     if reference_holes is None and config.fine_weights.hole:
         reference_holes = facing_away_masks(coarse, frame, guidance)
-    params = VertexOffsets(coarse, config.fine_lr)
+    params = (SmoothedOffsets(coarse, config.fine_lr, config.fine_step_smoothing) if config.fine_step_smoothing
+              else VertexOffsets(coarse, config.fine_lr))
     shader = NeuralShader(config.shader_hidden, config.shader_layers, config.shader_octaves)
     shader_opt = torch.optim.Adam(shader.parameters(), lr=config.shader_lr)
     history: list[dict[str, float]] = []

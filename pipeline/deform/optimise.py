@@ -20,6 +20,10 @@ class VertexOffsets:
         """Current unit-frame positions ``[V, 3]`` (differentiable w.r.t. the offsets)."""
         return self.base + self.offsets
 
+    def displacement(self) -> torch.Tensor:
+        """``[V, 3]`` positions minus the starting mesh's (differentiable), what the Laplacian regulariser reads."""
+        return self.offsets
+
     def step(self, moving: torch.Tensor | None = None) -> None:
         """One Adam step; with ``moving`` ``[V]`` bool, every other vertex is held where it was."""
         if moving is None:
@@ -44,3 +48,68 @@ def visible_vertices(face_id: torch.Tensor, faces: torch.Tensor, vertex_count: i
     moving = torch.zeros(vertex_count, dtype=torch.bool)
     moving[faces[seen_faces].reshape(-1)] = True
     return moving
+
+
+class _Solve(torch.autograd.Function):
+    """``x = M^-1 u`` for a fixed symmetric positive definite ``M`` (factorised once); backward ``M^-1 g``."""
+
+    @staticmethod
+    def forward(ctx, u: torch.Tensor, solve) -> torch.Tensor:  # type: ignore[override]
+        ctx.solve = solve
+        return torch.from_numpy(solve(u.detach().double().numpy())).to(u.dtype)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):  # type: ignore[override]
+        return torch.from_numpy(ctx.solve(grad.detach().double().numpy())).to(grad.dtype), None
+
+
+class SmoothedOffsets(VertexOffsets):
+    """Vertex offsets optimised in the smoothed parametrisation ``u = (I + lambda L) offsets`` (Nicolet et al.
+    2021, "Large Steps in Inverse Rendering of Geometry"), ``L`` the combinatorial graph Laplacian.
+
+    Adam normalises each coordinate's step, so a vertex that only gets weak, noisy gradients (a triangle smaller
+    than a pixel, a 75% pixel sample) still takes full-size steps and the surface crumples. In ``u`` the same
+    steps are low-pass filtered before they reach the positions: smooth motions keep their speed (``L`` maps
+    constants to zero), zig-zags are damped by ``1 / (1 + lambda * eigenvalue)``. The optimum is unchanged.
+    """
+
+    def __init__(self, mesh: DeformMesh, lr: float, smoothing_lambda: float) -> None:
+        import scipy.sparse as sp
+        from scipy.sparse.linalg import splu
+
+        self.base = torch.tensor(mesh.verts, dtype=torch.float32)
+        edges = mesh.topology.edges.numpy()
+        n = len(mesh.verts)
+        adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        adjacency = (adjacency + adjacency.T).tocsr()
+        laplacian = sp.diags(np.asarray(adjacency.sum(1)).ravel()) - adjacency
+        self.matrix = (sp.identity(n) + smoothing_lambda * laplacian).tocsc()
+        self._solve = splu(self.matrix).solve
+        self.offsets = torch.zeros_like(self.base, requires_grad=True)  # u, the optimised variable
+        self.optimizer = torch.optim.Adam([self.offsets], lr=lr)
+
+    def positions(self) -> torch.Tensor:
+        return self.base + self.displacement()
+
+    def displacement(self) -> torch.Tensor:
+        return _Solve.apply(self.offsets, self._solve)
+
+    def step(self, moving: torch.Tensor | None = None) -> None:
+        """One Adam step on ``u``; with ``moving`` ``[V]`` bool, every other vertex's position is held."""
+        if moving is None:
+            self.optimizer.step()
+        else:
+            held = self._displacement_np()[~moving.numpy()]
+            self.optimizer.step()
+            with torch.no_grad():
+                moved = self._displacement_np()
+                moved[~moving.numpy()] = held
+                self.offsets.copy_(torch.from_numpy(self.matrix @ moved).to(self.offsets.dtype))
+        self.optimizer.zero_grad(set_to_none=True)
+
+    def current_verts(self) -> np.ndarray:
+        return self.base.double().numpy() + self._displacement_np()
+
+    def _displacement_np(self) -> np.ndarray:
+        """``[V, 3]`` float64 position offsets now (``M^-1 u``)."""
+        return self._solve(self.offsets.detach().double().numpy())
