@@ -255,6 +255,8 @@ class TextureConfig:
     turntable_frames: int = 24
     """Frames of the turntable preview (animated WebP)."""
     turntable_size_px: int = 256
+    normal_map: bool = True
+    """Bake a tangent-space normal map from views.npz's normals into the same UVs (texture_normal.png)."""
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ STAGES: tuple[Stage, ...] = (
         optional_inputs=(
             "template.ply", "template.openings.json",
             "coarse.ply", "coarse.openings.json", "fine.ply", "fine.openings.json",
-            "textured.ply", "textured.openings.json", "texture.png",
+            "textured.ply", "textured.openings.json", "texture.png", "texture_normal.png",
         ),
         final=True,
     ),

@@ -32,6 +32,7 @@ def build_glb(
     node_name: str = "garment",
     uvs: np.ndarray | None = None,
     texture_png: bytes | None = None,
+    normal_png: bytes | None = None,
 ) -> bytes:
     """GLB bytes for one garment mesh.
 
@@ -44,20 +45,26 @@ def build_glb(
         generator: ``asset.generator``.
         uvs: optional ``[V, 2]`` texture coordinates, OBJ/xatlas convention (v up, origin bottom-left).
         texture_png: the base-colour texture (PNG bytes, sRGB) those UVs address; both or neither.
+        normal_png: optional tangent-space normal map (PNG bytes, linear, OpenGL "green up") in the same UV
+            layout; written as ``normalTexture`` with a TANGENT attribute (``vertex_tangents``, the frame the
+            texture stage baked it in), so viewers need not derive a tangent space of their own.
     """
     import pygltflib as g
 
     if (uvs is None) != (texture_png is None):
         raise ValueError("uvs and texture_png come together: a texture needs coordinates and the reverse")
+    if normal_png is not None and uvs is None:
+        raise ValueError("normal_png needs the uvs (and base-colour texture) it was baked for")
     positions = np.ascontiguousarray(vertices, dtype=np.float32)
     index_type = (np.uint16, g.UNSIGNED_SHORT) if len(positions) < 65535 else (np.uint32, g.UNSIGNED_INT)
     indices = np.ascontiguousarray(faces, dtype=index_type[0]).reshape(-1)
 
     blob = _BlobBuilder()
+    normals = vertex_normals(vertices, faces)
     accessors = [
         g.Accessor(bufferView=blob.add(positions, g.ARRAY_BUFFER), componentType=g.FLOAT, count=len(positions),
                    type=g.VEC3, min=positions.min(axis=0).tolist(), max=positions.max(axis=0).tolist()),
-        g.Accessor(bufferView=blob.add(vertex_normals(vertices, faces), g.ARRAY_BUFFER), componentType=g.FLOAT,
+        g.Accessor(bufferView=blob.add(normals, g.ARRAY_BUFFER), componentType=g.FLOAT,
                    count=len(positions), type=g.VEC3),
         g.Accessor(bufferView=blob.add(indices, g.ELEMENT_ARRAY_BUFFER), componentType=index_type[1],
                    count=len(indices), type=g.SCALAR, min=[int(indices.min())], max=[int(indices.max())]),
@@ -80,6 +87,17 @@ def build_glb(
         textures.append(g.Texture(source=0, sampler=0))
         pbr.baseColorTexture = g.TextureInfo(index=0)
         pbr.baseColorFactor = [1.0, 1.0, 1.0, 1.0]  # the texture carries the colour
+    normal_texture = None
+    if normal_png is not None:
+        from pipeline.texture.normal_map import vertex_tangents
+
+        tangents = vertex_tangents(vertices, faces, uvs, normals)
+        accessors.append(g.Accessor(bufferView=blob.add(tangents, g.ARRAY_BUFFER), componentType=g.FLOAT,
+                                    count=len(tangents), type=g.VEC4))
+        attributes.TANGENT = len(accessors) - 1
+        images.append(g.Image(bufferView=blob.add_bytes(normal_png), mimeType="image/png"))
+        textures.append(g.Texture(source=len(images) - 1, sampler=0))
+        normal_texture = g.NormalMaterialTexture(index=len(textures) - 1)
 
     material_extensions: dict[str, Any] = {}
     if material.sheen_roughness is not None:
@@ -98,7 +116,7 @@ def build_glb(
             g.Primitive(attributes=attributes, indices=2, material=0, mode=g.TRIANGLES)
         ])],
         materials=[g.Material(name=material.name, pbrMetallicRoughness=pbr, doubleSided=True,
-                              extensions=material_extensions)],
+                              normalTexture=normal_texture, extensions=material_extensions)],
         images=images,
         samplers=samplers,
         textures=textures,

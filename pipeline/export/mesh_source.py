@@ -19,10 +19,12 @@ class MeshSource:
     openings_file: str
     texture_file: str | None = None
     """A PNG the mesh's per-vertex UVs (PLY ``s``/``t``, v up) address; used when both are present."""
+    normal_file: str | None = None
+    """A tangent-space normal map in the same UV layout; used when it and the base-colour texture are there."""
 
 
 MESH_SOURCES: tuple[MeshSource, ...] = (
-    MeshSource("textured.ply", "textured.openings.json", "texture.png"),  # the texture stage's
+    MeshSource("textured.ply", "textured.openings.json", "texture.png", "texture_normal.png"),  # the texture stage's
     MeshSource("fine.ply", "fine.openings.json"),
     MeshSource("coarse.ply", "coarse.openings.json"),
     MeshSource("template.ply", "template.openings.json"),
@@ -43,6 +45,7 @@ class GarmentMesh:
         source: the file it was read from.
         uvs: ``[V, 2]`` texture coordinates (v up, origin bottom-left) or None.
         texture: path of the base-colour PNG the UVs address, or None.
+        normal_texture: path of the tangent-space normal map in the same UVs, or None.
     """
 
     vertices: np.ndarray
@@ -51,6 +54,7 @@ class GarmentMesh:
     source: str
     uvs: np.ndarray | None = None
     texture: Path | None = None
+    normal_texture: Path | None = None
 
 
 def choose_source(workdir: Path, sources: tuple[MeshSource, ...] | None = None) -> MeshSource:
@@ -81,8 +85,12 @@ def load_garment(workdir: Path, sources: tuple[MeshSource, ...] | None = None) -
     else:
         openings = {f"opening_{i + 1}": loop for i, loop in enumerate(boundary_loops(faces))}
     uvs, texture = _texture_of(mesh, workdir, source)
+    normal_texture = None
+    if texture is not None and source.normal_file is not None and (workdir / source.normal_file).is_file():
+        normal_texture = workdir / source.normal_file
     return GarmentMesh(
-        vertices=vertices, faces=faces, openings=openings, source=source.mesh_file, uvs=uvs, texture=texture
+        vertices=vertices, faces=faces, openings=openings, source=source.mesh_file, uvs=uvs, texture=texture,
+        normal_texture=normal_texture,
     )
 
 

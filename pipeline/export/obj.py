@@ -20,11 +20,15 @@ from pipeline.export.material import GarmentMaterial
 from pipeline.geometry.weld import weld_index
 
 
-def mtl_text(material: GarmentMaterial, texture_name: str | None = None) -> str:
+def mtl_text(material: GarmentMaterial, texture_name: str | None = None, normal_name: str | None = None) -> str:
     """The MTL file for one matte cloth material (plus the PBR roughness extension ``Pr`` readers may use).
 
     With ``texture_name`` the colour comes from that image (``map_Kd``) and ``Kd`` is white, so tools that
-    multiply the two show the texture as baked.
+    multiply the two show the texture as baked. ``normal_name`` is a tangent-space normal map (OpenGL "green
+    up"), named twice because readers disagree: ``norm`` is the PBR extension's normal map (Blender,
+    tinyobjloader), ``map_Bump`` is where cloth and DCC tools (Marvelous Designer, CLO, Blender) look for one.
+    A reader that takes ``map_Bump`` as a height map (three.js's MTLLoader) shades it wrongly; the GLB,
+    which says what the image is, is the file for those.
     """
     r, g, b = (1.0, 1.0, 1.0) if texture_name else material.base_color_srgb
     # A rough cloth has a faint, broad highlight: Phong exponent falls as roughness rises.
@@ -43,6 +47,8 @@ def mtl_text(material: GarmentMaterial, texture_name: str | None = None) -> str:
     ]
     if texture_name:
         lines.append(f"map_Kd {texture_name}")
+    if normal_name:
+        lines += [f"norm {normal_name}", f"map_Bump {normal_name}"]
     return "\n".join(lines) + "\n"
 
 
@@ -72,14 +78,16 @@ def obj_text(vertices: np.ndarray, faces: np.ndarray, material: GarmentMaterial,
 
 
 def write_obj(obj_path: Path, mtl_path: Path, vertices: np.ndarray, faces: np.ndarray,
-              material: GarmentMaterial, uvs: np.ndarray | None = None, texture_name: str | None = None
-              ) -> tuple[int, int]:
-    """Write the OBJ and its MTL side by side (the texture image, if any, is the caller's to write beside them);
-    returns their byte counts."""
+              material: GarmentMaterial, uvs: np.ndarray | None = None, texture_name: str | None = None,
+              normal_name: str | None = None) -> tuple[int, int]:
+    """Write the OBJ and its MTL side by side (the texture images, if any, are the caller's to write beside
+    them); returns their byte counts."""
     if (uvs is None) != (texture_name is None):
         raise ValueError("uvs and texture_name come together")
+    if normal_name is not None and uvs is None:
+        raise ValueError("normal_name needs the uvs it was baked for")
     obj_bytes = obj_text(vertices, faces, material, mtl_path.name, uvs=uvs).encode("ascii")
-    mtl_bytes = mtl_text(material, texture_name).encode("ascii")
+    mtl_bytes = mtl_text(material, texture_name, normal_name).encode("ascii")
     obj_path.write_bytes(obj_bytes)
     mtl_path.write_bytes(mtl_bytes)
     return len(obj_bytes), len(mtl_bytes)

@@ -23,6 +23,8 @@ MTL_FILE = "garment.mtl"
 PREVIEW_FILE = "preview.png"
 TEXTURE_FILE = "garment.png"
 """The base-colour texture beside garment.obj (and inside garment.glb), when the mesh has one."""
+NORMAL_FILE = "garment_normal.png"
+"""The tangent-space normal map beside garment.obj (and inside garment.glb), when the mesh has one."""
 
 
 def generator_name() -> str:
@@ -61,17 +63,23 @@ def run_export(ctx: StageContext) -> StageResult:
         "garment": {"category": spec.category, "material": spec.material, "source": mesh.source},
     }
     texture_png = mesh.texture.read_bytes() if mesh.texture is not None else None
+    normal_png = mesh.normal_texture.read_bytes() if mesh.normal_texture is not None else None
     glb_bytes = write_glb(
         ctx.path(GLB_FILE), vertices=mesh.vertices, faces=mesh.faces, material=material,
         node_extras=extras, generator=generator_name(), uvs=mesh.uvs, texture_png=texture_png,
+        normal_png=normal_png,
     )
     files = [GLB_FILE, OBJ_FILE, MTL_FILE, PREVIEW_FILE]
     if texture_png is not None:
         ctx.path(TEXTURE_FILE).write_bytes(texture_png)
         files.append(TEXTURE_FILE)
+    if normal_png is not None:
+        ctx.path(NORMAL_FILE).write_bytes(normal_png)
+        files.append(NORMAL_FILE)
     obj_bytes, mtl_bytes = write_obj(
         ctx.path(OBJ_FILE), ctx.path(MTL_FILE), mesh.vertices, mesh.faces, material,
         uvs=mesh.uvs, texture_name=TEXTURE_FILE if texture_png is not None else None,
+        normal_name=NORMAL_FILE if normal_png is not None else None,
     )
     ctx.progress(0.3, "glb and obj written")
 
@@ -102,6 +110,7 @@ def run_export(ctx: StageContext) -> StageResult:
         "base_color_linear": [round(c, 6) for c in material.base_color_linear],
         "roughness": material.roughness,
         "textured": texture_png is not None,
+        "normal_mapped": normal_png is not None,
     }
     metrics.update(_validation_metrics(ctx))
     ctx.progress(1.0, "exports validated")

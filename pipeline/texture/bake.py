@@ -19,13 +19,21 @@ def uv_clip(uvs: np.ndarray) -> torch.Tensor:
     return torch.stack([x, y, torch.zeros_like(x), torch.ones_like(x)], dim=-1)[None]
 
 
+def texel_raster(mesh: UVMesh, size_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each covered texel centre: surface ``points [P, 3]``, flat texel indices ``[P]``, the triangle ``[P]``
+    under it and its barycentrics ``[P, 3]`` there."""
+    with torch.no_grad():
+        raster = rasterize(uv_clip(mesh.uvs), torch.as_tensor(mesh.faces), size_px, size_px)
+        verts = torch.as_tensor(mesh.vertices_m, dtype=torch.float64)
+        bary = raster.fg_bary.double()
+        points = (bary[..., None] * verts[raster.faces[raster.fg_face]]).sum(1)
+    return points.numpy(), raster.fg_index.numpy(), raster.fg_face.numpy(), bary.numpy()
+
+
 def texel_surface_points(mesh: UVMesh, size_px: int) -> tuple[np.ndarray, np.ndarray]:
     """The surface point under each covered texel centre: ``points [P, 3]`` and flat texel indices ``[P]``."""
-    raster = rasterize(uv_clip(mesh.uvs), torch.as_tensor(mesh.faces), size_px, size_px)
-    verts = torch.as_tensor(mesh.vertices_m, dtype=torch.float64)
-    tri = raster.faces[raster.fg_face]
-    points = (raster.fg_bary.double()[..., None] * verts[tri]).sum(1)
-    return points.numpy(), raster.fg_index.numpy()
+    points, flat_index, _, _ = texel_raster(mesh, size_px)
+    return points, flat_index
 
 
 def dilate_gutters(image: np.ndarray, filled: np.ndarray, gutter_px: int) -> np.ndarray:

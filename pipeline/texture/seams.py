@@ -36,7 +36,7 @@ class SeamReport:
         return self.seam_jump / max(self.interior_jump, EIGHT_BIT_STEP)
 
 
-def _edge_sides(mesh: UVMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def edge_sides(mesh: UVMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Welded edges used by two faces: ``faces [E, 2]``, the corner slots of the edge in each ``[E, 2, 2]``,
     and whether the two sides share their UVs (False: a seam)."""
     welded = mesh.source_vertex[mesh.faces]  # [F, 3]
@@ -80,7 +80,7 @@ def seam_report(mesh: UVMesh, texture: np.ndarray, samples_per_edge: int = 4, ma
     ``step_texels`` inside each triangle: closer to the edge than half a texel, a bilinear lookup blends in
     texels whose centres lie outside the chart, which is where an unfilled gutter shows as a seam.
     """
-    faces, corner_slots, same = _edge_sides(mesh)
+    faces, corner_slots, same = edge_sides(mesh)
     rng = np.random.default_rng(seed)
     size = texture.shape[0]
     t = (np.arange(samples_per_edge) + 0.5) / samples_per_edge

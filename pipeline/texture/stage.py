@@ -23,6 +23,7 @@ from pipeline.texture.field import TextureField, save_field
 from pipeline.texture.fit import fit_field, render_field, surface_samples
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
+from pipeline.texture.normal_map import ViewNormals, bake_normal_map, vertex_tangents
 from pipeline.texture.uv import UVMesh, split_openings, unwrap
 from pipeline.texture.refine import refine_with_vsd, vsd_guidance_from_job
 from pipeline.texture.views import Framing, framing_of, look_target, training_and_held_out
@@ -32,6 +33,7 @@ OPENINGS_FILE = "textured.openings.json"
 TEXTURE_FILE = "texture.png"
 FIELD_FILE = "netf.pt"
 TURNTABLE_FILE = "turntable.webp"
+NORMAL_FILE = "texture_normal.png"
 CHART_PADDING_PX = 4
 """Texels xatlas leaves between charts; the 16 px dilation then fills them from both sides."""
 
@@ -92,6 +94,29 @@ def refine_stage(ctx: StageContext, field: TextureField, verts: torch.Tensor, fa
         if s % every == 0 else None)
 
 
+def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces: torch.Tensor
+                 ) -> tuple[dict[str, Any], bool]:
+    """texture_normal.png from views.npz's normal maps, in the frame the GLB will carry: its figures, and
+    whether it was written (not when no view's normals reach the mesh: a flat map would change nothing)."""
+    from pipeline.deform.guidance import read_views
+    from pipeline.export.gltf import vertex_normals
+
+    config = ctx.preset.texture
+    views = read_views(ctx.workdir / "views.npz")
+    source = ViewNormals(verts, faces, views.cameras, views.normals, views.mask)
+    normals = vertex_normals(uv_mesh.vertices_m, uv_mesh.faces)
+    tangents = vertex_tangents(uv_mesh.vertices_m, uv_mesh.faces, uv_mesh.uvs, normals)
+    image, filled = bake_normal_map(source, uv_mesh, normals, tangents, config.texture_size_px, config.gutter_px)
+    if source.seen_share == 0.0:
+        return {"normal_seen_share": 0.0}, False
+    encoded = (np.clip(image, 0, 1) * 255 + 0.5).astype(np.uint8)
+    Image.fromarray(encoded).save(ctx.path(NORMAL_FILE))
+    tilt = np.degrees(np.arccos(np.clip(encoded[filled][:, 2] / 127.5 - 1.0, -1.0, 1.0)))
+    return {"normal_map_px": config.texture_size_px, "normal_tilt_deg_median": round(float(np.median(tilt)), 3),
+            "normal_tilt_deg_p95": round(float(np.percentile(tilt, 95)), 3),
+            "normal_seen_share": round(source.seen_share, 4)}, True
+
+
 def run_texture(ctx: StageContext) -> StageResult:
     """Fit the NeTF to the Gaussian renders, unwrap, bake, score and write the textured garment."""
     config = ctx.preset.texture
@@ -118,6 +143,9 @@ def run_texture(ctx: StageContext) -> StageResult:
     uv_mesh = unwrap(garment.vertices, garment.faces, config.texture_size_px, CHART_PADDING_PX)
     texture, filled = bake_texture(field.colours, uv_mesh, config.texture_size_px, config.gutter_px)
     Image.fromarray((np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
+    normal_metrics, normal_written = bake_normals(ctx, uv_mesh, verts, faces) if config.normal_map else ({}, False)
+    if not normal_written:  # an earlier run's map would not fit this run's UVs
+        ctx.path(NORMAL_FILE).unlink(missing_ok=True)
     header = _openings_header(ctx.workdir / source.openings_file)
     write_textured_mesh(uv_mesh, split_openings(garment.openings, uv_mesh.source_vertex), header, ctx.workdir)
     ctx.progress(0.8, "texture baked")
@@ -156,7 +184,9 @@ def run_texture(ctx: StageContext) -> StageResult:
         "turntable_bytes": int(turntable_bytes),
         "vsd_steps": len(vsd_log),
     }
+    metrics.update(normal_metrics)
     if vsd_log:
         metrics["vsd_reconstruction_last"] = round(vsd_log[-1]["reconstruction"], 6)
-    files = (MESH_FILE, OPENINGS_FILE, TEXTURE_FILE, FIELD_FILE, TURNTABLE_FILE)
+    files = (MESH_FILE, OPENINGS_FILE, TEXTURE_FILE, FIELD_FILE, TURNTABLE_FILE) + ((NORMAL_FILE,) if normal_written
+                                                                                   else ())
     return StageResult(files=files, metrics=metrics)

@@ -35,7 +35,7 @@ def test_stage_writes_a_textured_mesh_that_matches_held_out_views(textured):
     stage_folder, result = textured
     m = result.metrics
     assert set(result.files) == {"textured.ply", "textured.openings.json", "texture.png", "netf.pt",
-                                 "turntable.webp"}
+                                 "turntable.webp", "texture_normal.png"}
     assert m["held_out_views"] == 4 and m["train_views"] == 20
     assert m["held_out_psnr_db"] >= 26.0, m
     assert m["held_out_psnr_db"] > m["held_out_psnr_field_db"] - 3.0  # the 8-bit bake keeps the field's detail
@@ -56,6 +56,10 @@ def test_stage_writes_a_textured_mesh_that_matches_held_out_views(textured):
 
     texture = np.asarray(Image.open(stage_folder / "texture.png"))
     assert texture.shape == (256, 256, 3)
+    # The views' normals are the tube's own: the normal map must add (almost) nothing to the mesh's shading.
+    assert m["normal_seen_share"] > 0.9 and m["normal_tilt_deg_median"] < 2.0, m
+    normal_map = np.asarray(Image.open(stage_folder / "texture_normal.png"))
+    assert normal_map.shape == (256, 256, 3) and np.median(normal_map[..., 2]) >= 254
     with Image.open(stage_folder / "turntable.webp") as anim:
         assert anim.n_frames == 6 and anim.is_animated
 
@@ -70,10 +74,12 @@ def test_export_embeds_the_baked_texture(textured):
     result = run_export(StageContext(workdir=folder, params=JobParams(prompt="a striped skirt"), stage_name="export"))
     assert result.metrics["source"] == "textured.ply" and result.metrics["textured"] is True
     assert (folder / "garment.png").read_bytes() == (folder / "texture.png").read_bytes()
+    assert (folder / "garment_normal.png").read_bytes() == (folder / "texture_normal.png").read_bytes()
+    assert result.metrics["normal_mapped"] is True
     glb = trimesh.load(folder / "garment.glb", force="mesh", process=False)
     assert glb.visual.uv.shape == (len(glb.vertices), 2)
     if validator_available():
-        assert result.metrics["gltf_errors"] == 0
+        assert result.metrics["gltf_errors"] == 0 and result.metrics["gltf_warnings"] == 0, result.metrics
 
 
 def test_saved_field_loads_back_with_the_same_colours(textured):

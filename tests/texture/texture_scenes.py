@@ -13,7 +13,7 @@ import trimesh
 
 from pipeline.deform.guidance import Guidance, write_views
 from pipeline.render.cameras import Cameras, orbit_cameras
-from pipeline.render.mesh_raster import rasterize
+from pipeline.render.mesh_raster import interpolate, rasterize
 
 
 def open_tube(radius_m=0.2, height_m=0.6, rings=16, segments=40, y0_m=-0.3):
@@ -63,12 +63,30 @@ def field_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras) -> 
     return rgb.reshape(b, h, w, 3), raster.coverage
 
 
+@torch.no_grad()
+def mesh_normal_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras) -> torch.Tensor:
+    """``[B, H, W, 3]`` the mesh's own interpolated unit normals, turned to face each camera (zero off it)."""
+    from pipeline.geometry.normals import vertex_normals
+
+    verts = torch.as_tensor(vertices_m, dtype=torch.float32)
+    raster = rasterize(verts, torch.as_tensor(faces), cameras=cameras)
+    n = interpolate(torch.as_tensor(vertex_normals(vertices_m, faces), dtype=torch.float32), raster)
+    n = torch.nn.functional.normalize(n.reshape(-1, 3)[raster.fg_index], dim=-1)
+    to_cam = cameras.centers[raster.fg_view] - (raster.fg_bary[..., None] * verts[raster.faces[raster.fg_face]]).sum(1)
+    n = torch.where(((n * to_cam).sum(-1) < 0)[:, None], -n, n)
+    b, h, w = raster.shape
+    out = torch.zeros(b * h * w, 3)
+    out[raster.fg_index] = n
+    return out.reshape(b, h, w, 3)
+
+
 def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24) -> None:
-    """A texture stage's inputs in ``folder``: the tube as fine.ply (+ openings) and its views as views.npz."""
+    """A texture stage's inputs in ``folder``: the tube as fine.ply (+ openings) and its views as views.npz
+    (normal maps: the tube's own normals, so the baked normal map should come out flat)."""
     vertices, faces, rims = open_tube()
     trimesh.Trimesh(vertices, faces, process=False).export(folder / "fine.ply")
     (folder / "fine.openings.json").write_text(json.dumps(
         {"category": "skirt", "openings": [{"label": k, "loop": [int(i) for i in v]} for k, v in rims.items()]}))
     cams = ring_cameras(n_views, size_px)
     rgb, mask = field_views(vertices, faces, cams)
-    write_views(folder / "views.npz", Guidance(cams, rgb, mask, torch.zeros_like(rgb)))
+    write_views(folder / "views.npz", Guidance(cams, rgb, mask, mesh_normal_views(vertices, faces, cams)))
