@@ -129,8 +129,19 @@ def _span(mean, extent, lo, hi):
     return first, last
 
 
+def kernel_constants(dtype, height: int, width: int) -> np.ndarray:
+    """The compositing kernels' constants in ``dtype``, then the pixel-centre coordinates ``0.5, 1.5, ...``."""
+    head = [0.5, 1.0, POWER_MIN, ALPHA_MIN, ALPHA_MAX, T_MIN]
+    return np.concatenate([np.array(head), np.arange(max(height, width)) + 0.5]).astype(dtype)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _unpack(constants):
+    return constants[0], constants[1], constants[2], constants[3], constants[4], constants[5]
+
+
 @njit(cache=True, nogil=True, fastmath=True)
-def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, width,
+def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, width, constants,
                       out_features, out_transmittance, out_last, tile_begin, tile_end):
     """Composite tiles ``[tile_begin, tile_end)`` (global ids) into the ``[B, H, W, ...]`` outputs.
 
@@ -140,10 +151,14 @@ def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, 
     operations as walking the list pixel by pixel, without testing every entry at every pixel.
 
     ``out_last[b, y, x]`` gets one past the tile-list position of the last Gaussian composited (for backward).
+    ``constants`` is ``kernel_constants(dtype, ...)``: with float32 inputs the per-pixel arithmetic stays in
+    float32 (a Python float literal would widen it to float64, measured ~20% slower).
     """
     n_channels = features.shape[1]
     n_tiles = tiles_x * tiles_y
     tile_pixels = TILE_PX * TILE_PX
+    half, one, power_min, alpha_min, alpha_max, t_min = _unpack(constants)
+    centres = constants[6:]
     trans = np.empty(tile_pixels, dtype=features.dtype)
     acc = np.empty((tile_pixels, n_channels), dtype=features.dtype)
     last = np.empty(tile_pixels, dtype=np.int64)
@@ -172,21 +187,21 @@ def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, 
             r_lo, r_hi = _span(my, geometry[i, 7], row0, row1)
             a, bb, c, opacity = geometry[i, 2], geometry[i, 3], geometry[i, 4], geometry[i, 5]
             for row in range(r_lo, r_hi + 1):
-                dy = row + 0.5 - my
+                dy = centres[row] - my
                 base = (row - row0) * span_w - col0
                 for col in range(c_lo, c_hi + 1):
                     p = base + col
                     if done[p]:
                         continue
-                    dx = col + 0.5 - mx
-                    power = -0.5 * (a * dx * dx + c * dy * dy) - bb * dx * dy
-                    if power > 0.0 or power < POWER_MIN:
+                    dx = centres[col] - mx
+                    power = -half * (a * dx * dx + c * dy * dy) - bb * dx * dy
+                    if power > 0 or power < power_min:
                         continue
-                    alpha = min(ALPHA_MAX, opacity * np.exp(power))
-                    if alpha < ALPHA_MIN:
+                    alpha = min(alpha_max, opacity * np.exp(power))
+                    if alpha < alpha_min:
                         continue
-                    next_trans = trans[p] * (1.0 - alpha)
-                    if next_trans < T_MIN:
+                    next_trans = trans[p] * (one - alpha)
+                    if next_trans < t_min:
                         done[p] = True
                         n_done += 1
                         continue
@@ -205,7 +220,7 @@ def composite_forward(geometry, features, tile_start, tiles_x, tiles_y, height, 
 
 
 @njit(cache=True, nogil=True, fastmath=True)
-def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height, width,
+def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height, width, constants,
                        out_transmittance, out_last, grad_features_img, grad_transmittance_img,
                        grad_entries, tile_begin, tile_end):
     """Gradients per tile-list entry, ``grad_entries [M, 6 + C]``: d mean2d (2), d conic (3), d opacity, d f.
@@ -218,6 +233,8 @@ def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height,
     n_tiles = tiles_x * tiles_y
     tile_pixels = TILE_PX * TILE_PX
     dtype = features.dtype
+    half, one, power_min, alpha_min, alpha_max, _ = _unpack(constants)
+    centres = constants[6:]
     trans = np.empty(tile_pixels, dtype=dtype)  # transmittance after the entry being visited
     final_trans = np.empty(tile_pixels, dtype=dtype)
     grad_final = np.empty(tile_pixels, dtype=dtype)
@@ -255,23 +272,23 @@ def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height,
                 grad_f[ch] = 0.0
             touched = False
             for row in range(r_lo, r_hi + 1):
-                dy = row + 0.5 - my
+                dy = centres[row] - my
                 base = (row - row0) * span_w - col0
                 for col in range(c_lo, c_hi + 1):
                     p = base + col
                     if i >= last[p]:
                         continue
-                    dx = col + 0.5 - mx
-                    power = -0.5 * (a * dx * dx + c * dy * dy) - bb * dx * dy
-                    if power > 0.0 or power < POWER_MIN:
+                    dx = centres[col] - mx
+                    power = -half * (a * dx * dx + c * dy * dy) - bb * dx * dy
+                    if power > 0 or power < power_min:
                         continue
                     gauss = np.exp(power)
                     raw_alpha = opacity * gauss
-                    alpha = min(ALPHA_MAX, raw_alpha)
-                    if alpha < ALPHA_MIN:
+                    alpha = min(alpha_max, raw_alpha)
+                    if alpha < alpha_min:
                         continue
                     touched = True
-                    one_minus = 1.0 - alpha
+                    one_minus = one - alpha
                     trans_before = trans[p] / one_minus
                     weight = alpha * trans_before
                     grad_alpha = 0.0
@@ -282,15 +299,15 @@ def composite_backward(geometry, features, tile_start, tiles_x, tiles_y, height,
                         rec[p, ch] = alpha * features[i, ch] + one_minus * rec[p, ch]
                     grad_alpha -= grad_final[p] * final_trans[p] / one_minus
                     trans[p] = trans_before
-                    if raw_alpha >= ALPHA_MAX:
+                    if raw_alpha >= alpha_max:
                         continue  # clamped: alpha does not move with this Gaussian's parameters
                     g_o += gauss * grad_alpha
                     grad_power = alpha * grad_alpha
                     g_mx += grad_power * (a * dx + bb * dy)
                     g_my += grad_power * (c * dy + bb * dx)
-                    g_a += grad_power * (-0.5 * dx * dx)
+                    g_a += grad_power * (-half * dx * dx)
                     g_b += grad_power * (-dx * dy)
-                    g_c += grad_power * (-0.5 * dy * dy)
+                    g_c += grad_power * (-half * dy * dy)
             if touched:
                 grad_entries[i, 0] = g_mx
                 grad_entries[i, 1] = g_my

@@ -85,10 +85,12 @@ class _TileComposite(torch.autograd.Function):
         out_last = np.empty((n_views, height, width), dtype=np.int64)
         # A tile's cost grows with its list: split the tiles between threads by entries, not by count.
         tile_cost = np.diff(tile_start) + 1
+        constants = k.kernel_constants(dtype, height, width)
         run_chunks(lambda begin, end: k.composite_forward(
-            geometry, packed, tile_start, tiles_x, tiles_y, height, width, out_features, out_trans,
+            geometry, packed, tile_start, tiles_x, tiles_y, height, width, constants, out_features, out_trans,
             out_last, begin, end), len(tile_cost), min_chunk=4, weights=tile_cost)
-        ctx.kernel_inputs = (geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost)
+        ctx.kernel_inputs = (geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost,
+                             constants)
         ctx.n_gaussians = len(m2d)
         ctx.kernel_outputs = (out_trans, out_last)
         ctx.device = means2d.device
@@ -96,7 +98,7 @@ class _TileComposite(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx, grad_features_img, grad_trans_img):
-        geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost = ctx.kernel_inputs
+        geometry, packed, tile_start, entries, tiles_x, tiles_y, height, width, tile_cost, constants = ctx.kernel_inputs
         out_trans, out_last = ctx.kernel_outputs
         dtype = torch.from_numpy(packed[:0]).dtype
         grad_f = grad_features_img.detach().cpu().to(dtype).contiguous().numpy()
@@ -104,7 +106,7 @@ class _TileComposite(torch.autograd.Function):
         n_channels = packed.shape[1]
         grad_entries = np.zeros((len(entries), 6 + n_channels), dtype=packed.dtype)
         run_chunks(lambda begin, end: k.composite_backward(
-            geometry, packed, tile_start, tiles_x, tiles_y, height, width, out_trans, out_last,
+            geometry, packed, tile_start, tiles_x, tiles_y, height, width, constants, out_trans, out_last,
             grad_f, grad_t, grad_entries, begin, end), len(tile_cost), min_chunk=4, weights=tile_cost)
         per_gaussian = torch.from_numpy(k.sum_entries(grad_entries, entries, ctx.n_gaussians))
         per_gaussian = per_gaussian.to(device=ctx.device, dtype=grad_features_img.dtype)
