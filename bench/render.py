@@ -261,6 +261,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="only the stage workloads against the previous implementation (no pure-torch or Mitsuba)")
     parser.add_argument("--repeats", type=int, default=REPEATS)
+    parser.add_argument("--splats-stage", action="store_true",
+                        help="also run the draft splats stage end to end with ours and with the previous renderer")
     args = parser.parse_args(argv)
     torch.manual_seed(0)
     load_start = os.getloadavg()[0]
@@ -271,6 +273,9 @@ def main(argv: list[str] | None = None) -> None:
               f"{row['previous_cpu_s']:7.4f} {row['ratio']:6.2f} {row['cpu_ratio']:9.2f}")
     figures: dict = {"stage_rows": [{k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}
                                     for row in rows]}
+    if args.splats_stage:
+        figures["splats_stage"] = splats_stage_runs()
+        print(json.dumps({"splats_stage": figures["splats_stage"]}))
     if not args.quick:
         figures.update(external_baselines(args.repeats))
     figures.update({
@@ -280,6 +285,41 @@ def main(argv: list[str] | None = None) -> None:
         "machine": f"{platform.machine()} {os.cpu_count()} cores",
     })
     print(json.dumps(figures))
+
+
+def splats_stage_runs(preset: str = "draft") -> dict:
+    """The splats stage through the runner on the splats tests' cone skirt, with ours and with the previous
+    renderer patched into the stage's modules (training loop and output views), one run each."""
+    import importlib.util
+    import tempfile
+    from pathlib import Path
+
+    import pipeline.splats.optimize as optimize
+    import pipeline.splats.views as views
+    from pipeline.registry import get_stage
+    from pipeline.runner import run_one_stage
+    from pipeline.stage import JobParams
+
+    helper = Path(__file__).resolve().parents[1] / "tests" / "splats" / "conftest.py"
+    spec = importlib.util.spec_from_file_location("splats_test_fixtures", helper)
+    fixtures = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fixtures)
+    out = {}
+    for name, renderer in (("ours", render_gaussians), ("previous", render_gaussians_previous)):
+        optimize.render_gaussians, views.render_gaussians = renderer, renderer
+        try:
+            with tempfile.TemporaryDirectory() as folder:
+                fixtures.write_template_folder(Path(folder))
+                started, cpu_started = time.perf_counter(), time.process_time()
+                result = run_one_stage(get_stage("splats"), Path(folder),
+                                       JobParams(prompt="a red striped skirt", seed=0, preset=preset))
+                out[name] = {"stage_s": round(time.perf_counter() - started, 2),
+                             "stage_cpu_s": round(time.process_time() - cpu_started, 2),
+                             "per_iter_s": result.metrics["seconds_per_iteration"],
+                             "psnr_db": result.metrics["heldout_psnr_db"], "mask_iou": result.metrics["mask_iou"]}
+        finally:
+            optimize.render_gaussians, views.render_gaussians = render_gaussians, render_gaussians
+    return out
 
 
 def external_baselines(repeats: int) -> dict:

@@ -146,8 +146,17 @@ def antialias(
         raise InvalidInput(f"topology: built for {topology.face_edges.shape[0]} faces, mesh has {faces.shape[0]}",
                            field="topology")
     screen = _screen_positions(verts_clip, h, w)
-    with torch.no_grad():
-        pairs = _find_pairs(raster, screen.detach(), faces, topology)
+    # The pairs depend only on the raster's geometry: a step that antialiases several images of one raster
+    # (mask, shading, normals) searches once.
+    own_geometry = verts_clip is raster.verts_clip and faces is raster.faces
+    cached = raster.silhouette_pairs.get(id(topology)) if own_geometry else None
+    if cached is not None and cached[0] is topology:
+        pairs = cached[1]
+    else:
+        with torch.no_grad():
+            pairs = _find_pairs(raster, screen.detach(), faces, topology)
+        if own_geometry:
+            raster.silhouette_pairs[id(topology)] = (topology, pairs)
     flat = color.reshape(b * h * w, -1)
     if len(pairs) == 0:
         return color

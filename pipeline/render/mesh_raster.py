@@ -34,6 +34,7 @@ class Raster:
         fg_face: ``[P]`` triangle index of each covered pixel.
         fg_bary: ``[P, 3]`` perspective-correct barycentrics of those pixel centres (differentiable).
         native: the backend's own raster output (nvdiffrast's ``rast``) or None on CPU.
+        silhouette_pairs: ``antialias``'s pixel pairs for this raster, by topology (filled on first use).
     """
 
     face_id: torch.Tensor
@@ -43,6 +44,7 @@ class Raster:
     fg_face: torch.Tensor
     fg_bary: torch.Tensor
     native: Any = field(default=None, repr=False)
+    silhouette_pairs: dict[int, Any] = field(default_factory=dict, repr=False)
 
     @property
     def shape(self) -> tuple[int, int, int]:

@@ -129,3 +129,33 @@ def test_silhouette_fit_reaches_iou_097():
         optimizer.step()
     assert start_iou < 0.8
     assert iou(verts0 + offset) >= 0.97
+
+
+def test_several_images_of_one_raster_share_one_pair_search(monkeypatch):
+    """Mask and colours antialiased on one raster match the same calls on fresh rasters, gradients included."""
+    import sys
+
+    module = sys.modules["pipeline.render.antialias"]
+    searches = []
+    search = module._find_pairs
+    monkeypatch.setattr(module, "_find_pairs", lambda *args: searches.append(1) or search(*args))
+    verts, faces = icosphere(2, 0.45, dtype=torch.float64)
+    cams = orbit_cameras([15.0, -20.0], [20.0, 130.0], 2.0, 45.0, 32)
+    topology = mesh_topology(faces)
+    colours = torch.rand(len(verts), 3, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
+
+    def images(shared: bool) -> tuple[torch.Tensor, torch.Tensor]:
+        v = verts.clone().requires_grad_(True)
+        first = rasterize(v, faces, cameras=cams)
+        second = first if shared else rasterize(v, faces, cameras=cams)
+        mask = antialias(first.coverage[..., None], first, topology=topology)
+        shaded = antialias(interpolate(colours, second), second, topology=topology)
+        (mask.sum() + (shaded * torch.linspace(-1, 1, 3, dtype=torch.float64)).sum()).backward()
+        return torch.cat([mask, shaded], -1), v.grad
+
+    shared_out, shared_grad = images(True)
+    assert len(searches) == 1
+    fresh_out, fresh_grad = images(False)
+    assert len(searches) == 3
+    assert torch.equal(shared_out, fresh_out)
+    assert shared_grad.abs().max() > 0.1 and torch.allclose(shared_grad, fresh_grad, atol=1e-12)
