@@ -70,8 +70,15 @@ class SplatsConfig:
     """Optimisation steps (ref: 1200 at batch 4 on a GPU)."""
     init_points: int = 12000
     """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface)."""
-    init_jitter_m: float = 0.002
-    """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene)."""
+    init_jitter_m: float = 0.0005
+    """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene;
+    ours was 0.002: on a flat-coloured surface the depth scatter only adds speckle)."""
+    init_colour_footprint: float = 0.25
+    """Surface footprint of each Gaussian's initial colour, in sample spacings (ours was 1: averaging over the whole
+    footprint blurs print edges before the Gaussian's own width blurs them again; ref: random colours)."""
+    init_edge_aspect: float = 2.5
+    """Largest across/along aspect of the initial discs on a colour edge (1: round discs; ref: round). Narrow across
+    an edge, a disc shifts that edge less with the view (``pipeline.splats.init_shape``)."""
     views_per_step: int = 1
     """Views rendered per step (ref: batch 4)."""
     train_view_pool: int = 24
@@ -82,8 +89,9 @@ class SplatsConfig:
     """Camera distance range as multiples of the framing distance (ref: 1.5-4.0 in scene units)."""
     fov_deg: float = 40.0
     """Vertical field of view of training and output views (ref: 40-70 training, 70 test)."""
-    resolution_schedule_px: tuple[int, ...] = (64, 128, 192)
-    """Coarse-to-fine render sizes (ref: 1024 fixed; DreamGaussian 128 -> 256 -> 512)."""
+    resolution_schedule_px: tuple[int, ...] = (64, 128, 256)
+    """Coarse-to-fine render sizes (ref: 1024 fixed; DreamGaussian 128 -> 256 -> 512). Ours ends at the output size:
+    ending at 192 px left stripe edges soft and white prints part-transparent (mask IoU 0.95 instead of 0.98)."""
     resolution_steps_at: tuple[float, ...] = (0.0, 0.3, 0.6)
     """Fractions of training at which each size starts (ref: DreamGaussian 30% / 60%)."""
     output_size_px: int = 256
