@@ -1,40 +1,86 @@
-"""Gaussian stage figures: seconds per preset and per iteration, held-out PSNR / IoU, against a same-run baseline.
+"""Gaussian stage figures: seconds (wall and CPU) per preset and per iteration, held-out PSNR / IoU per print.
 
-``python -m bench.splats`` prints a table, then one JSON line. The workload is the splats stage on a 0.45 m cone
-skirt (red and maroon striped cotton, waistband). Baseline, measured in the same run: one optimisation step with the
-renderer's pure-torch reference compositor (``render_gaussians_reference``) instead of the numba tile kernel.
+``python -m bench.splats`` prints a table, then one JSON line. Workloads: real templates (the parse and template
+stages run first, untimed) for prompts that span the prints: solid denim, white-on-red stripes, navy/white stripes
+on a t-shirt, plaid, polka dots. Each case runs the splats stage through the runner, embedded guide, seed 0.
+
+Baselines, measured in the same run:
+- ``baseline``: the stage as first built (round discs coloured by the footprint average, 2 mm normal jitter, RGB
+  loss over white only, training up to 192 px in draft), on every case in draft (``BENCH_SPLATS_BASELINE=0`` skips);
+- one draft optimisation step with the renderer's pure-torch compositor instead of the numba tile kernel.
+
+``BENCH_SPLATS_PRESETS`` (default ``draft,standard``) and ``BENCH_SPLATS_CASES`` (comma-separated case names)
+narrow the run.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import pipeline.render  # noqa: F401  (sets the OpenMP wait policy before torch loads)
 
+CASES = {
+    "denim": "a solid red denim skirt",
+    "white_on_red": "a red skirt with white stripes",
+    "navy_tee": "a navy and white striped t-shirt",
+    "plaid": "a red and green plaid skirt",
+    "dots": "a black dress with white polka dots",
+}
+BASELINE_SPLATS = {"init_jitter_m": 0.002, "init_colour_footprint": 1.0, "init_edge_aspect": 1.0}
+BASELINE_DRAFT_SCHEDULE = (64, 128, 192)
+BASELINE_OPTIONS = {"guidance.premultiplied_weight": 0.0}
 
-def _stage_run(preset: str, folder: Path) -> dict:
+
+def _prepare(folder: Path, prompt: str, preset: str) -> None:
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
     from pipeline.stage import JobParams
 
-    started = time.perf_counter()
-    result = run_one_stage(get_stage("splats"), folder, JobParams(prompt="a red striped skirt", seed=0, preset=preset))
-    wall = time.perf_counter() - started
+    params = JobParams(prompt=prompt, seed=0, preset=preset)
+    for name in ("parse", "template"):
+        run_one_stage(get_stage(name), folder, params)
+
+
+def _stage_run(case: str, prompt: str, preset: str, folder: Path, baseline: bool = False) -> dict:
+    import pipeline.stage as stage_module
+    from pipeline.presets import get_preset
+    from pipeline.registry import get_stage
+    from pipeline.runner import run_one_stage
+    from pipeline.stage import JobParams
+
+    original = stage_module.get_preset
+    if baseline:
+        def old_preset(name: str):
+            p = original(name)
+            splats = dataclasses.replace(p.splats, **BASELINE_SPLATS)
+            if name == "draft":
+                splats = dataclasses.replace(splats, resolution_schedule_px=BASELINE_DRAFT_SCHEDULE)
+            return dataclasses.replace(p, splats=splats)
+        stage_module.get_preset = old_preset
+    try:
+        params = JobParams(prompt=prompt, seed=0, preset=preset, options=BASELINE_OPTIONS if baseline else {})
+        load0 = os.getloadavg()[0]
+        started, cpu0 = time.perf_counter(), time.process_time()
+        result = run_one_stage(get_stage("splats"), folder, params)
+        wall, cpu = time.perf_counter() - started, time.process_time() - cpu0
+    finally:
+        stage_module.get_preset = original
     m = result.metrics
-    return {"preset": preset, "stage_s": round(wall, 2), "per_iter_s": m["seconds_per_iteration"],
-            "iterations": m["iterations"], "gaussians": m["gaussians_final"], "psnr_db": m["heldout_psnr_db"],
-            "mask_iou": m["mask_iou"]}
+    assert get_preset(preset) is not None
+    return {"case": case, "preset": preset, "variant": "baseline" if baseline else "now", "stage_s": round(wall, 2),
+            "cpu_s": round(cpu, 2), "per_iter_s": m["seconds_per_iteration"], "iterations": m["iterations"],
+            "gaussians": m["gaussians_final"], "psnr_db": m["heldout_psnr_db"], "psnr_min_db": m["heldout_psnr_min_db"],
+            "mask_iou": m["mask_iou"], "iou_min": m["mask_iou_min"], "load": round((load0 + os.getloadavg()[0]) / 2, 2)}
 
 
 def _step_seconds(folder: Path, reference: bool, repeats: int = 3) -> float:
-    """Median seconds of one draft-size optimisation step (render 192 px, guide loss, backward)."""
+    """Median seconds of one draft-size optimisation step (render one view, guide loss, backward)."""
     import numpy as np
-    import torch
 
     from pipeline.guidance.base import RenderedViews
     from pipeline.guidance.embedded.guide import EmbeddedGuidance
@@ -67,36 +113,46 @@ def _step_seconds(folder: Path, reference: bool, repeats: int = 3) -> float:
 
 
 def main() -> None:
-    import importlib.util
-
-    # The workload is the tests' cone skirt, written as template files by the splats tests' helper.
-    helper = Path(__file__).resolve().parents[1] / "tests" / "splats" / "conftest.py"
-    spec = importlib.util.spec_from_file_location("splats_test_fixtures", helper)
-    fixtures = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fixtures)
-    write_template_folder = fixtures.write_template_folder
-
     presets = [p for p in os.environ.get("BENCH_SPLATS_PRESETS", "draft,standard").split(",") if p]
+    names = [c for c in os.environ.get("BENCH_SPLATS_CASES", ",".join(CASES)).split(",") if c]
+    with_baseline = os.environ.get("BENCH_SPLATS_BASELINE", "1") != "0"
+    with_step = os.environ.get("BENCH_SPLATS_STEP", "1") != "0"
     rows = []
+    step_s = baseline_step_s = None
     with tempfile.TemporaryDirectory() as tmp:
-        look = {"pattern": "stripes", "material": "cotton", "details": ("waistband",),
-                "colors": [("red", (0.8, 0.1, 0.12)), ("maroon", (0.5, 0.0, 0.05))]}
-        base = write_template_folder(Path(tmp) / "base", **look)
-        step_s = _step_seconds(base, reference=False)
-        baseline_step_s = _step_seconds(base, reference=True)
         for preset in presets:
-            folder = write_template_folder(Path(tmp) / preset, **look)
-            rows.append(_stage_run(preset, folder))
-    print(f"{'preset':<10}{'stage s':>9}{'s/iter':>9}{'iters':>7}{'gauss.':>8}{'PSNR dB':>9}{'IoU':>8}")
+            for case in names:
+                folder = Path(tmp) / f"{case}_{preset}"
+                folder.mkdir()
+                _prepare(folder, CASES[case], preset)
+                if with_step and step_s is None and preset == "draft":
+                    step_s = _step_seconds(folder, reference=False)
+                    baseline_step_s = _step_seconds(folder, reference=True, repeats=1)
+                rows.append(_stage_run(case, CASES[case], preset, folder))
+                print(json.dumps(rows[-1]), flush=True)
+                if with_baseline and preset == "draft":
+                    rows.append(_stage_run(case, CASES[case], preset, folder, baseline=True))
+                    print(json.dumps(rows[-1]), flush=True)
+    head = f"{'case':<14}{'preset':<10}{'variant':<10}{'wall s':>8}{'CPU s':>8}{'s/iter':>8}{'iters':>6}{'gauss.':>8}"
+    print(head + f"{'PSNR':>7}{'min':>7}{'IoU':>7}{'min':>7}{'load':>6}")
     for r in rows:
-        print(f"{r['preset']:<10}{r['stage_s']:>9.2f}{r['per_iter_s']:>9.3f}{r['iterations']:>7}{r['gaussians']:>8}"
-              f"{r['psnr_db']:>9.2f}{r['mask_iou']:>8.4f}")
-    print(f"one draft step at 192 px: numba {step_s:.3f} s, pure-torch reference {baseline_step_s:.3f} s "
-          f"({baseline_step_s / step_s:.1f}x)")
-    figures = {"step_s": round(step_s, 4), "step_baseline_s": round(baseline_step_s, 4)}
+        print(f"{r['case']:<14}{r['preset']:<10}{r['variant']:<10}{r['stage_s']:>8.1f}{r['cpu_s']:>8.1f}"
+              f"{r['per_iter_s']:>8.3f}{r['iterations']:>6}{r['gaussians']:>8}{r['psnr_db']:>7.2f}"
+              f"{r['psnr_min_db']:>7.2f}{r['mask_iou']:>7.3f}{r['iou_min']:>7.3f}{r['load']:>6.1f}")
+    figures: dict = {}
+    if step_s is not None:
+        print(f"one draft step: numba {step_s:.3f} s, pure-torch reference {baseline_step_s:.3f} s "
+              f"({baseline_step_s / step_s:.1f}x)")
+        figures.update({"step_s": round(step_s, 4), "step_baseline_s": round(baseline_step_s, 4)})
     for r in rows:
-        figures.update({f"{r['preset']}_stage_s": r["stage_s"], f"{r['preset']}_per_iter_s": r["per_iter_s"],
-                        f"{r['preset']}_psnr_db": r["psnr_db"], f"{r['preset']}_mask_iou": r["mask_iou"]})
+        key = f"{r['case']}_{r['preset']}" + ("_baseline" if r["variant"] == "baseline" else "")
+        figures[key] = {k: r[k] for k in ("stage_s", "cpu_s", "per_iter_s", "psnr_db", "psnr_min_db", "mask_iou",
+                                          "iou_min", "load")}
+    for preset in presets:
+        mine = [r for r in rows if r["preset"] == preset and r["variant"] == "now"]
+        if mine:
+            figures[f"{preset}_all_psnr_ge_28"] = all(r["psnr_db"] >= 28.0 for r in mine)
+            figures[f"{preset}_all_iou_ge_0.97"] = all(r["mask_iou"] >= 0.97 for r in mine)
     print(json.dumps(figures))
 
 

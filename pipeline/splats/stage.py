@@ -18,6 +18,7 @@ from pipeline.parse.spec import GarmentSpec
 from pipeline.presets import SplatsConfig
 from pipeline.render.cameras import paper_views
 from pipeline.splats.gaussians import GaussianSet, init_from_template
+from pipeline.splats.init_shape import colour_structure, shape_across_edges, tangent_frame
 from pipeline.splats.optimize import Framing, TrainLog, optimise
 from pipeline.splats.views import mask_iou, psnr_db, render_views, write_grid_png, write_views_npz
 from pipeline.stage import StageContext, StageResult
@@ -53,13 +54,22 @@ def load_scene(workdir: Path, seed: int) -> GuidanceScene:
 
 
 def initial_gaussians(scene: GuidanceScene, guidance: Guidance, config: SplatsConfig, seed: int) -> GaussianSet:
-    """Gaussians on the template, coloured by the guide where it can say (else grey)."""
+    """Gaussians on the template, coloured by the guide where it can say (else grey), and, where it can, narrowed
+    across its colour edges (``init_shape``)."""
     gaussians, points, normals, spacing_m = init_from_template(
         scene.vertices_m, scene.faces, config.init_points, config.init_jitter_m, seed)
-    # Each Gaussian stands for about one sample spacing of surface: take the colour averaged over that much.
-    colours = guidance.surface_rgb(points, normals, footprint_m=spacing_m)
-    if colours is not None:
-        gaussians.colors = torch.tensor(np.clip(colours, 0, 1), dtype=torch.float32)
+    # Colour at (nearly) the Gaussian's own point: averaging over its whole footprint blurred print edges twice,
+    # once here and once more by the Gaussian's own extent.
+    footprint_m = config.init_colour_footprint * spacing_m
+    colours = guidance.surface_rgb(points, normals, footprint_m=footprint_m)
+    if colours is None:
+        return gaussians
+    gaussians.colors = torch.tensor(np.clip(colours, 0, 1), dtype=torch.float32)
+    if config.init_edge_aspect > 1.0:
+        stencil_normals = np.tile(normals, (4, 1))
+        structure = colour_structure(lambda p: guidance.surface_rgb(p, stencil_normals, footprint_m=footprint_m),
+                                     points, tangent_frame(normals), 0.5 * spacing_m)
+        shape_across_edges(gaussians, normals, spacing_m, structure, config.init_edge_aspect)
     return gaussians
 
 

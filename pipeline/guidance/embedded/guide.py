@@ -29,6 +29,9 @@ class EmbeddedOptions:
     """Reference (scoring) views are rendered at this many samples per pixel side and averaged (soft edges)."""
     train_supersample: int = 1
     """Samples per pixel side of the training targets (1: hard edges, a quarter of the cost)."""
+    premultiplied_weight: float = 0.5
+    """Share of the RGB L1 taken on premultiplied colour (as over black) rather than over the background; keeps
+    prints the background's colour opaque (white stripes lost opacity and mask IoU fell to 0.93 without it)."""
     mask_weight: float = 1.0
     """Weight of the alpha-vs-coverage MSE in the loss."""
     normal_weight: float = 0.05
@@ -120,6 +123,14 @@ class EmbeddedGuidance(Guidance):
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
         target = self.render_targets(views.cameras, self.options.train_supersample)
         rgb_l1 = (views.rgb - target.rgb).abs().mean()
+        w = self.options.premultiplied_weight
+        if w > 0:
+            # Over white alone, a white print can go transparent for free (it shows the white background): the same
+            # colours taken off the background (as over black) charge for every missing bit of opacity.
+            bg = float(self.options.background)
+            mine = views.rgb - (1.0 - views.alpha)[..., None] * bg
+            theirs = target.rgb - (1.0 - target.alpha)[..., None] * bg
+            rgb_l1 = (1.0 - w) * rgb_l1 + w * (mine - theirs).abs().mean()
         mask_mse = F.mse_loss(views.alpha, target.alpha)
         total = rgb_l1 + self.options.mask_weight * mask_mse
         terms = {"rgb_l1": float(rgb_l1.detach()), "mask_mse": float(mask_mse.detach())}
