@@ -8,9 +8,10 @@ stage. A stage never reads another stage's in-memory state.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -123,9 +124,30 @@ def load_stage_fn(stage: Stage) -> StageFn:
     return getattr(importlib.import_module(module_name), fn_name)
 
 
+@contextlib.contextmanager
+def deterministic_torch() -> Iterator[None]:
+    """Same seed, same garment: torch's deterministic kernels while a stage runs, the caller's setting after.
+
+    On the CPU the backward of a gather such as ``verts[faces]`` accumulates with parallel atomic adds whose order
+    follows thread timing, so two runs of the deformer from the same inputs drifted millimetres apart (and the
+    service's files differed from the command line's). The deterministic path measured no slower here.
+    ``warn_only``: an op without a deterministic kernel (some CUDA ones) warns instead of failing the job.
+    """
+    import torch
+
+    was_on = torch.are_deterministic_algorithms_enabled()
+    was_warn_only = torch.is_deterministic_algorithms_warn_only_enabled()
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    try:
+        yield
+    finally:
+        torch.use_deterministic_algorithms(was_on, warn_only=was_warn_only)
+
+
 def timed_run(stage: Stage, ctx: StageContext) -> tuple[StageResult, float]:
     """Run one stage, returning its result and wall seconds."""
     fn = load_stage_fn(stage)
     started = time.perf_counter()
-    result = fn(ctx)
+    with deterministic_torch():
+        result = fn(ctx)
     return result, time.perf_counter() - started
