@@ -31,7 +31,7 @@ def parallel_kernels_allowed() -> bool:
 
 @lru_cache(maxsize=1)
 def _pool() -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="render-kernel")
+    return ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 1) - 1), thread_name_prefix="render-kernel")
 
 
 def run_chunks(kernel: Callable[[int, int], None], n_items: int, min_chunk: int = 1,
@@ -51,6 +51,12 @@ def run_chunks(kernel: Callable[[int, int], None], n_items: int, min_chunk: int 
         cumulative = np.cumsum(weights, dtype=np.float64)
         cuts = np.searchsorted(cumulative, cumulative[-1] * np.arange(1, n_chunks) / n_chunks)
         bounds = [0, *(int(c) for c in cuts), n_items]
-    futures = [_pool().submit(kernel, start, stop) for start, stop in zip(bounds[:-1], bounds[1:]) if stop > start]
-    for future in futures:
-        future.result()
+    chunks = [(start, stop) for start, stop in zip(bounds[:-1], bounds[1:]) if stop > start]
+    # The calling thread takes the last chunk itself: one hand-off fewer, and on a loaded machine it does not sit
+    # idle waiting for a pool thread to be scheduled.
+    futures = [_pool().submit(kernel, start, stop) for start, stop in chunks[:-1]]
+    try:
+        kernel(*chunks[-1])
+    finally:
+        for future in futures:
+            future.result()
