@@ -184,9 +184,11 @@ class DeformConfig:
     fine_views_per_step: int = 4
     fine_lr: float = 1e-3
     """Adam on vertex offsets in the fine stage (ref: 1e-3)."""
-    fine_step_smoothing: float = 10.0
+    fine_step_smoothing: float = 0.0
     """lambda of the fine stage's smoothed parametrisation ``u = (I + lambda L) offsets`` (Nicolet et al. 2021);
-    0 optimises the offsets directly (ref: directly; on the standard t-shirt that left 782 self-intersections)."""
+    0 optimises the offsets directly (ref: directly). Standard sets 10: directly, its 160 steps crumpled the
+    t-shirt (782 self-intersections); the draft's 120 steps do not, and lambda 10 there costs a third of the
+    Chamfer gain (BENCHMARKS.md)."""
     fine_weights: DeformLossWeights = field(
         default_factory=lambda: DeformLossWeights(
             mask=2.0, normal_consistency=0.1, laplacian=40.0, shading=1.0, normal=0.8, hole=2.0
@@ -284,7 +286,7 @@ PRESETS: dict[str, Preset] = {
     "standard": Preset(
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
         deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
-                            remesh_max_vertices=20000),
+                            remesh_max_vertices=20000, fine_step_smoothing=10.0),
         texture=TextureConfig(log2_table=18, iterations=600, pixels_per_step=16384, texture_size_px=1024),
         splats=SplatsConfig(iterations=300, init_points=20000, max_gaussians=36000, train_view_pool=32,
                             resolution_schedule_px=(96, 192, 320), output_size_px=512),
@@ -292,7 +294,7 @@ PRESETS: dict[str, Preset] = {
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
         deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256,
-                            remesh_max_vertices=50000),
+                            remesh_max_vertices=50000, fine_step_smoothing=10.0),
         texture=TextureConfig(log2_table=19, iterations=600, pixels_per_step=65536, texture_size_px=2048),
         splats=SplatsConfig(iterations=800, init_points=40000, max_gaussians=100000, train_view_pool=48,
                             views_per_step=2, resolution_schedule_px=(128, 256, 512), output_size_px=768),

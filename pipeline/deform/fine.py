@@ -115,6 +115,10 @@ def run_fine(
 ) -> tuple[DeformMesh, list[dict[str, float]]]:
     """Jointly fit vertex offsets and a neural shader; only vertices visible in a step's views move.
 
+    With ``fine_step_smoothing`` the offsets are stepped in the smoothed parametrisation (``SmoothedOffsets``):
+    the normal loss constrains only a pixel's average normal, so with triangles near or under a pixel plain Adam
+    random-walks the rest into a crumpled, self-intersecting surface.
+
     The hole reference ``[B, H, W]`` defaults to the coarse mesh's facing-away masks in every guidance view, frozen
     at the start. Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
     """
