@@ -6,20 +6,15 @@ Chromium is never downloaded: the tests launch /usr/bin/chromium (CI installs it
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
-import signal
-import socket
-import subprocess
-import sys
 import threading
-import time
 from collections.abc import Iterator
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import pytest
+
+from tests.service.servers import running_server
 
 REPO = Path(__file__).resolve().parents[2]
 WEB_DIR = REPO / "web"
@@ -133,77 +128,11 @@ def static_server(static_files_dir: Path) -> Iterator[str]:
     server.server_close()
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
-def _wait_until_up(url: str, process: subprocess.Popen, log_path: Path, timeout_s: float) -> None:
-    import httpx
-
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            pytest.fail(f"`garmentdreamer serve` exited with {process.returncode}:\n{log_path.read_text()[-3000:]}")
-        try:
-            if httpx.get(f"{url}/healthz", timeout=1.0).status_code == 200:
-                return
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.25)
-    pytest.fail(f"`garmentdreamer serve` not up after {timeout_s} s:\n{log_path.read_text()[-3000:]}")
-
-
-@contextlib.contextmanager
-def running_server(data_dir: Path, extra_env: dict[str, str] | None = None) -> Iterator[str]:
-    """`garmentdreamer serve` on a free port with its data in ``data_dir``; yields its base URL."""
-    log_path = data_dir / "serve.log"
-    port = _free_port()
-    env = {**os.environ, "GARMENTDREAMER_DATA_DIR": str(data_dir), **(extra_env or {})}
-    exe = shutil.which("garmentdreamer", path=str(Path(sys.executable).parent))
-    command = [exe] if exe else [sys.executable, "-m", "pipeline"]
-    with log_path.open("w") as log:
-        process = subprocess.Popen(
-            [*command, "serve", "--host", "127.0.0.1", "--port", str(port)],
-            cwd=REPO,
-            env=env,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        _wait_until_up(url, process, log_path, timeout_s=60)
-        yield url
-    finally:
-        _stop_server(process)
-
-
 @pytest.fixture(scope="session")
 def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """Base URL of `garmentdreamer serve` without API keys, data in a fresh GARMENTDREAMER_DATA_DIR."""
     with running_server(tmp_path_factory.mktemp("garmentdreamer-data")) as url:
         yield url
-
-
-def _stop_server(process: subprocess.Popen) -> None:
-    """Stop `serve` as a user would (SIGTERM: it stops its worker), then anything left in its process group.
-
-    The group is the one ``start_new_session`` made for this server, so only processes this fixture started are
-    hit. A worker that outlives the server (one restarted as the server went down, or one stuck in Celery's warm
-    shutdown) would otherwise linger after the tests.
-    """
-    process.terminate()
-    try:
-        process.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
-    try:
-        os.killpg(process.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
 
 
 @pytest.fixture(scope="session")

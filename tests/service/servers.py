@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -10,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -154,3 +156,59 @@ class LiveServer:
     def __exit__(self, *exc) -> None:
         self.server.should_exit = True
         self.thread.join(10)
+
+
+def _wait_until_serving(url: str, process: subprocess.Popen, log_path: Path, timeout_s: float) -> None:
+    import httpx
+
+    def up() -> bool:
+        if process.poll() is not None:
+            raise RuntimeError(f"`garmentdreamer serve` exited with {process.returncode}:\n"
+                               f"{log_path.read_text()[-3000:]}")
+        try:
+            return httpx.get(f"{url}/healthz", timeout=1.0).status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    try:
+        wait_for(up, timeout_s, 0.25, "`garmentdreamer serve` up")
+    except TimeoutError as exc:
+        raise TimeoutError(f"{exc}:\n{log_path.read_text()[-3000:]}") from None
+
+
+def stop_serve(process: subprocess.Popen) -> None:
+    """Stop `serve` as a user would (SIGTERM: it stops its worker), then anything left in its process group.
+
+    The group is the one ``start_new_session`` made for this server, so only processes the tests started are hit.
+    A worker that outlives the server (one restarted as the server went down, or one stuck in Celery's warm
+    shutdown) would otherwise linger after the tests.
+    """
+    process.terminate()
+    try:
+        process.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+@contextlib.contextmanager
+def running_server(data_dir: Path, extra_env: dict[str, str] | None = None) -> Iterator[str]:
+    """`garmentdreamer serve` (the embedded product) on a free port, data in ``data_dir``; yields its base URL."""
+    log_path = data_dir / "serve.log"
+    port = free_port()
+    env = {**os.environ, "GARMENTDREAMER_DATA_DIR": str(data_dir), **(extra_env or {})}
+    exe = shutil.which("garmentdreamer", path=str(Path(sys.executable).parent))
+    command = [exe] if exe else [sys.executable, "-m", "pipeline"]
+    with log_path.open("w") as log:
+        process = subprocess.Popen([*command, "serve", "--host", "127.0.0.1", "--port", str(port)], cwd=REPO,
+                                   env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_until_serving(url, process, log_path, timeout_s=60)
+        yield url
+    finally:
+        stop_serve(process)
