@@ -263,6 +263,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=REPEATS)
     parser.add_argument("--splats-stage", action="store_true",
                         help="also run the draft splats stage end to end with ours and with the previous renderer")
+    parser.add_argument("--deform-stage", default="", metavar="CATEGORY",
+                        help="also run the draft deform stage on bench.deform's known-garment case of CATEGORY "
+                             "(e.g. t-shirt) with ours and with the previous renderer")
     args = parser.parse_args(argv)
     torch.manual_seed(0)
     load_start = os.getloadavg()[0]
@@ -276,6 +279,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.splats_stage:
         figures["splats_stage"] = splats_stage_runs()
         print(json.dumps({"splats_stage": figures["splats_stage"]}))
+    if args.deform_stage:
+        figures["deform_stage"] = deform_stage_runs(args.deform_stage)
+        print(json.dumps({"deform_stage": figures["deform_stage"]}))
     if not args.quick:
         figures.update(external_baselines(args.repeats))
     figures.update({
@@ -319,6 +325,43 @@ def splats_stage_runs(preset: str = "draft") -> dict:
                              "psnr_db": result.metrics["heldout_psnr_db"], "mask_iou": result.metrics["mask_iou"]}
         finally:
             optimize.render_gaussians, views.render_gaussians = render_gaussians, render_gaussians
+    return out
+
+
+def deform_stage_runs(category: str, preset: str = "draft") -> dict:
+    """The deform stage on ``bench.deform``'s case (real template, known detailed garment rendered to the 24 views),
+    with ours and with the previous renderer patched into ``pipeline.deform.render_ops``, one run each."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    import pipeline.deform.render_ops as render_ops
+    from bench.deform import make_case
+    from pipeline.deform.stage import run_deform
+    from pipeline.stage import JobParams, StageContext
+
+    def previous_rasterize(verts_world, faces, cameras=None):
+        return rasterize_previous(verts_world, faces, cameras)
+
+    ops = {"ours": (rasterize, antialias, vertex_normals),
+           "previous": (previous_rasterize, antialias_previous, vertex_normals_previous)}
+    out = {}
+    with tempfile.TemporaryDirectory() as case_dir:
+        make_case(category, preset, Path(case_dir))
+        for name, (raster_fn, antialias_fn, normals_fn) in ops.items():
+            render_ops.rasterize, render_ops.antialias, render_ops.vertex_normals = raster_fn, antialias_fn, normals_fn
+            try:
+                with tempfile.TemporaryDirectory() as folder:
+                    for file in ("template.ply", "template.openings.json", "views.npz"):
+                        shutil.copy(Path(case_dir) / file, Path(folder) / file)
+                    ctx = StageContext(workdir=Path(folder), params=JobParams("bench", seed=0, preset=preset))
+                    started, cpu_started = time.perf_counter(), time.process_time()
+                    metrics = run_deform(ctx).metrics
+                    out[name] = {"stage_s": round(time.perf_counter() - started, 2),
+                                 "stage_cpu_s": round(time.process_time() - cpu_started, 2),
+                                 "coarse_s": metrics.get("coarse_seconds"), "fine_s": metrics.get("fine_seconds")}
+            finally:
+                render_ops.rasterize, render_ops.antialias, render_ops.vertex_normals = ops["ours"]
     return out
 
 
