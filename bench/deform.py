@@ -32,6 +32,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -42,7 +43,7 @@ import trimesh
 import pipeline.deform.stage as deform_stage
 from pipeline.deform.fine import facing_away_masks, hole_image, run_fine
 from pipeline.deform.frame import UnitFrame
-from pipeline.deform.guidance import read_views, resize_guidance, write_views
+from pipeline.deform.guidance import Guidance, read_views, resize_guidance, write_views
 from pipeline.deform.hole import hole_loss
 from pipeline.deform.io import read_garment
 from pipeline.deform.known_garment import detailed_garment, render_guidance
@@ -84,7 +85,7 @@ def make_case(category: str, preset: str, workdir: Path) -> dict:
 
 
 @contextlib.contextmanager
-def stage_config(edit):
+def stage_config(edit: Callable[[DeformConfig], DeformConfig]) -> Iterator[None]:
     """Run the stage with ``edit(config)`` as its deformer config (the ablation switches still applied)."""
     original = deform_stage.deform_config
     deform_stage.deform_config = lambda ctx: edit(original(ctx))
@@ -95,7 +96,7 @@ def stage_config(edit):
 
 
 @contextlib.contextmanager
-def keep_unsmoothed(store: dict):
+def keep_unsmoothed(store: dict) -> Iterator[None]:
     """Record the fine mesh the stage hands to its output smoothing (to measure what the smoothing changes)."""
     original = deform_stage.taubin_smooth
 
@@ -122,11 +123,11 @@ def run_stage(workdir: Path, preset: str, variant: str, unsmoothed: dict, seed: 
         return time.perf_counter() - wall, time.process_time() - cpu, dict(result.metrics)
 
 
-def load_guidance(workdir: Path, preset: str):
+def load_guidance(workdir: Path, preset: str) -> Guidance:
     return resize_guidance(read_views(workdir / "views.npz"), get_preset(preset).deform.render_size_px)
 
 
-def hole_figures(workdir: Path, guidance, unsmoothed: dict | None = None) -> dict:
+def hole_figures(workdir: Path, guidance: Guidance, unsmoothed: dict | None = None) -> dict:
     """Per opening: fine/coarse perimeter ratio (also of the fine mesh before the output smoothing, which shortens
     a jagged rim); and the hole-mask IoU, fine vs coarse, over the 24 views."""
     coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
@@ -178,7 +179,7 @@ def _outward(verts: np.ndarray, loop: np.ndarray) -> np.ndarray:
     return radial / np.linalg.norm(radial, axis=1, keepdims=True).clip(1e-12)
 
 
-def gradient_reach(workdir: Path, guidance, preset: str) -> dict:
+def gradient_reach(workdir: Path, guidance: Guidance, preset: str) -> dict:
     """On this workdir's fine mesh, against its coarse mesh's hole masks: per opening, the mean outward
     component of the hole loss's descent direction on the rim vertices (unit frame, x 1e3), and the rim's share
     of the whole gradient's norm, with rim gradients (``edge``) and straight-through only (``straight``)."""
@@ -211,7 +212,7 @@ def gradient_reach(workdir: Path, guidance, preset: str) -> dict:
     return out
 
 
-def loss_study(workdir: Path, guidance, preset: str, seed: int = 0) -> dict:
+def loss_study(workdir: Path, guidance: Guidance, preset: str, seed: int = 0) -> dict:
     """Fine stage from ``workdir``'s coarse mesh, hole loss off, and each other loss off in turn: perimeter
     ratios per opening (fine / coarse) and wall / CPU seconds."""
     coarse_v, coarse_f, coarse_open = read_garment(workdir / "coarse.ply", workdir / "coarse.openings.json")
