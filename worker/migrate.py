@@ -30,9 +30,11 @@ def upgrade_database(database_url: str) -> None:
 
 
 def prepare_store(settings: Settings) -> None:
-    """Create the S3 bucket if it is missing (the local store makes its folder on first write)."""
+    """Create the S3 bucket if it is missing, with the viewer's CORS rule (the local store makes its folder on
+    first write)."""
     if settings.store == "s3":
-        S3Store(settings).ensure_bucket()
+        origins = [o.strip() for o in settings.s3_cors_origins.split(",") if o.strip()]
+        S3Store(settings).ensure_bucket(origins)
 
 
 if __name__ == "__main__":

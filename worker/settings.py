@@ -45,6 +45,10 @@ class Settings(BaseSettings):
     s3_access_key_id: str | None = None
     s3_secret_access_key: str | None = None
     s3_presign_expiry_s: int = Field(600, ge=1)
+    s3_cors_origins: str = "*"
+    """Comma-separated origins whose pages may fetch presigned downloads (the web viewer's site); written to a
+    bucket that has no CORS rules yet (browsers refuse a cross-origin fetch without one; AWS buckets have none by
+    default); empty: leave the bucket's CORS alone."""
 
     api_keys: str = ""
     """Comma-separated Bearer keys; empty: no auth (only allowed when bound to 127.0.0.1)."""

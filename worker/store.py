@@ -199,13 +199,34 @@ class S3Store:
     def check(self) -> None:
         self._call(self.client.head_bucket)
 
-    def ensure_bucket(self) -> None:
+    def ensure_bucket(self, cors_origins: list[str] | None = None) -> None:
+        """Create the bucket if it is missing; give it a GET/HEAD CORS rule for ``cors_origins`` if it has none."""
         from botocore.exceptions import ClientError
 
         try:
             self._call(self.client.head_bucket)
         except ClientError:
             self._call(self.client.create_bucket)
+        if cors_origins:
+            self.ensure_download_cors(cors_origins)
+
+    def ensure_download_cors(self, origins: list[str]) -> bool:
+        """Let pages from ``origins`` fetch presigned downloads; a bucket's existing rules are never replaced.
+
+        Returns whether a rule was written.
+        """
+        from botocore.exceptions import ClientError
+
+        try:
+            self._call(self.client.get_bucket_cors)
+            return False
+        except ClientError as exc:
+            if exc.response.get("Error", {}).get("Code") != "NoSuchCORSConfiguration":
+                raise
+        rule = {"AllowedMethods": ["GET", "HEAD"], "AllowedOrigins": origins, "AllowedHeaders": ["*"],
+                "ExposeHeaders": ["ETag", "Content-Length", "Content-Type"], "MaxAgeSeconds": 3600}
+        self._call(self.client.put_bucket_cors, CORSConfiguration={"CORSRules": [rule]})
+        return True
 
 
 def _b64_sha(hex_digest: str) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import uuid
 
 import httpx
 import pytest
@@ -73,3 +74,41 @@ def test_local_store_refuses_a_raw_key_outside_its_root(tmp_path):
     store = LocalStore(tmp_path / "artifacts")
     with pytest.raises(InvalidInput):
         store.exists("../../outside")
+
+
+def _s3_settings(server, bucket: str, **extra) -> Settings:
+    return Settings(store="s3", s3_bucket=bucket, s3_endpoint_url=server.endpoint, s3_access_key_id="test",
+                    s3_secret_access_key="test", **extra)
+
+
+def test_prepared_bucket_lets_the_viewers_origin_fetch_downloads(s3_server, tmp_path):
+    from worker.migrate import prepare_store
+
+    settings = _s3_settings(s3_server, f"cors-{uuid.uuid4().hex[:8]}", s3_cors_origins="http://viewer.test")
+    prepare_store(settings)
+    store = S3Store(settings)
+    rules = store.client.get_bucket_cors(Bucket=settings.s3_bucket)["CORSRules"]
+    assert [(r["AllowedOrigins"], sorted(r["AllowedMethods"])) for r in rules] == [(["http://viewer.test"],
+                                                                                    ["GET", "HEAD"])]
+    # A browser asks before fetching a cross-origin download; only the viewer's origin is let through.
+    # (No object is written: the shared test server has no volumes to spare for a second bucket.)
+    url = store.presigned_url(artifact_key("corsjob", "export", "garment.glb"))
+    asked = {"Access-Control-Request-Method": "GET"}
+    allowed = httpx.options(url, headers={"Origin": "http://viewer.test", **asked})
+    assert allowed.headers.get("access-control-allow-origin") == "http://viewer.test"
+    assert "GET" in allowed.headers.get("access-control-allow-methods", "")
+    other = httpx.options(url, headers={"Origin": "http://elsewhere.test", **asked})
+    assert "access-control-allow-origin" not in other.headers
+
+
+def test_prepare_store_keeps_a_buckets_own_cors_rules(s3_server, tmp_path):
+    from worker.migrate import prepare_store
+
+    settings = _s3_settings(s3_server, f"own-{uuid.uuid4().hex[:8]}")
+    store = S3Store(settings)
+    store.client.create_bucket(Bucket=settings.s3_bucket)
+    own = [{"AllowedMethods": ["GET"], "AllowedOrigins": ["https://shop.example"], "MaxAgeSeconds": 60}]
+    store.client.put_bucket_cors(Bucket=settings.s3_bucket, CORSConfiguration={"CORSRules": own})
+    prepare_store(settings)
+    rules = store.client.get_bucket_cors(Bucket=settings.s3_bucket)["CORSRules"]
+    assert [r["AllowedOrigins"] for r in rules] == [["https://shop.example"]]
