@@ -19,20 +19,25 @@ from pipeline.deform.render_ops import render_geometry
 ProgressFn = Callable[[float], None]
 
 
-def regulariser_loss(params: VertexOffsets, mesh: DeformMesh, weights: DeformLossWeights) -> dict[str, torch.Tensor]:
+def regulariser_loss(
+    params: VertexOffsets, mesh: DeformMesh, weights: DeformLossWeights, displacement: torch.Tensor | None = None
+) -> dict[str, torch.Tensor]:
     """Weighted normal-consistency and Laplacian terms (zero-weight terms skipped).
+
+    ``displacement``: ``params.displacement()`` if the caller has it already (it costs a solve when smoothed).
 
     The Laplacian acts on the offsets from the stage's starting mesh, not on positions (the reference's form):
     the template's own curvature and irregular valences then exert no pull, so a high weight smooths the
     deformation without shrinking the garment or its openings.
     """
     terms: dict[str, torch.Tensor] = {}
+    displacement = params.displacement() if displacement is None else displacement
     if weights.normal_consistency:
         terms["normal_consistency"] = weights.normal_consistency * normal_consistency_loss(
-            params.positions(), mesh.topology
+            params.base + displacement, mesh.topology
         )
     if weights.laplacian:
-        terms["laplacian"] = weights.laplacian * laplacian_loss(params.displacement(), mesh.laplacian)
+        terms["laplacian"] = weights.laplacian * laplacian_loss(displacement, mesh.laplacian)
     return terms
 
 

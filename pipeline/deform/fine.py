@@ -132,14 +132,14 @@ def run_fine(
     for step in range(config.fine_iterations):
         views = torch.randperm(len(guidance), generator=generator)[: config.fine_views_per_step]
         batch = guidance.select(views)
-        verts_unit = params.positions()
-        verts_world = frame.to_world_torch(verts_unit)
+        displacement = params.displacement()
+        verts_world = frame.to_world_torch(params.base + displacement)
         holes = reference_holes[views] if reference_holes is not None else None
         joint_mask = holes is not None and bool(config.fine_weights.hole) and config.hole_edge_gradients
         render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges,
                                  mask_now=not joint_mask)
         terms = _image_terms(render, batch, holes, shader, frame, config, generator)
-        terms.update(regulariser_loss(params, coarse, config.fine_weights))
+        terms.update(regulariser_loss(params, coarse, config.fine_weights, displacement))
         sum(terms.values()).backward()
         params.step(visible_vertices(render.raster.face_id, coarse.faces_torch, len(coarse.verts)))
         shader_opt.step()

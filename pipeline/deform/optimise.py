@@ -86,25 +86,30 @@ class SmoothedOffsets(VertexOffsets):
         self.matrix = (sp.identity(n) + smoothing_lambda * laplacian).tocsc()
         self._solve = splu(self.matrix).solve
         self.offsets = torch.zeros_like(self.base, requires_grad=True)  # u, the optimised variable
+        self._current: np.ndarray | None = None
         self.optimizer = torch.optim.Adam([self.offsets], lr=lr)
 
     def positions(self) -> torch.Tensor:
         return self.base + self.displacement()
 
     def displacement(self) -> torch.Tensor:
-        return _Solve.apply(self.offsets, self._solve)
+        x = _Solve.apply(self.offsets, self._solve)
+        self._current = x.detach().double().numpy()  # what step() holds, without solving again
+        return x
 
     def step(self, moving: torch.Tensor | None = None) -> None:
         """One Adam step on ``u``; with ``moving`` ``[V]`` bool, every other vertex's position is held."""
         if moving is None:
             self.optimizer.step()
         else:
-            held = self._displacement_np()[~moving.numpy()]
+            current = self._current if self._current is not None else self._displacement_np()
+            held = current[~moving.numpy()]
             self.optimizer.step()
             with torch.no_grad():
                 moved = self._displacement_np()
                 moved[~moving.numpy()] = held
                 self.offsets.copy_(torch.from_numpy(self.matrix @ moved).to(self.offsets.dtype))
+        self._current = None
         self.optimizer.zero_grad(set_to_none=True)
 
     def current_verts(self) -> np.ndarray:
