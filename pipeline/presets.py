@@ -243,7 +243,8 @@ class TextureConfig:
     mlp_layers: int = 2
     """MLP hidden layers (ref: 2)."""
     iterations: int = 200
-    """Reconstruction steps (ref: 600, whole images per step; ours a pixel batch per step)."""
+    """Reconstruction steps (ref: 600, whole images per step; ours a pixel batch per step; past the held-out peak
+    the field fits the Gaussian renders' per-view noise: draft 200 -> 22.3 dB, 600 -> 21.3 dB)."""
     pixels_per_step: int = 8192
     """Garment pixels drawn from all training views per step (ref: whole 1024² renders)."""
     lr_hash: float = 1e-2
@@ -287,7 +288,9 @@ PRESETS: dict[str, Preset] = {
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
         deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
                             remesh_max_vertices=20000, fine_step_smoothing=10.0),
-        texture=TextureConfig(log2_table=18, iterations=600, pixels_per_step=16384, texture_size_px=1024),
+        # 300 steps, not the reference 600: held-out PSNR of the striped t-shirt peaks there (24.8 dB; 600: 24.6)
+        # and the fit is half the stage's time (BENCHMARKS.md, Texture).
+        texture=TextureConfig(log2_table=18, iterations=300, pixels_per_step=16384, texture_size_px=1024),
         splats=SplatsConfig(iterations=300, init_points=20000, max_gaussians=36000, train_view_pool=32,
                             resolution_schedule_px=(96, 192, 320), output_size_px=512),
     ),
