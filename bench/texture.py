@@ -6,7 +6,12 @@
 - the bake (UV raster at texel centres + field + 16 px dilation) at 512² / 1024² / 2048², against a plain
   ``rasterize`` of the same UV triangles (the floor under it);
 - the whole stage in draft (wall and process CPU seconds) on a 640-vertex tube with 24 views of a known colour
-  field (PSNR on held-out views).
+  field (PSNR on held-out views);
+- ``--garments``: the stage on real upstream outputs, a plain and a striped garment (``generate --until deform``,
+  made once into ``--cache`` or read from folders given with ``--garment``), in draft and, with ``--standard``,
+  in standard: stage wall and CPU seconds, held-out PSNR of the baked texture and of the field, split into
+  interior pixels and the band along silhouettes and occlusion edges, seams, normal map; with ``--steps`` the
+  held-out PSNR at fit-step checkpoints of one fit (Adam at a fixed rate: step k is the k-step fit).
 
 Medians of ``--repeats`` runs. Last line: one JSON object.
 """
@@ -106,19 +111,115 @@ def bench_stage() -> dict[str, float]:
                 "stage_seam_ratio": metrics["seam_ratio"], "fit_step_in_stage_s": metrics["fit_seconds_per_step"]}
 
 
+GARMENTS = {"plain": "a red denim skirt with pleats", "striped": "a navy and white striped t-shirt"}
+UPSTREAM_FILES = ("spec.json", "template.ply", "template.openings.json", "gaussians.ply", "views.npz", "coarse.ply",
+                  "coarse.openings.json", "fine.ply", "fine.openings.json")
+
+
+def upstream(name: str, preset: str, cache: Path) -> Path:
+    """The folder with ``GARMENTS[name]``'s upstream outputs in ``preset``, made once (``--until deform``)."""
+    from pipeline.runner import run_pipeline
+    from pipeline.stage import JobParams
+
+    folder = cache / f"{preset}-{name}"
+    if not (folder / "fine.ply").is_file():
+        print(f"# making the upstream outputs of {GARMENTS[name]!r} ({preset}) in {folder}", flush=True)
+        run_pipeline(JobParams(prompt=GARMENTS[name], preset=preset), folder, until="deform")
+    return folder
+
+
+def bench_garment(folder: Path, prompt: str, preset: str, steps: tuple[int, ...] = ()) -> dict[str, float]:
+    """The texture stage on a copy of ``folder``'s upstream outputs: seconds and scores (``steps``: the field's
+    held-out PSNR at those fit steps, from one more fit)."""
+    import shutil
+
+    from pipeline.stage import JobParams, StageContext
+    from pipeline.texture.stage import run_texture
+
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as work:
+        for name in UPSTREAM_FILES:
+            if (folder / name).is_file():
+                shutil.copy(folder / name, Path(work) / name)
+        ctx = StageContext(workdir=Path(work), params=JobParams(prompt=prompt, preset=preset), stage_name="texture")
+        started, cpu_started = time.perf_counter(), time.process_time()
+        m = run_texture(ctx).metrics
+        out["stage_s"], out["stage_cpu_s"] = time.perf_counter() - started, time.process_time() - cpu_started
+        for key in ("held_out_psnr_db", "held_out_psnr_field_db", "held_out_psnr_interior_db",
+                    "held_out_psnr_edge_db", "held_out_edge_share", "fit_seconds_per_step", "seam_ratio",
+                    "normal_seen_share", "normal_tilt_deg_median"):
+            out[key] = float(m.get(key, float("nan")))
+        if steps:
+            out.update({f"field_psnr_at_{k}_steps_db": v for k, v in _psnr_at_steps(Path(work), preset, steps).items()})
+    return out
+
+
+def _psnr_at_steps(workdir: Path, preset: str, steps: tuple[int, ...]) -> dict[int, float]:
+    from pipeline.export.mesh_source import load_garment
+    from pipeline.presets import get_preset
+    from pipeline.render.mesh_raster import rasterize
+    from pipeline.texture.field import TextureField
+    from pipeline.texture.fit import fit_field, render_field, surface_samples
+    from pipeline.texture.stage import psnr_db, untextured_sources
+    from pipeline.texture.views import training_and_held_out
+
+    config = dataclasses.replace(get_preset(preset).texture, iterations=max(steps))
+    garment = load_garment(workdir, untextured_sources())
+    verts, faces = torch.as_tensor(garment.vertices, dtype=torch.float32), torch.as_tensor(garment.faces)
+    train, held = training_and_held_out(workdir, config.train_views, config.held_out_views, 0)
+    samples = surface_samples(verts, faces, train.cameras, train.rgb, train.mask)
+    both = (rasterize(verts, faces, cameras=held.cameras).coverage > 0) & (held.mask > 0)
+    field = TextureField.around(garment.vertices, config, 0)
+    scores: dict[int, float] = {}
+
+    def on_step(step: int) -> None:
+        if step + 1 in steps:
+            with torch.no_grad():
+                scores[step + 1] = psnr_db(render_field(field, verts, faces, held.cameras), held.rgb, both)
+
+    fit_field(field, samples, config, 0, on_step=on_step)
+    return scores
+
+
+def bench_garments(args: argparse.Namespace) -> dict[str, float]:
+    """Draft: both garments; standard (``--standard``): the striped one, the case the end-to-end aim is timed on."""
+    given = {("draft", name): Path(d) for name, d in zip(GARMENTS, args.garment or ())}
+    if args.standard_garment:
+        given["standard", "striped"] = Path(args.standard_garment)
+    runs = [("draft", name) for name in GARMENTS] + ([("standard", "striped")] if args.standard else [])
+    out: dict[str, float] = {}
+    for preset, name in runs:
+        folder = given.get((preset, name)) or upstream(name, preset, args.cache)
+        figures = bench_garment(folder, GARMENTS[name], preset, tuple(args.steps) if name == "striped" else ())
+        out.update({f"{preset}_{name}_{k}": v for k, v in figures.items()})
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--garments", action="store_true", help="also run the stage on real upstream outputs")
+    parser.add_argument("--garment", nargs=2, metavar=("PLAIN_DIR", "STRIPED_DIR"),
+                        help="draft upstream folders to use instead of making them")
+    parser.add_argument("--standard", action="store_true", help="with --garments: the striped one in standard too")
+    parser.add_argument("--standard-garment", metavar="STRIPED_DIR", help="standard upstream folder to use")
+    parser.add_argument("--steps", type=int, nargs="*", default=[], help="with --garments: fit-step checkpoints")
+    parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "garmentdreamer-bench-texture")
+    parser.add_argument("--only-garments", action="store_true", help="skip the kernel and tube parts")
     args = parser.parse_args()
     torch.manual_seed(0)
     figures: dict[str, float] = {}
-    for part in (bench_encoding(args.repeats), bench_fit_step(args.repeats), bench_bake(args.repeats),
-                 bench_stage()):
-        figures.update(part)
+    parts = [] if args.only_garments else [
+        lambda: bench_encoding(args.repeats), lambda: bench_fit_step(args.repeats), lambda: bench_bake(args.repeats),
+        bench_stage]
+    if args.garments or args.only_garments:
+        parts.append(lambda: bench_garments(args))
+    for part in parts:
+        figures.update(part())
     width = max(len(k) for k in figures)
     for key, value in figures.items():
         print(f"{key:<{width}}  {value:10.4f}")
-    for log2 in (16, 19):
+    for log2 in (16, 19) if not args.only_garments else ():
         figures[f"encode_speedup_2^{log2}"] = figures[f"encode_torch_2^{log2}_s"] / figures[f"encode_numba_2^{log2}_s"]
         print(f"{'encode_speedup_2^' + str(log2):<{width}}  {figures[f'encode_speedup_2^{log2}']:10.2f}x")
     print(json.dumps({k: round(v, 4) for k, v in figures.items()}))

@@ -17,6 +17,7 @@ from PIL import Image
 from pipeline.export.mesh_source import MESH_SOURCES, choose_source, load_garment
 from pipeline.presets import TextureConfig
 from pipeline.render.cameras import orbit_cameras
+from pipeline.render.mesh_raster import rasterize
 from pipeline.stage import StageContext, StageResult
 from pipeline.texture.bake import bake_texture
 from pipeline.texture.field import TextureField, save_field
@@ -42,6 +43,33 @@ def psnr_db(image: torch.Tensor, reference: torch.Tensor, mask: torch.Tensor) ->
     """PSNR over the pixels of ``mask [B, H, W]`` of images ``[B, H, W, 3]`` in [0, 1]."""
     mse = float(((image - reference)[mask.bool()] ** 2).mean()) if mask.any() else 0.0
     return float("inf") if mse == 0 else 10.0 * float(np.log10(1.0 / mse))
+
+
+EDGE_PX = 2
+"""Width of the band scored apart from the interior: silhouettes and occlusion edges, where the mesh's outline
+and the Gaussians' disagree by a pixel or two whatever the texture holds."""
+DEPTH_JUMP_M = 0.02
+"""Depth step between neighbouring pixels that marks an occlusion edge (a sleeve over the torso)."""
+
+
+def edge_band(verts_m: torch.Tensor, faces: torch.Tensor, cameras, both: torch.Tensor) -> torch.Tensor:
+    """``[B, H, W]`` bool: pixels of ``both`` (mesh and Gaussians cover them) within ``EDGE_PX`` of its outline or
+    of one of the mesh's occlusion edges."""
+    from scipy import ndimage
+
+    raster = rasterize(verts_m, faces, cameras=cameras)
+    depth, covered = raster.depth.numpy(), raster.coverage.numpy() > 0
+    edge = np.zeros_like(covered)
+    for axis in (1, 2):
+        for shift in (1, -1):
+            pair = covered & np.roll(covered, shift, axis)
+            edge |= pair & (np.abs(depth - np.roll(depth, shift, axis)) > DEPTH_JUMP_M)
+    region = both.numpy().astype(bool)
+    cross = np.zeros((1, 3, 3), bool)
+    cross[0, 1, :] = cross[0, :, 1] = True
+    interior = ndimage.binary_erosion(region, structure=cross, iterations=EDGE_PX, border_value=0)
+    interior &= ~ndimage.binary_dilation(edge, structure=cross, iterations=EDGE_PX)
+    return torch.from_numpy(region & ~interior)
 
 
 def untextured_sources():
@@ -155,6 +183,8 @@ def run_texture(ctx: StageContext) -> StageResult:
     rendered, coverage = render_textured(uv_mesh, baked, held_out.cameras)
     with torch.no_grad():  # the field itself on the mesh: what the bake had to keep
         field_rendered = render_field(field, verts, faces, held_out.cameras)
+    both = (coverage > 0) & (held_out.mask > 0)
+    edge = edge_band(verts, faces, held_out.cameras, both)
     seams = seam_report(uv_mesh, baked, seed=seed)
     frames = turntable(uv_mesh, baked, framing, config)
     turntable_bytes = write_turntable(ctx.path(TURNTABLE_FILE), frames)
@@ -169,9 +199,12 @@ def run_texture(ctx: StageContext) -> StageResult:
         "fit_mse_first": round(log.losses[0], 6),
         "fit_mse_last": round(float(np.mean(log.losses[-10:])), 6),
         "fit_seconds_per_step": round(log.seconds_per_step, 4),
-        "held_out_psnr_db": round(psnr_db(rendered, held_out.rgb, (coverage > 0) & (held_out.mask > 0)), 3),
-        "held_out_psnr_field_db": round(
-            psnr_db(field_rendered, held_out.rgb, (coverage > 0) & (held_out.mask > 0)), 3),
+        "held_out_psnr_db": round(psnr_db(rendered, held_out.rgb, both), 3),
+        "held_out_psnr_field_db": round(psnr_db(field_rendered, held_out.rgb, both), 3),
+        # The same pixels split: the interior, and the band along silhouettes and occlusion edges.
+        "held_out_psnr_interior_db": round(psnr_db(rendered, held_out.rgb, both & ~edge), 3),
+        "held_out_psnr_edge_db": round(psnr_db(rendered, held_out.rgb, edge), 3),
+        "held_out_edge_share": round(float(edge.sum()) / max(int(both.sum()), 1), 4),
         "texture_size_px": config.texture_size_px,
         "charts": uv_mesh.charts,
         "uv_utilization": round(uv_mesh.utilization, 4),
