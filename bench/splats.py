@@ -6,7 +6,7 @@ on a t-shirt, plaid, polka dots. Each case runs the splats stage through the run
 
 Baselines, measured in the same run:
 - ``baseline``: the stage as first built (round discs coloured by the footprint average, 2 mm normal jitter, RGB
-  loss over white only, training up to 192 px in draft), on every case in draft (``BENCH_SPLATS_BASELINE=0`` skips);
+  loss over white only with mask weight 1, training up to 192 px in draft), on every case in draft (``BENCH_SPLATS_BASELINE=0`` skips);
 - one draft optimisation step with the renderer's pure-torch compositor instead of the numba tile kernel.
 
 ``BENCH_SPLATS_PRESETS`` (default ``draft,standard``) and ``BENCH_SPLATS_CASES`` (comma-separated case names)
@@ -33,7 +33,7 @@ CASES = {
 }
 BASELINE_SPLATS = {"init_jitter_m": 0.002, "init_colour_footprint": 1.0, "init_edge_aspect": 1.0}
 BASELINE_DRAFT_SCHEDULE = (64, 128, 192)
-BASELINE_OPTIONS = {"guidance.premultiplied_weight": 0.0}
+BASELINE_OPTIONS = {"guidance.premultiplied_weight": 0.0, "guidance.mask_weight": 1.0}
 
 
 def _prepare(folder: Path, prompt: str, preset: str) -> None:
@@ -73,7 +73,8 @@ def _stage_run(case: str, prompt: str, preset: str, folder: Path, baseline: bool
     m = result.metrics
     assert get_preset(preset) is not None
     return {"case": case, "preset": preset, "variant": "baseline" if baseline else "now", "stage_s": round(wall, 2),
-            "cpu_s": round(cpu, 2), "per_iter_s": m["seconds_per_iteration"], "iterations": m["iterations"],
+            "cpu_s": round(cpu, 2), "per_iter_s": m["seconds_per_iteration"],
+            "per_iter_cpu_s": m.get("cpu_seconds_per_iteration"), "iterations": m["iterations"],
             "gaussians": m["gaussians_final"], "psnr_db": m["heldout_psnr_db"], "psnr_min_db": m["heldout_psnr_min_db"],
             "mask_iou": m["mask_iou"], "iou_min": m["mask_iou_min"], "load": round((load0 + os.getloadavg()[0]) / 2, 2)}
 
@@ -133,11 +134,12 @@ def main() -> None:
                 if with_baseline and preset == "draft":
                     rows.append(_stage_run(case, CASES[case], preset, folder, baseline=True))
                     print(json.dumps(rows[-1]), flush=True)
-    head = f"{'case':<14}{'preset':<10}{'variant':<10}{'wall s':>8}{'CPU s':>8}{'s/iter':>8}{'iters':>6}{'gauss.':>8}"
+    head = f"{'case':<14}{'preset':<10}{'variant':<10}{'wall s':>8}{'CPU s':>8}{'s/iter':>8}{'CPU/it':>8}{'iters':>6}"
+    head += f"{'gauss.':>8}"
     print(head + f"{'PSNR':>7}{'min':>7}{'IoU':>7}{'min':>7}{'load':>6}")
     for r in rows:
         print(f"{r['case']:<14}{r['preset']:<10}{r['variant']:<10}{r['stage_s']:>8.1f}{r['cpu_s']:>8.1f}"
-              f"{r['per_iter_s']:>8.3f}{r['iterations']:>6}{r['gaussians']:>8}{r['psnr_db']:>7.2f}"
+              f"{r['per_iter_s']:>8.3f}{r['per_iter_cpu_s']:>8.3f}{r['iterations']:>6}{r['gaussians']:>8}{r['psnr_db']:>7.2f}"
               f"{r['psnr_min_db']:>7.2f}{r['mask_iou']:>7.3f}{r['iou_min']:>7.3f}{r['load']:>6.1f}")
     figures: dict = {}
     if step_s is not None:
@@ -146,8 +148,8 @@ def main() -> None:
         figures.update({"step_s": round(step_s, 4), "step_baseline_s": round(baseline_step_s, 4)})
     for r in rows:
         key = f"{r['case']}_{r['preset']}" + ("_baseline" if r["variant"] == "baseline" else "")
-        figures[key] = {k: r[k] for k in ("stage_s", "cpu_s", "per_iter_s", "psnr_db", "psnr_min_db", "mask_iou",
-                                          "iou_min", "load")}
+        figures[key] = {k: r[k] for k in ("stage_s", "cpu_s", "per_iter_s", "per_iter_cpu_s", "psnr_db", "psnr_min_db",
+                                          "mask_iou", "iou_min", "load")}
     for preset in presets:
         mine = [r for r in rows if r["preset"] == preset and r["variant"] == "now"]
         if mine:

@@ -46,12 +46,18 @@ class TrainLog:
 
     steps: int = 0
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
+    """Process CPU time of the loop (all threads): on a shared machine the figure that load does not inflate."""
     final_terms: dict[str, float] = field(default_factory=dict)
     density_rounds: list[dict[str, int]] = field(default_factory=list)
 
     @property
     def seconds_per_step(self) -> float:
         return self.seconds / max(self.steps, 1)
+
+    @property
+    def cpu_seconds_per_step(self) -> float:
+        return self.cpu_seconds / max(self.steps, 1)
 
 
 def resolution_at(config: SplatsConfig, fraction: float) -> int:
@@ -118,7 +124,7 @@ def optimise(
     reset_steps = {int(f * config.iterations) for f in config.opacity_reset_at}
     tan_half = math.tan(math.radians(config.fov_deg) / 2)
     log = TrainLog()
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     for step in range(config.iterations):
         fraction = step / config.iterations
         cameras = pools[resolution_at(config, fraction)]
@@ -148,4 +154,5 @@ def optimise(
         if progress is not None and (step % 10 == 0 or step == config.iterations - 1):
             progress((step + 1) / config.iterations, f"step {step + 1}/{config.iterations}")
     log.seconds = time.perf_counter() - started
+    log.cpu_seconds = time.process_time() - cpu_started
     return log

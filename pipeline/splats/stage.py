@@ -128,6 +128,8 @@ def run_splats(ctx: StageContext) -> StageResult:
         "iterations": log.steps,
         "seconds_per_iteration": round(log.seconds_per_step, 4),
         "optimise_seconds": round(log.seconds, 3),
+        "cpu_seconds_per_iteration": round(log.cpu_seconds_per_step, 4),
+        "optimise_cpu_seconds": round(log.cpu_seconds, 3),
         "final_loss_terms": {k: round(v, 6) for k, v in log.final_terms.items()},
         "density_rounds": log.density_rounds,
         "views": len(cameras),

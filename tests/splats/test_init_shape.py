@@ -90,7 +90,7 @@ def test_premultiplied_term_charges_a_white_print_for_going_transparent():
     white = torch.ones(1, 24, 24, 3)
     target_alpha = torch.ones(1, 24, 24)
     for weight, expect_rgb_charge in ((0.0, False), (0.5, True)):
-        guide = EmbeddedGuidance(scene, EmbeddedOptions(premultiplied_weight=weight, normal_weight=0.0))
+        guide = EmbeddedGuidance(scene, EmbeddedOptions(premultiplied_weight=weight, mask_weight=1.0, normal_weight=0.0))
         # Targets: an all-white, fully covered view (a white stripe over the white background).
         guide.render_targets = lambda cameras, supersample=None: TargetViews(white, target_alpha, torch.zeros(1, 24, 24, 3))
         alpha = torch.full((1, 24, 24), 0.5, requires_grad=True)

@@ -32,8 +32,9 @@ class EmbeddedOptions:
     premultiplied_weight: float = 0.5
     """Share of the RGB L1 taken on premultiplied colour (as over black) rather than over the background; keeps
     prints the background's colour opaque (white stripes lost opacity and mask IoU fell to 0.93 without it)."""
-    mask_weight: float = 1.0
-    """Weight of the alpha-vs-coverage MSE in the loss."""
+    mask_weight: float = 3.0
+    """Weight of the alpha-vs-coverage MSE in the loss (was 1: thin white dots on a black dress left mask IoU at
+    0.962; 3 gives 0.972 there for 0.1-0.5 dB of held-out PSNR on the prints)."""
     normal_weight: float = 0.05
     """Weight of the (1 - cos) normal term in the loss."""
     background: float = 1.0
