@@ -278,6 +278,9 @@ def main(argv: list[str] | None = None) -> None:
                                     for row in rows]}
     if args.splats_stage:
         figures["splats_stage"] = splats_stage_runs()
+        for row in figures["splats_stage"]["initial_step"]:
+            print(f"{row['workload']:<40} {row['ours_s']:8.4f} {row['ours_cpu_s']:7.4f} {row['previous_s']:10.4f} "
+                  f"{row['previous_cpu_s']:7.4f} {row['ratio']:6.2f} {row['cpu_ratio']:9.2f}")
         print(json.dumps({"splats_stage": figures["splats_stage"]}))
     if args.deform_stage:
         figures["deform_stage"] = deform_stage_runs(args.deform_stage)
@@ -310,7 +313,7 @@ def splats_stage_runs(preset: str = "draft") -> dict:
     spec = importlib.util.spec_from_file_location("splats_test_fixtures", helper)
     fixtures = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(fixtures)
-    out = {}
+    out = {"initial_step": splats_initial_steps(fixtures)}
     for name, renderer in (("ours", render_gaussians), ("previous", render_gaussians_previous)):
         optimize.render_gaussians, views.render_gaussians = renderer, renderer
         try:
@@ -326,6 +329,46 @@ def splats_stage_runs(preset: str = "draft") -> dict:
         finally:
             optimize.render_gaussians, views.render_gaussians = render_gaussians, render_gaussians
     return out
+
+
+def splats_initial_steps(fixtures, repeats: int = 7) -> list[dict]:
+    """One draft training view of the stage's own initial Gaussians (12k on the cone skirt) at each scheduled
+    size: render + the embedded guide's loss + backward, ours against the previous renderer."""
+    import tempfile
+    from pathlib import Path
+
+    from pipeline.guidance.base import RenderedViews
+    from pipeline.guidance.embedded.guide import EmbeddedGuidance
+    from pipeline.presets import get_preset
+    from pipeline.render.cameras import paper_views
+    from pipeline.splats.optimize import Framing
+    from pipeline.splats.stage import initial_gaussians, load_scene
+
+    config = get_preset("draft").splats
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        fixtures.write_template_folder(Path(folder))
+        scene = load_scene(Path(folder), 0)
+        guide = EmbeddedGuidance(scene)
+        gaussians = initial_gaussians(scene, guide, config, 0)
+        leaves = [t.detach().clone().requires_grad_(True) for t in
+                  (gaussians.means, gaussians.quats, gaussians.scales, gaussians.opacities, gaussians.colors)]
+        framing = Framing.of(np.asarray(scene.vertices_m), config.fov_deg)
+        for px in dict.fromkeys(config.resolution_schedule_px):
+            cams = paper_views(framing.distance_m, config.fov_deg, int(px), target=framing.center_m)[[8]]
+            guide.render_targets(cams, guide.options.train_supersample)
+
+            def step(renderer) -> None:
+                out = renderer(*leaves, cams, guide.background_rgb)
+                guide.loss(RenderedViews(cams, out["rgb"], out["alpha"], out["normal"]), 0.5).total.backward()
+                for leaf in leaves:
+                    leaf.grad = None
+
+            figures = paired_seconds(lambda: step(render_gaussians), lambda: step(render_gaussians_previous),
+                                     repeats)
+            rows.append({"workload": f"draft step, {len(leaves[0]) // 1000}k initial Gaussians @{px}^2",
+                         **{k: round(v, 4) for k, v in figures.items()}})
+    return rows
 
 
 def deform_stage_runs(category: str, preset: str = "draft") -> dict:
