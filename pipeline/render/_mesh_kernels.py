@@ -170,3 +170,34 @@ def vertex_normals_backward(verts, faces, summed, out, grad_out, grad_verts):
             grad_verts[b, i0, 0] -= a1x + a2x
             grad_verts[b, i0, 1] -= a1y + a2y
             grad_verts[b, i0, 2] -= a1z + a2z
+
+
+@njit(cache=True, nogil=True)
+def interpolate_forward(table, bary, corners, fg_index, out):
+    """``out[fg_index[p]] = sum_k bary[p, k] table[corners[p, k]]``; ``out`` ``[B*H*W, C]`` zeros elsewhere."""
+    n_channels = table.shape[1]
+    for p in range(len(fg_index)):
+        pixel = fg_index[p]
+        r0, r1, r2 = corners[p, 0], corners[p, 1], corners[p, 2]
+        b0, b1, b2 = bary[p, 0], bary[p, 1], bary[p, 2]
+        for ch in range(n_channels):
+            out[pixel, ch] = b0 * table[r0, ch] + b1 * table[r1, ch] + b2 * table[r2, ch]
+
+
+@njit(cache=True, nogil=True)
+def interpolate_backward(table, bary, corners, fg_index, grad_out, grad_table, grad_bary, want_table, want_bary):
+    """Gradients of ``interpolate_forward``: scatter-add into ``grad_table`` (zeros in), ``grad_bary [P, 3]``."""
+    n_channels = table.shape[1]
+    for p in range(len(fg_index)):
+        pixel = fg_index[p]
+        for k in range(3):
+            row = corners[p, k]
+            weight = bary[p, k]
+            dot = 0.0
+            for ch in range(n_channels):
+                g = grad_out[pixel, ch]
+                if want_table:
+                    grad_table[row, ch] += weight * g
+                dot += g * table[row, ch]
+            if want_bary:
+                grad_bary[p, k] = dot

@@ -125,6 +125,31 @@ class _Barycentrics(torch.autograd.Function):
         return torch.from_numpy(grad_clip), None, None, None, None, None
 
 
+class _Interpolate(torch.autograd.Function):
+    """``interpolate`` in numba (``_mesh_kernels``): one pass forward, one scatter pass backward."""
+
+    @staticmethod
+    def forward(ctx, table, bary, corners, fg_index, n_pixels):
+        table_np = table.detach().contiguous().numpy()
+        bary_np = bary.detach().contiguous().numpy()
+        index = (corners.numpy(), fg_index.numpy())
+        out = np.zeros((n_pixels, table_np.shape[1]), dtype=table_np.dtype)
+        _mesh_kernels.interpolate_forward(table_np, bary_np, *index, out)
+        ctx.kernel_inputs = (table_np, bary_np, index)
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad_image):
+        table, bary, index = ctx.kernel_inputs
+        want_table, want_bary = ctx.needs_input_grad[0], ctx.needs_input_grad[1]
+        grad = grad_image.detach().to(torch.from_numpy(table[:0]).dtype).contiguous().numpy()
+        grad_table = np.zeros_like(table) if want_table else np.zeros((0, table.shape[1]), dtype=table.dtype)
+        grad_bary = np.zeros_like(bary) if want_bary else np.zeros((0, 3), dtype=bary.dtype)
+        _mesh_kernels.interpolate_backward(table, bary, *index, grad, grad_table, grad_bary, want_table, want_bary)
+        return (torch.from_numpy(grad_table) if want_table else None,
+                torch.from_numpy(grad_bary) if want_bary else None, None, None, None)
+
+
 def perspective_barycentrics(
     verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int, width: int
 ) -> torch.Tensor:
@@ -236,6 +261,22 @@ def interpolate(attr: torch.Tensor, raster: Raster, faces: torch.Tensor | None =
         from pipeline.render import _cuda
 
         return _cuda.interpolate(attr, raster, faces)
+    if attr.device.type != "cpu":
+        return interpolate_torch(attr, raster, faces)
+    corners = faces[raster.fg_face]  # [P, 3]
+    if attr.ndim == 3:
+        corners = raster.fg_view[:, None] * n_verts + corners
+    b, h, w = raster.shape
+    table = attr.reshape(-1, attr.shape[-1])
+    image = _Interpolate.apply(table, raster.fg_bary.to(attr.dtype), corners.contiguous(),
+                               raster.fg_index.contiguous(), b * h * w)
+    return image.reshape(b, h, w, attr.shape[-1])
+
+
+def interpolate_torch(attr: torch.Tensor, raster: Raster, faces: torch.Tensor | None = None) -> torch.Tensor:
+    """Pure-torch twin of ``interpolate`` (CPU raster; same arguments and result; autograd backward)."""
+    faces = raster.faces if faces is None else faces.long()
+    n_verts = raster.verts_clip.shape[1]
     tri = faces[raster.fg_face]  # [P, 3]
     if attr.ndim == 3:
         tri = raster.fg_view[:, None] * n_verts + tri

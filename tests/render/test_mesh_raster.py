@@ -166,3 +166,25 @@ def test_barycentric_kernel_matches_the_torch_twin_with_gradients():
     (b * weights).sum().backward()
     assert slow.grad.abs().max() > 0.1
     assert torch.allclose(fast.grad, slow.grad, rtol=1e-9, atol=1e-10)
+
+
+def test_interpolate_kernel_matches_the_torch_twin_with_gradients():
+    from pipeline.render.mesh_raster import interpolate_torch
+
+    verts, faces = icosphere(2, 0.5, dtype=torch.float64)
+    cams = orbit_cameras([10.0, -30.0], [20.0, 150.0], 1.8, 50.0, (22, 30))
+    gen = torch.Generator().manual_seed(8)
+    for shape in ((len(verts), 5), (len(cams), len(verts), 2)):
+        attr = torch.randn(shape, generator=gen, dtype=torch.float64)
+        results = []
+        for fn in (interpolate, interpolate_torch):
+            v, a = verts.clone().requires_grad_(True), attr.clone().requires_grad_(True)
+            image = fn(a, rasterize(v, faces, cameras=cams))
+            weights = torch.randn(image.shape, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
+            (image * weights).sum().backward()
+            results.append((image, v.grad, a.grad))
+        (fast, fast_v, fast_a), (slow, slow_v, slow_a) = results
+        assert torch.allclose(fast, slow, atol=1e-12)
+        assert slow_v.abs().max() > 0.1 and slow_a.abs().max() > 0.1
+        assert torch.allclose(fast_v, slow_v, rtol=1e-9, atol=1e-10)
+        assert torch.allclose(fast_a, slow_a, rtol=1e-9, atol=1e-10)
