@@ -6,7 +6,7 @@ ratio is measured in one process on one machine state. Nothing in ``pipeline/`` 
 Gaussians: torch projection / covariance / normals (``pipeline.render.gaussian_project``, autograd backward),
 pixel-major tile compositing over 3-sigma squares (the kernels below, copied verbatim).
 Mesh: the same numba z-buffer; barycentrics and vertex normals in torch (``perspective_barycentrics_torch``,
-``vertex_normals_torch``, the twins the pipeline keeps); antialiasing with silhouettes in torch / numpy and the
+``vertex_normals_torch``, ``interpolate_torch``, the twins the pipeline keeps); antialiasing with silhouettes in torch / numpy and the
 unpruned ring search (copied verbatim).
 """
 
@@ -22,8 +22,16 @@ from pipeline.render._threads import run_chunks
 from pipeline.render.antialias import MeshTopology, mesh_topology
 from pipeline.render.cameras import Cameras
 from pipeline.render.gaussians import _background, _outputs, _prepare
-from pipeline.render.mesh_raster import Raster, _check_faces, _clip_vertices, perspective_barycentrics_torch
+from pipeline.render.mesh_raster import (
+    Raster,
+    _check_faces,
+    _clip_vertices,
+    interpolate_torch,
+    perspective_barycentrics_torch,
+)
 from pipeline.render.mesh_views import vertex_normals_torch as vertex_normals_previous  # noqa: F401 (re-export)
+
+interpolate_previous = interpolate_torch
 
 TILE_PX = 16
 ALPHA_MIN = 1.0 / 255.0
@@ -468,7 +476,7 @@ def _find_pairs(raster: Raster, screen: torch.Tensor, faces: torch.Tensor, topol
     is_silhouette = silhouette_edges(screen, faces, topology)
     near = _faces_near_silhouettes(is_silhouette, faces, topology)
     face_id = raster.face_id.to(torch.int32).cpu().numpy()
-    depth = raster.depth.detach().float().cpu().numpy()
+    depth = interpolate_torch(raster.verts_clip[..., 3:4], raster)[..., 0].detach().float().cpu().numpy()
     screen_np = screen.float().cpu().numpy()
     faces_np = faces.to(torch.int32).cpu().numpy()
     found = np.empty((b, 2 * h * w, 4), dtype=np.int64)

@@ -47,6 +47,7 @@ from pipeline.render.mesh_reference import zbuffer_faces_reference  # noqa: E402
 
 from bench._render_previous import (  # noqa: E402
     antialias_previous,
+    interpolate_previous,
     rasterize_previous,
     render_gaussians_previous,
     vertex_normals_previous,
@@ -130,11 +131,12 @@ def _tiled_reference_raster(verts_world, faces, cameras) -> Raster:
     return Raster(face_id=face_id, verts_clip=clip, faces=faces, fg_index=fg_index, fg_face=fg_face, fg_bary=fg_bary)
 
 
-def mesh_step(verts, faces, cameras, topology, raster_fn, normals_fn=vertex_normals, antialias_fn=antialias) -> None:
+def mesh_step(verts, faces, cameras, topology, raster_fn, normals_fn=vertex_normals, antialias_fn=antialias,
+              interpolate_fn=interpolate) -> None:
     v = verts.clone().requires_grad_(True)
     raster = raster_fn(v, faces, cameras)
     normals = normals_fn(v, faces)
-    shaded = interpolate(torch.cat([v, normals], dim=-1), raster)
+    shaded = interpolate_fn(torch.cat([v, normals], dim=-1), raster)
     image = torch.cat([shaded, raster.coverage[..., None]], dim=-1)
     out = antialias_fn(image, raster, topology=topology)
     out.square().mean().backward()
@@ -425,7 +427,7 @@ def external_baselines(repeats: int) -> dict:
     mesh = paired_seconds(
         lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster),
         lambda: mesh_step(verts, faces, mesh_cameras, topology, rasterize_previous, vertex_normals_previous,
-                          antialias_previous), repeats)
+                          antialias_previous, interpolate_previous), repeats)
     mesh_torch_s = _median_seconds(
         lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1, warmup=0)
     mitsuba_step = _mitsuba_mesh_step()
