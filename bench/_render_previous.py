@@ -5,9 +5,9 @@ ratio is measured in one process on one machine state. Nothing in ``pipeline/`` 
 
 Gaussians: torch projection / covariance / normals (``pipeline.render.gaussian_project``, autograd backward),
 pixel-major tile compositing over 3-sigma squares (the kernels below, copied verbatim).
-Mesh: the same numba z-buffer; barycentrics and vertex normals in torch (``perspective_barycentrics_torch``,
-``vertex_normals_torch``, ``interpolate_torch``, the twins the pipeline keeps); antialiasing with silhouettes in torch / numpy and the
-unpruned ring search (copied verbatim).
+Mesh: the same numba z-buffer; barycentrics, vertex normals and interpolation in torch
+(``perspective_barycentrics_torch``, ``vertex_normals_torch``, ``interpolate_torch``: the twins the pipeline keeps);
+antialiasing with silhouettes in torch / numpy and the unpruned ring search (copied verbatim).
 """
 
 from __future__ import annotations

@@ -151,7 +151,8 @@ class _Interpolate(torch.autograd.Function):
 
 
 def perspective_barycentrics(
-    verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int, width: int
+    verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int,
+    width: int,
 ) -> torch.Tensor:
     """``[P, 3]`` perspective-correct barycentrics of the pixel centres ``fg_index`` on triangles ``fg_face``.
 
@@ -167,7 +168,8 @@ def perspective_barycentrics(
 
 
 def perspective_barycentrics_torch(
-    verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int, width: int
+    verts_clip: torch.Tensor, faces: torch.Tensor, fg_index: torch.Tensor, fg_face: torch.Tensor, height: int,
+    width: int,
 ) -> torch.Tensor:
     """Pure-torch twin of ``perspective_barycentrics`` (same arguments and result; autograd backward)."""
     view = torch.div(fg_index, height * width, rounding_mode="floor")
