@@ -11,7 +11,11 @@
   made once into ``--cache`` or read from folders given with ``--garment``), in draft and, with ``--standard``,
   in standard: stage wall and CPU seconds, held-out PSNR of the baked texture and of the field, split into
   interior pixels and the band along silhouettes and occlusion edges, seams, normal map; with ``--steps`` the
-  held-out PSNR at fit-step checkpoints of one fit (Adam at a fixed rate: step k is the k-step fit).
+  held-out PSNR at fit-step checkpoints of one fit (Adam at a fixed rate: step k is the k-step fit);
+- ``--diagnose DIR``: where the striped garment's PSNR goes, on a draft upstream folder made with the embedded
+  guide (whose own renders are the truth the Gaussians were grown on): the Gaussians against the truth, and the
+  field fitted on the exact template or the fine mesh to the truth or to the Gaussian renders, each scored on
+  held-out and training views, over all covered pixels, the interior, the silhouette band and occlusion edges.
 
 Medians of ``--repeats`` runs. Last line: one JSON object.
 """
@@ -128,13 +132,20 @@ def upstream(name: str, preset: str, cache: Path) -> Path:
     return folder
 
 
-def bench_garment(folder: Path, prompt: str, preset: str, steps: tuple[int, ...] = ()) -> dict[str, float]:
+def bench_garment(folder: Path, prompt: str, preset: str, steps: tuple[int, ...] = (),
+                  iterations: int | None = None) -> dict[str, float]:
     """The texture stage on a copy of ``folder``'s upstream outputs: seconds and scores (``steps``: the field's
-    held-out PSNR at those fit steps, from one more fit)."""
+    held-out PSNR at those fit steps, from one more fit; ``iterations``: fit steps in place of the preset's)."""
     import shutil
+    from unittest import mock
 
+    from pipeline import presets
     from pipeline.stage import JobParams, StageContext
     from pipeline.texture.stage import run_texture
+
+    chosen = presets.PRESETS[preset]
+    if iterations is not None:
+        chosen = dataclasses.replace(chosen, texture=dataclasses.replace(chosen.texture, iterations=iterations))
 
     out: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as work:
@@ -143,7 +154,8 @@ def bench_garment(folder: Path, prompt: str, preset: str, steps: tuple[int, ...]
                 shutil.copy(folder / name, Path(work) / name)
         ctx = StageContext(workdir=Path(work), params=JobParams(prompt=prompt, preset=preset), stage_name="texture")
         started, cpu_started = time.perf_counter(), time.process_time()
-        m = run_texture(ctx).metrics
+        with mock.patch.dict(presets.PRESETS, {preset: chosen}):
+            m = run_texture(ctx).metrics
         out["stage_s"], out["stage_cpu_s"] = time.perf_counter() - started, time.process_time() - cpu_started
         for key in ("held_out_psnr_db", "held_out_psnr_field_db", "held_out_psnr_interior_db",
                     "held_out_psnr_edge_db", "held_out_edge_share", "fit_seconds_per_step", "seam_ratio",
@@ -181,17 +193,95 @@ def _psnr_at_steps(workdir: Path, preset: str, steps: tuple[int, ...]) -> dict[i
     return scores
 
 
+def _psnr_regions(image: torch.Tensor, reference: torch.Tensor, verts: torch.Tensor, faces: torch.Tensor, cameras,
+                  mask: torch.Tensor) -> dict[str, float]:
+    """PSNR over pixels the mesh and ``mask`` both cover, and split: interior, silhouette band, occlusion edges."""
+    from scipy import ndimage
+
+    from pipeline.render.mesh_raster import rasterize
+    from pipeline.texture.stage import DEPTH_JUMP_M, EDGE_PX, psnr_db
+
+    raster = rasterize(verts, faces, cameras=cameras)
+    covered, depth = raster.coverage.numpy() > 0, raster.depth.numpy()
+    both = covered & (mask.numpy() > 0.5)
+    occlusion = np.zeros_like(covered)
+    for axis in (1, 2):
+        for shift in (1, -1):
+            pair = covered & np.roll(covered, shift, axis)
+            occlusion |= pair & (np.abs(depth - np.roll(depth, shift, axis)) > DEPTH_JUMP_M)
+    occlusion = ndimage.binary_dilation(occlusion, structure=np.ones((1, 3, 3), bool))
+    inner = np.stack([ndimage.binary_erosion(b, iterations=EDGE_PX) for b in both])
+    regions = {"all": both, "interior": inner & ~occlusion, "silhouette": both & ~inner, "occlusion": inner & occlusion}
+    return {k: psnr_db(image, reference, torch.from_numpy(v)) for k, v in regions.items()}
+
+
+def diagnose(folder: Path, steps: int) -> dict[str, float]:
+    """The fidelity diagnosis of ``folder`` (a draft upstream made with the embedded guide)."""
+    import trimesh
+
+    from pipeline.guidance.embedded.guide import EmbeddedGuidance
+    from pipeline.presets import get_preset
+    from pipeline.splats.stage import load_scene
+    from pipeline.texture.field import TextureField
+    from pipeline.texture.fit import fit_field, render_field, surface_samples
+    from pipeline.texture.views import training_and_held_out
+
+    config = dataclasses.replace(get_preset("draft").texture, iterations=steps)
+    train, held = training_and_held_out(folder, config.train_views, config.held_out_views, 0)
+    guide = EmbeddedGuidance(load_scene(folder, 0))
+    truth_train, truth_held = guide.reference_views(train.cameras), guide.reference_views(held.cameras)
+    opaque_train, opaque_held = (truth_train.alpha > 0.99).float(), (truth_held.alpha > 0.99).float()
+    scene = load_scene(folder, 0)
+    template = (torch.as_tensor(scene.vertices_m, dtype=torch.float32), torch.as_tensor(scene.faces))
+    fine_mesh = trimesh.load(folder / "fine.ply", process=False, force="mesh")
+    fine = (torch.as_tensor(np.asarray(fine_mesh.vertices), dtype=torch.float32),
+            torch.as_tensor(np.asarray(fine_mesh.faces)))
+    out: dict[str, float] = {}
+
+    def record(label: str, scores: dict[str, float]) -> None:
+        out.update({f"{label}_{k}_db": v for k, v in scores.items()})
+        print(f"# {label:40s} " + "  ".join(f"{k} {v:6.2f}" for k, v in scores.items()), flush=True)
+
+    record("gaussians_vs_truth_held", _psnr_regions(held.rgb, truth_held.rgb, *template, held.cameras,
+                                                    held.mask * opaque_held))
+    record("gaussians_vs_truth_train", _psnr_regions(train.rgb, truth_train.rgb, *template, train.cameras,
+                                                     train.mask * opaque_train))
+    every_fifth = list(range(0, len(train), 5))
+    cases = {
+        "template_from_truth": (template, truth_train.rgb, opaque_train, truth_held.rgb, opaque_held),
+        "template_from_gaussians": (template, train.rgb, train.mask, held.rgb, held.mask),
+        "fine_from_gaussians": (fine, train.rgb, train.mask, held.rgb, held.mask),
+        "fine_from_truth": (fine, truth_train.rgb, opaque_train, truth_held.rgb, opaque_held),
+    }
+    for label, (mesh, rgb, mask, held_rgb, held_mask) in cases.items():
+        samples = surface_samples(mesh[0], mesh[1], train.cameras, rgb, mask)
+        field = TextureField.around(mesh[0].numpy(), config, 0)
+        fit_field(field, samples, config, 0)
+        with torch.no_grad():
+            on_held = render_field(field, *mesh, held.cameras)
+            on_train = render_field(field, *mesh, train.cameras[every_fifth])
+        record(f"{label}_held", _psnr_regions(on_held, held_rgb, *mesh, held.cameras, held_mask))
+        record(f"{label}_train", _psnr_regions(on_train, rgb[every_fifth], *mesh, train.cameras[every_fifth],
+                                               mask[every_fifth]))
+    return out
+
+
 def bench_garments(args: argparse.Namespace) -> dict[str, float]:
     """Draft: both garments; standard (``--standard``): the striped one, the case the end-to-end aim is timed on."""
     given = {("draft", name): Path(d) for name, d in zip(GARMENTS, args.garment or ())}
     if args.standard_garment:
         given["standard", "striped"] = Path(args.standard_garment)
-    runs = [("draft", name) for name in GARMENTS] + ([("standard", "striped")] if args.standard else [])
+    runs = ([] if args.skip_draft else [("draft", name) for name in GARMENTS]) + (
+        [("standard", "striped")] if args.standard else [])
     out: dict[str, float] = {}
     for preset, name in runs:
         folder = given.get((preset, name)) or upstream(name, preset, args.cache)
         figures = bench_garment(folder, GARMENTS[name], preset, tuple(args.steps) if name == "striped" else ())
         out.update({f"{preset}_{name}_{k}": v for k, v in figures.items()})
+        if preset == "standard" and args.baseline_steps:
+            # Same run, same inputs: the stage with the reference step count, the baseline the preset is cut from.
+            figures = bench_garment(folder, GARMENTS[name], preset, iterations=args.baseline_steps)
+            out.update({f"{preset}_{name}_{args.baseline_steps}_steps_{k}": v for k, v in figures.items()})
     return out
 
 
@@ -203,12 +293,21 @@ def main() -> None:
                         help="draft upstream folders to use instead of making them")
     parser.add_argument("--standard", action="store_true", help="with --garments: the striped one in standard too")
     parser.add_argument("--standard-garment", metavar="STRIPED_DIR", help="standard upstream folder to use")
+    parser.add_argument("--baseline-steps", type=int, default=600,
+                        help="with --standard: also the stage at this many fit steps (0: not)")
+    parser.add_argument("--skip-draft", action="store_true", help="with --garments --standard: standard only")
     parser.add_argument("--steps", type=int, nargs="*", default=[], help="with --garments: fit-step checkpoints")
     parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "garmentdreamer-bench-texture")
     parser.add_argument("--only-garments", action="store_true", help="skip the kernel and tube parts")
+    parser.add_argument("--diagnose", type=Path, metavar="STRIPED_DIR",
+                        help="only the fidelity diagnosis of a draft upstream folder (embedded guidance)")
+    parser.add_argument("--diagnose-steps", type=int, default=200)
     args = parser.parse_args()
     torch.manual_seed(0)
     figures: dict[str, float] = {}
+    if args.diagnose:
+        print(json.dumps({k: round(v, 3) for k, v in diagnose(args.diagnose, args.diagnose_steps).items()}))
+        return
     parts = [] if args.only_garments else [
         lambda: bench_encoding(args.repeats), lambda: bench_fit_step(args.repeats), lambda: bench_bake(args.repeats),
         bench_stage]

@@ -198,3 +198,25 @@ class ViewNormals:
         self.seen_share = float(seen_any.float().mean()) if len(seen_any) else 0.0
         out = torch.where(seen_any[:, None], total, n_mesh)
         return torch.nn.functional.normalize(out, dim=-1, eps=1e-8).double().numpy()
+
+
+@torch.no_grad()
+def held_out_normal_error_deg(image: np.ndarray, mesh: UVMesh, normals: np.ndarray, tangents: np.ndarray,
+                              cameras: Cameras, reference: torch.Tensor, mask: torch.Tensor) -> tuple[float, float]:
+    """Median angle (deg) to ``reference [B, H, W, 3]`` world normals over ``mask [B, H, W]`` pixels of the
+    mesh's shading normal with the map ``image`` (encoded, [0, 1]) and without it (the interpolated normal)."""
+    raster = rasterize(torch.as_tensor(mesh.vertices_m, dtype=torch.float32), torch.as_tensor(mesh.faces),
+                       cameras=cameras)
+    keep = mask.reshape(-1)[raster.fg_index] > 0.5
+    if not bool(keep.any()):
+        return float("nan"), float("nan")
+    face, bary = raster.fg_face[keep].numpy(), raster.fg_bary[keep].double().numpy()
+    ref = reference.reshape(-1, 3)[raster.fg_index[keep]].double().numpy()
+    mapped = decode_normal_map(image, mesh, normals, tangents, face, bary)
+    plain = _frames(mesh, normals, tangents, face, bary)[..., 2]
+    ref = np.where(((ref * plain).sum(1) < 0)[:, None], -ref, ref)  # the references face the camera; ours the mesh's side
+
+    def median_deg(a: np.ndarray) -> float:
+        return float(np.median(np.degrees(np.arccos(np.clip((a * ref).sum(1), -1.0, 1.0)))))
+
+    return median_deg(mapped), median_deg(plain)

@@ -24,10 +24,10 @@ from pipeline.texture.field import TextureField, save_field
 from pipeline.texture.fit import fit_field, render_field, surface_samples
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
-from pipeline.texture.normal_map import ViewNormals, bake_normal_map, vertex_tangents
+from pipeline.texture.normal_map import ViewNormals, bake_normal_map, held_out_normal_error_deg, vertex_tangents
 from pipeline.texture.uv import UVMesh, split_openings, unwrap
 from pipeline.texture.refine import refine_with_vsd, vsd_guidance_from_job
-from pipeline.texture.views import Framing, framing_of, look_target, training_and_held_out
+from pipeline.texture.views import Framing, ViewSet, framing_of, look_target, training_and_held_out
 
 MESH_FILE = "textured.ply"
 OPENINGS_FILE = "textured.openings.json"
@@ -122,7 +122,7 @@ def refine_stage(ctx: StageContext, field: TextureField, verts: torch.Tensor, fa
         if s % every == 0 else None)
 
 
-def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces: torch.Tensor
+def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces: torch.Tensor, held_out: ViewSet
                  ) -> tuple[dict[str, Any], bool]:
     """texture_normal.png from views.npz's normal maps, in the frame the GLB will carry: its figures, and
     whether it was written (not when no view's normals reach the mesh: a flat map would change nothing)."""
@@ -139,10 +139,19 @@ def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces:
         return {"normal_seen_share": 0.0}, False
     encoded = (np.clip(image, 0, 1) * 255 + 0.5).astype(np.uint8)
     Image.fromarray(encoded).save(ctx.path(NORMAL_FILE))
-    tilt = np.degrees(np.arccos(np.clip(encoded[filled][:, 2] / 127.5 - 1.0, -1.0, 1.0)))
-    return {"normal_map_px": config.texture_size_px, "normal_tilt_deg_median": round(float(np.median(tilt)), 3),
-            "normal_tilt_deg_p95": round(float(np.percentile(tilt, 95)), 3),
-            "normal_seen_share": round(source.seen_share, 4)}, True
+    # From all three channels: z alone near 1 is too coarse in 8 bits (255 covers tilts up to 5 deg).
+    local = encoded[filled].astype(np.float64) / 127.5 - 1.0
+    tilt = np.degrees(np.arctan2(np.linalg.norm(local[:, :2], axis=1), local[:, 2]))
+    metrics = {"normal_map_px": config.texture_size_px, "normal_tilt_deg_median": round(float(np.median(tilt)), 3),
+               "normal_tilt_deg_p95": round(float(np.percentile(tilt, 95)), 3),
+               "normal_seen_share": round(source.seen_share, 4)}
+    if held_out.normals is not None:
+        # Scored like the colours: against Gaussian renders the map never saw, where they cover the garment.
+        mapped, plain = held_out_normal_error_deg(encoded.astype(np.float32) / 255.0, uv_mesh, normals, tangents,
+                                                  held_out.cameras, held_out.normals, held_out.mask)
+        metrics["held_out_normal_error_deg"] = round(mapped, 3)
+        metrics["held_out_normal_error_mesh_only_deg"] = round(plain, 3)
+    return metrics, True
 
 
 def run_texture(ctx: StageContext) -> StageResult:
@@ -171,7 +180,8 @@ def run_texture(ctx: StageContext) -> StageResult:
     uv_mesh = unwrap(garment.vertices, garment.faces, config.texture_size_px, CHART_PADDING_PX)
     texture, filled = bake_texture(field.colours, uv_mesh, config.texture_size_px, config.gutter_px)
     Image.fromarray((np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
-    normal_metrics, normal_written = bake_normals(ctx, uv_mesh, verts, faces) if config.normal_map else ({}, False)
+    normal_metrics, normal_written = (bake_normals(ctx, uv_mesh, verts, faces, held_out) if config.normal_map
+                                      else ({}, False))
     if not normal_written:  # an earlier run's map would not fit this run's UVs
         ctx.path(NORMAL_FILE).unlink(missing_ok=True)
     header = _openings_header(ctx.workdir / source.openings_file)

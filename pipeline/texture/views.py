@@ -25,11 +25,13 @@ BACKGROUND = (1.0, 1.0, 1.0)
 
 @dataclass
 class ViewSet:
-    """``B`` views: cameras, rgb ``[B, H, W, 3]`` in [0, 1] and mask ``[B, H, W]`` in {0, 1}."""
+    """``B`` views: cameras, rgb ``[B, H, W, 3]`` in [0, 1] and mask ``[B, H, W]`` in {0, 1}; fresh renders of
+    gaussians.ply also carry the Gaussians' unit normals ``[B, H, W, 3]`` (world, facing the camera)."""
 
     cameras: Cameras
     rgb: torch.Tensor
     mask: torch.Tensor
+    normals: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return len(self.cameras)
@@ -63,15 +65,16 @@ def framing_of(cameras: Cameras, target_m: np.ndarray) -> Framing:
 def render_splat_views(ply_path: Path, cameras: Cameras, chunk: int = 4) -> ViewSet:
     """Render gaussians.ply into ``cameras`` over white; mask where alpha >= ``MASK_ALPHA``."""
     cloud = read_splat_ply(ply_path)
-    rgb, alpha = [], []
+    rgb, alpha, normals = [], [], []
     for start in range(0, len(cameras), chunk):
         index = list(range(start, min(start + chunk, len(cameras))))
         out = render_gaussians(cloud.means, cloud.quats, cloud.scales, cloud.opacities, cloud.sh, cameras[index],
                                BACKGROUND)
         rgb.append(out["rgb"])
         alpha.append(out["alpha"])
+        normals.append(torch.nn.functional.normalize(out["normal"], dim=-1, eps=1e-8))
     alpha_all = torch.cat(alpha)
-    return ViewSet(cameras, torch.cat(rgb).clamp(0, 1), (alpha_all >= MASK_ALPHA).float())
+    return ViewSet(cameras, torch.cat(rgb).clamp(0, 1), (alpha_all >= MASK_ALPHA).float(), torch.cat(normals))
 
 
 def extra_cameras(framing: Framing, count: int, seed: int) -> Cameras:

@@ -10,7 +10,8 @@ from texture_scenes import open_tube, ring_cameras
 from pipeline.export.gltf import vertex_normals
 from pipeline.render.mesh_raster import rasterize
 from pipeline.texture.bake import texel_raster
-from pipeline.texture.normal_map import (FLAT_RGB, MIN_TANGENT_Z, ViewNormals, bake_normal_map, decode_normal_map, vertex_tangents,
+from pipeline.texture.normal_map import (FLAT_RGB, MIN_TANGENT_Z, ViewNormals, bake_normal_map, decode_normal_map,
+                                         held_out_normal_error_deg, vertex_tangents,
                                          world_to_tangent, tangent_to_world)
 from pipeline.texture.seams import edge_sides
 from pipeline.texture.uv import unwrap
@@ -171,3 +172,17 @@ def test_view_normals_recover_the_bumps_and_respect_occlusion():
     # Without the depth test the far side of the tube borrows the near side's normals through it.
     blind = ViewNormals(verts, faces_t, cameras, normal_maps, mask, depth_tol_m=10.0)
     assert np.median(_angles_deg(blind(points, n_at), bumped_normals(points))) > 5 * np.median(error)
+
+
+def test_held_out_score_sees_what_the_map_adds(tube):
+    mesh, normals, tangents = tube
+    vertices, faces, _ = open_tube()
+    image, _ = bake_normal_map(lambda p, n: bumped_normals(p), mesh, normals, tangents, SIZE, 16)
+    cameras = ring_cameras(3, 128, azimuth_offset_deg=20.0, elevations=(10.0,))
+    reference, mask = _normal_views(vertices, faces, cameras)
+    mapped, plain = held_out_normal_error_deg(np.round(image * 255) / 255, mesh, normals, tangents, cameras,
+                                              reference, mask)
+    assert mapped < 1.0 and plain > 8.0, (mapped, plain)
+    flat = np.full(image.shape, FLAT_RGB)
+    flat_mapped, _ = held_out_normal_error_deg(flat, mesh, normals, tangents, cameras, reference, mask)
+    assert abs(flat_mapped - plain) < 0.5  # a flat map shades as the mesh does
