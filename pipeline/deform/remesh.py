@@ -1,8 +1,7 @@
 """Isotropic remeshing that keeps the garment's openings (the reference's one Botsch-Kobbelt pass, part-way).
 
-The template stage's open-surface remesher (pipeline.template.remesh) resamples the boundary loops along their
-own polylines, so openings keep their shape at the new edge length; its angle repair then clears the few slivers
-the remesher leaves. Loops are relabelled afterwards by position.
+Botsch-Kobbelt passes (gpytoolbox) with the boundary held, so openings keep their exact polylines; the template
+stage's angle repair then clears the few slivers the remesher leaves. Loops are relabelled afterwards by position.
 """
 
 from __future__ import annotations
@@ -41,7 +40,13 @@ class SurfaceProjector:
 def remesh_keep_openings(
     verts: np.ndarray, faces: np.ndarray, target_edge_len: float, iterations: int = 10, min_angle_deg: float = 15.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Isotropic remesh of an open mesh to ``target_edge_len``, boundary loops resampled along themselves.
+    """Isotropic remesh of an open mesh to ``target_edge_len``, boundary vertices held where they are.
+
+    Holding the boundary keeps every opening's polyline (and perimeter) exactly. The template stage's remesher,
+    which resamples the loops through a glued "pillow", was tried here first, but a deformed garment's folds cut
+    the pillow apart unpredictably, and the check meant to catch that compared a sampled Chamfer distance with a
+    quarter edge, below its own sampling noise: it rejected every result, so each remesh ran twice (about a fifth
+    of the standard stage) for this same output.
 
     Args:
         verts: ``[V, 3]`` positions.
@@ -53,32 +58,15 @@ def remesh_keep_openings(
     Returns:
         ``verts`` ``[V', 3]`` and ``faces`` ``[F', 3]`` with as many boundary loops as the input.
     """
-    from pipeline.template.remesh import remesh_open_surface
-
     if not target_edge_len > 0:
         raise ValueError(f"target_edge_len: expected a positive length, got {target_edge_len}")
     verts = np.asarray(verts, np.float64)
     faces = np.asarray(faces, np.int64)
-    loop_count = len(boundary_loops(faces))
-    out_v, out_f = remesh_open_surface(verts, faces, target_edge_len, iterations)
-    if len(boundary_loops(out_f)) != loop_count or not _same_surface(verts, faces, out_v, out_f, target_edge_len):
-        # The pillow is cut apart where neighbouring faces turn away from each other; a deformed garment with
-        # deep folds can fool that, so fall back to remeshing with the boundary held where it is.
-        out_v, out_f = gpytoolbox.remesh_botsch(
-            np.ascontiguousarray(verts), np.ascontiguousarray(faces.astype(np.int32)), iterations, target_edge_len, True
-        )
+    out_v, out_f = gpytoolbox.remesh_botsch(
+        np.ascontiguousarray(verts), np.ascontiguousarray(faces.astype(np.int32)), iterations, target_edge_len, True
+    )
     return repair_angles(np.asarray(out_v, np.float64), np.asarray(out_f, np.int64), min_angle_deg,
                          SurfaceProjector(verts, faces))
-
-
-def _same_surface(
-    verts: np.ndarray, faces: np.ndarray, out_v: np.ndarray, out_f: np.ndarray, edge_len: float
-) -> bool:
-    """Whether a remesh kept the shape: surfaces within a fraction of an edge and normals still agreeing."""
-    from pipeline.deform.metrics import surface_distance
-
-    figures = surface_distance(verts, faces, out_v, out_f, count=4000)
-    return figures["chamfer_m"] < 0.25 * edge_len and figures["normal_consistency"] > 0.9
 
 
 def repair_angles(
