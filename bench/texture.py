@@ -263,6 +263,9 @@ def diagnose(folder: Path, steps: int) -> dict[str, float]:
         record(f"{label}_held", _psnr_regions(on_held, held_rgb, *mesh, held.cameras, held_mask))
         record(f"{label}_train", _psnr_regions(on_train, rgb[every_fifth], *mesh, train.cameras[every_fifth],
                                                mask[every_fifth]))
+        if label.endswith("_from_gaussians"):  # the same field against the truth the Gaussians were grown on
+            record(f"{label}_held_vs_truth", _psnr_regions(on_held, truth_held.rgb, *mesh, held.cameras,
+                                                           held.mask * opaque_held))
     return out
 
 
