@@ -17,8 +17,20 @@ BLUE_RGB = (30, 60, 200)
 YELLOW_RGB = (220, 200, 40)
 
 
-def _tube(around: int = 32, rows: int = 9) -> trimesh.Trimesh:
-    """Open tube with a UV seam (the seam column duplicated, as exporters write it)."""
+NORMAL_BANDS = 8
+"""Rows of the optional normal map: tangent-space normals tilted alternately +u / -u, band by band up the tube."""
+
+
+def _banded_normal_map(size: int = 64) -> Image.Image:
+    tilt = np.where((np.arange(size) * NORMAL_BANDS // size) % 2 == 0, 0.7, -0.7)
+    normals = np.zeros((size, size, 3))
+    normals[..., 0] = tilt[:, None]
+    normals[..., 2] = np.sqrt(1.0 - tilt[:, None] ** 2)
+    return Image.fromarray(np.round((normals * 0.5 + 0.5) * 255).astype(np.uint8))
+
+
+def _tube(around: int = 32, rows: int = 9, normal_map: bool = False) -> trimesh.Trimesh:
+    """Open tube with a UV seam (the seam column duplicated, as exporters write it), optionally normal-mapped."""
     angles = np.linspace(0.0, 2.0 * np.pi, around + 1)
     heights = np.linspace(TUBE_BOTTOM_M, TUBE_TOP_M, rows)
     a, h = np.meshgrid(angles, heights)
@@ -33,16 +45,17 @@ def _tube(around: int = 32, rows: int = 9) -> trimesh.Trimesh:
     for quarter in range(4):
         texture[:, quarter * 16 : (quarter + 1) * 16] = YELLOW_RGB if quarter % 2 else BLUE_RGB
     material = trimesh.visual.material.PBRMaterial(
-        baseColorTexture=Image.fromarray(texture), baseColorFactor=[255, 255, 255, 255], metallicFactor=0.0
+        baseColorTexture=Image.fromarray(texture), baseColorFactor=[255, 255, 255, 255], metallicFactor=0.0,
+        normalTexture=_banded_normal_map() if normal_map else None,
     )
     visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
     return trimesh.Trimesh(vertices=vertices, faces=faces, visual=visual, process=False)
 
 
-def write_garment_glb(path: Path, with_body: bool = True) -> Path:
+def write_garment_glb(path: Path, with_body: bool = True, normal_map: bool = False) -> Path:
     """Write the test garment to ``path``; its node extras label the openings as the exporter does."""
     scene = trimesh.Scene()
-    scene.add_geometry(_tube(), node_name="garment", geom_name="garment")
+    scene.add_geometry(_tube(normal_map=normal_map), node_name="garment", geom_name="garment")
     if with_body:
         body = trimesh.creation.box(extents=(0.25, 1.6, 0.15))
         body.apply_translation((0.0, 0.8, 0.0))

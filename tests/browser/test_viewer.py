@@ -13,20 +13,31 @@ from tests.browser.garment_glb import write_garment_glb, write_motion_glb
 BACKGROUND_RGB = np.array([0xE9, 0xEC, 0xF1])
 
 
+def _open_in_viewer(page, static_server, name: str):
+    page.goto(f"{static_server}/__harness__.html")
+    page.viewer_info = page.evaluate(
+        """async (name) => {
+            const { GarmentViewer } = await import('/js/viewer.js');
+            const bytes = await (await fetch('/__files__/' + name)).arrayBuffer();
+            window.viewer = new GarmentViewer(document.getElementById('c'));
+            return await window.viewer.showGarment(bytes);
+        }""",
+        name,
+    )
+    return page
+
+
 @pytest.fixture
 def viewer_page(page, static_server, static_files_dir):
     write_garment_glb(static_files_dir / "skirt.glb")
-    page.goto(f"{static_server}/__harness__.html")
-    info = page.evaluate(
-        """async () => {
-            const { GarmentViewer } = await import('/js/viewer.js');
-            const bytes = await (await fetch('/__files__/skirt.glb')).arrayBuffer();
-            window.viewer = new GarmentViewer(document.getElementById('c'));
-            return await window.viewer.showGarment(bytes);
-        }"""
-    )
-    page.viewer_info = info
-    yield page
+    yield _open_in_viewer(page, static_server, "skirt.glb")
+    assert page.console.errors == []
+
+
+@pytest.fixture
+def normal_mapped_page(page, static_server, static_files_dir):
+    write_garment_glb(static_files_dir / "bumpy.glb", normal_map=True)
+    yield _open_in_viewer(page, static_server, "bumpy.glb")
     assert page.console.errors == []
 
 
@@ -89,6 +100,28 @@ def test_normals_toggle_shows_normal_colours(viewer_page):
     # MeshNormalMaterial maps view-space normal n to (n + 1) / 2: the side facing the camera (n_z ~ 1) is blue-violet.
     centre = normals[normals.shape[0] // 2, normals.shape[1] // 2]
     assert centre[2] > 200 and centre[2] > centre[1] + 40, centre
+
+
+def _row_changes(rgb: np.ndarray) -> float:
+    """Mean colour change between vertically neighbouring garment pixels: the normal map's bands run up the tube
+    (the colour stripes run along it, so they hardly add to this)."""
+    drawn = foreground(rgb)
+    both = drawn[1:] & drawn[:-1]
+    return float(np.abs(rgb[1:] - rgb[:-1]).sum(axis=-1)[both].mean())
+
+
+def test_normal_map_shades_the_garment_and_goes_off_with_the_texture(normal_mapped_page):
+    page = normal_mapped_page
+    toggle(page, "openings", False)
+    lit_mapped = canvas_rgb(page)
+    lit_bare = toggle(page, "texture", False)
+    assert _row_changes(lit_mapped) > 3 * _row_changes(lit_bare), (
+        _row_changes(lit_mapped), _row_changes(lit_bare))
+    # The normals view shows the map's detail while the texture is on, the mesh's own normals when it is off.
+    normals_bare = toggle(page, "normals", True)
+    normals_mapped = toggle(page, "texture", True)
+    assert _row_changes(normals_mapped) > 3 * _row_changes(normals_bare), (
+        _row_changes(normals_mapped), _row_changes(normals_bare))
 
 
 def test_wireframe_toggle_leaves_gaps(viewer_page):

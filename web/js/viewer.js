@@ -44,7 +44,6 @@ export class GarmentViewer {
     this.garmentMeshes = [];
     this.body = null;
     this.openingLines = [];
-    this.normalMaterial = new THREE.MeshNormalMaterial({ side: THREE.DoubleSide });
     this.flags = { texture: true, normals: false, wireframe: false, openings: true, body: false, motion: false };
     this.motion = null; // {root, mixer, duration} once a drape animation is loaded
     this.motionFrame = 0;
@@ -101,6 +100,14 @@ export class GarmentViewer {
       for (const material of materials) material.side = THREE.DoubleSide;
       object.userData.originalMaterial = object.material;
       object.userData.originalMaps = materials.map((m) => m.map ?? null);
+      object.userData.originalNormalMaps = materials.map((m) => m.normalMap ?? null);
+      // The normals view shows the normal map's detail too (it is the garment's finer surface), one per material.
+      const normalsMaterials = materials.map((m) => {
+        const shown = new THREE.MeshNormalMaterial({ side: THREE.DoubleSide, normalMap: m.normalMap ?? null });
+        if (m.normalScale) shown.normalScale.copy(m.normalScale);
+        return shown;
+      });
+      object.userData.normalsMaterial = Array.isArray(object.material) ? normalsMaterials : normalsMaterials[0];
       const geometry = object.geometry;
       // Lighting and the normals view need vertex normals; a GLB may leave them out (glTF says: flat shading).
       if (!geometry.attributes.normal) geometry.computeVertexNormals();
@@ -261,7 +268,7 @@ export class GarmentViewer {
     this.openingLines = [];
   }
 
-  /** Display toggles: texture, normals, wireframe, openings, body. */
+  /** Display toggles: texture (the colour and normal maps), normals, wireframe, openings, body. */
   setFlag(name, on) {
     if (!(name in this.flags)) throw new Error(`unknown viewer toggle ${name}`);
     this.flags[name] = Boolean(on);
@@ -270,19 +277,25 @@ export class GarmentViewer {
 
   applyFlags() {
     const { texture, normals, wireframe, openings, body } = this.flags;
-    this.normalMaterial.wireframe = wireframe;
     for (const mesh of this.garmentMeshes) {
       const original = mesh.userData.originalMaterial;
       const materials = Array.isArray(original) ? original : [original];
+      const normalsMaterials = [mesh.userData.normalsMaterial].flat();
       materials.forEach((material, i) => {
         const map = texture ? mesh.userData.originalMaps[i] : null;
-        if (material.map !== map) {
-          material.map = map;
-          material.needsUpdate = true; // a map on/off changes the shader program
+        // Texture off shows the bare mesh: the normal map's painted-on detail goes with the colours.
+        const normalMap = texture ? mesh.userData.originalNormalMaps[i] : null;
+        for (const [target, key, value] of [[material, "map", map], [material, "normalMap", normalMap],
+                                            [normalsMaterials[i], "normalMap", normalMap]]) {
+          if (target[key] !== value) {
+            target[key] = value;
+            target.needsUpdate = true; // a map on/off changes the shader program
+          }
         }
         material.wireframe = wireframe;
+        normalsMaterials[i].wireframe = wireframe;
       });
-      mesh.material = normals ? this.normalMaterial : original;
+      mesh.material = normals ? mesh.userData.normalsMaterial : original;
     }
     // The motion replaces the still garment (and its openings, which belong to the rest shape) while it plays.
     const moving = this.flags.motion && this.motion !== null;
@@ -366,12 +379,15 @@ function contrastingPalette(garment) {
 
 function disposeObject(object) {
   object.geometry?.dispose();
-  const materials = [object.material, object.userData?.originalMaterial].flat().filter(Boolean);
+  const materials = [object.material, object.userData?.originalMaterial, object.userData?.normalsMaterial]
+    .flat().filter(Boolean);
   for (const material of materials) {
     for (const value of Object.values(material)) if (value?.isTexture) value.dispose();
     material.dispose();
   }
-  for (const map of object.userData?.originalMaps ?? []) map?.dispose();
+  for (const map of [...(object.userData?.originalMaps ?? []), ...(object.userData?.originalNormalMaps ?? [])]) {
+    map?.dispose();
+  }
 }
 
 function isInside(object, ancestor) {
