@@ -1,4 +1,5 @@
-"""Vertex normals of numpy meshes, shared by the exporters, the embedded guide and the drape GLBs."""
+"""Vertex normals and tangent frames of numpy meshes, shared by the exporters, the embedded guide, the splats
+stage and the drape GLBs."""
 
 from __future__ import annotations
 
@@ -24,3 +25,14 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(summed, axis=1, keepdims=True)
     unit = np.where(length > 1e-20, summed / np.maximum(length, 1e-20), np.array([0.0, 1.0, 0.0]))
     return unit[inverse]
+
+
+def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``[N, 3]`` perpendicular to each unit normal ``[N, 3]`` and to each other.
+
+    The first is ``helper x n`` with helper +Y, or +X where the normal is within ~25 deg of Y (never near parallel).
+    """
+    helper = np.where(np.abs(normals[:, 1:2]) < 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
+    t1 = np.cross(helper, normals)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-12)
+    return t1, np.cross(normals, t1)

@@ -9,6 +9,8 @@ import numpy as np
 import torch
 import trimesh
 
+from pipeline.geometry.normals import tangent_frame
+
 PARAM_NAMES = ("means", "log_scales", "quats", "opacity_logits", "colors")
 
 
@@ -54,10 +56,7 @@ class GaussianSet:
 
 def _frames_from_normals(normals: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """``[N, 3, 3]`` rotation matrices whose third column is the normal and first a random tangent."""
-    helper = np.where(np.abs(normals[:, 1:2]) < 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
-    t1 = np.cross(helper, normals)
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(normals, t1)
+    t1, t2 = tangent_frame(normals)
     angle = rng.uniform(0, 2 * np.pi, len(normals))[:, None]
     a, b = np.cos(angle) * t1 + np.sin(angle) * t2, -np.sin(angle) * t1 + np.cos(angle) * t2
     return np.stack([a, b, normals], axis=2)

@@ -23,14 +23,6 @@ DISC_THICKNESS = 0.1
 """Standard deviation along the normal, in sample spacings."""
 
 
-def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit tangents ``[N, 3]`` perpendicular to each unit normal ``[N, 3]`` and to each other."""
-    helper = np.where(np.abs(normals[:, 1:2]) < 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
-    t1 = np.cross(helper, normals)
-    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-12)
-    return t1, np.cross(normals, t1)
-
-
 def colour_structure(
     colour_fn: Callable[[np.ndarray], np.ndarray], points_m: np.ndarray, tangents: tuple[np.ndarray, np.ndarray],
     step_m: float,

@@ -10,6 +10,7 @@ import numpy as np
 import torch
 
 from pipeline.errors import InvalidInput
+from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.base import Guidance, GuidanceScene
 from pipeline.guidance.registry import guidance_from_job
 from pipeline.normals.base import NormalInputs
@@ -18,7 +19,7 @@ from pipeline.parse.spec import GarmentSpec
 from pipeline.presets import SplatsConfig
 from pipeline.render.cameras import paper_views
 from pipeline.splats.gaussians import GaussianSet, init_from_template
-from pipeline.splats.init_shape import colour_structure, shape_across_edges, tangent_frame
+from pipeline.splats.init_shape import colour_structure, shape_across_edges
 from pipeline.splats.optimize import Framing, TrainLog, optimise
 from pipeline.splats.views import mask_iou, psnr_db, render_views, write_grid_png, write_views_npz
 from pipeline.stage import StageContext, StageResult

@@ -32,26 +32,6 @@ def _funnel(verts: np.ndarray, top_rows: int, n_around: int, squeeze: float) -> 
     return out
 
 
-def test_hole_loss_reopens_a_squeezed_opening():
-    n_around = 20
-    verts, faces = tube(n_around=n_around, n_rows=8, radius=0.25, height=0.6)
-    loops = boundary_loops(faces)
-    waist = max(loops, key=lambda loop: verts[loop, 1].mean())
-    openings = {"waist": waist, "hem": min(loops, key=lambda loop: verts[loop, 1].mean())}
-    frame = UnitFrame.fit(verts)
-    guidance = render_guidance(verts, faces, paper_views(2.0, 30.0, 48))
-    reference = facing_away_masks(DeformMesh(frame.to_unit(verts), faces, openings), frame, guidance)
-    squeezed = DeformMesh(frame.to_unit(_funnel(verts, 3, n_around, 0.35)), faces, openings)
-    before = facing_away_masks(squeezed, frame, guidance)
-    out, _ = run_fine(squeezed, frame, guidance, HOLE_ONLY, torch.Generator().manual_seed(0),
-                      reference_holes=reference)
-    iou = [mask_iou(facing_away_masks(m, frame, guidance).numpy() > 0.5, reference.numpy() > 0.5)
-           for m in (squeezed, out)]
-    perimeter = [loop_perimeter(m.verts, m.openings["waist"]) for m in (squeezed, out)]
-    assert perimeter[1] > 1.05 * perimeter[0]
-    assert iou[1] > iou[0] + 0.005
-
-
 def _squeezed_case():
     n_around = 20
     verts, faces = tube(n_around=n_around, n_rows=8, radius=0.25, height=0.6)
@@ -69,6 +49,17 @@ def _squeezed_case():
     return squeezed, frame, guidance, reference, direction
 
 
+def test_hole_loss_reopens_a_squeezed_opening():
+    squeezed, frame, guidance, reference, _ = _squeezed_case()
+    out, _ = run_fine(squeezed, frame, guidance, HOLE_ONLY, torch.Generator().manual_seed(0),
+                      reference_holes=reference)
+    iou = [mask_iou(facing_away_masks(m, frame, guidance).numpy() > 0.5, reference.numpy() > 0.5)
+           for m in (squeezed, out)]
+    perimeter = [loop_perimeter(m.verts, m.openings["waist"]) for m in (squeezed, out)]
+    assert perimeter[1] > 1.05 * perimeter[0]
+    assert iou[1] > iou[0] + 0.005
+
+
 def _hole_loss_at(mesh, frame, guidance, reference, verts, edge):
     from dataclasses import replace
 
@@ -77,8 +68,7 @@ def _hole_loss_at(mesh, frame, guidance, reference, verts, edge):
     from pipeline.deform.render_ops import render_geometry
 
     config = replace(DeformConfig(), hole_edge_gradients=edge)
-    render = render_geometry(frame.to_world_torch(verts), mesh.faces_torch, guidance.cameras, True, mesh.edges,
-                             mask_now=not edge)
+    render = render_geometry(frame.to_world_torch(verts), mesh.faces_torch, guidance.cameras, True, mesh.edges)
     return hole_loss(hole_image(render, config), reference)
 
 

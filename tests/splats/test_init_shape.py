@@ -9,13 +9,14 @@ import numpy as np
 import torch
 
 from garment_fixtures import skirt_scene
+from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.base import RenderedViews
 from pipeline.guidance.embedded.guide import EmbeddedGuidance, EmbeddedOptions, TargetViews
 from pipeline.presets import get_preset
 from pipeline.render.cameras import orbit_cameras
 from pipeline.render.gaussian_project import quat_to_rotmat
 from pipeline.splats.gaussians import GaussianSet
-from pipeline.splats.init_shape import colour_structure, edge_aspect, shape_across_edges, tangent_frame
+from pipeline.splats.init_shape import colour_structure, edge_aspect, shape_across_edges
 from pipeline.splats.stage import initial_gaussians
 
 

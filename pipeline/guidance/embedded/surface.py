@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.embedded.chart import GarmentFrame, Probe
 from pipeline.guidance.embedded.details import DetailLayers, DetailParams, detail_layers
 from pipeline.guidance.embedded.materials import FABRICS, fabric_albedo_gain, fabric_height
@@ -61,14 +62,6 @@ def surface_height(look: SurfaceLook, probe: Probe, footprint_m: np.ndarray) -> 
     """``[N]`` relief in metres along the normal: the details plus the fabric's weave."""
     layers = detail_layers(look.frame, probe, look.spec, look.details)
     return layers.height_m + fabric_height(look.spec.material, look.frame, probe.points, footprint_m, look.seed)
-
-
-def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit tangents ``[N, 3]`` perpendicular to each normal and to each other."""
-    helper = np.where(np.abs(normals[:, 1:2]) < 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
-    t1 = np.cross(helper, normals)
-    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-12)
-    return t1, np.cross(normals, t1)
 
 
 def detail_normals(
