@@ -197,7 +197,7 @@ def gradient_reach(workdir: Path, guidance: Guidance, preset: str) -> dict:
         for start in range(0, len(guidance), 8):
             views = list(range(start, min(start + 8, len(guidance))))
             render = render_geometry(frame.to_world_torch(verts), mesh.faces_torch, guidance.cameras[views], True,
-                                     mesh.edges, mask_now=not edge)
+                                     mesh.edges)
             loss = hole_loss(hole_image(render, config), reference[views]) * len(views) / len(guidance)
             loss.backward()
             total += float(loss.detach())

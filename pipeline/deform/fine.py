@@ -14,7 +14,7 @@ from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
 from pipeline.deform.losses import mask_loss, normal_loss, rgb_l1_loss, sample_pixels
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.optimise import SmoothedOffsets, VertexOffsets, visible_vertices
-from pipeline.deform.render_ops import GeometryRender, antialiased_mask_and, pixel_rays, render_geometry
+from pipeline.deform.render_ops import GeometryRender, pixel_rays, render_geometry
 from pipeline.deform.shader import NeuralShader
 
 ProgressFn = Callable[[float], None]
@@ -64,17 +64,16 @@ def _normal_term(render: GeometryRender, batch: Guidance, config: DeformConfig) 
 def hole_image(render: GeometryRender, config: DeformConfig) -> torch.Tensor:
     """``[B, H, W]`` facing-away mask of the current mesh, straight-through at covered pixels (paper Eq. 7).
 
-    With ``hole_edge_gradients`` the mask is also antialiased, and ``render.mask`` is filled by the same call. The
-    straight-through gradient alone only turns the normals of pixels that are wrong; an opening that has shrunk
-    is wrong along its rim, and only the rim edge's screen position decides those pixels, so without the
-    silhouette gradient the rim itself is never pushed back out.
+    With ``hole_edge_gradients`` the mask is also antialiased (the raster's silhouette pairs are found once per
+    step, shared with the coverage mask). The straight-through gradient alone only turns the normals of pixels
+    that are wrong; an opening that has shrunk is wrong along its rim, and only the rim edge's screen position
+    decides those pixels, so without the silhouette gradient the rim itself is never pushed back out.
     """
     score = facing_away_score(render.normals, render.positions, render.cam_centers)
     image = render.to_image(hole_mask(score, torch.ones_like(score)))
     if not config.hole_edge_gradients:
         return image
-    render.mask, blended = antialiased_mask_and(render, image[..., None])
-    return blended[..., 0]
+    return render.antialiased(image[..., None])[..., 0]
 
 
 def _image_terms(
@@ -135,9 +134,7 @@ def run_fine(
         displacement = params.displacement()
         verts_world = frame.to_world_torch(params.base + displacement)
         holes = reference_holes[views] if reference_holes is not None else None
-        joint_mask = holes is not None and bool(config.fine_weights.hole) and config.hole_edge_gradients
-        render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges,
-                                 mask_now=not joint_mask)
+        render = render_geometry(verts_world, coarse.faces_torch, batch.cameras, True, coarse.edges)
         terms = _image_terms(render, batch, holes, shader, frame, config, generator)
         terms.update(regulariser_loss(params, coarse, config.fine_weights, displacement))
         sum(terms.values()).backward()

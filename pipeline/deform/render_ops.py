@@ -79,13 +79,6 @@ def antialiased_mask(raster: Raster, edges: EdgeTopology | None = None) -> torch
     return antialias(coverage, raster, topology=edges)[..., 0]
 
 
-def antialiased_mask_and(render: GeometryRender, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The antialiased coverage ``[B, H, W]`` and ``images`` ``[B, H, W, C]`` antialiased with it, in one call."""
-    stacked = torch.cat([render.raster.coverage[..., None].to(images.dtype), images], dim=-1)
-    blended = antialias(stacked, render.raster, topology=render.edges)
-    return blended[..., 0], blended[..., 1:]
-
-
 def edge_topology(faces: torch.Tensor) -> EdgeTopology:
     """The antialiasing op's edge adjacency of ``faces`` ``[F, 3]``; build once per mesh."""
     return mesh_topology(faces)
@@ -97,7 +90,6 @@ def render_geometry(
     cameras: Cameras,
     need_shading: bool,
     edges: EdgeTopology | None = None,
-    mask_now: bool = True,
 ) -> GeometryRender:
     """Rasterize ``verts_world`` ``[V, 3]`` into ``cameras`` and build the per-pixel quantities the losses use.
 
@@ -107,12 +99,9 @@ def render_geometry(
         cameras: ``B`` views.
         need_shading: also interpolate normals and positions (the fine stage); the coarse stage needs masks only.
         edges: ``edge_topology(faces)``, to save rebuilding it per call.
-        mask_now: antialias the coverage here; False leaves ``mask`` empty for a caller that antialiases it
-            together with its own images in one call (:func:`antialiased_mask_and`), which finds the silhouette
-            pairs once instead of twice.
     """
     raster = rasterize(verts_world, faces, cameras=cameras)
-    mask = antialiased_mask(raster, edges) if mask_now else verts_world.new_zeros(0)
+    mask = antialiased_mask(raster, edges)
     fg_view = raster.fg_view
     empty = verts_world.new_zeros(0, 3)
     if not need_shading:
