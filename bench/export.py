@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+
+from bench.timing import median_seconds
 
 BUDGETS = (3000, 10000, 25000)
 
@@ -37,15 +37,6 @@ def open_tube(vertex_budget: int) -> tuple[np.ndarray, np.ndarray]:
     b = (r * segments + (s + 1) % segments).ravel()
     faces = np.concatenate([np.stack([a, b, b + segments], 1), np.stack([a, b + segments, a + segments], 1)])
     return vertices, faces.astype(np.int64)
-
-
-def _median_s(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -75,24 +66,24 @@ def main(argv: list[str] | None = None) -> None:
         vertices, faces = open_tube(budget)
         mesh = trimesh.Trimesh(vertices, faces, process=False)
         extras = {"openings": []}
-        ours_glb = _median_s(lambda: build_glb(vertices=vertices, faces=faces, material=material,
+        ours_glb = median_seconds(lambda: build_glb(vertices=vertices, faces=faces, material=material,
                                                node_extras=extras, generator="bench"), args.repeats)
-        trimesh_glb = _median_s(lambda: mesh.export(file_type="glb"), args.repeats)
-        ours_obj = _median_s(lambda: write_obj(tmp / "g.obj", tmp / "g.mtl", vertices, faces, material), args.repeats)
-        trimesh_obj = _median_s(lambda: mesh.export(file_type="obj", include_normals=True), args.repeats)
+        trimesh_glb = median_seconds(lambda: mesh.export(file_type="glb"), args.repeats)
+        ours_obj = median_seconds(lambda: write_obj(tmp / "g.obj", tmp / "g.mtl", vertices, faces, material), args.repeats)
+        trimesh_obj = median_seconds(lambda: mesh.export(file_type="obj", include_normals=True), args.repeats)
 
         render_preview(vertices, faces, material.base_color_srgb, body.vertices, body.faces, args.preview_px)
-        preview_s = _median_s(lambda: render_preview(vertices, faces, material.base_color_srgb, body.vertices,
+        preview_s = median_seconds(lambda: render_preview(vertices, faces, material.base_color_srgb, body.vertices,
                                                      body.faces, args.preview_px), args.repeats)
         all_v = torch.from_numpy(np.concatenate([vertices, body.vertices])).float()
         all_f = torch.from_numpy(np.concatenate([faces, body.faces + len(vertices)]))
         cameras = preview_cameras(vertices, args.preview_px, PreviewView())
-        raster_s = _median_s(lambda: rasterize(all_v, all_f, cameras=cameras), args.repeats)
+        raster_s = median_seconds(lambda: rasterize(all_v, all_f, cameras=cameras), args.repeats)
 
         glb_path = tmp / "g.glb"
         glb_path.write_bytes(build_glb(vertices=vertices, faces=faces, material=material, node_extras=extras,
                                        generator="bench"))
-        validate_s = _median_s(lambda: validate_gltf(glb_path), 3) if validator_available() else float("nan")
+        validate_s = median_seconds(lambda: validate_gltf(glb_path), 3) if validator_available() else float("nan")
         results[str(budget)] = {
             "vertices": int(len(vertices)),
             "faces": int(len(faces)),

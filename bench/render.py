@@ -52,23 +52,13 @@ from bench._render_previous import (  # noqa: E402
     render_gaussians_previous,
     vertex_normals_previous,
 )
+from bench.timing import median_seconds  # noqa: E402
 
 SIZE_PX = 256
 N_GAUSSIANS = 20_000
 MESH_VIEWS = 8
 REPEATS = 7
 BASELINE_REPEATS = 2
-
-
-def _median_seconds(step, repeats: int, warmup: int = 1) -> float:
-    for _ in range(warmup):
-        step()
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        step()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
 
 
 def gaussian_scene(seed: int = 0, n: int = N_GAUSSIANS, size_px: int = SIZE_PX, distance_m: float = 2.2,
@@ -416,7 +406,7 @@ def external_baselines(repeats: int) -> dict:
     gs = paired_seconds(lambda: gaussian_step(render_gaussians, params, cameras),
                         lambda: gaussian_step(render_gaussians_previous, params, cameras), repeats)
     # The dense reference takes minutes on 2 cores: one run, no warm-up (it has no compile step).
-    gs_base_s = _median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras), 1, warmup=0)
+    gs_base_s = median_seconds(lambda: gaussian_step(render_gaussians_reference, params, cameras), 1)
 
     verts, faces, mesh_cameras = mesh_scene()
     topology = mesh_topology(faces)
@@ -428,12 +418,12 @@ def external_baselines(repeats: int) -> dict:
         lambda: mesh_step(verts, faces, mesh_cameras, topology, numba_raster),
         lambda: mesh_step(verts, faces, mesh_cameras, topology, rasterize_previous, vertex_normals_previous,
                           antialias_previous, interpolate_previous), repeats)
-    mesh_torch_s = _median_seconds(
-        lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1, warmup=0)
+    mesh_torch_s = median_seconds(
+        lambda: mesh_step(verts, faces, mesh_cameras, topology, _tiled_reference_raster), 1)
     mitsuba_step = _mitsuba_mesh_step()
     if mitsuba_step is not None:
         mesh_baseline = "mitsuba3 llvm_ad_rgb direct_projective"
-        mesh_base_s = _median_seconds(mitsuba_step, BASELINE_REPEATS)
+        mesh_base_s = median_seconds(mitsuba_step, BASELINE_REPEATS, warmup=1)
     else:
         mesh_baseline = "pure-torch tiled z-buffer twin + same interpolate/antialias"
         mesh_base_s = mesh_torch_s

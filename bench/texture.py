@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import statistics
 import sys
 import tempfile
 import time
@@ -34,15 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-
-def _median_s(fn, repeats: int) -> float:
-    fn()  # warm-up (numba cache load, allocator)
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
+from bench.timing import median_seconds
 
 
 def bench_encoding(repeats: int) -> dict[str, float]:
@@ -59,8 +50,9 @@ def bench_encoding(repeats: int) -> dict[str, float]:
             table.grad = None
             (encode(points, table, layout) * weights).sum().backward()
 
-        out[f"encode_numba_2^{log2}_s"] = _median_s(lambda: step(hash_encode), repeats)
-        out[f"encode_torch_2^{log2}_s"] = _median_s(lambda: step(hash_encode_reference), max(1, repeats // 2))
+        out[f"encode_numba_2^{log2}_s"] = median_seconds(lambda: step(hash_encode), repeats, warmup=1)
+        out[f"encode_torch_2^{log2}_s"] = median_seconds(lambda: step(hash_encode_reference), max(1, repeats // 2),
+                                                       warmup=1)
     return out
 
 
@@ -74,7 +66,8 @@ def bench_fit_step(repeats: int) -> dict[str, float]:
     samples = PixelSamples(torch.rand(200000, 3, generator=gen), torch.rand(200000, 3, generator=gen),
                            torch.zeros(200000, dtype=torch.int64))
     field = TextureField(config, np.zeros(3), 1.0)
-    return {"fit_step_draft_s": _median_s(lambda: fit_field(field, samples, config), repeats) / config.iterations}
+    return {"fit_step_draft_s": median_seconds(lambda: fit_field(field, samples, config), repeats, warmup=1)
+            / config.iterations}
 
 
 def bench_bake(repeats: int) -> dict[str, float]:
@@ -92,9 +85,9 @@ def bench_bake(repeats: int) -> dict[str, float]:
         started = time.perf_counter()
         mesh = unwrap(vertices, faces, size, 4)
         out[f"unwrap_{size}_s"] = time.perf_counter() - started
-        out[f"bake_{size}_s"] = _median_s(lambda: bake_texture(field.colours, mesh, size, 16), repeats)
-        out[f"uv_raster_only_{size}_s"] = _median_s(
-            lambda: rasterize(uv_clip(mesh.uvs), torch.as_tensor(mesh.faces), size, size), repeats)
+        out[f"bake_{size}_s"] = median_seconds(lambda: bake_texture(field.colours, mesh, size, 16), repeats, warmup=1)
+        out[f"uv_raster_only_{size}_s"] = median_seconds(
+            lambda: rasterize(uv_clip(mesh.uvs), torch.as_tensor(mesh.faces), size, size), repeats, warmup=1)
     return out
 
 
