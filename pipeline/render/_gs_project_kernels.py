@@ -7,8 +7,8 @@ than the compositing at the splats stage's image sizes.
 
 Per Gaussian ``n`` and view ``b`` (3DGS, Kerbl et al. 2023, eq. 5-6): ``Sigma = M M^T`` with ``M = R(q) diag(s)``;
 ``T = J W`` with ``J`` the perspective Jacobian at the (frustum-clamped) camera point; ``cov2d = T Sigma T^T``
-plus a 0.3 px^2 dilation; the conic is its inverse. The normal is ``R``'s column of the smallest scale, turned
-to face the camera.
+plus the pixel filter (``DILATION_PX2``; its opacity compensation is taken from the conic in torch); the conic is
+its inverse. The normal is ``R``'s column of the smallest scale, turned to face the camera.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 # Same constants as gaussian_project (imported there from here would create a cycle of meaning, not of code).
-DILATION_PX2 = 0.3
+DILATION_PX2 = 0.0625
 FRUSTUM_SLACK = 1.3
 CUTOFF_SIGMA = 3.0
 _NORM_EPS = 1e-12  # torch.nn.functional.normalize's default

@@ -1,8 +1,9 @@
 """Gaussian splatting, torch half: 3D Gaussians -> per-view 2D means, conics, depths, colours and normals.
 
 Follows 3D Gaussian Splatting (Kerbl et al. 2023, eq. 5-6): ``Sigma = R S S^T R^T``, projected with the
-Jacobian of the perspective map, ``Sigma' = J W Sigma W^T J^T``, dilated by 0.3 px^2 as in the reference
-rasterizer. Everything here is differentiable by autograd; the compositing kernels take over from its outputs.
+Jacobian of the perspective map, ``Sigma' = J W Sigma W^T J^T``, then low-passed by a pixel filter with its opacity
+compensated (Mip-Splatting's 2D filter, Yu et al. 2024; ``filter_compensation``). Everything here is
+differentiable by autograd; the compositing kernels take over from its outputs.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ import torch
 
 from pipeline.render.cameras import Cameras
 
-# Low-pass dilation of each projected covariance (px^2), as in the 3DGS reference rasterizer.
-DILATION_PX2 = 0.3
+# Pixel low-pass added to each projected covariance (px^2): the variance of the 2 x 2 supersampling the guide's
+# reference views use (samples at +-1/4 px). 3DGS adds 0.3 without compensation, which fattens every Gaussian
+# smaller than a pixel: print edges blurred and held-out PSNR of stripes fell 3.8 dB (BENCHMARKS.md, Gaussians).
+DILATION_PX2 = 0.0625
 # The Jacobian is evaluated at most this far outside the view frustum (x/z clamped), as 3DGS does.
 FRUSTUM_SLACK = 1.3
 # Gaussians are cut off at this Mahalanobis radius; tiles are assigned by the matching circle.
@@ -95,6 +98,20 @@ def project_gaussians(means: torch.Tensor, quats: torch.Tensor, scales: torch.Te
         radii = torch.where(ok, radii, torch.zeros_like(radii))
     means2d = torch.stack([fx * x / safe_z + cx, fy * y / safe_z + cy], dim=-1)
     return ProjectedGaussians(means2d=means2d, conics=conics, depths=z, radii=radii)
+
+
+def filter_compensation(conics: torch.Tensor) -> torch.Tensor:
+    """``[...]`` opacity factor ``sqrt(det(Sigma') / det(Sigma' + s I))`` of each filtered 2D Gaussian.
+
+    With it the filter spreads a small Gaussian's ink over more pixels instead of adding ink, so a sub-pixel
+    Gaussian dims rather than grows. Computed from the conic (the inverse of ``Sigma' + s I``) alone:
+    ``det(Sigma') / det(Sigma' + s I) = 1 - s tr(conic) + s^2 det(conic)``.
+    """
+    s = DILATION_PX2
+    c0, c1, c2 = conics.unbind(-1)
+    ratio = 1.0 - s * (c0 + c2) + s * s * (c0 * c2 - c1 * c1)
+    # A degenerate (zero-area) Gaussian has ratio 0 and vanishes; the floor keeps sqrt's gradient finite.
+    return torch.sqrt(torch.clamp(ratio, min=1e-12))
 
 
 def facing_normals(means: torch.Tensor, quats: torch.Tensor, scales: torch.Tensor,

@@ -17,7 +17,9 @@ from pipeline.render import _gs_project_kernels as pk
 from pipeline.render._threads import run_chunks
 from pipeline.render.backends import resolve_backend
 from pipeline.render.cameras import Cameras
-from pipeline.render.gaussian_project import ProjectedGaussians, facing_normals, project_gaussians, sh_to_rgb
+from pipeline.render.gaussian_project import (
+    ProjectedGaussians, facing_normals, filter_compensation, project_gaussians, sh_to_rgb,
+)
 
 # Channels composited per pixel: RGB, camera depth, normal.
 _RGB, _DEPTH, _NORMAL = slice(0, 3), 3, slice(4, 7)
@@ -211,7 +213,7 @@ def render_gaussians(
     rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors[None].expand(n_views, -1, -1)
     means2d, conics, features, radii, order = _Project.apply(means, quats, scales, rgb, cameras)
     features_img, transmittance = _TileComposite.apply(
-        means2d.reshape(-1, 2), conics.reshape(-1, 3), opacities[None].expand(n_views, -1).reshape(-1),
+        means2d.reshape(-1, 2), conics.reshape(-1, 3), (opacities[None] * filter_compensation(conics)).reshape(-1),
         features.reshape(n_views * n, features.shape[-1]), radii.reshape(-1), order,
         (n_views, n, cameras.height, cameras.width),
     )
@@ -266,7 +268,7 @@ def render_gaussians_reference(
                                                                                           np.inf)), stable=True)
         order = order[radii[order] > 0]
         m2d, con, feat = projected.means2d[b][order], projected.conics[b][order], features[b][order]
-        opa = opacities[order]
+        opa = opacities[order] * filter_compensation(projected.conics[b][order])
         rad = radii[order].to(m2d.dtype)
         bands_f, bands_t = [], []
         for row0 in range(0, height, band_rows):

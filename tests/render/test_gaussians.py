@@ -5,7 +5,7 @@ import torch
 
 from pipeline.errors import InvalidInput, OptionalDependencyMissing
 from pipeline.render.cameras import orbit_cameras
-from pipeline.render.gaussian_project import rgb_to_sh_dc
+from pipeline.render.gaussian_project import DILATION_PX2, rgb_to_sh_dc
 from pipeline.render.gaussians import render_gaussians, render_gaussians_reference
 
 
@@ -89,12 +89,15 @@ def test_flat_gaussian_facing_the_camera():
     out = render_gaussians(means, quats, scales, torch.tensor([0.8], dtype=torch.float64),
                            torch.tensor([[1.0, 0.5, 0.0]], dtype=torch.float64), cams)
     sigma_px = 0.05 * cams.fy.item() / 2.0
-    # Pixel (16, 16)'s centre is the projected mean, so its alpha is the opacity.
-    assert out["alpha"][0, 16, 16].item() == pytest.approx(0.8, rel=1e-9)
-    assert out["rgb"][0, 16, 16].tolist() == pytest.approx([0.8, 0.4, 0.0], rel=1e-9)
-    # Two pixels right: the 2D variance is sigma^2 plus 3DGS's 0.3 px^2 dilation.
+    var_px2 = sigma_px**2 + DILATION_PX2
+    # Pixel (16, 16)'s centre is the projected mean: its alpha is the opacity times the filter's compensation,
+    # sqrt(det(Sigma) / det(Sigma + s I)) = sigma^2 / (sigma^2 + s) for a round Gaussian.
+    peak = 0.8 * sigma_px**2 / var_px2
+    assert out["alpha"][0, 16, 16].item() == pytest.approx(peak, rel=1e-7)
+    assert out["rgb"][0, 16, 16].tolist() == pytest.approx([peak, 0.5 * peak, 0.0], rel=1e-7)
+    # Two pixels right: the 2D variance is sigma^2 plus the pixel filter's.
     off = out["alpha"][0, 16, 18].item()
-    assert off == pytest.approx(0.8 * math.exp(-0.5 * 4 / (sigma_px**2 + 0.3)), rel=1e-6)
+    assert off == pytest.approx(peak * math.exp(-0.5 * 4 / var_px2), rel=1e-6)
     # Beyond 3 sigma the Gaussian is cut off.
     assert out["alpha"][0, 16, 21].item() == 0.0
     covered = out["alpha"][0] > 1e-3
@@ -114,9 +117,13 @@ def test_opaque_stack_terminates_early_and_shows_the_front():
     colors[0] = torch.tensor([0.0, 1.0, 0.0])
     colors[1:] = torch.tensor([1.0, 0.0, 0.0])
     out = render_gaussians(means, quats, scales, torch.full((n,), 0.95), colors, cams)
-    # T after k layers is 0.05^k: the fourth (6.25e-6 < 1e-4) and everything behind it is never composited.
-    assert out["alpha"][0, 8, 8].item() == pytest.approx(1 - 0.05**3, abs=1e-6)
-    assert out["rgb"][0, 8, 8].tolist() == pytest.approx([0.05 * 0.95 * 1.05, 0.95, 0.0], abs=1e-6)
+    # Each layer's peak alpha: 0.95 times the pixel filter's compensation sigma^2 / (sigma^2 + s) at its depth.
+    sigma_px = 0.2 * cams.fy.item() / (2.0 - means[:3, 2].double())
+    a = (0.95 * sigma_px**2 / (sigma_px**2 + DILATION_PX2)).tolist()
+    # T after k layers is about 0.05^k: the fourth (~6e-6 < 1e-4) and everything behind it is never composited.
+    assert out["alpha"][0, 8, 8].item() == pytest.approx(1 - (1 - a[0]) * (1 - a[1]) * (1 - a[2]), abs=1e-6)
+    red = (1 - a[0]) * (a[1] + (1 - a[1]) * a[2])
+    assert out["rgb"][0, 8, 8].tolist() == pytest.approx([red, a[0], 0.0], abs=1e-6)
 
 
 def test_sh_degree_zero_matches_plain_colours():
@@ -241,3 +248,17 @@ def test_numba_projection_matches_the_torch_twin_on_and_off_screen():
     for name, a, b in zip(("means", "quats", "scales", "colors"), leaves, twin):
         assert b.grad.abs().max() > 0, name
         assert torch.allclose(a.grad, b.grad, rtol=1e-8, atol=1e-10), name
+
+
+@pytest.mark.parametrize("renderer", [render_gaussians, render_gaussians_reference])
+def test_pixel_filter_keeps_a_small_gaussians_ink(renderer):
+    """The filter widens a small Gaussian but dims it to match: summed over the image, a lone Gaussian's alpha is
+    its unfiltered integral 2 pi sigma^2 opacity, not the wider blob's (+10% here). The 1% tolerance covers the
+    3-sigma cut-off (-1.1%) and sampling at pixel centres."""
+    cams = orbit_cameras(0.0, 0.0, 2.0, 40.0, 33)
+    sigma_px = 0.8
+    sigma_m = sigma_px * 2.0 / cams.fy.item()
+    out = renderer(torch.zeros(1, 3, dtype=torch.float64), torch.tensor([[1.0, 0.0, 0.0, 0.0]], dtype=torch.float64),
+                   torch.tensor([[sigma_m, sigma_m, 1e-5]], dtype=torch.float64),
+                   torch.tensor([0.5], dtype=torch.float64), torch.ones(1, 3, dtype=torch.float64), cams)
+    assert out["alpha"][0].sum().item() == pytest.approx(0.5 * 2 * math.pi * sigma_px**2, rel=1e-2)
