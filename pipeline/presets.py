@@ -68,8 +68,10 @@ class SplatsConfig:
 
     iterations: int = 160
     """Optimisation steps (ref: 1200 at batch 4 on a GPU)."""
-    init_points: int = 12000
-    """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface)."""
+    init_points: int = 36000
+    """Gaussians sampled on the template at the start (ref: 50,000 plus points within 0.01 of the surface). The
+    guide's colours make these a good start, so the budget goes in here rather than into densification: polka
+    dots 24.9 dB at 12,000 (grown to 20,000), 28.6 dB at 36,000 (grown to 42,000)."""
     init_jitter_m: float = 0.0005
     """Standard deviation of the offset along the normal at initialisation (ref: within 0.01 of a unit-size scene;
     ours was 0.002: on a flat-coloured surface the depth scatter only adds speckle)."""
@@ -89,18 +91,19 @@ class SplatsConfig:
     """Camera distance range as multiples of the framing distance (ref: 1.5-4.0 in scene units)."""
     fov_deg: float = 40.0
     """Vertical field of view of training and output views (ref: 40-70 training, 70 test)."""
-    resolution_schedule_px: tuple[int, ...] = (64, 128, 256)
+    resolution_schedule_px: tuple[int, ...] = (128, 256)
     """Coarse-to-fine render sizes (ref: 1024 fixed; DreamGaussian 128 -> 256 -> 512). Ours ends at the output size:
     ending at 192 px left stripe edges soft and white prints part-transparent (mask IoU 0.95 instead of 0.98)."""
-    resolution_steps_at: tuple[float, ...] = (0.0, 0.3, 0.6)
-    """Fractions of training at which each size starts (ref: DreamGaussian 30% / 60%)."""
+    resolution_steps_at: tuple[float, ...] = (0.0, 0.2)
+    """Fractions of training at which each size starts (ref: DreamGaussian 30% / 60%; ours reaches the output
+    size sooner: 64/128/256 px from 0/30/60% gave dots 27.5 dB, 128/256 px from 0/20% 28.6 dB)."""
     output_size_px: int = 256
     """Side of the 24 output views (ref: 1024)."""
     lr_position: tuple[float, float] = (2e-4, 2e-5)
     """Position learning rate, start -> end, exponential (ref: 5e-5 -> 2.5e-5 in a unit scene; ours in metres)."""
-    lr_color: float = 0.0125
-    """Colour learning rate (ref: 0.0125)."""
-    lr_opacity: float = 0.05
+    lr_color: float = 0.025
+    """Colour learning rate (ref: 0.0125; ours twice that for a schedule of a few hundred steps: +0.3 dB)."""
+    lr_opacity: float = 0.1
     """Opacity (logit) learning rate (ref: 0.01; 3DGS 0.05; ours recovers from the reset in fewer steps)."""
     lr_scale: float = 0.005
     """Log-scale learning rate (ref: 0.005)."""
@@ -118,7 +121,7 @@ class SplatsConfig:
     """Fractions of training at which opacities are clamped down (ref: 3DGS resets every 3000 of 30000 steps)."""
     opacity_reset_value: float = 0.3
     """Opacity ceiling of a reset (ref: 3DGS 0.01; ours higher, so few steps recover)."""
-    max_gaussians: int = 20000
+    max_gaussians: int = 42000
     """Densification stops growing past this count (memory and time on 2 cores)."""
     mask_threshold: float = 0.8
     """Alpha at or above which a pixel is in the garment mask (ref: alpha >= 0.8)."""

@@ -27,8 +27,9 @@ class EmbeddedOptions:
 
     supersample: int = 2
     """Reference (scoring) views are rendered at this many samples per pixel side and averaged (soft edges)."""
-    train_supersample: int = 1
-    """Samples per pixel side of the training targets (1: hard edges, a quarter of the cost)."""
+    train_supersample: int = 2
+    """Samples per pixel side of the training targets (1: hard edges at a quarter of the cost, and 0.2-0.4 dB
+    lower held-out PSNR: the Gaussians learnt aliased edges the scoring views do not have)."""
     premultiplied_weight: float = 0.5
     """Share of the RGB L1 taken on premultiplied colour (as over black) rather than over the background; keeps
     prints the background's colour opaque (white stripes lost opacity and mask IoU fell to 0.93 without it)."""
