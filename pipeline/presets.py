@@ -129,6 +129,12 @@ class SplatsConfig:
     score_every_nth_view: int = 3
     """Held-out PSNR / IoU are measured on every n-th of the 24 views (the guide renders each reference view)."""
 
+    def __post_init__(self) -> None:
+        # zip() in the schedule would silently drop the sizes that have no start fraction.
+        if len(self.resolution_schedule_px) != len(self.resolution_steps_at):
+            raise ValueError(f"splats.resolution_steps_at: expected one start fraction per size in "
+                             f"resolution_schedule_px {self.resolution_schedule_px}, got {self.resolution_steps_at}")
+
 
 @dataclass(frozen=True)
 class VSDConfig:
@@ -294,16 +300,19 @@ PRESETS: dict[str, Preset] = {
         # 300 steps, not the reference 600: held-out PSNR of the striped t-shirt peaks there (24.8 dB; 600: 24.6)
         # and the fit is half the stage's time (BENCHMARKS.md, Texture).
         texture=TextureConfig(log2_table=18, iterations=300, pixels_per_step=16384, texture_size_px=1024),
-        splats=SplatsConfig(iterations=300, init_points=20000, max_gaussians=36000, train_view_pool=32,
-                            resolution_schedule_px=(96, 192, 320), output_size_px=512),
+        # Training reaches the 512 px output size (it ended at 320 px: stripes 29.7 dB; now 32.4, dots 31.1).
+        splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=32,
+                            resolution_schedule_px=(128, 256, 512), resolution_steps_at=(0.0, 0.2, 0.5),
+                            output_size_px=512),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
         deform=DeformConfig(render_size_px=192, coarse_iterations=800, fine_iterations=600, shader_hidden=256,
                             remesh_max_vertices=50000, fine_step_smoothing=10.0),
         texture=TextureConfig(log2_table=19, iterations=600, pixels_per_step=65536, texture_size_px=2048),
-        splats=SplatsConfig(iterations=800, init_points=40000, max_gaussians=100000, train_view_pool=48,
-                            views_per_step=2, resolution_schedule_px=(128, 256, 512), output_size_px=768),
+        splats=SplatsConfig(iterations=800, init_points=80000, max_gaussians=100000, train_view_pool=48,
+                            views_per_step=2, resolution_schedule_px=(128, 256, 512, 768),
+                            resolution_steps_at=(0.0, 0.2, 0.4, 0.6), output_size_px=768),
     ),
 }
 

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 import torch
 import trimesh
 
 from garment_fixtures import skirt_tube
+from pipeline.presets import PRESETS, SplatsConfig
 from pipeline.splats.adam import RowAdam
 from pipeline.splats.densify import GradientStats, densify_and_prune, reset_opacity
 from pipeline.splats.gaussians import GaussianSet, init_from_template
@@ -93,3 +97,10 @@ def test_initial_gaussians_lie_on_the_template_facing_along_its_normal():
     rot = quat_to_rotmat(g.quats)
     shortest = rot[torch.arange(len(g)), :, g.scales.argmin(dim=1)].numpy()
     assert np.median(np.abs((shortest * normals).sum(-1))) > 0.99
+
+
+def test_a_schedule_without_a_start_for_each_size_is_refused():
+    for preset in PRESETS.values():  # every shipped preset reaches each of its sizes
+        assert len(preset.splats.resolution_schedule_px) == len(preset.splats.resolution_steps_at)
+    with pytest.raises(ValueError, match="resolution_steps_at"):
+        dataclasses.replace(SplatsConfig(), resolution_schedule_px=(64, 128, 256))
