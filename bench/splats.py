@@ -5,8 +5,9 @@ stages run first, untimed) for prompts that span the prints: solid denim, white-
 on a t-shirt, plaid, polka dots. Each case runs the splats stage through the runner, embedded guide, seed 0.
 
 Baselines, measured in the same run:
-- ``baseline``: the stage as first built (round discs coloured by the footprint average, 2 mm normal jitter, RGB
-  loss over white only with mask weight 1, training up to 192 px in draft), on every case in draft (``BENCH_SPLATS_BASELINE=0`` skips);
+- ``baseline``: the stage as of session 2 (commit 4ca08ad): 3DGS's classic 0.3 px^2 dilation without opacity
+  compensation, 12k Gaussians grown to 20k, 64/128/256 px from 0/30/60%, colour/opacity lr 0.0125/0.05, training
+  targets one sample per pixel; on every case in draft (``BENCH_SPLATS_BASELINE=0`` skips);
 - one draft optimisation step with the renderer's pure-torch compositor instead of the numba tile kernel.
 
 ``BENCH_SPLATS_PRESETS`` (default ``draft,standard``) and ``BENCH_SPLATS_CASES`` (comma-separated case names)
@@ -31,9 +32,10 @@ CASES = {
     "plaid": "a red and green plaid skirt",
     "dots": "a black dress with white polka dots",
 }
-BASELINE_SPLATS = {"init_jitter_m": 0.002, "init_colour_footprint": 1.0, "init_edge_aspect": 1.0}
-BASELINE_DRAFT_SCHEDULE = (64, 128, 192)
-BASELINE_OPTIONS = {"guidance.premultiplied_weight": 0.0, "guidance.mask_weight": 1.0}
+BASELINE_SPLATS = {"init_points": 12000, "max_gaussians": 20000, "resolution_schedule_px": (64, 128, 256),
+                   "resolution_steps_at": (0.0, 0.3, 0.6), "lr_color": 0.0125, "lr_opacity": 0.05}
+BASELINE_OPTIONS = {"guidance.train_supersample": 1}
+BASELINE_RASTERIZE_MODE = "classic"
 
 
 def _prepare(folder: Path, prompt: str, preset: str) -> None:
@@ -47,8 +49,13 @@ def _prepare(folder: Path, prompt: str, preset: str) -> None:
 
 
 def _stage_run(case: str, prompt: str, preset: str, folder: Path, baseline: bool = False) -> dict:
+    import functools
+
+    import pipeline.splats.optimize as optimize
+    import pipeline.splats.views as views
     import pipeline.stage as stage_module
     from pipeline.presets import get_preset
+    from pipeline.render.gaussians import render_gaussians
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
     from pipeline.stage import JobParams
@@ -57,11 +64,10 @@ def _stage_run(case: str, prompt: str, preset: str, folder: Path, baseline: bool
     if baseline:
         def old_preset(name: str):
             p = original(name)
-            splats = dataclasses.replace(p.splats, **BASELINE_SPLATS)
-            if name == "draft":
-                splats = dataclasses.replace(splats, resolution_schedule_px=BASELINE_DRAFT_SCHEDULE)
-            return dataclasses.replace(p, splats=splats)
+            return dataclasses.replace(p, splats=dataclasses.replace(p.splats, **BASELINE_SPLATS))
         stage_module.get_preset = old_preset
+        classic = functools.partial(render_gaussians, rasterize_mode=BASELINE_RASTERIZE_MODE)
+        optimize.render_gaussians, views.render_gaussians = classic, classic
     try:
         params = JobParams(prompt=prompt, seed=0, preset=preset, options=BASELINE_OPTIONS if baseline else {})
         load0 = os.getloadavg()[0]
@@ -70,6 +76,7 @@ def _stage_run(case: str, prompt: str, preset: str, folder: Path, baseline: bool
         wall, cpu = time.perf_counter() - started, time.process_time() - cpu0
     finally:
         stage_module.get_preset = original
+        optimize.render_gaussians, views.render_gaussians = render_gaussians, render_gaussians
     m = result.metrics
     assert get_preset(preset) is not None
     return {"case": case, "preset": preset, "variant": "baseline" if baseline else "now", "stage_s": round(wall, 2),

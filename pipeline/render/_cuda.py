@@ -59,13 +59,13 @@ def antialias(color: torch.Tensor, raster, topology_hash=None) -> torch.Tensor:
                         topology_hash=topology_hash)
 
 
-def render_gaussians(means, quats, scales, opacities, colors, cameras, background, near_m):
+def render_gaussians(means, quats, scales, opacities, colors, cameras, background, near_m, rasterize_mode):
     """gsplat's ``rasterization`` with colours and camera-facing normals as extra channels, plus expected depth."""
     try:
         import gsplat
     except Exception as exc:  # noqa: BLE001
         raise OptionalDependencyMissing(f"backend: gsplat is not importable ({exc})", field="backend") from exc
-    from pipeline.render.gaussian_project import DILATION_PX2, facing_normals
+    from pipeline.render.gaussian_project import facing_normals, filter_px2
 
     normals = facing_normals(means, quats, scales, cameras)  # [B, N, 3]
     features = torch.cat([colors.expand(len(cameras), -1, -1), normals], dim=-1)
@@ -75,8 +75,8 @@ def render_gaussians(means, quats, scales, opacities, colors, cameras, backgroun
         means=means, quats=quats, scales=scales, opacities=opacities, colors=features,
         viewmats=cameras.world_to_cam, Ks=cameras.intrinsics, width=cameras.width, height=cameras.height,
         near_plane=near_m, far_plane=cameras.far_m, render_mode="RGB+ED", backgrounds=backgrounds,
-        # The CPU path's pixel filter with its opacity compensation (gsplat's Mip-Splatting mode).
-        eps2d=DILATION_PX2, rasterize_mode="antialiased",
+        # The CPU path's pixel filter; gsplat's "antialiased" mode compensates the opacity as ours does.
+        eps2d=filter_px2(rasterize_mode), rasterize_mode=rasterize_mode,
     )
     return {"rgb": rendered[..., :3], "normal": rendered[..., 3:6], "depth": rendered[..., 6],
             "alpha": alphas[..., 0]}

@@ -7,7 +7,7 @@ than the compositing at the splats stage's image sizes.
 
 Per Gaussian ``n`` and view ``b`` (3DGS, Kerbl et al. 2023, eq. 5-6): ``Sigma = M M^T`` with ``M = R(q) diag(s)``;
 ``T = J W`` with ``J`` the perspective Jacobian at the (frustum-clamped) camera point; ``cov2d = T Sigma T^T``
-plus the pixel filter (``DILATION_PX2``; its opacity compensation is taken from the conic in torch); the conic is
+plus the pixel filter ``filter_px2`` (its opacity compensation is taken from the conic in torch); the conic is
 its inverse. The normal is ``R``'s column of the smallest scale, turned to face the camera.
 """
 
@@ -19,7 +19,6 @@ import numpy as np
 from numba import njit
 
 # Same constants as gaussian_project (imported there from here would create a cycle of meaning, not of code).
-DILATION_PX2 = 0.0625
 FRUSTUM_SLACK = 1.3
 CUTOFF_SIGMA = 3.0
 _NORM_EPS = 1e-12  # torch.nn.functional.normalize's default
@@ -59,7 +58,7 @@ def _shortest_axis(scales, n):
 
 
 @njit(cache=True, nogil=True)
-def project_forward(means, quats, scales, rgb, world_to_cam, intrinsics, centers, width, height, near,
+def project_forward(means, quats, scales, rgb, world_to_cam, intrinsics, centers, width, height, near, filter_px2,
                     means2d, conics, features, radii, depth_key, n_begin, n_end):
     """Project Gaussians ``[n_begin, n_end)`` into every view.
 
@@ -68,6 +67,7 @@ def project_forward(means, quats, scales, rgb, world_to_cam, intrinsics, centers
         rgb: ``[B, N, 3]`` colour of each Gaussian in each view (copied into ``features``).
         world_to_cam: ``[B, 4, 4]``; intrinsics: ``[B, 4]`` ``fx, fy, cx, cy``; centers: ``[B, 3]`` camera centres.
         near: near plane (camera z, metres); Gaussians not beyond it get radius 0.
+        filter_px2: pixel low-pass variance added to each projected covariance.
         means2d ``[B, N, 2]``, conics ``[B, N, 3]``, features ``[B, N, 7]`` (RGB, depth, normal), radii ``[B, N]``
         int64 and depth_key ``[B, N]`` (depth, +inf where not drawn): outputs.
     """
@@ -134,9 +134,9 @@ def project_forward(means, quats, scales, rgb, world_to_cam, intrinsics, centers
             u10 = t10 * v00 + t11 * v01 + t12 * v02
             u11 = t10 * v01 + t11 * v11 + t12 * v12
             u12 = t10 * v02 + t11 * v12 + t12 * v22
-            a = u00 * t00 + u01 * t01 + u02 * t02 + DILATION_PX2
+            a = u00 * t00 + u01 * t01 + u02 * t02 + filter_px2
             bb = u00 * t10 + u01 * t11 + u02 * t12
-            c = u10 * t10 + u11 * t11 + u12 * t12 + DILATION_PX2
+            c = u10 * t10 + u11 * t11 + u12 * t12 + filter_px2
             det = a * c - bb * bb
             if not det > 0.0:
                 conics[b, n, 0] = c
@@ -156,7 +156,7 @@ def project_forward(means, quats, scales, rgb, world_to_cam, intrinsics, centers
 
 
 @njit(cache=True, nogil=True)
-def project_backward(means, quats, scales, world_to_cam, intrinsics, centers, width, height, radii,
+def project_backward(means, quats, scales, world_to_cam, intrinsics, centers, width, height, filter_px2, radii,
                      grad_means2d, grad_conics, grad_features, grad_means, grad_quats, grad_scales, n_begin, n_end):
     """Gradients w.r.t. ``means``, ``quats`` and ``scales`` of Gaussians ``[n_begin, n_end)`` (summed over views).
 
@@ -216,9 +216,9 @@ def project_backward(means, quats, scales, world_to_cam, intrinsics, centers, wi
             u10 = t10 * v00 + t11 * v01 + t12 * v02
             u11 = t10 * v01 + t11 * v11 + t12 * v12
             u12 = t10 * v02 + t11 * v12 + t12 * v22
-            a = u00 * t00 + u01 * t01 + u02 * t02 + DILATION_PX2
+            a = u00 * t00 + u01 * t01 + u02 * t02 + filter_px2
             bb = u00 * t10 + u01 * t11 + u02 * t12
-            c = u10 * t10 + u11 * t11 + u12 * t12 + DILATION_PX2
+            c = u10 * t10 + u11 * t11 + u12 * t12 + filter_px2
             det = a * c - bb * bb
             inv_det2 = 1.0 / (det * det)
             # conic = (c, -b, a) / det  ->  d cov2d entries (a, b, c).

@@ -13,12 +13,16 @@ from dataclasses import dataclass
 
 import torch
 
+from pipeline.errors import InvalidInput
 from pipeline.render.cameras import Cameras
 
-# Pixel low-pass added to each projected covariance (px^2): the variance of the 2 x 2 supersampling the guide's
-# reference views use (samples at +-1/4 px). 3DGS adds 0.3 without compensation, which fattens every Gaussian
-# smaller than a pixel: print edges blurred and held-out PSNR of stripes fell 3.8 dB (BENCHMARKS.md, Gaussians).
-DILATION_PX2 = 0.0625
+# Pixel low-pass added to each projected covariance (px^2), per rasterize mode:
+# - "antialiased" (default): the variance of the 2 x 2 supersampling the guide's reference views use (samples at
+#   +-1/4 px), with the opacity compensated (``filter_compensation``). 3DGS's plain 0.3 fattens every Gaussian
+#   smaller than a pixel: print edges blurred, held-out PSNR of stripes 3.6 dB lower (BENCHMARKS.md, Gaussians).
+# - "classic": 3DGS's 0.3 px^2 without compensation, for Gaussians trained that way (most 3DGS PLYs).
+FILTER_PX2 = {"antialiased": 0.0625, "classic": 0.3}
+COMPENSATED = {"antialiased": True, "classic": False}
 # The Jacobian is evaluated at most this far outside the view frustum (x/z clamped), as 3DGS does.
 FRUSTUM_SLACK = 1.3
 # Gaussians are cut off at this Mahalanobis radius; tiles are assigned by the matching circle.
@@ -65,9 +69,18 @@ def covariances(quats: torch.Tensor, scales: torch.Tensor) -> torch.Tensor:
     return rs @ rs.transpose(-1, -2)
 
 
+def filter_px2(rasterize_mode: str) -> float:
+    """The pixel filter's variance for ``rasterize_mode`` ("antialiased" or "classic")."""
+    if rasterize_mode not in FILTER_PX2:
+        raise InvalidInput(f"rasterize_mode: expected one of {sorted(FILTER_PX2)}, got {rasterize_mode!r}",
+                           field="rasterize_mode")
+    return FILTER_PX2[rasterize_mode]
+
+
 def project_gaussians(means: torch.Tensor, quats: torch.Tensor, scales: torch.Tensor,
-                      cameras: Cameras) -> ProjectedGaussians:
+                      cameras: Cameras, rasterize_mode: str = "antialiased") -> ProjectedGaussians:
     """Project ``N`` Gaussians into every camera; those behind the near plane get radius 0."""
+    dilation_px2 = filter_px2(rasterize_mode)
     rot = cameras.rotations.to(means.dtype)  # [B, 3, 3]
     cam = cameras.world_to_camera_points(means)  # [B, N, 3]
     x, y, z = cam.unbind(-1)
@@ -84,9 +97,9 @@ def project_gaussians(means: torch.Tensor, quats: torch.Tensor, scales: torch.Te
                        zeros, fy / safe_z, -fy * ty / safe_z**2], dim=-1).reshape(*z.shape, 2, 3)
     t = jac @ rot[:, None]  # [B, N, 2, 3]
     cov2d = t @ covariances(quats, scales)[None] @ t.transpose(-1, -2)
-    a = cov2d[..., 0, 0] + DILATION_PX2
+    a = cov2d[..., 0, 0] + dilation_px2
     b = cov2d[..., 0, 1]
-    c = cov2d[..., 1, 1] + DILATION_PX2
+    c = cov2d[..., 1, 1] + dilation_px2
     det = a * c - b * b
     ok = in_front & (det > 0)
     safe_det = torch.where(ok, det, torch.ones_like(det))
@@ -100,14 +113,16 @@ def project_gaussians(means: torch.Tensor, quats: torch.Tensor, scales: torch.Te
     return ProjectedGaussians(means2d=means2d, conics=conics, depths=z, radii=radii)
 
 
-def filter_compensation(conics: torch.Tensor) -> torch.Tensor:
+def filter_compensation(conics: torch.Tensor, rasterize_mode: str = "antialiased") -> torch.Tensor:
     """``[...]`` opacity factor ``sqrt(det(Sigma') / det(Sigma' + s I))`` of each filtered 2D Gaussian.
 
     With it the filter spreads a small Gaussian's ink over more pixels instead of adding ink, so a sub-pixel
     Gaussian dims rather than grows. Computed from the conic (the inverse of ``Sigma' + s I``) alone:
-    ``det(Sigma') / det(Sigma' + s I) = 1 - s tr(conic) + s^2 det(conic)``.
+    ``det(Sigma') / det(Sigma' + s I) = 1 - s tr(conic) + s^2 det(conic)``. 1 in the "classic" mode.
     """
-    s = DILATION_PX2
+    s = filter_px2(rasterize_mode)
+    if not COMPENSATED[rasterize_mode]:
+        return torch.ones_like(conics[..., 0])
     c0, c1, c2 = conics.unbind(-1)
     ratio = 1.0 - s * (c0 + c2) + s * s * (c0 * c2 - c1 * c1)
     # A degenerate (zero-area) Gaussian has ratio 0 and vanishes; the floor keeps sqrt's gradient finite.

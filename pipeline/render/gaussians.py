@@ -18,7 +18,7 @@ from pipeline.render._threads import run_chunks
 from pipeline.render.backends import resolve_backend
 from pipeline.render.cameras import Cameras
 from pipeline.render.gaussian_project import (
-    ProjectedGaussians, facing_normals, filter_compensation, project_gaussians, sh_to_rgb,
+    ProjectedGaussians, facing_normals, filter_compensation, filter_px2, project_gaussians, sh_to_rgb,
 )
 
 # Channels composited per pixel: RGB, camera depth, normal.
@@ -121,7 +121,7 @@ class _Project(torch.autograd.Function):
     near-to-far ``order``, in numba (``_gs_project_kernels``); the torch twin is ``project_gaussians``."""
 
     @staticmethod
-    def forward(ctx, means, quats, scales, rgb, cameras: Cameras):
+    def forward(ctx, means, quats, scales, rgb, cameras: Cameras, dilation_px2: float):
         dtype = means.dtype
         m, q, s = (t.detach().cpu().contiguous().numpy() for t in (means, quats, scales))
         rgb_np = rgb.detach().cpu().numpy()  # [B, N, 3], often a broadcast view: read in place
@@ -138,10 +138,10 @@ class _Project(torch.autograd.Function):
         depth_key = np.empty((n_views, n), dtype=np_dtype)
         size = (cameras.width, cameras.height)
         run_chunks(lambda begin, end: pk.project_forward(
-            m, q, s, rgb_np, w2c, intrinsics, centers, size[0], size[1], cameras.near_m, means2d, conics, features,
-            radii, depth_key, begin, end), n, min_chunk=_PROJECT_CHUNK)
+            m, q, s, rgb_np, w2c, intrinsics, centers, size[0], size[1], cameras.near_m, dilation_px2, means2d, conics,
+            features, radii, depth_key, begin, end), n, min_chunk=_PROJECT_CHUNK)
         order = np.argsort(depth_key, axis=1, kind="stable")
-        ctx.kernel_inputs = (m, q, s, w2c, intrinsics, centers, size, radii)
+        ctx.kernel_inputs = (m, q, s, w2c, intrinsics, centers, size, dilation_px2, radii)
         ctx.device = means.device
         radii_t, order_t = torch.from_numpy(radii).to(means.device), torch.from_numpy(order).to(means.device)
         ctx.mark_non_differentiable(radii_t, order_t)
@@ -150,7 +150,7 @@ class _Project(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx, grad_means2d, grad_conics, grad_features, _grad_radii, _grad_order):
-        m, q, s, w2c, intrinsics, centers, size, radii = ctx.kernel_inputs
+        m, q, s, w2c, intrinsics, centers, size, dilation_px2, radii = ctx.kernel_inputs
         n_views, n = radii.shape
         dtype = torch.from_numpy(m[:0]).dtype
 
@@ -164,16 +164,16 @@ class _Project(torch.autograd.Function):
         grad_quats = np.zeros_like(q)
         grad_scales = np.zeros_like(s)
         run_chunks(lambda begin, end: pk.project_backward(
-            m, q, s, w2c, intrinsics, centers, size[0], size[1], radii, g_m2d, g_con, g_feat, grad_means,
+            m, q, s, w2c, intrinsics, centers, size[0], size[1], dilation_px2, radii, g_m2d, g_con, g_feat, grad_means,
             grad_quats, grad_scales, begin, end), n, min_chunk=_PROJECT_CHUNK)
         grad_rgb = None if grad_features is None else grad_features[..., _RGB]
         return (torch.from_numpy(grad_means).to(ctx.device), torch.from_numpy(grad_quats).to(ctx.device),
-                torch.from_numpy(grad_scales).to(ctx.device), grad_rgb, None)
+                torch.from_numpy(grad_scales).to(ctx.device), grad_rgb, None, None)
 
 
-def _prepare(means, quats, scales, opacities, colors, cameras):
+def _prepare(means, quats, scales, opacities, colors, cameras, rasterize_mode: str = "antialiased"):
     _check_inputs(means, quats, scales, opacities, colors)
-    projected = project_gaussians(means, quats, scales, cameras)
+    projected = project_gaussians(means, quats, scales, cameras, rasterize_mode)
     features = _per_view_features(means, quats, scales, colors, cameras, projected)
     return projected, features
 
@@ -188,6 +188,7 @@ def render_gaussians(
     background: tuple[float, float, float] | torch.Tensor = (0.0, 0.0, 0.0),
     *,
     backend: str | None = None,
+    rasterize_mode: str = "antialiased",
 ) -> dict[str, torch.Tensor]:
     """Render ``N`` 3D Gaussians into every camera, differentiably w.r.t. all their parameters.
 
@@ -196,6 +197,8 @@ def render_gaussians(
             standard deviations (metres); opacities: ``[N]`` in [0, 1].
         colors: ``[N, 3]`` RGB, or ``[N, K, 3]`` SH coefficients (K = 1, 4, 9, 16; 3DGS convention).
         background: RGB behind the Gaussians.
+        rasterize_mode: "antialiased" (a 1/16 px^2 pixel filter with its opacity compensated, what this project's
+            Gaussians are trained with) or "classic" (3DGS's 0.3 px^2, for Gaussians trained by the reference).
     Returns:
         ``rgb [B, H, W, 3]``, ``alpha [B, H, W]``, ``depth [B, H, W]`` (expected camera z of the visible
         Gaussians, 0 where alpha ~ 0) and ``normal [B, H, W, 3]`` (alpha-weighted sum of each Gaussian's
@@ -207,13 +210,15 @@ def render_gaussians(
 
         _check_inputs(means, quats, scales, opacities, colors)
         rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors
-        return _cuda.render_gaussians(means, quats, scales, opacities, rgb, cameras, bg, cameras.near_m)
+        return _cuda.render_gaussians(means, quats, scales, opacities, rgb, cameras, bg, cameras.near_m,
+                                      rasterize_mode)
     _check_inputs(means, quats, scales, opacities, colors)
+    dilation_px2 = filter_px2(rasterize_mode)
     n_views, n = len(cameras), means.shape[0]
     rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors[None].expand(n_views, -1, -1)
-    means2d, conics, features, radii, order = _Project.apply(means, quats, scales, rgb, cameras)
+    means2d, conics, features, radii, order = _Project.apply(means, quats, scales, rgb, cameras, dilation_px2)
     features_img, transmittance = _TileComposite.apply(
-        means2d.reshape(-1, 2), conics.reshape(-1, 3), (opacities[None] * filter_compensation(conics)).reshape(-1),
+        means2d.reshape(-1, 2), conics.reshape(-1, 3), (opacities[None] * filter_compensation(conics, rasterize_mode)).reshape(-1),
         features.reshape(n_views * n, features.shape[-1]), radii.reshape(-1), order,
         (n_views, n, cameras.height, cameras.width),
     )
@@ -252,6 +257,7 @@ def render_gaussians_reference(
     background: tuple[float, float, float] | torch.Tensor = (0.0, 0.0, 0.0),
     *,
     band_rows: int = 16,
+    rasterize_mode: str = "antialiased",
 ) -> dict[str, torch.Tensor]:
     """Pure-torch twin of ``render_gaussians`` (same signature and outputs), for tests and as a baseline.
 
@@ -259,7 +265,7 @@ def render_gaussians_reference(
     bands are checkpointed so memory stays at one band's worth. Exact up to float rounding.
     """
     bg = _background(background, means.dtype, means.device)
-    projected, features = _prepare(means, quats, scales, opacities, colors, cameras)
+    projected, features = _prepare(means, quats, scales, opacities, colors, cameras, rasterize_mode)
     height, width = cameras.height, cameras.width
     views_features, views_trans = [], []
     for b in range(len(cameras)):
@@ -268,7 +274,7 @@ def render_gaussians_reference(
                                                                                           np.inf)), stable=True)
         order = order[radii[order] > 0]
         m2d, con, feat = projected.means2d[b][order], projected.conics[b][order], features[b][order]
-        opa = opacities[order] * filter_compensation(projected.conics[b][order])
+        opa = opacities[order] * filter_compensation(projected.conics[b][order], rasterize_mode)
         rad = radii[order].to(m2d.dtype)
         bands_f, bands_t = [], []
         for row0 in range(0, height, band_rows):

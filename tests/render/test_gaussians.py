@@ -5,7 +5,7 @@ import torch
 
 from pipeline.errors import InvalidInput, OptionalDependencyMissing
 from pipeline.render.cameras import orbit_cameras
-from pipeline.render.gaussian_project import DILATION_PX2, rgb_to_sh_dc
+from pipeline.render.gaussian_project import FILTER_PX2, rgb_to_sh_dc
 from pipeline.render.gaussians import render_gaussians, render_gaussians_reference
 
 
@@ -89,7 +89,7 @@ def test_flat_gaussian_facing_the_camera():
     out = render_gaussians(means, quats, scales, torch.tensor([0.8], dtype=torch.float64),
                            torch.tensor([[1.0, 0.5, 0.0]], dtype=torch.float64), cams)
     sigma_px = 0.05 * cams.fy.item() / 2.0
-    var_px2 = sigma_px**2 + DILATION_PX2
+    var_px2 = sigma_px**2 + FILTER_PX2["antialiased"]
     # Pixel (16, 16)'s centre is the projected mean: its alpha is the opacity times the filter's compensation,
     # sqrt(det(Sigma) / det(Sigma + s I)) = sigma^2 / (sigma^2 + s) for a round Gaussian.
     peak = 0.8 * sigma_px**2 / var_px2
@@ -119,7 +119,7 @@ def test_opaque_stack_terminates_early_and_shows_the_front():
     out = render_gaussians(means, quats, scales, torch.full((n,), 0.95), colors, cams)
     # Each layer's peak alpha: 0.95 times the pixel filter's compensation sigma^2 / (sigma^2 + s) at its depth.
     sigma_px = 0.2 * cams.fy.item() / (2.0 - means[:3, 2].double())
-    a = (0.95 * sigma_px**2 / (sigma_px**2 + DILATION_PX2)).tolist()
+    a = (0.95 * sigma_px**2 / (sigma_px**2 + FILTER_PX2["antialiased"])).tolist()
     # T after k layers is about 0.05^k: the fourth (~6e-6 < 1e-4) and everything behind it is never composited.
     assert out["alpha"][0, 8, 8].item() == pytest.approx(1 - (1 - a[0]) * (1 - a[1]) * (1 - a[2]), abs=1e-6)
     red = (1 - a[0]) * (a[1] + (1 - a[1]) * a[2])
@@ -212,7 +212,8 @@ def test_empty_cloud_and_gaussians_behind_the_camera_render_background():
     assert out["alpha"].sum() == 0 and torch.equal(behind.grad, torch.zeros(1, 3))
 
 
-def test_numba_projection_matches_the_torch_twin_on_and_off_screen():
+@pytest.mark.parametrize("mode", ["antialiased", "classic"])
+def test_numba_projection_matches_the_torch_twin_on_and_off_screen(mode):
     """The fused projection kernel against ``project_gaussians`` + ``facing_normals``, values and gradients.
 
     Spread wide so that some Gaussians sit beyond the clamped frustum (3DGS's 1.3x), some behind the camera.
@@ -226,8 +227,8 @@ def test_numba_projection_matches_the_torch_twin_on_and_off_screen():
     leaves = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
     twin = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
     rgb = leaves[3][None].expand(len(cams), -1, -1)
-    means2d, conics, features, radii, order = _Project.apply(leaves[0], leaves[1], leaves[2], rgb, cams)
-    ref = project_gaussians(twin[0], twin[1], twin[2], cams)
+    means2d, conics, features, radii, order = _Project.apply(leaves[0], leaves[1], leaves[2], rgb, cams, FILTER_PX2[mode])
+    ref = project_gaussians(twin[0], twin[1], twin[2], cams, mode)
     ref_features = torch.cat([twin[3][None].expand(len(cams), -1, -1), ref.depths[..., None],
                               facing_normals(twin[0], twin[1], twin[2], cams)], dim=-1)
     assert torch.equal(radii, ref.radii)
@@ -262,3 +263,16 @@ def test_pixel_filter_keeps_a_small_gaussians_ink(renderer):
                    torch.tensor([[sigma_m, sigma_m, 1e-5]], dtype=torch.float64),
                    torch.tensor([0.5], dtype=torch.float64), torch.ones(1, 3, dtype=torch.float64), cams)
     assert out["alpha"][0].sum().item() == pytest.approx(0.5 * 2 * math.pi * sigma_px**2, rel=1e-2)
+
+
+def test_classic_mode_is_3dgs_dilation_without_compensation_and_bad_modes_are_named():
+    cams = orbit_cameras(0.0, 0.0, 2.0, 40.0, 33)
+    args = (torch.zeros(1, 3, dtype=torch.float64), torch.tensor([[1.0, 0.0, 0.0, 0.0]], dtype=torch.float64),
+            torch.tensor([[0.05, 0.05, 0.001]], dtype=torch.float64), torch.tensor([0.8], dtype=torch.float64),
+            torch.ones(1, 3, dtype=torch.float64), cams)
+    out = render_gaussians(*args, rasterize_mode="classic")
+    sigma_px = 0.05 * cams.fy.item() / 2.0
+    assert out["alpha"][0, 16, 16].item() == pytest.approx(0.8, rel=1e-9)
+    assert out["alpha"][0, 16, 18].item() == pytest.approx(0.8 * math.exp(-0.5 * 4 / (sigma_px**2 + 0.3)), rel=1e-6)
+    with pytest.raises(InvalidInput, match="rasterize_mode"):
+        render_gaussians(*args, rasterize_mode="mip")
