@@ -270,7 +270,7 @@ def render_gaussians_previous(means, quats, scales, opacities, colors, cameras: 
                               background=(0.0, 0.0, 0.0)) -> dict[str, torch.Tensor]:
     """``render_gaussians`` (CPU path) as of commit 9d0b624."""
     bg = _background(background, means.dtype, means.device)
-    projected, features = _prepare(means, quats, scales, opacities, colors, cameras)
+    projected, features = _prepare(means, quats, scales, opacities, colors, cameras, "classic")  # as it was: 0.3 px^2
     n_views, n = len(cameras), means.shape[0]
     with torch.no_grad():
         depth_key = torch.where(projected.radii > 0, projected.depths, torch.full_like(projected.depths, np.inf))

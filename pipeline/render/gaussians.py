@@ -217,8 +217,9 @@ def render_gaussians(
     n_views, n = len(cameras), means.shape[0]
     rgb = sh_to_rgb(colors, means, cameras) if colors.ndim == 3 else colors[None].expand(n_views, -1, -1)
     means2d, conics, features, radii, order = _Project.apply(means, quats, scales, rgb, cameras, dilation_px2)
+    view_opacities = opacities[None] * filter_compensation(conics, rasterize_mode)  # [B, N]
     features_img, transmittance = _TileComposite.apply(
-        means2d.reshape(-1, 2), conics.reshape(-1, 3), (opacities[None] * filter_compensation(conics, rasterize_mode)).reshape(-1),
+        means2d.reshape(-1, 2), conics.reshape(-1, 3), view_opacities.reshape(-1),
         features.reshape(n_views * n, features.shape[-1]), radii.reshape(-1), order,
         (n_views, n, cameras.height, cameras.width),
     )

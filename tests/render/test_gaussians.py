@@ -227,7 +227,8 @@ def test_numba_projection_matches_the_torch_twin_on_and_off_screen(mode):
     leaves = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
     twin = [t.clone().requires_grad_(True) for t in (means, quats, scales, colors)]
     rgb = leaves[3][None].expand(len(cams), -1, -1)
-    means2d, conics, features, radii, order = _Project.apply(leaves[0], leaves[1], leaves[2], rgb, cams, FILTER_PX2[mode])
+    means2d, conics, features, radii, order = _Project.apply(leaves[0], leaves[1], leaves[2], rgb, cams,
+                                                             FILTER_PX2[mode])
     ref = project_gaussians(twin[0], twin[1], twin[2], cams, mode)
     ref_features = torch.cat([twin[3][None].expand(len(cams), -1, -1), ref.depths[..., None],
                               facing_normals(twin[0], twin[1], twin[2], cams)], dim=-1)
