@@ -81,6 +81,10 @@ class Guidance(abc.ABC):
         """
         return None
 
+    def prepare(self, cameras: Cameras) -> None:
+        """Called once with every training camera before the first step, so a guide with per-view targets can
+        make them all at once (the embedded guide renders them on the render threads); the default does nothing."""
+
     def after_backward(self) -> None:
         """Called after each backward pass: a guidance with weights of its own (VSD's LoRA) steps them here."""
 

@@ -117,6 +117,8 @@ def optimise(
 ) -> TrainLog:
     """Optimise ``gaussians`` in place under ``guidance`` for ``config.iterations`` steps."""
     pools = training_cameras(config, framing, seed)
+    for cameras in pools.values():
+        guidance.prepare(cameras)
     rng = np.random.default_rng(seed + 104729)
     generator = torch.Generator().manual_seed(seed)
     optimizer = make_optimizer(gaussians, _lrs(config))

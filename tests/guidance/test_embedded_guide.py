@@ -205,3 +205,18 @@ def test_surface_colours_match_the_rendered_views():
     cols, rows = uv[0, :, 0].long().numpy(), uv[0, :, 1].long().numpy()
     seen = views.rgb[0].numpy()[rows, cols]
     assert np.median(np.abs(seen - expected).max(axis=1)) < 0.08
+
+
+def test_prepared_targets_are_the_bits_rendered_one_by_one():
+    """``prepare`` renders the training targets on threads; each view must come out as it does alone."""
+    cams = _ring()
+    threaded = EmbeddedGuidance(skirt_scene(pattern="plaid", details=("pleats",)))
+    threaded.prepare(cams)
+    alone = EmbeddedGuidance(skirt_scene(pattern="plaid", details=("pleats",)))
+    for i in range(len(cams)):
+        mine = threaded.render_targets(cams[[i]], threaded.options.train_supersample)
+        theirs = alone.render_targets(cams[[i]], alone.options.train_supersample)
+        for a, b in ((mine.rgb, theirs.rgb), (mine.alpha, theirs.alpha), (mine.normals, theirs.normals)):
+            assert torch.equal(a, b)
+        assert float(mine.alpha.sum()) > 100  # the view sees the skirt
+    assert len(threaded._cache) == len(cams)  # prepare rendered every view; the reads above added none

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,6 +16,7 @@ from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, Render
 from pipeline.guidance.embedded.chart import GarmentFrame
 from pipeline.guidance.embedded.surface import SurfaceLook, calibrated, lit_srgb
 from pipeline.guidance.plugins import Plugin
+from pipeline.render._threads import parallel_kernels_allowed
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import interpolate, rasterize
 
@@ -91,6 +94,21 @@ class EmbeddedGuidance(Guidance):
         views = [self._cache[key] for key in keys]
         return TargetViews(torch.stack([v.rgb for v in views]), torch.stack([v.alpha for v in views]),
                            torch.stack([v.normals for v in views]))
+
+    def prepare(self, cameras: Cameras) -> None:
+        """Render and cache the training targets of ``cameras`` on threads of its own: the shading is
+        numpy that releases the GIL, so two threads nearly halve the ~3.3 s a draft stage spent on them one by one.
+        Each view's target is the same bits however the views are grouped."""
+        ss = self.options.train_supersample
+        workers = os.cpu_count() or 1
+        if workers == 1 or not parallel_kernels_allowed():
+            for i in range(len(cameras)):
+                self.render_targets(cameras[[i]], ss)
+            return
+        # Its own threads, one view per task: the rasterizer inside splits work over the shared render pool, which
+        # an outer task holding that pool's only worker would deadlock.
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="guide-targets") as pool:
+            list(pool.map(lambda i: self.render_targets(cameras[[i]], ss), range(len(cameras))))
 
     @torch.no_grad()
     def _render(self, cameras: Cameras, ss: int) -> TargetViews:
