@@ -120,6 +120,30 @@ def _step_seconds(folder: Path, reference: bool, repeats: int = 3) -> float:
     return float(np.median(times))
 
 
+def _targets_seconds(folder: Path) -> tuple[float, float]:
+    """Seconds to render the draft 256 px training targets one by one, then through ``prepare`` (threads)."""
+    import numpy as np
+
+    from pipeline.guidance.embedded.guide import EmbeddedGuidance
+    from pipeline.presets import get_preset
+    from pipeline.splats.optimize import Framing, training_cameras
+    from pipeline.splats.stage import load_scene
+
+    config = get_preset("draft").splats
+    scene = load_scene(folder, 0)
+    cams = training_cameras(config, Framing.of(np.asarray(scene.vertices_m), config.fov_deg), 0)[
+        config.resolution_schedule_px[-1]]
+    guide = EmbeddedGuidance(scene)
+    started = time.perf_counter()
+    for i in range(len(cams)):
+        guide.render_targets(cams[[i]], guide.options.train_supersample)
+    one_by_one = time.perf_counter() - started
+    guide = EmbeddedGuidance(scene)
+    started = time.perf_counter()
+    guide.prepare(cams)
+    return one_by_one, time.perf_counter() - started
+
+
 def main() -> None:
     presets = [p for p in os.environ.get("BENCH_SPLATS_PRESETS", "draft,standard").split(",") if p]
     names = [c for c in os.environ.get("BENCH_SPLATS_CASES", ",".join(CASES)).split(",") if c]
@@ -127,6 +151,7 @@ def main() -> None:
     with_step = os.environ.get("BENCH_SPLATS_STEP", "1") != "0"
     rows = []
     step_s = baseline_step_s = None
+    targets_s = (0.0, 0.0)
     with tempfile.TemporaryDirectory() as tmp:
         for preset in presets:
             for case in names:
@@ -136,6 +161,7 @@ def main() -> None:
                 if with_step and step_s is None and preset == "draft":
                     step_s = _step_seconds(folder, reference=False)
                     baseline_step_s = _step_seconds(folder, reference=True, repeats=1)
+                    targets_s = _targets_seconds(folder)
                 rows.append(_stage_run(case, CASES[case], preset, folder))
                 print(json.dumps(rows[-1]), flush=True)
                 if with_baseline and preset == "draft":
@@ -153,6 +179,9 @@ def main() -> None:
         print(f"one draft step: numba {step_s:.3f} s, pure-torch reference {baseline_step_s:.3f} s "
               f"({baseline_step_s / step_s:.1f}x)")
         figures.update({"step_s": round(step_s, 4), "step_baseline_s": round(baseline_step_s, 4)})
+        print(f"draft training targets (256 px pool): one by one {targets_s[0]:.2f} s, "
+              f"prepare (threads) {targets_s[1]:.2f} s")
+        figures.update({"targets_one_by_one_s": round(targets_s[0], 3), "targets_prepare_s": round(targets_s[1], 3)})
     for r in rows:
         key = f"{r['case']}_{r['preset']}" + ("_baseline" if r["variant"] == "baseline" else "")
         figures[key] = {k: r[k] for k in ("stage_s", "cpu_s", "per_iter_s", "per_iter_cpu_s", "psnr_db", "psnr_min_db",
