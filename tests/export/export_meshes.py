@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from pipeline.export.validate import validate_gltf, validator_available
+
 
 def open_tube(radius_m=0.2, height_m=0.6, rings=12, segments=32, y0_m=0.8):
     """An open cylinder around the Y axis: ``[V, 3]`` vertices, ``[F, 3]`` faces (outward), and its two rims."""
@@ -32,3 +34,11 @@ def write_template(folder: Path, vertices, faces, openings, stem="template") -> 
     (folder / f"{stem}.openings.json").write_text(
         json.dumps({"openings": {k: [int(i) for i in v] for k, v in openings.items()}})
     )
+
+
+def assert_glb_valid(folder: Path, data: bytes, name: str = "t.glb") -> None:
+    """The Khronos glTF-Validator finds no error and no warning in ``data`` (skipped where it is not installed)."""
+    if validator_available():
+        (folder / name).write_bytes(data)
+        report = validate_gltf(folder / name)
+        assert report.errors == 0 and report.warnings == 0, report.messages

@@ -14,7 +14,7 @@ from pipeline.export.material import ROUGHNESS_BY_MATERIAL, material_for
 from pipeline.export.validate import validate_gltf, validator_available
 from pipeline.parse.colors import srgb_to_linear
 from pipeline.parse.parser import parse_prompt
-from export_meshes import open_tube
+from export_meshes import assert_glb_valid, open_tube
 
 needs_validator = pytest.mark.skipif(not validator_available(), reason="node + gltf-validator not installed")
 
@@ -102,7 +102,4 @@ def test_pile_cloths_get_a_sheen_in_their_own_colour(tmp_path):
     assert sheen["sheenRoughnessFactor"] == pytest.approx(material.sheen_roughness)
     silk, _ = _glb(vertices, faces, prompt="a burgundy silk dress")
     assert not pygltflib.GLTF2.load_from_bytes(silk).extensionsUsed  # smooth weaves have no sheen
-    if validator_available():
-        (tmp_path / "velvet.glb").write_bytes(data)
-        report = validate_gltf(tmp_path / "velvet.glb")
-        assert report.errors == 0 and report.warnings == 0, report.messages
+    assert_glb_valid(tmp_path, data, "velvet.glb")

@@ -10,14 +10,14 @@ import pytest
 import trimesh
 from PIL import Image
 
-from export_meshes import open_tube, write_template
+from export_meshes import assert_glb_valid, open_tube, write_template
 from pipeline.export import mesh_source
 from pipeline.export.gltf import build_glb, vertex_normals
 from pipeline.export.material import material_for
 from pipeline.export.mesh_source import MeshSource
 from pipeline.export.obj import write_obj
 from pipeline.export.stage import run_export
-from pipeline.export.validate import validate_gltf, validator_available
+from pipeline.export.validate import validator_available
 from pipeline.parse.parser import parse_prompt
 from pipeline.stage import JobParams, StageContext
 from pipeline.texture.normal_map import vertex_tangents
@@ -62,10 +62,7 @@ def test_glb_carries_the_normal_map_and_the_tangents_it_was_baked_in(tmp_path):
     expected = vertex_tangents(vertices, faces, uvs, vertex_normals(vertices, faces))
     np.testing.assert_allclose(tangents, expected, atol=1e-6)  # the viewer's frame is the bake's
     assert gltf.materials[0].pbrMetallicRoughness.baseColorTexture.index != normal_info.index
-    if validator_available():
-        (tmp_path / "t.glb").write_bytes(data)
-        report = validate_gltf(tmp_path / "t.glb")
-        assert report.errors == 0 and report.warnings == 0, report.messages
+    assert_glb_valid(tmp_path, data)
 
 
 def test_a_normal_map_needs_uvs():

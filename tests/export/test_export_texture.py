@@ -10,7 +10,7 @@ import pytest
 import trimesh
 from PIL import Image
 
-from export_meshes import open_tube, write_template
+from export_meshes import assert_glb_valid, open_tube, write_template
 from pipeline.errors import InvalidInput
 from pipeline.export import mesh_source
 from pipeline.export.gltf import build_glb
@@ -19,7 +19,7 @@ from pipeline.export.mesh_source import MeshSource, load_garment
 from pipeline.export.obj import write_obj
 from pipeline.export.preview import render_preview
 from pipeline.export.stage import run_export
-from pipeline.export.validate import validate_gltf, validator_available
+from pipeline.export.validate import validator_available
 from pipeline.parse.parser import parse_prompt
 from pipeline.stage import JobParams, StageContext
 
@@ -59,10 +59,7 @@ def test_glb_embeds_the_texture_and_flips_v_to_gltf(tmp_path):
     mesh = trimesh.load(io.BytesIO(data), file_type="glb", process=False)
     mesh = mesh.to_geometry() if hasattr(mesh, "to_geometry") else mesh.dump(concatenate=True)
     assert np.allclose(mesh.visual.uv, uvs, atol=1e-6)
-    if validator_available():
-        (tmp_path / "t.glb").write_bytes(data)
-        report = validate_gltf(tmp_path / "t.glb")
-        assert report.errors == 0 and report.warnings == 0, report.messages
+    assert_glb_valid(tmp_path, data)
 
 
 def test_uvs_and_texture_come_together():
