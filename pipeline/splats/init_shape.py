@@ -3,9 +3,10 @@
 Why: flat Gaussians on one surface all meet a pixel's ray at the same depth, so the compositor's centre-depth order
 lets the ones nearer the camera cover their neighbours. A print edge then moves by a fraction of a Gaussian's width
 towards whichever side faces the camera: up in views from above, down from below. SH-0 colours cannot undo a shift
-whose sign depends on the view, so at +-36 deg elevation stripes lost 5-7 dB. Narrowing each Gaussian across the
-local colour gradient (and lengthening it along the edge, keeping its area, hence the coverage) shrinks that shift
-where it matters and leaves flat-coloured regions as they were.
+whose sign depends on the view. Narrowing each Gaussian across the local colour gradient (and lengthening it
+along the edge, keeping its area, hence the coverage) shrinks that shift where it matters and leaves flat-coloured
+regions as they were: +0.3-0.6 dB on stripes after training. (Most of the +-36 deg loss first blamed on this
+order came from the renderer's old 0.3 px^2 dilation: ``pipeline.render.gaussian_project``, BENCHMARKS.md.)
 """
 
 from __future__ import annotations
