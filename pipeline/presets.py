@@ -83,8 +83,10 @@ class SplatsConfig:
     an edge, a disc shifts that edge less with the view (``pipeline.splats.init_shape``)."""
     views_per_step: int = 1
     """Views rendered per step (ref: batch 4)."""
-    train_view_pool: int = 24
-    """Distinct training cameras drawn at the start (the embedded guide renders each target once)."""
+    train_view_pool: int = 48
+    """Distinct training cameras drawn at the start (the embedded guide renders each target once). Ours was 24: at
+    one view per step each camera was seen ~7 times and the Gaussians fitted those views better than new ones (the
+    striped tee's textured mesh, scored on Gaussian renders between the training views, 25.41 -> 25.76 dB at 48)."""
     train_elevation_deg: tuple[float, float] = (-40.0, 60.0)
     """Training elevation range (ref: -22 to 70; ours reaches the -36 deg row of the 24 output views)."""
     train_distance_scale: tuple[float, float] = (0.85, 1.25)
@@ -168,8 +170,10 @@ class DeformLossWeights:
 class DeformConfig:
     """Garment deformer (paper §3.3; ref: the paper's code, after neural deferred shading)."""
 
-    render_size_px: int = 96
-    """Side of the views the losses are computed at (ref: the 1024² Gaussian renders)."""
+    render_size_px: int = 128
+    """Side of the views the losses are computed at (ref: the 1024² Gaussian renders). Ours was 96: a pixel there
+    is 2.7 of the 256 px views, and the outlines and occlusion edges it leaves cost the texture most of its error
+    (BENCHMARKS.md, Texture)."""
     coarse_iterations: int = 160
     """Coarse (mask) steps (ref: 3000, one view each)."""
     coarse_views_per_step: int = 4
@@ -188,8 +192,9 @@ class DeformConfig:
     """After the remesh, Laplacian and normal consistency x this (ref: x4)."""
     remesh_lr_factor: float = 0.25
     """After the remesh, vertex learning rate x this (ref: x0.25)."""
-    fine_iterations: int = 120
-    """Fine steps (ref: 1000 on the 24 views)."""
+    fine_iterations: int = 200
+    """Fine steps (ref: 1000 on the 24 views). Ours was 120; at 128 px 200 steps gave the striped tee's texture
+    +0.45 dB and 300 steps +0.1 more (BENCHMARKS.md, Texture)."""
     fine_views_per_step: int = 4
     fine_lr: float = 1e-3
     """Adam on vertex offsets in the fine stage (ref: 1e-3)."""
@@ -295,13 +300,15 @@ PRESETS: dict[str, Preset] = {
     "draft": Preset(name="draft", template=TemplateConfig(vertex_budget=3000), export=ExportConfig(512)),
     "standard": Preset(
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
-        deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
+        # 160 px / 240 fine steps (was 112 / 160): the striped tee's texture 27.79 -> 28.44 dB with the 64-view
+        # pool below, deform 53 -> 113 s wall with a second job running (BENCHMARKS.md, Texture).
+        deform=DeformConfig(render_size_px=160, coarse_iterations=200, fine_iterations=240, shader_hidden=256,
                             remesh_max_vertices=20000, fine_step_smoothing=10.0),
         # 300 steps, not the reference 600: held-out PSNR of the striped t-shirt peaks there (24.8 dB; 600: 24.6)
         # and the fit is half the stage's time (BENCHMARKS.md, Texture).
         texture=TextureConfig(log2_table=18, iterations=300, pixels_per_step=16384, texture_size_px=1024),
         # Training reaches the 512 px output size (it ended at 320 px: stripes 29.7 dB; now 32.4, dots 31.1).
-        splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=32,
+        splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=64,
                             resolution_schedule_px=(128, 256, 512), resolution_steps_at=(0.0, 0.2, 0.5),
                             output_size_px=512),
     ),
