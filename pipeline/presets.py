@@ -300,15 +300,16 @@ PRESETS: dict[str, Preset] = {
     "draft": Preset(name="draft", template=TemplateConfig(vertex_budget=3000), export=ExportConfig(512)),
     "standard": Preset(
         name="standard", template=TemplateConfig(vertex_budget=10000), export=ExportConfig(768),
-        # 160 px / 240 fine steps (was 112 / 160): the striped tee's texture 27.79 -> 28.44 dB with the 64-view
-        # pool below, deform 53 -> 113 s wall with a second job running (BENCHMARKS.md, Texture).
-        deform=DeformConfig(render_size_px=160, coarse_iterations=200, fine_iterations=240, shader_hidden=256,
+        # Kept at 112 px / 160 fine steps and 32 cameras below (draft went to 128 / 200 / 48): 160 px / 240 steps /
+        # 64 cameras lifted the striped tee 27.79 -> 28.43 dB but took the denim skirt 37.85 -> 36.48 (each change
+        # alone: ~36.5) and doubled the run, 123 -> 228 s (BENCHMARKS.md, Texture).
+        deform=DeformConfig(render_size_px=112, coarse_iterations=200, fine_iterations=160, shader_hidden=256,
                             remesh_max_vertices=20000, fine_step_smoothing=10.0),
         # 300 steps, not the reference 600: held-out PSNR of the striped t-shirt peaks there (24.8 dB; 600: 24.6)
         # and the fit is half the stage's time (BENCHMARKS.md, Texture).
         texture=TextureConfig(log2_table=18, iterations=300, pixels_per_step=16384, texture_size_px=1024),
         # Training reaches the 512 px output size (it ended at 320 px: stripes 29.7 dB; now 32.4, dots 31.1).
-        splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=64,
+        splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=32,
                             resolution_schedule_px=(128, 256, 512), resolution_steps_at=(0.0, 0.2, 0.5),
                             output_size_px=512),
     ),
