@@ -201,8 +201,8 @@ class DeformConfig:
     fine_step_smoothing: float = 0.0
     """lambda of the fine stage's smoothed parametrisation ``u = (I + lambda L) offsets`` (Nicolet et al. 2021);
     0 optimises the offsets directly (ref: directly). Standard sets 10: directly, its 160 steps crumpled the
-    t-shirt (782 self-intersections); the draft's 120 steps do not, and lambda 10 there costs a third of the
-    Chamfer gain (BENCHMARKS.md)."""
+    t-shirt (782 self-intersections); the draft's do not (0 on bench.deform's four cases at 200 steps, 128 px), and
+    lambda 10 there cost a third of the Chamfer gain (measured at 120 steps, 96 px; BENCHMARKS.md)."""
     fine_weights: DeformLossWeights = field(
         default_factory=lambda: DeformLossWeights(
             mask=2.0, normal_consistency=0.1, laplacian=40.0, shading=1.0, normal=0.8, hole=2.0
