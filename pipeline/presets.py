@@ -256,10 +256,12 @@ class TextureConfig:
     """MLP width (ref: 32)."""
     mlp_layers: int = 2
     """MLP hidden layers (ref: 2)."""
-    iterations: int = 200
+    iterations: int = 300
     """Reconstruction steps (ref: 600, whole images per step; ours a pixel batch per step; past the held-out peak
-    the field fits the Gaussian renders' per-view noise: draft 200 -> 22.3 dB, 600 -> 21.3 dB)."""
-    pixels_per_step: int = 8192
+    the field fits the Gaussian renders' per-view noise: session 1's draft 200 -> 22.3 dB, 600 -> 21.3 dB). Draft
+    was 200 at 8,192 pixels: 300 at 16,384 lifts the striped tee 26.34 -> 26.63 dB (seeds 1 / 2: 25.12 -> 25.71 /
+    25.11 -> 25.69) for 5 s more (BENCHMARKS.md, Texture)."""
+    pixels_per_step: int = 16384
     """Garment pixels drawn from all training views per step (ref: whole 1024² renders)."""
     lr_hash: float = 1e-2
     """Adam learning rate of the hash table (ref: 1e-2)."""
