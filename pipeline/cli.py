@@ -71,7 +71,7 @@ def _generate(args: argparse.Namespace) -> int:
     from pipeline.runner import run_pipeline
 
     params = JobParams(prompt=args.prompt, seed=args.seed, preset=args.preset, options=_parse_options(args.option))
-    stages = [s.name for s in plan(args.until, params.options)]
+    stages = [s.name for s in plan(args.until, params.options, params.preset)]
     run_pipeline(params, args.out, until=args.until, on_event=_StageLines(stages))
     print(f"garment: {(args.out / 'garment.glb').resolve()}")
     return 0

@@ -296,6 +296,9 @@ class Preset:
     vsd: VSDConfig = field(default_factory=VSDConfig)
     deform: DeformConfig = field(default_factory=DeformConfig)
     texture: TextureConfig = field(default_factory=TextureConfig)
+    drape_by_default: bool = False
+    """Whether jobs of this preset drape the garment and play the walk unless their options say ``drape: false``
+    (draft leaves it out: ~35 s more on a 3k-vertex garment; standard and high include it)."""
 
 
 PRESETS: dict[str, Preset] = {
@@ -314,6 +317,7 @@ PRESETS: dict[str, Preset] = {
         splats=SplatsConfig(iterations=300, init_points=60000, max_gaussians=70000, train_view_pool=32,
                             resolution_schedule_px=(128, 256, 512), resolution_steps_at=(0.0, 0.2, 0.5),
                             output_size_px=512),
+        drape_by_default=True,
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
@@ -323,6 +327,7 @@ PRESETS: dict[str, Preset] = {
         splats=SplatsConfig(iterations=800, init_points=80000, max_gaussians=100000, train_view_pool=48,
                             views_per_step=2, resolution_schedule_px=(128, 256, 512, 768),
                             resolution_steps_at=(0.0, 0.2, 0.4, 0.6), output_size_px=768),
+        drape_by_default=True,
     ),
 }
 

@@ -19,7 +19,8 @@ STAGES: tuple[Stage, ...] = (
         "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
         "template.openings.json", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
-    Stage("drape", "pipeline.drape.stage:run_drape", optional_inputs=("template.ply", "coarse.ply", "fine.ply")),
+    Stage("drape", "pipeline.drape.stage:run_drape",
+          optional_inputs=("spec.json", "template.ply", "coarse.ply", "fine.ply")),
     Stage(
         "export",
         "pipeline.export.stage:run_export",
@@ -34,11 +35,12 @@ STAGES: tuple[Stage, ...] = (
 )
 
 OPTIONAL_STAGES: dict[str, str] = {"drape": "drape"}
-"""Stages that run only when the job's options set this key to true (e.g. ``{"drape": true, "motion": "walk"}``)."""
+"""Stages that run only when the job's options set this key to true (e.g. ``{"drape": true, "motion": "walk"}``),
+or, when the options leave the key out, when the job's preset includes them (``Preset.drape_by_default``)."""
 
 
-def _option_on(options, key: str) -> bool:
-    value = (options or {}).get(key, False)
+def _option_on(options, key: str, default: bool = False) -> bool:
+    value = (options or {}).get(key, default)
     return value.strip().lower() in ("1", "true", "yes", "on") if isinstance(value, str) else bool(value)
 
 
@@ -62,11 +64,15 @@ def get_stage(name: str) -> Stage:
     raise KeyError(name)
 
 
-def plan(until: str | None = None, options=None) -> list[Stage]:
+def plan(until: str | None = None, options=None, preset: str | None = None) -> list[Stage]:
     """Stages to run, in order, for ``--until`` (``None``: every stage). Final stages always close the plan.
 
-    An optional stage (``OPTIONAL_STAGES``) joins only when ``options`` (the job's options) switch it on.
+    An optional stage (``OPTIONAL_STAGES``) joins when ``options`` (the job's options) switch it on, or when they
+    leave it unset and ``preset`` includes it by default.
     """
+    from pipeline.presets import get_preset
+
+    by_default = get_preset(preset).drape_by_default if preset is not None else False
     if until is not None and until not in STOPPABLE_STAGES:
         raise InvalidInput(
             f"until: unknown stage {until!r}; expected one of {', '.join(STOPPABLE_STAGES)}", field="until"
@@ -75,7 +81,7 @@ def plan(until: str | None = None, options=None) -> list[Stage]:
     for stage in STAGES:
         if stage.final:
             continue
-        if stage.name not in OPTIONAL_STAGES or _option_on(options, OPTIONAL_STAGES[stage.name]):
+        if stage.name not in OPTIONAL_STAGES or _option_on(options, OPTIONAL_STAGES[stage.name], by_default):
             steps.append(stage)
         if stage.name == until:
             break

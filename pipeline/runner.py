@@ -60,6 +60,6 @@ def run_pipeline(
 ) -> dict[str, Any]:
     """Run every planned stage in ``workdir``; returns the final metrics.json content."""
     workdir.mkdir(parents=True, exist_ok=True)
-    for stage in plan(until, params.options):
+    for stage in plan(until, params.options, params.preset):
         run_one_stage(stage, workdir, params, on_event)
     return json.loads((workdir / METRICS_FILE).read_text())

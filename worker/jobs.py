@@ -54,7 +54,7 @@ def error_of(job: Job) -> dict[str, Any] | None:
 def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None) -> Job:
     """A queued job with one stage run per planned stage, the first queued (the caller commits, then enqueues)."""
     until = params.options.get("until")
-    stages = plan(until, params.options)
+    stages = plan(until, params.options, params.preset)
     job = Job(
         id=uuid.uuid4().hex,
         owner=owner,

@@ -20,7 +20,9 @@ def add_drape_parser(sub) -> None:
                        help="body phenotype in [0, 1]: gender, age, muscle, weight, height, proportions (repeatable)")
     drape.add_argument("--pose", type=Path, help="JSON file {bone: [rx, ry, rz] degrees} for --motion pose")
     drape.add_argument("--seconds", type=float, help="motion length (default: the motion's own)")
-    drape.add_argument("--fps", type=float, help="animation frames per second")
+    drape.add_argument("--fps", type=float, help="animation frames per second (default 24)")
+    drape.add_argument("--fabric", help="cloth to simulate: chiffon, silk, satin, knit, cotton, denim, leather, ... "
+                       "(default cotton)")
     drape.add_argument("--tightness", type=float, help="rest-shape scale, 0.8..1.2 (< 1 fits tighter)")
 
 
@@ -44,7 +46,7 @@ def _options(args: argparse.Namespace) -> dict:
             options["pose"] = json.loads(args.pose.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise InvalidInput(f"--pose: could not read a JSON object from {args.pose} ({exc})", field="pose") from None
-    for key in ("seconds", "fps", "tightness"):
+    for key in ("seconds", "fps", "tightness", "fabric"):
         if getattr(args, key) is not None:
             options[key] = getattr(args, key)
     return options

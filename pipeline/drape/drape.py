@@ -1,46 +1,67 @@
-"""Drape a garment on an anny body and play a motion: fit (PBD), settle, simulate (IPC), check every frame."""
+"""Drape a garment on an anny body and play a motion: fit, settle and animate on the cloth engine, judge each frame.
+
+The garment is carried to the target body and pushed out of it (PBD, ``fit``), then simulated by newton's Style3D
+solver (``pipeline.cloth``) against the posed body as a moving triangle collider: a settle on the still body gives
+the draped rest state, then the motion plays. Every frame is checked by ``judge`` (exact crossings, ipctk
+distances); a frame that fails is simulated again from the previous one with twice the substeps, and the drape
+fails with a clear error when it still fails after ``max_refinements`` such tries.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from pipeline.body.shape import BodyShape
-from pipeline.drape.checks import garment_body_crossings, garment_self_crossings
-from pipeline.drape.contact import ContactScene
-from pipeline.drape.elastic import ClothElasticity, ClothMaterial, build_rest
+from pipeline.cloth.engine import announce_cold_start, mark_warm
+from pipeline.cloth.fabrics import fabric_for
+from pipeline.cloth.piece import piece_from_surface
+from pipeline.cloth.simulate import ClothSim, Schedule
+from pipeline.drape.checks import mesh_edges
 from pipeline.drape.fit import FitConfig, pbd_fit, transfer_to_body
+from pipeline.drape.judge import FrameJudge, frame_passes
 from pipeline.drape.motion import DEFAULT_SECONDS, frame_times, motion_rotations
-from pipeline.drape.solver import ClothSolver, SolverConfig
-from pipeline.errors import InvalidInput
+from pipeline.errors import InvalidInput, PipelineError
 
 ProgressFn = Callable[[float, str], None]
+COLLIDER_BOUNDS_PAD_M = 0.05
+
+
+class DrapeFailed(PipelineError):
+    """The simulation could not keep a frame free of intersections, even with finer time steps."""
+
+    code = "drape_failed"
 
 
 @dataclass(frozen=True)
 class DrapeConfig:
-    """How a drape is run. Defaults suit 2 CPU cores; the paper's physical parameters were "manually selected" and
-    not published, so ours are cloth-like values (cotton ~0.2 kg/m^2)."""
+    """How a drape is run. Fabric parameters come from ``pipeline.cloth.fabrics`` by the garment's material."""
 
-    fps: float = 12.0
+    fps: float = 24.0
     """Frames per second of animation.glb."""
-    substeps: int = 2
-    """Simulation steps per frame."""
-    settle_steps: int = 12
-    """Steps under gravity on the still body before the motion starts (the draped rest state)."""
+    substeps: int = 6
+    """Solver steps per frame (6 at 24 fps: 6.9 ms); a frame the judge fails is re-run with 12, then 24."""
+    iterations: int = 4
+    """Style3D non-linear iterations per substep."""
+    settle_s: float = 0.5
+    """Simulated seconds on the still body before the motion starts (the draped rest state)."""
     body_faces: int = 6000
     """Triangles of the decimated body used for contact (and shown in the outputs)."""
-    density_kg_m2: float = 0.2
     tightness: float = 1.0
     """Scale of the garment's rest shape: < 1 fits tighter (paper: 'adjustments in the scale of the pose')."""
-    material: ClothMaterial = field(default_factory=ClothMaterial)
-    solver: SolverConfig = field(default_factory=SolverConfig)
+    material: str | None = None
+    """Fabric name (``spec.json``'s material); cotton when unset."""
+    max_refinements: int = 2
+    """Times a failing frame is simulated again, each with twice the substeps, before the drape fails."""
     fit: FitConfig = field(default_factory=FitConfig)
-    distance_report_m: float = 0.02
+    distance_report_m: float = 0.005
     """Radius within which the minimum garment distance is reported."""
+
+    def schedule(self) -> Schedule:
+        return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations)
 
 
 @dataclass(frozen=True)
@@ -68,20 +89,52 @@ class DrapeResult:
     summary: dict[str, Any]
 
 
-def _frame_check(scene, elastic, garment_faces, body_faces, x, body, radius_m) -> dict[str, Any]:
-    return {
-        "garment_body_intersections": garment_body_crossings(x, garment_faces, body, body_faces),
-        "garment_self_intersections": garment_self_crossings(x, garment_faces),
-        "min_distance_m": round(scene.minimum_distance(x, body, radius_m), 7),
-        "max_stretch": round(elastic.max_stretch(x), 5),
-    }
-
-
 def _check_garment(vertices: np.ndarray, faces: np.ndarray) -> None:
     if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) < 3 or not np.all(np.isfinite(vertices)):
         raise InvalidInput("garment: expected a triangle mesh with finite [N, 3] vertices", field="garment")
     if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0 or faces.min() < 0 or faces.max() >= len(vertices):
         raise InvalidInput("garment: expected [T, 3] triangle indices into its vertices", field="garment")
+
+
+def _outward(body_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Body faces wound counter-clockwise seen from outside (newton culls back-face contacts)."""
+    tri = body_m[faces]
+    signed_volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
+    return faces if signed_volume > 0 else faces[:, ::-1].copy()
+
+
+def _bounds(frames_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    flat = frames_m.reshape(-1, 3)
+    return flat.min(0) - COLLIDER_BOUNDS_PAD_M, flat.max(0) + COLLIDER_BOUNDS_PAD_M
+
+
+class _CheckedRun:
+    """The simulation plus its judge: each frame is advanced, judged, and re-simulated finer when it fails."""
+
+    def __init__(self, sim: ClothSim, judge: FrameJudge, config: DrapeConfig) -> None:
+        self.sim, self.judge, self.config = sim, judge, config
+        self.refined_frames = 0
+        self.max_substeps = config.substeps
+
+    def frame(self, index: int, body_target_m: np.ndarray | None, body_now_m: np.ndarray) -> dict[str, Any]:
+        snapshot = self.sim.snapshot()
+        substeps = self.config.substeps
+        for attempt in range(self.config.max_refinements + 1):
+            self.sim.advance(body_target_m, substeps)
+            check = self.judge.frame(self.sim.positions(), body_now_m)
+            if frame_passes(check):
+                if attempt:
+                    self.refined_frames += 1
+                    self.max_substeps = max(self.max_substeps, substeps)
+                return check
+            self.sim.restore(snapshot)
+            substeps *= 2
+        raise DrapeFailed(
+            f"drape: frame {index} kept {check['garment_body_intersections']} garment-body and "
+            f"{check['garment_self_intersections']} self intersections after re-simulating it with up to "
+            f"{substeps // 2} substeps (is the garment made for this body and pose?)",
+            field="garment",
+        )
 
 
 def drape_garment(
@@ -98,73 +151,74 @@ def drape_garment(
     garment_m = np.asarray(garment_m, dtype=np.float64)
     garment_faces = np.asarray(garment_faces, dtype=np.int64)
     _check_garment(garment_m, garment_faces)
+    fabric = fabric_for(config.material)
     labels = bone_labels()
     target_shape = request.shape or request.made_for
     rotations = motion_rotations(request.motion, labels, config.fps, request.seconds, request.pose)
     frames_full = pose_body(rotations, target_shape)
     proxy = make_proxy(frames_full.vertices_m[0], frames_full.faces, config.body_faces)
     body_frames = proxy.apply(frames_full.vertices_m)
+    body_faces = _outward(body_frames[0], proxy.faces)
     report(0.05, "body posed")
 
     placed = garment_m
     if request.shape is not None and request.shape != request.made_for:
         source = proxy.apply(pose_body(np.zeros((1, len(labels), 3)), request.made_for).vertices_m)[0]
-        placed = transfer_to_body(garment_m, source, body_frames[0], proxy.faces)
-    fitted, unresolved = pbd_fit(placed, garment_faces, body_frames[0], proxy.faces, config.fit)
-    scene = ContactScene.build(fitted, garment_faces, body_frames[0], proxy.faces, config.solver.dhat_m)
-    if unresolved or scene.has_intersections(fitted, body_frames[0]):
+        placed = transfer_to_body(garment_m, source, body_frames[0], body_faces)
+    fitted, unresolved = pbd_fit(placed, garment_faces, body_frames[0], body_faces, config.fit)
+    edges = mesh_edges(garment_faces)
+    rest_edges = np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1) * config.tightness
+    judge = FrameJudge.build(fitted, garment_faces, rest_edges, body_frames[0], body_faces, config.distance_report_m)
+    if unresolved or not frame_passes(judge.frame(fitted, body_frames[0])):
         raise InvalidInput(
             "garment: could not be fitted on the body without intersections (is it made for this body?)",
             field="garment",
         )
     report(0.1, "fitted")
 
-    elastic = ClothElasticity(build_rest(garment_m, garment_faces, config.density_kg_m2, config.tightness), config.material)
-    solver = ClothSolver(elastic, scene, fitted, body_frames[0], config.solver)
-    h = 1.0 / (config.fps * config.substeps)
-    for k in range(config.settle_steps):
-        solver.step(body_frames[0], h)
-        report(0.1 + 0.2 * (k + 1) / config.settle_steps, "settling")
-    solver.v[:] = 0.0
-    rest_garment = solver.x.copy()
+    announce_cold_start(lambda message: report(0.1, message))
+    piece = replace(piece_from_surface(garment_m, garment_faces, config.tightness), vertices_m=fitted)
+    sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(), _bounds(body_frames))
+    run = _CheckedRun(sim, judge, config)
+    settle_frames = max(1, int(round(config.settle_s * config.fps)))
+    for k in range(settle_frames):
+        check = run.frame(-settle_frames + k, None, body_frames[0])
+        report(0.1 + 0.2 * (k + 1) / settle_frames, "settling")
+    mark_warm()
+    sim.stop()
+    rest_garment = sim.positions()
 
     times = frame_times(config.fps, request.seconds if request.seconds is not None else DEFAULT_SECONDS[request.motion])
     garment_frames = [rest_garment]
-    shown_body = [body_frames[0]]
-    metrics = [_frame_check(scene, elastic, garment_faces, proxy.faces, rest_garment, body_frames[0], config.distance_report_m)]
-    lag_m = 0.0
-    newton_total = 0
+    metrics = [check]
     for f in range(1, len(times)):
-        for s in range(1, config.substeps + 1):
-            target = body_frames[f - 1] + (body_frames[f] - body_frames[f - 1]) * (s / config.substeps)
-            step = solver.step(target, h)
-            newton_total += step.newton_iterations
-        lag_m = max(lag_m, float(np.abs(solver.body - body_frames[f]).max()))
-        garment_frames.append(solver.x.copy())
-        shown_body.append(solver.body.copy())
-        metrics.append(_frame_check(scene, elastic, garment_faces, proxy.faces, solver.x, solver.body, config.distance_report_m))
+        metrics.append(run.frame(f, body_frames[f], body_frames[f]))
+        garment_frames.append(sim.positions())
         report(0.3 + 0.7 * f / (len(times) - 1), f"frame {f}/{len(times) - 1}")
 
     summary = {
         "frames": len(times),
+        "fps": config.fps,
+        "fabric": fabric.name,
         "garment_vertices": len(garment_m),
         "body_vertices": len(body_frames[0]),
         "max_garment_body_intersections": max(m["garment_body_intersections"] for m in metrics),
         "max_garment_self_intersections": max(m["garment_self_intersections"] for m in metrics),
         "min_distance_m": min(m["min_distance_m"] for m in metrics),
         "max_stretch": max(m["max_stretch"] for m in metrics),
-        "body_lag_m": round(lag_m, 6),
-        "newton_iterations": newton_total,
+        "substeps": config.substeps,
+        "refined_frames": run.refined_frames,
+        "max_substeps": run.max_substeps,
+        "engine": f"newton Style3D ({sim.device})",
     }
     return DrapeResult(
         garment_faces=garment_faces,
-        body_faces=proxy.faces,
+        body_faces=body_faces,
         rest_garment_m=rest_garment,
         rest_body_m=body_frames[0],
         garment_frames_m=np.stack(garment_frames),
-        body_frames_m=np.stack(shown_body),
+        body_frames_m=body_frames[: len(times)],
         times_s=times,
         frame_metrics=metrics,
         summary=summary,
     )
-

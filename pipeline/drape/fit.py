@@ -3,7 +3,7 @@
 The garment is carried from the body it was made for to the target body by the body's own displacement at the
 closest body point (anny shapes share one topology). Then PBD iterations alternate: vertices closer to the body
 than the clearance are projected out along the body normal; edge-length and hinge-span constraints, stiff, pull the
-garment back to the shape it had when placed. The result is an intersection-free start for the IPC simulation;
+garment back to the shape it had when placed. The result is an intersection-free start for the cloth simulation;
 the garment's rest shape for the simulation stays the generated one.
 """
 
@@ -15,7 +15,6 @@ import numpy as np
 import trimesh
 
 from pipeline.drape.checks import mesh_edges
-from pipeline.drape.elastic import interior_hinges
 
 
 @dataclass(frozen=True)
@@ -27,6 +26,20 @@ class FitConfig:
     """PBD stiffness of edge lengths in (0, 1]: high, to keep the generated shape."""
     bend_stiffness: float = 0.5
     """PBD stiffness of the span across each interior edge's two opposite vertices."""
+
+
+def interior_hinges(faces: np.ndarray) -> np.ndarray:
+    """Edges shared by exactly two triangles, as [H, 4] (a, b, c, d): edge a-b, c opposite in one face, d in the other."""
+    faces = np.asarray(faces, dtype=np.int64)
+    corner_edges = np.concatenate([faces[:, [1, 2]], faces[:, [2, 0]], faces[:, [0, 1]]])
+    opposite = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
+    key = np.sort(corner_edges, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    key, corner_edges, opposite = key[order], corner_edges[order], opposite[order]
+    _, start, count = np.unique(key, axis=0, return_index=True, return_counts=True)
+    # an edge in more than two faces (non-manifold) gets no hinge: its bending is ill-defined
+    first = start[count == 2]
+    return np.stack([corner_edges[first, 0], corner_edges[first, 1], opposite[first], opposite[first + 1]], axis=1)
 
 
 def transfer_to_body(garment_m: np.ndarray, source_body_m: np.ndarray, target_body_m: np.ndarray, body_faces) -> np.ndarray:

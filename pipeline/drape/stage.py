@@ -1,8 +1,9 @@
 """The optional ``drape`` stage and the ``garmentdreamer drape`` command's core: options in, GLBs + metrics out.
 
 Job options (all but ``drape`` optional): ``{"drape": true, "motion": "walk", "body": {"height": 0.7, ...},
-"tightness": 1.0, "seconds": 2.0, "fps": 12, "pose": {"upperarm01.L": [0, -40, 0]}}``. Values may also be
-strings, as ``--option KEY=VALUE`` gives them (``body`` and ``pose`` as JSON).
+"tightness": 1.0, "seconds": 2.0, "fps": 24, "fabric": "denim", "pose": {"upperarm01.L": [0, -40, 0]}}``. Values
+may also be strings, as ``--option KEY=VALUE`` gives them (``body`` and ``pose`` as JSON). The fabric defaults to
+the material ``spec.json`` names.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.body.shape import BodyShape
+from pipeline.cloth.fabrics import FABRICS
 from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
@@ -72,12 +74,26 @@ def request_from_options(options: Mapping[str, Any]) -> tuple[DrapeRequest, Drap
     )
     config = DrapeConfig()
     tightness = _float_option(options, "tightness", 0.8, 1.2)
-    fps = _float_option(options, "fps", 1.0, 30.0)
+    fps = _float_option(options, "fps", 1.0, 60.0)
+    fabric = options.get("fabric")
+    if fabric is not None and fabric not in FABRICS:
+        raise InvalidInput(f"fabric: unknown fabric {fabric!r}; expected one of {', '.join(FABRICS)}", field="fabric")
     if tightness is not None:
         config = dataclasses.replace(config, tightness=tightness)
     if fps is not None:
         config = dataclasses.replace(config, fps=fps)
+    if fabric is not None:
+        config = dataclasses.replace(config, material=fabric)
     return request, config
+
+
+def spec_material(workdir: Path) -> str | None:
+    """The material the prompt named (``spec.json``), if the parse stage ran in this folder and it is one we model."""
+    spec = workdir / "spec.json"
+    if not spec.is_file():
+        return None
+    material = json.loads(spec.read_text()).get("material")
+    return material if material in FABRICS else None
 
 
 def write_outputs(result: DrapeResult, out_dir: Path) -> tuple[str, ...]:
@@ -115,6 +131,8 @@ def run_drape(ctx: StageContext) -> StageResult:
     from pipeline.export.mesh_source import load_garment
 
     request, config = request_from_options(ctx.params.options)
+    if config.material is None:
+        config = dataclasses.replace(config, material=spec_material(ctx.workdir))
     garment = load_garment(ctx.workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
     result = drape_garment(vertices, faces, request, config, progress=ctx.progress)
