@@ -1,83 +1,113 @@
-"""``python -m bench.drape``: seconds per simulated frame of the drape (walk, IPC contact) for 3k / 10k garments.
+"""``python -m bench.drape``: the drape on the cloth engine (newton Style3D) against the solver it replaced.
 
-Garment: a flared skirt tube from the waist to above the knee around the reference body, at about the vertex
-budget; body: the 6000-triangle contact proxy. Each size settles for ``--settle`` steps, then walks for
-``--frames`` frames (12 fps, 2 steps per frame); the figure is wall seconds per walked frame. Baseline, same run
-and mesh: one contact-free implicit step (the garment falling freely: elasticity + sparse solve only), so the ratio
-says what contact, CCD and the extra Newton iterations cost. Last line: one JSON object.
+Garment: the t-shirt template at about 5k vertices (and 20k with ``--sizes 5000 20000``) on the reference body
+(6000-triangle contact proxy). New: ``drape_garment`` as a job runs it, 2 s walk at 24 fps (settle 0.5 s first),
+every frame judged by ipctk. Baseline, same run, same fitted garment and body: the previous projected-Newton + IPC
+solver (``bench/_drape_previous``) for ``--baseline-frames`` walk frames at 24 fps with its 2 steps per frame.
+Warm kernel cache assumed (run once before timing). Last line: one JSON object.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+from bench._drape_previous.contact import ContactScene
+from bench._drape_previous.elastic import ClothElasticity, ClothMaterial, build_rest
+from bench._drape_previous.solver import ClothSolver, SolverConfig
 from pipeline.body import load_body
-from pipeline.drape.contact import ContactScene
-from pipeline.drape.drape import DrapeConfig, DrapeRequest, drape_garment
-from pipeline.drape.elastic import ClothElasticity, build_rest
-from pipeline.drape.solver import ClothSolver
-from tests.drape.garments import skirt_around
+from pipeline.body.pose import bone_labels, make_proxy, pose_body
+from pipeline.drape.drape import DrapeConfig, DrapeRequest, _outward, drape_garment
+from pipeline.drape.fit import FitConfig, pbd_fit
+from pipeline.drape.motion import motion_rotations
+from pipeline.presets import TemplateConfig
+from pipeline.template.build import build_template
 
-SIZES = {3000: (100, 30), 10000: (200, 50)}
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "template"))
+from template_cases import make_spec  # noqa: E402
 
-
-def free_step_seconds(vertices, faces, config: DrapeConfig) -> float:
-    """One implicit step with the body far away (no contact): the elastic + linear-solve floor."""
-    far_body = np.array([[0.0, -10.0, 0.0], [0.1, -10.0, 0.0], [0.0, -10.0, 0.1]])
-    elastic = ClothElasticity(build_rest(vertices, faces, config.density_kg_m2), config.material)
-    scene = ContactScene.build(vertices, faces, far_body, np.array([[0, 1, 2]]), config.solver.dhat_m)
-    solver = ClothSolver(elastic, scene, vertices, far_body, config.solver)
-    solver.step(far_body, 1 / 24)  # warm-up
-    started = time.perf_counter()
-    solver.step(far_body, 1 / 24)
-    return time.perf_counter() - started
+BUDGET_FOR = {5000: 5800, 20000: 23000}
+"""Template vertex budget that lands the t-shirt at about the named size."""
 
 
-def run(budget: int, frames: int, settle: int) -> dict:
-    body = load_body()
-    around, rings = SIZES[budget]
-    vertices, faces = skirt_around(body.vertices, body.landmarks["waist"][1], body.landmarks["knee_l"][1] + 0.1, around, rings)
-    config = dataclasses.replace(DrapeConfig(), settle_steps=settle)
+def tshirt(size: int) -> tuple[np.ndarray, np.ndarray]:
+    template = build_template(make_spec("t-shirt", sleeve_length="short"), 0,
+                              TemplateConfig(vertex_budget=BUDGET_FOR[size]), load_body())
+    return template.vertices, template.faces
+
+
+def new_engine(vertices, faces, seconds: float) -> dict:
     marks: dict[str, float] = {}
 
     def progress(fraction: float, message: str) -> None:
-        if message == "settling" or "rest" not in marks:
-            marks["rest"] = time.perf_counter()
+        marks.setdefault(message.split()[0], time.perf_counter())
 
     started = time.perf_counter()
-    result = drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=frames / config.fps), config, progress)
-    total = time.perf_counter() - started
-    walk = (time.perf_counter() - marks["rest"]) / frames
-    baseline = free_step_seconds(vertices, faces, config)
+    result = drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=seconds), DrapeConfig(), progress)
+    done = time.perf_counter()
+    s = result.summary
+    walked = s["frames"] - 1
     return {
-        "garment_vertices": len(vertices),
-        "s_per_frame": round(walk, 2),
-        "free_step_s": round(baseline, 3),
-        "ratio": round(walk / baseline, 1),
-        "total_s": round(total, 1),
-        "newton_iterations": result.summary["newton_iterations"],
-        "max_intersections": result.summary["max_garment_body_intersections"] + result.summary["max_garment_self_intersections"],
-        "min_distance_m": result.summary["min_distance_m"],
+        "total_s": round(done - started, 1),
+        "s_per_frame": round((done - marks["frame"]) / walked, 3) if walked > 1 else None,
+        "settle_s": round(marks["frame"] - marks["settling"], 1),
+        "frames": s["frames"],
+        "refined_frames": s["refined_frames"],
+        "intersections": s["max_garment_body_intersections"] + s["max_garment_self_intersections"],
+        "min_distance_m": s["min_distance_m"],
+        "max_stretch": s["max_stretch"],
     }
+
+
+def previous_solver(vertices, faces, frames: int, fps: float = 24.0, substeps: int = 2) -> dict:
+    """The replaced solver, as its drape ran it: PBD fit, IPC scene, ``substeps`` implicit steps per frame."""
+    body = load_body()
+    rotations = motion_rotations("walk", bone_labels(), fps, frames / fps)
+    posed = pose_body(rotations)
+    proxy = make_proxy(posed.vertices_m[0], posed.faces, 6000)
+    body_frames = proxy.apply(posed.vertices_m)
+    body_faces = _outward(body_frames[0], proxy.faces)
+    fitted, _ = pbd_fit(vertices, faces, body_frames[0], body_faces, FitConfig())
+    config = SolverConfig()
+    scene = ContactScene.build(fitted, faces, body_frames[0], body_faces, config.dhat_m)
+    elastic = ClothElasticity(build_rest(vertices, faces, 0.2), ClothMaterial())
+    solver = ClothSolver(elastic, scene, fitted, body_frames[0], config)
+    h = 1.0 / (fps * substeps)
+    started = time.perf_counter()
+    for f in range(1, frames + 1):
+        for s in range(1, substeps + 1):
+            solver.step(body_frames[f - 1] + (body_frames[f] - body_frames[f - 1]) * (s / substeps), h)
+    del body
+    return {"s_per_frame": round((time.perf_counter() - started) / frames, 2), "frames": frames}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    parser.add_argument("--frames", type=int, default=2)
-    parser.add_argument("--settle", type=int, default=2)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[5000])
+    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--baseline-frames", type=int, default=1)
     args = parser.parse_args()
-    rows = {str(b): run(b, args.frames, args.settle) for b in args.sizes}
-    print("| garment vertices | s / frame (walk) | free step (baseline) | ratio | Newton its | intersections | min dist |")
-    print("|---|---|---|---|---|---|---|")
+    rows = {}
+    for size in args.sizes:
+        vertices, faces = tshirt(size)
+        row = {"garment_vertices": len(vertices), "new": new_engine(vertices, faces, args.seconds)}
+        if args.baseline_frames > 0:
+            row["previous"] = previous_solver(vertices, faces, args.baseline_frames)
+            row["speedup_per_frame"] = round(row["previous"]["s_per_frame"] / row["new"]["s_per_frame"], 1)
+        rows[str(size)] = row
+    print("| garment vertices | total (2 s walk, 24 fps) | s / frame new | settle | previous s / frame | speed-up "
+          "| refined frames | intersections | min dist | max stretch |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows.values():
-        print(f"| {r['garment_vertices']} | {r['s_per_frame']} | {r['free_step_s']} | {r['ratio']} | "
-              f"{r['newton_iterations']} | {r['max_intersections']} | {r['min_distance_m']} |")
+        n, p = r["new"], r.get("previous", {})
+        print(f"| {r['garment_vertices']} | {n['total_s']} s | {n['s_per_frame']} | {n['settle_s']} s | "
+              f"{p.get('s_per_frame', '-')} | {r.get('speedup_per_frame', '-')}x | {n['refined_frames']} | "
+              f"{n['intersections']} | {n['min_distance_m']} | {n['max_stretch']} |")
     print(json.dumps({"drape": rows}))
 
 

@@ -18,6 +18,8 @@ from pipeline.cloth.simulate import ClothSim, Schedule
 SPECIMEN_RADIUS_M = 0.15
 SUPPORT_RADIUS_M = 0.09
 SHADOW_CELL_M = 1.0e-3
+CUSICK_SCHEDULE = Schedule(fps=30, substeps=15)
+"""Calibrated with: at 6 substeps projective dynamics converges too little per step and every fabric reads ~98%."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +91,7 @@ def count_nodes(vertices_m: np.ndarray, bins: int = 72) -> int:
 
 
 def drape_coefficient(
-    fabric: Fabric, rings: int = 24, seconds: float = 3.0, schedule: Schedule = Schedule(fps=30, substeps=6), seed: int = 0
+    fabric: Fabric, rings: int = 16, seconds: float = 2.0, schedule: Schedule = CUSICK_SCHEDULE, seed: int = 0
 ) -> CusickResult:
     """Lay the specimen flat on the support, let it fall for ``seconds``, measure its shadow."""
     vertices, faces = specimen_mesh(rings)

@@ -14,6 +14,7 @@ from pathlib import Path
 from pipeline.body.cache import cache_dir
 
 WARM_MARKER = "cloth-kernels-ready"
+"""Beside (not in) warp's folder, which warns about any file of its own it does not know."""
 COLD_START_NOTICE = "compiling the cloth engine's kernels once (about 2 minutes on 2 cores; cached afterwards)"
 
 
@@ -30,13 +31,18 @@ def init_engine() -> str:
     folder.mkdir(parents=True, exist_ok=True)
     wp.config.kernel_cache_dir = str(folder)
     wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING  # no line per module load
     wp.init()
+    # another library (anny) may have started warp first, with its default cache: point it at ours
+    from warp._src.build import init_kernel_cache
+
+    init_kernel_cache(str(folder))
     return "cuda" if wp.is_cuda_available() else "cpu"
 
 
 def kernels_warm() -> bool:
     """Whether this cache already holds the compiled cloth kernels (a previous simulation finished)."""
-    return (kernel_cache_dir() / WARM_MARKER).is_file()
+    return _marker().is_file()
 
 
 def announce_cold_start(report: Callable[[str], None]) -> None:
@@ -45,5 +51,11 @@ def announce_cold_start(report: Callable[[str], None]) -> None:
         report(COLD_START_NOTICE)
 
 
+def _marker() -> Path:
+    import warp as wp
+
+    return cache_dir() / f"{WARM_MARKER}-warp-{wp.config.version}"
+
+
 def mark_warm() -> None:
-    (kernel_cache_dir() / WARM_MARKER).write_text("newton kernels compiled\n")
+    _marker().write_text("newton's cloth kernels are compiled in the warp folder beside this file\n")

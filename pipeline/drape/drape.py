@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.body.shape import BodyShape
-from pipeline.cloth.engine import announce_cold_start, mark_warm
+from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
 from pipeline.cloth.fabrics import fabric_for
 from pipeline.cloth.piece import piece_from_surface
 from pipeline.cloth.simulate import ClothSim, Schedule
@@ -148,6 +148,7 @@ def drape_garment(
     from pipeline.body.pose import bone_labels, make_proxy, pose_body
 
     report = progress or (lambda fraction, message: None)
+    init_engine()
     garment_m = np.asarray(garment_m, dtype=np.float64)
     garment_faces = np.asarray(garment_faces, dtype=np.int64)
     _check_garment(garment_m, garment_faces)

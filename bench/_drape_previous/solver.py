@@ -21,8 +21,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from pipeline.drape.contact import ContactScene
-from pipeline.drape.elastic import ClothElasticity
+from bench._drape_previous.contact import ContactScene
+from bench._drape_previous.elastic import ClothElasticity
 
 GRAVITY_M_S2 = np.array([0.0, -9.81, 0.0])
 
