@@ -32,6 +32,7 @@ def init_engine() -> str:
     wp.config.kernel_cache_dir = str(folder)
     wp.config.quiet = True
     wp.config.log_level = wp.LOG_WARNING  # no line per module load
+    wp.ScopedTimer.enabled = False  # newton times its set-up with always-printing timers
     wp.init()
     # another library (anny) may have started warp first, with its default cache: point it at ours
     from warp._src.build import init_kernel_cache

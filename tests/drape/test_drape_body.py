@@ -1,4 +1,5 @@
-"""A skirt on the anny body: posing matches load_body, the drape never crosses, the GLBs validate and read back."""
+"""A skirt on the anny body: posing matches load_body, the drape never crosses and follows the legs, the GLBs
+validate and read back."""
 
 import json
 import shutil
@@ -18,7 +19,8 @@ from pipeline.drape.stage import drape_metrics, write_outputs
 from tests.drape.garments import skirt_around
 
 REPO = Path(__file__).resolve().parents[2]
-SMALL = DrapeConfig(fps=8.0, substeps=1, settle_steps=2, body_faces=1500)
+# the product's body (6000 triangles) and substeps; fewer frames than a job (12 fps, a quarter second of settle)
+SMALL = DrapeConfig(fps=12.0, settle_s=0.25)
 
 
 @pytest.fixture(scope="module")
@@ -28,13 +30,13 @@ def body():
 
 @pytest.fixture(scope="module")
 def skirt(body):
-    return skirt_around(body.vertices, body.landmarks["waist"][1], body.landmarks["knee_l"][1] + 0.1, 24, 8)
+    return skirt_around(body.vertices, body.landmarks["waist"][1], body.landmarks["knee_l"][1] + 0.1, 64, 18)
 
 
 @pytest.fixture(scope="module")
 def walked(skirt):
     vertices, faces = skirt
-    return drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=0.25), SMALL)
+    return drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=0.5), SMALL)
 
 
 def test_zero_pose_is_the_loaded_body_and_raising_arms_lifts_the_wrists(body):
@@ -57,16 +59,29 @@ def test_proxy_vertices_ride_on_the_full_mesh(body):
 
 
 def test_walk_is_penetration_free_every_frame(walked, skirt):
-    assert len(walked.frame_metrics) == 3
+    assert len(walked.frame_metrics) == 7
     for frame in walked.frame_metrics:
         assert frame["garment_body_intersections"] == 0
         assert frame["garment_self_intersections"] == 0
         assert frame["min_distance_m"] > 0.0
         assert frame["max_stretch"] < 1.3
-    assert walked.summary["body_lag_m"] == 0.0
-    # the body really moved between frames, and the garment with it
-    assert np.abs(walked.body_frames_m[-1] - walked.body_frames_m[0]).max() > 0.02
-    assert walked.garment_frames_m.shape == (3, len(skirt[0]), 3)
+    assert walked.summary["engine"].startswith("newton Style3D")
+    assert walked.garment_frames_m.shape == (7, len(skirt[0]), 3)
+    assert np.isfinite(walked.garment_frames_m).all()
+
+
+def test_the_hem_swings_with_the_legs(walked, skirt):
+    """In the first half stride the left leg swings forward and the right back: so does the hem over each."""
+    vertices, _ = skirt
+    hem = np.arange(len(vertices))[-64:]  # the skirt's last ring
+    over_left, over_right = hem[vertices[hem, 0] > 0.03], hem[vertices[hem, 0] < -0.03]
+    body = walked.body_frames_m
+    left_thigh = (body[0, :, 1] < 0.55) & (body[0, :, 1] > 0.4) & (body[0, :, 0] > 0)
+    assert body[3, left_thigh, 2].mean() > body[0, left_thigh, 2].mean() + 0.02  # t = 0.25 s: left leg forward
+    left_z = walked.garment_frames_m[:, over_left, 2].mean(1)
+    right_z = walked.garment_frames_m[:, over_right, 2].mean(1)
+    assert left_z.max() > left_z[0] + 0.02 and right_z.min() < right_z[0] - 0.02
+    assert 2 <= int(np.argmax(left_z)) <= 6  # it follows the leg's swing, a frame or two behind it
 
 
 def test_glbs_validate_and_read_back(walked, tmp_path):
@@ -75,7 +90,7 @@ def test_glbs_validate_and_read_back(walked, tmp_path):
     gltf = pygltflib.GLTF2().load(str(tmp_path / "animation.glb"))
     assert [n.name for n in gltf.nodes] == ["garment", "body"]
     garment = gltf.meshes[0].primitives[0]
-    assert len(garment.targets) == 2 and len(gltf.animations[0].channels) == 2
+    assert len(garment.targets) == len(walked.times_s) - 1 and len(gltf.animations[0].channels) == 2
     blob = gltf.binary_blob()
     last = gltf.accessors[garment.targets[-1]["POSITION"]]
     view = gltf.bufferViews[last.bufferView]
@@ -123,9 +138,11 @@ def test_cli_drapes_a_garment_file(skirt, tmp_path, monkeypatch, capsys):
     garment = tmp_path / "skirt.ply"
     trimesh.Trimesh(*skirt, process=False).export(garment)
     out = tmp_path / "out"
-    code = main(["drape", str(garment), "--motion", "arms_raised", "--seconds", "0.125", "--out", str(out)])
+    code = main(["drape", str(garment), "--motion", "arms_raised", "--seconds", "0.0833", "--fabric", "silk",
+                 "--out", str(out)])
     assert code == 0, capsys.readouterr().err
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["drape"]["frames"] == 2 and metrics["seconds"]["drape"] > 0
+    assert metrics["drape"]["fabric"] == "silk"
     assert metrics["drape"]["max_garment_body_intersections"] == 0
     assert (out / "draped.glb").is_file() and (out / "animation.glb").is_file()

@@ -20,24 +20,29 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "template"))
 from template_cases import make_spec  # noqa: E402
 
 
-def test_plan_adds_drape_only_when_asked():
+def test_plan_adds_drape_when_asked_or_when_the_preset_includes_it():
     assert "drape" not in [s.name for s in plan(None)]
+    assert "drape" not in [s.name for s in plan(None, {}, "draft")]
+    assert "drape" in [s.name for s in plan(None, {}, "standard")]
+    assert "drape" not in [s.name for s in plan(None, {"drape": False}, "standard")]
     assert "drape" in [s.name for s in plan(None, {"drape": True})]
     assert "drape" in [s.name for s in plan(None, {"drape": "true"})]
     assert "drape" not in [s.name for s in plan(None, {"drape": "false"})]
 
 
 def test_stage_drapes_a_template_skirt(tmp_path, monkeypatch):
-    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=500), load_body())
+    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=1500), load_body())
     write_template_ply(tmp_path / "template.ply", template.vertices, template.faces)
-    # the stage's own defaults (6000-triangle body, 12 settle steps) are for real jobs; keep CI short
-    small = DrapeConfig(fps=8.0, substeps=1, settle_steps=2, body_faces=1500)
+    (tmp_path / "spec.json").write_text(json.dumps({"material": "denim"}))
+    # the stage's own defaults (24 fps, half a second of settle) are for real jobs; keep CI short
+    small = DrapeConfig(fps=12.0, settle_s=0.25)
     monkeypatch.setattr(drape_stage, "DrapeConfig", lambda: small)
     params = JobParams(prompt="a mini skirt", options={"drape": True, "motion": "turn", "seconds": 0.25})
     result = run_one_stage(get_stage("drape"), tmp_path, params)
     assert set(result.files) == {"draped.glb", "animation.glb", "metrics.json"}
     metrics = json.loads((tmp_path / "metrics.json").read_text())["drape"]
-    assert metrics["frames"] == 3 and metrics["garment_vertices"] == len(template.vertices)
+    assert metrics["frames"] == 4 and metrics["garment_vertices"] == len(template.vertices)
+    assert metrics["fabric"] == "denim"  # the prompt's material reaches the cloth
     assert all(f["garment_body_intersections"] == 0 and f["garment_self_intersections"] == 0 for f in metrics["per_frame"])
     assert metrics["min_distance_m"] > 0
     assert (tmp_path / "animation.glb").stat().st_size > (tmp_path / "draped.glb").stat().st_size
