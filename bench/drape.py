@@ -31,8 +31,8 @@ from pipeline.template.build import build_template
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "template"))
 from template_cases import make_spec  # noqa: E402
 
-BUDGET_FOR = {5000: 5800, 20000: 23000}
-"""Template vertex budget that lands the t-shirt at about the named size."""
+BUDGET_FOR = {3000: 3000, 5000: 5800, 20000: 23000}
+"""Template vertex budget that lands the t-shirt at about the named size (3000: the draft preset's own)."""
 
 
 def tshirt(size: int) -> tuple[np.ndarray, np.ndarray]:
