@@ -101,8 +101,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             log.exception("could not enqueue job %s", job_id)
             with session_scope(settings.resolved_database_url()) as session:
                 job = jobs.job_by_id(session, job_id)
-                jobs.fail_job(session, job, code="broker_unavailable", message=f"could not queue the job: {exc}",
-                              stage=stage)
+                jobs.fail_job(session, job, code="broker_unavailable",
+                              message="could not queue the job: the job queue was unreachable", stage=stage)
+                # the caller was told 503: a retry with the same Idempotency-Key must queue a new job, not replay
+                # this one, which never ran
+                job.idempotency_key = None
             raise HTTPException(status_code=503, detail={"code": "broker_unavailable",
                                                          "message": "the job queue is unreachable; retry later"},
                                 headers={"Retry-After": "5"}) from None
