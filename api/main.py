@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api.ratelimit import RedisWindows, TokenBuckets
+from api.request_id import HEADER, RequestIdMiddleware, install_request_id_logging, logged_as, request_id_of
 from api.routes import artifacts, choices, events, health, jobs as jobs_routes
 from pipeline.errors import InvalidInput
 from worker import jobs
@@ -54,9 +55,26 @@ def _invalid_input(_request: Request, exc: InvalidInput) -> JSONResponse:
     })
 
 
+HTTP_CODES = {404: "not_found", 405: "method_not_allowed", 413: "request_too_large"}
+"""Error codes of the HTTP errors Starlette raises itself (an unknown path or method)."""
+
+
 def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
-    detail = exc.detail if isinstance(exc.detail, dict) else {"code": "error", "message": str(exc.detail)}
+    if isinstance(exc.detail, dict):
+        detail = exc.detail
+    else:
+        detail = {"code": HTTP_CODES.get(exc.status_code, "http_error"), "message": str(exc.detail)}
     return JSONResponse(status_code=exc.status_code, content={"error": detail}, headers=exc.headers)
+
+
+def _unhandled_error(request: Request, exc: Exception) -> JSONResponse:
+    """A bug or an unreachable server: the error shape with the request id; the details go to the log only."""
+    request_id = request_id_of(request.scope)
+    with logged_as(request_id):
+        log.error("unhandled error answering %s %s", request.method, request.url.path, exc_info=exc)
+    message = f"internal server error; the server log has the details under request id {request_id}"
+    return JSONResponse(status_code=500, content={"error": {"code": "internal_error", "message": message}},
+                        headers={HEADER: request_id})
 
 
 class OptionalStaticFiles(StaticFiles):
@@ -117,6 +135,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(InvalidInput, _invalid_input)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    # Starlette's outermost middleware calls this one, after RequestIdMiddleware has returned
+    app.add_exception_handler(Exception, _unhandled_error)
+    app.add_middleware(RequestIdMiddleware)
+    install_request_id_logging()
     app.include_router(health.router)
     app.include_router(jobs_routes.router)
     app.include_router(events.router)

@@ -150,9 +150,11 @@ class StageExecution:
         except PipelineError as exc:
             self._end("failed", exc.code, exc.message)
             return None
-        except Exception as exc:  # a bug in a stage must fail the job visibly, not hang it
+        except Exception:  # a bug in a stage must fail the job visibly, not hang it
             log.exception("stage %s of job %s crashed", self.stage.name, self.job_id)
-            self._end("failed", "internal_error", f"{type(exc).__name__}: {exc}")
+            # the exception's text is for the log: it can name server paths, hosts and library internals
+            self._end("failed", "internal_error",
+                      f"stage {self.stage.name!r} failed on a server error; the worker log has the details")
             return None
 
     def _ensure_work_root(self) -> Path:

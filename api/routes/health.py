@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
 from prometheus_client import CONTENT_TYPE_LATEST, CollectorRegistry, generate_latest
@@ -13,6 +15,7 @@ from worker.db import JOB_STATES, Job, StageRun, session_scope
 from worker.settings import Settings
 
 router = APIRouter(tags=["health"])
+log = logging.getLogger(__name__)
 
 
 @router.get("/healthz")
@@ -21,12 +24,14 @@ def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
-def _check(fn) -> str:
+def _check(name: str, fn) -> str:
+    """``ok`` or ``error``; why goes to the log, not to the client (it names hosts, ports and library errors)."""
     try:
         fn()
         return "ok"
-    except Exception as exc:
-        return f"error: {type(exc).__name__}: {exc}"[:300]
+    except Exception:
+        log.warning("readiness check %s failed", name, exc_info=True)
+        return "error"
 
 
 @router.get("/readyz")
@@ -41,7 +46,8 @@ def readyz(request: Request, settings: SettingsDep) -> JSONResponse:
         with request.app.state.celery.connection_for_write() as conn:
             conn.ensure_connection(max_retries=1, timeout=2)
 
-    checks = {"database": _check(database), "broker": _check(broker), "store": _check(request.app.state.store.check)}
+    checks = {"database": _check("database", database), "broker": _check("broker", broker),
+              "store": _check("store", request.app.state.store.check)}
     ready = all(v == "ok" for v in checks.values())
     return JSONResponse({"ready": ready, "checks": checks}, status_code=200 if ready else 503)
 

@@ -44,7 +44,7 @@ def embedded_settings(embedded_config) -> Settings:
 
 @pytest.fixture
 def client(embedded_settings) -> TestClient:
-    with TestClient(create_app(embedded_settings)) as test_client:
+    with TestClient(create_app(embedded_settings), client=("127.0.0.1", 50000)) as test_client:
         yield test_client
 
 
