@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hmac
+import ipaddress
 from collections.abc import Iterator
 from typing import Annotated
 
@@ -32,14 +33,35 @@ def get_session(settings: Annotated[Settings, Depends(get_settings)]) -> Iterato
         yield session
 
 
+def is_local_client(request: Request) -> bool:
+    """The peer is on this machine: a loopback address, or a Unix socket (no address at all).
+
+    The address is the TCP peer's (or the proxy's client once uvicorn's ``--proxy-headers`` trusted it); a header
+    the client sends itself never counts.
+    """
+    if request.client is None:
+        return True
+    try:
+        return ipaddress.ip_address(request.client.host).is_loopback
+    except ValueError:  # not an address (e.g. a test transport's name): not provably local
+        return False
+
+
 def get_owner(
     request: Request,
     settings: Annotated[Settings, Depends(get_settings)],
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
 ) -> str:
-    """The caller's owner id (sha256 of its key); without configured keys everyone is ``anonymous``."""
+    """The caller's owner id (sha256 of its key); without configured keys every local caller is ``anonymous``."""
     keys = settings.api_key_list()
     if not keys:
+        if not settings.allow_anonymous and not is_local_client(request):
+            raise HTTPException(
+                status_code=403,
+                detail={"code": "forbidden",
+                        "message": "this server has no API keys and serves only loopback clients; set "
+                                   "GARMENTDREAMER_API_KEYS (or GARMENTDREAMER_ALLOW_ANONYMOUS=true)"},
+            )
         return owner_of(None)
     given = credentials.credentials if credentials else ""
     if not any(hmac.compare_digest(given.encode(), key.encode()) for key in keys):

@@ -77,9 +77,10 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
     os.environ["GARMENTDREAMER_DATA_DIR"] = str(data_dir)
     get_settings.cache_clear()
     settings = Settings()
-    if not settings.api_key_list() and not _is_loopback(host):
+    if not settings.api_key_list() and not settings.allow_anonymous and not _is_loopback(host):
         raise PipelineError(
-            f"--host: without GARMENTDREAMER_API_KEYS the service only binds to 127.0.0.1, got {host!r}",
+            f"--host: without GARMENTDREAMER_API_KEYS the service only binds to 127.0.0.1, got {host!r} "
+            "(GARMENTDREAMER_ALLOW_ANONYMOUS=true serves everyone who reaches it)",
             field="host",
         )
     data_dir.mkdir(parents=True, exist_ok=True)

@@ -51,7 +51,10 @@ class Settings(BaseSettings):
     default); empty: leave the bucket's CORS alone."""
 
     api_keys: str = ""
-    """Comma-separated Bearer keys; empty: no auth (only allowed when bound to 127.0.0.1)."""
+    """Comma-separated Bearer keys; empty: no auth, and only loopback clients are served (see allow_anonymous)."""
+    allow_anonymous: bool = False
+    """Without API keys, also serve clients that are not on loopback (anyone who reaches the port); off, the API
+    answers them 403 whichever way it was started (``garmentdreamer serve``, uvicorn, a container)."""
     max_active_jobs_per_key: int = Field(4, ge=1)
     """Queued + running jobs one key may have; more answer 429."""
     rate_limit_per_minute: int = Field(600, ge=1)

@@ -21,6 +21,8 @@ from worker.settings import Settings
 
 PG_ADMIN_URL = os.environ.get("GARMENTDREAMER_TEST_PG", "postgresql://postgres@127.0.0.1:5432/test")
 REDIS_BASE = os.environ.get("GARMENTDREAMER_TEST_REDIS", "redis://127.0.0.1:6379")
+LOCAL_CLIENT = ("127.0.0.1", 50000)
+"""TestClient's peer address: a loopback one, as the API without keys serves only loopback clients."""
 
 
 def make_settings(config: dict[str, Any]) -> Settings:
@@ -44,7 +46,7 @@ def embedded_settings(embedded_config) -> Settings:
 
 @pytest.fixture
 def client(embedded_settings) -> TestClient:
-    with TestClient(create_app(embedded_settings), client=("127.0.0.1", 50000)) as test_client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as test_client:
         yield test_client
 
 

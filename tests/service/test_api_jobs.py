@@ -6,7 +6,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from api.main import create_app
-from tests.service.conftest import make_settings
+from tests.service.conftest import LOCAL_CLIENT, make_settings
 
 
 def test_submit_returns_queued_job_with_position_and_plan(client):
@@ -88,7 +88,7 @@ def test_bad_list_parameters_get_422(client):
 
 def test_active_job_limit_answers_429_with_retry_after(embedded_config):
     settings = make_settings({**embedded_config, "max_active_jobs_per_key": 2})
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         ids = [client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).json()["id"] for _ in range(2)]
         refused = client.post("/v1/jobs", json={"prompt": "a red t-shirt"})
         assert refused.status_code == 429 and int(refused.headers["retry-after"]) >= 1
@@ -99,7 +99,7 @@ def test_active_job_limit_answers_429_with_retry_after(embedded_config):
 
 def test_request_rate_limit_answers_429_with_retry_after(embedded_config):
     settings = make_settings({**embedded_config, "rate_limit_per_minute": 5, "api_keys": "key-a,key-b"})
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         a = {"Authorization": "Bearer key-a"}
         codes = [client.get("/v1/jobs", headers=a).status_code for _ in range(6)]
         assert codes == [200] * 5 + [429]
@@ -111,7 +111,7 @@ def test_request_rate_limit_answers_429_with_retry_after(embedded_config):
 
 def test_keys_never_see_each_others_jobs_or_artifacts(embedded_config):
     settings = make_settings({**embedded_config, "api_keys": "key-a,key-b"})
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         a, b = {"Authorization": "Bearer key-a"}, {"Authorization": "Bearer key-b"}
         assert client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).status_code == 401
         assert client.get("/v1/jobs", headers={"Authorization": "Bearer nope"}).status_code == 401
@@ -146,7 +146,7 @@ def test_health_ready_and_metrics(client):
 
 def test_readyz_reports_an_unreachable_broker(embedded_config):
     settings = make_settings({**embedded_config, "broker_url": "redis://127.0.0.1:1/0"})
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         ready = client.get("/readyz")
         assert ready.status_code == 503
         assert ready.json()["checks"]["broker"].startswith("error") and ready.json()["checks"]["database"] == "ok"
@@ -169,7 +169,7 @@ def test_static_viewer_and_three_are_served(embedded_config, tmp_path):
     (web / "index.html").write_text("<html>viewer</html>")
     (three / "build" / "three.module.js").write_text("export const REVISION = '1';")
     settings = make_settings({**embedded_config, "web_dir": str(web), "three_dir": str(three)})
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         assert client.get("/").text == "<html>viewer</html>"
         assert "REVISION" in client.get("/vendor/three/build/three.module.js").text
         assert client.get("/v1/jobs").status_code == 200

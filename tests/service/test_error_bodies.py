@@ -10,7 +10,7 @@ from sqlalchemy import update
 
 from api.main import create_app
 from pipeline.stage import JobParams
-from tests.service.conftest import make_settings
+from tests.service.conftest import LOCAL_CLIENT, make_settings
 from tests.service.servers import free_port
 from worker import jobs
 from worker.db import Job, session_scope
@@ -18,7 +18,6 @@ from worker.execute import StageExecution
 from worker.settings import Settings
 from worker.store import make_store
 
-LOCAL = ("127.0.0.1", 50000)
 HEX_ID = re.compile(r"[0-9a-f]{32}")
 
 
@@ -44,7 +43,7 @@ def test_unknown_paths_and_methods_answer_the_error_shape(client):
 def test_an_unhandled_error_answers_the_error_shape_and_logs_the_details(embedded_config, caplog):
     # a database that is not there: every job route fails inside SQLAlchemy
     dead = Settings(**{**embedded_config, "database_url": f"postgresql+psycopg2://nobody@127.0.0.1:{free_port()}/x"})
-    with TestClient(create_app(dead), client=LOCAL, raise_server_exceptions=False) as client:
+    with TestClient(create_app(dead), client=LOCAL_CLIENT, raise_server_exceptions=False) as client:
         with caplog.at_level(logging.ERROR):
             response = client.get("/v1/jobs", headers={"X-Request-ID": "report-me"})
     assert response.status_code == 500 and response.headers["content-type"] == "application/json"
@@ -59,7 +58,7 @@ def test_an_unhandled_error_answers_the_error_shape_and_logs_the_details(embedde
 
 def test_log_lines_written_while_answering_carry_the_request_id(embedded_config, caplog):
     settings = make_settings({**embedded_config, "broker_url": f"redis://127.0.0.1:{free_port()}/0"})
-    with TestClient(create_app(settings), client=LOCAL) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         with caplog.at_level(logging.WARNING):
             client.get("/readyz", headers={"X-Request-ID": "ready-1"})
     mine = [r for r in caplog.records if r.name.startswith("api.")]
@@ -71,7 +70,7 @@ def test_log_lines_written_while_answering_carry_the_request_id(embedded_config,
 def test_readyz_names_the_failing_part_without_server_exception_text(embedded_config):
     port = free_port()
     settings = make_settings({**embedded_config, "broker_url": f"redis://127.0.0.1:{port}/0"})
-    with TestClient(create_app(settings), client=LOCAL) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         ready = client.get("/readyz")
     assert ready.status_code == 503
     assert ready.json()["checks"] == {"database": "ok", "broker": "error", "store": "ok"}

@@ -8,7 +8,7 @@ import redis
 from fastapi.testclient import TestClient
 
 from api.main import create_app
-from tests.service.conftest import make_settings
+from tests.service.conftest import LOCAL_CLIENT, make_settings
 from worker.notify import job_channel
 
 
@@ -16,7 +16,7 @@ def test_cancel_publishes_on_the_jobs_channel_and_sse_ends(embedded_config, redi
     url, prefix = redis_url
     settings = make_settings({**embedded_config, "redis_url": url, "redis_key_prefix": f"{prefix}fanout:"})
     listener = redis.Redis.from_url(url).pubsub()
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         job_id = client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).json()["id"]
         listener.subscribe(job_channel(settings, job_id))
         assert listener.get_message(timeout=2)["type"] == "subscribe"
@@ -36,7 +36,8 @@ def test_rate_limit_is_shared_by_api_processes_through_redis(embedded_config, re
               "rate_limit_per_minute": 4, "api_keys": "key-a"}
     settings = make_settings(config)
     headers = {"Authorization": "Bearer key-a"}
-    with TestClient(create_app(settings)) as first, TestClient(create_app(settings)) as second:
+    with (TestClient(create_app(settings), client=LOCAL_CLIENT) as first,
+          TestClient(create_app(settings), client=LOCAL_CLIENT) as second):
         if time.time() % 60 > 50:  # keep the requests inside one clock-minute window
             time.sleep(61 - time.time() % 60)
         codes = [client.get("/v1/jobs", headers=headers).status_code for client in (first, second) * 3]
