@@ -11,6 +11,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
+from api.body_limit import BodyLimitMiddleware
 from api.ratelimit import RedisWindows, TokenBuckets
 from api.request_id import HEADER, RequestIdMiddleware, install_request_id_logging, logged_as, request_id_of
 from api.routes import artifacts, choices, events, health, jobs as jobs_routes
@@ -137,7 +138,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(StarletteHTTPException, _http_error)
     # Starlette's outermost middleware calls this one, after RequestIdMiddleware has returned
     app.add_exception_handler(Exception, _unhandled_error)
-    app.add_middleware(RequestIdMiddleware)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes)
+    app.add_middleware(RequestIdMiddleware)  # added last: the outermost, so even a 413 carries the request id
     install_request_id_logging()
     app.include_router(health.router)
     app.include_router(jobs_routes.router)

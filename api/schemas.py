@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, StringConstraints, field_validator
 
+from pipeline.body.bones import ANNY_BONES
+from pipeline.drape.options import FPS_RANGE, MAX_BONE_NAME_CHARS, SECONDS_RANGE, TIGHTNESS_RANGE
 from pipeline.errors import InvalidInput
 from pipeline.presets import get_preset
 from pipeline.registry import STOPPABLE_STAGES
@@ -19,10 +21,17 @@ DrapeMotion = Literal["rest", "arms_raised", "walk", "turn", "pose"]
 """The drape stage's motions (pipeline/drape/motion.py MOTIONS; a test keeps the two equal)."""
 
 
+BoneName = Annotated[str, StringConstraints(min_length=1, max_length=MAX_BONE_NAME_CHARS)]
+"""An anny bone (pipeline/body/bones.py); unknown names are refused at submit by pipeline.drape.options."""
+Rotation = tuple[float, float, float]
+"""[rx, ry, rz] degrees, each within ±180 (checked at submit by pipeline.drape.motion.parse_pose)."""
+
+
 class BodyShapeOptions(BaseModel):
     """anny phenotype of the body a garment is draped on: each in [0, 1], 0.5 = the average adult."""
 
-    model_config = ConfigDict(extra="forbid")
+    # NaN / Infinity are refused everywhere: SQLite would store them, PostgreSQL's JSON would not (a 500)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     gender: float | None = Field(None, ge=0.0, le=1.0, description="0 female, 1 male")
     age: float | None = Field(None, ge=0.0, le=1.0)
@@ -33,9 +42,10 @@ class BodyShapeOptions(BaseModel):
 
 
 class JobOptions(BaseModel):
-    """Options of a job; an unknown key is refused."""
+    """Options of a job; an unknown key is refused, and the drape options are checked as the drape stage reads them
+    (``pipeline.drape.options``) at submit, so a bad bone fails now rather than minutes later."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
     guidance: Literal["embedded", "diffusion"] | None = Field(
@@ -47,12 +57,15 @@ class JobOptions(BaseModel):
     drape: bool | None = Field(None, description="also drape the garment on a body and play a motion (drape stage)")
     motion: DrapeMotion | None = Field(None, description="drape motion (default walk)")
     body: BodyShapeOptions | None = Field(None, description="body shape to drape on (default: the reference body)")
-    pose: dict[str, tuple[float, float, float]] | None = Field(
-        None, description="with motion 'pose': {anny bone: [rx, ry, rz] degrees}"
+    pose: dict[BoneName, Rotation] | None = Field(
+        None, max_length=len(ANNY_BONES), description="with motion 'pose': {anny bone: [rx, ry, rz] degrees}",
+        examples=[{"upperarm01.L": [0, -40, 0], "upperarm01.R": [0, 40, 0]}],
     )
-    tightness: float | None = Field(None, ge=0.8, le=1.2, description="scales the garment's rest shape")
-    seconds: float | None = Field(None, ge=0.05, le=10.0, description="length of the motion")
-    fps: float | None = Field(None, ge=1.0, le=30.0, description="frames per second of the animation")
+    tightness: float | None = Field(None, ge=TIGHTNESS_RANGE[0], le=TIGHTNESS_RANGE[1],
+                                    description="scales the garment's rest shape")
+    seconds: float | None = Field(None, ge=SECONDS_RANGE[0], le=SECONDS_RANGE[1], description="length of the motion")
+    fps: float | None = Field(None, ge=FPS_RANGE[0], le=FPS_RANGE[1],
+                              description="frames per second of the animation")
 
     @field_validator("until")
     @classmethod

@@ -60,6 +60,8 @@ class Settings(BaseSettings):
     rate_limit_per_minute: int = Field(600, ge=1)
     """Requests per key per minute (token bucket, per API process); more answer 429 with Retry-After."""
     max_prompt_chars: int = Field(500, ge=1)
+    max_request_bytes: int = Field(32768, ge=1024)
+    """Largest request body the API reads; more answers 413 (a job's whole request is a few KiB at most)."""
 
     stage_soft_time_limit_s: int = Field(3600, ge=1)
     """A stage running longer is stopped and the job fails with ``time_limit``."""

@@ -11,6 +11,7 @@ from api.deps import OwnerDep, SessionDep, SettingsDep
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
 from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
+from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.presets import DEFAULT_PRESET
 from pipeline.stage import JobParams
@@ -36,6 +37,10 @@ def _params(body: JobCreate, settings) -> JobParams:
             f"prompt: expected at most {settings.max_prompt_chars} characters, got {len(body.prompt)}", field="prompt"
         )
     options = body.options.model_dump(exclude_none=True)
+    try:
+        parse_drape_options(options)
+    except InvalidInput as exc:  # its fields are the stage's ("pose", "body.height"): here they are options.*
+        raise InvalidInput(f"options.{exc.message}", field=f"options.{exc.field}") from None
     return JobParams(prompt=body.prompt, seed=body.seed or 0, preset=body.preset or DEFAULT_PRESET, options=options)
 
 

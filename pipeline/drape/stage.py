@@ -1,25 +1,23 @@
 """The optional ``drape`` stage and the ``garmentdreamer drape`` command's core: options in, GLBs + metrics out.
 
 Job options (all but ``drape`` optional): ``{"drape": true, "motion": "walk", "body": {"height": 0.7, ...},
-"tightness": 1.0, "seconds": 2.0, "fps": 12, "pose": {"upperarm01.L": [0, -40, 0]}}``. Values may also be
-strings, as ``--option KEY=VALUE`` gives them (``body`` and ``pose`` as JSON).
+"tightness": 1.0, "seconds": 2.0, "fps": 12, "pose": {"upperarm01.L": [0, -40, 0]}}``, checked by
+``pipeline.drape.options`` (which the API uses at submit too).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pipeline.body.shape import BodyShape
 from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
-from pipeline.drape.motion import MOTIONS
+from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
 
@@ -29,54 +27,15 @@ GARMENT_RGBA = (0.55, 0.16, 0.18, 1.0)
 BODY_RGBA = (0.80, 0.70, 0.62, 1.0)
 
 
-def _json_option(options: Mapping[str, Any], key: str) -> Mapping[str, Any] | None:
-    value = options.get(key)
-    if value is None or isinstance(value, Mapping):
-        return value
-    try:
-        parsed = json.loads(value) if isinstance(value, str) else None
-    except json.JSONDecodeError:
-        parsed = None
-    if not isinstance(parsed, Mapping):
-        raise InvalidInput(f"{key}: expected a JSON object, got {value!r}", field=key)
-    return parsed
-
-
-def _float_option(options: Mapping[str, Any], key: str, low: float, high: float) -> float | None:
-    value = options.get(key)
-    if value is None:
-        return None
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = float("nan")
-    if not low <= number <= high:
-        raise InvalidInput(f"{key}: expected a number in [{low}, {high}], got {value!r}", field=key)
-    return number
-
-
 def request_from_options(options: Mapping[str, Any]) -> tuple[DrapeRequest, DrapeConfig]:
     """The drape request and config a job's options describe; bad values name their field."""
-    motion = str(options.get("motion", "walk"))
-    if motion not in MOTIONS:
-        raise InvalidInput(f"motion: unknown motion {motion!r}; expected one of {', '.join(MOTIONS)}", field="motion")
-    body = _json_option(options, "body")
-    pose = _json_option(options, "pose")
-    if pose is not None and motion == "walk" and "motion" not in options:
-        motion = "pose"
-    request = DrapeRequest(
-        motion=motion,
-        seconds=_float_option(options, "seconds", 0.05, 10.0),
-        shape=BodyShape.from_dict(dict(body)) if body is not None else None,
-        pose=pose,
-    )
+    checked = parse_drape_options(options)
+    request = DrapeRequest(motion=checked.motion, seconds=checked.seconds, shape=checked.shape, pose=checked.pose)
     config = DrapeConfig()
-    tightness = _float_option(options, "tightness", 0.8, 1.2)
-    fps = _float_option(options, "fps", 1.0, 30.0)
-    if tightness is not None:
-        config = dataclasses.replace(config, tightness=tightness)
-    if fps is not None:
-        config = dataclasses.replace(config, fps=fps)
+    if checked.tightness is not None:
+        config = dataclasses.replace(config, tightness=checked.tightness)
+    if checked.fps is not None:
+        config = dataclasses.replace(config, fps=checked.fps)
     return request, config
 
 

@@ -200,6 +200,8 @@ def test_choices_list_the_plugins_and_motions_submit_accepts(client):
             assert response.status_code in (202, 429), response.text
     for motion in choices["motions"]:
         options = {"drape": True, "motion": motion}
+        if motion == "pose":  # the one motion that needs a pose (refused at submit without one)
+            options["pose"] = {"upperarm01.L": [0, -40, 0]}
         response = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": options})
         assert response.status_code in (202, 429), response.text
     refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"drape": True, "motion": "jog"}})
