@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import asyncio
+import email.utils
 import hashlib
 import os
+import random
 import time
+import uuid
 from collections.abc import AsyncIterator, Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -18,7 +21,64 @@ from garmentdreamer_client.sse import SseParser
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 RECONNECT_DELAY_S = 1.0
+STREAM_READ_TIMEOUT_S = 60.0
+"""The server pings an open event stream every 15 s: a read this long without a byte means the connection died."""
+DEFAULT_RETRIES = 3
+"""Retries of a request answered 429 or 503 (the rate limit, the active-job limit, the queue being down)."""
+RETRY_STATUSES = frozenset({429, 503})
+BACKOFF_S = 0.5
+"""First wait when the server says nothing of when to retry; doubled on each further retry."""
+MAX_RETRY_WAIT_S = 30.0
 ProgressFn = Callable[[Event], None]
+
+
+def retry_wait_s(response: httpx.Response, attempt: int) -> float:
+    """How long to wait before retry ``attempt`` (0-based): the server's ``Retry-After`` (seconds or an HTTP date)
+    when it sent one, else exponential backoff with jitter (so many clients do not retry in step); at most 30 s."""
+    header = response.headers.get("retry-after", "").strip()
+    wait: float | None = None
+    if header:
+        try:
+            wait = float(header)
+        except ValueError:
+            try:
+                wait = email.utils.parsedate_to_datetime(header).timestamp() - time.time()
+            except (TypeError, ValueError):
+                wait = None
+    if wait is None:
+        wait = BACKOFF_S * 2**attempt * random.uniform(0.5, 1.0)
+    return min(max(wait, 0.0), MAX_RETRY_WAIT_S)
+
+
+def _deadline(timeout_s: float | None) -> float | None:
+    return time.monotonic() + timeout_s if timeout_s is not None else None
+
+
+def _stream_timeout(deadline: float | None) -> httpx.Timeout:
+    """Reads of an event stream give control back by ``deadline`` even while the job is silent."""
+    if deadline is None:
+        return httpx.Timeout(30.0, read=STREAM_READ_TIMEOUT_S)
+    left = max(deadline - time.monotonic(), 0.01)
+    return httpx.Timeout(min(30.0, left), read=min(STREAM_READ_TIMEOUT_S, left))
+
+
+def _check_deadline(deadline: float | None, job_id: str, timeout_s: float | None) -> None:
+    if deadline is not None and time.monotonic() >= deadline:
+        raise TimeoutError(f"job {job_id} did not end within {timeout_s} s")
+
+
+def _submit_headers(idempotency_key: str | None) -> dict[str, str]:
+    # Always a key: a retried submit (after a 503 or a dropped answer) then returns the one job, never a second
+    return {"Idempotency-Key": idempotency_key or uuid.uuid4().hex}
+
+
+def _download_target(dest: str | os.PathLike, name: str) -> tuple[Path, Path]:
+    """The file to write and the temporary file beside it that the bytes land in until they are checked."""
+    path = Path(dest)
+    if path.is_dir():
+        path = path / name.rsplit("/", 1)[-1]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path, path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.part")
 
 
 def _headers(api_key: str | None) -> dict[str, str]:
@@ -84,14 +144,30 @@ class _Verifier:
         if self.expected and self.digest.hexdigest() != self.expected:
             raise ApiError(200, "checksum_mismatch", f"{name}: downloaded bytes do not match the recorded sha256")
 
+    def place(self, name: str, tmp: Path, path: Path) -> Path:
+        """Move the checked bytes to ``path`` (atomically: a reader sees the old file or the new, whole one)."""
+        self.check(name)
+        os.replace(tmp, path)
+        return path
+
 
 class Client:
     """Blocking client. ``api_key`` may be None when the service runs without keys (embedded default)."""
 
     def __init__(self, base_url: str = DEFAULT_URL, api_key: str | None = None, timeout_s: float = 30.0,
-                 transport: httpx.BaseTransport | None = None) -> None:
+                 transport: httpx.BaseTransport | None = None, retries: int = DEFAULT_RETRIES) -> None:
         self._http = httpx.Client(base_url=base_url.rstrip("/"), headers=_headers(api_key), timeout=timeout_s,
                                   transport=transport)
+        self.retries = retries
+
+    def _request(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
+        """One request, retried on 429 / 503 after the wait the server asks for (``retries`` times at most)."""
+        for attempt in range(self.retries + 1):
+            response = self._http.request(method, url, **kwargs)
+            if response.status_code not in RETRY_STATUSES or attempt == self.retries:
+                return response
+            time.sleep(retry_wait_s(response, attempt))
+        raise AssertionError("unreachable")
 
     def __enter__(self) -> "Client":
         return self
@@ -104,33 +180,38 @@ class Client:
 
     def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None, until: str | None = None,
                options: dict[str, Any] | None = None, idempotency_key: str | None = None) -> Job:
-        """Queue a job; the same ``idempotency_key`` returns the same job."""
-        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
-        return Job.from_json(_checked(self._http.post("/v1/jobs", json=_submit_body(prompt, seed, preset, until,
-                                                                                       options), headers=headers)))
+        """Queue a job; the same ``idempotency_key`` returns the same job (without one, each call makes its own key,
+        so the call's own retries never queue a second job)."""
+        body = _submit_body(prompt, seed, preset, until, options)
+        return Job.from_json(_checked(self._request("POST", "/v1/jobs", json=body,
+                                                    headers=_submit_headers(idempotency_key))))
 
     def get(self, job_id: str) -> Job:
-        return Job.from_json(_checked(self._http.get(f"/v1/jobs/{job_id}")))
+        return Job.from_json(_checked(self._request("GET", f"/v1/jobs/{job_id}")))
 
     def list(self, *, state: str | None = None, limit: int = 20, cursor: str | None = None) -> JobPage:
         """One page of the caller's jobs, newest first; pass ``next_cursor`` for the next."""
-        return _page(_checked(self._http.get("/v1/jobs", params=_list_params(state, limit, cursor))))
+        return _page(_checked(self._request("GET", "/v1/jobs", params=_list_params(state, limit, cursor))))
 
     def cancel(self, job_id: str) -> Job:
-        return Job.from_json(_checked(self._http.post(f"/v1/jobs/{job_id}/cancel")))
+        return Job.from_json(_checked(self._request("POST", f"/v1/jobs/{job_id}/cancel")))
 
     def artifacts(self, job_id: str) -> list[Artifact]:
-        data = _checked(self._http.get(f"/v1/jobs/{job_id}/artifacts"))
+        data = _checked(self._request("GET", f"/v1/jobs/{job_id}/artifacts"))
         return [Artifact.from_json(item) for item in data["items"]]
 
-    def events(self, job_id: str, last_event_id: int | None = None) -> Iterator[Event]:
-        """The job's events until it ends; a dropped connection resumes after the last event seen."""
+    def events(self, job_id: str, last_event_id: int | None = None, timeout_s: float | None = None) -> Iterator[Event]:
+        """The job's events until it ends; a dropped connection resumes after the last event seen.
+
+        With ``timeout_s``, raises TimeoutError once that long has passed, even while the job sends nothing.
+        """
         last = last_event_id
+        deadline = _deadline(timeout_s)
         while True:
             headers = {"Last-Event-ID": str(last)} if last is not None else {}
             try:
                 with self._http.stream("GET", f"/v1/jobs/{job_id}/events", headers=headers,
-                                       timeout=httpx.Timeout(30.0, read=60.0)) as response:
+                                       timeout=_stream_timeout(deadline)) as response:
                     if response.status_code == 204:
                         return
                     if response.status_code >= 400:
@@ -138,6 +219,7 @@ class Client:
                         _checked(response)
                     parser = SseParser()
                     for line in response.iter_lines():
+                        _check_deadline(deadline, job_id, timeout_s)  # pings count: a silent stage still ends
                         message = parser.feed(line)
                         if message is None:
                             continue
@@ -147,35 +229,40 @@ class Client:
                         if event.ends_job:
                             return
             except (httpx.TransportError, httpx.RemoteProtocolError):
+                _check_deadline(deadline, job_id, timeout_s)
                 time.sleep(RECONNECT_DELAY_S)
 
     def wait(self, job_id: str, on_progress: ProgressFn | None = None, timeout_s: float | None = None) -> Job:
-        """Follow the job until it ends (calling ``on_progress`` with each event); returns the final job."""
-        deadline = time.monotonic() + timeout_s if timeout_s else None
-        for event in self.events(job_id):
+        """Follow the job until it ends (calling ``on_progress`` with each event); returns the final job.
+
+        ``timeout_s``: raise TimeoutError after that long, whether or not events arrive meanwhile.
+        """
+        for event in self.events(job_id, timeout_s=timeout_s):
             if on_progress is not None:
                 on_progress(event)
-            if deadline is not None and time.monotonic() > deadline:
-                raise TimeoutError(f"job {job_id} did not end within {timeout_s} s")
         return self.get(job_id)
 
     def download(self, job_id: str, name: str, dest: str | os.PathLike, sha256: str | None = None) -> Path:
-        """Write one artifact to ``dest`` (a file path, or a folder to put it in); checks ``sha256`` if given."""
-        path = Path(dest)
-        if path.is_dir():
-            path = path / name.rsplit("/", 1)[-1]
-        path.parent.mkdir(parents=True, exist_ok=True)
+        """Write one artifact to ``dest`` (a file path, or a folder to put it in); checks ``sha256`` if given.
+
+        The bytes land in a temporary file beside ``dest``, renamed over it only once they match: a failed or
+        corrupt download leaves ``dest`` as it was.
+        """
+        path, tmp = _download_target(dest, name)
         verifier = _Verifier(sha256)
-        with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}", follow_redirects=True) as response:
-            if response.status_code >= 400:
-                response.read()
-                _checked(response)
-            with path.open("wb") as handle:
-                for chunk in response.iter_bytes():
-                    verifier.update(chunk)
-                    handle.write(chunk)
-        verifier.check(name)
-        return path
+        try:
+            with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}",
+                                   follow_redirects=True) as response:
+                if response.status_code >= 400:
+                    response.read()
+                    _checked(response)
+                with tmp.open("wb") as handle:
+                    for chunk in response.iter_bytes():
+                        verifier.update(chunk)
+                        handle.write(chunk)
+            return verifier.place(name, tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
 
     def download_all(self, job_id: str, dest_dir: str | os.PathLike) -> list[Path]:
         """Every final artifact of the job into ``dest_dir`` (by file name), each checked against its sha256."""
@@ -189,9 +276,18 @@ class AsyncClient:
     """The same API as ``Client``, with ``async`` methods and an async ``events`` iterator."""
 
     def __init__(self, base_url: str = DEFAULT_URL, api_key: str | None = None, timeout_s: float = 30.0,
-                 transport: httpx.AsyncBaseTransport | None = None) -> None:
+                 transport: httpx.AsyncBaseTransport | None = None, retries: int = DEFAULT_RETRIES) -> None:
         self._http = httpx.AsyncClient(base_url=base_url.rstrip("/"), headers=_headers(api_key), timeout=timeout_s,
                                        transport=transport)
+        self.retries = retries
+
+    async def _request(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
+        for attempt in range(self.retries + 1):
+            response = await self._http.request(method, url, **kwargs)
+            if response.status_code not in RETRY_STATUSES or attempt == self.retries:
+                return response
+            await asyncio.sleep(retry_wait_s(response, attempt))
+        raise AssertionError("unreachable")
 
     async def __aenter__(self) -> "AsyncClient":
         return self
@@ -205,22 +301,21 @@ class AsyncClient:
     async def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None,
                      until: str | None = None, options: dict[str, Any] | None = None,
                      idempotency_key: str | None = None) -> Job:
-        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
-        response = await self._http.post("/v1/jobs", json=_submit_body(prompt, seed, preset, until, options),
-                                         headers=headers)
+        response = await self._request("POST", "/v1/jobs", json=_submit_body(prompt, seed, preset, until, options),
+                                       headers=_submit_headers(idempotency_key))
         return Job.from_json(_checked(response))
 
     async def get(self, job_id: str) -> Job:
-        return Job.from_json(_checked(await self._http.get(f"/v1/jobs/{job_id}")))
+        return Job.from_json(_checked(await self._request("GET", f"/v1/jobs/{job_id}")))
 
     async def list(self, *, state: str | None = None, limit: int = 20, cursor: str | None = None) -> JobPage:
-        return _page(_checked(await self._http.get("/v1/jobs", params=_list_params(state, limit, cursor))))
+        return _page(_checked(await self._request("GET", "/v1/jobs", params=_list_params(state, limit, cursor))))
 
     async def cancel(self, job_id: str) -> Job:
-        return Job.from_json(_checked(await self._http.post(f"/v1/jobs/{job_id}/cancel")))
+        return Job.from_json(_checked(await self._request("POST", f"/v1/jobs/{job_id}/cancel")))
 
     async def artifacts(self, job_id: str) -> list[Artifact]:
-        data = _checked(await self._http.get(f"/v1/jobs/{job_id}/artifacts"))
+        data = _checked(await self._request("GET", f"/v1/jobs/{job_id}/artifacts"))
         return [Artifact.from_json(item) for item in data["items"]]
 
     async def events(self, job_id: str, last_event_id: int | None = None) -> AsyncIterator[Event]:
@@ -229,7 +324,7 @@ class AsyncClient:
             headers = {"Last-Event-ID": str(last)} if last is not None else {}
             try:
                 async with self._http.stream("GET", f"/v1/jobs/{job_id}/events", headers=headers,
-                                             timeout=httpx.Timeout(30.0, read=60.0)) as response:
+                                             timeout=_stream_timeout(None)) as response:
                     if response.status_code == 204:
                         return
                     if response.status_code >= 400:
@@ -258,22 +353,21 @@ class AsyncClient:
         return await self.get(job_id)
 
     async def download(self, job_id: str, name: str, dest: str | os.PathLike, sha256: str | None = None) -> Path:
-        path = Path(dest)
-        if path.is_dir():
-            path = path / name.rsplit("/", 1)[-1]
-        path.parent.mkdir(parents=True, exist_ok=True)
+        path, tmp = _download_target(dest, name)
         verifier = _Verifier(sha256)
-        async with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}",
-                                     follow_redirects=True) as response:
-            if response.status_code >= 400:
-                await response.aread()
-                _checked(response)
-            with path.open("wb") as handle:
-                async for chunk in response.aiter_bytes():
-                    verifier.update(chunk)
-                    handle.write(chunk)
-        verifier.check(name)
-        return path
+        try:
+            async with self._http.stream("GET", f"/v1/jobs/{job_id}/artifacts/{name}",
+                                         follow_redirects=True) as response:
+                if response.status_code >= 400:
+                    await response.aread()
+                    _checked(response)
+                with tmp.open("wb") as handle:
+                    async for chunk in response.aiter_bytes():
+                        verifier.update(chunk)
+                        handle.write(chunk)
+            return verifier.place(name, tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
 
     async def download_all(self, job_id: str, dest_dir: str | os.PathLike) -> list[Path]:
         folder = Path(dest_dir)
