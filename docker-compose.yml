@@ -1,9 +1,14 @@
 # The distributed setup: Redis (broker + progress fan-out), PostgreSQL (job records), an S3 server (artifacts),
-# the API, a CPU worker, a GPU worker (NVIDIA runtime) and Flower. Every setting comes from the environment
-# (GARMENTDREAMER_*, see the README's settings table); put overrides in a .env file next to this one.
+# the API and a CPU worker; a GPU worker (NVIDIA runtime) and Flower behind profiles. Every setting comes from the
+# environment (GARMENTDREAMER_*, see the README's settings table); put overrides in a .env file next to this one.
 #
-#   GARMENTDREAMER_API_KEYS=change-me docker compose up --build
-#   open http://localhost:8000/ (viewer), http://localhost:8000/docs (API), http://localhost:5555/ (Flower)
+#   GARMENTDREAMER_API_KEYS=change-me GARMENTDREAMER_S3_SECRET_ACCESS_KEY=change-me-too docker compose up --build
+#   ... --profile gpu up      also the GPU worker (hosts with an NVIDIA GPU and its container runtime)
+#   ... --profile monitoring  also Flower, on 127.0.0.1:5555 only; set FLOWER_BASIC_AUTH=user:password for a login
+#   open http://localhost:8000/ (viewer), http://localhost:8000/docs (API)
+#
+# Images are pinned to the versions the service is tested with; the S3 server and Flower publish on loopback only
+# (S3_PUBLISH_ADDRESS=0.0.0.0 exposes presigned downloads to other machines, with a public endpoint URL to match).
 
 x-service-env: &service-env
   GARMENTDREAMER_DATA_DIR: /var/lib/garmentdreamer
@@ -16,7 +21,8 @@ x-service-env: &service-env
   # what browsers and SDK clients reach for presigned downloads
   GARMENTDREAMER_S3_PUBLIC_ENDPOINT_URL: ${GARMENTDREAMER_S3_PUBLIC_ENDPOINT_URL:-http://localhost:8333}
   GARMENTDREAMER_S3_ACCESS_KEY_ID: ${GARMENTDREAMER_S3_ACCESS_KEY_ID:-garmentdreamer}
-  GARMENTDREAMER_S3_SECRET_ACCESS_KEY: ${GARMENTDREAMER_S3_SECRET_ACCESS_KEY:-garmentdreamer-secret}
+  # no default secret: a well-known one would open every artifact to anyone who reaches the S3 port
+  GARMENTDREAMER_S3_SECRET_ACCESS_KEY: ${GARMENTDREAMER_S3_SECRET_ACCESS_KEY:?set GARMENTDREAMER_S3_SECRET_ACCESS_KEY (the S3 server's secret for the service)}
   GARMENTDREAMER_API_KEYS: ${GARMENTDREAMER_API_KEYS:?set GARMENTDREAMER_API_KEYS (comma-separated Bearer keys)}
   GARMENTDREAMER_MAX_ACTIVE_JOBS_PER_KEY: ${GARMENTDREAMER_MAX_ACTIVE_JOBS_PER_KEY:-4}
   GARMENTDREAMER_RATE_LIMIT_PER_MINUTE: ${GARMENTDREAMER_RATE_LIMIT_PER_MINUTE:-600}
@@ -30,7 +36,7 @@ x-app-build: &app-build
   args:
     TORCH_INDEX_URL: https://download.pytorch.org/whl/cpu
   dockerfile_inline: |
-    FROM python:3.11-slim
+    FROM python:3.11.11-slim-bookworm
     ARG TORCH_INDEX_URL
     RUN apt-get update && apt-get install -y --no-install-recommends nodejs npm libgl1 libglib2.0-0 \
         && rm -rf /var/lib/apt/lists/*
@@ -51,7 +57,8 @@ x-app-build: &app-build
 
 services:
   redis:
-    image: redis:7-alpine
+    image: redis:7.4.2-alpine
+    restart: unless-stopped
     command: ["redis-server", "--appendonly", "yes"]
     volumes: [redis-data:/data]
     healthcheck:
@@ -60,7 +67,8 @@ services:
       retries: 20
 
   postgres:
-    image: postgres:16-alpine
+    image: postgres:16.6-alpine
+    restart: unless-stopped
     environment:
       POSTGRES_USER: garmentdreamer
       POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:-garmentdreamer}
@@ -72,9 +80,10 @@ services:
       retries: 20
 
   s3:
-    image: chrislusf/seaweedfs:latest
+    image: chrislusf/seaweedfs:4.48  # the version the tests run (pip's seaweedfs binary)
+    restart: unless-stopped
     command: ["server", "-dir=/data", "-s3", "-s3.port=8333", "-s3.config=/etc/seaweedfs/s3.json"]
-    ports: ["8333:8333"]
+    ports: ["${S3_PUBLISH_ADDRESS:-127.0.0.1}:8333:8333"]
     volumes:
       - s3-data:/data
     configs:
@@ -87,7 +96,8 @@ services:
 
   api:
     build: *app-build
-    image: garmentdreamer:latest
+    image: garmentdreamer:local
+    restart: unless-stopped
     environment: *service-env
     # migrations (and the bucket) first, then the API
     command: ["sh", "-c", "python -m worker.migrate && exec uvicorn --factory api.main:create_app --host 0.0.0.0 --port 8000 --workers 2 --proxy-headers"]
@@ -102,10 +112,22 @@ services:
       retries: 10
 
   worker-cpu:
-    image: garmentdreamer:latest
+    image: garmentdreamer:local
+    restart: unless-stopped
     environment: *service-env
     command: ["celery", "-A", "worker.celery_app:app", "worker", "-Q", "cpu", "-c", "${CPU_WORKER_CONCURRENCY:-2}",
               "-n", "cpu@%h", "-E", "-l", "INFO"]
+    healthcheck: &worker-health
+      # the worker answers a remote-control ping through the broker: its main process is alive and consuming
+      test: ["CMD-SHELL", "celery -A worker.celery_app:app inspect ping -d cpu@$$HOSTNAME --timeout 10 > /dev/null"]
+      interval: 30s
+      timeout: 20s
+      retries: 3
+      start_period: 60s
+    # SIGTERM starts Celery's warm shutdown: a stage that ends within the grace is kept, a longer one is re-queued
+    # from its last finished stage once its lease runs out
+    stop_signal: SIGTERM
+    stop_grace_period: 2m
     depends_on:
       api: {condition: service_healthy}
     volumes: [work-cpu:/var/lib/garmentdreamer]
@@ -115,10 +137,17 @@ services:
       <<: *app-build
       args:
         TORCH_INDEX_URL: https://download.pytorch.org/whl/cu128
-    image: garmentdreamer-gpu:latest
+    image: garmentdreamer-gpu:local
+    profiles: ["gpu"]  # `docker compose up` works on hosts without a GPU; `--profile gpu` adds this worker
+    restart: unless-stopped
     environment: *service-env
     command: ["celery", "-A", "worker.celery_app:app", "worker", "-Q", "gpu", "-c", "1", "-n", "gpu@%h", "-E",
               "-l", "INFO"]
+    healthcheck:
+      <<: *worker-health
+      test: ["CMD-SHELL", "celery -A worker.celery_app:app inspect ping -d gpu@$$HOSTNAME --timeout 10 > /dev/null"]
+    stop_signal: SIGTERM
+    stop_grace_period: 2m
     runtime: nvidia
     deploy:
       resources:
@@ -132,21 +161,29 @@ services:
     volumes: [work-gpu:/var/lib/garmentdreamer]
 
   flower:
-    image: mher/flower:2.0
+    image: mher/flower:2.0.1
+    profiles: ["monitoring"]
+    restart: unless-stopped
     environment:
       CELERY_BROKER_URL: redis://redis:6379/0
       FLOWER_PORT: "5555"
-    ports: ["5555:5555"]
+      FLOWER_BASIC_AUTH: ${FLOWER_BASIC_AUTH:-}
+    # loopback only: Flower can revoke tasks and shut workers down, so it is never on a public port by default
+    ports: ["127.0.0.1:5555:5555"]
     depends_on:
       redis: {condition: service_healthy}
 
 configs:
+  # The service's one S3 identity may do everything to its own bucket (python -m worker.migrate creates it and
+  # writes its CORS rule) and nothing to any other; without a signature nobody reads anything (seaweedfs 4.48).
   s3-identities:
     content: |
       {"identities": [{"name": "garmentdreamer",
         "credentials": [{"accessKey": "${GARMENTDREAMER_S3_ACCESS_KEY_ID:-garmentdreamer}",
-                         "secretKey": "${GARMENTDREAMER_S3_SECRET_ACCESS_KEY:-garmentdreamer-secret}"}],
-        "actions": ["Admin", "Read", "Write", "List", "Tagging"]}]}
+                         "secretKey": "${GARMENTDREAMER_S3_SECRET_ACCESS_KEY:?set GARMENTDREAMER_S3_SECRET_ACCESS_KEY}"}],
+        "actions": ["Admin:${GARMENTDREAMER_S3_BUCKET:-garmentdreamer}", "Read:${GARMENTDREAMER_S3_BUCKET:-garmentdreamer}",
+                    "Write:${GARMENTDREAMER_S3_BUCKET:-garmentdreamer}", "List:${GARMENTDREAMER_S3_BUCKET:-garmentdreamer}",
+                    "Tagging:${GARMENTDREAMER_S3_BUCKET:-garmentdreamer}"]}]}
 
 volumes:
   redis-data:
