@@ -60,7 +60,16 @@ HTTP_CODES = {404: "not_found", 405: "method_not_allowed", 413: "request_too_lar
 """Error codes of the HTTP errors Starlette raises itself (an unknown path or method)."""
 
 
+FASTAPI_UNPARSABLE_BODY = "There was an error parsing the body"
+"""FastAPI's 400 for a body it cannot decode (not UTF-8, say): answered as the 422 every other bad body gets."""
+
+
 def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    if exc.status_code == 400 and exc.detail == FASTAPI_UNPARSABLE_BODY:
+        message = "body: expected a JSON object in UTF-8"
+        return JSONResponse(status_code=422, content={
+            "error": {"code": "invalid_input", "field": "body", "message": message},
+            "detail": [{"loc": ["body"], "msg": message, "type": "json_invalid"}]})
     if isinstance(exc.detail, dict):
         detail = exc.detail
     else:

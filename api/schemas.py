@@ -47,7 +47,8 @@ class JobOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
+    until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}",
+                              json_schema_extra={"enum": [*STOPPABLE_STAGES, None]})
     guidance: Literal["embedded", "diffusion"] | None = Field(
         None, description="embedded (default, no weights) or diffusion (Stable Diffusion from the server's model folder)"
     )
@@ -78,7 +79,14 @@ class JobOptions(BaseModel):
 class JobCreate(BaseModel):
     """``POST /v1/jobs``: what garment to make."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"prompt": "a red denim mini skirt with pleats", "seed": 1},
+        {"prompt": "a navy hoodie", "preset": "standard", "options": {"until": "texture", "guidance": "embedded"}},
+        {"prompt": "a white linen shirt", "options": {"drape": True, "motion": "arms_raised", "body": {"height": 0.7},
+                                                        "fps": 12}},
+        {"prompt": "a black maxi dress", "options": {"drape": True, "motion": "pose",
+                                                       "pose": {"upperarm01.L": [0, -40, 0]}}},
+    ]})
 
     prompt: StrictStr = Field(description='e.g. "a red denim mini skirt with pleats"')
     seed: StrictInt | None = Field(None, ge=0, le=MAX_SEED, description="same seed, same garment (default 0)")
@@ -167,3 +175,16 @@ class ErrorDetail(BaseModel):
 
 class ErrorBody(BaseModel):
     error: ErrorDetail
+
+
+class ValidationIssue(BaseModel):
+    loc: list[str | int] = Field(description="where: body / query / path / header, then the field's path")
+    msg: str
+    type: str | None = None
+
+
+class ValidationErrorBody(BaseModel):
+    """A 422: the first problem in ``error`` (its ``field`` named), every problem in ``detail``."""
+
+    error: ErrorDetail
+    detail: list[ValidationIssue] = Field(default_factory=list)

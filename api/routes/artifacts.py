@@ -8,7 +8,8 @@ from fastapi.responses import RedirectResponse, StreamingResponse
 from api.deps import OwnerDep, SessionDep, StoreDep
 from api.presenters import artifact_public
 from api.routes.jobs import owned_job_or_404
-from api.schemas import ArtifactList, ErrorBody
+from api.openapi import CALLER_ERRORS, DOWNLOAD_RESPONSE, error_responses
+from api.schemas import ArtifactList
 from pipeline.errors import InvalidInput
 from worker import jobs
 from worker.store import check_part
@@ -26,7 +27,7 @@ def _checked_name(name: str) -> str:
     return name
 
 
-@router.get("/{job_id}/artifacts", response_model=ArtifactList, responses={404: {"model": ErrorBody}})
+@router.get("/{job_id}/artifacts", response_model=ArtifactList, responses=error_responses(404, 422, *CALLER_ERRORS))
 def list_artifacts(job_id: str, session: SessionDep, owner: OwnerDep) -> ArtifactList:
     """Every file the job stored so far (previews included), with size and sha256."""
     owned_job_or_404(session, job_id, owner)
@@ -36,7 +37,7 @@ def list_artifacts(job_id: str, session: SessionDep, owner: OwnerDep) -> Artifac
 @router.get(
     "/{job_id}/artifacts/{name:path}",
     response_class=StreamingResponse,
-    responses={307: {"description": "presigned S3 URL"}, 404: {"model": ErrorBody}, 422: {"model": ErrorBody}},
+    responses={**DOWNLOAD_RESPONSE, **error_responses(404, 422, *CALLER_ERRORS)},
 )
 def get_artifact(job_id: str, name: str, session: SessionDep, owner: OwnerDep, store: StoreDep):
     """One artifact: ``<stage>/<file>``, or a bare ``<file>`` for the newest of that name (e.g. ``garment.glb``)."""

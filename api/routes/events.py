@@ -24,6 +24,7 @@ from sse_starlette import EventSourceResponse
 from starlette.concurrency import run_in_threadpool
 
 from api.deps import OwnerDep, SettingsDep
+from api.openapi import CALLER_ERRORS, EVENT_STREAM_RESPONSE, error_responses
 from api.routes.jobs import owned_job_or_404
 from worker import jobs
 from worker.db import TERMINAL_STATES, session_scope
@@ -96,7 +97,8 @@ async def _stream(settings: Settings, job_id: str, after_id: int) -> AsyncIterat
                 await wakeup.wait()
 
 
-@router.get("/{job_id}/events", response_class=EventSourceResponse, responses={204: {"description": "job ended"}})
+@router.get("/{job_id}/events", response_class=EventSourceResponse,
+            responses={**EVENT_STREAM_RESPONSE, **error_responses(404, 422, *CALLER_ERRORS)})
 def job_events(
     job_id: str,
     request: Request,

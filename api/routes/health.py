@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import logging
 
+from typing import Literal
+
 from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field
 from prometheus_client import CONTENT_TYPE_LATEST, CollectorRegistry, generate_latest
 from prometheus_client.core import GaugeMetricFamily, SummaryMetricFamily
 from sqlalchemy import func, select, text
@@ -34,7 +37,13 @@ def _check(name: str, fn) -> str:
         return "error"
 
 
-@router.get("/readyz")
+class Readiness(BaseModel):
+    ready: bool
+    checks: dict[str, Literal["ok", "error"]] = Field(description="database, broker, store: ok or error")
+
+
+@router.get("/readyz", response_model=Readiness,
+            responses={503: {"model": Readiness, "description": "a part does not answer (the log says why)"}})
 def readyz(request: Request, settings: SettingsDep) -> JSONResponse:
     """Ready when the database, the broker and the artifact store all answer."""
 
@@ -83,7 +92,8 @@ class JobRecordsCollector:
         yield summary
 
 
-@router.get("/metrics")
+@router.get("/metrics", response_class=Response, responses={200: {
+    "description": "Prometheus text exposition", "content": {CONTENT_TYPE_LATEST: {"schema": {"type": "string"}}}}})
 def metrics(request: Request) -> Response:
     """Prometheus text: jobs by state, queue depth, stage durations."""
     return Response(generate_latest(request.app.state.metrics_registry), media_type=CONTENT_TYPE_LATEST)

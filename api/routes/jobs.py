@@ -10,7 +10,8 @@ from sqlalchemy.exc import IntegrityError
 from api.deps import OwnerDep, SessionDep, SettingsDep
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
-from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
+from api.openapi import CALLER_ERRORS, error_responses
+from api.schemas import JobCreate, JobPage, JobPublic, JobState
 from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.presets import DEFAULT_PRESET
@@ -48,7 +49,7 @@ def _params(body: JobCreate, settings) -> JobParams:
     "",
     status_code=202,
     response_model=JobPublic,
-    responses={409: {"model": ErrorBody}, 422: {"model": ErrorBody}, 429: {"model": ErrorBody}},
+    responses=error_responses(409, 422, 503, *CALLER_ERRORS),
 )
 def submit_job(
     body: JobCreate,
@@ -102,7 +103,7 @@ def _replay(session, existing, params: JobParams) -> JobPublic:
     return job_public(session, existing)
 
 
-@router.get("", response_model=JobPage)
+@router.get("", response_model=JobPage, responses=error_responses(422, *CALLER_ERRORS))
 def list_jobs(
     session: SessionDep,
     owner: OwnerDep,
@@ -117,13 +118,13 @@ def list_jobs(
     return JobPage(items=[job_public(session, job) for job in page], next_cursor=next_cursor)
 
 
-@router.get("/{job_id}", response_model=JobPublic, responses={404: {"model": ErrorBody}})
+@router.get("/{job_id}", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
 def get_job(job_id: str, session: SessionDep, owner: OwnerDep) -> JobPublic:
     """One job: state, stage, progress, queue position, error."""
     return job_public(session, owned_job_or_404(session, job_id, owner))
 
 
-@router.post("/{job_id}/cancel", response_model=JobPublic, responses={404: {"model": ErrorBody}})
+@router.post("/{job_id}/cancel", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
 def cancel_job(job_id: str, session: SessionDep, owner: OwnerDep, request: Request) -> JobPublic:
     """Cancel a queued or running job (a running stage stops within seconds); an ended job is returned as is."""
     job = owned_job_or_404(session, job_id, owner)

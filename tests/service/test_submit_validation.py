@@ -96,3 +96,10 @@ def test_a_body_over_the_cap_is_refused_with_413_naming_the_limit(embedded_confi
         assert client.get("/v1/jobs").json()["items"] == []
         small = client.post("/v1/jobs", json={"prompt": "a red skirt"})
         assert small.status_code == 202
+
+
+def test_a_body_that_is_not_utf8_json_gets_422_naming_the_body(api):
+    response = api.post("/v1/jobs", content=b'{"prompt": "\xff\xfe"}', headers={"Content-Type": "application/json"})
+    assert response.status_code == 422
+    assert response.json()["error"] == {"code": "invalid_input", "field": "body",
+                                         "message": "body: expected a JSON object in UTF-8"}
