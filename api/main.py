@@ -13,7 +13,8 @@ from fastapi.staticfiles import StaticFiles
 
 from api.body_limit import BodyLimitMiddleware
 from api.ratelimit import RedisWindows, TokenBuckets
-from api.request_id import HEADER, RequestIdMiddleware, install_request_id_logging, logged_as, request_id_of
+from api.request_id import RequestIdMiddleware, install_request_id_logging
+from api.server_errors import ServerErrorMiddleware
 from api.routes import artifacts, choices, events, health, jobs as jobs_routes
 from pipeline.errors import InvalidInput
 from worker import jobs
@@ -77,16 +78,6 @@ def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
     return JSONResponse(status_code=exc.status_code, content={"error": detail}, headers=exc.headers)
 
 
-def _unhandled_error(request: Request, exc: Exception) -> JSONResponse:
-    """A bug or an unreachable server: the error shape with the request id; the details go to the log only."""
-    request_id = request_id_of(request.scope)
-    with logged_as(request_id):
-        log.error("unhandled error answering %s %s", request.method, request.url.path, exc_info=exc)
-    message = f"internal server error; the server log has the details under request id {request_id}"
-    return JSONResponse(status_code=500, content={"error": {"code": "internal_error", "message": message}},
-                        headers={HEADER: request_id})
-
-
 class OptionalStaticFiles(StaticFiles):
     """Static files from a folder that may not exist (yet): missing, every path is a 404."""
 
@@ -145,9 +136,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(InvalidInput, _invalid_input)
     app.add_exception_handler(StarletteHTTPException, _http_error)
-    # Starlette's outermost middleware calls this one, after RequestIdMiddleware has returned
-    app.add_exception_handler(Exception, _unhandled_error)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes)
+    app.add_middleware(ServerErrorMiddleware)
     app.add_middleware(RequestIdMiddleware)  # added last: the outermost, so even a 413 carries the request id
     install_request_id_logging()
     app.include_router(health.router)

@@ -6,8 +6,6 @@ from __future__ import annotations
 import logging
 import re
 import uuid
-from collections.abc import Iterator
-from contextlib import contextmanager
 from contextvars import ContextVar
 
 from starlette.datastructures import MutableHeaders
@@ -34,13 +32,9 @@ def accepted_or_new(given: str | None) -> str:
     return uuid.uuid4().hex
 
 
-def request_id_of(scope: Scope) -> str:
-    """The id this middleware gave the request of ``scope`` (for handlers that run after it returned)."""
-    return scope.get("state", {}).get("request_id", NO_REQUEST)
-
-
 class RequestIdMiddleware:
-    """Gives each HTTP request its id: in ``scope["state"]``, in a context variable for logging, on the response."""
+    """Gives each HTTP request its id: as ``request.state.request_id``, in a context variable for logging, and on
+    the response."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -106,12 +100,3 @@ def install_request_id_logging() -> None:
             if not isinstance(handler.formatter, RequestIdFormatter):
                 handler.setFormatter(RequestIdFormatter(handler.formatter or logging.Formatter()))
 
-
-@contextmanager
-def logged_as(request_id: str) -> Iterator[None]:
-    """Log lines written inside carry ``request_id`` (for code that runs after the request's own context ended)."""
-    token = _current.set(request_id)
-    try:
-        yield
-    finally:
-        _current.reset(token)

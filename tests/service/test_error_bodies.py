@@ -51,7 +51,7 @@ def test_an_unhandled_error_answers_the_error_shape_and_logs_the_details(embedde
     assert error["code"] == "internal_error" and "report-me" in error["message"]
     assert response.headers["x-request-id"] == "report-me"
     assert "OperationalError" not in response.text and "127.0.0.1" not in response.text
-    logged = [r for r in caplog.records if r.name == "api.main" and r.exc_info]
+    logged = [r for r in caplog.records if r.name == "api.server_errors" and r.exc_info]
     assert logged and logged[0].request_id == "report-me"
     assert "request_id=report-me" in caplog.text and "OperationalError" in caplog.text
 
