@@ -323,9 +323,11 @@ def _interrupt_main_thread() -> None:
 
 def give_up_stage(settings: Settings, job_id: str, stage: str, exc: Exception) -> None:
     """Retries ran out on transient errors (store, database, broker): fail the job rather than leave it queued."""
+    log.error("job %s stage %s: giving up after its retries: %s", job_id, stage, exc)  # hosts stay in the log
     with session_scope(settings.resolved_database_url()) as session:
         jobs.fail_queued_stage(session, job_id, stage, code="service_unavailable",
-                               message=f"the store, database or broker stayed unreachable: {exc}")
+                               message=f"stage {stage!r}: the store, database or broker stayed unreachable through "
+                                       "every retry; resubmit the job later")
     _commit_and_notify(settings, job_id)
 
 

@@ -14,7 +14,7 @@ from tests.service.conftest import LOCAL_CLIENT, make_settings
 from tests.service.servers import free_port
 from worker import jobs
 from worker.db import Job, session_scope
-from worker.execute import StageExecution
+from worker.execute import StageExecution, TransientError, give_up_stage
 from worker.settings import Settings
 from worker.store import make_store
 
@@ -94,3 +94,17 @@ def test_a_crashing_stage_fails_the_job_without_showing_the_exception(embedded_s
     assert "parse" in error["message"] and "log" in error["message"]
     assert "Error" not in error["message"] and "sequence" not in error["message"]
     assert "crashed" in caplog.text and "ValueError" in caplog.text
+
+
+def test_a_job_failed_for_an_unreachable_server_does_not_name_its_host(embedded_settings, caplog):
+    url = embedded_settings.resolved_database_url()
+    with session_scope(url) as session:
+        job_id = jobs.create_job(session, owner="anonymous", params=JobParams(prompt="a red t-shirt"),
+                                 idempotency_key=None).id
+    with caplog.at_level(logging.ERROR):
+        give_up_stage(embedded_settings, job_id, "parse",
+                      TransientError("Could not connect to the endpoint URL: http://s3.internal:8333/bucket"))
+    with session_scope(url) as session:
+        error = jobs.error_of(jobs.job_by_id(session, job_id))
+    assert error["code"] == "service_unavailable" and "resubmit" in error["message"]
+    assert "s3.internal" not in error["message"] and "s3.internal" in caplog.text
