@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, StringConstraints, field_validator
 
 from pipeline.body.bones import ANNY_BONES
+from pipeline.cloth.fabrics import FABRICS
 from pipeline.drape.options import FPS_RANGE, MAX_BONE_NAME_CHARS, SECONDS_RANGE, TIGHTNESS_RANGE
 from pipeline.errors import InvalidInput
 from pipeline.presets import get_preset
@@ -66,7 +67,9 @@ class JobOptions(BaseModel):
                                     description="scales the garment's rest shape")
     seconds: float | None = Field(None, ge=SECONDS_RANGE[0], le=SECONDS_RANGE[1], description="length of the motion")
     fps: float | None = Field(None, ge=FPS_RANGE[0], le=FPS_RANGE[1],
-                              description="frames per second of the animation")
+                              description="frames per second of the animation (default 24)")
+    fabric: str | None = Field(None, description="cloth to simulate (default: the material the prompt names)",
+                               json_schema_extra={"enum": [*FABRICS, None]})
 
     @field_validator("until")
     @classmethod
@@ -83,7 +86,7 @@ class JobCreate(BaseModel):
         {"prompt": "a red denim mini skirt with pleats", "seed": 1},
         {"prompt": "a navy hoodie", "preset": "standard", "options": {"until": "texture", "guidance": "embedded"}},
         {"prompt": "a white linen shirt", "options": {"drape": True, "motion": "arms_raised", "body": {"height": 0.7},
-                                                        "fps": 12}},
+                                                        "fabric": "denim"}},
         {"prompt": "a black maxi dress", "options": {"drape": True, "motion": "pose",
                                                        "pose": {"upperarm01.L": [0, -40, 0]}}},
     ]})

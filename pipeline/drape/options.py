@@ -1,5 +1,5 @@
 """A job's drape options, checked: the one place that says what ``motion``, ``body``, ``pose``, ``tightness``,
-``seconds`` and ``fps`` may be. The drape stage and the command line read them here, and so does the API at submit
+``seconds``, ``fps`` and ``fabric`` may be. The drape stage and the command line read them here, and so does the API at submit
 (which is why this module needs only numpy: no anny, torch or cloth engine).
 
 Values may also be strings, as ``--option KEY=VALUE`` gives them (``body`` and ``pose`` as JSON).
@@ -14,6 +14,7 @@ from typing import Any
 
 from pipeline.body.bones import ANNY_BONES
 from pipeline.body.shape import BodyShape
+from pipeline.cloth.fabrics import FABRICS
 from pipeline.drape.motion import MOTIONS, parse_pose
 from pipeline.errors import InvalidInput
 
@@ -21,7 +22,7 @@ TIGHTNESS_RANGE = (0.8, 1.2)
 """Scale of the garment's rest shape."""
 SECONDS_RANGE = (0.05, 10.0)
 """Length of the motion."""
-FPS_RANGE = (1.0, 30.0)
+FPS_RANGE = (1.0, 60.0)
 """Frames per second of the animation."""
 MAX_BONE_NAME_CHARS = 40
 """Longer than any anny bone name; a longer key is refused before it is echoed in an error message."""
@@ -37,6 +38,7 @@ class DrapeOptions:
     pose: Mapping[str, Any] | None
     tightness: float | None
     fps: float | None
+    fabric: str | None
 
 
 def _json_option(options: Mapping[str, Any], key: str) -> Mapping[str, Any] | None:
@@ -64,6 +66,13 @@ def _float_option(options: Mapping[str, Any], key: str, bounds: tuple[float, flo
     if not low <= number <= high:  # NaN fails this too
         raise InvalidInput(f"{key}: expected a number in [{low}, {high}], got {value!r}", field=key)
     return number
+
+
+def _fabric_option(options: Mapping[str, Any]) -> str | None:
+    fabric = options.get("fabric")
+    if fabric is not None and fabric not in FABRICS:
+        raise InvalidInput(f"fabric: unknown fabric {fabric!r}; expected one of {', '.join(FABRICS)}", field="fabric")
+    return fabric
 
 
 def _checked_pose(pose: Mapping[str, Any], labels: tuple[str, ...]) -> Mapping[str, Any]:
@@ -102,4 +111,5 @@ def parse_drape_options(options: Mapping[str, Any], labels: tuple[str, ...] = AN
         pose=_checked_pose(pose, labels) if pose is not None else None,
         tightness=_float_option(options, "tightness", TIGHTNESS_RANGE),
         fps=fps,
+        fabric=_fabric_option(options),
     )

@@ -1,19 +1,22 @@
 """The optional ``drape`` stage and the ``garmentdreamer drape`` command's core: options in, GLBs + metrics out.
 
 Job options (all but ``drape`` optional): ``{"drape": true, "motion": "walk", "body": {"height": 0.7, ...},
-"tightness": 1.0, "seconds": 2.0, "fps": 12, "pose": {"upperarm01.L": [0, -40, 0]}}``, checked by
-``pipeline.drape.options`` (which the API uses at submit too).
+"tightness": 1.0, "seconds": 2.0, "fps": 24, "fabric": "denim", "pose": {"upperarm01.L": [0, -40, 0]}}``, checked
+by ``pipeline.drape.options`` (which the API uses at submit too). The fabric defaults to the material ``spec.json``
+names.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from pipeline.cloth.fabrics import FABRICS
 from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
@@ -36,7 +39,18 @@ def request_from_options(options: Mapping[str, Any]) -> tuple[DrapeRequest, Drap
         config = dataclasses.replace(config, tightness=checked.tightness)
     if checked.fps is not None:
         config = dataclasses.replace(config, fps=checked.fps)
+    if checked.fabric is not None:
+        config = dataclasses.replace(config, material=checked.fabric)
     return request, config
+
+
+def spec_material(workdir: Path) -> str | None:
+    """The material the prompt named (``spec.json``), if the parse stage ran in this folder and it is one we model."""
+    spec = workdir / "spec.json"
+    if not spec.is_file():
+        return None
+    material = json.loads(spec.read_text()).get("material")
+    return material if material in FABRICS else None
 
 
 def write_outputs(result: DrapeResult, out_dir: Path) -> tuple[str, ...]:
@@ -74,6 +88,8 @@ def run_drape(ctx: StageContext) -> StageResult:
     from pipeline.export.mesh_source import load_garment
 
     request, config = request_from_options(ctx.params.options)
+    if config.material is None:
+        config = dataclasses.replace(config, material=spec_material(ctx.workdir))
     garment = load_garment(ctx.workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
     result = drape_garment(vertices, faces, request, config, progress=ctx.progress)

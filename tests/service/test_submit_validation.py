@@ -54,6 +54,8 @@ def test_nan_and_infinity_are_refused_naming_the_field(api, options, field):
         ({"drape": True, "pose": {"upperarm01.L": [0, 10]}}, "options.pose.upperarm01.L.2", "required"),
         ({"drape": True, "pose": {}}, "options.pose", "bone name"),
         ({"drape": True, "motion": "pose"}, "options.pose", "needs a pose"),
+        ({"drape": True, "fabric": "tinfoil"}, "options.fabric", "unknown fabric 'tinfoil'"),
+        ({"drape": True, "fps": 61}, "options.fps", "less than or equal to 60"),
         ({"drape": True, "pose": {"x" * 41: [0, 0, 0]}}, "options.pose.", "at most 40 characters"),
         ({"drape": True, "pose": {f"bone{i}": [0, 0, 0] for i in range(len(ANNY_BONES) + 1)}}, "options.pose",
          f"at most {len(ANNY_BONES)}"),
@@ -67,11 +69,12 @@ def test_pose_is_checked_against_annys_bones_at_submit(api, options, field, word
     assert error["message"].startswith(f"{error['field']}: ") or error["message"].startswith("options.pose")
 
 
-def test_a_good_pose_is_accepted_and_kept(api):
+def test_a_good_pose_and_fabric_are_accepted_and_kept(api):
     pose = {"upperarm01.L": [0, -40, 0], "lowerleg01.R": [15.5, 0, 0]}
-    response = api.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"drape": True, "pose": pose}})
+    options = {"drape": True, "pose": pose, "fabric": "denim", "fps": 48}
+    response = api.post("/v1/jobs", json={"prompt": "a red skirt", "options": options})
     assert response.status_code == 202, response.text
-    assert response.json()["options"]["pose"] == pose
+    assert response.json()["options"] == options
 
 
 def test_a_body_over_the_cap_is_refused_with_413_naming_the_limit(embedded_config):
