@@ -70,6 +70,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
     import uvicorn
 
     from api.main import create_app
+    from api.request_id import install_request_id_logging
     from worker.migrate import upgrade_database
     from worker.settings import Settings, get_settings
 
@@ -92,6 +93,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
 
     @app.on_event("startup")
     async def _announce() -> None:
+        install_request_id_logging()  # uvicorn.run set its own log handlers up after create_app: tag them too
         print(f"GarmentDreamer is running at http://{shown_host}:{port}/  (API docs: /docs, data: {data_dir})",
               flush=True)
 
