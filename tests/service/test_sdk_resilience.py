@@ -106,3 +106,37 @@ def test_the_readme_examples_callback_takes_what_wait_passes():
         callback = eval(compile(ast.Expression(keyword.value), "README", "eval"))  # noqa: S307 (our own README)
         callback(Event(id=3, type="progress", data={"stage": "splats", "progress": 0.25}))
         callback(Event(id=4, type="state", data={"state": "queued"}))
+
+
+def test_503_is_retried_after_its_retry_after_with_the_same_idempotency_key(embedded_config, live_server):
+    from tests.service.servers import free_port
+
+    down = make_settings({**embedded_config, "broker_url": f"redis://127.0.0.1:{free_port()}/0"})
+    with live_server(down) as server, Client(server.url, retries=1) as client:
+        started = time.monotonic()
+        with pytest.raises(ApiError) as refused:
+            client.submit("a red t-shirt")
+        waited = time.monotonic() - started
+    assert refused.value.status == 503 and refused.value.code == "broker_unavailable"
+    assert waited >= 5.0  # the server's Retry-After: 5, between the two attempts
+    with session_scope(down.resolved_database_url()) as session:
+        attempts = list(session.query(Job))
+    # two attempts, both refused; neither keeps the key, so a later retry with it queues a fresh job
+    assert len(attempts) == 2 and {j.state for j in attempts} == {"failed"}
+    assert {j.idempotency_key for j in attempts} == {None}
+
+
+def test_retry_wait_reads_seconds_or_an_http_date_and_backs_off_without_one():
+    import email.utils
+
+    from garmentdreamer_client.client import MAX_RETRY_WAIT_S, retry_wait_s
+
+    def answer(**headers) -> httpx.Response:
+        return httpx.Response(429, headers=headers)
+
+    assert retry_wait_s(answer(**{"Retry-After": "3"}), 0) == 3.0
+    soon = email.utils.formatdate(time.time() + 8, usegmt=True)
+    assert 6.0 <= retry_wait_s(answer(**{"Retry-After": soon}), 0) <= 8.5
+    assert retry_wait_s(answer(**{"Retry-After": "86400"}), 0) == MAX_RETRY_WAIT_S
+    waits = [retry_wait_s(answer(), attempt) for attempt in range(4)]
+    assert all(0.25 * 2**i <= w <= 0.5 * 2**i for i, w in enumerate(waits))  # doubling, with jitter
