@@ -70,6 +70,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
     import uvicorn
 
     from api.main import create_app
+    from api.request_id import install_request_id_logging
     from worker.migrate import upgrade_database
     from worker.settings import Settings, get_settings
 
@@ -77,9 +78,10 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
     os.environ["GARMENTDREAMER_DATA_DIR"] = str(data_dir)
     get_settings.cache_clear()
     settings = Settings()
-    if not settings.api_key_list() and not _is_loopback(host):
+    if not settings.api_key_list() and not settings.allow_anonymous and not _is_loopback(host):
         raise PipelineError(
-            f"--host: without GARMENTDREAMER_API_KEYS the service only binds to 127.0.0.1, got {host!r}",
+            f"--host: without GARMENTDREAMER_API_KEYS the service only binds to 127.0.0.1, got {host!r} "
+            "(GARMENTDREAMER_ALLOW_ANONYMOUS=true serves everyone who reaches it)",
             field="host",
         )
     data_dir.mkdir(parents=True, exist_ok=True)
@@ -91,6 +93,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path = Path("./da
 
     @app.on_event("startup")
     async def _announce() -> None:
+        install_request_id_logging()  # uvicorn.run set its own log handlers up after create_app: tag them too
         print(f"GarmentDreamer is running at http://{shown_host}:{port}/  (API docs: /docs, data: {data_dir})",
               flush=True)
 

@@ -11,7 +11,10 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
+from api.body_limit import BodyLimitMiddleware
 from api.ratelimit import RedisWindows, TokenBuckets
+from api.request_id import RequestIdMiddleware, install_request_id_logging
+from api.server_errors import ServerErrorMiddleware
 from api.routes import artifacts, choices, events, health, jobs as jobs_routes
 from pipeline.errors import InvalidInput
 from worker import jobs
@@ -54,8 +57,24 @@ def _invalid_input(_request: Request, exc: InvalidInput) -> JSONResponse:
     })
 
 
+HTTP_CODES = {404: "not_found", 405: "method_not_allowed", 413: "request_too_large"}
+"""Error codes of the HTTP errors Starlette raises itself (an unknown path or method)."""
+
+
+FASTAPI_UNPARSABLE_BODY = "There was an error parsing the body"
+"""FastAPI's 400 for a body it cannot decode (not UTF-8, say): answered as the 422 every other bad body gets."""
+
+
 def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
-    detail = exc.detail if isinstance(exc.detail, dict) else {"code": "error", "message": str(exc.detail)}
+    if exc.status_code == 400 and exc.detail == FASTAPI_UNPARSABLE_BODY:
+        message = "body: expected a JSON object in UTF-8"
+        return JSONResponse(status_code=422, content={
+            "error": {"code": "invalid_input", "field": "body", "message": message},
+            "detail": [{"loc": ["body"], "msg": message, "type": "json_invalid"}]})
+    if isinstance(exc.detail, dict):
+        detail = exc.detail
+    else:
+        detail = {"code": HTTP_CODES.get(exc.status_code, "http_error"), "message": str(exc.detail)}
     return JSONResponse(status_code=exc.status_code, content={"error": detail}, headers=exc.headers)
 
 
@@ -101,8 +120,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             log.exception("could not enqueue job %s", job_id)
             with session_scope(settings.resolved_database_url()) as session:
                 job = jobs.job_by_id(session, job_id)
-                jobs.fail_job(session, job, code="broker_unavailable", message=f"could not queue the job: {exc}",
-                              stage=stage)
+                jobs.fail_job(session, job, code="broker_unavailable",
+                              message="could not queue the job: the job queue was unreachable", stage=stage)
+                # the caller was told 503: a retry with the same Idempotency-Key must queue a new job, not replay
+                # this one, which never ran
+                job.idempotency_key = None
             raise HTTPException(status_code=503, detail={"code": "broker_unavailable",
                                                          "message": "the job queue is unreachable; retry later"},
                                 headers={"Retry-After": "5"}) from None
@@ -114,6 +136,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(InvalidInput, _invalid_input)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes)
+    app.add_middleware(ServerErrorMiddleware)
+    app.add_middleware(RequestIdMiddleware)  # added last: the outermost, so even a 413 carries the request id
+    install_request_id_logging()
     app.include_router(health.router)
     app.include_router(jobs_routes.router)
     app.include_router(events.router)
