@@ -3,7 +3,9 @@
 Garment: the t-shirt template at about 5k vertices (and 20k with ``--sizes 5000 20000``) on the reference body
 (6000-triangle contact proxy). New: ``drape_garment`` as a job runs it, 2 s walk at 24 fps (settle 0.5 s first),
 every frame judged by ipctk. Baseline, same run, same fitted garment and body: the previous projected-Newton + IPC
-solver (``bench/_drape_previous``) for ``--baseline-frames`` walk frames at 24 fps with its 2 steps per frame.
+solver (``bench/_drape_previous``) for the first ``--baseline-frames`` walk frames at 24 fps with its 2 steps per
+frame; the speed-up compares those same frames of both (the walk eases in, so early frames are the old solver's
+cheapest: its cost grows with the body's speed).
 Warm kernel cache assumed (run once before timing). Last line: one JSON object.
 """
 
@@ -43,9 +45,13 @@ def tshirt(size: int) -> tuple[np.ndarray, np.ndarray]:
 
 def new_engine(vertices, faces, seconds: float) -> dict:
     marks: dict[str, float] = {}
+    frame_done: list[float] = []
 
     def progress(fraction: float, message: str) -> None:
-        marks.setdefault(message.split()[0], time.perf_counter())
+        now = time.perf_counter()
+        marks.setdefault(message.split()[0], now)
+        if message.startswith("frame "):
+            frame_done.append(now)
 
     started = time.perf_counter()
     result = drape_garment(vertices, faces, DrapeRequest(motion="walk", seconds=seconds), DrapeConfig(), progress)
@@ -53,6 +59,7 @@ def new_engine(vertices, faces, seconds: float) -> dict:
     s = result.summary
     walked = s["frames"] - 1
     return {
+        "frame_s": [round(b - a, 3) for a, b in zip(frame_done[:-1], frame_done[1:])],  # frames 2..N
         "total_s": round(done - started, 1),
         "s_per_frame": round((done - marks["frame"]) / walked, 3) if walked > 1 else None,
         "settle_s": round(marks["frame"] - marks["settling"], 1),
@@ -78,19 +85,21 @@ def previous_solver(vertices, faces, frames: int, fps: float = 24.0, substeps: i
     elastic = ClothElasticity(build_rest(vertices, faces, 0.2), ClothMaterial())
     solver = ClothSolver(elastic, scene, fitted, body_frames[0], config)
     h = 1.0 / (fps * substeps)
-    started = time.perf_counter()
+    frame_s = []
     for f in range(1, frames + 1):
+        started = time.perf_counter()
         for s in range(1, substeps + 1):
             solver.step(body_frames[f - 1] + (body_frames[f] - body_frames[f - 1]) * (s / substeps), h)
+        frame_s.append(round(time.perf_counter() - started, 2))
     del body
-    return {"s_per_frame": round((time.perf_counter() - started) / frames, 2), "frames": frames}
+    return {"s_per_frame": round(float(np.mean(frame_s)), 2), "frame_s": frame_s, "frames": frames}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--sizes", type=int, nargs="+", default=[5000])
     parser.add_argument("--seconds", type=float, default=2.0)
-    parser.add_argument("--baseline-frames", type=int, default=1)
+    parser.add_argument("--baseline-frames", type=int, default=4)
     args = parser.parse_args()
     rows = {}
     for size in args.sizes:
@@ -98,7 +107,11 @@ def main() -> None:
         row = {"garment_vertices": len(vertices), "new": new_engine(vertices, faces, args.seconds)}
         if args.baseline_frames > 0:
             row["previous"] = previous_solver(vertices, faces, args.baseline_frames)
-            row["speedup_per_frame"] = round(row["previous"]["s_per_frame"] / row["new"]["s_per_frame"], 1)
+            k = args.baseline_frames
+            # the new run's frames 2..k+1 against the old 1..k: the old solver's cheapest frames, so a conservative ratio
+            matched_new = sum(row["new"]["frame_s"][:k])
+            row["new"]["matched_s_per_frame"] = round(matched_new / k, 3)
+            row["speedup_per_frame"] = round(sum(row["previous"]["frame_s"]) / matched_new, 1)
         rows[str(size)] = row
     print("| garment vertices | total (2 s walk, 24 fps) | s / frame new | settle | previous s / frame | speed-up "
           "| refined frames | intersections | min dist | max stretch |")
