@@ -42,10 +42,14 @@ class DrapeConfig:
 
     fps: float = 24.0
     """Frames per second of animation.glb."""
-    substeps: int = 6
-    """Solver steps per frame (6 at 24 fps: 6.9 ms); a frame the judge fails is re-run with 12, then 24."""
-    iterations: int = 4
-    """Style3D non-linear iterations per substep."""
+    substeps: int = 4
+    """Solver steps per frame (4 at 24 fps: 10.4 ms); a frame the judge fails is re-run with 8, then 16."""
+    iterations: int = 12
+    """Style3D non-linear iterations per substep. Drape fidelity follows the iterations per simulated second more
+    than the step size: 4 x 12 drapes silk at a Cusick 51% for 0.98 s a 5k frame, 6 x 4 at 68% for 0.71 s, 12 x 2
+    at 77% (BENCHMARKS.md, Cusick)."""
+    linear_iterations: int = 5
+    """PCG iterations per non-linear one: 10 or 30 drape no better than 5 and cost more."""
     settle_s: float = 0.5
     """Simulated seconds on the still body before the motion starts (the draped rest state)."""
     body_faces: int = 6000
@@ -61,7 +65,8 @@ class DrapeConfig:
     """Radius within which the minimum garment distance is reported."""
 
     def schedule(self) -> Schedule:
-        return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations)
+        return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations,
+                        linear_iterations=self.linear_iterations)
 
 
 @dataclass(frozen=True)
