@@ -4,20 +4,25 @@ from __future__ import annotations
 
 from sqlalchemy.orm import Session
 
-from api.schemas import ArtifactPublic, JobError, JobPublic, StagePublic
-from worker import jobs
+from api.schemas import ArtifactPublic, JobError, JobPublic, StagePublic, WaitingPublic
+from worker import jobs, schedule
 from worker.db import Artifact, Job, as_utc
+from worker.settings import get_settings
 
 
-def job_public(session: Session, job: Job) -> JobPublic:
+def job_public(session: Session, job: Job, lane_aging_s: float | None = None) -> JobPublic:
+    """The public body; ``lane_aging_s`` defaults to this process's setting (the workers read the same variable)."""
     error = jobs.error_of(job)
+    aging = lane_aging_s if lane_aging_s is not None else get_settings().lane_aging_s
+    waiting = schedule.waiting_of(session, job, lane_aging_s=aging)
     return JobPublic(
         id=job.id,
         state=job.state,
         stage=job.stage,
         progress=round(job.progress, 4),
         stage_progress=round(job.stage_progress, 4),
-        queue_position=jobs.queue_position(session, job),
+        queue_position=waiting.position if waiting else None,
+        waiting=WaitingPublic(**waiting.__dict__) if waiting else None,
         error=JobError(**error) if error else None,
         prompt=job.params["prompt"],
         seed=job.params["seed"],

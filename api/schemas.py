@@ -104,6 +104,16 @@ class StagePublic(BaseModel):
     seconds: float | None
 
 
+class WaitingPublic(BaseModel):
+    """The job's next stage is queued: where it stands on its queue (the fair order of ``worker.schedule``)."""
+
+    stage: str = Field(description="the stage that waits")
+    queue: str
+    position: int = Field(description="1 = the next to start on its queue")
+    ahead: int = Field(description="tasks before it: the stages running on its queue and those queued first")
+    eta_s: float = Field(description="estimated seconds until it starts, from recorded stage times per preset")
+
+
 class JobPublic(BaseModel):
     """A job as its owner sees it."""
 
@@ -112,7 +122,8 @@ class JobPublic(BaseModel):
     stage: str | None = Field(description="the stage running now (or next, or the last one)")
     progress: float = Field(description="overall, 0..1")
     stage_progress: float = Field(description="within the current stage, 0..1")
-    queue_position: int | None = Field(description="1 = next to start; only while queued")
+    queue_position: int | None = Field(description="1 = next to start; whenever the job's next stage is queued")
+    waiting: WaitingPublic | None = Field(None, description="set while the job's next stage waits in its queue")
     error: JobError | None
     prompt: str
     seed: int

@@ -78,6 +78,8 @@ class StageExecution:
         self.stage = get_stage(stage_name)
         self.worker = worker
         self.live = _LiveState()
+        self.claim: jobs.Claim | None = None
+        """Set once this attempt holds the stage; None: it was not ours to run (taken, finished or ended)."""
         self._last_db_progress = 0.0
         self._last_event_at = 0.0
         self._last_event_fraction = -1.0
@@ -304,7 +306,9 @@ class StageExecution:
                         self.live.canceled = True
             except OperationalError:
                 continue
-            if self.live.canceled or self.live.lost_claim:
+            # The stage's own soft limit: a worker slot may run any stage, so the Celery task's limit is the
+            # longest stage's, and a stage that never reports progress is stopped from here.
+            if self.live.canceled or self.live.lost_claim or self._over_time():
                 canceled_at = canceled_at or time.monotonic()
                 if time.monotonic() - canceled_at >= CANCEL_GRACE_S:
                     _interrupt_main_thread()

@@ -102,14 +102,6 @@ def list_jobs(session: Session, owner: str, *, state: str | None, limit: int, cu
     return list(session.scalars(query.order_by(Job.seq.desc()).limit(limit)))
 
 
-def queue_position(session: Session, job: Job) -> int | None:
-    """1 + how many queued jobs were submitted before this one (None unless queued)."""
-    if job.state != "queued":
-        return None
-    ahead = session.scalar(select(func.count()).select_from(Job).where(Job.state == "queued", Job.seq < job.seq))
-    return int(ahead or 0) + 1
-
-
 def stage_runs(session: Session, job_id: str) -> list[StageRun]:
     return list(session.scalars(select(StageRun).where(StageRun.job_id == job_id).order_by(StageRun.position)))
 

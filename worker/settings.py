@@ -57,6 +57,19 @@ class Settings(BaseSettings):
     rate_limit_per_minute: int = Field(600, ge=1)
     """Requests per key per minute (token bucket, per API process); more answer 429 with Retry-After."""
     max_prompt_chars: int = Field(500, ge=1)
+    max_heavy_jobs_per_key: int = Field(1, ge=0)
+    """Queued + running ``high`` or drape jobs one key may have; more answer 429 naming ``preset`` or
+    ``options.drape`` (0: this deployment takes none)."""
+    max_job_compute_s: float = Field(21600.0, gt=0)
+    """Largest estimated compute of one job (``worker.estimates``: preset, stages, drape frames x garment size);
+    a bigger job is refused with 422 naming the option that costs most."""
+
+    scheduler: Literal["fair", "fifo"] = "fair"
+    """Which queued stage a free worker slot takes: ``fair`` (``worker.schedule``: light lanes first, round robin
+    among keys, started jobs first) or ``fifo`` (the broker's order of the stage messages, as before)."""
+    lane_aging_s: float = Field(300.0, gt=0)
+    """Fair scheduler: a queued stage moves up one lane (high -> standard -> draft) per this many seconds waited,
+    so a stream of light jobs cannot starve a heavy one."""
 
     stage_soft_time_limit_s: int = Field(3600, ge=1)
     """A stage running longer is stopped and the job fails with ``time_limit``."""

@@ -1,7 +1,9 @@
 """The Celery tasks: one per pipeline stage, each taking only a job id, each sending the next stage when done.
 
 Registered from ``pipeline.registry.STAGES`` in one loop (no import-order registration); the queue of each comes
-from the routing table in ``worker.celery_config``.
+from the routing table in ``worker.celery_config``. With the fair scheduler (the default) a message is a ticket
+for one slot on its queue: the task runs whichever queued stage ``worker.schedule`` puts first, which may belong to
+another job than the message names; with ``scheduler=fifo`` it runs the one it names, in the broker's order.
 """
 
 from __future__ import annotations
@@ -11,11 +13,14 @@ import threading
 
 from celery import Task
 from celery.signals import worker_ready, worker_shutdown
+from sqlalchemy.exc import OperationalError
 
-from pipeline.registry import STAGES
+from pipeline.registry import STAGES, get_stage
+from worker import schedule
 from worker.celery_app import app, stage_task_name
+from worker.db import session_scope
 from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
-from worker.settings import get_settings
+from worker.settings import Settings, get_settings
 from worker.store import make_store
 
 log = logging.getLogger(__name__)
@@ -29,25 +34,61 @@ def send_stage(job_id: str, stage: str) -> None:
     app.send_task(stage_task_name(stage), args=[job_id], retry=True, retry_policy=SEND_RETRY_POLICY)
 
 
-def _make_stage_task(stage_name: str) -> Task:
-    settings = get_settings()
+MAX_PICKS = 20
+"""Claims one ticket tries before it gives up (each failed claim means another worker took that stage)."""
 
-    def run_stage(self: Task, job_id: str) -> None:
-        execution = StageExecution(get_settings(), make_store(get_settings()), job_id, stage_name,
-                                   worker=self.request.hostname or "worker")
+
+def _choose(settings: Settings, queue: str, skip: set[tuple[str, str]]) -> tuple[str, str] | None:
+    """The scheduler's first queued stage run on ``queue`` (None: nothing queued there but what ``skip`` holds)."""
+    try:
+        with session_scope(settings.resolved_database_url()) as session:
+            return schedule.next_run(session, queue, lane_aging_s=settings.lane_aging_s, skip=skip)
+    except OperationalError as exc:
+        raise TransientError(str(exc)) from exc
+
+
+def _run_ticket(worker: str, queue: str, named: tuple[str, str]) -> tuple[str, str | None]:
+    """Claim and run one stage; returns (job id, next stage to send or None)."""
+    settings = get_settings()
+    skip: set[tuple[str, str]] = set()
+    for _ in range(MAX_PICKS):
+        chosen = _choose(settings, queue, skip) if settings.scheduler == "fair" else None
+        job_id, stage = chosen or named  # nothing else queued: the named run (a redelivery may still claim it)
+        execution = StageExecution(settings, make_store(settings), job_id, stage, worker=worker)
         try:
             next_stage = execution.run()
         except TransientError as exc:
+            exc.job_id, exc.stage = job_id, stage  # which run the retry (or the give-up) is about
+            raise
+        if execution.claim is not None or chosen is None:
+            return job_id, next_stage
+        skip.add((job_id, stage))  # another worker claimed it between the pick and the claim: pick again
+    return named[0], None
+
+
+def _make_stage_task(stage_name: str) -> Task:
+    settings = get_settings()
+    queue = get_stage(stage_name).queue
+    # Any slot may run any stage of its queue, so the Celery limits are the longest stage's; each stage's own
+    # soft limit is enforced by its execution (worker.execute), the hard one by this and the orphan sweep.
+    same_queue = [s.name for s in STAGES if s.queue == queue]
+    soft = max(settings.soft_limit_s(name) for name in same_queue)
+    hard = max(settings.hard_limit_s(name) for name in same_queue)
+
+    def run_stage(self: Task, job_id: str) -> None:
+        try:
+            ran_job, next_stage = _run_ticket(self.request.hostname or "worker", queue, (job_id, stage_name))
+        except TransientError as exc:
             if self.request.retries >= MAX_TRANSIENT_RETRIES:
-                give_up_stage(get_settings(), job_id, stage_name, exc)
+                give_up_stage(get_settings(), getattr(exc, "job_id", job_id), getattr(exc, "stage", stage_name), exc)
                 return
-            # exponential backoff: 1, 2, 4, ... s (capped at 60 s)
+            # exponential backoff: 1, 2, 4, ... s (capped at 60 s); the stage went back to queued meanwhile
             raise self.retry(exc=exc, countdown=min(2 ** self.request.retries, 60), max_retries=MAX_TRANSIENT_RETRIES)
         if next_stage is not None:
             try:
-                send_stage(job_id, next_stage)
+                send_stage(ran_job, next_stage)
             except Exception as exc:  # the broker stayed down through every send retry: say so on the job
-                give_up_stage(get_settings(), job_id, next_stage, exc)
+                give_up_stage(get_settings(), ran_job, next_stage, exc)
 
     run_stage.__name__ = f"run_{stage_name}"
     run_stage.__doc__ = f"Run the {stage_name!r} stage of one job."
@@ -56,8 +97,8 @@ def _make_stage_task(stage_name: str) -> Task:
         name=stage_task_name(stage_name),
         acks_late=True,
         reject_on_worker_lost=True,
-        soft_time_limit=settings.soft_limit_s(stage_name),
-        time_limit=settings.hard_limit_s(stage_name),
+        soft_time_limit=soft if settings.scheduler == "fair" else settings.soft_limit_s(stage_name),
+        time_limit=hard if settings.scheduler == "fair" else settings.hard_limit_s(stage_name),
     )(run_stage)
 
 

@@ -10,12 +10,16 @@ Each SSE message has ``id:`` (increasing; send it back as ``Last-Event-ID`` to r
 - ``progress``: ``stage``, ``stage_progress`` (0..1 within the stage), ``progress`` (0..1 overall), ``message``.
 - ``preview``: ``stage``, ``artifact`` (a name for ``/v1/jobs/{id}/artifacts/{artifact}``), ``file``, ``progress``.
 - ``stage_finished``: ``stage``, ``seconds``, ``files`` (file names; artifacts are ``<stage>/<file>``), ``progress``.
+- ``waiting``: ``stage``, ``queue``, ``position``, ``ahead``, ``eta_s`` (as the job's ``waiting``), ``progress``:
+  the job's next stage is queued behind others. Not stored and sent without ``id:`` (a replay cannot bring back a
+  stale position): at the start of a stream and whenever the number ahead or the estimate moves.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import time
 from collections.abc import AsyncIterator
 from typing import Annotated
 
@@ -25,7 +29,7 @@ from starlette.concurrency import run_in_threadpool
 
 from api.deps import OwnerDep, SettingsDep
 from api.routes.jobs import owned_job_or_404
-from worker import jobs
+from worker import jobs, schedule
 from worker.db import TERMINAL_STATES, session_scope
 from worker.notify import job_channel
 from worker.settings import Settings
@@ -34,6 +38,9 @@ router = APIRouter(prefix="/v1/jobs", tags=["events"])
 
 POLL_S = 0.25
 PING_S = 15
+WAITING_CHECK_S = 1.0
+WAITING_ETA_STEP = (5.0, 0.15)
+"""A waiting event is re-sent when the estimate moved by more than 5 s and 15 % (or the number ahead changed)."""
 
 
 def _read(settings: Settings, job_id: str, after_id: int) -> tuple[str, list[tuple[int, str, dict]]]:
@@ -43,6 +50,25 @@ def _read(settings: Settings, job_id: str, after_id: int) -> tuple[str, list[tup
         state = job.state if job else "canceled"
         rows = jobs.events_after(session, job_id, after_id)
         return state, [(row.id, row.type, {**row.data, "id": row.id}) for row in rows]
+
+
+def _waiting(settings: Settings, job_id: str) -> dict | None:
+    """The job's waiting payload, or None while its stage runs (or it ended)."""
+    with session_scope(settings.resolved_database_url()) as session:
+        job = jobs.job_by_id(session, job_id)
+        waiting = schedule.waiting_of(session, job, lane_aging_s=settings.lane_aging_s) if job else None
+        if waiting is None:
+            return None
+        return {"type": "waiting", "job_id": job_id, **waiting.__dict__, "progress": round(job.progress, 4)}
+
+
+def _moved(before: dict | None, now: dict | None) -> bool:
+    if before is None or now is None:
+        return now is not None
+    if (before["stage"], before["ahead"]) != (now["stage"], now["ahead"]):
+        return True
+    change = abs(now["eta_s"] - before["eta_s"])
+    return change > WAITING_ETA_STEP[0] and change > WAITING_ETA_STEP[1] * before["eta_s"]
 
 
 class _Wakeup:
@@ -84,6 +110,8 @@ class _Wakeup:
 
 
 async def _stream(settings: Settings, job_id: str, after_id: int) -> AsyncIterator[dict]:
+    sent_waiting: dict | None = None
+    check_at = 0.0
     async with _Wakeup(settings, job_id) as wakeup:
         while True:
             state, rows = await run_in_threadpool(_read, settings, job_id, after_id)
@@ -92,6 +120,14 @@ async def _stream(settings: Settings, job_id: str, after_id: int) -> AsyncIterat
                 yield {"id": str(event_id), "event": event_type, "data": json.dumps(data)}
             if state in TERMINAL_STATES and not rows:
                 return
+            if state not in TERMINAL_STATES and time.monotonic() >= check_at:
+                check_at = time.monotonic() + WAITING_CHECK_S
+                waiting = await run_in_threadpool(_waiting, settings, job_id)
+                if _moved(sent_waiting, waiting):
+                    yield {"event": "waiting", "data": json.dumps(waiting)}
+                    sent_waiting = waiting
+                elif waiting is None:
+                    sent_waiting = None
             if not rows:
                 await wakeup.wait()
 

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
 from sqlalchemy.exc import IntegrityError
 
 from api.deps import OwnerDep, SessionDep, SettingsDep
+from api.limits import check_compute, check_heavy
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
 from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
@@ -55,6 +56,7 @@ def submit_job(
 ) -> JobPublic:
     """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
     params = _params(body, settings)
+    check_compute(params, settings)
     url = settings.resolved_database_url()
     with session_scope(url) as session:
         if idempotency_key:
@@ -69,6 +71,7 @@ def submit_job(
                                    "jobs; wait for one to finish or cancel one"},
                 headers=retry_after_header(ACTIVE_LIMIT_RETRY_S),
             )
+        check_heavy(session, owner, params, settings)
         try:
             job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key)
             first_stage = job.plan[0]

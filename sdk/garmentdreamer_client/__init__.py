@@ -2,6 +2,6 @@
 
 from garmentdreamer_client.client import AsyncClient, Client
 from garmentdreamer_client.errors import ApiError
-from garmentdreamer_client.models import Artifact, Event, Job, JobError, JobPage, StageRun
+from garmentdreamer_client.models import Artifact, Event, Job, JobError, JobPage, StageRun, Waiting
 
-__all__ = ["ApiError", "Artifact", "AsyncClient", "Client", "Event", "Job", "JobError", "JobPage", "StageRun"]
+__all__ = ["ApiError", "Artifact", "AsyncClient", "Client", "Event", "Job", "JobError", "JobPage", "StageRun", "Waiting"]

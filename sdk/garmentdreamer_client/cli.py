@@ -19,26 +19,30 @@ BAR_CELLS = 30
 
 
 class ProgressBar:
-    """``[#########.........]  42% template`` redrawn in place on a terminal, one line per change otherwise."""
+    """``[#########.........]  42% template`` redrawn in place on a terminal, one line per change otherwise; while the
+    next stage is queued behind other work: ``[###.....]  16% template: waiting (2 ahead, ~40 s)``."""
 
     def __init__(self, stream: TextIO = sys.stderr) -> None:
         self.stream = stream
         self.tty = stream.isatty()
         self.shown = (-1, "")
+        self.progress = 0.0
 
     def __call__(self, event: Event) -> None:
-        progress = event.progress
-        if progress is None:
+        if event.progress is not None:
+            self.progress = event.progress
+        elif event.waiting is None:
             return
-        stage = str(event.data.get("stage") or "")
-        percent = int(progress * 100)
-        if (percent, stage) == self.shown:
+        waiting = event.waiting
+        label = waiting.describe() if waiting is not None else str(event.data.get("stage") or "")
+        percent = int(self.progress * 100)
+        if (percent, label) == self.shown:
             return
-        self.shown = (percent, stage)
-        filled = int(progress * BAR_CELLS)
-        line = f"[{'#' * filled}{'.' * (BAR_CELLS - filled)}] {percent:3d}% {stage}"
+        self.shown = (percent, label)
+        filled = int(self.progress * BAR_CELLS)
+        line = f"[{'#' * filled}{'.' * (BAR_CELLS - filled)}] {percent:3d}% {label}"
         if self.tty:
-            self.stream.write("\r" + line.ljust(BAR_CELLS + 30))
+            self.stream.write("\r" + line.ljust(BAR_CELLS + 50))
         else:
             self.stream.write(line + "\n")
         self.stream.flush()

@@ -142,7 +142,8 @@ class Client:
                         if message is None:
                             continue
                         event = event_from_sse(message.id, message.event, message.data)
-                        last = event.id
+                        if message.id is not None:  # a waiting event has no id of its own
+                            last = event.id
                         yield event
                         if event.ends_job:
                             return
@@ -241,7 +242,8 @@ class AsyncClient:
                         if message is None:
                             continue
                         event = event_from_sse(message.id, message.event, message.data)
-                        last = event.id
+                        if message.id is not None:  # a waiting event has no id of its own
+                            last = event.id
                         yield event
                         if event.ends_job:
                             return

@@ -26,6 +26,35 @@ class StageRun:
 
 
 @dataclass(frozen=True)
+class Waiting:
+    """The job's next stage is queued: ``position`` on its queue (1 = next), ``ahead`` tasks before it, ``eta_s``."""
+
+    stage: str
+    queue: str
+    position: int
+    ahead: int
+    eta_s: float
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "Waiting":
+        return cls(str(data["stage"]), str(data.get("queue", "")), int(data["position"]), int(data["ahead"]),
+                   float(data["eta_s"]))
+
+    def describe(self) -> str:
+        """``template: waiting (2 ahead, ~40 s)``."""
+        return f"{self.stage}: waiting ({self.ahead} ahead, ~{_short_seconds(self.eta_s)})"
+
+
+def _short_seconds(seconds: float) -> str:
+    s = max(0, int(round(seconds)))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {(s % 3600) // 60:02d} min"
+
+
+@dataclass(frozen=True)
 class Job:
     id: str
     state: str
@@ -43,6 +72,7 @@ class Job:
     updated_at: str
     started_at: str | None
     finished_at: str | None
+    waiting: Waiting | None = None
 
     @property
     def done(self) -> bool:
@@ -60,6 +90,7 @@ class Job:
                     for s in data.get("stages", [])],
             created_at=data["created_at"], updated_at=data["updated_at"], started_at=data.get("started_at"),
             finished_at=data.get("finished_at"),
+            waiting=Waiting.from_json(data["waiting"]) if data.get("waiting") else None,
         )
 
 
@@ -102,6 +133,24 @@ class Event:
     @property
     def ends_job(self) -> bool:
         return self.type == "state" and self.data.get("state") in TERMINAL_STATES
+
+    @property
+    def waiting(self) -> Waiting | None:
+        """Set on a ``waiting`` event: the job's next stage is queued behind others."""
+        return Waiting.from_json(self.data) if self.type == "waiting" else None
+
+    def describe(self) -> str:
+        """One line for a progress display: ``template: waiting (2 ahead, ~40 s)``, ``template 42%``, ``succeeded``."""
+        waiting = self.waiting
+        if waiting is not None:
+            return waiting.describe()
+        stage = str(self.data.get("stage") or "")
+        if self.type == "state":
+            return f"{stage}: {self.data.get('state')}" if stage and self.data.get("state") != "succeeded" else \
+                str(self.data.get("state"))
+        if self.type == "progress" and "stage_progress" in self.data:
+            return f"{stage} {int(float(self.data['stage_progress']) * 100)}%"
+        return stage
 
 
 def event_from_sse(event_id: str | None, event_type: str | None, data: str) -> Event:

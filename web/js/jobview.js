@@ -1,7 +1,9 @@
 // The job view: follows one job's event stream and draws its stages, previews, errors, 3D result and downloads.
 
 import { artifactPath, baseName, cancelJob, fetchArtifact, getJob, listArtifacts } from "./api.js";
-import { applyEvent, elapsedSeconds, formatSeconds, modelFromJob, secondsLeft, TERMINAL_STATES } from "./progress.js";
+import {
+  applyEvent, elapsedSeconds, formatSeconds, modelFromJob, secondsLeft, TERMINAL_STATES, waitingText,
+} from "./progress.js";
 import { followEvents } from "./sse.js";
 import { mtlTextureNames, storedZip } from "./zip.js";
 
@@ -200,7 +202,8 @@ export class JobView {
     byId("job-eta").textContent =
       m.state === "succeeded" ? "done" : left === null ? "time left unknown" : `about ${formatSeconds(left)} left`;
     byId("job-queue").textContent =
-      m.state === "queued" && m.queuePosition !== null ? ` · position ${m.queuePosition} in the queue` : "";
+      m.waiting && m.queuePosition !== null ? ` · position ${m.queuePosition} in the ${m.waiting.stage} queue`
+        : m.state === "queued" && m.queuePosition !== null ? ` · position ${m.queuePosition} in the queue` : "";
   }
 
   showError(error, state = "failed") {
@@ -373,10 +376,12 @@ export class JobView {
 
 function stageTime(stage) {
   if (stage.seconds !== null) return formatSeconds(stage.seconds);
+  if (stage.status === "waiting") return "waiting";
   return stage.status === "running" ? `${Math.round(stage.progress * 100)}%` : "";
 }
 
 function stageLine(m) {
+  if (m.waiting && !TERMINAL_STATES.has(m.state)) return waitingText(m.waiting);
   if (m.state === "queued") return "Queued";
   if (m.state === "running") {
     const at = m.stages.findIndex((s) => s.name === m.current);

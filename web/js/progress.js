@@ -57,11 +57,30 @@ export function modelFromJob(job) {
     finishedMs: parseTimeMs(job.finished_at ?? job.ended_at),
     error: job.error ?? null,
     previews: [],
+    waiting: null,
   };
+  if (job.waiting && !TERMINAL_STATES.has(model.state)) setWaiting(model, job.waiting);
   if (TERMINAL_STATES.has(model.state) && model.finishedMs === null) model.finishedMs = parseTimeMs(job.updated_at);
   const running = model.stages.find((s) => s.name === model.current && s.status === "running");
   if (running) running.progress = clamp01(job.stage_progress ?? 0);
   return model;
+}
+
+// The job's next stage is queued behind other work: {stage, position, ahead, eta_s} from the job record's "waiting"
+// or a "waiting" event; cleared when a stage starts or the job ends.
+function setWaiting(model, data) {
+  if (!data || !data.stage) return;
+  model.waiting = { stage: data.stage, position: data.position ?? null, ahead: data.ahead ?? 0, etaS: data.eta_s ?? null };
+  if (data.position !== undefined) model.queuePosition = data.position;
+  const stage = ensureStage(model, data.stage);
+  if (stage.status === "pending") stage.status = "waiting";
+}
+
+/** "template: waiting (2 ahead, ~40 s)", as the SDK and the command line write it; "" when nothing waits. */
+export function waitingText(waiting) {
+  if (!waiting) return "";
+  const eta = waiting.etaS === null || waiting.etaS === undefined ? "" : `, ~${formatSeconds(waiting.etaS)}`;
+  return `${waiting.stage}: waiting (${waiting.ahead} ahead${eta})`;
 }
 
 function clamp01(x) {
@@ -117,6 +136,7 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       if (model.state === "running" && model.startedMs === null) model.startedMs = at;
       if (TERMINAL_STATES.has(model.state)) {
         model.finishedMs = model.finishedMs ?? at;
+        model.waiting = null;
         if (model.state === "succeeded") {
           for (const s of model.stages) if (s.status !== "done") { s.status = "done"; s.progress = 1; }
           model.overall = 1;
@@ -125,8 +145,13 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
       if (data.error && !settled) model.error = data.error;
       if (model.state === "failed" && !settled) markFailed(model, data.error?.stage ?? data.stage ?? model.current);
       break;
+    case "waiting":
+      if (!settled) setWaiting(model, data);
+      break;
     case "stage_started": {
       if (settled) break;
+      // Only the waiting stage's own start ends the wait: a replayed start of an earlier stage does not.
+      if (model.waiting && model.waiting.stage === data.stage) model.waiting = null;
       const stage = ensureStage(model, data.stage);
       // A replayed start of a stage the record already counts as done (or running) must not set it back; a
       // re-run after its worker died (attempt 2+) does start over.

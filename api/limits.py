@@ -1,0 +1,59 @@
+"""Submit-time limits that protect the workers: a job's estimated compute (422) and each key's heavy work (429).
+
+Both answers name the request field to change: ``preset``, ``options.drape`` or ``options.seconds``.
+"""
+
+from __future__ import annotations
+
+from fastapi import HTTPException
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from api.ratelimit import retry_after_header
+from pipeline.registry import plan
+from pipeline.stage import JobParams
+from worker import estimates, schedule
+from worker.db import ACTIVE_STATES, Job
+from worker.settings import Settings
+
+HEAVY_RETRY_S = 60
+
+
+def check_compute(params: JobParams, settings: Settings) -> None:
+    """Refuse (422) a job whose estimated compute exceeds ``max_job_compute_s``; the field is what costs most."""
+    compute = estimates.job_compute(params.preset, params.options)
+    if compute.seconds <= settings.max_job_compute_s:
+        return
+    if compute.field == "options.seconds":
+        frames = estimates.drape_frames(params.options)
+        cause = (f"draping {frames} frames (options.seconds x options.fps) of a {params.preset} garment is about "
+                 f"{compute.parts['options.seconds']:.0f} s")
+        hint = "draw a shorter motion or fewer frames per second, or a lighter preset"
+    else:
+        cause = f"the {params.preset} preset's stages are about {compute.parts['preset']:.0f} s"
+        hint = "use a lighter preset or stop earlier with options.until"
+    raise HTTPException(status_code=422, detail={
+        "code": "job_too_large", "field": compute.field,
+        "message": f"{compute.field}: this job is estimated at {compute.seconds:.0f} s of compute ({cause}); this "
+                   f"deployment allows at most {settings.max_job_compute_s:.0f} s per job: {hint}",
+    })
+
+
+def check_heavy(session: Session, owner: str, params: JobParams, settings: Settings) -> None:
+    """Refuse (429) a ``high`` or drape job while the key already has ``max_heavy_jobs_per_key`` of them."""
+    stages = [s.name for s in plan(params.options.get("until"), params.options)]
+    if not schedule.is_heavy(params.preset, stages):
+        return
+    active = session.execute(select(Job.params, Job.plan).where(Job.owner == owner, Job.state.in_(ACTIVE_STATES)))
+    heavy = sum(1 for job_params, job_plan in active if schedule.is_heavy(str(job_params.get("preset")), job_plan))
+    if heavy < settings.max_heavy_jobs_per_key:
+        return
+    field = "options.drape" if "drape" in stages else "preset"
+    raise HTTPException(
+        status_code=429,
+        detail={"code": "too_many_heavy_jobs", "field": field,
+                "message": f"{field}: this key already has {heavy} queued or running high or drape jobs (at most "
+                           f"{settings.max_heavy_jobs_per_key}); wait for one to finish, or submit without "
+                           f"{'drape' if field == 'options.drape' else 'the high preset'}"},
+        headers=retry_after_header(HEAVY_RETRY_S),
+    )

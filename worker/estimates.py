@@ -1,0 +1,108 @@
+"""How long stages take: recorded stage times per preset, a measured table for when nothing is recorded yet, and
+the compute estimate of a whole job that the API checks at submit.
+
+Figures are wall seconds on the reference machine (2 CPU cores, embedded guidance; BENCHMARKS.md). The waiting
+estimate prefers what this deployment recorded (``stage_runs.seconds``, the same figures ``/metrics`` sums), so a
+faster or slower machine corrects it after a few jobs; the submit check uses the table only, so a refusal does not
+depend on what ran before.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from pipeline.presets import PRESETS
+from pipeline.registry import plan
+from worker.db import Job, StageRun
+
+# Draft and standard: bench.e2e per stage (BENCHMARKS.md, End to end); high: not measured end to end, scaled from
+# standard by the vertex and iteration budgets (about 3x), rounded up.
+DEFAULT_STAGE_S: dict[str, dict[str, float]] = {
+    "draft": {"parse": 0.2, "template": 1.0, "splats": 15.0, "deform": 23.0, "texture": 18.0, "drape": 60.0,
+              "export": 1.0},
+    "standard": {"parse": 0.2, "template": 2.5, "splats": 30.0, "deform": 45.0, "texture": 35.0, "drape": 120.0,
+                 "export": 2.5},
+    "high": {"parse": 0.2, "template": 6.0, "splats": 120.0, "deform": 180.0, "texture": 150.0, "drape": 300.0,
+             "export": 7.0},
+}
+DRAPE_FRAME_S_PER_1K_VERTICES = 40.0 / 3.0
+"""One simulated frame: about 40 s for a 3k-vertex garment on 2 cores (README, BENCHMARKS.md Drape), ~linear."""
+DRAPE_DEFAULT_FPS = 12.0
+RECORDED_PER_KEY = 20
+"""Mean of the newest this many finished runs of one (stage, preset)."""
+RECORDED_ROWS = 2000
+CACHE_S = 5.0
+
+
+def default_stage_s(stage: str, preset: str) -> float:
+    table = DEFAULT_STAGE_S.get(preset, DEFAULT_STAGE_S["high"])
+    return table.get(stage, max(table.values()))
+
+
+_cache: dict[int, tuple[float, dict[tuple[str, str], float]]] = {}
+
+
+def recorded_stage_s(session: Session) -> dict[tuple[str, str], float]:
+    """(stage, preset) -> mean seconds of its newest finished runs; re-read at most every few seconds per engine."""
+    engine_id = id(session.get_bind())
+    cached = _cache.get(engine_id)
+    now = time.monotonic()
+    if cached is not None and now - cached[0] < CACHE_S:
+        return cached[1]
+    rows = session.execute(
+        select(StageRun.stage, StageRun.seconds, Job.params)
+        .join(Job, Job.id == StageRun.job_id)
+        .where(StageRun.state == "succeeded", StageRun.seconds.is_not(None))
+        .order_by(StageRun.id.desc())
+        .limit(RECORDED_ROWS)
+    ).all()
+    samples: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for stage, seconds, params in rows:
+        bucket = samples[(stage, str((params or {}).get("preset", "draft")))]
+        if len(bucket) < RECORDED_PER_KEY:
+            bucket.append(float(seconds))
+    means = {key: sum(values) / len(values) for key, values in samples.items()}
+    _cache[engine_id] = (now, means)
+    return means
+
+
+def stage_estimate_s(recorded: dict[tuple[str, str], float], stage: str, preset: str) -> float:
+    """What this deployment recorded for the stage at this preset, else the reference table."""
+    return recorded.get((stage, preset), default_stage_s(stage, preset))
+
+
+@dataclass(frozen=True)
+class JobCompute:
+    """Estimated compute of one job, and which option (a request field) costs most of it."""
+
+    seconds: float
+    field: str
+    parts: dict[str, float]
+
+
+def drape_frames(options: dict[str, Any]) -> int:
+    from pipeline.drape.motion import DEFAULT_SECONDS
+
+    motion = str(options.get("motion") or ("pose" if options.get("pose") else "walk"))
+    seconds = float(options.get("seconds") or DEFAULT_SECONDS.get(motion, 2.0))
+    fps = float(options.get("fps") or DRAPE_DEFAULT_FPS)
+    return int(round(seconds * fps)) + 1
+
+
+def job_compute(preset: str, options: dict[str, Any]) -> JobCompute:
+    """The job's stages from the table plus, with drape, frames (seconds x fps) x the garment's vertex budget."""
+    stages = [s.name for s in plan(options.get("until"), options)]
+    base = sum(default_stage_s(stage, preset) for stage in stages if stage != "drape")
+    parts = {"preset": base}
+    if "drape" in stages:
+        vertices = PRESETS[preset].template.vertex_budget if preset in PRESETS else PRESETS["high"].template.vertex_budget
+        frame_s = DRAPE_FRAME_S_PER_1K_VERTICES * vertices / 1000.0
+        parts["options.seconds"] = default_stage_s("drape", preset) + drape_frames(options) * frame_s
+    field = max(parts, key=parts.get)
+    return JobCompute(seconds=sum(parts.values()), field=field, parts=parts)

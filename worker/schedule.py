@@ -1,0 +1,134 @@
+"""Which queued stage a free worker slot runs next, and where a waiting stage stands in that order.
+
+A stage message on the broker is a ticket for one slot on its queue (``cpu`` / ``gpu``), not an order to run one
+particular stage: when a worker takes a message it runs the queued stage run that ``queue_order`` puts first
+(``worker.tasks``). Every transition to ``queued`` sends exactly one message, so there are never fewer tickets than
+queued runs; a ticket whose run was already taken by an earlier ticket takes the next one, or does nothing. The
+order lives in the job records, so it is the same on the filesystem broker and on Redis, with any number of
+workers, and needs no broker priorities.
+
+The order, most significant first:
+
+1. lane: the job's weight (draft 0, standard 1, high 2; a drape job 2), one lane lighter per ``lane_aging_s``
+   its stage has waited. Light jobs are not held behind a heavy job's long stages beyond the one already running,
+   and a heavy stage still gets its turn once it has waited long enough;
+2. round robin among keys: the key whose latest stage started longest ago (or never) goes first, so one key's
+   many jobs do not starve another's;
+3. a job that has already started goes ahead of later jobs' first stages, so one key's jobs finish in the order
+   they started instead of all together;
+4. submit order, then stage order.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from worker import estimates
+from worker.db import ACTIVE_STATES, Job, StageRun, as_utc, utcnow
+
+LANES = {"draft": 0, "standard": 1, "high": 2}
+HEAVY_LANE = 2
+EPOCH = dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)
+
+
+def job_lane(job: Job) -> int:
+    """The job's weight: its preset's lane, the heaviest for a drape job (frames of cloth simulation)."""
+    if "drape" in (job.plan or []):
+        return HEAVY_LANE
+    return LANES.get(str(job.params.get("preset")), HEAVY_LANE)
+
+
+def is_heavy(preset: str, plan_names: list[str]) -> bool:
+    """A job the per-key cap on heavy work counts: ``high``, or any job that drapes."""
+    return "drape" in plan_names or LANES.get(preset, HEAVY_LANE) >= HEAVY_LANE
+
+
+def _waited_s(run: StageRun, now: dt.datetime) -> float:
+    queued_at = as_utc(run.queued_at)
+    return max(0.0, (now - queued_at).total_seconds()) if queued_at else 0.0
+
+
+def queue_order(session: Session, queue: str, *, lane_aging_s: float,
+                now: dt.datetime | None = None) -> list[tuple[StageRun, Job]]:
+    """The queued stage runs of ``queue``, first to run first."""
+    now = now or utcnow()
+    rows = [tuple(row) for row in session.execute(
+        select(StageRun, Job).join(Job, Job.id == StageRun.job_id)
+        .where(StageRun.queue == queue, StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
+    ).all()]
+    if not rows:
+        return []
+    owners = {job.owner for _, job in rows}
+    served = dict(session.execute(
+        select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
+        .where(Job.owner.in_(owners), StageRun.queue == queue, StageRun.started_at.is_not(None))
+        .group_by(Job.owner)
+    ).all())
+
+    def rank(row: tuple[StageRun, Job]) -> tuple:
+        run, job = row
+        lane = max(0, job_lane(job) - int(_waited_s(run, now) // lane_aging_s))
+        last_served = as_utc(served.get(job.owner)) or EPOCH
+        return lane, last_served, 0 if job.state == "running" else 1, job.seq, run.position
+
+    return sorted(rows, key=rank)
+
+
+def next_run(session: Session, queue: str, *, lane_aging_s: float,
+             skip: set[tuple[str, str]] = frozenset()) -> tuple[str, str] | None:
+    """(job id, stage) a free slot on ``queue`` should claim now; None when nothing is queued there."""
+    for run, _job in queue_order(session, queue, lane_aging_s=lane_aging_s):
+        if (run.job_id, run.stage) not in skip:
+            return run.job_id, run.stage
+    return None
+
+
+@dataclass(frozen=True)
+class Waiting:
+    """A job whose next stage is queued: how many tasks go before it on its queue, and for about how long."""
+
+    stage: str
+    queue: str
+    position: int
+    """1 = the next to start on its queue."""
+    ahead: int
+    """Tasks that start or finish before it: the stages running on its queue plus the queued ones ordered first."""
+    eta_s: float
+    """Estimated seconds until it starts, from the recorded stage times of those tasks' presets."""
+
+
+def waiting_of(session: Session, job: Job, *, lane_aging_s: float) -> Waiting | None:
+    """Where the job's queued stage stands, or None when the job has no queued stage (running, ended)."""
+    if job.state not in ACTIVE_STATES:
+        return None
+    run = session.scalar(select(StageRun).where(StageRun.job_id == job.id, StageRun.state == "queued")
+                         .order_by(StageRun.position).limit(1))
+    if run is None:
+        return None
+    now = utcnow()
+    order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
+    index = next((i for i, (r, _) in enumerate(order) if r.id == run.id), len(order))
+    running = session.execute(
+        select(StageRun, Job).join(Job, Job.id == StageRun.job_id)
+        .where(StageRun.queue == run.queue, StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
+    ).all()
+    recorded = estimates.recorded_stage_s(session)
+
+    def estimate(r: StageRun, j: Job) -> float:
+        return estimates.stage_estimate_s(recorded, r.stage, str(j.params.get("preset")))
+
+    left_running = 0.0
+    for r, j in running:
+        done = j.stage_progress if j.stage == r.stage else 0.0
+        elapsed = (now - as_utc(r.started_at)).total_seconds() if r.started_at else 0.0
+        full = estimate(r, j)
+        # a stage's own progress says how far it is; before its first report, the time it has run does
+        left_running += full * (1.0 - done) if done > 0 else max(full - elapsed, 0.0)
+    queued_ahead = sum(estimate(r, j) for r, j in order[:index])
+    slots = max(1, len(running))  # the slots known busy on this queue; an idle one would have taken it already
+    return Waiting(stage=run.stage, queue=run.queue, position=index + 1, ahead=index + len(running),
+                   eta_s=round((left_running + queued_ahead) / slots, 1))
