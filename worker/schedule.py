@@ -12,8 +12,8 @@ The order, most significant first:
 1. lane: the job's weight (draft 0, standard 1, high 2; a drape job 2), one lane lighter per ``lane_aging_s``
    its stage has waited. Light jobs are not held behind a heavy job's long stages beyond the one already running,
    and a heavy stage still gets its turn once it has waited long enough;
-2. round robin among keys: the key whose latest stage started longest ago (or never) goes first, so one key's
-   many jobs do not starve another's;
+2. round robin among keys: each key's first queued stage, then each key's second, ...; in each round the key whose
+   latest stage started longest ago (or never) goes first, so one key's many jobs do not starve another's;
 3. a job that has already started goes ahead of later jobs' first stages, so one key's jobs finish in the order
    they started instead of all together;
 4. submit order, then stage order.
@@ -22,6 +22,7 @@ The order, most significant first:
 from __future__ import annotations
 
 import datetime as dt
+from collections import defaultdict
 from dataclasses import dataclass
 
 from sqlalchemy import func, select
@@ -69,13 +70,27 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
         .group_by(Job.owner)
     ).all())
 
-    def rank(row: tuple[StageRun, Job]) -> tuple:
+    def lane_of(row: tuple[StageRun, Job]) -> int:
         run, job = row
-        lane = max(0, job_lane(job) - int(_waited_s(run, now) // lane_aging_s))
-        last_served = as_utc(served.get(job.owner)) or EPOCH
-        return lane, last_served, 0 if job.state == "running" else 1, job.seq, run.position
+        return max(0, job_lane(job) - int(_waited_s(run, now) // lane_aging_s))
 
-    return sorted(rows, key=rank)
+    def within_key(row: tuple[StageRun, Job]) -> tuple:
+        run, job = row
+        return 0 if job.state == "running" else 1, job.seq, run.position
+
+    # Round robin: a key's first stage in a lane goes in round 0, its second in round 1, ...; each round takes the
+    # keys served longest ago first. So the whole list is the expected order, not only its head.
+    by_key: dict[tuple[int, str], list[tuple[StageRun, Job]]] = defaultdict(list)
+    for row in rows:
+        by_key[(lane_of(row), row[1].owner)].append(row)
+    ranked = []
+    for (lane, owner), group in by_key.items():
+        last_served = as_utc(served.get(owner)) or EPOCH
+        group.sort(key=within_key)
+        oldest = min(job.seq for _, job in group)  # between keys never served: the one waiting longest
+        for turn, row in enumerate(group):
+            ranked.append(((lane, turn, last_served, oldest, within_key(row)), row))
+    return [row for _, row in sorted(ranked, key=lambda item: item[0])]
 
 
 def next_run(session: Session, queue: str, *, lane_aging_s: float,
