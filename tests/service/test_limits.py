@@ -1,0 +1,77 @@
+"""Limits that protect the worker: per-key caps on heavy (high / drape) work, 429; a job's estimated compute
+beyond what the deployment allows, 422. Each answer names the request field to change."""
+
+from __future__ import annotations
+
+import pytest
+from fastapi.testclient import TestClient
+
+from api.main import create_app
+from tests.service.conftest import make_settings
+from worker import estimates
+
+A = {"Authorization": "Bearer key-a"}
+B = {"Authorization": "Bearer key-b"}
+
+
+@pytest.fixture
+def limited(embedded_config):
+    def build(**overrides) -> TestClient:
+        return TestClient(create_app(make_settings({**embedded_config, "api_keys": "key-a,key-b", **overrides})))
+    return build
+
+
+def _post(client: TestClient, headers, **body):
+    return client.post("/v1/jobs", headers=headers, json={"prompt": "a red t-shirt", **body})
+
+
+def test_each_key_may_have_one_heavy_job_at_a_time(limited):
+    with limited(max_heavy_jobs_per_key=1) as client:
+        assert _post(client, A, preset="high").status_code == 202
+        again = _post(client, A, preset="high")
+        assert again.status_code == 429 and int(again.headers["Retry-After"]) >= 1
+        error = again.json()["error"]
+        assert error["code"] == "too_many_heavy_jobs" and error["field"] == "preset"
+        assert error["message"].startswith("preset: ") and "at most 1" in error["message"]
+        drape = _post(client, A, options={"drape": True})
+        assert drape.status_code == 429 and drape.json()["error"]["field"] == "options.drape"
+        assert _post(client, A, preset="draft").status_code == 202  # light work is not capped by it
+        assert _post(client, A, preset="draft", options={"drape": True, "until": "texture"}).status_code == 202
+        assert _post(client, B, preset="high").status_code == 202  # another key has its own allowance
+
+
+def test_a_canceled_heavy_job_frees_the_allowance(limited):
+    with limited(max_heavy_jobs_per_key=1) as client:
+        job = _post(client, A, preset="high").json()["id"]
+        assert _post(client, A, preset="high").status_code == 429
+        assert client.post(f"/v1/jobs/{job}/cancel", headers=A).json()["state"] == "canceled"
+        assert _post(client, A, preset="high").status_code == 202
+
+
+def test_a_job_beyond_the_deployments_compute_is_refused_naming_the_option(limited):
+    with limited(max_heavy_jobs_per_key=5) as client:
+        long_drape = _post(client, A, preset="high", options={"drape": True, "seconds": 10.0, "fps": 30.0})
+        assert long_drape.status_code == 422
+        error = long_drape.json()["error"]
+        assert error["code"] == "job_too_large" and error["field"] == "options.seconds"
+        assert "301 frames" in error["message"] and "at most 21600 s" in error["message"]
+        assert _post(client, A, preset="high", options={"drape": True, "seconds": 1.0, "fps": 6.0}).status_code == 202
+
+    full_high = estimates.job_compute("high", {}).seconds
+    with limited(max_job_compute_s=full_high - 1) as client:  # same folder: key b, which has no job yet
+        refused = _post(client, B, preset="high")
+        assert refused.status_code == 422 and refused.json()["error"]["field"] == "preset"
+        assert "use a lighter preset" in refused.json()["error"]["message"]
+        assert _post(client, B, preset="high", options={"until": "template"}).status_code == 202
+
+
+def test_the_estimate_scales_with_frames_and_the_garment_vertex_budget():
+    draft = estimates.job_compute("draft", {"drape": True, "seconds": 2.0, "fps": 12.0})
+    high = estimates.job_compute("high", {"drape": True, "seconds": 2.0, "fps": 12.0})
+    frames = 25
+    assert estimates.drape_frames({"seconds": 2.0, "fps": 12.0}) == frames
+    per_frame_draft = (draft.parts["options.seconds"] - estimates.default_stage_s("drape", "draft")) / frames
+    per_frame_high = (high.parts["options.seconds"] - estimates.default_stage_s("drape", "high")) / frames
+    assert per_frame_draft == pytest.approx(40.0)  # README: about 40 s a frame for a 3k-vertex garment
+    assert per_frame_high == pytest.approx(40.0 * 25000 / 3000)
+    assert estimates.job_compute("draft", {"until": "template"}).field == "preset"
