@@ -254,3 +254,28 @@ def test_stored_zip_reads_back_in_python(harness):
     assert archive.namelist() == ["garment.obj", "garment.mtl", "garment.png"]
     assert archive.read("garment.obj") == b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
     assert archive.read("garment.png") == bytes((i * 37) % 256 for i in range(300))
+
+
+def test_progress_model_shows_a_queued_next_stage_as_waiting(harness):
+    # GET /v1/jobs/{id}'s "waiting" and the live "waiting" event (api/routes/events.py), then the stage's start.
+    result = harness.evaluate(
+        """async () => {
+            const p = await import('/js/progress.js');
+            const m = p.modelFromJob({ id: 'j4', state: 'running', stage: 'template', progress: 0.3333,
+                queue_position: 3, waiting: { stage: 'template', queue: 'cpu', position: 3, ahead: 3, eta_s: 95 },
+                stages: [{ name: 'parse', state: 'succeeded', seconds: 0.5 }, { name: 'template', state: 'queued' },
+                         { name: 'export', state: 'pending' }] });
+            const fromRecord = [p.waitingText(m.waiting), m.queuePosition, m.stages.map((s) => s.status).join(',')];
+            p.applyEvent(m, 'stage_started', { stage: 'parse', attempt: 1, progress: 0 });  // replayed: still waiting
+            const afterReplay = p.waitingText(m.waiting);
+            p.applyEvent(m, 'waiting', { type: 'waiting', stage: 'template', queue: 'cpu', position: 2, ahead: 2,
+                                         eta_s: 40.2, progress: 0.3333 });
+            const live = [p.waitingText(m.waiting), m.queuePosition];
+            p.applyEvent(m, 'stage_started', { stage: 'template', attempt: 1, progress: 0.3333 });
+            return { fromRecord, afterReplay, live, started: [m.waiting, m.stages[1].status, p.waitingText(null)] };
+        }"""
+    )
+    assert result["fromRecord"] == ["template: waiting (3 ahead, ~1 min 35 s)", 3, "done,waiting,pending"]
+    assert result["afterReplay"] == "template: waiting (3 ahead, ~1 min 35 s)"
+    assert result["live"] == ["template: waiting (2 ahead, ~40 s)", 2]
+    assert result["started"] == [None, "running", ""]
