@@ -4,6 +4,12 @@ worker computes, against a bare FastAPI endpoint served the same way in the same
 Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the service runs its embedded mode
 (SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
 Bounded: ``--submits`` requests for latency, ``--seconds`` per throughput window. Last line: one JSON object.
+
+``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, and once its
+template stage runs key B submits three draft jobs (all ``--until`` a stage, default template, to keep it short).
+Each of B's drafts' time to finish (from B's submit) is measured three times in the same run, each on a fresh
+service: B's drafts alone (fair scheduler), the mix with the fair scheduler, and the mix with the broker's FIFO
+order (``GARMENTDREAMER_SCHEDULER=fifo``, the behaviour before) as the baseline.
 """
 
 from __future__ import annotations
@@ -127,7 +133,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--submits", type=int, default=200)
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--concurrency", type=int, default=8)
+    parser.add_argument("--mix", action="store_true", help="fair scheduling: one high job of key A, drafts of B")
+    parser.add_argument("--drafts", type=int, default=3)
+    parser.add_argument("--until", default="template", help="--mix: last stage of every job (exports follow)")
     args = parser.parse_args(argv)
+    if args.mix:
+        mix(args.drafts, args.until)
+        return
 
     data_dir = Path(tempfile.mkdtemp(prefix="bench-service-"))
     env = {"GARMENTDREAMER_DATA_DIR": str(data_dir), "GARMENTDREAMER_MAX_ACTIVE_JOBS_PER_KEY": "100000",
@@ -177,6 +189,120 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'submit latency p99 (ms)':32s} {figures['submit_p99_ms']:10.2f} {figures['bare_post_p99_ms']:13.2f}")
     print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}")
     print(f"stage runs the worker finished during the read windows: {stages_during}")
+    print(json.dumps(figures))
+
+
+MIX_KEYS = ("key-a", "key-b")
+MIX_TIMEOUT_S = 900
+
+
+def _start_service(scheduler: str) -> tuple[list[subprocess.Popen], str]:
+    """A fresh embedded service (own data folder): one worker process with one slot, one API process."""
+    data_dir = Path(tempfile.mkdtemp(prefix="bench-mix-"))
+    env = {"GARMENTDREAMER_DATA_DIR": str(data_dir), "GARMENTDREAMER_SCHEDULER": scheduler,
+           "GARMENTDREAMER_API_KEYS": ",".join(MIX_KEYS), "GARMENTDREAMER_RATE_LIMIT_PER_MINUTE": "100000000"}
+    subprocess.run([sys.executable, "-m", "worker.migrate"], cwd=REPO, env={**os.environ, **env}, check=True,
+                   capture_output=True)
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "celery", "-A", "worker.celery_app:app", "worker", "-Q", "cpu,gpu", "-c", "1",
+         "-n", f"mix-{scheduler}@%h", "--without-gossip", "--without-mingle", "-l", "WARNING"],
+        cwd=REPO, env={**os.environ, **env}, start_new_session=True,
+    )
+    api, url = _serve("api.main:create_app", env)
+    return [api, worker], url
+
+
+def _client(url: str, key: str) -> httpx.Client:
+    return httpx.Client(base_url=url, headers={"Authorization": f"Bearer {key}"}, timeout=30)
+
+
+def _submit(client: httpx.Client, prompt: str, seed: int, preset: str, until: str) -> str:
+    response = client.post("/v1/jobs", json={"prompt": prompt, "seed": seed, "preset": preset,
+                                             "options": {"until": until}})
+    if response.status_code != 202:
+        raise RuntimeError(f"submit answered {response.status_code}: {response.text[:300]}")
+    return response.json()["id"]
+
+
+def _wait_all(client: httpx.Client, ids: list[str], since: float) -> dict[str, float]:
+    """Seconds from ``since`` until each job ended (polled every 0.2 s); fails on a job that did not succeed."""
+    ended: dict[str, float] = {}
+    deadline = time.monotonic() + MIX_TIMEOUT_S
+    while len(ended) < len(ids):
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"jobs did not end within {MIX_TIMEOUT_S} s")
+        for job_id in ids:
+            if job_id in ended:
+                continue
+            body = client.get(f"/v1/jobs/{job_id}").json()
+            if body["state"] in ("succeeded", "failed", "canceled"):
+                if body["state"] != "succeeded":
+                    raise RuntimeError(f"job {job_id} {body['state']}: {body.get('error')}")
+                ended[job_id] = time.monotonic() - since
+        time.sleep(0.2)
+    return ended
+
+
+def _wait_running(client: httpx.Client, job_id: str, stage: str) -> None:
+    deadline = time.monotonic() + MIX_TIMEOUT_S
+    while time.monotonic() < deadline:
+        body = client.get(f"/v1/jobs/{job_id}").json()
+        runs = {s["name"]: s["state"] for s in body["stages"]}
+        if runs.get(stage) in ("running", "succeeded"):
+            return
+        time.sleep(0.1)
+    raise RuntimeError(f"{stage} of {job_id} did not start")
+
+
+def _mix_phase(scheduler: str, drafts: int, until: str, with_high: bool) -> dict:
+    """One service, one scenario: B's drafts (times from B's submit) and, with_high, A's high job first."""
+    processes, url = _start_service(scheduler)
+    try:
+        with _client(url, MIX_KEYS[0]) as a, _client(url, MIX_KEYS[1]) as b:
+            warm = _submit(a, "a plain white t-shirt", 99, "draft", until)  # the worker child's imports, kernels
+            _wait_all(a, [warm], time.monotonic())
+            high = None
+            if with_high:
+                high = _submit(a, "a long red evening gown", 1, "high", until)
+                _wait_running(a, high, "template")  # B arrives while A's long stage runs
+            since = time.monotonic()
+            ids = [_submit(b, PROMPTS[i % len(PROMPTS)], i, "draft", until) for i in range(drafts)]
+            ended = _wait_all(b, ids, since)
+            result = {"draft_s": [round(ended[i], 2) for i in ids],
+                      "finish_order": sorted(range(drafts), key=lambda k: ended[ids[k]])}
+            if high is not None:
+                _wait_all(a, [high], since)
+                stages = a.get(f"/v1/jobs/{high}").json()["stages"]
+                result["high_stage_s"] = {s["name"]: round(s["seconds"] or 0.0, 2) for s in stages}
+            return result
+    finally:
+        for process in processes:
+            _stop(process)
+
+
+def mix(drafts: int, until: str) -> None:
+    alone = _mix_phase("fair", drafts, until, with_high=False)
+    fair = _mix_phase("fair", drafts, until, with_high=True)
+    fifo = _mix_phase("fifo", drafts, until, with_high=True)
+    longest_high_stage = max(max(fair["high_stage_s"].values()), max(fifo["high_stage_s"].values()))
+    bound = [round(t + longest_high_stage, 2) for t in alone["draft_s"]]
+    print(f"B's drafts (until {until}), seconds from B's submit to the end; one worker slot, embedded service")
+    print(f"{'draft':>6s} {'alone':>8s} {'fair mix':>9s} {'FIFO mix':>9s} {'alone + one A stage':>20s}")
+    for i in range(drafts):
+        print(f"{i + 1:6d} {alone['draft_s'][i]:8.2f} {fair['draft_s'][i]:9.2f} {fifo['draft_s'][i]:9.2f} "
+              f"{bound[i]:20.2f}")
+    print(f"A's high job, stage seconds: fair {fair['high_stage_s']}  FIFO {fifo['high_stage_s']}")
+    print(f"B's finish order: fair {fair['finish_order']}  FIFO {fifo['finish_order']}")
+    figures = {
+        "until": until, "drafts": drafts,
+        "alone_s": alone["draft_s"], "fair_mix_s": fair["draft_s"], "fifo_mix_s": fifo["draft_s"],
+        "bound_s": bound, "longest_high_stage_s": longest_high_stage,
+        "fair_within_bound": all(t <= b for t, b in zip(fair["draft_s"], bound)),
+        "fifo_within_bound": all(t <= b for t, b in zip(fifo["draft_s"], bound)),
+        "fair_submit_order": fair["finish_order"] == sorted(fair["finish_order"]),
+        "fifo_finish_order": fifo["finish_order"],
+        "high_stage_s_fair": fair["high_stage_s"], "high_stage_s_fifo": fifo["high_stage_s"],
+    }
     print(json.dumps(figures))
 
 
