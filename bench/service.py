@@ -5,8 +5,8 @@ Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the 
 (SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
 Bounded: ``--submits`` requests for latency, ``--seconds`` per throughput window. Last line: one JSON object.
 
-``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, and once its
-template stage runs key B submits three draft jobs (all ``--until`` a stage, default template, to keep it short).
+``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, then key B at
+once submits three draft jobs (all ``--until`` a stage, default template, to keep it short).
 Each of B's drafts' time to finish (from B's submit) is measured three times in the same run, each on a fresh
 service: B's drafts alone (fair scheduler), the mix with the fair scheduler, and the mix with the broker's FIFO
 order (``GARMENTDREAMER_SCHEDULER=fifo``, the behaviour before) as the baseline.
@@ -243,17 +243,6 @@ def _wait_all(client: httpx.Client, ids: list[str], since: float) -> dict[str, f
     return ended
 
 
-def _wait_running(client: httpx.Client, job_id: str, stage: str) -> None:
-    deadline = time.monotonic() + MIX_TIMEOUT_S
-    while time.monotonic() < deadline:
-        body = client.get(f"/v1/jobs/{job_id}").json()
-        runs = {s["name"]: s["state"] for s in body["stages"]}
-        if runs.get(stage) in ("running", "succeeded"):
-            return
-        time.sleep(0.1)
-    raise RuntimeError(f"{stage} of {job_id} did not start")
-
-
 def _mix_phase(scheduler: str, drafts: int, until: str, with_high: bool) -> dict:
     """One service, one scenario: B's drafts (times from B's submit) and, with_high, A's high job first."""
     processes, url = _start_service(scheduler)
@@ -263,8 +252,7 @@ def _mix_phase(scheduler: str, drafts: int, until: str, with_high: bool) -> dict
             _wait_all(a, [warm], time.monotonic())
             high = None
             if with_high:
-                high = _submit(a, "a long red evening gown", 1, "high", until)
-                _wait_running(a, high, "template")  # B arrives while A's long stage runs
+                high = _submit(a, "a long red evening gown", 1, "high", until)  # B's drafts follow at once
             since = time.monotonic()
             ids = [_submit(b, PROMPTS[i % len(PROMPTS)], i, "draft", until) for i in range(drafts)]
             ended = _wait_all(b, ids, since)

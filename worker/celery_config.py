@@ -35,6 +35,9 @@ def _broker_options(settings: Settings) -> dict:
             "processed_folder": str(folder / "processed"),
             "control_folder": str(folder / "control"),
             "store_processed": False,
+            # an idle worker looks for the next stage message this often (kombu's default, 1 s, idles up to a
+            # second between two stages of a job)
+            "polling_interval": 0.2,
         }
     if url.startswith(("redis", "rediss")):
         options: dict = {"visibility_timeout": settings.broker_visibility_timeout_s}

@@ -48,6 +48,11 @@ def default_stage_s(stage: str, preset: str) -> float:
 _cache: dict[int, tuple[float, dict[tuple[str, str], float]]] = {}
 
 
+def forget_recorded() -> None:
+    """Drop the cached recorded times (the next read goes to the database)."""
+    _cache.clear()
+
+
 def recorded_stage_s(session: Session) -> dict[tuple[str, str], float]:
     """(stage, preset) -> mean seconds of its newest finished runs; re-read at most every few seconds per engine."""
     engine_id = id(session.get_bind())

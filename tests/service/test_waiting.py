@@ -35,7 +35,7 @@ def _submit(client: TestClient, prompt: str = "a red t-shirt") -> str:
 
 
 def test_a_running_job_whose_next_stage_is_queued_reports_its_place_and_wait(embedded_settings):
-    estimates._cache.clear()  # recorded times are cached for a few seconds per process
+    estimates.forget_recorded()  # recorded times are cached for a few seconds per process
     with TestClient(create_app(embedded_settings)) as client:
         first, second = _submit(client), _submit(client)
         body = client.get(f"/v1/jobs/{second}").json()
@@ -61,14 +61,14 @@ def test_a_running_job_whose_next_stage_is_queued_reports_its_place_and_wait(emb
 
 
 def test_the_estimate_comes_from_recorded_stage_times_and_reaches_sse_sdk_and_cli(embedded_settings, live_server):
-    estimates._cache.clear()
+    estimates.forget_recorded()
     with TestClient(create_app(embedded_settings)) as client:
         done = _submit(client)
         for stage, seconds in (("parse", 0.5), ("template", 42.0), ("export", 3.0)):
             _step(embedded_settings, done, stage, seconds)
         ahead, behind = _submit(client), _submit(client)
         _step(embedded_settings, ahead, "parse")  # its template (42 s recorded for draft) goes before behind's parse
-    estimates._cache.clear()
+    estimates.forget_recorded()
 
     with live_server(embedded_settings) as server, Client(server.url) as sdk:
         job = sdk.get(behind)
