@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import select, update
-from sqlalchemy.exc import OperationalError
+from sqlalchemy import func, select, update
+from sqlalchemy.exc import OperationalError, SQLAlchemyError
 
 from pipeline.errors import PipelineError, StageCanceled
 from pipeline.registry import get_stage
@@ -29,7 +29,7 @@ from worker import jobs
 from worker.db import Artifact, Job, JobEvent, StageRun, as_utc, session_scope, utcnow
 from worker.notify import notify_job
 from worker.settings import Settings
-from worker.store import ArtifactExists, ArtifactStore, StoreUnavailable, artifact_key
+from worker.store import ArtifactExists, ArtifactStore, StoredObject, StoreUnavailable, artifact_key
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +42,10 @@ CANCEL_GRACE_S = 2.0
 
 class TransientError(Exception):
     """The store, database or broker failed in a way worth retrying."""
+
+
+class StaleAttempt(Exception):
+    """This attempt lost its claim: another attempt holds (or finished) the stage, so it must not store outputs."""
 
 
 @dataclass
@@ -125,6 +129,7 @@ class StageExecution:
 
         try:
             params = self._params()
+            self._preview_count = self._recorded_previews()
             self._workdir = Path(tempfile.mkdtemp(prefix=f"{self.job_id[:8]}-{self.stage.name}-",
                                                   dir=self._ensure_work_root()))
             self._fetch_inputs(self._workdir)
@@ -137,6 +142,10 @@ class StageExecution:
                 raise SoftTimeLimitExceeded()
             recorded = self._upload(self._workdir, result.files)
             return self._finish(recorded)
+        except StaleAttempt:
+            log.warning("stage %s of job %s: attempt %s lost its claim; its outputs are not stored",
+                        self.stage.name, self.job_id, self.claim.attempt)
+            return None
         except (StoreUnavailable, OperationalError) as exc:
             self._release()
             raise TransientError(str(exc)) from exc
@@ -187,19 +196,47 @@ class StageExecution:
         for file, row in latest.items():
             self.store.download(row.key, workdir / file)
 
-    def _put(self, key: str, path: Path) -> Any:
+    def _recorded_previews(self) -> int:
+        """Previews earlier attempts of this stage recorded: this attempt's numbering goes on after them."""
+        with session_scope(self.db_url) as session:
+            return int(session.scalar(
+                select(func.count()).select_from(Artifact)
+                .where(Artifact.job_id == self.job_id, Artifact.stage == self.stage.name, Artifact.preview.is_(True))
+            ) or 0)
+
+    def _key_recorded(self, key: str) -> bool:
+        with session_scope(self.db_url) as session:
+            return session.scalar(select(Artifact.id).where(Artifact.key == key).limit(1)) is not None
+
+    def _put(self, file: str, path: Path) -> StoredObject:
+        """Store ``path`` as ``<stage>/<file>`` without ever writing over a stored object.
+
+        The key is taken: if a job record names it, the attempt that recorded it won and this one is stale; if
+        none does, an attempt died between storing and recording it, and this attempt's object goes beside it
+        under a key of its own (``<claim token>-<file>``), so what was stored is never replaced.
+        """
+        key = artifact_key(self.job_id, self.stage.name, file)
         try:
             return self.store.put_file(key, path)
         except ArtifactExists:
-            # Only an attempt that died before recording leaves an object at a key no job record names.
-            return self.store.put_file(key, path, overwrite=True)
+            if self._key_recorded(key):
+                self.live.lost_claim = True
+                raise StaleAttempt(key) from None
+            own = artifact_key(self.job_id, self.stage.name, f"{self.claim.token[:12]}-{file}")
+            return self.store.put_file(own, path)
+
+    def _still_holds(self) -> bool:
+        with session_scope(self.db_url) as session:
+            return jobs.renew_lease(session, self.claim, self.settings.stage_lease_s)
 
     def _upload(self, workdir: Path, files: tuple[str, ...]) -> list[dict[str, Any]]:
+        if not self._still_holds():  # a stale attempt stores nothing (a new attempt may be running already)
+            self.live.lost_claim = True
+            raise StaleAttempt(self.stage.name)
         recorded = []
         for file in files:
-            key = artifact_key(self.job_id, self.stage.name, file)
-            stored = self._put(key, workdir / file)
-            recorded.append(dict(stage=self.stage.name, file=file, name=f"{self.stage.name}/{file}", key=key,
+            stored = self._put(file, workdir / file)
+            recorded.append(dict(stage=self.stage.name, file=file, name=f"{self.stage.name}/{file}", key=stored.key,
                                  size_bytes=stored.size_bytes, sha256=stored.sha256,
                                  content_type=_content_type(file), preview=False))
         return recorded
@@ -239,6 +276,7 @@ class StageExecution:
             self._on_preview(str(event["artifact"]))
 
     def _on_progress(self, fraction: float, message: str) -> None:
+        """Record progress; best-effort: a failed write is skipped (the next report retries), never the stage."""
         now = time.monotonic()
         if now - self._last_db_progress < PROGRESS_DB_INTERVAL_S and fraction < 1.0:
             return
@@ -248,28 +286,37 @@ class StageExecution:
             or now - self._last_event_at >= PROGRESS_EVENT_INTERVAL_S
             or fraction - self._last_event_fraction >= PROGRESS_EVENT_STEP
         )
-        if store_event:
-            self._last_event_at, self._last_event_fraction = now, fraction
-        with session_scope(self.db_url) as session:
-            jobs.record_progress(session, self.claim, fraction, message, store_event)
-        if store_event:
-            _commit_and_notify(self.settings, self.job_id)
+        try:
+            with session_scope(self.db_url) as session:
+                jobs.record_progress(session, self.claim, fraction, message, store_event)
+            if store_event:
+                self._last_event_at, self._last_event_fraction = now, fraction
+                _commit_and_notify(self.settings, self.job_id)
+        except SQLAlchemyError as exc:
+            log.warning("progress of stage %s of job %s not recorded: %s", self.stage.name, self.job_id, exc)
 
     def _on_preview(self, file: str) -> None:
-        """Store a snapshot of a preview file now (``<stage>/preview-<n>-<file>``) so a viewer can show it."""
+        """Store a snapshot of a preview file now (``<stage>/preview-<n>-<file>``) so a viewer can show it.
+
+        Best-effort: a preview that cannot be stored or recorded is skipped; the stage goes on.
+        """
         self._preview_count += 1
         snapshot = f"preview-{self._preview_count}-{file}"
-        key = artifact_key(self.job_id, self.stage.name, snapshot)
-        stored = self._put(key, self._workdir / file)
         name = f"{self.stage.name}/{snapshot}"
-        with session_scope(self.db_url) as session:
-            jobs.record_artifact(session, self.job_id, stage=self.stage.name, file=snapshot, name=name, key=key,
-                                 size_bytes=stored.size_bytes, sha256=stored.sha256,
-                                 content_type=_content_type(file), preview=True)
-            job = jobs.job_by_id(session, self.job_id)
-            jobs.add_event(session, job, "preview", stage=self.stage.name, artifact=name, file=file,
-                           progress=round(job.progress, 4))
-        _commit_and_notify(self.settings, self.job_id)
+        try:
+            stored = self._put(snapshot, self._workdir / file)
+            with session_scope(self.db_url) as session:
+                jobs.record_artifact(session, self.job_id, stage=self.stage.name, file=snapshot, name=name,
+                                     key=stored.key, size_bytes=stored.size_bytes, sha256=stored.sha256,
+                                     content_type=_content_type(file), preview=True)
+                job = jobs.job_by_id(session, self.job_id)
+                jobs.add_event(session, job, "preview", stage=self.stage.name, artifact=name, file=file,
+                               progress=round(job.progress, 4))
+            _commit_and_notify(self.settings, self.job_id)
+        except StaleAttempt:
+            return  # lost_claim is set: the stage stops at its next progress check
+        except (StoreUnavailable, SQLAlchemyError, OSError) as exc:
+            log.warning("preview %s of job %s not stored: %s", name, self.job_id, exc)
 
     def _over_time(self) -> bool:
         if time.monotonic() - self._started > self._soft_limit_s:
@@ -283,8 +330,11 @@ class StageExecution:
         now = time.monotonic()
         if now - self._last_cancel_poll >= CANCEL_POLL_S:
             self._last_cancel_poll = now
-            with session_scope(self.db_url) as session:
-                self.live.canceled = jobs.is_canceled(session, self.job_id)
+            try:
+                with session_scope(self.db_url) as session:
+                    self.live.canceled = jobs.is_canceled(session, self.job_id)
+            except SQLAlchemyError:
+                pass  # the heartbeat reads it too; a database hiccup must not stop the stage
         return self.live.canceled
 
     def _heartbeat(self) -> None:

@@ -67,6 +67,7 @@ class ArtifactStore(Protocol):
     def download(self, key: str, dest: Path) -> None: ...
     def iter_bytes(self, key: str) -> Iterator[bytes]: ...
     def exists(self, key: str) -> bool: ...
+    def size(self, key: str) -> int: ...
     def presigned_url(self, key: str) -> str | None: ...
     def check(self) -> None: ...
 
@@ -113,6 +114,9 @@ class LocalStore:
 
     def exists(self, key: str) -> bool:
         return self._path(key).is_file()
+
+    def size(self, key: str) -> int:
+        return self._path(key).stat().st_size
 
     def presigned_url(self, key: str) -> str | None:
         return None
@@ -190,6 +194,9 @@ class S3Store:
             if exc.response.get("Error", {}).get("Code") in {"404", "NoSuchKey", "NotFound"}:
                 return False
             raise
+
+    def size(self, key: str) -> int:
+        return int(self._call(self.client.head_object, Key=key)["ContentLength"])
 
     def presigned_url(self, key: str) -> str | None:
         return self.public_client.generate_presigned_url(

@@ -47,6 +47,11 @@ def get_artifact(job_id: str, name: str, session: SessionDep, owner: OwnerDep, s
     url = store.presigned_url(artifact.key)
     if url is not None:
         return RedirectResponse(url, status_code=307)
+    if store.size(artifact.key) != artifact.size_bytes:
+        # The header would promise bytes the object does not have (the stream breaks mid-way): say so instead.
+        raise HTTPException(status_code=500, detail={
+            "code": "artifact_mismatch",
+            "message": f"the stored object of {artifact.name!r} no longer matches its record; nothing was sent"})
     return StreamingResponse(
         store.iter_bytes(artifact.key),
         media_type=artifact.content_type,
