@@ -138,6 +138,17 @@ class Artifact(Base):
     __table_args__ = (UniqueConstraint("job_id", "name", name="uq_artifacts_job_name"),)
 
 
+class WorkerBeat(Base):
+    """A live worker and the queues it serves, renewed by its sweeper: a stage whose queue nobody serves fails."""
+
+    __tablename__ = "worker_beats"
+
+    name: Mapped[str] = mapped_column(String(200), primary_key=True)
+    queues: Mapped[str] = mapped_column(String(400))
+    """Comma-separated queue names (``cpu,gpu``)."""
+    seen_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+
+
 def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     # API and worker are separate processes writing one file: WAL lets readers run beside the writer.
     cursor = dbapi_conn.cursor()

@@ -81,6 +81,11 @@ class Settings(BaseSettings):
     """A running stage renews its lease every lease/4; one not renewed for this long is re-queued."""
     max_stage_attempts: int = Field(3, ge=1)
     """A stage started this many times without finishing fails the job (``attempts_exhausted``)."""
+    stage_resend_after_s: float = Field(120.0, gt=0)
+    """A stage queued this long is sent again when its queue's broker holds fewer messages than queued stages (a
+    message lost between a commit and its send: a worker or the API died there, or the broker was down)."""
+    unserved_fail_after_s: float = Field(900.0, gt=0)
+    """A job whose next stage waited this long on a queue that no live worker serves fails (``no_worker``)."""
     broker_visibility_timeout_s: int = Field(7200, ge=1)
     """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
 

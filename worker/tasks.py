@@ -16,7 +16,7 @@ from celery.signals import worker_ready, worker_shutdown
 from sqlalchemy.exc import OperationalError
 
 from pipeline.registry import STAGES, get_stage
-from worker import schedule
+from worker import schedule, sweep
 from worker.celery_app import app, stage_task_name
 from worker.db import session_scope
 from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
@@ -105,29 +105,58 @@ def _make_stage_task(stage_name: str) -> Task:
 STAGE_TASKS: dict[str, Task] = {stage.name: _make_stage_task(stage.name) for stage in STAGES}
 
 
-def _sweep(worker_name: str | None) -> None:
+def _broker_count(queue: str) -> int:
+    """Messages waiting on ``queue`` in the broker (not those a worker holds)."""
+    from kombu.exceptions import ChannelError
+
+    with app.connection_for_read() as conn:
+        try:
+            return int(conn.default_channel.queue_declare(queue=queue, passive=True).message_count)
+        except ChannelError:
+            return 0  # Redis: a queue with no message has no key, and a passive declare refuses it
+
+
+def _sweep(resume_worker: str | None, beat: tuple[str | None, list[str]] = (None, [])) -> None:
+    """One sweep; ``resume_worker`` (only at start): this worker's name, whose old claims died with it."""
     settings = get_settings()
     try:
-        for job_id, stage in requeue_orphans(settings, worker=worker_name):
+        name, queues = beat
+        if name and queues:
+            sweep.beat(settings, name, queues)
+        for job_id, stage in requeue_orphans(settings, worker=resume_worker):
             log.warning("re-queueing stage %s of job %s (its worker is gone)", stage, job_id)
             send_stage(job_id, stage)
-    except Exception:  # the sweeper must outlive a database hiccup
-        log.exception("orphan sweep failed")
+        for job_id, stage in sweep.lost_messages(settings, _broker_count):
+            log.warning("re-sending stage %s of job %s (queued, and its message is not on the broker)", stage, job_id)
+            send_stage(job_id, stage)
+        for job_id in sweep.fail_unserved(settings):
+            log.warning("job %s failed: no live worker serves its next stage's queue", job_id)
+    except Exception:  # the sweeper must outlive a database or broker hiccup
+        log.exception("sweep failed")
 
 
 _stop_sweeper = threading.Event()
 
 
+def _consumed_queues(sender) -> list[str]:
+    try:
+        return sorted(sender.app.amqp.queues.consume_from)
+    except AttributeError:
+        return []
+
+
 @worker_ready.connect
 def _on_worker_ready(sender=None, **_kwargs) -> None:
-    """Resume what this worker's previous run left mid-stage, then keep sweeping for expired leases."""
+    """Resume what this worker's previous run left mid-stage, then keep sweeping: its beat, expired leases, lost
+    messages, stages no live worker can run."""
     hostname = getattr(sender, "hostname", None)
-    _sweep(hostname)
-    interval = max(get_settings().stage_lease_s / 2, 0.5)
+    queues = _consumed_queues(sender)
+    _sweep(hostname, (hostname, queues))
+    interval = sweep.sweep_interval_s(get_settings())
 
     def loop() -> None:
         while not _stop_sweeper.wait(interval):
-            _sweep(None)
+            _sweep(None, (hostname, queues))
 
     threading.Thread(target=loop, name="orphan-sweeper", daemon=True).start()
 

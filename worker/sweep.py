@@ -1,0 +1,91 @@
+"""What each worker's sweeper does besides re-queueing orphans (``worker.execute.requeue_orphans``): it says which
+queues it serves, re-sends stages whose message was lost, and fails jobs whose queue nobody serves.
+
+A queued stage needs a message on its queue's broker (``worker.schedule``: a ticket for one slot). A message is lost
+when the process that committed the stage dies before sending it (a worker between a stage's finish and the next
+send, the API between its commit and its send), or when every send retry failed. Nothing would ever claim such a
+stage, and its job would count against its key's active-job limit forever.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections import defaultdict
+from collections.abc import Callable
+
+from sqlalchemy import select
+
+from worker import jobs
+from worker.db import ACTIVE_STATES, Job, StageRun, WorkerBeat, as_utc, session_scope, utcnow
+from worker.notify import notify_job
+from worker.settings import Settings
+
+BEAT_FRESH_SWEEPS = 3
+"""A worker whose beat is older than this many sweep intervals (plus a margin) is taken for gone."""
+BEAT_MARGIN_S = 5.0
+
+
+def sweep_interval_s(settings: Settings) -> float:
+    return max(settings.stage_lease_s / 2, 0.5)
+
+
+def beat(settings: Settings, worker: str, queues: list[str]) -> None:
+    """Record that ``worker`` is alive and serves ``queues``."""
+    with session_scope(settings.resolved_database_url()) as session:
+        session.merge(WorkerBeat(name=worker, queues=",".join(sorted(queues)), seen_at=utcnow()))
+
+
+def served_queues(settings: Settings, now: dt.datetime | None = None) -> set[str]:
+    """Queues some live worker serves (by their beats)."""
+    now = now or utcnow()
+    fresh = now - dt.timedelta(seconds=BEAT_FRESH_SWEEPS * sweep_interval_s(settings) + BEAT_MARGIN_S)
+    with session_scope(settings.resolved_database_url()) as session:
+        rows = session.scalars(select(WorkerBeat.queues).where(WorkerBeat.seen_at >= fresh)).all()
+    return {queue for row in rows for queue in row.split(",") if queue}
+
+
+def _waiting_runs(settings: Settings, older_than_s: float, now: dt.datetime) -> list[StageRun]:
+    cutoff = now - dt.timedelta(seconds=older_than_s)
+    with session_scope(settings.resolved_database_url()) as session:
+        return list(session.scalars(
+            select(StageRun).join(Job, Job.id == StageRun.job_id)
+            .where(StageRun.state == "queued", StageRun.queued_at < cutoff, Job.state.in_(ACTIVE_STATES))
+            .order_by(StageRun.queued_at)
+        ))
+
+
+def lost_messages(settings: Settings, broker_count: Callable[[str], int],
+                  now: dt.datetime | None = None) -> list[tuple[str, str]]:
+    """(job id, stage) to send again: per queue, as many of the longest-waiting stages as the broker lacks.
+
+    Only stages queued for ``stage_resend_after_s`` count, so a send in progress is never doubled; an extra
+    message would be harmless anyway (it finds nothing to claim, or the scheduler's next stage).
+    """
+    now = now or utcnow()
+    by_queue: dict[str, list[StageRun]] = defaultdict(list)
+    for run in _waiting_runs(settings, settings.stage_resend_after_s, now):
+        by_queue[run.queue].append(run)
+    resend = []
+    for queue, runs in by_queue.items():
+        missing = len(runs) - broker_count(queue)
+        resend += [(run.job_id, run.stage) for run in runs[:max(0, missing)]]
+    return resend
+
+
+def fail_unserved(settings: Settings, now: dt.datetime | None = None) -> list[str]:
+    """Fail every job whose next stage waited ``unserved_fail_after_s`` on a queue no live worker serves."""
+    now = now or utcnow()
+    served = served_queues(settings, now)
+    failed = []
+    for run in _waiting_runs(settings, settings.unserved_fail_after_s, now):
+        if run.queue in served:
+            continue
+        waited = (now - as_utc(run.queued_at)).total_seconds()
+        with session_scope(settings.resolved_database_url()) as session:
+            jobs.fail_queued_stage(
+                session, run.job_id, run.stage, code="no_worker",
+                message=f"no worker serves the {run.queue!r} queue that stage {run.stage!r} needs (waited "
+                        f"{waited:.0f} s); start a worker with -Q {run.queue}, or resubmit")
+        notify_job(settings, run.job_id, 0)
+        failed.append(run.job_id)
+    return failed
