@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session
 from api.ratelimit import retry_after_header
 from pipeline.registry import plan
 from pipeline.stage import JobParams
-from worker import estimates, schedule
+from worker import estimates, plugins, schedule, sweep
 from worker.db import ACTIVE_STATES, Job
 from worker.settings import Settings
 
@@ -57,3 +57,20 @@ def check_heavy(session: Session, owner: str, params: JobParams, settings: Setti
                            f"{'drape' if field == 'options.drape' else 'the high preset'}"},
         headers=retry_after_header(HEAVY_RETRY_S),
     )
+
+
+def check_plugins(params: JobParams, settings: Settings) -> None:
+    """Refuse (422) a guidance or normals plug-in that no live worker of this deployment can run (its model
+    folder, or the diffusion extra, is missing there): the job would only fail minutes later in its stage."""
+    offered = sweep.offered_plugins(settings)
+    for field, plugin in plugins.requested(params.options):
+        if plugin in offered:
+            continue
+        kind, name = plugin.split(":")
+        folder = plugins.MODEL_PLUGINS.get(plugin)
+        need = f"its model folder ({folder}) and the diffusion extra" if folder else "it"
+        raise HTTPException(status_code=422, detail={
+            "code": "plugin_unavailable", "field": field,
+            "message": f"{field}: this deployment cannot run {kind} {name!r}: no live worker has {need}; "
+                       f"expected one of {', '.join(sorted(p.split(':')[1] for p in offered if p.startswith(kind)))}",
+        })

@@ -146,6 +146,8 @@ class WorkerBeat(Base):
     name: Mapped[str] = mapped_column(String(200), primary_key=True)
     queues: Mapped[str] = mapped_column(String(400))
     """Comma-separated queue names (``cpu,gpu``)."""
+    plugins: Mapped[str] = mapped_column(String(400), default="")
+    """Comma-separated plug-ins it can run (``guidance:diffusion``: its model folder is there), ``worker.plugins``."""
     seen_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
 

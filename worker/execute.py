@@ -28,6 +28,7 @@ from pipeline.stage import JobParams
 from worker import jobs
 from worker.db import Artifact, Job, JobEvent, StageRun, as_utc, session_scope, utcnow
 from worker.notify import notify_job
+from worker.sweep import served_queues
 from worker.settings import Settings
 from worker.store import ArtifactExists, ArtifactStore, StoredObject, StoreUnavailable, artifact_key
 
@@ -242,6 +243,7 @@ class StageExecution:
         return recorded
 
     def _finish(self, recorded: list[dict[str, Any]]) -> str | None:
+        served = served_queues(self.settings)
         with session_scope(self.db_url) as session:
             run = session.scalar(select(StageRun).where(StageRun.job_id == self.job_id,
                                                         StageRun.stage == self.stage.name))
@@ -251,7 +253,7 @@ class StageExecution:
             for row in recorded:
                 jobs.record_artifact(session, self.job_id, **row)
             next_stage = jobs.finish_stage(session, self.claim, seconds=seconds,
-                                           files=[row["file"] for row in recorded])
+                                           files=[row["file"] for row in recorded], served_queues=served)
         _commit_and_notify(self.settings, self.job_id)
         return next_stage
 

@@ -18,6 +18,7 @@ from sqlalchemy.orm import Session
 
 from pipeline.registry import plan
 from pipeline.stage import JobParams
+from worker import routing
 from worker.db import ACTIVE_STATES, TERMINAL_STATES, Artifact, Job, JobEvent, StageRun, utcnow
 
 
@@ -130,12 +131,16 @@ def events_after(session: Session, job_id: str, after_id: int, limit: int = 500)
     )
 
 
-def mark_queued(session: Session, job_id: str, stage: str) -> None:
-    """The stage's task is about to be sent (called in the transaction that precedes the send)."""
+def mark_queued(session: Session, job_id: str, stage: str, queue: str | None = None) -> None:
+    """The stage's task is about to be sent (called in the transaction that precedes the send); ``queue``: where
+    it goes (``worker.routing``), else where it was planned."""
+    values: dict[str, Any] = {"state": "queued", "queued_at": utcnow()}
+    if queue is not None:
+        values["queue"] = queue
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == job_id, StageRun.stage == stage, StageRun.state.in_(("pending", "queued")))
-        .values(state="queued", queued_at=utcnow())
+        .values(**values)
     )
 
 
@@ -286,8 +291,12 @@ def record_artifact(session: Session, job_id: str, *, stage: str, file: str, nam
     return artifact
 
 
-def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Sequence[str]) -> str | None:
-    """Mark the stage done (if the claim still holds) and return the next stage to enqueue, or None."""
+def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Sequence[str],
+                 served_queues: set[str] | None = None) -> str | None:
+    """Mark the stage done (if the claim still holds) and return the next stage to enqueue, or None.
+
+    ``served_queues`` (the queues live workers serve) routes the next stage (``worker.routing``); None keeps the
+    queue it was planned on."""
     now = utcnow()
     job = _lock_job(session, claim.job_id)
     result = session.execute(
@@ -309,7 +318,8 @@ def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Seque
     if position + 1 < len(job.plan):
         next_stage = job.plan[position + 1]
         job.stage, job.stage_progress = next_stage, 0.0
-        mark_queued(session, job.id, next_stage)
+        queue = routing.queue_for(next_stage, served_queues) if served_queues is not None else None
+        mark_queued(session, job.id, next_stage, queue)
         return next_stage
     job.state, job.finished_at = "succeeded", now
     _state_event(session, job)

@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 from sqlalchemy import select
 
-from worker import jobs
+from worker import jobs, plugins
 from worker.db import ACTIVE_STATES, Job, StageRun, WorkerBeat, as_utc, session_scope, utcnow
 from worker.notify import notify_job
 from worker.settings import Settings
@@ -30,18 +30,30 @@ def sweep_interval_s(settings: Settings) -> float:
 
 
 def beat(settings: Settings, worker: str, queues: list[str]) -> None:
-    """Record that ``worker`` is alive and serves ``queues``."""
+    """Record that ``worker`` is alive, serves ``queues`` and can run the plug-ins whose models it has."""
     with session_scope(settings.resolved_database_url()) as session:
-        session.merge(WorkerBeat(name=worker, queues=",".join(sorted(queues)), seen_at=utcnow()))
+        session.merge(WorkerBeat(name=worker, queues=",".join(sorted(queues)),
+                                 plugins=",".join(plugins.local_plugins()), seen_at=utcnow()))
+
+
+def live_beats(settings: Settings, now: dt.datetime | None = None) -> list[WorkerBeat]:
+    now = now or utcnow()
+    fresh = now - dt.timedelta(seconds=BEAT_FRESH_SWEEPS * sweep_interval_s(settings) + BEAT_MARGIN_S)
+    with session_scope(settings.resolved_database_url()) as session:
+        return list(session.scalars(select(WorkerBeat).where(WorkerBeat.seen_at >= fresh)))
 
 
 def served_queues(settings: Settings, now: dt.datetime | None = None) -> set[str]:
     """Queues some live worker serves (by their beats)."""
-    now = now or utcnow()
-    fresh = now - dt.timedelta(seconds=BEAT_FRESH_SWEEPS * sweep_interval_s(settings) + BEAT_MARGIN_S)
-    with session_scope(settings.resolved_database_url()) as session:
-        rows = session.scalars(select(WorkerBeat.queues).where(WorkerBeat.seen_at >= fresh)).all()
-    return {queue for row in rows for queue in row.split(",") if queue}
+    return {queue for row in live_beats(settings, now) for queue in row.queues.split(",") if queue}
+
+
+def offered_plugins(settings: Settings) -> set[str]:
+    """Plug-ins some live worker can run; with no live worker yet (one starting), what this machine has."""
+    beats = live_beats(settings)
+    if not beats:
+        return set(plugins.local_plugins())
+    return {name for row in beats for name in (row.plugins or "").split(",") if name}
 
 
 def _waiting_runs(settings: Settings, older_than_s: float, now: dt.datetime) -> list[StageRun]:

@@ -13,12 +13,13 @@ import threading
 
 from celery import Task
 from celery.signals import worker_ready, worker_shutdown
+from sqlalchemy import select
 from sqlalchemy.exc import OperationalError
 
 from pipeline.registry import STAGES, get_stage
 from worker import schedule, sweep
 from worker.celery_app import app, stage_task_name
-from worker.db import session_scope
+from worker.db import StageRun, session_scope
 from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
 from worker.settings import Settings, get_settings
 from worker.store import make_store
@@ -29,9 +30,17 @@ MAX_TRANSIENT_RETRIES = 6
 SEND_RETRY_POLICY = {"max_retries": 10, "interval_start": 0.5, "interval_step": 1.0, "interval_max": 10.0}
 
 
+def _run_queue(job_id: str, stage: str) -> str | None:
+    with session_scope(get_settings().resolved_database_url()) as session:
+        return session.scalar(select(StageRun.queue).where(StageRun.job_id == job_id, StageRun.stage == stage))
+
+
 def send_stage(job_id: str, stage: str) -> None:
-    """Enqueue ``stage`` of ``job_id`` (its queue comes from the routing table); retried while the broker is down."""
-    app.send_task(stage_task_name(stage), args=[job_id], retry=True, retry_policy=SEND_RETRY_POLICY)
+    """Enqueue ``stage`` of ``job_id`` on the queue its run was given (``worker.routing``; else the routing
+    table's); retried while the broker is down."""
+    queue = _run_queue(job_id, stage)
+    options = {"queue": queue} if queue else {}
+    app.send_task(stage_task_name(stage), args=[job_id], retry=True, retry_policy=SEND_RETRY_POLICY, **options)
 
 
 MAX_PICKS = 20
@@ -68,14 +77,15 @@ def _run_ticket(worker: str, queue: str, named: tuple[str, str]) -> tuple[str, s
 
 def _make_stage_task(stage_name: str) -> Task:
     settings = get_settings()
-    queue = get_stage(stage_name).queue
-    # Any slot may run any stage of its queue, so the Celery limits are the longest stage's; each stage's own
-    # soft limit is enforced by its execution (worker.execute), the hard one by this and the orphan sweep.
-    same_queue = [s.name for s in STAGES if s.queue == queue]
-    soft = max(settings.soft_limit_s(name) for name in same_queue)
-    hard = max(settings.hard_limit_s(name) for name in same_queue)
+    # Any slot may run any stage of its queue (and stages move between queues, worker.routing), so the Celery
+    # limits are the longest stage's; each stage's own soft limit is enforced by its execution (worker.execute),
+    # the hard one by this and the orphan sweep.
+    soft = max(settings.soft_limit_s(s.name) for s in STAGES)
+    hard = max(settings.hard_limit_s(s.name) for s in STAGES)
 
     def run_stage(self: Task, job_id: str) -> None:
+        # the queue this ticket came from: its slot runs that queue's next stage
+        queue = (self.request.delivery_info or {}).get("routing_key") or get_stage(stage_name).queue
         try:
             ran_job, next_stage = _run_ticket(self.request.hostname or "worker", queue, (job_id, stage_name))
         except TransientError as exc:

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
 from sqlalchemy.exc import IntegrityError
 
 from api.deps import OwnerDep, SessionDep, SettingsDep
-from api.limits import check_compute, check_heavy
+from api.limits import check_compute, check_heavy, check_plugins
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
 from api.schemas import ErrorBody, JobCreate, JobPage, JobPublic, JobState
@@ -57,6 +57,7 @@ def submit_job(
     """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
     params = _params(body, settings)
     check_compute(params, settings)
+    check_plugins(params, settings)
     url = settings.resolved_database_url()
     with session_scope(url) as session:
         if idempotency_key:

@@ -130,8 +130,15 @@ def static_server(static_files_dir: Path) -> Iterator[str]:
 
 @pytest.fixture(scope="session")
 def embedded_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """Base URL of `garmentdreamer serve` without API keys, data in a fresh GARMENTDREAMER_DATA_DIR."""
-    with running_server(tmp_path_factory.mktemp("garmentdreamer-data")) as url:
+    """Base URL of `garmentdreamer serve` without API keys, data in a fresh GARMENTDREAMER_DATA_DIR; with local
+    model folders (a model_index.json each) so the model plug-ins are offered (their stages are not run here)."""
+    models = tmp_path_factory.mktemp("models")
+    env = {}
+    for name in ("GARMENTDREAMER_SD_MODEL_DIR", "GARMENTDREAMER_MARIGOLD_MODEL_DIR"):
+        (models / name.lower()).mkdir()
+        (models / name.lower() / "model_index.json").write_text("{}")
+        env[name] = str(models / name.lower())
+    with running_server(tmp_path_factory.mktemp("garmentdreamer-data"), env) as url:
         yield url
 
 

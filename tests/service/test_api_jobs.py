@@ -185,7 +185,18 @@ def test_choices_list_what_submit_accepts(client):
         assert client.post("/v1/jobs", json=body).status_code in (202, 429)  # 429: the active-job limit
 
 
-def test_choices_list_the_plugins_and_motions_submit_accepts(client):
+def _model_folders(tmp_path, monkeypatch) -> None:
+    """Local model folders for the model plug-ins (a diffusers folder is one with model_index.json), so this
+    deployment offers them (worker.plugins); their stages are not run here."""
+    for env in ("GARMENTDREAMER_SD_MODEL_DIR", "GARMENTDREAMER_MARIGOLD_MODEL_DIR"):
+        folder = tmp_path / env.lower()
+        folder.mkdir()
+        (folder / "model_index.json").write_text("{}")
+        monkeypatch.setenv(env, str(folder))
+
+
+def test_choices_list_the_plugins_and_motions_submit_accepts(client, tmp_path, monkeypatch):
+    _model_folders(tmp_path, monkeypatch)
     from pipeline.drape.motion import MOTIONS
     from pipeline.guidance.registry import GUIDANCE
     from pipeline.normals.registry import NORMALS
@@ -253,7 +264,8 @@ def test_guidance_and_normals_choices_are_the_plugin_registries():
     assert choices("normals") == set(NORMALS.names())
 
 
-def test_guidance_choice_is_validated(client):
+def test_guidance_choice_is_validated(client, tmp_path, monkeypatch):
+    _model_folders(tmp_path, monkeypatch)
     accepted = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "diffusion"}})
     assert accepted.status_code == 202 and accepted.json()["options"] == {"guidance": "diffusion"}
     refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "dalle"}})
