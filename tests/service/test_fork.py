@@ -16,6 +16,7 @@ def _backend_pid(url: str) -> int:
 
 
 def test_a_forked_child_does_not_reuse_the_parents_pooled_connection(pg_url):
+    pg_url = f"{pg_url}?application_name=fork-test"  # an engine of this test alone: its pool holds one connection
     parent = _backend_pid(pg_url)  # the connection goes back to the parent's pool, open
     assert _backend_pid(pg_url) == parent  # the pool hands the same one out again
     read_end, write_end = os.pipe()
