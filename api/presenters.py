@@ -14,7 +14,8 @@ def job_public(session: Session, job: Job, lane_aging_s: float | None = None) ->
     """The public body; ``lane_aging_s`` defaults to this process's setting (the workers read the same variable)."""
     error = jobs.error_of(job)
     aging = lane_aging_s if lane_aging_s is not None else get_settings().lane_aging_s
-    waiting = schedule.waiting_of(session, job, lane_aging_s=aging)
+    runs = jobs.stage_runs(session, job.id)
+    waiting = schedule.waiting_of(session, job, lane_aging_s=aging, runs=runs)
     return JobPublic(
         id=job.id,
         state=job.state,
@@ -30,7 +31,7 @@ def job_public(session: Session, job: Job, lane_aging_s: float | None = None) ->
         options=job.params.get("options") or {},
         stages=[
             StagePublic(name=r.stage, state=r.state, queue=r.queue, attempts=r.attempts, seconds=r.seconds)
-            for r in jobs.stage_runs(session, job.id)
+            for r in runs
         ],
         created_at=as_utc(job.created_at),
         updated_at=as_utc(job.updated_at),

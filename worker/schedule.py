@@ -36,11 +36,11 @@ HEAVY_LANE = 2
 EPOCH = dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)
 
 
-def job_lane(job: Job) -> int:
+def lane_of(preset: str, plan_names: list[str] | None) -> int:
     """The job's weight: its preset's lane, the heaviest for a drape job (frames of cloth simulation)."""
-    if "drape" in (job.plan or []):
+    if "drape" in (plan_names or []):
         return HEAVY_LANE
-    return LANES.get(str(job.params.get("preset")), HEAVY_LANE)
+    return LANES.get(preset, HEAVY_LANE)
 
 
 def is_heavy(preset: str, plan_names: list[str]) -> bool:
@@ -48,57 +48,78 @@ def is_heavy(preset: str, plan_names: list[str]) -> bool:
     return "drape" in plan_names or LANES.get(preset, HEAVY_LANE) >= HEAVY_LANE
 
 
-def _waited_s(run: StageRun, now: dt.datetime) -> float:
-    queued_at = as_utc(run.queued_at)
-    return max(0.0, (now - queued_at).total_seconds()) if queued_at else 0.0
+@dataclass(frozen=True)
+class Queued:
+    """One queued stage run, with what the order needs of its job (read as plain columns: this runs on every
+    status read of a waiting job)."""
+
+    run_id: int
+    job_id: str
+    stage: str
+    position: int
+    queued_at: dt.datetime | None
+    seq: int
+    owner: str
+    started: bool
+    """The job has started (a stage of it ran)."""
+    preset: str
+    lane: int
+
+
+SERVED_WINDOW = dt.timedelta(days=1)
+"""Round robin looks at stage starts this recent; a key not served for longer counts as never served."""
 
 
 def queue_order(session: Session, queue: str, *, lane_aging_s: float,
-                now: dt.datetime | None = None) -> list[tuple[StageRun, Job]]:
+                now: dt.datetime | None = None) -> list[Queued]:
     """The queued stage runs of ``queue``, first to run first."""
     now = now or utcnow()
-    rows = [tuple(row) for row in session.execute(
-        select(StageRun, Job).join(Job, Job.id == StageRun.job_id)
+    rows = session.execute(
+        select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
+               Job.owner, Job.state, Job.params, Job.plan)
+        .join(Job, Job.id == StageRun.job_id)
         .where(StageRun.queue == queue, StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
-    ).all()]
+    ).all()
     if not rows:
         return []
-    owners = {job.owner for _, job in rows}
+    queued = []
+    for run_id, job_id, stage, position, queued_at, seq, owner, state, params, plan_names in rows:
+        preset = str((params or {}).get("preset"))
+        waited = max(0.0, (now - as_utc(queued_at)).total_seconds()) if queued_at else 0.0
+        lane = max(0, lane_of(preset, plan_names) - int(waited // lane_aging_s))
+        queued.append(Queued(run_id, job_id, stage, position, as_utc(queued_at), seq, owner, state == "running",
+                             preset, lane))
     served = dict(session.execute(
         select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
-        .where(Job.owner.in_(owners), StageRun.queue == queue, StageRun.started_at.is_not(None))
+        .where(Job.owner.in_({q.owner for q in queued}), StageRun.queue == queue,
+               StageRun.started_at > now - SERVED_WINDOW)
         .group_by(Job.owner)
     ).all())
 
-    def lane_of(row: tuple[StageRun, Job]) -> int:
-        run, job = row
-        return max(0, job_lane(job) - int(_waited_s(run, now) // lane_aging_s))
-
-    def within_key(row: tuple[StageRun, Job]) -> tuple:
-        run, job = row
-        return 0 if job.state == "running" else 1, job.seq, run.position
+    def within_key(q: Queued) -> tuple:
+        return 0 if q.started else 1, q.seq, q.position
 
     # Round robin: a key's first stage in a lane goes in round 0, its second in round 1, ...; each round takes the
     # keys served longest ago first. So the whole list is the expected order, not only its head.
-    by_key: dict[tuple[int, str], list[tuple[StageRun, Job]]] = defaultdict(list)
-    for row in rows:
-        by_key[(lane_of(row), row[1].owner)].append(row)
+    by_key: dict[tuple[int, str], list[Queued]] = defaultdict(list)
+    for q in queued:
+        by_key[(q.lane, q.owner)].append(q)
     ranked = []
     for (lane, owner), group in by_key.items():
         last_served = as_utc(served.get(owner)) or EPOCH
         group.sort(key=within_key)
-        oldest = min(job.seq for _, job in group)  # between keys never served: the one waiting longest
-        for turn, row in enumerate(group):
-            ranked.append(((lane, turn, last_served, oldest, within_key(row)), row))
-    return [row for _, row in sorted(ranked, key=lambda item: item[0])]
+        oldest = min(q.seq for q in group)  # between keys never served: the one waiting longest
+        for turn, q in enumerate(group):
+            ranked.append(((lane, turn, last_served, oldest, within_key(q)), q))
+    return [q for _, q in sorted(ranked, key=lambda item: item[0])]
 
 
 def next_run(session: Session, queue: str, *, lane_aging_s: float,
              skip: set[tuple[str, str]] = frozenset()) -> tuple[str, str] | None:
     """(job id, stage) a free slot on ``queue`` should claim now; None when nothing is queued there."""
-    for run, _job in queue_order(session, queue, lane_aging_s=lane_aging_s):
-        if (run.job_id, run.stage) not in skip:
-            return run.job_id, run.stage
+    for q in queue_order(session, queue, lane_aging_s=lane_aging_s):
+        if (q.job_id, q.stage) not in skip:
+            return q.job_id, q.stage
     return None
 
 
@@ -116,34 +137,37 @@ class Waiting:
     """Estimated seconds until it starts, from the recorded stage times of those tasks' presets."""
 
 
-def waiting_of(session: Session, job: Job, *, lane_aging_s: float) -> Waiting | None:
-    """Where the job's queued stage stands, or None when the job has no queued stage (running, ended)."""
+def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
+               runs: list[StageRun] | None = None) -> Waiting | None:
+    """Where the job's queued stage stands, or None when the job has no queued stage (running, ended).
+
+    ``runs``: the job's stage runs when the caller has them already (no query then for a job that is not waiting).
+    """
     if job.state not in ACTIVE_STATES:
         return None
-    run = session.scalar(select(StageRun).where(StageRun.job_id == job.id, StageRun.state == "queued")
-                         .order_by(StageRun.position).limit(1))
+    if runs is None:
+        runs = list(session.scalars(select(StageRun).where(StageRun.job_id == job.id)))
+    run = min((r for r in runs if r.state == "queued"), key=lambda r: r.position, default=None)
     if run is None:
         return None
     now = utcnow()
     order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
-    index = next((i for i, (r, _) in enumerate(order) if r.id == run.id), len(order))
+    index = next((i for i, q in enumerate(order) if q.run_id == run.id), len(order))
     running = session.execute(
-        select(StageRun, Job).join(Job, Job.id == StageRun.job_id)
+        select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
+        .join(Job, Job.id == StageRun.job_id)
         .where(StageRun.queue == run.queue, StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
     ).all()
     recorded = estimates.recorded_stage_s(session)
 
-    def estimate(r: StageRun, j: Job) -> float:
-        return estimates.stage_estimate_s(recorded, r.stage, str(j.params.get("preset")))
-
     left_running = 0.0
-    for r, j in running:
-        done = j.stage_progress if j.stage == r.stage else 0.0
-        elapsed = (now - as_utc(r.started_at)).total_seconds() if r.started_at else 0.0
-        full = estimate(r, j)
+    for stage, started_at, job_stage, stage_progress, params in running:
+        full = estimates.stage_estimate_s(recorded, stage, str((params or {}).get("preset")))
+        done = stage_progress if job_stage == stage else 0.0
+        elapsed = (now - as_utc(started_at)).total_seconds() if started_at else 0.0
         # a stage's own progress says how far it is; before its first report, the time it has run does
         left_running += full * (1.0 - done) if done > 0 else max(full - elapsed, 0.0)
-    queued_ahead = sum(estimate(r, j) for r, j in order[:index])
+    queued_ahead = sum(estimates.stage_estimate_s(recorded, q.stage, q.preset) for q in order[:index])
     slots = max(1, len(running))  # the slots known busy on this queue; an idle one would have taken it already
     return Waiting(stage=run.stage, queue=run.queue, position=index + 1, ahead=index + len(running),
                    eta_s=round((left_running + queued_ahead) / slots, 1))

@@ -144,4 +144,4 @@ def test_drape_jobs_take_the_heavy_lane(db_url):
     draft = _submit(db_url, "key-a")
     with session_scope(db_url) as session:
         order = schedule.queue_order(session, "cpu", lane_aging_s=AGING_S)
-    assert [(r.job_id, r.stage) for r, _ in order] == [(draft, "parse"), (drape, "template")]
+    assert [(q.job_id, q.stage, q.lane) for q in order] == [(draft, "parse", 0), (drape, "template", 2)]
