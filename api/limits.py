@@ -41,14 +41,15 @@ def check_compute(params: JobParams, settings: Settings) -> None:
 
 def check_heavy(session: Session, owner: str, params: JobParams, settings: Settings) -> None:
     """Refuse (429) a ``high`` or drape job while the key already has ``max_heavy_jobs_per_key`` of them."""
-    stages = [s.name for s in plan(params.options.get("until"), params.options)]
+    stages = [s.name for s in plan(params.options.get("until"), params.options, params.preset)]
     if not schedule.is_heavy(params.preset, stages):
         return
     active = session.execute(select(Job.params, Job.plan).where(Job.owner == owner, Job.state.in_(ACTIVE_STATES)))
     heavy = sum(1 for job_params, job_plan in active if schedule.is_heavy(str(job_params.get("preset")), job_plan))
     if heavy < settings.max_heavy_jobs_per_key:
         return
-    field = "options.drape" if "drape" in stages else "preset"
+    # what makes it heavy: the high preset itself, else its drape (asked for, or the preset's default)
+    field = "preset" if schedule.is_heavy(params.preset, []) else "options.drape"
     raise HTTPException(
         status_code=429,
         detail={"code": "too_many_heavy_jobs", "field": field,

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, StringConstraints, field_validator
 
+from pipeline.body.bones import ANNY_BONES
+from pipeline.cloth.fabrics import FABRICS
+from pipeline.drape.options import FPS_RANGE, MAX_BONE_NAME_CHARS, SECONDS_RANGE, TIGHTNESS_RANGE
 from pipeline.errors import InvalidInput
 from pipeline.presets import get_preset
 from pipeline.registry import STOPPABLE_STAGES
@@ -19,10 +22,17 @@ DrapeMotion = Literal["rest", "arms_raised", "walk", "turn", "pose"]
 """The drape stage's motions (pipeline/drape/motion.py MOTIONS; a test keeps the two equal)."""
 
 
+BoneName = Annotated[str, StringConstraints(min_length=1, max_length=MAX_BONE_NAME_CHARS)]
+"""An anny bone (pipeline/body/bones.py); unknown names are refused at submit by pipeline.drape.options."""
+Rotation = tuple[float, float, float]
+"""[rx, ry, rz] degrees, each within ±180 (checked at submit by pipeline.drape.motion.parse_pose)."""
+
+
 class BodyShapeOptions(BaseModel):
     """anny phenotype of the body a garment is draped on: each in [0, 1], 0.5 = the average adult."""
 
-    model_config = ConfigDict(extra="forbid")
+    # NaN / Infinity are refused everywhere: SQLite would store them, PostgreSQL's JSON would not (a 500)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     gender: float | None = Field(None, ge=0.0, le=1.0, description="0 female, 1 male")
     age: float | None = Field(None, ge=0.0, le=1.0)
@@ -33,11 +43,13 @@ class BodyShapeOptions(BaseModel):
 
 
 class JobOptions(BaseModel):
-    """Options of a job; an unknown key is refused."""
+    """Options of a job; an unknown key is refused, and the drape options are checked as the drape stage reads them
+    (``pipeline.drape.options``) at submit, so a bad bone fails now rather than minutes later."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}")
+    until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}",
+                              json_schema_extra={"enum": [*STOPPABLE_STAGES, None]})
     guidance: Literal["embedded", "diffusion"] | None = Field(
         None, description="embedded (default, no weights) or diffusion (Stable Diffusion from the server's model folder)"
     )
@@ -47,12 +59,17 @@ class JobOptions(BaseModel):
     drape: bool | None = Field(None, description="also drape the garment on a body and play a motion (drape stage)")
     motion: DrapeMotion | None = Field(None, description="drape motion (default walk)")
     body: BodyShapeOptions | None = Field(None, description="body shape to drape on (default: the reference body)")
-    pose: dict[str, tuple[float, float, float]] | None = Field(
-        None, description="with motion 'pose': {anny bone: [rx, ry, rz] degrees}"
+    pose: dict[BoneName, Rotation] | None = Field(
+        None, max_length=len(ANNY_BONES), description="with motion 'pose': {anny bone: [rx, ry, rz] degrees}",
+        examples=[{"upperarm01.L": [0, -40, 0], "upperarm01.R": [0, 40, 0]}],
     )
-    tightness: float | None = Field(None, ge=0.8, le=1.2, description="scales the garment's rest shape")
-    seconds: float | None = Field(None, ge=0.05, le=10.0, description="length of the motion")
-    fps: float | None = Field(None, ge=1.0, le=30.0, description="frames per second of the animation")
+    tightness: float | None = Field(None, ge=TIGHTNESS_RANGE[0], le=TIGHTNESS_RANGE[1],
+                                    description="scales the garment's rest shape")
+    seconds: float | None = Field(None, ge=SECONDS_RANGE[0], le=SECONDS_RANGE[1], description="length of the motion")
+    fps: float | None = Field(None, ge=FPS_RANGE[0], le=FPS_RANGE[1],
+                              description="frames per second of the animation (default 24)")
+    fabric: str | None = Field(None, description="cloth to simulate (default: the material the prompt names)",
+                               json_schema_extra={"enum": [*FABRICS, None]})
 
     @field_validator("until")
     @classmethod
@@ -65,7 +82,14 @@ class JobOptions(BaseModel):
 class JobCreate(BaseModel):
     """``POST /v1/jobs``: what garment to make."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"prompt": "a red denim mini skirt with pleats", "seed": 1},
+        {"prompt": "a navy hoodie", "preset": "standard", "options": {"until": "texture", "guidance": "embedded"}},
+        {"prompt": "a white linen shirt", "options": {"drape": True, "motion": "arms_raised", "body": {"height": 0.7},
+                                                        "fabric": "denim"}},
+        {"prompt": "a black maxi dress", "options": {"drape": True, "motion": "pose",
+                                                       "pose": {"upperarm01.L": [0, -40, 0]}}},
+    ]})
 
     prompt: StrictStr = Field(description='e.g. "a red denim mini skirt with pleats"')
     seed: StrictInt | None = Field(None, ge=0, le=MAX_SEED, description="same seed, same garment (default 0)")
@@ -165,3 +189,16 @@ class ErrorDetail(BaseModel):
 
 class ErrorBody(BaseModel):
     error: ErrorDetail
+
+
+class ValidationIssue(BaseModel):
+    loc: list[str | int] = Field(description="where: body / query / path / header, then the field's path")
+    msg: str
+    type: str | None = None
+
+
+class ValidationErrorBody(BaseModel):
+    """A 422: the first problem in ``error`` (its ``field`` named), every problem in ``detail``."""
+
+    error: ErrorDetail
+    detail: list[ValidationIssue] = Field(default_factory=list)

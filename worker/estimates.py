@@ -24,16 +24,19 @@ from worker.db import Job, StageRun
 # Draft and standard: bench.e2e per stage (BENCHMARKS.md, End to end); high: not measured end to end, scaled from
 # standard by the vertex and iteration budgets (about 3x), rounded up.
 DEFAULT_STAGE_S: dict[str, dict[str, float]] = {
-    "draft": {"parse": 0.2, "template": 1.0, "splats": 15.0, "deform": 23.0, "texture": 18.0, "drape": 60.0,
+    "draft": {"parse": 0.2, "template": 1.0, "splats": 15.0, "deform": 23.0, "texture": 18.0, "drape": 30.0,
               "export": 1.0},
-    "standard": {"parse": 0.2, "template": 2.5, "splats": 30.0, "deform": 45.0, "texture": 35.0, "drape": 120.0,
+    "standard": {"parse": 0.2, "template": 2.5, "splats": 30.0, "deform": 45.0, "texture": 35.0, "drape": 60.0,
                  "export": 2.5},
-    "high": {"parse": 0.2, "template": 6.0, "splats": 120.0, "deform": 180.0, "texture": 150.0, "drape": 300.0,
+    "high": {"parse": 0.2, "template": 6.0, "splats": 120.0, "deform": 180.0, "texture": 150.0, "drape": 120.0,
              "export": 7.0},
 }
-DRAPE_FRAME_S_PER_1K_VERTICES = 40.0 / 3.0
-"""One simulated frame: about 40 s for a 3k-vertex garment on 2 cores (README, BENCHMARKS.md Drape), ~linear."""
-DRAPE_DEFAULT_FPS = 12.0
+"""The drape entry is its fixed part (placing, settling, exports); its frames are counted on top."""
+DRAPE_FRAME_S_PER_1K_VERTICES = 0.25
+"""One simulated frame per thousand garment vertices: a 2 s walk at 24 fps of a 5k-vertex t-shirt takes about a
+minute on 2 cores (README, the cloth engine), ~linear in the vertices."""
+DRAPE_DEFAULT_FPS = 24.0
+"""``pipeline.drape.drape.DrapeConfig.fps`` (not imported: that module loads the cloth engine)."""
 RECORDED_PER_KEY = 20
 """Mean of the newest this many finished runs of one (stage, preset)."""
 RECORDED_ROWS = 2000
@@ -102,7 +105,7 @@ def drape_frames(options: dict[str, Any]) -> int:
 
 def job_compute(preset: str, options: dict[str, Any]) -> JobCompute:
     """The job's stages from the table plus, with drape, frames (seconds x fps) x the garment's vertex budget."""
-    stages = [s.name for s in plan(options.get("until"), options)]
+    stages = [s.name for s in plan(options.get("until"), options, preset if preset in PRESETS else None)]
     base = sum(default_stage_s(stage, preset) for stage in stages if stage != "drape")
     parts = {"preset": base}
     if "drape" in stages:

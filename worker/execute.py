@@ -162,9 +162,11 @@ class StageExecution:
         except PipelineError as exc:
             self._end("failed", exc.code, exc.message)
             return None
-        except Exception as exc:  # a bug in a stage must fail the job visibly, not hang it
+        except Exception:  # a bug in a stage must fail the job visibly, not hang it
             log.exception("stage %s of job %s crashed", self.stage.name, self.job_id)
-            self._end("failed", "internal_error", f"{type(exc).__name__}: {exc}")
+            # the exception's text is for the log: it can name server paths, hosts and library internals
+            self._end("failed", "internal_error",
+                      f"stage {self.stage.name!r} failed on a server error; the worker log has the details")
             return None
 
     def _ensure_work_root(self) -> Path:
@@ -377,9 +379,11 @@ def _interrupt_main_thread() -> None:
 
 def give_up_stage(settings: Settings, job_id: str, stage: str, exc: Exception) -> None:
     """Retries ran out on transient errors (store, database, broker): fail the job rather than leave it queued."""
+    log.error("job %s stage %s: giving up after its retries: %s", job_id, stage, exc)  # hosts stay in the log
     with session_scope(settings.resolved_database_url()) as session:
         jobs.fail_queued_stage(session, job_id, stage, code="service_unavailable",
-                               message=f"the store, database or broker stayed unreachable: {exc}")
+                               message=f"stage {stage!r}: the store, database or broker stayed unreachable through "
+                                       "every retry; resubmit the job later")
     _commit_and_notify(settings, job_id)
 
 

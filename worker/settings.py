@@ -51,16 +51,21 @@ class Settings(BaseSettings):
     default); empty: leave the bucket's CORS alone."""
 
     api_keys: str = ""
-    """Comma-separated Bearer keys; empty: no auth (only allowed when bound to 127.0.0.1)."""
+    """Comma-separated Bearer keys; empty: no auth, and only loopback clients are served (see allow_anonymous)."""
+    allow_anonymous: bool = False
+    """Without API keys, also serve clients that are not on loopback (anyone who reaches the port); off, the API
+    answers them 403 whichever way it was started (``garmentdreamer serve``, uvicorn, a container)."""
     max_active_jobs_per_key: int = Field(4, ge=1)
     """Queued + running jobs one key may have; more answer 429."""
     rate_limit_per_minute: int = Field(600, ge=1)
     """Requests per key per minute (token bucket, per API process); more answer 429 with Retry-After."""
     max_prompt_chars: int = Field(500, ge=1)
-    max_heavy_jobs_per_key: int = Field(1, ge=0)
+    max_request_bytes: int = Field(32768, ge=1024)
+    """Largest request body the API reads; more answers 413 (a job's whole request is a few KiB at most)."""
+    max_heavy_jobs_per_key: int = Field(2, ge=0)
     """Queued + running ``high`` or drape jobs one key may have; more answer 429 naming ``preset`` or
     ``options.drape`` (0: this deployment takes none)."""
-    max_job_compute_s: float = Field(21600.0, gt=0)
+    max_job_compute_s: float = Field(3600.0, gt=0)
     """Largest estimated compute of one job (``worker.estimates``: preset, stages, drape frames x garment size);
     a bigger job is refused with 422 naming the option that costs most."""
 

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import logging
+
+from typing import Literal
+
 from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field
 from prometheus_client import CONTENT_TYPE_LATEST, CollectorRegistry, generate_latest
 from prometheus_client.core import GaugeMetricFamily, SummaryMetricFamily
 from sqlalchemy import func, select, text
@@ -13,6 +18,7 @@ from worker.db import JOB_STATES, Job, StageRun, session_scope
 from worker.settings import Settings
 
 router = APIRouter(tags=["health"])
+log = logging.getLogger(__name__)
 
 
 @router.get("/healthz")
@@ -21,15 +27,23 @@ def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
-def _check(fn) -> str:
+def _check(name: str, fn) -> str:
+    """``ok`` or ``error``; why goes to the log, not to the client (it names hosts, ports and library errors)."""
     try:
         fn()
         return "ok"
-    except Exception as exc:
-        return f"error: {type(exc).__name__}: {exc}"[:300]
+    except Exception:
+        log.warning("readiness check %s failed", name, exc_info=True)
+        return "error"
 
 
-@router.get("/readyz")
+class Readiness(BaseModel):
+    ready: bool
+    checks: dict[str, Literal["ok", "error"]] = Field(description="database, broker, store: ok or error")
+
+
+@router.get("/readyz", response_model=Readiness,
+            responses={503: {"model": Readiness, "description": "a part does not answer (the log says why)"}})
 def readyz(request: Request, settings: SettingsDep) -> JSONResponse:
     """Ready when the database, the broker and the artifact store all answer."""
 
@@ -41,7 +55,8 @@ def readyz(request: Request, settings: SettingsDep) -> JSONResponse:
         with request.app.state.celery.connection_for_write() as conn:
             conn.ensure_connection(max_retries=1, timeout=2)
 
-    checks = {"database": _check(database), "broker": _check(broker), "store": _check(request.app.state.store.check)}
+    checks = {"database": _check("database", database), "broker": _check("broker", broker),
+              "store": _check("store", request.app.state.store.check)}
     ready = all(v == "ok" for v in checks.values())
     return JSONResponse({"ready": ready, "checks": checks}, status_code=200 if ready else 503)
 
@@ -77,7 +92,8 @@ class JobRecordsCollector:
         yield summary
 
 
-@router.get("/metrics")
+@router.get("/metrics", response_class=Response, responses={200: {
+    "description": "Prometheus text exposition", "content": {CONTENT_TYPE_LATEST: {"schema": {"type": "string"}}}}})
 def metrics(request: Request) -> Response:
     """Prometheus text: jobs by state, queue depth, stage durations."""
     return Response(generate_latest(request.app.state.metrics_registry), media_type=CONTENT_TYPE_LATEST)

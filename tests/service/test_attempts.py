@@ -14,6 +14,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import update
 
 from api.main import create_app
+from tests.service.conftest import LOCAL_CLIENT
 from pipeline.stage import JobParams
 from worker import jobs
 from worker.db import StageRun, session_scope, utcnow
@@ -97,7 +98,7 @@ def test_a_stale_attempt_cannot_replace_the_winners_outputs(embedded_settings, t
         refused = type(exc).__name__
     assert all(_stored_matches_records(embedded_settings, job_id).values())  # the winner's bytes, as recorded
     assert refused == "StaleAttempt"
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         served = client.get(f"/v1/jobs/{job_id}/artifacts/parse/spec.json")
     assert served.status_code == 200 and json.loads(served.content)["category"] == "t-shirt"
     assert int(served.headers["content-length"]) == len(served.content)
@@ -115,7 +116,7 @@ def test_an_object_left_by_a_dead_attempt_is_kept_and_the_new_one_stored_beside_
         spec = jobs.find_artifact(session, job_id, "parse/spec.json")
     assert spec.key != artifact_key(job_id, "parse", "spec.json") and spec.key.endswith("-spec.json")
     assert all(_stored_matches_records(embedded_settings, job_id).values())
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         served = client.get(f"/v1/jobs/{job_id}/artifacts/spec.json")
     assert json.loads(served.content)["category"] == "t-shirt"
 
@@ -126,7 +127,7 @@ def test_a_download_whose_object_no_longer_matches_its_record_is_refused(embedde
     with session_scope(embedded_settings.resolved_database_url()) as session:
         key = jobs.find_artifact(session, job_id, "parse/spec.json").key
     Path(make_store(embedded_settings)._path(key)).write_bytes(b"{}")  # replaced behind the service's back
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         served = client.get(f"/v1/jobs/{job_id}/artifacts/parse/spec.json")
     assert served.status_code == 500 and served.json()["error"]["code"] == "artifact_mismatch"
 

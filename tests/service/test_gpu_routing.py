@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 
 from api.main import create_app
 from garmentdreamer_client import Client
-from tests.service.conftest import make_settings
+from tests.service.conftest import LOCAL_CLIENT, make_settings
 from worker import jobs, plugins, routing
 from worker.db import WorkerBeat, session_scope, utcnow
 
@@ -45,7 +45,7 @@ def _beat(settings, name: str, offered: list[str]) -> None:
 def test_a_model_plugin_no_worker_has_is_refused_and_not_offered(embedded_settings, monkeypatch):
     for env in plugins.MODEL_PLUGINS.values():
         monkeypatch.delenv(env, raising=False)
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         choices = client.get("/v1/choices").json()
         assert choices["guidance"] == ["embedded"] and choices["normals"] == ["embedded"]
         refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "diffusion"}})

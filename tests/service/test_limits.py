@@ -50,11 +50,11 @@ def test_a_canceled_heavy_job_frees_the_allowance(limited):
 
 def test_a_job_beyond_the_deployments_compute_is_refused_naming_the_option(limited):
     with limited(max_heavy_jobs_per_key=5) as client:
-        long_drape = _post(client, A, preset="high", options={"drape": True, "seconds": 10.0, "fps": 30.0})
+        long_drape = _post(client, A, preset="high", options={"drape": True, "seconds": 10.0, "fps": 60.0})
         assert long_drape.status_code == 422
         error = long_drape.json()["error"]
         assert error["code"] == "job_too_large" and error["field"] == "options.seconds"
-        assert "301 frames" in error["message"] and "at most 21600 s" in error["message"]
+        assert "601 frames" in error["message"] and "at most 3600 s" in error["message"]
         assert _post(client, A, preset="high", options={"drape": True, "seconds": 1.0, "fps": 6.0}).status_code == 202
 
     full_high = estimates.job_compute("high", {}).seconds
@@ -66,12 +66,14 @@ def test_a_job_beyond_the_deployments_compute_is_refused_naming_the_option(limit
 
 
 def test_the_estimate_scales_with_frames_and_the_garment_vertex_budget():
-    draft = estimates.job_compute("draft", {"drape": True, "seconds": 2.0, "fps": 12.0})
-    high = estimates.job_compute("high", {"drape": True, "seconds": 2.0, "fps": 12.0})
-    frames = 25
-    assert estimates.drape_frames({"seconds": 2.0, "fps": 12.0}) == frames
+    draft = estimates.job_compute("draft", {"drape": True, "seconds": 2.0, "fps": 24.0})
+    high = estimates.job_compute("high", {"drape": True, "seconds": 2.0, "fps": 24.0})
+    frames = 49
+    assert estimates.drape_frames({"seconds": 2.0, "fps": 24.0}) == frames
+    assert estimates.drape_frames({"motion": "walk"}) == frames  # the defaults: a 2 s walk at 24 fps
     per_frame_draft = (draft.parts["options.seconds"] - estimates.default_stage_s("drape", "draft")) / frames
     per_frame_high = (high.parts["options.seconds"] - estimates.default_stage_s("drape", "high")) / frames
-    assert per_frame_draft == pytest.approx(40.0)  # README: about 40 s a frame for a 3k-vertex garment
-    assert per_frame_high == pytest.approx(40.0 * 25000 / 3000)
+    # README: a 2 s walk at 24 fps of a 5k-vertex t-shirt in about a minute, i.e. ~0.25 s a frame per 1k vertices
+    assert per_frame_draft == pytest.approx(0.25 * 3)
+    assert per_frame_high == pytest.approx(0.25 * 25)
     assert estimates.job_compute("draft", {"until": "template"}).field == "preset"

@@ -12,6 +12,7 @@ import io
 from fastapi.testclient import TestClient
 
 from api.main import create_app
+from tests.service.conftest import LOCAL_CLIENT
 from garmentdreamer_client import Client
 from garmentdreamer_client.cli import ProgressBar
 from worker import estimates, jobs
@@ -36,7 +37,7 @@ def _submit(client: TestClient, prompt: str = "a red t-shirt") -> str:
 
 def test_a_running_job_whose_next_stage_is_queued_reports_its_place_and_wait(embedded_settings):
     estimates.forget_recorded()  # recorded times are cached for a few seconds per process
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         first, second = _submit(client), _submit(client)
         body = client.get(f"/v1/jobs/{second}").json()
         assert body["state"] == "queued" and body["queue_position"] == 2
@@ -62,7 +63,7 @@ def test_a_running_job_whose_next_stage_is_queued_reports_its_place_and_wait(emb
 
 def test_the_estimate_comes_from_recorded_stage_times_and_reaches_sse_sdk_and_cli(embedded_settings, live_server):
     estimates.forget_recorded()
-    with TestClient(create_app(embedded_settings)) as client:
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         done = _submit(client)
         for stage, seconds in (("parse", 0.5), ("template", 42.0), ("export", 3.0)):
             _step(embedded_settings, done, stage, seconds)
