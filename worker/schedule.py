@@ -2,8 +2,9 @@
 
 A stage message on the broker is a ticket for one slot on its queue (``cpu`` / ``gpu``), not an order to run one
 particular stage: when a worker takes a message it runs the queued stage run that ``queue_order`` puts first
-(``worker.tasks``). Every transition to ``queued`` sends exactly one message, so there are never fewer tickets than
-queued runs; a ticket whose run was already taken by an earlier ticket takes the next one, or does nothing. The
+(``worker.tasks``). Every transition to ``queued`` sends one message (and the sweeper re-sends a lost one,
+``worker.sweep``), so there are never fewer tickets than queued runs; a ticket whose run was already taken by an
+earlier ticket takes the next one, or does nothing. The
 order lives in the job records, so it is the same on the filesystem broker and on Redis, with any number of
 workers, and needs no broker priorities.
 
@@ -45,7 +46,7 @@ def lane_of(preset: str, plan_names: list[str] | None) -> int:
 
 def is_heavy(preset: str, plan_names: list[str]) -> bool:
     """A job the per-key cap on heavy work counts: ``high``, or any job that drapes."""
-    return "drape" in plan_names or LANES.get(preset, HEAVY_LANE) >= HEAVY_LANE
+    return lane_of(preset, plan_names) >= HEAVY_LANE
 
 
 @dataclass(frozen=True)
