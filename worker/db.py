@@ -7,6 +7,7 @@ compares the two).
 from __future__ import annotations
 
 import datetime as dt
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import lru_cache
@@ -137,6 +138,19 @@ class Artifact(Base):
     __table_args__ = (UniqueConstraint("job_id", "name", name="uq_artifacts_job_name"),)
 
 
+class WorkerBeat(Base):
+    """A live worker and the queues it serves, renewed by its sweeper: a stage whose queue nobody serves fails."""
+
+    __tablename__ = "worker_beats"
+
+    name: Mapped[str] = mapped_column(String(200), primary_key=True)
+    queues: Mapped[str] = mapped_column(String(400))
+    """Comma-separated queue names (``cpu,gpu``)."""
+    plugins: Mapped[str] = mapped_column(String(400), default="")
+    """Comma-separated plug-ins it can run (``guidance:diffusion``: its model folder is there), ``worker.plugins``."""
+    seen_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+
+
 def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     # API and worker are separate processes writing one file: WAL lets readers run beside the writer.
     cursor = dbapi_conn.cursor()
@@ -147,14 +161,30 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     cursor.close()
 
 
-@lru_cache(maxsize=8)
+_engines: dict[str, Engine] = {}
+
+
 def get_engine(url: str) -> Engine:
     """One engine per database URL per process."""
-    if url.startswith("sqlite"):
-        engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 10})
-        event.listen(engine, "connect", _sqlite_pragmas)
-        return engine
-    return create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=10)
+    engine = _engines.get(url)
+    if engine is None:
+        if url.startswith("sqlite"):
+            engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 10})
+            event.listen(engine, "connect", _sqlite_pragmas)
+        else:
+            engine = create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=10)
+        engine = _engines.setdefault(url, engine)
+    return engine
+
+
+def _forget_parent_connections() -> None:
+    """In a forked child (Celery's pool, a replacement child after a hard time limit): never use the parent's
+    pooled connections, whose sockets the parent still uses; ``close=False`` leaves them open for the parent."""
+    for engine in _engines.values():
+        engine.dispose(close=False)
+
+
+os.register_at_fork(after_in_child=_forget_parent_connections)
 
 
 @lru_cache(maxsize=8)

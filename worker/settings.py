@@ -62,6 +62,19 @@ class Settings(BaseSettings):
     max_prompt_chars: int = Field(500, ge=1)
     max_request_bytes: int = Field(32768, ge=1024)
     """Largest request body the API reads; more answers 413 (a job's whole request is a few KiB at most)."""
+    max_heavy_jobs_per_key: int = Field(2, ge=0)
+    """Queued + running ``high`` or drape jobs one key may have; more answer 429 naming ``preset`` or
+    ``options.drape`` (0: this deployment takes none)."""
+    max_job_compute_s: float = Field(3600.0, gt=0)
+    """Largest estimated compute of one job (``worker.estimates``: preset, stages, drape frames x garment size);
+    a bigger job is refused with 422 naming the option that costs most."""
+
+    scheduler: Literal["fair", "fifo"] = "fair"
+    """Which queued stage a free worker slot takes: ``fair`` (``worker.schedule``: light lanes first, round robin
+    among keys, started jobs first) or ``fifo`` (the broker's order of the stage messages, as before)."""
+    lane_aging_s: float = Field(300.0, gt=0)
+    """Fair scheduler: a queued stage moves up one lane (high -> standard -> draft) per this many seconds waited,
+    so a stream of light jobs cannot starve a heavy one."""
 
     stage_soft_time_limit_s: int = Field(3600, ge=1)
     """A stage running longer is stopped and the job fails with ``time_limit``."""
@@ -73,6 +86,11 @@ class Settings(BaseSettings):
     """A running stage renews its lease every lease/4; one not renewed for this long is re-queued."""
     max_stage_attempts: int = Field(3, ge=1)
     """A stage started this many times without finishing fails the job (``attempts_exhausted``)."""
+    stage_resend_after_s: float = Field(120.0, gt=0)
+    """A stage queued this long is sent again when its queue's broker holds fewer messages than queued stages (a
+    message lost between a commit and its send: a worker or the API died there, or the broker was down)."""
+    unserved_fail_after_s: float = Field(900.0, gt=0)
+    """A job whose next stage waited this long on a queue that no live worker serves fails (``no_worker``)."""
     broker_visibility_timeout_s: int = Field(7200, ge=1)
     """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
 
