@@ -36,11 +36,19 @@ def _running_stage(settings, job_id: str) -> tuple[str, float] | None:
     return None
 
 
+def _template_durations_recorded(metrics_text: str) -> float:
+    """The count of template durations in /metrics (other tests of the session share the PostgreSQL database)."""
+    prefix = 'garmentdreamer_stage_duration_seconds_count{stage="template"} '
+    lines = [line for line in metrics_text.splitlines() if line.startswith(prefix)]
+    return float(lines[0][len(prefix):]) if lines else 0.0
+
+
 def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_config, start_worker, live_server):
     """One job, distributed mode: the worker is SIGKILLed mid-template, restarted, and only template runs again."""
     settings = make_settings(distributed_config)
     worker = start_worker(distributed_config, name="dist@test")
     with live_server(settings) as server, Client(server.url) as client:
+        templates_before = _template_durations_recorded(httpx.get(f"{server.url}/metrics").text)
         job = client.submit(PROMPT, seed=1, until="template")
         wait_for(lambda: (_running_stage(settings, job.id) or ("", 0))[0] == "template", 120, 0.05,
                  "template running")
@@ -78,7 +86,7 @@ def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_c
         assert set(metrics["seconds"]) == {"parse", "template", "export"}  # the newest one holds every stage
         text = httpx.get(f"{server.url}/metrics").text
         assert 'garmentdreamer_jobs{state="succeeded"}' in text
-        assert 'garmentdreamer_stage_duration_seconds_count{stage="template"} 1.0' in text
+        assert _template_durations_recorded(text) == templates_before + 1  # the killed attempt recorded nothing
 
 
 def test_cancel_stops_a_running_stage_within_seconds(embedded_config, start_worker, live_server):
