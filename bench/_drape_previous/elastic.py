@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from pipeline.drape.fit import interior_hinges  # the one copy; kept where the PBD fit uses it
+
 
 @dataclass(frozen=True)
 class ClothRest:
@@ -32,20 +34,6 @@ class ClothRest:
     """[H] discrete-shell weight 3 |e|^2 / (A1 + A2) (dimensionless)."""
     vertex_mass_kg: np.ndarray
     """[N] lumped mass: a third of the adjacent triangles' mass."""
-
-
-def interior_hinges(faces: np.ndarray) -> np.ndarray:
-    """Edges shared by exactly two triangles, as [H, 4] (a, b, c, d): edge a-b, c opposite in one face, d in the other."""
-    faces = np.asarray(faces, dtype=np.int64)
-    corner_edges = np.concatenate([faces[:, [1, 2]], faces[:, [2, 0]], faces[:, [0, 1]]])
-    opposite = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
-    key = np.sort(corner_edges, axis=1)
-    order = np.lexsort((key[:, 1], key[:, 0]))
-    key, corner_edges, opposite = key[order], corner_edges[order], opposite[order]
-    _, start, count = np.unique(key, axis=0, return_index=True, return_counts=True)
-    # an edge in more than two faces (non-manifold) gets no hinge: its bending is ill-defined
-    first = start[count == 2]
-    return np.stack([corner_edges[first, 0], corner_edges[first, 1], opposite[first], opposite[first + 1]], axis=1)
 
 
 def dihedral_angle(x: np.ndarray) -> np.ndarray:
