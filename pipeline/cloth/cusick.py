@@ -44,8 +44,8 @@ def specimen_mesh(rings: int) -> tuple[np.ndarray, np.ndarray]:
     from scipy.spatial import Delaunay
 
     faces = Delaunay(flat).simplices
-    tri = flat[faces]
-    ccw = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) > 0
+    e1, e2 = flat[faces[:, 1]] - flat[faces[:, 0]], flat[faces[:, 2]] - flat[faces[:, 0]]
+    ccw = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] > 0
     faces = np.where(ccw[:, None], faces, faces[:, ::-1])
     # in 3D the disc lies in XZ facing up (+Y): (x, z) = (u, -v) keeps the faces' winding facing +Y
     return np.stack([flat[:, 0], np.zeros(len(flat)), -flat[:, 1]], 1), faces
