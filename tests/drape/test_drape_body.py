@@ -146,3 +146,30 @@ def test_cli_drapes_a_garment_file(skirt, tmp_path, monkeypatch, capsys):
     assert metrics["drape"]["fabric"] == "silk"
     assert metrics["drape"]["max_garment_body_intersections"] == 0
     assert (out / "draped.glb").is_file() and (out / "animation.glb").is_file()
+
+
+def _shoulder_line_deg(points_m: np.ndarray) -> float:
+    """Direction of the widest horizontal spread (the shoulder line of a shirt or a body), in degrees mod 180."""
+    centred = points_m[:, [0, 2]] - points_m[:, [0, 2]].mean(0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    return float(np.degrees(np.arctan2(axis[1], axis[0])) % 180.0)
+
+
+def test_a_shirt_turns_with_the_body_it_is_on(body):
+    """The body turns 90 degrees about its axis: skin friction (the collider's surface velocity) takes the shirt along."""
+    import sys
+
+    from pipeline.presets import TemplateConfig
+    from pipeline.template.build import build_template
+
+    sys.path.insert(0, str(REPO / "tests" / "template"))
+    from template_cases import make_spec
+
+    shirt = build_template(make_spec("t-shirt", sleeve_length="short"), 0, TemplateConfig(vertex_budget=3000), body)
+    turned = drape_garment(shirt.vertices, shirt.faces, DrapeRequest(motion="turn", seconds=1.0), SMALL)
+    start, end = (_shoulder_line_deg(turned.garment_frames_m[i]) for i in (0, -1))
+    body_end = _shoulder_line_deg(turned.body_frames_m[-1])
+    turned_deg = (end - start) % 180.0
+    assert 80.0 < turned_deg < 100.0, (start, end)
+    assert min(abs(end - body_end), 180 - abs(end - body_end)) < 6.0  # lined up with the body's shoulders
+    assert turned.summary["max_garment_body_intersections"] == 0
