@@ -21,7 +21,7 @@ from typing import Any
 import pipeline  # noqa: F401  (sets the OpenMP wait policy before torch loads)
 
 DEFAULT_PROMPTS = ("a red denim skirt with pleats", "a navy and white striped t-shirt")
-STAGE_ORDER = ("parse", "template", "splats", "deform", "texture", "export")
+STAGE_ORDER = ("parse", "template", "splats", "deform", "texture", "drape", "export")
 
 
 def _run(prompt: str, preset: str, folder: Path, until: str | None = None) -> dict[str, Any]:
