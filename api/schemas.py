@@ -15,7 +15,9 @@ from pipeline.presets import get_preset
 from pipeline.registry import STOPPABLE_STAGES
 from pipeline.stage import MAX_SEED
 
-JobState = Literal["queued", "running", "succeeded", "failed", "canceled"]
+JobState = Literal["queued", "running", "succeeded", "failed", "canceled", "deleted", "expired"]
+"""``deleted`` (``DELETE /v1/jobs/{id}``) and ``expired`` (older than the retention): the record is kept, its
+artifacts are gone (their downloads answer 410)."""
 
 
 DrapeMotion = Literal["rest", "arms_raised", "walk", "turn", "pose"]
@@ -138,6 +140,24 @@ class WaitingPublic(BaseModel):
     eta_s: float = Field(description="estimated seconds until it starts, from recorded stage times per preset")
 
 
+class OutputPublic(BaseModel):
+    """One main output of an ended job (``worker.outputs``): a file a user downloads."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"name": "export/garment.glb", "kind": "glb", "url": "/v1/jobs/9f2c.../artifacts/export/garment.glb",
+         "size": 482113, "sha256": "5e1f...", "expires_at": None}]})
+
+    name: str = Field(description="<stage>/<file>, as in /v1/jobs/{id}/artifacts")
+    kind: str = Field(description="glb, obj, obj_material, obj_texture, obj_normal_map, preview, gaussians, "
+                                  "draped_glb, animation_glb (pattern, once a stage writes sewing patterns)")
+    url: str = Field(description="where to download it: a presigned S3 URL (S3 store), or this API's own download "
+                                 "path (local store; send the API key)")
+    size: int = Field(description="bytes")
+    sha256: str
+    expires_at: dt.datetime | None = Field(description="when the presigned URL stops working (read the job again "
+                                                       "for a fresh one); null: the API's own URL, no expiry")
+
+
 class JobPublic(BaseModel):
     """A job as its owner sees it."""
 
@@ -154,6 +174,11 @@ class JobPublic(BaseModel):
     preset: str
     options: dict[str, Any]
     stages: list[StagePublic]
+    outputs: list[OutputPublic] = Field(default_factory=list, description=(
+        "once the job has ended (succeeded, failed or canceled): its main outputs (GLB, OBJ + MTL + textures, "
+        "preview, Gaussians, draped / animation GLBs) with download URLs; empty while it runs and once it is gone"))
+    retained_until: dt.datetime | None = Field(None, description=(
+        "when this ended job expires (its artifacts are removed, GARMENTDREAMER_JOB_RETENTION_S); null: kept"))
     created_at: dt.datetime
     updated_at: dt.datetime
     started_at: dt.datetime | None
