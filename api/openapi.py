@@ -19,6 +19,8 @@ _ERRORS: dict[int, tuple[str, dict[str, Any]]] = {
     409: ("the Idempotency-Key was used before for a different request",
           {"code": "idempotency_key_reused", "field": "Idempotency-Key",
            "message": "Idempotency-Key: this key was used for a different request"}),
+    410: ("the job was deleted or has expired: its record is kept, its artifacts are gone",
+          {"code": "job_deleted", "message": "job 9f2c... was deleted; its artifacts are gone"}),
     413: ("the request body is larger than GARMENTDREAMER_MAX_REQUEST_BYTES",
           {"code": "request_too_large", "field": "body",
            "message": "body: expected at most 32768 bytes (GARMENTDREAMER_MAX_REQUEST_BYTES), got 40000"}),

@@ -31,8 +31,12 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
-JOB_STATES = ("queued", "running", "succeeded", "failed", "canceled")
-TERMINAL_STATES = frozenset({"succeeded", "failed", "canceled"})
+JOB_STATES = ("queued", "running", "succeeded", "failed", "canceled", "deleted", "expired")
+GONE_STATES = frozenset({"deleted", "expired"})
+"""The record is kept, the artifacts are removed (``worker.retention``): by ``DELETE /v1/jobs/{id}``, or by age."""
+TERMINAL_STATES = frozenset({"succeeded", "failed", "canceled"}) | GONE_STATES
+ENDED_STATES = ("succeeded", "failed", "canceled")
+"""Ended with its artifacts still stored: what retention may expire."""
 ACTIVE_STATES = ("queued", "running")
 STAGE_STATES = ("pending", "queued", "running", "succeeded", "failed", "canceled")
 
@@ -78,6 +82,8 @@ class Job(Base):
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
     started_at: Mapped[dt.datetime | None] = mapped_column()
     finished_at: Mapped[dt.datetime | None] = mapped_column()
+    removed_at: Mapped[dt.datetime | None] = mapped_column()
+    """When a deleted or expired job's stored objects were all removed; None while that is still to do."""
 
     __table_args__ = (UniqueConstraint("owner", "idempotency_key", name="uq_jobs_owner_idempotency_key"),)
 

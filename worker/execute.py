@@ -25,8 +25,8 @@ from pipeline.errors import PipelineError, StageCanceled
 from pipeline.registry import get_stage
 from pipeline.runner import METRICS_FILE, run_one_stage
 from pipeline.stage import JobParams
-from worker import jobs
-from worker.db import Artifact, Job, JobEvent, StageRun, as_utc, session_scope, utcnow
+from worker import jobs, retention
+from worker.db import GONE_STATES, Artifact, Job, JobEvent, StageRun, as_utc, session_scope, utcnow
 from worker.notify import notify_job
 from worker.sweep import served_queues
 from worker.settings import Settings
@@ -247,17 +247,35 @@ class StageExecution:
     def _finish(self, recorded: list[dict[str, Any]]) -> str | None:
         served = served_queues(self.settings)
         with session_scope(self.db_url) as session:
-            run = session.scalar(select(StageRun).where(StageRun.job_id == self.job_id,
-                                                        StageRun.stage == self.stage.name))
-            seconds = (utcnow() - as_utc(run.started_at)).total_seconds()
-            if run.claim_token != self.claim.token:
-                return None
-            for row in recorded:
-                jobs.record_artifact(session, self.job_id, **row)
-            next_stage = jobs.finish_stage(session, self.claim, seconds=seconds,
-                                           files=[row["file"] for row in recorded], served_queues=served)
+            gone = self._job_gone(session)
+            next_stage = None if gone else self._record_and_finish(session, recorded, served)
+        if gone:
+            self._drop_uploads()
+            return None
         _commit_and_notify(self.settings, self.job_id)
         return next_stage
+
+    def _record_and_finish(self, session, recorded: list[dict[str, Any]], served: set[str]) -> str | None:
+        run = session.scalar(select(StageRun).where(StageRun.job_id == self.job_id,
+                                                    StageRun.stage == self.stage.name))
+        seconds = (utcnow() - as_utc(run.started_at)).total_seconds()
+        if run.claim_token != self.claim.token:
+            return None
+        for row in recorded:
+            jobs.record_artifact(session, self.job_id, **row)
+        return jobs.finish_stage(session, self.claim, seconds=seconds, files=[row["file"] for row in recorded],
+                                 served_queues=served)
+
+    def _job_gone(self, session) -> bool:
+        """Locks the job row, so a delete or an expiry came either before (this attempt keeps nothing) or after
+        this transaction has recorded what it stored (the removal takes that too)."""
+        job = jobs.lock_job(session, self.job_id)
+        return job is None or job.state in GONE_STATES
+
+    def _drop_uploads(self) -> None:
+        log.warning("job %s was deleted or expired while stage %s ran; what it stored is removed",
+                    self.job_id, self.stage.name)
+        retention.remove_objects(self.settings, self.store, self.job_id)
 
     def _end(self, state: str, code: str, message: str) -> None:
         with session_scope(self.db_url) as session:
@@ -310,17 +328,26 @@ class StageExecution:
         try:
             stored = self._put(snapshot, self._workdir / file)
             with session_scope(self.db_url) as session:
-                jobs.record_artifact(session, self.job_id, stage=self.stage.name, file=snapshot, name=name,
-                                     key=stored.key, size_bytes=stored.size_bytes, sha256=stored.sha256,
-                                     content_type=_content_type(file), preview=True)
-                job = jobs.job_by_id(session, self.job_id)
-                jobs.add_event(session, job, "preview", stage=self.stage.name, artifact=name, file=file,
-                               progress=round(job.progress, 4))
+                gone = self._job_gone(session)
+                if not gone:
+                    self._record_preview(session, stored, snapshot, name, file)
+            if gone:
+                self.live.canceled = True  # the stage stops at its next progress check
+                self._drop_uploads()
+                return
             _commit_and_notify(self.settings, self.job_id)
         except StaleAttempt:
             return  # lost_claim is set: the stage stops at its next progress check
         except (StoreUnavailable, SQLAlchemyError, OSError) as exc:
             log.warning("preview %s of job %s not stored: %s", name, self.job_id, exc)
+
+    def _record_preview(self, session, stored: StoredObject, snapshot: str, name: str, file: str) -> None:
+        jobs.record_artifact(session, self.job_id, stage=self.stage.name, file=snapshot, name=name, key=stored.key,
+                             size_bytes=stored.size_bytes, sha256=stored.sha256, content_type=_content_type(file),
+                             preview=True)
+        job = jobs.job_by_id(session, self.job_id)
+        jobs.add_event(session, job, "preview", stage=self.stage.name, artifact=name, file=file,
+                       progress=round(job.progress, 4))
 
     def _over_time(self) -> bool:
         if time.monotonic() - self._started > self._soft_limit_s:

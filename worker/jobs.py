@@ -19,7 +19,8 @@ from sqlalchemy.orm import Session
 from pipeline.registry import plan
 from pipeline.stage import JobParams
 from worker import routing
-from worker.db import ACTIVE_STATES, TERMINAL_STATES, Artifact, Job, JobEvent, StageRun, utcnow
+from worker.db import (ACTIVE_STATES, ENDED_STATES, GONE_STATES, TERMINAL_STATES, Artifact, Job, JobEvent, StageRun,
+                       as_utc, utcnow)
 
 
 def owner_of(api_key: str | None) -> str:
@@ -146,7 +147,7 @@ def mark_queued(session: Session, job_id: str, stage: str, queue: str | None = N
 
 def cancel_job(session: Session, job: Job) -> bool:
     """Cancel a queued or running job now; the running stage notices within a progress tick. False if it had ended."""
-    job = _lock_job(session, job.id)
+    job = lock_job(session, job.id)
     if job.state in TERMINAL_STATES:
         return False
     now = utcnow()
@@ -161,6 +162,41 @@ def cancel_job(session: Session, job: Job) -> bool:
     )
     _state_event(session, job)
     return True
+
+
+def remove_job(session: Session, job_id: str, *, state: str) -> Job | None:
+    """Mark a job ``deleted`` or ``expired`` (an active one is canceled first); its stored objects are removed after
+    the commit (``worker.retention.remove_objects``). None: no such job, or it is gone already."""
+    job = lock_job(session, job_id)
+    if job is None or job.state in GONE_STATES:
+        return None
+    if job.state in ACTIVE_STATES:
+        cancel_job(session, job)
+    job.state = state
+    job.updated_at = utcnow()
+    job.removed_at = None
+    _state_event(session, job)
+    return job
+
+
+def expire_if_due(session: Session, job_id: str, cutoff: dt.datetime) -> bool:
+    """Expire the job if it is still an ended one that ended before ``cutoff`` (another sweeper may have been
+    first, or it was deleted meanwhile)."""
+    job = lock_job(session, job_id)
+    if job is None or job.state not in ENDED_STATES or job.finished_at is None or as_utc(job.finished_at) >= cutoff:
+        return False
+    return remove_job(session, job_id, state="expired") is not None
+
+
+def due_for_expiry(session: Session, cutoff: dt.datetime, limit: int) -> list[str]:
+    return list(session.scalars(select(Job.id).where(Job.state.in_(ENDED_STATES), Job.finished_at < cutoff)
+                                .order_by(Job.finished_at).limit(limit)))
+
+
+def removal_pending(session: Session, limit: int) -> list[str]:
+    """Gone jobs whose objects are not all removed yet (the store was unreachable when they went)."""
+    return list(session.scalars(select(Job.id).where(Job.state.in_(GONE_STATES), Job.removed_at.is_(None))
+                                .order_by(Job.seq).limit(limit)))
 
 
 def fail_job(session: Session, job: Job, *, code: str, message: str, stage: str | None) -> None:
@@ -193,7 +229,7 @@ def claim_stage(session: Session, job_id: str, stage: str, *, worker: str, lease
     """Take a queued stage, or a running one whose lease ran out (its worker died). None: not ours to run."""
     now = utcnow()
     token = uuid.uuid4().hex
-    job = _lock_job(session, job_id)  # every writer locks the job row first: one lock order, no deadlocks
+    job = lock_job(session, job_id)  # every writer locks the job row first: one lock order, no deadlocks
     if job is None or job.state in TERMINAL_STATES:
         return None
     result = session.execute(
@@ -247,7 +283,7 @@ def release_claim(session: Session, claim: Claim) -> None:
 
 def fail_queued_stage(session: Session, job_id: str, stage: str, *, code: str, message: str) -> None:
     """Fail a job whose next stage cannot be run (e.g. the store stayed unreachable through every retry)."""
-    job = _lock_job(session, job_id)
+    job = lock_job(session, job_id)
     if job is None or job.state in TERMINAL_STATES:
         return
     session.execute(update(StageRun).where(StageRun.job_id == job_id, StageRun.stage == stage)
@@ -268,7 +304,7 @@ def record_progress(session: Session, claim: Claim, stage_fraction: float, messa
                   progress=round(job.progress, 4), message=message)
 
 
-def _lock_job(session: Session, job_id: str) -> Job | None:
+def lock_job(session: Session, job_id: str) -> Job | None:
     """The job row, locked until commit (PostgreSQL; SQLite serialises writers anyway)."""
     return session.scalar(select(Job).where(Job.id == job_id).with_for_update().execution_options(
         populate_existing=True))
@@ -279,7 +315,8 @@ def job_by_id(session: Session, job_id: str) -> Job | None:
 
 
 def is_canceled(session: Session, job_id: str) -> bool:
-    return session.scalar(select(Job.state).where(Job.id == job_id)) == "canceled"
+    """The job was canceled, deleted or expired: a stage still running for it should stop."""
+    return session.scalar(select(Job.state).where(Job.id == job_id)) in {"canceled", *GONE_STATES}
 
 
 def record_artifact(session: Session, job_id: str, *, stage: str, file: str, name: str, key: str, size_bytes: int,
@@ -298,7 +335,7 @@ def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Seque
     ``served_queues`` (the queues live workers serve) routes the next stage (``worker.routing``); None keeps the
     queue it was planned on."""
     now = utcnow()
-    job = _lock_job(session, claim.job_id)
+    job = lock_job(session, claim.job_id)
     result = session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token,
@@ -329,7 +366,7 @@ def finish_stage(session: Session, claim: Claim, *, seconds: float, files: Seque
 def end_stage(session: Session, claim: Claim, *, state: str, code: str, message: str) -> None:
     """A stage stopped without finishing: ``canceled`` (the job already is) or ``failed`` (the job fails)."""
     now = utcnow()
-    job = _lock_job(session, claim.job_id)
+    job = lock_job(session, claim.job_id)
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)

@@ -91,6 +91,10 @@ class Settings(BaseSettings):
     message lost between a commit and its send: a worker or the API died there, or the broker was down)."""
     unserved_fail_after_s: float = Field(900.0, gt=0)
     """A job whose next stage waited this long on a queue that no live worker serves fails (``no_worker``)."""
+    job_retention_s: float = Field(0.0, ge=0)
+    """An ended job (succeeded, failed, canceled) older than this, counted from its end, expires: its artifacts are
+    removed and its record kept as ``expired`` (done by the workers' sweepers); 0 keeps every job until it is
+    deleted (``DELETE /v1/jobs/{id}``)."""
     broker_visibility_timeout_s: int = Field(7200, ge=1)
     """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
 

@@ -69,7 +69,13 @@ class ArtifactStore(Protocol):
     def exists(self, key: str) -> bool: ...
     def size(self, key: str) -> int: ...
     def presigned_url(self, key: str) -> str | None: ...
+    def delete_prefix(self, prefix: str) -> int: ...
     def check(self) -> None: ...
+
+
+def job_prefix(job_id: str) -> str:
+    """``jobs/<job_id>/``: every object of one job (recorded or not) lies under it."""
+    return f"jobs/{check_part(job_id, 'job_id')}/"
 
 
 class LocalStore:
@@ -120,6 +126,15 @@ class LocalStore:
 
     def presigned_url(self, key: str) -> str | None:
         return None
+
+    def delete_prefix(self, prefix: str) -> int:
+        """Remove every object under ``prefix`` (a folder here); returns how many there were."""
+        folder = self._path(prefix.rstrip("/"))
+        if not folder.is_dir():
+            return 0
+        count = sum(1 for path in folder.rglob("*") if path.is_file())
+        shutil.rmtree(folder)
+        return count
 
     def check(self) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -202,6 +217,19 @@ class S3Store:
         return self.public_client.generate_presigned_url(
             "get_object", Params={"Bucket": self.bucket, "Key": key}, ExpiresIn=self.expiry_s
         )
+
+    def delete_prefix(self, prefix: str) -> int:
+        """Remove every object under ``prefix``, a page of up to 1000 keys at a time; returns how many."""
+        removed = 0
+        while True:
+            listing = self._call(self.client.list_objects_v2, Prefix=prefix, MaxKeys=1000)
+            keys = [{"Key": item["Key"]} for item in listing.get("Contents", [])]
+            if not keys:
+                return removed
+            answer = self._call(self.client.delete_objects, Delete={"Objects": keys, "Quiet": True})
+            if answer.get("Errors"):
+                raise StoreUnavailable(f"{len(answer['Errors'])} objects under {prefix} were not removed")
+            removed += len(keys)
 
     def check(self) -> None:
         self._call(self.client.head_bucket)

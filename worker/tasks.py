@@ -17,7 +17,7 @@ from sqlalchemy import select
 from sqlalchemy.exc import OperationalError
 
 from pipeline.registry import STAGES, get_stage
-from worker import schedule, sweep
+from worker import retention, schedule, sweep
 from worker.celery_app import app, stage_task_name
 from worker.db import StageRun, session_scope
 from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
@@ -141,6 +141,11 @@ def _sweep(resume_worker: str | None, beat: tuple[str | None, list[str]] = (None
             send_stage(job_id, stage)
         for job_id in sweep.fail_unserved(settings):
             log.warning("job %s failed: no live worker serves its next stage's queue", job_id)
+        store = make_store(settings)
+        for job_id in retention.expire_due(settings, store):
+            log.info("job %s expired (ended more than %s s ago): its artifacts are removed", job_id,
+                     settings.job_retention_s)
+        retention.remove_pending(settings, store)
     except Exception:  # the sweeper must outlive a database or broker hiccup
         log.exception("sweep failed")
 
@@ -158,7 +163,7 @@ def _consumed_queues(sender) -> list[str]:
 @worker_ready.connect
 def _on_worker_ready(sender=None, **_kwargs) -> None:
     """Resume what this worker's previous run left mid-stage, then keep sweeping: its beat, expired leases, lost
-    messages, stages no live worker can run."""
+    messages, stages no live worker can run, jobs past their retention (``worker.retention``)."""
     hostname = getattr(sender, "hostname", None)
     queues = _consumed_queues(sender)
     _sweep(hostname, (hostname, queues))

@@ -12,6 +12,7 @@ from api.openapi import CALLER_ERRORS, DOWNLOAD_RESPONSE, error_responses
 from api.schemas import ArtifactList
 from pipeline.errors import InvalidInput
 from worker import jobs
+from worker.db import GONE_STATES, Job
 from worker.store import check_part
 
 router = APIRouter(prefix="/v1/jobs", tags=["artifacts"])
@@ -27,21 +28,32 @@ def _checked_name(name: str) -> str:
     return name
 
 
-@router.get("/{job_id}/artifacts", response_model=ArtifactList, responses=error_responses(404, 422, *CALLER_ERRORS))
+def present_job_or_410(session, job_id: str, owner: str) -> Job:
+    """The caller's job, if its artifacts are still there: a deleted or expired job answers 410 naming it."""
+    job = owned_job_or_404(session, job_id, owner)
+    if job.state in GONE_STATES:
+        how = "was deleted" if job.state == "deleted" else "has expired (GARMENTDREAMER_JOB_RETENTION_S)"
+        raise HTTPException(status_code=410, detail={
+            "code": f"job_{job.state}", "message": f"job {job.id} {how}; its artifacts are gone"})
+    return job
+
+
+@router.get("/{job_id}/artifacts", response_model=ArtifactList,
+            responses=error_responses(404, 410, 422, *CALLER_ERRORS))
 def list_artifacts(job_id: str, session: SessionDep, owner: OwnerDep) -> ArtifactList:
     """Every file the job stored so far (previews included), with size and sha256."""
-    owned_job_or_404(session, job_id, owner)
+    present_job_or_410(session, job_id, owner)
     return ArtifactList(items=[artifact_public(job_id, a) for a in jobs.artifacts_of(session, job_id)])
 
 
 @router.get(
     "/{job_id}/artifacts/{name:path}",
     response_class=StreamingResponse,
-    responses={**DOWNLOAD_RESPONSE, **error_responses(404, 422, *CALLER_ERRORS)},
+    responses={**DOWNLOAD_RESPONSE, **error_responses(404, 410, 422, *CALLER_ERRORS)},
 )
 def get_artifact(job_id: str, name: str, session: SessionDep, owner: OwnerDep, store: StoreDep):
     """One artifact: ``<stage>/<file>``, or a bare ``<file>`` for the newest of that name (e.g. ``garment.glb``)."""
-    owned_job_or_404(session, job_id, owner)
+    present_job_or_410(session, job_id, owner)
     artifact = jobs.find_artifact(session, job_id, _checked_name(name))
     if artifact is None:
         raise HTTPException(status_code=404, detail={"code": "not_found", "message": f"no artifact {name!r}"})

@@ -3,9 +3,10 @@
 Each SSE message has ``id:`` (increasing; send it back as ``Last-Event-ID`` to resume), ``event:`` (the type) and
 ``data:`` (a JSON object that repeats ``type``, ``id`` and ``job_id``). Payloads, by type:
 
-- ``state``: ``state`` (queued | running | succeeded | failed | canceled), ``stage``, ``progress``, ``error``
-  (``{code, message, stage}`` or null). The first event of every job, and the last one: after a terminal state
-  the server closes the stream; a reconnect after the end answers 204 (so EventSource stops retrying).
+- ``state``: ``state`` (queued | running | succeeded | failed | canceled | deleted | expired), ``stage``,
+  ``progress``, ``error`` (``{code, message, stage}`` or null). The first event of every job, and the last one:
+  after a terminal state the server closes the stream; a reconnect after the end answers 204 (so EventSource stops
+  retrying). A job deleted or expired after its end adds one more state event (a running one: canceled, deleted).
 - ``stage_started``: ``stage``, ``attempt`` (2+ when a stage is re-run after its worker died), ``progress``.
 - ``progress``: ``stage``, ``stage_progress`` (0..1 within the stage), ``progress`` (0..1 overall), ``message``.
 - ``preview``: ``stage``, ``artifact`` (a name for ``/v1/jobs/{id}/artifacts/{artifact}``), ``file``, ``progress``.

@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
 from sqlalchemy.exc import IntegrityError
 
-from api.deps import OwnerDep, SessionDep, SettingsDep
+from api.deps import OwnerDep, SessionDep, SettingsDep, StoreDep
 from api.limits import check_compute, check_heavy, check_plugins
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
@@ -17,7 +17,7 @@ from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.presets import DEFAULT_PRESET
 from pipeline.stage import JobParams
-from worker import jobs
+from worker import jobs, retention
 from worker.db import session_scope
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
@@ -69,7 +69,7 @@ def submit_job(
         if idempotency_key:
             existing = jobs.find_idempotent(session, owner, idempotency_key)
             if existing is not None:
-                return _replay(session, existing, params)
+                return _replay(request, session, existing, params)
         if jobs.count_active(session, owner) >= settings.max_active_jobs_per_key:
             raise HTTPException(
                 status_code=429,
@@ -89,26 +89,31 @@ def submit_job(
             existing = jobs.find_idempotent(session, owner, idempotency_key or "")
             if existing is None:
                 raise
-            return _replay(session, existing, params)
+            return _replay(request, session, existing, params)
     # enqueue only after the commit, so a worker never sees a job that is not in the database yet
     request.app.state.enqueue(job.id, first_stage)
     response.headers["Location"] = f"/v1/jobs/{job.id}"
     with session_scope(url) as session:
-        return job_public(session, session.merge(job, load=False))
+        return _public(request, session, session.merge(job, load=False))
 
 
-def _replay(session, existing, params: JobParams) -> JobPublic:
+def _public(request: Request, session, job) -> JobPublic:
+    return job_public(session, job, store=request.app.state.store, settings=request.app.state.settings)
+
+
+def _replay(request: Request, session, existing, params: JobParams) -> JobPublic:
     if existing.request_sha256 != jobs.request_digest(params):
         raise HTTPException(
             status_code=409,
             detail={"code": "idempotency_key_reused", "field": "Idempotency-Key",
                     "message": "Idempotency-Key: this key was used for a different request"},
         )
-    return job_public(session, existing)
+    return _public(request, session, existing)
 
 
 @router.get("", response_model=JobPage, responses=error_responses(422, *CALLER_ERRORS))
 def list_jobs(
+    request: Request,
     session: SessionDep,
     owner: OwnerDep,
     state: JobState | None = None,
@@ -119,13 +124,24 @@ def list_jobs(
     rows = jobs.list_jobs(session, owner, state=state, limit=limit + 1, cursor=int(cursor) if cursor else None)
     page = rows[:limit]
     next_cursor = str(page[-1].seq) if len(rows) > limit else None
-    return JobPage(items=[job_public(session, job) for job in page], next_cursor=next_cursor)
+    return JobPage(items=[_public(request, session, job) for job in page], next_cursor=next_cursor)
 
 
 @router.get("/{job_id}", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
-def get_job(job_id: str, session: SessionDep, owner: OwnerDep) -> JobPublic:
-    """One job: state, stage, progress, queue position, error."""
-    return job_public(session, owned_job_or_404(session, job_id, owner))
+def get_job(job_id: str, request: Request, session: SessionDep, owner: OwnerDep) -> JobPublic:
+    """One job: state, stage, progress, queue position, error, and once it has ended its outputs."""
+    return _public(request, session, owned_job_or_404(session, job_id, owner))
+
+
+@router.delete("/{job_id}", status_code=204, response_class=Response,
+               responses={204: {"description": "the job is deleted (or was already gone)"},
+                          **error_responses(404, 422, *CALLER_ERRORS)})
+def delete_job(job_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep, store: StoreDep) -> Response:
+    """Delete a job's artifacts (a queued or running job is canceled first); the record stays, as ``deleted``."""
+    owned_job_or_404(session, job_id, owner)
+    session.close()  # the removal has its own transactions; this read must not hold the row
+    retention.delete_job(settings, store, job_id)
+    return Response(status_code=204)
 
 
 @router.post("/{job_id}/cancel", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
@@ -135,4 +151,4 @@ def cancel_job(job_id: str, session: SessionDep, owner: OwnerDep, request: Reque
     if jobs.cancel_job(session, job):
         session.commit()
         request.app.state.notify(job.id)
-    return job_public(session, job)
+    return _public(request, session, job)

@@ -2,6 +2,7 @@
 
 from garmentdreamer_client.client import AsyncClient, Client
 from garmentdreamer_client.errors import ApiError
-from garmentdreamer_client.models import Artifact, Event, Job, JobError, JobPage, StageRun, Waiting
+from garmentdreamer_client.models import Artifact, Event, Job, JobError, JobPage, Output, StageRun, Waiting
 
-__all__ = ["ApiError", "Artifact", "AsyncClient", "Client", "Event", "Job", "JobError", "JobPage", "StageRun", "Waiting"]
+__all__ = ["ApiError", "Artifact", "AsyncClient", "Client", "Event", "Job", "JobError", "JobPage", "Output",
+           "StageRun", "Waiting"]

@@ -1,4 +1,4 @@
-"""``garmentdreamer-client``: submit (and follow) jobs, read, list, cancel and download from the command line."""
+"""``garmentdreamer-client``: submit (and follow) jobs, read, list, cancel, delete and download from the command line."""
 
 from __future__ import annotations
 
@@ -64,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
     submit.add_argument("--until")
     submit.add_argument("--wait", action="store_true", help="follow it to the end with a progress bar")
     submit.add_argument("--out", help="with --wait: download the artifacts into this folder")
-    for name in ("get", "cancel"):
+    for name in ("get", "cancel", "delete"):
         sub.add_parser(name).add_argument("job_id")
     listing = sub.add_parser("list")
     listing.add_argument("--state")
@@ -111,6 +111,9 @@ def main(argv: list[str] | None = None) -> int:
                 _print_job(client.get(args.job_id))
             elif args.command == "cancel":
                 _print_job(client.cancel(args.job_id))
+            elif args.command == "delete":
+                client.delete(args.job_id)
+                print(f"job {args.job_id} deleted", file=sys.stderr)
             elif args.command == "list":
                 for job in client.list(state=args.state, limit=args.limit).items:
                     print(f"{job.id}  {job.state:9s} {job.progress:4.0%}  {job.prompt}")

@@ -1,4 +1,4 @@
-"""``Client`` (blocking) and ``AsyncClient``: submit, get, list, cancel, events, wait, download."""
+"""``Client`` (blocking) and ``AsyncClient``: submit, get, list, cancel, delete, events, wait, download."""
 
 from __future__ import annotations
 
@@ -196,6 +196,10 @@ class Client:
     def cancel(self, job_id: str) -> Job:
         return Job.from_json(_checked(self._request("POST", f"/v1/jobs/{job_id}/cancel")))
 
+    def delete(self, job_id: str) -> None:
+        """Remove the job's artifacts (a running job is canceled first); its record stays, as ``deleted``."""
+        _checked(self._request("DELETE", f"/v1/jobs/{job_id}"))
+
     def artifacts(self, job_id: str) -> list[Artifact]:
         data = _checked(self._request("GET", f"/v1/jobs/{job_id}/artifacts"))
         return [Artifact.from_json(item) for item in data["items"]]
@@ -314,6 +318,9 @@ class AsyncClient:
 
     async def cancel(self, job_id: str) -> Job:
         return Job.from_json(_checked(await self._request("POST", f"/v1/jobs/{job_id}/cancel")))
+
+    async def delete(self, job_id: str) -> None:
+        _checked(await self._request("DELETE", f"/v1/jobs/{job_id}"))
 
     async def artifacts(self, job_id: str) -> list[Artifact]:
         data = _checked(await self._request("GET", f"/v1/jobs/{job_id}/artifacts"))

@@ -6,7 +6,8 @@ import json
 from dataclasses import dataclass, field
 from typing import Any
 
-TERMINAL_STATES = frozenset({"succeeded", "failed", "canceled"})
+TERMINAL_STATES = frozenset({"succeeded", "failed", "canceled", "deleted", "expired"})
+"""``deleted`` and ``expired``: the record is kept, the job's artifacts are gone (downloads answer 410)."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,25 @@ def _short_seconds(seconds: float) -> str:
 
 
 @dataclass(frozen=True)
+class Output:
+    """One main output of an ended job: ``kind`` (glb, obj, obj_material, obj_texture, obj_normal_map, preview,
+    gaussians, draped_glb, animation_glb), ``url`` (presigned S3, or the API's own path), ``expires_at`` (of a
+    presigned URL; None: no expiry)."""
+
+    name: str
+    kind: str
+    url: str
+    size: int
+    sha256: str
+    expires_at: str | None
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "Output":
+        return cls(str(data["name"]), str(data["kind"]), str(data["url"]), int(data["size"]), str(data["sha256"]),
+                   data.get("expires_at"))
+
+
+@dataclass(frozen=True)
 class Job:
     id: str
     state: str
@@ -73,6 +93,8 @@ class Job:
     started_at: str | None
     finished_at: str | None
     waiting: Waiting | None = None
+    outputs: list[Output] = field(default_factory=list)
+    retained_until: str | None = None
 
     @property
     def done(self) -> bool:
@@ -91,7 +113,13 @@ class Job:
             created_at=data["created_at"], updated_at=data["updated_at"], started_at=data.get("started_at"),
             finished_at=data.get("finished_at"),
             waiting=Waiting.from_json(data["waiting"]) if data.get("waiting") else None,
+            outputs=[Output.from_json(item) for item in data.get("outputs") or []],
+            retained_until=data.get("retained_until"),
         )
+
+    def output(self, kind: str) -> Output | None:
+        """The first output of ``kind`` (e.g. ``glb``), or None."""
+        return next((o for o in self.outputs if o.kind == kind), None)
 
 
 @dataclass(frozen=True)

@@ -279,3 +279,20 @@ def test_progress_model_shows_a_queued_next_stage_as_waiting(harness):
     assert result["afterReplay"] == "template: waiting (3 ahead, ~1 min 35 s)"
     assert result["live"] == ["template: waiting (2 ahead, ~40 s)", 2]
     assert result["started"] == [None, "running", ""]
+
+
+def test_progress_model_lets_an_ended_job_go_once(harness):
+    # deleted / expired come after an end (a DELETE of a finished job); nothing moves a gone job back
+    result = harness.evaluate(
+        """async () => {
+            const p = await import('/js/progress.js');
+            const m = p.modelFromJob({ id: 'j3', state: 'succeeded', progress: 1, stages: [] });
+            p.applyEvent(m, 'state', { state: 'running', progress: 0.5 });
+            const replayed = m.state;
+            p.applyEvent(m, 'state', { state: 'deleted', progress: 1 });
+            const gone = m.state;
+            p.applyEvent(m, 'state', { state: 'expired', progress: 1 });
+            return { replayed, gone, last: m.state, terminal: p.TERMINAL_STATES.has('expired') };
+        }"""
+    )
+    assert result == {"replayed": "succeeded", "gone": "deleted", "last": "deleted", "terminal": True}

@@ -2,7 +2,7 @@
 
 import { artifactPath, baseName, cancelJob, fetchArtifact, getJob, listArtifacts } from "./api.js";
 import {
-  applyEvent, elapsedSeconds, formatSeconds, modelFromJob, secondsLeft, TERMINAL_STATES, waitingText,
+  applyEvent, elapsedSeconds, formatSeconds, GONE_STATES, modelFromJob, secondsLeft, TERMINAL_STATES, waitingText,
 } from "./progress.js";
 import { followEvents } from "./sse.js";
 import { mtlTextureNames, storedZip } from "./zip.js";
@@ -159,7 +159,10 @@ export class JobView {
     byId("job-stage-message").textContent = running?.message ?? "";
     this.renderStages();
     this.renderTimes();
-    if (m.state === "failed" || m.state === "canceled") {
+    if (GONE_STATES.has(m.state)) {
+      byId("result-block").hidden = true;  // its downloads answer 410 now
+      this.showError({ message: "its files were removed from the server" }, m.state);
+    } else if (m.state === "failed" || m.state === "canceled") {
       this.showError(m.error ?? { message: `The job was ${m.state}.` }, m.state);
     } else {
       byId("job-error").hidden = true;
@@ -209,7 +212,7 @@ export class JobView {
   showError(error, state = "failed") {
     const box = byId("job-error");
     box.hidden = false;
-    box.querySelector("h3").textContent = state === "canceled" ? "The job was canceled" : "The job failed";
+    box.querySelector("h3").textContent = ERROR_HEADINGS[state] ?? "The job failed";
     const where = error.stage ? ` (stage ${error.stage})` : "";
     const code = error.code ? `${error.code}: ` : "";
     byId("job-error-text").textContent = `${code}${error.message ?? "no reason given"}${where}`;
@@ -380,6 +383,10 @@ function stageTime(stage) {
   return stage.status === "running" ? `${Math.round(stage.progress * 100)}%` : "";
 }
 
+const ERROR_HEADINGS = {
+  canceled: "The job was canceled", deleted: "The job was deleted", expired: "The job has expired",
+};
+
 function stageLine(m) {
   if (m.waiting && !TERMINAL_STATES.has(m.state)) return waitingText(m.waiting);
   if (m.state === "queued") return "Queued";
@@ -389,7 +396,7 @@ function stageLine(m) {
     return m.current ? `Stage ${m.current}${of}` : "Starting";
   }
   if (m.state === "succeeded") return "Finished";
-  return m.state === "canceled" ? "Canceled" : "Failed";
+  return { canceled: "Canceled", deleted: "Deleted", expired: "Expired" }[m.state] ?? "Failed";
 }
 
 function saveUrl(url, name) {

@@ -1,10 +1,12 @@
 // The job view's state, rebuilt from the job record and then folded forward one SSE event at a time. Pure
 // functions over plain objects, so a reload (which replays the stream from its start) lands on the same state.
 
-export const TERMINAL_STATES = new Set(["succeeded", "failed", "canceled"]);
-// A job only moves forward: queued -> running -> an end. The stream replays from its start after a reload, so
-// an old "queued" must not undo a "succeeded" read from the job record.
-const STATE_RANK = { queued: 0, running: 1, succeeded: 2, failed: 2, canceled: 2 };
+// deleted / expired: the record is kept, the job's files were removed (DELETE /v1/jobs/{id}, or its age).
+export const GONE_STATES = new Set(["deleted", "expired"]);
+export const TERMINAL_STATES = new Set(["succeeded", "failed", "canceled", ...GONE_STATES]);
+// A job only moves forward: queued -> running -> an end (-> gone). The stream replays from its start after a
+// reload, so an old "queued" must not undo a "succeeded" read from the job record.
+const STATE_RANK = { queued: 0, running: 1, succeeded: 2, failed: 2, canceled: 2, deleted: 3, expired: 3 };
 
 /** A wall-clock instant in ms from the API's ISO strings or epoch seconds; null when absent or unreadable. */
 export function parseTimeMs(value) {
@@ -130,7 +132,9 @@ export function applyEvent(model, type, data, nowMs = Date.now()) {
     case "state":
     case "state_changed":
     case "job":
-      if (data.state && !settled && (STATE_RANK[data.state] ?? 0) >= (STATE_RANK[model.state] ?? 0)) {
+      // an ended job may still go (deleted or expired): that one state moves past an end
+      const moves = !settled || (GONE_STATES.has(data.state) && !GONE_STATES.has(model.state));
+      if (data.state && moves && (STATE_RANK[data.state] ?? 0) >= (STATE_RANK[model.state] ?? 0)) {
         model.state = data.state;
       }
       if (model.state === "running" && model.startedMs === null) model.startedMs = at;
