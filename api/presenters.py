@@ -6,8 +6,9 @@ import datetime as dt
 
 from sqlalchemy.orm import Session
 
-from api.schemas import ArtifactPublic, JobError, JobPublic, OutputPublic, StagePublic, WaitingPublic
-from worker import jobs, outputs, schedule
+from api.schemas import (ArtifactPublic, JobError, JobPublic, OutputPublic, StagePublic, WaitingPublic,
+                         WebhookDeliveryPublic)
+from worker import jobs, outputs, schedule, webhooks
 from worker.db import ENDED_STATES, Artifact, Job, as_utc, utcnow
 from worker.settings import Settings, get_settings
 from worker.store import ArtifactStore
@@ -40,6 +41,12 @@ def job_public(session: Session, job: Job, *, store: ArtifactStore | None = None
             for r in runs
         ],
         outputs=job_outputs(session, job, store, settings),
+        callback_url=job.callback_url,
+        webhook_deliveries=[
+            WebhookDeliveryPublic(event=d.event, attempt=d.attempt, status_code=d.status_code, error=d.error,
+                                  delivered=d.delivered, at=as_utc(d.created_at))
+            for d in webhooks.deliveries_of(session, job.id)
+        ] if job.callback_url else [],
         retained_until=retained_until(job, settings),
         created_at=as_utc(job.created_at),
         updated_at=as_utc(job.updated_at),

@@ -97,6 +97,10 @@ class JobCreate(BaseModel):
     seed: StrictInt | None = Field(None, ge=0, le=MAX_SEED, description="same seed, same garment (default 0)")
     preset: StrictStr | None = Field(None, description="draft | standard | high (default draft)")
     options: JobOptions = Field(default_factory=JobOptions)
+    callback_url: StrictStr | None = Field(
+        None, max_length=2000, description="http(s) URL that gets the job's end POSTed (job.succeeded / job.failed "
+        "/ job.canceled), signed with the key's webhook secret; public addresses only unless the server allows others",
+        examples=["https://example.com/hooks/garmentdreamer"])
 
     @field_validator("prompt")
     @classmethod
@@ -158,6 +162,17 @@ class OutputPublic(BaseModel):
                                                        "for a fresh one); null: the API's own URL, no expiry")
 
 
+class WebhookDeliveryPublic(BaseModel):
+    """One POST of the job's webhook."""
+
+    event: str = Field(description="job.succeeded, job.failed or job.canceled")
+    attempt: int
+    status_code: int | None = Field(description="the receiver's answer; null: none (refused, unreachable, timeout)")
+    error: str | None
+    delivered: bool = Field(description="a 2xx answer: no further attempt")
+    at: dt.datetime
+
+
 class JobPublic(BaseModel):
     """A job as its owner sees it."""
 
@@ -177,6 +192,9 @@ class JobPublic(BaseModel):
     outputs: list[OutputPublic] = Field(default_factory=list, description=(
         "once the job has ended (succeeded, failed or canceled): its main outputs (GLB, OBJ + MTL + textures, "
         "preview, Gaussians, draped / animation GLBs) with download URLs; empty while it runs and once it is gone"))
+    callback_url: str | None = Field(None, description="where the job's end is POSTed")
+    webhook_deliveries: list[WebhookDeliveryPublic] = Field(default_factory=list,
+                                                            description="each POST of its webhook, oldest first")
     retained_until: dt.datetime | None = Field(None, description=(
         "when this ended job expires (its artifacts are removed, GARMENTDREAMER_JOB_RETENTION_S); null: kept"))
     created_at: dt.datetime

@@ -84,6 +84,10 @@ class Job(Base):
     finished_at: Mapped[dt.datetime | None] = mapped_column()
     removed_at: Mapped[dt.datetime | None] = mapped_column()
     """When a deleted or expired job's stored objects were all removed; None while that is still to do."""
+    callback_url: Mapped[str | None] = mapped_column(String(2000))
+    """Where the job's end is POSTed (``worker.webhooks``)."""
+    webhook_done: Mapped[bool] = mapped_column(Boolean, default=False)
+    """Its webhook was delivered or given up (or it has none to send yet): the sweeper's query skips it."""
 
     __table_args__ = (UniqueConstraint("owner", "idempotency_key", name="uq_jobs_owner_idempotency_key"),)
 
@@ -142,6 +146,25 @@ class Artifact(Base):
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
     __table_args__ = (UniqueConstraint("job_id", "name", name="uq_artifacts_job_name"),)
+
+
+class WebhookDelivery(Base):
+    """One POST of a job's webhook: the delivery log on the job. A row is written before its POST, so two
+    sweepers never send the same attempt (the unique constraint)."""
+
+    __tablename__ = "webhook_deliveries"
+
+    id: Mapped[int] = mapped_column(BigId, primary_key=True, autoincrement=True)
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"))
+    event: Mapped[str] = mapped_column(String(32))
+    attempt: Mapped[int] = mapped_column(Integer)
+    status_code: Mapped[int | None] = mapped_column(Integer)
+    error: Mapped[str | None] = mapped_column(String(300))
+    delivered: Mapped[bool] = mapped_column(Boolean, default=False)
+    created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+    seconds: Mapped[float | None] = mapped_column(Float)
+
+    __table_args__ = (UniqueConstraint("job_id", "event", "attempt", name="uq_webhook_deliveries_attempt"),)
 
 
 class WorkerBeat(Base):

@@ -28,8 +28,10 @@ def owner_of(api_key: str | None) -> str:
     return hashlib.sha256(api_key.encode()).hexdigest() if api_key else "anonymous"
 
 
-def request_digest(params: JobParams) -> str:
-    return hashlib.sha256(json.dumps(params.to_dict(), sort_keys=True).encode()).hexdigest()
+def request_digest(params: JobParams, callback_url: str | None = None) -> str:
+    """What an Idempotency-Key replay must match (a job without a callback hashes as before callbacks existed)."""
+    request = params.to_dict() if callback_url is None else {**params.to_dict(), "callback_url": callback_url}
+    return hashlib.sha256(json.dumps(request, sort_keys=True).encode()).hexdigest()
 
 
 def add_event(session: Session, job: Job, event_type: str, **data: Any) -> JobEvent:
@@ -53,7 +55,8 @@ def error_of(job: Job) -> dict[str, Any] | None:
     return {"code": job.error_code, "message": job.error_message, "stage": job.error_stage}
 
 
-def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None) -> Job:
+def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None,
+               callback_url: str | None = None) -> Job:
     """A queued job with one stage run per planned stage, the first queued (the caller commits, then enqueues)."""
     until = params.options.get("until")
     stages = plan(until, params.options, params.preset)
@@ -61,7 +64,8 @@ def create_job(session: Session, *, owner: str, params: JobParams, idempotency_k
         id=uuid.uuid4().hex,
         owner=owner,
         idempotency_key=idempotency_key,
-        request_sha256=request_digest(params),
+        request_sha256=request_digest(params, callback_url),
+        callback_url=callback_url,
         state="queued",
         stage=stages[0].name,
         progress=0.0,

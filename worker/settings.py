@@ -95,6 +95,18 @@ class Settings(BaseSettings):
     """An ended job (succeeded, failed, canceled) older than this, counted from its end, expires: its artifacts are
     removed and its record kept as ``expired`` (done by the workers' sweepers); 0 keeps every job until it is
     deleted (``DELETE /v1/jobs/{id}``)."""
+    webhook_secrets: dict[str, str] = {}
+    """Webhook signing secret per API key (JSON, ``{"<API key>": "<secret>"}``; ``anonymous`` is the keyless
+    mode's entry): a job may name a ``callback_url`` only when its key has one."""
+    webhook_allow_private: bool = False
+    """Let callback URLs point at loopback, private or link-local addresses (tests, a receiver on this network);
+    off, such a URL answers 422 at submit and a delivery whose host came to resolve to one is refused."""
+    webhook_max_attempts: int = Field(6, ge=1)
+    """POSTs of one webhook before it is given up (a 2xx answer ends them)."""
+    webhook_retry_s: float = Field(10.0, gt=0)
+    """Wait before the second POST of a webhook; doubled before each further one."""
+    webhook_timeout_s: float = Field(5.0, gt=0)
+    """How long one POST may take."""
     broker_visibility_timeout_s: int = Field(7200, ge=1)
     """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
 

@@ -17,7 +17,7 @@ from sqlalchemy import select
 from sqlalchemy.exc import OperationalError
 
 from pipeline.registry import STAGES, get_stage
-from worker import retention, schedule, sweep
+from worker import retention, schedule, sweep, webhooks
 from worker.celery_app import app, stage_task_name
 from worker.db import StageRun, session_scope
 from worker.execute import StageExecution, TransientError, give_up_stage, requeue_orphans
@@ -99,6 +99,8 @@ def _make_stage_task(stage_name: str) -> Task:
                 send_stage(ran_job, next_stage)
             except Exception as exc:  # the broker stayed down through every send retry: say so on the job
                 give_up_stage(get_settings(), ran_job, next_stage, exc)
+        else:
+            _webhook(ran_job)
 
     run_stage.__name__ = f"run_{stage_name}"
     run_stage.__doc__ = f"Run the {stage_name!r} stage of one job."
@@ -110,6 +112,14 @@ def _make_stage_task(stage_name: str) -> Task:
         soft_time_limit=soft if settings.scheduler == "fair" else settings.soft_limit_s(stage_name),
         time_limit=hard if settings.scheduler == "fair" else settings.hard_limit_s(stage_name),
     )(run_stage)
+
+
+def _webhook(job_id: str) -> None:
+    """The job may have just ended: its webhook's first POST goes now (the sweeper retries what fails)."""
+    try:
+        webhooks.deliver(get_settings(), job_id)
+    except Exception:  # a webhook must never fail the stage task (it is acknowledged, and the job has ended)
+        log.exception("webhook of job %s not sent (the sweeper retries)", job_id)
 
 
 STAGE_TASKS: dict[str, Task] = {stage.name: _make_stage_task(stage.name) for stage in STAGES}
@@ -146,6 +156,7 @@ def _sweep(resume_worker: str | None, beat: tuple[str | None, list[str]] = (None
             log.info("job %s expired (ended more than %s s ago): its artifacts are removed", job_id,
                      settings.job_retention_s)
         retention.remove_pending(settings, store)
+        webhooks.deliver_due(settings)
     except Exception:  # the sweeper must outlive a database or broker hiccup
         log.exception("sweep failed")
 

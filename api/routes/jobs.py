@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Header, HTTPException, Query, Request, Response
+from fastapi import APIRouter, BackgroundTasks, Header, HTTPException, Query, Request, Response
 from sqlalchemy.exc import IntegrityError
 
 from api.deps import OwnerDep, SessionDep, SettingsDep, StoreDep
@@ -17,7 +17,7 @@ from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.presets import DEFAULT_PRESET
 from pipeline.stage import JobParams
-from worker import jobs, retention
+from worker import jobs, retention, webhooks
 from worker.db import session_scope
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
@@ -62,6 +62,7 @@ def submit_job(
 ) -> JobPublic:
     """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
     params = _params(body, settings)
+    callback_url = webhooks.check_callback(settings, owner, body.callback_url) if body.callback_url else None
     check_compute(params, settings)
     check_plugins(params, settings)
     url = settings.resolved_database_url()
@@ -69,7 +70,7 @@ def submit_job(
         if idempotency_key:
             existing = jobs.find_idempotent(session, owner, idempotency_key)
             if existing is not None:
-                return _replay(request, session, existing, params)
+                return _replay(request, session, existing, params, callback_url)
         if jobs.count_active(session, owner) >= settings.max_active_jobs_per_key:
             raise HTTPException(
                 status_code=429,
@@ -80,7 +81,8 @@ def submit_job(
             )
         check_heavy(session, owner, params, settings)
         try:
-            job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key)
+            job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key,
+                                  callback_url=callback_url)
             first_stage = job.plan[0]
             session.commit()
         except IntegrityError:
@@ -89,7 +91,7 @@ def submit_job(
             existing = jobs.find_idempotent(session, owner, idempotency_key or "")
             if existing is None:
                 raise
-            return _replay(request, session, existing, params)
+            return _replay(request, session, existing, params, callback_url)
     # enqueue only after the commit, so a worker never sees a job that is not in the database yet
     request.app.state.enqueue(job.id, first_stage)
     response.headers["Location"] = f"/v1/jobs/{job.id}"
@@ -101,8 +103,8 @@ def _public(request: Request, session, job) -> JobPublic:
     return job_public(session, job, store=request.app.state.store, settings=request.app.state.settings)
 
 
-def _replay(request: Request, session, existing, params: JobParams) -> JobPublic:
-    if existing.request_sha256 != jobs.request_digest(params):
+def _replay(request: Request, session, existing, params: JobParams, callback_url: str | None) -> JobPublic:
+    if existing.request_sha256 != jobs.request_digest(params, callback_url):
         raise HTTPException(
             status_code=409,
             detail={"code": "idempotency_key_reused", "field": "Idempotency-Key",
@@ -136,19 +138,23 @@ def get_job(job_id: str, request: Request, session: SessionDep, owner: OwnerDep)
 @router.delete("/{job_id}", status_code=204, response_class=Response,
                responses={204: {"description": "the job is deleted (or was already gone)"},
                           **error_responses(404, 422, *CALLER_ERRORS)})
-def delete_job(job_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep, store: StoreDep) -> Response:
+def delete_job(job_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep, store: StoreDep,
+               background: BackgroundTasks) -> Response:
     """Delete a job's artifacts (a queued or running job is canceled first); the record stays, as ``deleted``."""
     owned_job_or_404(session, job_id, owner)
     session.close()  # the removal has its own transactions; this read must not hold the row
     retention.delete_job(settings, store, job_id)
+    background.add_task(webhooks.deliver, settings, job_id)  # job.canceled, if it was running (after the answer)
     return Response(status_code=204)
 
 
 @router.post("/{job_id}/cancel", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
-def cancel_job(job_id: str, session: SessionDep, owner: OwnerDep, request: Request) -> JobPublic:
+def cancel_job(job_id: str, session: SessionDep, owner: OwnerDep, request: Request,
+               background: BackgroundTasks) -> JobPublic:
     """Cancel a queued or running job (a running stage stops within seconds); an ended job is returned as is."""
     job = owned_job_or_404(session, job_id, owner)
     if jobs.cancel_job(session, job):
         session.commit()
         request.app.state.notify(job.id)
+        background.add_task(webhooks.deliver, request.app.state.settings, job.id)  # after the answer is sent
     return _public(request, session, job)

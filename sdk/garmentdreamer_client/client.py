@@ -86,8 +86,10 @@ def _headers(api_key: str | None) -> dict[str, str]:
 
 
 def _submit_body(prompt: str, seed: int | None, preset: str | None, until: str | None,
-                 options: dict[str, Any] | None) -> dict[str, Any]:
+                 options: dict[str, Any] | None, callback_url: str | None = None) -> dict[str, Any]:
     body: dict[str, Any] = {"prompt": prompt}
+    if callback_url is not None:
+        body["callback_url"] = callback_url
     if seed is not None:
         body["seed"] = seed
     if preset is not None:
@@ -179,10 +181,11 @@ class Client:
         self._http.close()
 
     def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None, until: str | None = None,
-               options: dict[str, Any] | None = None, idempotency_key: str | None = None) -> Job:
+               options: dict[str, Any] | None = None, idempotency_key: str | None = None,
+               callback_url: str | None = None) -> Job:
         """Queue a job; the same ``idempotency_key`` returns the same job (without one, each call makes its own key,
-        so the call's own retries never queue a second job)."""
-        body = _submit_body(prompt, seed, preset, until, options)
+        so the call's own retries never queue a second job). ``callback_url`` gets the job's end POSTed, signed."""
+        body = _submit_body(prompt, seed, preset, until, options, callback_url)
         return Job.from_json(_checked(self._request("POST", "/v1/jobs", json=body,
                                                     headers=_submit_headers(idempotency_key))))
 
@@ -305,8 +308,9 @@ class AsyncClient:
 
     async def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None,
                      until: str | None = None, options: dict[str, Any] | None = None,
-                     idempotency_key: str | None = None) -> Job:
-        response = await self._request("POST", "/v1/jobs", json=_submit_body(prompt, seed, preset, until, options),
+                     idempotency_key: str | None = None, callback_url: str | None = None) -> Job:
+        body = _submit_body(prompt, seed, preset, until, options, callback_url)
+        response = await self._request("POST", "/v1/jobs", json=body,
                                        headers=_submit_headers(idempotency_key))
         return Job.from_json(_checked(response))
 

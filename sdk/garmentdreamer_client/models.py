@@ -75,6 +75,23 @@ class Output:
 
 
 @dataclass(frozen=True)
+class WebhookDelivery:
+    """One POST of the job's webhook: ``event`` (job.succeeded / job.failed / job.canceled), ``status_code``."""
+
+    event: str
+    attempt: int
+    status_code: int | None
+    error: str | None
+    delivered: bool
+    at: str
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "WebhookDelivery":
+        return cls(str(data["event"]), int(data["attempt"]), data.get("status_code"), data.get("error"),
+                   bool(data["delivered"]), str(data["at"]))
+
+
+@dataclass(frozen=True)
 class Job:
     id: str
     state: str
@@ -95,6 +112,8 @@ class Job:
     waiting: Waiting | None = None
     outputs: list[Output] = field(default_factory=list)
     retained_until: str | None = None
+    callback_url: str | None = None
+    webhook_deliveries: list[WebhookDelivery] = field(default_factory=list)
 
     @property
     def done(self) -> bool:
@@ -115,6 +134,8 @@ class Job:
             waiting=Waiting.from_json(data["waiting"]) if data.get("waiting") else None,
             outputs=[Output.from_json(item) for item in data.get("outputs") or []],
             retained_until=data.get("retained_until"),
+            callback_url=data.get("callback_url"),
+            webhook_deliveries=[WebhookDelivery.from_json(d) for d in data.get("webhook_deliveries") or []],
         )
 
     def output(self, kind: str) -> Output | None:
