@@ -213,3 +213,12 @@ def test_a_workers_sweeper_expires_a_finished_job_and_the_sdk_sees_it(embedded_c
         second = client.submit("a blue skirt", seed=3, until="template")
         client.delete(second.id)
         assert client.get(second.id).state == "deleted"
+
+
+def test_the_openapi_document_has_delete_and_the_410s(client):
+    paths = client.get("/openapi.json").json()["paths"]
+    delete = paths["/v1/jobs/{job_id}"]["delete"]["responses"]
+    assert "204" in delete and "404" in delete
+    for path in ("/v1/jobs/{job_id}/artifacts", "/v1/jobs/{job_id}/artifacts/{name}"):
+        gone = paths[path]["get"]["responses"]["410"]
+        assert gone["content"]["application/json"]["schema"] == {"$ref": "#/components/schemas/ErrorBody"}
