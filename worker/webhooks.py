@@ -171,7 +171,8 @@ def _claim(settings: Settings, job_id: str) -> tuple[WebhookDelivery, bytes, str
         try:
             session.flush()
         except IntegrityError:
-            return None  # another sweeper sends this attempt
+            session.rollback()  # another sweeper sends this attempt
+            return None
         return row, body, secret or "", job.callback_url
 
 

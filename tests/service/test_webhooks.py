@@ -204,3 +204,30 @@ def test_the_worker_posts_the_webhook_as_soon_as_the_job_ends(embedded_config, s
     headers, body = hook.received[0]
     _verify(headers, body)
     assert json.loads(body)["type"] == "job.succeeded" and json.loads(body)["job"]["outputs"][0]["kind"] == "glb"
+
+
+def test_concurrent_sweepers_on_postgres_send_each_attempt_once(distributed_config, receiver):
+    hook = receiver()
+    settings = make_settings({**distributed_config, "webhook_secrets": {"anonymous": SECRET},
+                              "webhook_allow_private": True})
+    with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
+        job_id = _submit(client, hook.url).json()["id"]
+    with session_scope(settings.resolved_database_url()) as session:  # canceled without the API's own first POST
+        jobs.cancel_job(session, jobs.job_by_id(session, job_id))
+    results: list[object] = []
+    start = threading.Barrier(6)
+
+    def sweeper() -> None:
+        start.wait()
+        try:
+            results.append(webhooks.deliver(settings, job_id))
+        except Exception as exc:  # noqa: BLE001 - the test reports any failure below
+            results.append(exc)
+
+    threads = [threading.Thread(target=sweeper) for _ in range(6)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(30)
+    assert len(hook.received) == 1 and results.count(True) == 1
+    assert all(r is None for r in results if r is not True), results
