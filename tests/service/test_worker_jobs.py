@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -37,18 +36,11 @@ def _running_stage(settings, job_id: str) -> tuple[str, float] | None:
     return None
 
 
-def _template_runs_counted(url: str) -> float:
-    text = httpx.get(f"{url}/metrics").text
-    found = re.search(r'^garmentdreamer_stage_duration_seconds_count\{stage="template"\} ([0-9.]+)$', text, re.M)
-    return float(found.group(1)) if found else 0.0
-
-
 def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_config, start_worker, live_server):
     """One job, distributed mode: the worker is SIGKILLed mid-template, restarted, and only template runs again."""
     settings = make_settings(distributed_config)
     worker = start_worker(distributed_config, name="dist@test")
     with live_server(settings) as server, Client(server.url) as client:
-        templates_before = _template_runs_counted(server.url)  # the session's database may hold other tests' runs
         job = client.submit(PROMPT, seed=1, until="template")
         wait_for(lambda: (_running_stage(settings, job.id) or ("", 0))[0] == "template", 120, 0.05,
                  "template running")
@@ -86,7 +78,7 @@ def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_c
         assert set(metrics["seconds"]) == {"parse", "template", "export"}  # the newest one holds every stage
         text = httpx.get(f"{server.url}/metrics").text
         assert 'garmentdreamer_jobs{state="succeeded"}' in text
-        assert _template_runs_counted(server.url) == templates_before + 1  # its job: one template run
+        assert 'garmentdreamer_stage_duration_seconds_count{stage="template"} 1.0' in text
 
 
 def test_cancel_stops_a_running_stage_within_seconds(embedded_config, start_worker, live_server):
