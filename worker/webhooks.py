@@ -176,7 +176,9 @@ def _claim(settings: Settings, job_id: str) -> tuple[WebhookDelivery, bytes, str
         return row, body, secret or "", job.callback_url
 
 
-def _post(settings: Settings, row: WebhookDelivery, url: str, body: bytes, secret: str) -> tuple[int | None, str | None]:
+def _post(settings: Settings, row: WebhookDelivery, url: str, body: bytes,
+          secret: str) -> tuple[int | None, str | None]:
+    """One POST: (the receiver's status or None, why it failed or None)."""
     host = urlsplit(url).hostname or ""
     problem = url_problem(url, settings.webhook_allow_private)
     if problem is not None:

@@ -1,4 +1,4 @@
-"""``garmentdreamer-client``: submit (and follow) jobs, read, list, cancel, delete and download from the command line."""
+"""``garmentdreamer-client``: submit (and follow) jobs; read, list, cancel, delete and download them."""
 
 from __future__ import annotations
 

@@ -222,3 +222,15 @@ def test_the_openapi_document_has_delete_and_the_410s(client):
     for path in ("/v1/jobs/{job_id}/artifacts", "/v1/jobs/{job_id}/artifacts/{name}"):
         gone = paths[path]["get"]["responses"]["410"]
         assert gone["content"]["application/json"]["schema"] == {"$ref": "#/components/schemas/ErrorBody"}
+
+
+def test_the_command_line_client_deletes_a_job(embedded_settings, live_server, capsys):
+    from garmentdreamer_client.cli import main
+
+    job_id = _job(embedded_settings)
+    with live_server(embedded_settings) as server:
+        assert main(["--url", server.url, "delete", job_id]) == 0
+        assert main(["--url", server.url, "get", job_id]) == 0
+        assert '"state": "deleted"' in capsys.readouterr().out
+        assert main(["--url", server.url, "delete", "0" * 32]) == 2  # no such job: an error, said so
+        assert "404 not_found" in capsys.readouterr().err
