@@ -32,9 +32,10 @@ DEFAULT_STAGE_S: dict[str, dict[str, float]] = {
              "export": 7.0},
 }
 """The drape entry is its fixed part (placing, settling, exports); its frames are counted on top."""
-DRAPE_FRAME_S_PER_1K_VERTICES = 0.25
-"""One simulated frame per thousand garment vertices: a 2 s walk at 24 fps of a 5k-vertex t-shirt takes about a
-minute on 2 cores (README, the cloth engine), ~linear in the vertices."""
+DRAPE_FRAME_S_PER_1K_VERTICES = 0.4
+"""One simulated frame per thousand garment vertices (BENCHMARKS.md, Drape, 2 cores, load ~2): 0.21 s at 5k
+(1.04 s a frame), 0.37 s at 20k (7.5 s); the larger figure, since standard's textured mesh is about twice its
+template budget and the cost grows a little faster than the vertices."""
 DRAPE_DEFAULT_FPS = 24.0
 """``pipeline.drape.drape.DrapeConfig.fps`` (not imported: that module loads the cloth engine)."""
 RECORDED_PER_KEY = 20

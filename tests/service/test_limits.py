@@ -57,9 +57,10 @@ def test_a_job_beyond_the_deployments_compute_is_refused_naming_the_option(limit
         assert "601 frames" in error["message"] and "at most 3600 s" in error["message"]
         assert _post(client, A, preset="high", options={"drape": True, "seconds": 1.0, "fps": 6.0}).status_code == 202
 
-    full_high = estimates.job_compute("high", {}).seconds
+    # high drapes by default, and its 2 s walk on a 25k-vertex budget is then the largest part: leave it out here
+    full_high = estimates.job_compute("high", {"drape": False}).seconds
     with limited(max_job_compute_s=full_high - 1) as client:  # same folder: key b, which has no job yet
-        refused = _post(client, B, preset="high")
+        refused = _post(client, B, preset="high", options={"drape": False})
         assert refused.status_code == 422 and refused.json()["error"]["field"] == "preset"
         assert "use a lighter preset" in refused.json()["error"]["message"]
         assert _post(client, B, preset="high", options={"until": "template"}).status_code == 202
@@ -73,7 +74,7 @@ def test_the_estimate_scales_with_frames_and_the_garment_vertex_budget():
     assert estimates.drape_frames({"motion": "walk"}) == frames  # the defaults: a 2 s walk at 24 fps
     per_frame_draft = (draft.parts["options.seconds"] - estimates.default_stage_s("drape", "draft")) / frames
     per_frame_high = (high.parts["options.seconds"] - estimates.default_stage_s("drape", "high")) / frames
-    # README: a 2 s walk at 24 fps of a 5k-vertex t-shirt in about a minute, i.e. ~0.25 s a frame per 1k vertices
-    assert per_frame_draft == pytest.approx(0.25 * 3)
-    assert per_frame_high == pytest.approx(0.25 * 25)
+    # BENCHMARKS (Drape): 0.21-0.37 s a frame per 1k vertices on 2 cores; the estimate takes 0.4
+    assert per_frame_draft == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 3)
+    assert per_frame_high == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 25)
     assert estimates.job_compute("draft", {"until": "template"}).field == "preset"
