@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.cloth.contact_check import cloth_crosses
 from pipeline.cloth.fabrics import Fabric
 from pipeline.cloth.piece import piece_from_corners, piece_from_panels
 from pipeline.cloth.simulate import ClothSim, Schedule
@@ -157,6 +158,9 @@ def sew(
         raise SewingFailed(f"sewing: stitches still {gap * 1000:.1f} mm apart after {config.max_sew_frames} frames")
     welded = _weld(sim.positions(), faces, uv, panel_id, pairs)
     settled = _settle(welded, fabric, body_m, body_faces, schedule, config.settle_frames, report)
+    if body_m is not None and cloth_crosses(settled, welded.faces, np.asarray(body_m), np.asarray(body_faces)):
+        # e.g. flat panels closed around the hips with no waistband: the tube slid down through the thighs
+        raise SewingFailed("sewing: the settled garment crosses the body (place the panels closer to where they sit)")
     return SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, gap, frame)
 
 

@@ -3,11 +3,11 @@
 Each test runs newton's Style3D solver on the CPU (the first one in a fresh cache compiles its kernels, ~1-2 min).
 """
 
-import ipctk
 import numpy as np
 import pytest
 import trimesh
 
+from pipeline.cloth.contact_check import cloth_crosses
 from pipeline.cloth.cusick import drape_coefficient
 from pipeline.cloth.fabrics import FABRICS, fabric_for
 from pipeline.cloth.piece import piece_from_surface
@@ -19,16 +19,6 @@ from tests.cloth.panels import rectangle, side_columns
 
 SPHERE_CENTRE = np.array([0.0, 0.5, 0.0])
 SPHERE_RADIUS_M = 0.2
-
-
-def _has_intersections(cloth_m, cloth_faces, solid_m, solid_faces) -> bool:
-    n = len(cloth_m)
-    faces = np.concatenate([cloth_faces, solid_faces + n]).astype(np.int32)
-    edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), 1), axis=0)
-    points = np.asfortranarray(np.concatenate([cloth_m, solid_m]), dtype=np.float64)
-    mesh = ipctk.CollisionMesh(points, np.asfortranarray(edges, dtype=np.int32), np.asfortranarray(faces))
-    mesh.can_collide = ipctk.make_static_obstacle_filter(n)
-    return bool(ipctk.has_intersections(mesh, points))
 
 
 def test_a_sheet_dropped_on_a_sphere_comes_to_rest_draped_over_it():
@@ -48,7 +38,7 @@ def test_a_sheet_dropped_on_a_sphere_comes_to_rest_draped_over_it():
     assert x[:, 1].min() < SPHERE_CENTRE[1]  # its corners fell past the equator: it drapes, it is no plate
     assert abs(lowest[-1] - lowest[-30]) < 0.01  # the last half second it barely moved: at rest
     assert np.linalg.norm(sim.velocities(), axis=1).max() < 0.2
-    assert not _has_intersections(x, faces, np.asarray(sphere.vertices), np.asarray(sphere.faces))
+    assert not cloth_crosses(x, faces, np.asarray(sphere.vertices), np.asarray(sphere.faces))
     assert np.isfinite(x).all()
 
 
@@ -96,6 +86,14 @@ def test_silk_drapes_more_than_cotton_more_than_denim_more_than_leather(cusick):
     dc = [cusick[name].drape_coefficient_pct for name in ("silk", "cotton", "denim", "leather")]
     assert dc == sorted(dc) and len(set(dc)) == 4, dc
     assert cusick["silk"].lowest_m > cusick["denim"].lowest_m  # silk hangs lower than denim
+
+
+def test_the_crossing_check_sees_a_triangle_through_a_sheet_and_not_one_beside_it():
+    uv, faces = rectangle(0.2, 0.2, 5, 5)
+    sheet = np.stack([uv[:, 0], np.zeros(len(uv)), uv[:, 1]], 1)
+    spike = np.array([[0.1, -0.05, 0.1], [0.12, 0.05, 0.1], [0.1, 0.05, 0.12]])
+    assert cloth_crosses(sheet, faces, spike, np.array([[0, 1, 2]]))
+    assert not cloth_crosses(sheet, faces, spike + [0.0, 0.06, 0.0], np.array([[0, 1, 2]]))
 
 
 def test_an_unknown_material_is_refused_naming_the_field():
