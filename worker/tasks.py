@@ -12,7 +12,7 @@ import logging
 import threading
 
 from celery import Task
-from celery.signals import worker_ready, worker_shutdown
+from celery.signals import worker_process_init, worker_ready, worker_shutdown
 from sqlalchemy import select
 from sqlalchemy.exc import OperationalError
 
@@ -169,6 +169,20 @@ def _consumed_queues(sender) -> list[str]:
         return sorted(sender.app.amqp.queues.consume_from)
     except AttributeError:
         return []
+
+
+@worker_process_init.connect
+def _import_torch_in_the_main_thread(**_kwargs) -> None:
+    """A prefork child imports torch's compile stack (sympy, through ``use_deterministic_algorithms``) once, in its
+    main thread, before any stage's lease thread exists. A full-suite run saw a child whose first stage died with
+    "module 'sympy' has no attribute 'core'" inside that call, and every later stage of that child the same way."""
+    from pipeline.stage import deterministic_torch
+
+    try:
+        with deterministic_torch():
+            pass
+    except Exception:  # the stage that needs torch will fail with its own error; the child must still start
+        log.exception("importing torch at worker start failed")
 
 
 @worker_ready.connect
