@@ -6,13 +6,23 @@ import ipctk
 import numpy as np
 
 
-def cloth_crosses(cloth_m: np.ndarray, cloth_faces: np.ndarray, solid_m: np.ndarray, solid_faces: np.ndarray) -> bool:
-    """True when a cloth edge passes through a solid or cloth triangle, or a solid edge through a cloth triangle
-    (solid-solid pairs are ignored: a body may touch itself)."""
+def stacked(cloth_m: np.ndarray, solid_m: np.ndarray) -> np.ndarray:
+    """Cloth vertices then solid vertices, as ipctk takes them."""
+    return np.asfortranarray(np.concatenate([cloth_m, solid_m]), dtype=np.float64)
+
+
+def cloth_solid_mesh(cloth_m, cloth_faces, solid_m, solid_faces) -> ipctk.CollisionMesh:
+    """Cloth + solid as one ipctk mesh, cloth vertices first; solid-solid pairs ignored (a body may touch itself)."""
     n = len(cloth_m)
     faces = np.concatenate([np.asarray(cloth_faces), np.asarray(solid_faces) + n]).astype(np.int32)
     edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1), axis=0)
-    points = np.asfortranarray(np.concatenate([cloth_m, solid_m]), dtype=np.float64)
-    mesh = ipctk.CollisionMesh(points, np.asfortranarray(edges, dtype=np.int32), np.asfortranarray(faces))
+    mesh = ipctk.CollisionMesh(stacked(cloth_m, solid_m), np.asfortranarray(edges, dtype=np.int32),
+                               np.asfortranarray(faces))
     mesh.can_collide = ipctk.make_static_obstacle_filter(n)
-    return bool(ipctk.has_intersections(mesh, points))
+    return mesh
+
+
+def cloth_crosses(cloth_m: np.ndarray, cloth_faces: np.ndarray, solid_m: np.ndarray, solid_faces: np.ndarray) -> bool:
+    """True when a cloth edge passes through a solid or cloth triangle, or a solid edge through a cloth triangle."""
+    mesh = cloth_solid_mesh(cloth_m, cloth_faces, solid_m, solid_faces)
+    return bool(ipctk.has_intersections(mesh, stacked(cloth_m, solid_m)))

@@ -14,6 +14,7 @@ from typing import Any
 import ipctk
 import numpy as np
 
+from pipeline.cloth.contact_check import cloth_solid_mesh, stacked
 from pipeline.drape.checks import garment_body_crossings, garment_self_crossings, mesh_edges
 
 
@@ -30,26 +31,21 @@ class FrameJudge:
 
     @classmethod
     def build(cls, garment_m, garment_faces, rest_edge_m, body_m, body_faces, radius_m: float) -> "FrameJudge":
-        n = len(garment_m)
-        faces = np.concatenate([np.asarray(garment_faces), np.asarray(body_faces) + n]).astype(np.int32)
-        rest = np.asfortranarray(np.concatenate([garment_m, body_m]), dtype=np.float64)
-        mesh = ipctk.CollisionMesh(rest, np.asfortranarray(mesh_edges(faces), dtype=np.int32), np.asfortranarray(faces))
-        mesh.can_collide = ipctk.make_static_obstacle_filter(n)
+        mesh = cloth_solid_mesh(garment_m, garment_faces, body_m, body_faces)
         return cls(np.asarray(garment_faces), np.asarray(body_faces), np.asarray(rest_edge_m), mesh, radius_m)
 
     def minimum_distance(self, garment_m: np.ndarray, body_m: np.ndarray) -> float:
         """Smallest garment-body or garment-garment distance under ``radius_m`` (``radius_m`` when none is closer)."""
-        stacked = np.asfortranarray(np.concatenate([garment_m, body_m]), dtype=np.float64)
+        points = stacked(garment_m, body_m)
         found = ipctk.NormalCollisions()
-        found.build(self.mesh, stacked, self.radius_m)
+        found.build(self.mesh, points, self.radius_m)
         if found.empty():
             return self.radius_m
-        return float(np.sqrt(found.compute_minimum_distance(self.mesh, stacked)))  # ipctk reports it squared
+        return float(np.sqrt(found.compute_minimum_distance(self.mesh, points)))  # ipctk reports it squared
 
     def crossings(self, garment_m: np.ndarray, body_m: np.ndarray) -> tuple[int, int]:
         """(garment-body, garment-self) crossing edges; (0, 0) straight from ipctk when nothing intersects."""
-        stacked = np.asfortranarray(np.concatenate([garment_m, body_m]), dtype=np.float64)
-        if not ipctk.has_intersections(self.mesh, stacked):
+        if not ipctk.has_intersections(self.mesh, stacked(garment_m, body_m)):
             return 0, 0
         body = garment_body_crossings(garment_m, self.garment_faces, body_m, self.body_faces)
         own = garment_self_crossings(garment_m, self.garment_faces)
