@@ -1,0 +1,139 @@
+"""A sewing pattern: flat panels (outlines of straight and Bezier edges, in metres) and the stitches between edges.
+
+Pattern space is the cutting table: U across the fabric (weft), V along the grain (warp), metres. A panel's
+outline runs counter-clockwise. An edge that no stitch names is an opening edge and carries the label of the
+garment opening it bounds (``hem``, ``neck``, ``arm_l``...); the sewn garment's boundary loops take their labels
+from these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PanelEdge:
+    start: int
+    """Index of the corner the edge leaves from (outline order, counter-clockwise)."""
+    end: int
+    control_m: tuple[tuple[float, float], ...] = ()
+    """Absolute pattern-space control points: none = straight, one = quadratic Bezier, two = cubic."""
+    label: str = ""
+    """The opening this edge bounds when no stitch closes it (empty for stitched edges)."""
+
+
+@dataclass(frozen=True)
+class Fold:
+    """A pleat folded into the panel: the fabric between ``u_from_m`` and ``u_to_m`` (pattern U, on every row)
+    is laid under its neighbour when the panel is placed, so the sewn garment carries the fold."""
+
+    u_from_m: float
+    u_to_m: float
+    kind: str = "knife"
+    """``knife`` (one fold, all pleats facing one way) or ``box`` (two folds meeting)."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """How the flat panel is lifted around the body before sewing (see pipeline.pattern.place)."""
+
+    kind: str
+    """``torso`` (wrapped on the torso's cylinder), ``limb`` (wrapped around an arm or leg), ``hood``."""
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PatternPanel:
+    name: str
+    corners_m: np.ndarray
+    """[n, 2] outline corners in pattern space (metres), counter-clockwise."""
+    edges: tuple[PanelEdge, ...]
+    """The closed outline: ``edges[i].end == edges[i + 1].start``."""
+    placement: Placement
+    folds: tuple[Fold, ...] = ()
+
+    def edge_points(self, index: int, samples: int) -> np.ndarray:
+        """[samples, 2] points along edge ``index`` from its start corner to its end corner, evenly spaced by
+        arc length (both ends included)."""
+        dense = self.edge_polyline(index, 64 if self.edges[index].control_m else 2)
+        return resample_polyline(dense, samples)
+
+    def edge_polyline(self, index: int, samples: int = 64) -> np.ndarray:
+        edge = self.edges[index]
+        p0, p1 = self.corners_m[edge.start], self.corners_m[edge.end]
+        t = np.linspace(0.0, 1.0, samples)[:, None]
+        ctrl = [np.asarray(c, dtype=np.float64) for c in edge.control_m]
+        if not ctrl:
+            return p0 + t * (p1 - p0)
+        if len(ctrl) == 1:
+            return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * ctrl[0] + t**2 * p1
+        return (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * ctrl[0] + 3 * (1 - t) * t**2 * ctrl[1] + t**3 * p1
+
+    def edge_length_m(self, index: int) -> float:
+        line = self.edge_polyline(index, 64 if self.edges[index].control_m else 2)
+        return float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+
+    def outline(self, samples_per_curve: int = 32) -> np.ndarray:
+        """[m, 2] the closed outline as one polyline (each corner once)."""
+        parts = [self.edge_polyline(i, samples_per_curve if e.control_m else 2)[:-1] for i, e in enumerate(self.edges)]
+        return np.concatenate(parts)
+
+    def area_m2(self) -> float:
+        p = self.outline()
+        return float(0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+@dataclass(frozen=True)
+class EdgeRef:
+    panel: str
+    edge: int
+
+
+@dataclass(frozen=True)
+class PatternStitch:
+    """Edge ``a`` is sewn to edge ``b``. With ``reverse`` (the usual case for two counter-clockwise outlines laid
+    face to face) a's start meets b's end."""
+
+    a: EdgeRef
+    b: EdgeRef
+    reverse: bool = True
+
+
+@dataclass(frozen=True)
+class Pattern:
+    kind: str
+    """The garment kind (``t-shirt``, ``pleated skirt``...)."""
+    panels: tuple[PatternPanel, ...]
+    stitches: tuple[PatternStitch, ...]
+    design: dict[str, Any] = field(default_factory=dict)
+    """The design parameters the pattern was cut from (JSON-able)."""
+    measurements: dict[str, float] = field(default_factory=dict)
+    """The body measurements (metres) it was cut for."""
+
+    def panel(self, name: str) -> PatternPanel:
+        for p in self.panels:
+            if p.name == name:
+                return p
+        raise KeyError(f"pattern {self.kind!r} has no panel {name!r}")
+
+    def panel_index(self, name: str) -> int:
+        return [p.name for p in self.panels].index(name)
+
+    def stitched_edges(self) -> set[tuple[str, int]]:
+        return {(r.panel, r.edge) for s in self.stitches for r in (s.a, s.b)}
+
+    def opening_edges(self) -> list[tuple[str, int, str]]:
+        """(panel, edge, label) of every edge no stitch closes."""
+        sewn = self.stitched_edges()
+        return [(p.name, i, e.label) for p in self.panels for i, e in enumerate(p.edges) if (p.name, i) not in sewn]
+
+
+def resample_polyline(points: np.ndarray, samples: int) -> np.ndarray:
+    """``samples`` points evenly spaced by arc length along ``points`` (ends kept)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = np.linspace(0.0, s[-1], samples)
+    return np.stack([np.interp(target, s, points[:, k]) for k in range(points.shape[1])], 1)
