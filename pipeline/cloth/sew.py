@@ -75,6 +75,8 @@ class SewnGarment:
     max_stitch_gap_m: float
     """Largest stitched-pair distance just before welding."""
     sew_frames: int
+    vertex_map: np.ndarray
+    """[sum of panel vertices] the welded vertex each panel vertex (panels stacked in order) became."""
 
 
 def _stack(panels: Sequence[Panel]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -156,33 +158,36 @@ def sew(
         report(0.7 * frame / config.max_sew_frames, "sewing")
     if gap > config.weld_gap_m:
         raise SewingFailed(f"sewing: stitches still {gap * 1000:.1f} mm apart after {config.max_sew_frames} frames")
-    welded = _weld(sim.positions(), faces, uv, panel_id, pairs)
-    settled = _settle(welded, fabric, body_m, body_faces, schedule, config.settle_frames, report)
+    welded = weld(sim.positions(), faces, uv, panel_id, pairs)
+    settled = settle(welded, fabric, body_m, body_faces, schedule, config.settle_frames, report)
     if body_m is not None and cloth_crosses(settled, welded.faces, np.asarray(body_m), np.asarray(body_faces)):
         # e.g. flat panels closed around the hips with no waistband: the tube slid down through the thighs
         raise SewingFailed("sewing: the settled garment crosses the body (place the panels closer to where they sit)")
-    return SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, gap, frame)
+    return SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, gap, frame, welded.vertex_map)
 
 
 @dataclass
-class _Welded:
+class Welded:
     vertices_m: np.ndarray
     faces: np.ndarray
     panel_id: np.ndarray
     face_uv_m: np.ndarray
+    vertex_map: np.ndarray
 
 
-def _weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray, pairs: np.ndarray) -> _Welded:
+def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray, pairs: np.ndarray) -> Welded:
     rep = weld_pairs(len(x), pairs)
     keep, new_index = np.unique(rep, return_inverse=True)
     merged = np.zeros((len(keep), 3))
     np.add.at(merged, new_index, x)
     merged /= np.bincount(new_index)[:, None]
-    return _Welded(merged, new_index[faces], panel_id[keep], uv[faces])
+    return Welded(merged, new_index[faces], panel_id[keep], uv[faces], new_index)
 
 
-def _settle(welded: _Welded, fabric, body_m, body_faces, schedule, frames: int, report) -> np.ndarray:
+def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True) -> np.ndarray:
+    """Run the welded garment ``frames`` frames on the body (weightless without ``gravity``)."""
     sim = ClothSim(piece_from_corners(welded.vertices_m, welded.faces, welded.face_uv_m), fabric, body_m, body_faces, schedule)
+    sim.set_gravity(gravity)
     for k in range(frames):
         sim.advance()
         report(0.7 + 0.3 * (k + 1) / max(frames, 1), "settling")

@@ -1,0 +1,107 @@
+"""A pattern made into a garment: panels meshed, placed around the body, sewn and settled by the cloth engine,
+welded into one mesh whose boundary loops are labelled from the pattern's opening edges."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.cloth.fabrics import Fabric
+from pipeline.cloth.contact_check import cloth_crosses
+from pipeline.cloth.sew import Panel, SewingFailed, SewnGarment, Stitch, _stack, settle, stitch_pairs, weld
+from pipeline.cloth.simulate import Schedule
+from pipeline.pattern.mesh import PanelMesh, mesh_pattern
+from pipeline.pattern.model import Pattern
+from pipeline.pattern.place import place_panels
+
+SEW_SCHEDULE = Schedule(fps=24.0, substeps=4, iterations=12, linear_iterations=5)
+"""The drape's schedule: sewing and settling behave as the garment will later."""
+
+
+@dataclass
+class SewnPattern:
+    garment: SewnGarment
+    meshes: list[PanelMesh]
+    placed_m: list[np.ndarray]
+    """Per panel, its start positions (for the pattern file's panel placements)."""
+    openings: list[tuple[str, np.ndarray]]
+    """(label, vertex loop) of every boundary loop of the welded mesh."""
+    edge_len_m: float
+
+
+def pattern_stitches(pattern: Pattern, meshes: list[PanelMesh]) -> list[Stitch]:
+    out = []
+    for s in pattern.stitches:
+        ia, ib = pattern.panel_index(s.a.panel), pattern.panel_index(s.b.panel)
+        a = meshes[ia].edge_vertices[s.a.edge]
+        b = meshes[ib].edge_vertices[s.b.edge]
+        out.append(Stitch(ia, a, ib, b[::-1] if s.reverse else b))
+    return out
+
+
+@dataclass(frozen=True)
+class PatternSewConfig:
+    relax_frames: int = 10
+    """Weightless frames after the seams are closed: the cloth takes up the placement's distortion."""
+    settle_frames: int = 24
+    """Frames under gravity on the body."""
+
+
+def sew_pattern(
+    pattern: Pattern,
+    body,
+    fabric: Fabric,
+    vertex_budget: int,
+    config: PatternSewConfig = PatternSewConfig(),
+    progress=None,
+) -> SewnPattern:
+    """Mesh, place, close every seam at once, relax weightless, settle under gravity, and check the result.
+
+    The panels are placed a few centimetres from where they sit, so each stitched pair is merged at its midpoint
+    straight away (pulling pairs together frame by frame fights the cloth's own self-contact, which keeps two
+    layers a contact thickness apart); the relaxation then spreads the seams' moves into the panels."""
+    from pipeline.template.fitting import push_outside
+    from pipeline.pattern.place import CLEARANCE_M
+
+    report = progress or (lambda fraction, message: None)
+    meshes, edge_len_m = mesh_pattern(pattern, vertex_budget)
+    report(0.05, "placing the panels")
+    placed = place_panels(pattern, meshes, body)
+    panels = [Panel(p.name, m.uv_m, m.faces, x) for p, m, x in zip(pattern.panels, meshes, placed)]
+    start, uv, faces, panel_id, offsets = _stack(panels)
+    pairs = stitch_pairs(pattern_stitches(pattern, meshes), offsets)
+    first_gap_m = float(np.linalg.norm(start[pairs[:, 0]] - start[pairs[:, 1]], axis=1).max()) if len(pairs) else 0.0
+    welded = weld(start, faces, uv, panel_id, pairs)
+    welded.vertices_m = push_outside(body, welded.vertices_m, CLEARANCE_M)
+    report(0.1, "sewing")
+    relaxed = settle(welded, fabric, body.vertices, body.faces, SEW_SCHEDULE, config.relax_frames,
+                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False)
+    welded.vertices_m = relaxed
+    settled = settle(welded, fabric, body.vertices, body.faces, SEW_SCHEDULE, config.settle_frames,
+                     lambda f, m: report(0.4 + 0.6 * f, "settling"))
+    if cloth_crosses(settled, welded.faces, body.vertices, body.faces):
+        raise SewingFailed(f"sewing {pattern.kind}: the settled garment crosses the body")
+    garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
+                          welded.vertex_map)
+    openings = label_openings(pattern, meshes, garment)
+    return SewnPattern(garment, meshes, placed, openings, edge_len_m)
+
+
+def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarment) -> list[tuple[str, np.ndarray]]:
+    """Each boundary loop of the welded garment, named by the opening label most of its vertices carry."""
+    from pipeline.geometry.topology import boundary_loops
+
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    label_of: dict[int, str] = {}
+    for name, edge, label in pattern.opening_edges():
+        i = pattern.panel_index(name)
+        for v in meshes[i].edge_vertices[edge]:
+            label_of[int(garment.vertex_map[offsets[i] + v])] = label
+    loops = []
+    for loop in boundary_loops(garment.faces):
+        votes = Counter(label_of.get(int(v), "") for v in loop)
+        votes.pop("", None)
+        loops.append((votes.most_common(1)[0][0] if votes else "unknown", np.asarray(loop)))
+    return loops
