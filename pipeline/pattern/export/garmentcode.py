@@ -1,0 +1,190 @@
+"""``pattern.json``: the pattern in GarmentCode's specification layout, so pygarment (and the tools built on it:
+its box-mesh simulator, the datasets' loaders) read it as one of theirs.
+
+Layout, as pygarment 2.0's ``pattern.core.BasicPattern`` reads it (and ``garmentcode.panel.Panel.assembly`` writes it):
+
+- ``pattern.panels[name]``: ``vertices`` [[x, y], ...] in centimetres (``properties.units_in_meter`` = 100),
+  ``edges`` [{"endpoints": [i, j], "curvature": {"type": "quadratic" | "cubic", "params": [[s, t], ...]},
+  "label": ...}], ``translation`` [x, y, z] cm and ``rotation`` [rx, ry, rz] degrees. A panel point p lands in
+  3D at ``R @ [p.x, p.y, 0] + translation`` with ``R = Rz(rz) @ Ry(ry) @ Rx(rx)`` (pygarment's
+  ``rotation.euler_xyz_to_R``, Maya's xyz order, which its loader and box-mesh generator both use).
+- a curvature control point is relative to its edge (``properties.curvature_coords`` = "relative"): ``s`` along
+  the edge from start (0) to end (1), ``t`` across it, towards the left of the edge direction, both in edge
+  lengths (pygarment ``pattern.utils.rel_to_abs_2d``).
+- ``pattern.stitches``: [[{"panel", "edge"}, {"panel", "edge"}], ...]; a third item ``"right_wrong"`` marks a stitch
+  whose edges meet start to start (our ``PatternStitch.reverse`` False); the default meets a's start with b's end.
+- ``pattern.panel_order``: panel names; ``properties.normalized_edge_loops`` True (our outlines already run
+  counter-clockwise, so the loader keeps our edge indices, which the stitches name).
+
+Our own extras (garment kind, design, measurements, opening labels, folds, stitch orientation) live under the
+top-level key ``garmentdreamer``, which pygarment carries along untouched.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from pipeline.errors import InvalidInput
+from pipeline.pattern.model import Pattern, PatternPanel
+
+CM_PER_M = 100.0
+EXTRAS_KEY = "garmentdreamer"
+FLAT_GAP_CM = 10.0
+"""Space between panels laid out flat side by side (no placements given)."""
+
+PanelPoints = tuple[np.ndarray, np.ndarray]
+"""(uv_m [n, 2] pattern-space points of one panel, xyz_m [n, 3] where they sit in 3D)."""
+
+
+def rigid_frame(uv_m: np.ndarray, xyz_m: np.ndarray) -> tuple[list[float], list[float]]:
+    """The rigid placement of a flat panel that best maps its pattern points onto 3D points (Kabsch / Wahba, by
+    scipy's ``Rotation.align_vectors``), in GarmentCode's convention.
+
+    Args:
+        uv_m: [n, 2] points in the panel's pattern space (metres), n >= 3 and not all on one line.
+        xyz_m: [n, 3] the same points placed in 3D (metres, e.g. the panel's vertices after placement).
+
+    Returns:
+        (translation_cm [3], rotation_deg [3]) such that ``Rz @ Ry @ Rx @ [u, v, 0] * 100 + translation_cm`` is the
+        least-squares fit of ``xyz_m * 100`` (pygarment's ``euler_xyz_to_R``; scipy's extrinsic "xyz").
+    """
+    uv = np.asarray(uv_m, dtype=np.float64)
+    xyz = np.asarray(xyz_m, dtype=np.float64)
+    if uv.ndim != 2 or uv.shape[1] != 2:
+        raise InvalidInput(f"uv_m: expected an [n, 2] array, got shape {uv.shape}", field="uv_m")
+    if xyz.shape != (uv.shape[0], 3):
+        raise InvalidInput(f"xyz_m: expected an [{uv.shape[0]}, 3] array (one 3D point per uv), got shape "
+                           f"{xyz.shape}", field="xyz_m")
+    if not (np.isfinite(uv).all() and np.isfinite(xyz).all()):
+        raise InvalidInput("uv_m / xyz_m: expected finite numbers", field="uv_m")
+    flat = np.concatenate([uv, np.zeros((len(uv), 1))], axis=1)
+    flat_c = flat - flat.mean(axis=0)
+    if len(uv) < 3 or np.linalg.matrix_rank(flat_c[:, :2], tol=1e-9) < 2:
+        raise InvalidInput("uv_m: expected at least 3 points not all on one line (a rotation needs them)",
+                           field="uv_m")
+    xyz_c = xyz - xyz.mean(axis=0)
+    rotation, _ = Rotation.align_vectors(xyz_c, flat_c)
+    translation_m = xyz.mean(axis=0) - rotation.apply(flat.mean(axis=0))
+    euler = rotation.as_euler("xyz", degrees=True)  # extrinsic x, y, z: the matrix Rz @ Ry @ Rx
+    return (translation_m * CM_PER_M).tolist(), euler.tolist()
+
+
+def relative_control(start: np.ndarray, end: np.ndarray, control: np.ndarray) -> list[float]:
+    """An absolute control point in the edge's own frame (GarmentCode's relative curvature coordinates)."""
+    edge = end - start
+    length_sq = float(edge @ edge)
+    if length_sq == 0.0:
+        raise InvalidInput("pattern: an edge with a control point has coinciding ends", field="pattern")
+    left = np.array([-edge[1], edge[0]])
+    offset = control - start
+    return [float(offset @ edge / length_sq), float(offset @ left / length_sq)]
+
+
+def panel_spec(panel: PatternPanel, translation_cm: list[float], rotation_deg: list[float]) -> dict[str, Any]:
+    """One panel in GarmentCode's layout (vertices in cm)."""
+    corners_cm = np.asarray(panel.corners_m, dtype=np.float64) * CM_PER_M
+    edges = []
+    for edge in panel.edges:
+        spec: dict[str, Any] = {"endpoints": [int(edge.start), int(edge.end)]}
+        if edge.control_m:
+            start, end = corners_cm[edge.start], corners_cm[edge.end]
+            params = [relative_control(start, end, np.asarray(c, dtype=np.float64) * CM_PER_M)
+                      for c in edge.control_m]
+            spec["curvature"] = {"type": "quadratic" if len(params) == 1 else "cubic", "params": params}
+        if edge.label:
+            spec["label"] = edge.label
+        edges.append(spec)
+    return {"translation": [float(x) for x in translation_cm], "rotation": [float(x) for x in rotation_deg],
+            "vertices": corners_cm.tolist(), "edges": edges}
+
+
+def flat_frames(pattern: Pattern) -> dict[str, tuple[list[float], list[float]]]:
+    """Panels side by side along X in the Z = 0 plane, unrotated, ``FLAT_GAP_CM`` apart, bottoms at Y = 0."""
+    frames = {}
+    x_cm = 0.0
+    for panel in pattern.panels:
+        outline_cm = panel.outline() * CM_PER_M
+        low, high = outline_cm.min(axis=0), outline_cm.max(axis=0)
+        frames[panel.name] = ([x_cm - float(low[0]) + 0.0, 0.0 - float(low[1]), 0.0], [0.0, 0.0, 0.0])
+        x_cm += float(high[0] - low[0]) + FLAT_GAP_CM
+    return frames
+
+
+def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | None = None) -> dict[str, Any]:
+    """The whole specification dict. ``placements`` maps panel names to (uv_m, xyz_m) point pairs; each named
+    panel gets the rigid frame that fits them (``rigid_frame``), every other panel its flat side-by-side spot."""
+    names = [p.name for p in pattern.panels]
+    if len(set(names)) != len(names):
+        raise InvalidInput(f"pattern: panel names must be unique, got {names}", field="pattern")
+    unknown = sorted(set(placements or {}) - set(names))
+    if unknown:
+        raise InvalidInput(f"placements: no panel named {unknown[0]!r} in pattern {pattern.kind!r} "
+                           f"(panels: {', '.join(names)})", field="placements")
+    frames = flat_frames(pattern)
+    for name, (uv_m, xyz_m) in (placements or {}).items():
+        frames[name] = rigid_frame(uv_m, xyz_m)
+    for stitch in pattern.stitches:
+        for ref in (stitch.a, stitch.b):
+            if ref.panel not in frames or not 0 <= ref.edge < len(pattern.panel(ref.panel).edges):
+                raise InvalidInput(f"pattern: a stitch names edge {ref.edge} of panel {ref.panel!r}, which does not "
+                                   "exist", field="pattern")
+    stitches = []
+    for stitch in pattern.stitches:
+        pair: list[Any] = [{"panel": stitch.a.panel, "edge": int(stitch.a.edge)},
+                           {"panel": stitch.b.panel, "edge": int(stitch.b.edge)}]
+        if not stitch.reverse:
+            pair.append("right_wrong")
+        stitches.append(pair)
+    extras = {
+        "kind": pattern.kind,
+        "design": pattern.design,
+        "measurements_m": pattern.measurements,
+        "openings": [{"panel": panel, "edge": edge, "label": label} for panel, edge, label in pattern.opening_edges()],
+        "folds": {p.name: [{"u_from_cm": f.u_from_m * CM_PER_M, "u_to_cm": f.u_to_m * CM_PER_M, "kind": f.kind}
+                           for f in p.folds] for p in pattern.panels if p.folds},
+        "placements": {p.name: {"kind": p.placement.kind, "params": p.placement.params} for p in pattern.panels},
+        "stitch_reverse": [bool(s.reverse) for s in pattern.stitches],
+        "grain": "panel +y (pattern V) runs along the warp",
+    }
+    return {
+        "pattern": {
+            "panels": {p.name: panel_spec(p, *frames[p.name]) for p in pattern.panels},
+            "stitches": stitches,
+            "panel_order": names,
+        },
+        "parameters": {},
+        "parameter_order": [],
+        "properties": {
+            "curvature_coords": "relative",
+            "normalize_panel_translation": False,
+            "normalized_edge_loops": True,
+            "units_in_meter": 100,
+        },
+        EXTRAS_KEY: extras,
+    }
+
+
+def write_pattern_json(pattern: Pattern, path: str | Path,
+                       placements: Mapping[str, PanelPoints] | None = None) -> Path:
+    """Write ``garmentcode_spec`` to ``path`` (UTF-8, indented)."""
+    path = Path(path)
+    spec = garmentcode_spec(pattern, placements)
+    path.write_text(json.dumps(spec, indent=2, default=_jsonable) + "\n", encoding="utf-8")
+    return path
+
+
+def _jsonable(value: Any) -> Any:
+    """numpy scalars and arrays in design / measurements / placement params."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, tuple | set):
+        return list(value)
+    raise TypeError(f"pattern.json: cannot write a {type(value).__name__}")

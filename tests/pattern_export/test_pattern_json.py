@@ -1,0 +1,161 @@
+"""pattern.json is read back by pygarment's own loader (``pattern.core.BasicPattern``, pygarment 2.0.2): panels,
+edges, stitches, opening labels and edge lengths survive, curves keep their control points, and the rigid frames
+place every panel where its 3D points are under pygarment's rotation convention (``pattern.rotation``)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import svgpathtools as svgpath
+from scipy.spatial.transform import Rotation
+
+from hand_patterns import bodice_panel, skirt, tank
+from pipeline.errors import InvalidInput
+from pipeline.pattern.export import garmentcode_spec, rigid_frame, write_pattern_json
+
+# pygarment's wheel installs its packages at top level (pattern, garmentcode, meshgen); only the loader and its
+# rotation helpers are needed, and they import numpy and svgpathtools alone (see the Makefile).
+try:
+    from pattern import core as pygarment_core
+    from pattern import rotation as pygarment_rotation
+    from pattern import utils as pygarment_utils
+except ImportError as exc:  # a missing loader must fail the suite, not skip the one test that checks the layout
+    raise ImportError("pygarment is missing: `make install` installs it (pip install --no-deps pygarment==2.0.2)"
+                      ) from exc
+
+# pygarment's rotation helpers build np.matrix objects.
+pytestmark = pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+
+
+class Loader(pygarment_core.BasicPattern):
+    """BasicPattern plus the y flip its drawing subclass (wrappers.VisPattern) gives ``_edge_as_curve``: curves come
+    out in image coordinates, vertices flipped alongside."""
+
+    def _flip_y(self, point):
+        flipped = list(point)
+        flipped[1] *= -1
+        return flipped
+
+    def curve(self, panel: str, edge: int):
+        """The loader's own curve for an edge, mirrored back to pattern coordinates (cm)."""
+        vertices = np.array(self.pattern["panels"][panel]["vertices"], dtype=float) * [1, -1]
+        seg = self._edge_as_curve(vertices, self.pattern["panels"][panel]["edges"][edge])
+        return seg.scaled(1, -1)
+
+
+def load(path) -> Loader:
+    return Loader(str(path))
+
+
+def test_pygarment_reads_back_panels_edges_stitches_and_lengths(tmp_path):
+    for pattern in (skirt(), tank()):
+        path = write_pattern_json(pattern, tmp_path / f"{pattern.kind}_specification.json")
+        loaded = load(path)
+        assert loaded.properties["units_in_meter"] == 100
+        assert loaded.panel_order() == [p.name for p in pattern.panels]
+        assert sorted(loaded.pattern["panels"]) == sorted(p.name for p in pattern.panels)
+        assert len(loaded.pattern["stitches"]) == len(pattern.stitches)
+        for stitch, read in zip(pattern.stitches, loaded.pattern["stitches"]):
+            assert (read[0]["panel"], read[0]["edge"]) == (stitch.a.panel, stitch.a.edge)
+            assert (read[1]["panel"], read[1]["edge"]) == (stitch.b.panel, stitch.b.edge)
+            assert (len(read) == 3 and read[2] == "right_wrong") == (not stitch.reverse)
+        for panel in pattern.panels:
+            edges = loaded.pattern["panels"][panel.name]["edges"]
+            assert len(edges) == len(panel.edges)
+            for i, edge in enumerate(panel.edges):
+                length_cm = loaded.curve(panel.name, i).length(error=1e-10)
+                # Truth: the edge's own Bezier, measured by svgpathtools from our metres (not by our polyline).
+                pts = [complex(*p) * 100 for p in (panel.corners_m[edge.start], *edge.control_m,
+                                                      panel.corners_m[edge.end])]
+                truth = {2: svgpath.Line, 3: svgpath.QuadraticBezier, 4: svgpath.CubicBezier}[len(pts)](*pts)
+                assert abs(length_cm - truth.length(error=1e-10)) < 0.01, (panel.name, i)  # 0.1 mm
+                assert edges[i].get("label", "") == edge.label
+
+
+def test_curves_keep_their_control_points_and_types(tmp_path):
+    loaded = load(write_pattern_json(tank(), tmp_path / "tank.json"))
+    edges = loaded.pattern["panels"]["bodice"]["edges"]
+    assert edges[1]["curvature"]["type"] == "cubic" and edges[2]["curvature"]["type"] == "quadratic"
+    assert "curvature" not in edges[0]
+    side, neck = loaded.curve("bodice", 1), loaded.curve("bodice", 2)
+    assert isinstance(side, svgpath.CubicBezier) and isinstance(neck, svgpath.QuadraticBezier)
+    assert abs(side.control1 - complex(46, 15)) < 1e-9 and abs(side.control2 - complex(46, 35)) < 1e-9
+    assert abs(neck.control - complex(20, 40)) < 1e-9
+    # The relative encoding is pygarment's: rel_to_abs_2d turns it back into our absolute control point.
+    panel = loaded.pattern["panels"]["bodice"]
+    s, e = panel["vertices"][2], panel["vertices"][3]
+    np.testing.assert_allclose(pygarment_utils.rel_to_abs_2d(s, e, edges[2]["curvature"]["params"][0]), [20, 40])
+
+
+def test_extras_sit_beside_the_layout_and_name_openings_and_folds(tmp_path):
+    spec = json.loads(write_pattern_json(skirt(), tmp_path / "skirt.json").read_text())
+    extras = spec["garmentdreamer"]
+    assert extras["kind"] == "skirt" and extras["design"] == {"pleats": 1}
+    assert sorted((o["panel"], o["edge"], o["label"]) for o in extras["openings"]) == [
+        ("back", 0, "hem"), ("back", 2, "waist"), ("front", 0, "hem"), ("front", 2, "waist")]
+    assert extras["folds"] == {"front": [{"u_from_cm": 10.0, "u_to_cm": 15.0, "kind": "knife"}]}
+    assert load(tmp_path / "skirt.json").spec["garmentdreamer"] == extras  # the loader carries it along
+
+
+def test_flat_frames_put_panels_side_by_side(tmp_path):
+    loaded = load(write_pattern_json(skirt(), tmp_path / "skirt.json"))
+    boxes = []
+    for name in ("front", "back"):
+        panel = loaded.pattern["panels"][name]
+        assert panel["rotation"] == [0, 0, 0]
+        world = np.array([np.asarray(loaded._point_in_3D(v, panel["rotation"], panel["translation"])).ravel()
+                          for v in panel["vertices"]])
+        assert np.allclose(world[:, 2], 0)
+        boxes.append((world[:, 0].min(), world[:, 0].max()))
+    assert boxes[0][1] < boxes[1][0], boxes  # no overlap along X
+
+
+def test_rigid_frame_places_panels_in_pygarments_convention(tmp_path):
+    rng = np.random.default_rng(7)
+    pattern = tank()
+    placements, truth = {}, {}
+    for k, panel in enumerate(pattern.panels):
+        rotation = Rotation.from_euler("xyz", [25 + 40 * k, -35, 60], degrees=True)
+        shift_m = rng.uniform(-0.5, 0.5, 3)
+        uv = np.concatenate([panel.corners_m, panel.edge_points(1, 9)])
+        xyz = rotation.apply(np.c_[uv, np.zeros(len(uv))]) + shift_m
+        placements[panel.name] = (uv, xyz)
+        truth[panel.name] = rotation.apply(np.c_[panel.corners_m, np.zeros(4)]) + shift_m
+
+    loaded = load(write_pattern_json(pattern, tmp_path / "placed.json", placements))
+    for name, corners_m in truth.items():
+        panel = loaded.pattern["panels"][name]
+        matrix = np.asarray(pygarment_rotation.euler_xyz_to_R(panel["rotation"]))
+        world_cm = np.array(panel["vertices"]) @ matrix[:, :2].T + np.array(panel["translation"])
+        np.testing.assert_allclose(world_cm, corners_m * 100, atol=1e-6)
+        by_loader = np.array([np.asarray(loaded._point_in_3D(v, panel["rotation"], panel["translation"])).ravel()
+                              for v in panel["vertices"]])
+        np.testing.assert_allclose(by_loader, corners_m * 100, atol=1e-6)
+
+
+def test_rigid_frame_fits_noisy_points_by_least_squares():
+    rng = np.random.default_rng(3)
+    uv = rng.uniform(0, 0.5, (200, 2))
+    rotation = Rotation.from_euler("xyz", [10, 80, -120], degrees=True)
+    xyz = rotation.apply(np.c_[uv, np.zeros(200)]) + [0.1, 1.2, -0.3]
+    translation_cm, euler_deg = rigid_frame(uv, xyz + rng.normal(0, 0.001, xyz.shape))  # 1 mm noise
+    fitted = Rotation.from_euler("xyz", euler_deg, degrees=True)
+    assert (fitted * rotation.inv()).magnitude() < np.deg2rad(0.5)
+    np.testing.assert_allclose(translation_cm, [10, 120, -30], atol=0.3)
+
+
+def test_bad_inputs_name_the_field():
+    uv = np.array([[0, 0], [1, 0], [2, 0]], dtype=float)
+    with pytest.raises(InvalidInput, match="uv_m: expected at least 3 points not all on one line"):
+        rigid_frame(uv, np.zeros((3, 3)))
+    with pytest.raises(InvalidInput, match=r"xyz_m: expected an \[3, 3\] array"):
+        rigid_frame(uv, np.zeros((4, 3)))
+    with pytest.raises(InvalidInput, match="placements: no panel named 'sleeve'") as err:
+        garmentcode_spec(skirt(), {"sleeve": (uv, np.zeros((3, 3)))})
+    assert err.value.field == "placements"
+    broken = tank()
+    broken = type(broken)("tank", (bodice_panel(), bodice_panel()), ())
+    with pytest.raises(InvalidInput, match="panel names must be unique"):
+        garmentcode_spec(broken)
