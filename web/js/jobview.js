@@ -5,6 +5,7 @@ import {
   applyEvent, elapsedSeconds, formatSeconds, GONE_STATES, modelFromJob, secondsLeft, TERMINAL_STATES, waitingText,
 } from "./progress.js";
 import { followEvents } from "./sse.js";
+import { PatternView } from "./patternview.js";
 import { mtlTextureNames, storedZip } from "./zip.js";
 
 const byId = (id) => document.getElementById(id);
@@ -27,6 +28,7 @@ export class JobView {
     this.previewUrls = [];
     this.opening = 0; // counts open() calls: an answer for a job no longer shown is dropped
     this.clock = setInterval(() => this.renderTimes(), 1000);
+    this.pattern = new PatternView(byId("pattern-view"));
     byId("cancel-button").addEventListener("click", () => this.cancel());
     const reportFailure = (error) => {
       byId("download-note").textContent = `Download failed: ${error.message}`;
@@ -137,6 +139,7 @@ export class JobView {
     byId("download-note").textContent = "";
     byId("result-block").hidden = true;
     byId("result-pending").hidden = false;
+    this.pattern.reset();
     this.viewer?.clearGarment();
     this.viewer?.render();
     this.artifacts = [];
@@ -267,6 +270,7 @@ export class JobView {
     byId("download-note").textContent = missing.length ? `Not made by this job: ${missing.join(", ")}.` : "";
     const finalPreview = this.artifacts.find((a) => a.name === "preview.png");
     if (finalPreview) this.addPreview(finalPreview.key, finalPreview.key.split("/")[0], "preview.png");
+    this.pattern.show(jobId, this.artifacts); // beside the garment, loaded alongside it; reports its own errors
     if (names.has("garment.glb")) await this.showGarment(jobId);
   }
 

@@ -160,7 +160,9 @@ def _local_panel(panel: PatternPanel, stitch_labels: dict[tuple[str, int], str]
         for side in (-1.0, 1.0):
             heads.append((tip, tip + np.array([side * ARROW_MM * 0.4, back * ARROW_MM])))
 
-    notches, labels = [], [Label(panel.name, centroid + np.array([NAME_TEXT_MM * 0.8, 0.0]), NAME_TEXT_MM, "name")]
+    # The name sits beside the grain line (which runs through the centroid), not across it.
+    name_at = centroid + np.array([NAME_TEXT_MM * (0.3 * len(panel.name) + 0.5), 0.0])
+    notches, labels = [], [Label(panel.name, name_at, NAME_TEXT_MM, "name")]
     for i, edge in enumerate(panel.edges):
         poly = edges[i].polyline
         total = float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum())

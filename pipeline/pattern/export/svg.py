@@ -13,15 +13,18 @@ from pipeline.pattern.export.sheet import Sheet, SheetPanel
 
 SVG_NS = "http://www.w3.org/2000/svg"
 STYLE = """
-.cut { fill: #f6e7ea; stroke: #333; stroke-width: 0.6; }
-.grain line { stroke: #1f5f99; stroke-width: 0.5; }
-.notch { stroke: #c0392b; stroke-width: 0.8; }
-.fold { stroke: #555; stroke-width: 0.5; stroke-dasharray: 4 2; }
-.scale line { stroke: #000; stroke-width: 0.8; }
+path, line { vector-effect: non-scaling-stroke; }
+.cut { fill: #f6e7ea; stroke: #333; stroke-width: 1.5; }
+.grain line { stroke: #1f5f99; stroke-width: 1.2; }
+.notch { stroke: #c0392b; stroke-width: 1.5; }
+.fold { stroke: #555; stroke-width: 1.2; stroke-dasharray: 6 3; }
+.scale line { stroke: #000; stroke-width: 1.5; }
 text { font-family: sans-serif; fill: #222; }
 text.stitch { fill: #c0392b; }
 text.opening, text.fold { fill: #666; font-style: italic; }
 """
+"""Strokes keep their width on screen (non-scaling, CSS px: about 0.3-0.4 mm printed at 1:1), so a whole garment's
+layout shrunk into the page still shows its cut lines."""
 
 
 def _fmt(value: float) -> str:
