@@ -4,8 +4,6 @@ a 10 cm test square."""
 
 from __future__ import annotations
 
-import itertools
-import math
 import xml.etree.ElementTree as ET
 
 import ezdxf
@@ -17,7 +15,7 @@ from pypdf.generic import ContentStream
 
 from hand_patterns import BODICE_H_M, BODICE_W_M, SKIRT_H_M, SKIRT_W_M, bodice_area_mm2, bodice_perimeter_mm, skirt, tank
 from pipeline.pattern.export import PATTERN_FILES, layout_sheet, write_pattern_files
-from pipeline.pattern.export.pdf import TILE_MM
+from pipeline.pattern.export.pdf import TILE_MM, printed_tiles
 from pipeline.pattern.model import Pattern
 
 NS = {"svg": "http://www.w3.org/2000/svg"}
@@ -126,12 +124,16 @@ def test_dxf_blocks_layers_units_and_the_bodice_cut_line(files):
 
 
 
+# Counted by hand from the layout rules (20 mm margins, 30 mm gaps, a 30 mm scale band, 190 x 277 mm tiles):
+# skirt 1270 x 570 mm -> 7 columns x 3 rows, the bottom row empty; tank 915 x 570 mm -> 5 x 3, the bottom row empty.
+PRINTED_TILES = {"skirt": 14, "tank": 10}
+
+
 def test_pdf_pages_are_a4_with_a_10_cm_test_square_and_tiles(files):
     for kind, folder in files.items():
         reader = PdfReader(folder / "pattern.pdf")
         sheet = layout_sheet({"tank": tank, "skirt": skirt, "eight": many_panels}[kind]())
-        rows, cols = math.ceil(sheet.height_mm / TILE_MM[1]), math.ceil(sheet.width_mm / TILE_MM[0])
-        assert len(reader.pages) == 1 + rows * cols, kind
+        assert len(reader.pages) == 1 + PRINTED_TILES.get(kind, len(printed_tiles(sheet))), kind
         for page in reader.pages:
             assert abs(float(page.mediabox.width) / PT_PER_MM - 210) < 0.1
             assert abs(float(page.mediabox.height) / PT_PER_MM - 297) < 0.1
@@ -150,10 +152,8 @@ def test_pdf_tile_draws_the_skirt_panel_at_true_scale(files):
     offsets are undone."""
     reader = PdfReader(files["skirt"] / "pattern.pdf")
     sheet = layout_sheet(skirt())
-    rows, cols = math.ceil(sheet.height_mm / TILE_MM[1]), math.ceil(sheet.width_mm / TILE_MM[0])
     xs, ys = [], []
-    for index, page in enumerate(reader.pages[1:]):
-        r, c = divmod(index, cols)
+    for (r, c), page in zip(printed_tiles(sheet), reader.pages[1:], strict=True):
         ops = ContentStream(page.get_contents(), reader).operations
         for operands, op in ops:
             if op in (b"m", b"l"):

@@ -1,8 +1,9 @@
 """``pattern.pdf`` (fpdf2): the flat layout at true scale, tiled over A4 pages to print at 100 % and tape together.
 
 Page 1: the garment, a 100 mm test square to check the printer's scale, a map of the tiles and the panel list.
-Then one page per tile (row by row from the layout's top-left): the tile's part of the layout inside a 10 mm
-margin, its border as the line to trim and butt against the neighbours, corner cross marks, and its row/column.
+Then one page per tile that holds any of the layout (row by row from its top-left; empty tiles are not printed):
+the tile's part of the layout inside a 10 mm margin, its border as the line to trim and butt against the
+neighbours, corner cross marks, and its row/column.
 """
 
 from __future__ import annotations
@@ -29,18 +30,39 @@ def tile_grid(sheet: Sheet) -> tuple[int, int]:
     return max(1, math.ceil(sheet.height_mm / TILE_MM[1])), max(1, math.ceil(sheet.width_mm / TILE_MM[0]))
 
 
+def tile_box_mm(sheet: Sheet, row: int, col: int) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners of a tile in sheet mm (rows count down from the sheet's top)."""
+    x0, y_top = col * TILE_MM[0], sheet.height_mm - row * TILE_MM[1]
+    return np.array([x0, y_top - TILE_MM[1]]), np.array([x0 + TILE_MM[0], y_top])
+
+
+def printed_tiles(sheet: Sheet) -> list[tuple[int, int]]:
+    """(row, column) of every tile that a panel or the scale bar reaches, in print order."""
+    rows, cols = tile_grid(sheet)
+    boxes = [(p.low_mm + p.offset_mm, p.high_mm + p.offset_mm) for p in sheet.panels]
+    bar = sheet.scale_bar_mm
+    boxes.append((np.minimum(bar[0], bar[1]), np.maximum(bar[0], bar[1])))
+    tiles = []
+    for r in range(rows):
+        for c in range(cols):
+            low, high = tile_box_mm(sheet, r, c)
+            if any((b_low <= high).all() and (b_high >= low).all() for b_low, b_high in boxes):
+                tiles.append((r, c))
+    return tiles
+
+
 def _latin1(text: str) -> str:
     """fpdf2's core fonts are Latin-1; anything else prints as '?'."""
     return text.encode("latin-1", "replace").decode("latin-1")
 
 
-def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int) -> None:
+def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int, pages: dict[tuple[int, int], int]) -> None:
     pdf.add_page()
     pdf.set_font("Helvetica", "B", 16)
     pdf.text(20, 20, _latin1(f"{sheet.kind} sewing pattern"))
     pdf.set_font("Helvetica", "", 10)
-    pdf.text(20, 28, f"Layout {sheet.width_mm / 10:.1f} x {sheet.height_mm / 10:.1f} cm on {rows * cols} A4 pages "
-                     f"({rows} rows x {cols} columns). Print at 100 % (actual size, no fit to page).")
+    pdf.text(20, 28, f"Layout {sheet.width_mm / 10:.1f} x {sheet.height_mm / 10:.1f} cm on {len(pages)} A4 pages "
+                     f"({rows} rows x {cols} columns, empty tiles left out). Print at 100 % (actual size).")
     pdf.text(20, 34, "Trim each page on its grey border and butt the borders together; grain arrows run along "
                      "the warp.")
     x, y = TEST_SQUARE_AT_MM
@@ -50,8 +72,8 @@ def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int) -> None:
     pdf.set_font("Helvetica", "", 11)
     pdf.text(x + 8, y + TEST_SQUARE_MM / 2, "Test square: 10 cm x 10 cm")
     # Tile map, scaled to fit the rest of the page.
-    map_x, map_y, map_w, map_h = 20.0, 160.0, 170.0, 80.0
-    scale = min(map_w / sheet.width_mm, map_h / sheet.height_mm)
+    map_x, map_y, map_w, map_h = 20.0, 160.0, 170.0, 95.0
+    scale = min(map_w / (cols * TILE_MM[0]), map_h / (rows * TILE_MM[1]))  # the whole tile grid fits
     pdf.set_font("Helvetica", "", 8)
     pdf.text(map_x, map_y - 3, "Tile map (page numbers)")
     pdf.set_line_width(0.2)
@@ -63,10 +85,10 @@ def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int) -> None:
         for c in range(cols):
             tx, ty = map_x + c * TILE_MM[0] * scale, map_y + r * TILE_MM[1] * scale
             pdf.rect(tx, ty, TILE_MM[0] * scale, TILE_MM[1] * scale)
-            pdf.text(tx + 1, ty + 3, str(2 + r * cols + c))
+            pdf.text(tx + 1, ty + 3, str(pages[(r, c)]) if (r, c) in pages else "-")
     pdf.set_draw_color(0)
     pdf.set_font("Helvetica", "", 9)
-    y_list = map_y + map_h + 10
+    y_list = map_y + rows * TILE_MM[1] * scale + 8
     names = ", ".join(p.name for p in sheet.panels)
     pdf.set_xy(20, y_list)
     pdf.multi_cell(170, 5, _latin1(f"Panels ({len(sheet.panels)}): {names}"))
@@ -74,14 +96,12 @@ def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int) -> None:
 
 def _tile(pdf: FPDF, sheet: Sheet, row: int, col: int, rows: int, cols: int) -> None:
     pdf.add_page()
-    x0 = col * TILE_MM[0]
-    y_top = sheet.height_mm - row * TILE_MM[1]
+    tile_low, tile_high = tile_box_mm(sheet, row, col)
+    x0, y_top = tile_low[0], tile_high[1]
 
     def page_xy(p: np.ndarray) -> tuple[float, float]:
         return PAGE_MARGIN_MM + float(p[0]) - x0, PAGE_MARGIN_MM + y_top - float(p[1])
 
-    tile_low = np.array([x0, y_top - TILE_MM[1]])
-    tile_high = np.array([x0 + TILE_MM[0], y_top])
     with pdf.rect_clip(PAGE_MARGIN_MM, PAGE_MARGIN_MM, TILE_MM[0], TILE_MM[1]):
         for panel in sheet.panels:
             low, high = panel.low_mm + panel.offset_mm, panel.high_mm + panel.offset_mm
@@ -108,7 +128,7 @@ def _tile(pdf: FPDF, sheet: Sheet, row: int, col: int, rows: int, cols: int) -> 
                 text = _latin1(label.text)
                 x, y = page_xy(label.at_mm + off)
                 pdf.text(x - pdf.get_string_width(text) / 2, y + label.height_mm * 0.35, text)
-        if row == rows - 1 or sheet.scale_bar_mm[0][1] >= tile_low[1]:
+        if tile_low[1] <= sheet.scale_bar_mm[0][1] <= tile_high[1]:
             pdf.set_draw_color(0)
             pdf.line(*page_xy(sheet.scale_bar_mm[0]), *page_xy(sheet.scale_bar_mm[1]))
     # Tile border (the trim line) and corner crosses, outside the clip so they always print.
@@ -131,10 +151,10 @@ def sheet_pdf(sheet: Sheet) -> FPDF:
     pdf.set_title(_latin1(f"{sheet.kind} sewing pattern"))
     pdf.set_creator("GarmentDreamer")
     rows, cols = tile_grid(sheet)
-    _cover(pdf, sheet, rows, cols)
-    for r in range(rows):
-        for c in range(cols):
-            _tile(pdf, sheet, r, c, rows, cols)
+    tiles = printed_tiles(sheet)
+    _cover(pdf, sheet, rows, cols, {tile: page for page, tile in enumerate(tiles, start=2)})
+    for r, c in tiles:
+        _tile(pdf, sheet, r, c, rows, cols)
     return pdf
 
 
