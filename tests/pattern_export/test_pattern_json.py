@@ -13,7 +13,8 @@ from scipy.spatial.transform import Rotation
 
 from hand_patterns import bodice_panel, skirt, tank
 from pipeline.errors import InvalidInput
-from pipeline.pattern.export import garmentcode_spec, rigid_frame, write_pattern_json
+from pipeline.pattern.export import garmentcode_spec, layout_sheet, rigid_frame, write_pattern_json
+from pipeline.pattern.model import EdgeRef, PanelEdge, Pattern, PatternStitch
 
 # pygarment's wheel installs its packages at top level (pattern, garmentcode, meshgen); only the loader and its
 # rotation helpers are needed, and they import numpy and svgpathtools alone (see the Makefile).
@@ -159,3 +160,11 @@ def test_bad_inputs_name_the_field():
     broken = type(broken)("tank", (bodice_panel(), bodice_panel()), ())
     with pytest.raises(InvalidInput, match="panel names must be unique"):
         garmentcode_spec(broken)
+    panel = bodice_panel()
+    open_outline = type(panel)("bodice", panel.corners_m, panel.edges[:3] + (PanelEdge(3, 1),), panel.placement)
+    with pytest.raises(InvalidInput, match="edge 3 \\(3 -> 1\\) does not chain into edge 0"):
+        garmentcode_spec(Pattern("tank", (open_outline,), ()))
+    with pytest.raises(InvalidInput, match="a stitch names edge 7 of panel 'bodice'"):
+        layout_sheet(Pattern("tank", (panel,), (PatternStitch(EdgeRef("bodice", 7), EdgeRef("bodice", 0)),)))
+    with pytest.raises(InvalidInput, match="expected at least one panel"):
+        layout_sheet(Pattern("empty", (), ()))

@@ -94,6 +94,8 @@ def test_svg_panels_do_not_overlap_and_carry_grain_notches_folds(files):
 
 def test_dxf_blocks_layers_units_and_the_bodice_cut_line(files):
     doc = ezdxf.readfile(files["tank"] / "pattern.dxf")
+    auditor = doc.audit()
+    assert not auditor.has_errors and not auditor.has_fixes, [str(e) for e in auditor.errors + auditor.fixes]
     assert doc.header["$INSUNITS"] == 4
     assert {"CUT", "GRAIN", "NOTCH", "LABEL", "FOLD"} <= {layer.dxf.name for layer in doc.layers}
     inserts = {e.dxf.name: e for e in doc.modelspace().query("INSERT")}

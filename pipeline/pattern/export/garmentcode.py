@@ -42,6 +42,39 @@ PanelPoints = tuple[np.ndarray, np.ndarray]
 """(uv_m [n, 2] pattern-space points of one panel, xyz_m [n, 3] where they sit in 3D)."""
 
 
+def check_pattern(pattern: Pattern) -> None:
+    """Refuse what no writer can draw: no panels, duplicate names, an outline that is not one closed loop of its
+    corners, coordinates that are not finite numbers, stitches naming edges that do not exist."""
+    if not pattern.panels:
+        raise InvalidInput(f"pattern: expected at least one panel, {pattern.kind!r} has none", field="pattern")
+    names = [p.name for p in pattern.panels]
+    if len(set(names)) != len(names) or not all(names):
+        raise InvalidInput(f"pattern: panel names must be unique and non-empty, got {names}", field="pattern")
+    for panel in pattern.panels:
+        corners = np.asarray(panel.corners_m, dtype=np.float64)
+        where = f"pattern: panel {panel.name!r}"
+        if corners.ndim != 2 or corners.shape[1] != 2 or len(corners) < 3 or not np.isfinite(corners).all():
+            raise InvalidInput(f"{where}: expected corners_m as [n >= 3, 2] finite metres, got shape {corners.shape}",
+                               field="pattern")
+        if len(panel.edges) != len(corners):
+            raise InvalidInput(f"{where}: expected one edge per corner ({len(corners)}), got {len(panel.edges)}",
+                               field="pattern")
+        for i, edge in enumerate(panel.edges):
+            following = panel.edges[(i + 1) % len(panel.edges)]
+            if not (0 <= edge.start < len(corners) and 0 <= edge.end < len(corners)) or edge.end != following.start:
+                raise InvalidInput(f"{where}: edge {i} ({edge.start} -> {edge.end}) does not chain into edge "
+                                   f"{(i + 1) % len(panel.edges)} ({following.start} -> ...): the outline must be "
+                                   "one closed loop", field="pattern")
+            if len(edge.control_m) > 2 or not np.isfinite(np.asarray(edge.control_m, dtype=np.float64)).all():
+                raise InvalidInput(f"{where}: edge {i} expected 0, 1 or 2 finite control points, got "
+                                   f"{edge.control_m!r}", field="pattern")
+    for stitch in pattern.stitches:
+        for ref in (stitch.a, stitch.b):
+            if ref.panel not in names or not 0 <= ref.edge < len(pattern.panel(ref.panel).edges):
+                raise InvalidInput(f"pattern: a stitch names edge {ref.edge} of panel {ref.panel!r}, which does not "
+                                   "exist", field="pattern")
+
+
 def rigid_frame(uv_m: np.ndarray, xyz_m: np.ndarray) -> tuple[list[float], list[float]]:
     """The rigid placement of a flat panel that best maps its pattern points onto 3D points (Kabsch / Wahba, by
     scipy's ``Rotation.align_vectors``), in GarmentCode's convention.
@@ -119,9 +152,8 @@ def flat_frames(pattern: Pattern) -> dict[str, tuple[list[float], list[float]]]:
 def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | None = None) -> dict[str, Any]:
     """The whole specification dict. ``placements`` maps panel names to (uv_m, xyz_m) point pairs; each named
     panel gets the rigid frame that fits them (``rigid_frame``), every other panel its flat side-by-side spot."""
+    check_pattern(pattern)
     names = [p.name for p in pattern.panels]
-    if len(set(names)) != len(names):
-        raise InvalidInput(f"pattern: panel names must be unique, got {names}", field="pattern")
     unknown = sorted(set(placements or {}) - set(names))
     if unknown:
         raise InvalidInput(f"placements: no panel named {unknown[0]!r} in pattern {pattern.kind!r} "
@@ -129,11 +161,6 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
     frames = flat_frames(pattern)
     for name, (uv_m, xyz_m) in (placements or {}).items():
         frames[name] = rigid_frame(uv_m, xyz_m)
-    for stitch in pattern.stitches:
-        for ref in (stitch.a, stitch.b):
-            if ref.panel not in frames or not 0 <= ref.edge < len(pattern.panel(ref.panel).edges):
-                raise InvalidInput(f"pattern: a stitch names edge {ref.edge} of panel {ref.panel!r}, which does not "
-                                   "exist", field="pattern")
     stitches = []
     for stitch in pattern.stitches:
         pair: list[Any] = [{"panel": stitch.a.panel, "edge": int(stitch.a.edge)},

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.pattern.export.garmentcode import check_pattern
 from pipeline.pattern.model import Pattern, PatternPanel
 
 MM_PER_M = 1000.0
@@ -91,6 +92,7 @@ class Sheet:
 
 def layout_sheet(pattern: Pattern) -> Sheet:
     """Lay every panel of ``pattern`` flat (shelf packing in rows of ``FABRIC_WIDTH_MM``, tallest first)."""
+    check_pattern(pattern)
     stitch_labels: dict[tuple[str, int], str] = {}
     for k, stitch in enumerate(pattern.stitches, start=1):
         for ref in (stitch.a, stitch.b):
