@@ -134,6 +134,28 @@ def test_rigid_frame_places_panels_in_pygarments_convention(tmp_path):
         by_loader = np.array([np.asarray(loaded._point_in_3D(v, panel["rotation"], panel["translation"])).ravel()
                               for v in panel["vertices"]])
         np.testing.assert_allclose(by_loader, corners_m * 100, atol=1e-6)
+        assert loaded.spec["garmentdreamer"]["frame_rms_cm"][name] < 1e-6
+
+
+def test_a_bent_panel_gets_its_best_rigid_frame_and_the_bend_is_reported(tmp_path):
+    """A panel wrapped a quarter turn around a 20 cm cylinder: the frame is the chord plane's, the rms its bend."""
+    pattern = skirt()
+    uv = np.stack(np.meshgrid(np.linspace(0, 0.6, 31), np.linspace(0, 0.5, 11)), -1).reshape(-1, 2)
+    radius_m = 0.6 / (np.pi / 2)
+    angle = uv[:, 0] / radius_m
+    xyz = np.c_[radius_m * np.sin(angle), uv[:, 1], radius_m * (np.cos(angle) - 1)]
+    spec = json.loads(write_pattern_json(pattern, tmp_path / "bent.json", {"front": (uv, xyz)}).read_text())
+    rms = spec["garmentdreamer"]["frame_rms_cm"]["front"]
+    # Truth, worked out here: the residual of the same points against their best plane (PCA, not Kabsch) is a
+    # lower bound; a rigid frame that also keeps lengths along the arc cannot do better than that.
+    centred = xyz - xyz.mean(axis=0)
+    plane_rms_cm = np.sqrt(np.mean((centred @ np.linalg.svd(centred)[2][2]) ** 2)) * 100
+    assert plane_rms_cm <= rms < plane_rms_cm + 0.5, (plane_rms_cm, rms)  # 3.57 and 3.78 cm when written
+    rotation = Rotation.from_euler("xyz", spec["pattern"]["panels"]["front"]["rotation"], degrees=True)
+    normal = rotation.apply([0, 0, 1])
+    chord_normal = np.array([np.sin(np.pi / 4), 0, np.cos(np.pi / 4)])  # the quarter turn's mid-direction
+    assert normal @ chord_normal > np.cos(np.deg2rad(2))  # and it faces the same way
+    assert "back" not in spec["garmentdreamer"]["frame_rms_cm"]
 
 
 def test_rigid_frame_fits_noisy_points_by_least_squares():

@@ -108,6 +108,14 @@ def rigid_frame(uv_m: np.ndarray, xyz_m: np.ndarray) -> tuple[list[float], list[
     return (translation_m * CM_PER_M).tolist(), euler.tolist()
 
 
+def frame_rms_cm(uv_m: np.ndarray, xyz_m: np.ndarray, translation_cm: list[float], rotation_deg: list[float]) -> float:
+    """Root-mean-square distance (cm) between the 3D points and the flat panel under the frame: 0 for a panel that
+    was placed rigidly, the panel's bend for one wrapped around the body (GarmentCode's frames are rigid)."""
+    flat_cm = np.c_[np.asarray(uv_m, dtype=np.float64), np.zeros(len(uv_m))] * CM_PER_M
+    placed = Rotation.from_euler("xyz", rotation_deg, degrees=True).apply(flat_cm) + np.asarray(translation_cm)
+    return float(np.sqrt(np.mean(np.sum((placed - np.asarray(xyz_m) * CM_PER_M) ** 2, axis=1))))
+
+
 def relative_control(start: np.ndarray, end: np.ndarray, control: np.ndarray) -> list[float]:
     """An absolute control point in the edge's own frame (GarmentCode's relative curvature coordinates)."""
     edge = end - start
@@ -159,8 +167,10 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
         raise InvalidInput(f"placements: no panel named {unknown[0]!r} in pattern {pattern.kind!r} "
                            f"(panels: {', '.join(names)})", field="placements")
     frames = flat_frames(pattern)
+    rms_cm = {}
     for name, (uv_m, xyz_m) in (placements or {}).items():
         frames[name] = rigid_frame(uv_m, xyz_m)
+        rms_cm[name] = frame_rms_cm(uv_m, xyz_m, *frames[name])
     stitches = []
     for stitch in pattern.stitches:
         pair: list[Any] = [{"panel": stitch.a.panel, "edge": int(stitch.a.edge)},
@@ -177,6 +187,7 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
                            for f in p.folds] for p in pattern.panels if p.folds},
         "placements": {p.name: {"kind": p.placement.kind, "params": p.placement.params} for p in pattern.panels},
         "stitch_reverse": [bool(s.reverse) for s in pattern.stitches],
+        "frame_rms_cm": rms_cm,
         "grain": "panel +y (pattern V) runs along the warp",
     }
     return {
