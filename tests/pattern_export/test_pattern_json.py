@@ -30,8 +30,8 @@ except ImportError as exc:  # a missing loader must fail the suite, not skip the
 pytestmark = pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
 
 
-class Loader(pygarment_core.BasicPattern):
-    """BasicPattern plus the y flip its drawing subclass (wrappers.VisPattern) gives ``_edge_as_curve``: curves come
+class Loader(pygarment_core.ParametrizedPattern):
+    """pygarment's loader (ParametrizedPattern: BasicPattern with its parameters and constraints) plus the y flip its drawing subclass (wrappers.VisPattern) gives ``_edge_as_curve``: curves come
     out in image coordinates, vertices flipped alongside."""
 
     def _flip_y(self, point):
@@ -55,6 +55,7 @@ def test_pygarment_reads_back_panels_edges_stitches_and_lengths(tmp_path):
         path = write_pattern_json(pattern, tmp_path / f"{pattern.kind}_specification.json")
         loaded = load(path)
         assert loaded.properties["units_in_meter"] == 100
+        assert not loaded.is_self_intersecting()
         assert loaded.panel_order() == [p.name for p in pattern.panels]
         assert sorted(loaded.pattern["panels"]) == sorted(p.name for p in pattern.panels)
         assert len(loaded.pattern["stitches"]) == len(pattern.stitches)
