@@ -18,10 +18,10 @@ $(PY):
 $(VENV)/.installed: pyproject.toml sdk/pyproject.toml $(PY)
 	$(PIP) install -q -e '.[test]'
 	$(PIP) install -q -e sdk
-	# pygarment's loader reads our pattern.json back in tests/pattern_export. With its dependencies it would pull
-	# numpy 1.26 (it pins numpy<2; plyfile here needs numpy>=2) and ~40 packages (nicegui, pyrender, PyOpenGL, cgal,
-	# libigl, CairoSVG, matplotlib) that its loader (pattern.core) never imports; so the package alone: the loader
-	# needs only numpy and svgpathtools (the test extra).
+# pygarment's loader reads our pattern.json back in tests/pattern_export. With its dependencies it would pull
+# numpy 1.26 (it pins numpy<2; plyfile here needs numpy>=2) and ~40 packages (nicegui, pyrender, PyOpenGL, cgal,
+# libigl, CairoSVG, matplotlib) that its loader (pattern.core) never imports; so the package alone: the loader
+# needs only numpy and svgpathtools (the test extra).
 	$(PIP) install -q --no-deps 'pygarment==2.0.2'
 	touch $@
 
