@@ -127,13 +127,8 @@ def test_the_four_pattern_files_download_as_stored(pattern_page, job_folder, tmp
 
 def test_a_job_without_a_pattern_keeps_the_section_hidden(page, static_server, job_folder):
     """The same page for a job whose files hold no pattern: no pattern section, the viewer keeps the full width."""
-    empty = job_folder.parent.parent.parent / "none" / "template"
-    empty.mkdir(parents=True, exist_ok=True)
-    (empty / "template.ply").write_bytes(b"ply\n")
-    page.route("**/v1/jobs/*/artifacts", lambda route: route.fulfill(json={"items": [
-        {"name": "template/template.ply", "file": "template.ply", "size_bytes": 4, "preview": False}]}))
     _fake_api(page, job_folder)
-    page.unroute("**/v1/jobs/*/artifacts")
+    # Registered later, so it answers the listing before the fake API does (Playwright tries the newest route first).
     page.route("**/v1/jobs/*/artifacts", lambda route: route.fulfill(json={"items": [
         {"name": "template/template.ply", "file": "template.ply", "size_bytes": 4, "preview": False}]}))
     page.goto(f"{static_server}/#/jobs/{JOB_ID}")
