@@ -70,6 +70,10 @@ class JobOptions(BaseModel):
     seconds: float | None = Field(None, ge=SECONDS_RANGE[0], le=SECONDS_RANGE[1], description="length of the motion")
     fps: float | None = Field(None, ge=FPS_RANGE[0], le=FPS_RANGE[1],
                               description="frames per second of the animation (default 24)")
+    template: Literal["pattern", "field"] | None = Field(
+        None, description="how the template is made: pattern (cut from a sewing pattern for the body, sewn and "
+        "settled on the cloth engine; the default where the library has the garment) or field (the older smooth "
+        "distance-field template)")
     fabric: str | None = Field(None, description="cloth to simulate (default: the material the prompt names)",
                                json_schema_extra={"enum": [*FABRICS, None]})
 

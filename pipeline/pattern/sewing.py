@@ -31,6 +31,17 @@ class SewnPattern:
     edge_len_m: float
 
 
+def collision_body(body, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """The body decimated to about ``n_faces`` triangles, wound outwards, as the drape collides with it."""
+    from pipeline.body.pose import make_proxy
+
+    proxy = make_proxy(body.vertices, body.faces, n_faces)
+    vertices = proxy.apply(body.vertices[None])[0]
+    tri = vertices[proxy.faces]
+    volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
+    return vertices, (proxy.faces if volume > 0 else proxy.faces[:, ::-1].copy())
+
+
 def pattern_stitches(pattern: Pattern, meshes: list[PanelMesh]) -> list[Stitch]:
     out = []
     for s in pattern.stitches:
@@ -47,6 +58,9 @@ class PatternSewConfig:
     """Weightless frames after the seams are closed: the cloth takes up the placement's distortion."""
     settle_frames: int = 24
     """Frames under gravity on the body."""
+    body_faces: int = 6000
+    """Triangles of the decimated body the cloth collides with (the drape's)."""
+    final_clearance_m: float = 0.004
 
 
 def sew_pattern(
@@ -76,11 +90,15 @@ def sew_pattern(
     welded = weld(start, faces, uv, panel_id, pairs)
     welded.vertices_m = push_outside(body, welded.vertices_m, CLEARANCE_M)
     report(0.1, "sewing")
-    relaxed = settle(welded, fabric, body.vertices, body.faces, SEW_SCHEDULE, config.relax_frames,
+    collider_m, collider_faces = collision_body(body, config.body_faces)
+    relaxed = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.relax_frames,
                      lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False)
     welded.vertices_m = relaxed
-    settled = settle(welded, fabric, body.vertices, body.faces, SEW_SCHEDULE, config.settle_frames,
-                     lambda f, m: report(0.4 + 0.6 * f, "settling"))
+    settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
+                     lambda f, m: report(0.4 + 0.5 * f, "settling"))
+    # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
+    # than the final clearance to the full body, then judge against the full body
+    settled = push_outside(body, settled, config.final_clearance_m)
     if cloth_crosses(settled, welded.faces, body.vertices, body.faces):
         raise SewingFailed(f"sewing {pattern.kind}: the settled garment crosses the body")
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
@@ -103,5 +121,16 @@ def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarme
     for loop in boundary_loops(garment.faces):
         votes = Counter(label_of.get(int(v), "") for v in loop)
         votes.pop("", None)
-        loops.append((votes.most_common(1)[0][0] if votes else "unknown", np.asarray(loop)))
+        # an open front runs from hem to neck and round: its loop is the front opening
+        label = "front" if "front" in votes else votes.most_common(1)[0][0] if votes else "unknown"
+        loops.append((label, np.asarray(loop)))
     return loops
+
+
+def expected_openings(pattern: Pattern) -> list[str]:
+    """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck and front edges
+    are one loop)."""
+    labels = {label for _, _, label in pattern.opening_edges()}
+    if "front" in labels:
+        labels -= {"hem", "neck"}
+    return sorted(labels)

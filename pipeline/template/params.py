@@ -103,6 +103,8 @@ VARIATION_PRIMES = {
     "neck_width": 29,
     "flare": 31,
     "hem_tilt": 37,
+    "pleats": 41,
+    "intake": 43,
 }
 
 

@@ -23,12 +23,44 @@ def run_template(ctx: StageContext) -> StageResult:
         raise InvalidInput(f"spec.json: not a garment spec ({exc})", field="spec") from None
     ctx.progress(0.0, "loading the body")
     body = load_body()
-    template = build_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
-    ctx.progress(0.9, "writing files")
+    method = template_method(ctx.params.options, spec)
+    extra_files: list[str] = []
+    extra_metrics: dict = {"method": "field"}
+    if method == "pattern":
+        from pipeline.template.sewn import sew_template, write_sewn_extras
+
+        template = sew_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+        ctx.progress(0.9, "writing files")
+        extra_files = write_sewn_extras(ctx.workdir, template)
+        extra_metrics = template.metrics
+    else:
+        template = build_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+        ctx.progress(0.9, "writing files")
     write_template_ply(ctx.path(PLY_NAME), template.vertices, template.faces)
     write_openings(ctx.path(OPENINGS_NAME), spec.category, template.openings)
     metrics = template_metrics(
         body, template.vertices, template.faces, [o.label for o in template.openings], spec.category
     )
+    metrics.update(extra_metrics)
     ctx.progress(1.0, "template ready")
-    return StageResult(files=(PLY_NAME, OPENINGS_NAME), metrics=metrics)
+    return StageResult(files=(PLY_NAME, OPENINGS_NAME, *extra_files), metrics=metrics)
+
+
+TEMPLATE_METHODS = ("pattern", "field")
+
+
+def template_method(options, spec: GarmentSpec) -> str:
+    """``pattern`` (sewn from a sewing pattern; the default wherever the library has the garment) or ``field``
+    (the smooth distance-field template; the only one for jumpsuits)."""
+    from pipeline.pattern.design import has_pattern
+
+    asked = options.get("template")
+    if asked is not None and asked not in TEMPLATE_METHODS:
+        raise InvalidInput(f"options.template: expected one of {', '.join(TEMPLATE_METHODS)}, got {asked!r}",
+                           field="options.template")
+    if asked == "pattern" and not has_pattern(spec):
+        raise InvalidInput(f"options.template: no sewing pattern for a {spec.category} yet; use 'field'",
+                           field="options.template")
+    if asked is not None:
+        return asked
+    return "pattern" if has_pattern(spec) else "field"

@@ -1,0 +1,142 @@
+"""Made to measure: a design cut into panels for a body (its tape measurements and landmarks)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from pipeline.parse.spec import GarmentSpec
+from pipeline.pattern.design import GarmentDesign
+from pipeline.pattern.fit import arm_girth_m, shoulder_line
+from pipeline.pattern.library.common import stitch
+from pipeline.pattern.library.garments import top_pattern
+from pipeline.pattern.library.skirt import SkirtCut, skirt_panel
+from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC
+from pipeline.pattern.library.skirt import skirt_pattern
+from pipeline.pattern.library.tops import BodiceCut, SleeveCut
+from pipeline.pattern.library.trousers import TrouserCut, trouser_pattern
+from pipeline.pattern.model import Pattern
+from pipeline.template.params import SLEEVE_FRACTION, SeedVariation, _leg_hem_y, _skirt_hem_y, _top_hem_y
+
+NECK_DROP_M = {"crew": 0.075, "scoop": 0.13, "v": 0.17, "square": 0.11, "boat": 0.03}
+NECK_HALF_WIDTH_M = {"crew": 0.075, "scoop": 0.09, "v": 0.08, "square": 0.085, "boat": 0.12}
+ARMHOLE_DROP_M = 0.05
+SLEEVE_EASE_M = 0.07
+TANK_STRAP_M = 0.06
+
+
+def measurements_used(body) -> dict[str, float]:
+    m = body.measurements
+    out = {k: round(float(getattr(m, k)), 4) for k in (
+        "height_m", "neck_girth_m", "chest_girth_m", "waist_girth_m", "hip_girth_m", "shoulder_width_m",
+        "arm_length_m", "inseam_m")}
+    out.update({f"{k}_height_m": round(float(v), 4) for k, v in m.heights_m.items()})
+    return out
+
+
+def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
+    """The design's pattern, cut for ``body``."""
+    rng = SeedVariation(seed, "cut|" + design.kind)
+    if design.category in ("skirt",):
+        pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
+    elif design.category in ("trousers", "shorts"):
+        pattern = trouser_pattern(_trouser_cut(design, spec, body, rng), design.kind)
+    elif design.category == "dress":
+        pattern = _dress(design, spec, body, rng)
+    else:
+        pattern = top_pattern(design.kind, _bodice_cut(design, spec, body, rng, None),
+                              _sleeve_cut(design, body, rng), design.open_front)
+    return replace(pattern, design=design.to_dict(), measurements=measurements_used(body))
+
+
+def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, hem_y_m: float | None) -> BodiceCut:
+    m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
+    neck_x = NECK_HALF_WIDTH_M[design.neckline] + rng.uniform("neck_width", -0.008, 0.008)
+    shoulder_x = 0.5 * m.shoulder_width_m + (0.01 if design.open_front else 0.0)
+    if design.sleeve == "none":
+        shoulder_x = neck_x + TANK_STRAP_M + rng.uniform("strap", 0.0, 0.025)
+    y_np, y_sp = shoulder_line(body, neck_x, shoulder_x)
+    hem_y = hem_y_m if hem_y_m is not None else _top_hem_y(spec, body, rng)
+    if design.kind == "coat":
+        hem_y = h["knee"] + 0.08
+    chest_half = 0.25 * (m.chest_girth_m + design.ease_m)
+    hem_girth = max(m.hip_girth_m if hem_y < h["hip"] + 0.06 else m.waist_girth_m, m.chest_girth_m * 0.9)
+    return BodiceCut(
+        hem_y_m=float(hem_y),
+        armpit_seam_y_m=float(h["armpit"] - ARMHOLE_DROP_M - (0.02 if design.sleeve == "none" else 0.0)),
+        shoulder_y_m=y_sp, neck_y_m=y_np,
+        chest_half_m=float(chest_half),
+        hem_half_m=float(max(0.25 * (hem_girth + design.ease_m), 0.9 * chest_half)),
+        shoulder_x_m=float(shoulder_x), neck_x_m=float(neck_x),
+        front_neck_drop_m=float(NECK_DROP_M[design.neckline] + rng.uniform("neck_drop", -0.01, 0.015)),
+        neckline=design.neckline,
+        max_abs_x_m=float(lm["armpit_l"][0] + 0.01),
+    )
+
+
+def _sleeve_cut(design: GarmentDesign, body, rng: SeedVariation) -> SleeveCut | None:
+    if design.sleeve == "none":
+        return None
+    arm = body.measurements.arm_length_m
+    end = arm * SLEEVE_FRACTION[design.sleeve] + rng.uniform("sleeve", -0.015, 0.015)
+    fraction = min(end / arm, 0.95)
+    ease = SLEEVE_EASE_M + 0.5 * design.ease_m
+    cuff = arm_girth_m(body, "l", fraction) + (0.05 if design.sleeve == "long" else ease)
+    return SleeveCut(length_m=float(max(end - 0.09, 0.04)), cap_height_m=0.09,
+                     bicep_m=float(arm_girth_m(body, "l", 0.2) + ease), cuff_m=float(cuff))
+
+
+def _skirt_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, waist_y_m: float | None = None) -> SkirtCut:
+    m, h = body.measurements, body.measurements.heights_m
+    waist_y = waist_y_m if waist_y_m is not None else h["waist"] + rng.uniform("waist", -0.04, 0.0)
+    hip_girth = m.hip_girth_m + max(design.ease_m, 0.04)
+    return SkirtCut(
+        waist_y_m=float(waist_y), hip_y_m=float(h["hip"]), hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        waist_girth_m=float(m.waist_girth_m + 0.02), hip_girth_m=float(hip_girth),
+        hem_girth_m=float(hip_girth * (1.0 + design.flare)), pleats=design.pleats,
+        pleat_intake_m=float(rng.uniform("intake", 0.04, 0.07)) if design.pleats else 0.0,
+        pleat_kind=design.pleat_kind,
+    )
+
+
+def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:
+    m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
+    thigh = _thigh_girth_m(body) + 0.06 + 0.5 * design.ease_m
+    return TrouserCut(
+        waist_y_m=float(h["waist"] + rng.uniform("waist", -0.05, -0.01)), hip_y_m=float(h["hip"]),
+        crotch_y_m=float(h["crotch"]), hem_y_m=float(_leg_hem_y(spec, body, rng)),
+        waist_girth_m=float(m.waist_girth_m + 0.03), hip_girth_m=float(m.hip_girth_m + design.ease_m),
+        thigh_girth_m=float(thigh), hem_girth_m=float(max(thigh * (0.62 + design.flare), 0.3)),
+        hip_joint_y_m=float(lm["hip_l"][1]),
+    )
+
+
+def _thigh_girth_m(body) -> float:
+    from pipeline.body.sections import section_components, tape_length_m
+
+    y = body.measurements.heights_m["crotch"] - 0.05
+    pieces = [p for p in section_components(body.vertices, body.faces, float(y)) if p[:, 0].mean() > 0.02]
+    return float(max(tape_length_m(p) for p in pieces)) if pieces else 0.55
+
+
+def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+    """A bodice to the waist seam and a skirt sewn to it."""
+    h = body.measurements.heights_m
+    waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
+    bodice = _bodice_cut(design, spec, body, rng, waist_seam)
+    top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M
+
+    # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
+    skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
+                    waist_girth_m=4.0 * bodice.hem_half_m)
+    s_front, s_back = skirt_panel("skirt_front", skirt, FRONT_ARC), skirt_panel("skirt_back", skirt, BACK_ARC)
+    from pipeline.pattern.library.skirt import side_seams
+
+    f, b = top.panel("front"), top.panel("back")
+    stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + (
+        stitch(f, "hem", s_front, "top_0"), stitch(b, "hem", s_back, "top_0"))
+    panels = tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
+                   if p.name in ("front", "back") else p for p in top.panels)
+    return Pattern(design.kind, panels + (s_front, s_back), stitches)

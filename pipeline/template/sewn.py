@@ -1,0 +1,97 @@
+"""The template stage's pattern route: design from the spec, pattern cut for the body, sewn on the cloth engine,
+written with the pattern's own files."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.parse.spec import GarmentSpec
+from pipeline.presets import TemplateConfig
+from pipeline.template.openings import Opening, TemplateError
+
+PANELS_NAME = "template.panels.npz"
+"""Per-vertex panel index and per-face-corner pattern coordinates (metres) of a sewn template."""
+
+
+@dataclass
+class SewnTemplate:
+    vertices: np.ndarray
+    faces: np.ndarray
+    openings: tuple[Opening, ...]
+    pattern: object
+    sewn: object
+    metrics: dict
+
+
+def _opening(label: str, loop: np.ndarray, vertices: np.ndarray) -> Opening:
+    ring = vertices[loop]
+    perimeter = float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum())
+    return Opening(label=label, loop=loop, perimeter_m=perimeter, center_m=ring.mean(axis=0))
+
+
+def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress=lambda f, m: None) -> SewnTemplate:
+    """Cut, sew and settle the garment the spec asks for; raises TemplateError when the result fails a check."""
+    from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
+    from pipeline.cloth.fabrics import fabric_for
+    from pipeline.cloth.sew import SewingFailed
+    from pipeline.geometry.quality import min_angle_deg
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import design_from_spec
+    from pipeline.pattern.sewing import expected_openings, sew_pattern
+
+    init_engine()
+    announce_cold_start(lambda message: progress(0.02, message))
+    design = design_from_spec(spec, seed)
+    pattern = cut_pattern(design, spec, body, seed)
+    started = time.perf_counter()
+    try:
+        sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget,
+                           progress=lambda f, m: progress(0.05 + 0.8 * f, m))
+    except SewingFailed as exc:
+        raise TemplateError(f"template: {exc}") from None
+    sew_s = time.perf_counter() - started
+    mark_warm()
+    g = sewn.garment
+    openings = tuple(_opening(label, loop, g.vertices_m) for label, loop in sewn.openings)
+    labels = sorted(o.label for o in openings)
+    if labels != expected_openings(pattern):
+        raise TemplateError(f"template: sewn {pattern.kind} has openings {labels}, expected {expected_openings(pattern)}")
+    angle = min_angle_deg(g.vertices_m, g.faces)
+    if angle < config.min_angle_deg:
+        raise TemplateError(f"template: sewn {pattern.kind} kept a {angle:.1f} deg triangle (< {config.min_angle_deg})")
+    if len(g.vertices_m) > config.vertex_budget:
+        raise TemplateError(f"template: {len(g.vertices_m)} vertices exceed the budget of {config.vertex_budget}")
+    metrics = {
+        "method": "pattern",
+        "kind": pattern.kind,
+        "design": design.to_dict(),
+        "panels": len(pattern.panels),
+        "stitches": len(pattern.stitches),
+        "placement_max_stitch_gap_m": round(float(g.max_stitch_gap_m), 5),
+        "sew_seconds": round(sew_s, 2),
+    }
+    return SewnTemplate(g.vertices_m, _outward(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
+
+
+def _outward(body, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    tri = vertices[faces]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    centres = tri.mean(axis=1)
+    away = centres - body.distance_query().closest_points(centres)
+    return faces if np.sum(np.einsum("ij,ij->i", normals, away)) >= 0 else faces[:, ::-1].copy()
+
+
+def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
+    """template.panels.npz and the pattern files (json, svg, dxf, pdf); returns the names written."""
+    from pipeline.body.cache import save_npz_atomic
+    from pipeline.pattern.export import write_pattern_files
+
+    g = template.sewn.garment
+    save_npz_atomic(folder / PANELS_NAME, panel_id=g.panel_id.astype(np.int32), face_uv_m=g.face_uv_m.astype(np.float32),
+                    panel_names=np.array([p.name for p in template.pattern.panels]))
+    placements = {p.name: (m.uv_m, x) for p, m, x in zip(template.pattern.panels, template.sewn.meshes, template.sewn.placed_m)}
+    return [PANELS_NAME, *write_pattern_files(template.pattern, folder, placements)]
