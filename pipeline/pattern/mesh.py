@@ -105,5 +105,13 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
 def mesh_pattern(pattern: Pattern, vertex_budget: int) -> tuple[list[PanelMesh], float]:
     """Every panel meshed for ``vertex_budget`` vertices in all; returns the meshes and the edge length used."""
     edge_len_m = edge_len_for_budget(pattern, vertex_budget)
-    counts = edge_sample_counts(pattern, edge_len_m)
-    return [mesh_panel(p, counts, edge_len_m) for p in pattern.panels], edge_len_m
+    target = 0.9 * vertex_budget
+    for _ in range(4):
+        counts = edge_sample_counts(pattern, edge_len_m)
+        meshes = [mesh_panel(p, counts, edge_len_m) for p in pattern.panels]
+        total = sum(len(m.uv_m) for m in meshes)
+        if total <= target:
+            return meshes, edge_len_m
+        # small panels carry many outline points for their area: grow the edge until the count fits
+        edge_len_m *= float(np.sqrt(total / (0.95 * target)))
+    raise ValueError(f"pattern {pattern.kind}: {total} vertices for a budget of {vertex_budget}")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 from pipeline.errors import InvalidInput
 from pipeline.parse.spec import GarmentSpec
 from pipeline.stage import StageContext, StageResult
@@ -47,6 +49,9 @@ def run_template(ctx: StageContext) -> StageResult:
 
 
 TEMPLATE_METHODS = ("pattern", "field")
+DEFAULT_ENV = "GARMENTDREAMER_TEMPLATE_DEFAULT"
+"""Deployment setting: the method a job gets when its options name none (``pattern`` unless set; ``field`` makes
+a fast smoke deployment, and the test suite's jobs that are not about templates use it)."""
 
 
 def template_method(options, spec: GarmentSpec) -> str:
@@ -63,4 +68,8 @@ def template_method(options, spec: GarmentSpec) -> str:
                            field="options.template")
     if asked is not None:
         return asked
-    return "pattern" if has_pattern(spec) else "field"
+    default = os.environ.get(DEFAULT_ENV, "pattern")
+    if default not in TEMPLATE_METHODS:
+        raise InvalidInput(f"{DEFAULT_ENV}: expected one of {', '.join(TEMPLATE_METHODS)}, got {default!r}",
+                           field=DEFAULT_ENV)
+    return "pattern" if default == "pattern" and has_pattern(spec) else "field"

@@ -97,7 +97,7 @@ def _half(name, corners, labels, controls, half, placement) -> PatternPanel:
     if half == "p":
         pts = [cf_hem, corners[1], corners[2], corners[3], corners[4], cf_neck]
         lab = ["hem", "side_p", "armhole_p", "shoulder_p", "neck_p", "front"]
-        ctl = {1: controls.get(2, ()), 3: controls.get(4, ())}
+        ctl = {2: controls.get(2, ()), 4: controls.get(4, ())}
         arc = (mid, theta1)
     else:
         pts = [corners[0], cf_hem, cf_neck, corners[6], corners[7], corners[8]]

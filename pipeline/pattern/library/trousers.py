@@ -38,26 +38,28 @@ def _leg_half(name: str, cut: TrouserCut, front: bool) -> PatternPanel:
     top = cut.waist_y_m - WAISTBAND_HEIGHT_M
     crotch = cut.crotch_y_m - CROTCH_EASE_M
     share = 0.45 if front else 0.55  # the back is cut wider: it covers the seat
-    w_top = 0.5 * cut.waist_girth_m * share
     w_hip = 0.5 * cut.hip_girth_m * share
-    ext = (0.06 if front else 0.1) * cut.hip_girth_m / 0.95
+    # the side seam takes the same share of the hip-to-waist shaping on front and back, so both sides of the
+    # seam are the same length (the back's extra width is at the centre back)
+    w_top = w_hip - 0.25 * (cut.hip_girth_m - cut.waist_girth_m)
     thigh = cut.thigh_girth_m * share
-    hem = cut.hem_girth_m * share
-    # the leg's centre line below the crotch: between the crotch point and the outseam
-    leg_mid = 0.5 * (w_hip - ext)
     hip = min(cut.hip_y_m, top - 0.04)
+    # the leg at the crotch line spans the thigh share from just inside the hip line; it narrows to the hem by
+    # the same amount on both seams of both panels, so outseams and inseams meet seams of their own length
+    x_out = w_hip - 0.01
+    x_in = x_out - thigh
+    narrowing = 0.25 * (cut.thigh_girth_m - cut.hem_girth_m)
     seat = crotch + 0.55 * (hip - crotch)
     corners = [
-        (leg_mid - 0.5 * hem, cut.hem_y_m),   # inseam hem
-        (leg_mid + 0.5 * hem, cut.hem_y_m),   # outseam hem
-        (leg_mid + 0.5 * thigh, crotch),       # outseam at the crotch line
+        (x_in + narrowing, cut.hem_y_m),       # inseam hem
+        (x_out - narrowing, cut.hem_y_m),      # outseam hem
+        (x_out, crotch),                       # outseam at the crotch line
         (w_hip, hip),
         (w_top, top),
         (0.0, top),                            # centre front / back at the waist
         (0.0, seat),
-        (leg_mid - 0.5 * thigh, crotch),       # crotch point
+        (x_in, crotch),                        # crotch point
     ]
-    corners[2] = (max(corners[2][0], w_hip - 0.01), crotch)
     labels = ["hem", "out_low", "out_mid", "out_high", "top", "centre", "crotch", "inseam"]
     controls = {6: ((0.0, crotch + 0.25 * (seat - crotch)), (corners[7][0] * 0.55, crotch))}
     return panel(name, corners, labels, Placement("blend", {}), controls)
@@ -102,8 +104,9 @@ def trouser_pattern(cut: TrouserCut, kind: str = "trousers", design: dict | None
     back_r = _mirror(back_l, "back_r")
     front_l, front_r = (replace(p, placement=_placement(cut, leg, True)) for p, leg in ((front_l, "leg_l"), (front_r, "leg_r")))
     back_l, back_r = (replace(p, placement=_placement(cut, leg, False)) for p, leg in ((back_l, "leg_l"), (back_r, "leg_r")))
-    band_front = band_panel("band_front", 0.5 * cut.waist_girth_m, cut.waist_y_m, FRONT_ARC, "band", [0.0])
-    band_back = band_panel("band_back", 0.5 * cut.waist_girth_m, cut.waist_y_m, BACK_ARC, "band", [0.0])
+    top = lambda p: p.edge_length_m([e.label for e in p.edges].index("top"))
+    band_front = band_panel("band_front", 2 * top(front_l), cut.waist_y_m, FRONT_ARC, "band", [0.0])
+    band_back = band_panel("band_back", 2 * top(back_l), cut.waist_y_m, BACK_ARC, "band", [0.0])
     stitches = (
         # outseams and inseams, per leg: the front panel's edges meet the back's of the same name
         *[stitch(f, e, b, e) for f, b in ((front_l, back_l), (front_r, back_r)) for e in ("out_low", "out_mid", "out_high", "inseam")],

@@ -1,0 +1,120 @@
+"""Patterns cut for the reference body, before any simulation: what the prompt's words change in the panels,
+stitches that pair edges of matching length, and placement that starts every stitch close to its partner."""
+
+import numpy as np
+import pytest
+
+from pipeline.parse.parser import parse_prompt
+from pipeline.pattern.cut import cut_pattern
+from pipeline.pattern.design import KINDS, design_from_spec
+from pipeline.pattern.mesh import mesh_pattern
+from pipeline.pattern.place import place_panels
+from pipeline.pattern.sewing import expected_openings, pattern_stitches
+
+PROMPTS = {
+    "t-shirt": "a white cotton t-shirt",
+    "long-sleeve shirt": "a grey long-sleeve shirt",
+    "tank top": "a black tank top",
+    "sweatshirt": "a green sweatshirt",
+    "hoodie": "a navy hoodie",
+    "cardigan": "a beige knit cardigan",
+    "jacket": "a denim jacket",
+    "coat": "a long wool coat",
+    "dress": "a blue summer dress with short sleeves",
+    "sleeveless dress": "a sleeveless red dress",
+    "pleated skirt": "a red denim mini skirt with pleats",
+    "a-line skirt": "a flared a-line skirt",
+    "pencil skirt": "a tight black pencil skirt",
+    "trousers": "a pair of khaki trousers",
+    "wide-leg trousers": "wide-leg linen trousers",
+    "slim trousers": "slim black trousers",
+    "flared trousers": "flared trousers",
+    "shorts": "denim shorts",
+}
+
+
+def _pattern(prompt: str, body, seed: int = 0):
+    spec = parse_prompt(prompt)
+    design = design_from_spec(spec, seed)
+    return design, cut_pattern(design, spec, body, seed)
+
+
+def test_every_kind_has_a_prompt_here_and_the_prompt_gives_that_kind(body):
+    assert set(PROMPTS) <= set(KINDS)
+    for kind, prompt in PROMPTS.items():
+        design, pattern = _pattern(prompt, body)
+        assert design.kind == kind and pattern.kind == kind, prompt
+
+
+@pytest.mark.parametrize("kind", sorted(PROMPTS))
+def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(kind, body):
+    _, pattern = _pattern(PROMPTS[kind], body)
+    for p in pattern.panels:
+        assert p.area_m2() > 0, f"{p.name} is not counter-clockwise"
+    for s in pattern.stitches:
+        la = pattern.panel(s.a.panel).edge_length_m(s.a.edge)
+        lb = pattern.panel(s.b.panel).edge_length_m(s.b.edge)
+        # a sleeve cap is eased into its armhole (4%); everything else is cut to the same length within 2 mm or
+        # 1.5% (a long inseam whose two sides slant differently)
+        tolerance = 0.06 * max(la, lb) if "sleeve" in s.a.panel + s.b.panel else max(0.002, 0.015 * max(la, lb))
+        assert abs(la - lb) <= tolerance, f"{kind}: {s} {la:.4f} vs {lb:.4f} m"
+    meshes, _ = mesh_pattern(pattern, 1500)
+    assert sum(len(m.uv_m) for m in meshes) <= 1500
+    placed = place_panels(pattern, meshes, body)
+    for s in pattern_stitches(pattern, meshes):
+        gap = np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max()
+        assert gap < 0.15, f"{kind}: a stitch starts {gap * 1000:.0f} mm apart"
+    assert set(expected_openings(pattern)) >= {"hem"} or set(expected_openings(pattern)) >= {"waist"} or \
+        "front" in expected_openings(pattern)
+
+
+def test_pleats_are_fabric_folded_into_the_panel_not_paint(body):
+    _, pleated = _pattern("a red denim mini skirt with pleats", body)
+    _, plain = _pattern("a red denim pencil mini skirt", body)
+    front, plain_front = pleated.panel("skirt_front"), plain.panel("skirt_front")
+    assert len(front.folds) >= 4 and not plain_front.folds
+    intake = sum(f.u_to_m - f.u_from_m for f in front.folds)
+    top_width = front.corners_m[:, 0].max() - front.corners_m[:, 0].min()
+    assert intake > 0.15 and top_width > 2 * 0.25 * (body.measurements.waist_girth_m) + 0.9 * intake - 0.05
+    # every pleat is closed at the waist as a tuck: its two halves of the top edge are sewn to each other
+    tucks = [s for s in pleated.stitches if s.a.panel == s.b.panel == "skirt_front"]
+    assert len(tucks) == len(front.folds)
+
+
+def test_words_change_the_cut(body):
+    _, wide = _pattern("wide-leg trousers", body)
+    _, slim = _pattern("slim trousers", body)
+    hem = lambda p: p.panel("front_l").edge_length_m([e.label for e in p.panel("front_l").edges].index("leg_l"))
+    assert hem(wide) > 1.4 * hem(slim)
+    _, v = _pattern("a white v-neck t-shirt", body)
+    _, crew = _pattern("a white t-shirt", body)
+    drop = lambda p: p.panel("front").corners_m[:, 1].max() - p.panel("front").corners_m[5, 1]
+    assert drop(v) > drop(crew) + 0.05
+    _, cardigan = _pattern("a beige knit cardigan", body)
+    assert {"front_l", "front_r"} <= {p.name for p in cardigan.panels} and "front" in expected_openings(cardigan)
+    _, tank = _pattern("a black tank top", body)
+    assert not any(p.name.startswith("sleeve") for p in tank.panels)
+    assert {"arm_l", "arm_r"} <= set(expected_openings(tank))
+
+
+def test_another_seed_varies_the_garment_within_the_words(body):
+    a, pa = _pattern("a red denim mini skirt with pleats", body, seed=0)
+    b, pb = _pattern("a red denim mini skirt with pleats", body, seed=1)
+    assert a.kind == b.kind == "pleated skirt" and a.pleats >= 4 and b.pleats >= 4
+    assert (a.pleats, round(a.flare, 3)) != (b.pleats, round(b.flare, 3))
+    again = _pattern("a red denim mini skirt with pleats", body, seed=0)[1]
+    assert np.array_equal(again.panel("skirt_front").corners_m, pa.panel("skirt_front").corners_m)
+
+
+def test_the_pattern_is_cut_to_the_body_measurements(body):
+    from pipeline.body import load_body
+    from pipeline.body.shape import BodyShape
+
+    bigger = load_body(BodyShape(weight=1.0))
+    _, small = _pattern("a pair of khaki trousers", body)
+    _, large = _pattern("a pair of khaki trousers", bigger)
+    waist = lambda p: p.panel("band_front").edge_length_m(3) + p.panel("band_back").edge_length_m(3)
+    assert bigger.measurements.waist_girth_m > body.measurements.waist_girth_m + 0.04
+    assert waist(large) - waist(small) == pytest.approx(
+        bigger.measurements.waist_girth_m - body.measurements.waist_girth_m, abs=0.005)
+    assert large.measurements["waist_girth_m"] == pytest.approx(bigger.measurements.waist_girth_m, abs=1e-3)
