@@ -18,6 +18,28 @@ KINDS: tuple[str, ...] = (
 )
 """Garment kinds the pattern library sews. Jumpsuits are not sewn yet (they keep the distance-field template)."""
 
+KIND_EXAMPLES: dict[str, str] = {
+    "t-shirt": "a white cotton t-shirt",
+    "long-sleeve shirt": "a grey long-sleeve shirt",
+    "tank top": "a black tank top",
+    "sweatshirt": "a green sweatshirt",
+    "hoodie": "a navy hoodie",
+    "cardigan": "a beige knit cardigan",
+    "jacket": "a denim jacket",
+    "coat": "a long wool coat",
+    "dress": "a blue summer dress with short sleeves",
+    "sleeveless dress": "a sleeveless red dress",
+    "pleated skirt": "a red denim mini skirt with pleats",
+    "a-line skirt": "a flared a-line skirt",
+    "pencil skirt": "a tight black pencil skirt",
+    "trousers": "a pair of khaki trousers",
+    "wide-leg trousers": "wide-leg linen trousers",
+    "slim trousers": "slim black trousers",
+    "flared trousers": "flared trousers",
+    "shorts": "denim shorts",
+}
+"""One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
+
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
 SKIRT_SHAPES = ("straight", "a_line", "pleated")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")

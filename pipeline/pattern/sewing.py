@@ -31,6 +31,16 @@ class SewnPattern:
     edge_len_m: float
 
 
+BODY_MIN_RADIUS_M = 0.025
+"""Tightest convex curvature radius of the body a garment rests on (shoulder tips, the bust)."""
+
+
+def final_clearance_m(edge_len_m: float, least_m: float) -> float:
+    """How far every garment vertex must end from the full body so no body bump rises through a triangle: the
+    bump under an edge of length L on a radius-R body is L^2 / 8R high (plus a millimetre)."""
+    return max(least_m, edge_len_m**2 / (8.0 * BODY_MIN_RADIUS_M) + 1.0e-3)
+
+
 def collision_body(body, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     """The body decimated to about ``n_faces`` triangles, wound outwards, as the drape collides with it."""
     from pipeline.body.pose import make_proxy
@@ -98,7 +108,7 @@ def sew_pattern(
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    settled = push_outside(body, settled, config.final_clearance_m)
+    settled = push_outside(body, settled, final_clearance_m(edge_len_m, config.final_clearance_m))
     if cloth_crosses(settled, welded.faces, body.vertices, body.faces):
         raise SewingFailed(f"sewing {pattern.kind}: the settled garment crosses the body")
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,

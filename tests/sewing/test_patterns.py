@@ -6,31 +6,11 @@ import pytest
 
 from pipeline.parse.parser import parse_prompt
 from pipeline.pattern.cut import cut_pattern
-from pipeline.pattern.design import KINDS, design_from_spec
+from pipeline.pattern.design import KIND_EXAMPLES as PROMPTS, KINDS, design_from_spec
 from pipeline.pattern.mesh import mesh_pattern
 from pipeline.pattern.place import place_panels
 from pipeline.pattern.sewing import expected_openings, pattern_stitches
 
-PROMPTS = {
-    "t-shirt": "a white cotton t-shirt",
-    "long-sleeve shirt": "a grey long-sleeve shirt",
-    "tank top": "a black tank top",
-    "sweatshirt": "a green sweatshirt",
-    "hoodie": "a navy hoodie",
-    "cardigan": "a beige knit cardigan",
-    "jacket": "a denim jacket",
-    "coat": "a long wool coat",
-    "dress": "a blue summer dress with short sleeves",
-    "sleeveless dress": "a sleeveless red dress",
-    "pleated skirt": "a red denim mini skirt with pleats",
-    "a-line skirt": "a flared a-line skirt",
-    "pencil skirt": "a tight black pencil skirt",
-    "trousers": "a pair of khaki trousers",
-    "wide-leg trousers": "wide-leg linen trousers",
-    "slim trousers": "slim black trousers",
-    "flared trousers": "flared trousers",
-    "shorts": "denim shorts",
-}
 
 
 def _pattern(prompt: str, body, seed: int = 0):

@@ -1,0 +1,101 @@
+"""``python -m bench.template_sewn``: templates sewn from patterns, per garment kind x seed (issue 16's figures).
+
+For each kind (one prompt each, tests/sewing/test_patterns.py's) and each seed: design -> pattern cut for the
+reference body -> meshed to the preset's vertex budget -> placed, sewn, relaxed and settled on the cloth engine ->
+the template checks (one connected piece with its boundary, the design's openings, smallest angle >= 20 deg,
+edge CV, no degenerate faces, no self-intersections, no crossing of the full body (ipctk), clearance). Baseline,
+same run: the distance-field template of the same spec and seed (``build_template``), the method it replaces.
+Warm kernel cache assumed. Last line: one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+from pipeline.pattern.design import KIND_EXAMPLES as PROMPTS
+from pipeline.presets import get_preset
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--preset", default="draft")
+    parser.add_argument("--kinds", default=",".join(PROMPTS))
+    args = parser.parse_args()
+
+    from bench.template import checks_pass
+    from pipeline.body import load_body
+    from pipeline.cloth.contact_check import cloth_crosses
+    from pipeline.parse.parser import parse_prompt
+    from pipeline.template.build import build_template
+    from pipeline.template.checks import template_metrics
+    from pipeline.template.openings import TemplateError
+    from pipeline.template.sewn import sew_template
+
+    body = load_body()
+    config = get_preset(args.preset).template
+    rows, per_kind, failures = [], {}, []
+    for kind in args.kinds.split(","):
+        spec = parse_prompt(PROMPTS[kind])
+        walls, field_walls, oks = [], [], []
+        for seed in range(args.seeds):
+            started = time.perf_counter()
+            try:
+                t = sew_template(spec, seed, config, body)
+            except TemplateError as exc:
+                failures.append({"kind": kind, "seed": seed, "why": str(exc)})
+                oks.append(False)
+                rows.append(f"| {kind} | {seed} | failed: {exc} |")
+                print(rows[-1], flush=True)
+                continue
+            wall = time.perf_counter() - started
+            labels = [o.label for o in t.openings]
+            m = template_metrics(body, t.vertices, t.faces, labels, spec.category)
+            crosses = cloth_crosses(t.vertices, t.faces, body.vertices, body.faces)
+            ok = checks_pass(m, config.vertex_budget) and not crosses
+            if not ok:
+                failures.append({"kind": kind, "seed": seed, "why": {k: m[k] for k in (
+                    "min_angle_deg", "self_intersections", "min_body_clearance_m", "edge_length_cv")}})
+            field_started = time.perf_counter()
+            field_error = ""
+            try:
+                build_template(spec, seed, config, body)
+            except TemplateError as exc:
+                field_error = f" (field failed: {exc})"
+            field_wall = time.perf_counter() - field_started
+            walls.append(wall)
+            field_walls.append(field_wall)
+            oks.append(ok)
+            rows.append(
+                f"| {kind} | {seed} | {t.pattern.kind} | {len(t.pattern.panels)} | {m['vertex_count']} | {wall:.1f} | "
+                f"{field_wall:.1f}{field_error} | {m['min_angle_deg']:.1f} | {m['self_intersections']} | "
+                f"{'yes' if crosses else 'no'} | {m['min_body_clearance_m'] * 1000:.1f} | {','.join(sorted(labels))} | "
+                f"{'yes' if ok else 'NO'} |"
+            )
+            print(rows[-1], flush=True)
+        per_kind[kind] = {
+            "median_wall_s": round(statistics.median(walls), 2) if walls else None,
+            "field_median_wall_s": round(statistics.median(field_walls), 2) if field_walls else None,
+            "pass": sum(oks), "runs": len(oks),
+        }
+    print()
+    print("| kind | seed | pattern kind | panels | vertices | sew + settle s | field template s (baseline) | "
+          "min angle | self-x | crosses body | min clearance mm | openings | checks |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        print(row)
+    runs = sum(k["runs"] for k in per_kind.values())
+    passed = sum(k["pass"] for k in per_kind.values())
+    walls = [k["median_wall_s"] for k in per_kind.values() if k["median_wall_s"] is not None]
+    print(json.dumps({
+        "preset": args.preset, "seeds": args.seeds, "kinds": per_kind, "runs": runs, "passed": passed,
+        "success_rate": round(passed / max(runs, 1), 4), "max_median_wall_s": max(walls) if walls else None,
+        "failures": failures,
+    }, sort_keys=True))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,112 @@
+"""Garments sewn on the cloth engine: the template checks on the sewn mesh, seams closed, pattern UVs, and the
+prompt's words in the geometry (pleats fold the hem). Small vertex budgets: the physics is the same, the
+seconds are fewer."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pipeline.cloth.contact_check import cloth_crosses
+from pipeline.parse.parser import parse_prompt
+from pipeline.presets import TemplateConfig
+from pipeline.template.checks import template_metrics
+from pipeline.template.sewn import sew_template
+
+pytestmark = pytest.mark.slow
+BUDGET = 2000
+
+
+def _sew(prompt: str, body, seed: int = 0, budget: int = BUDGET):
+    spec = parse_prompt(prompt)
+    return spec, sew_template(spec, seed, TemplateConfig(vertex_budget=budget), body)
+
+
+def _edge_ratio(t) -> np.ndarray:
+    """3D length over pattern length of every face edge (1 = the cloth sits at its cut size)."""
+    g = t.sewn.garment
+    tri, uv = g.vertices_m[g.faces], g.face_uv_m
+    l3 = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2)
+    l2 = np.linalg.norm(uv - np.roll(uv, -1, axis=1), axis=2)
+    return (l3 / np.maximum(l2, 1e-9)).ravel()
+
+
+@pytest.mark.parametrize("prompt, openings", [
+    ("a white cotton t-shirt", ["arm_l", "arm_r", "hem", "neck"]),
+    ("a pair of khaki trousers", ["leg_l", "leg_r", "waist"]),
+    ("a beige knit cardigan", ["arm_l", "arm_r", "front"]),
+])
+def test_a_sewn_garment_passes_the_template_checks(prompt, openings, body):
+    spec, t = _sew(prompt, body)
+    m = template_metrics(body, t.vertices, t.faces, [o.label for o in t.openings], spec.category)
+    assert m["manifold_with_boundary"], "one connected piece whose boundary is its openings"
+    assert sorted(m["opening_labels"]) == openings
+    assert m["min_angle_deg"] >= 20.0 and m["degenerate_faces"] == 0
+    assert m["self_intersections"] == 0
+    assert not cloth_crosses(t.vertices, t.faces, body.vertices, body.faces)
+    assert m["vertex_count"] <= BUDGET
+    # every stitch is closed: each stitched pair of panel vertices became one vertex of the garment
+    g, offsets = t.sewn.garment, np.cumsum([0] + [len(x.uv_m) for x in t.sewn.meshes])
+    from pipeline.pattern.sewing import pattern_stitches
+
+    for s in pattern_stitches(t.pattern, t.sewn.meshes):
+        a = g.vertex_map[offsets[s.panel_a] + s.a]
+        b = g.vertex_map[offsets[s.panel_b] + s.b]
+        assert np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)) <= 1e-3
+    # the garment's UVs are the pattern's own metres: the settled cloth is near its cut size
+    ratio = _edge_ratio(t)
+    assert 0.93 < np.median(ratio) < 1.07 and np.percentile(ratio, 99) < 1.35
+
+
+def _hem_fold_ratio(t) -> float:
+    """The hem loop's length over its convex hull's perimeter (seen from above): 1 for a smooth hem, more where
+    the fabric folds in and out."""
+    from scipy.spatial import ConvexHull
+
+    hem = next(o for o in t.openings if o.label == "hem")
+    ring = t.vertices[hem.loop][:, [0, 2]]
+    length = np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum()
+    return float(length / ConvexHull(ring).area)
+
+
+def test_pleats_fold_the_skirt_the_plain_skirt_stays_smooth(body):
+    _, pleated = _sew("a red denim mini skirt with pleats", body)
+    _, plain = _sew("a red denim pencil mini skirt", body)
+    assert pleated.metrics["design"]["pleats"] >= 4 and plain.metrics["design"]["pleats"] == 0
+    pleated_hem = next(o for o in pleated.openings if o.label == "hem").perimeter_m
+    plain_hem = next(o for o in plain.openings if o.label == "hem").perimeter_m
+    assert pleated_hem > plain_hem + 0.15, "the pleats' fabric is in the hem"
+    assert _hem_fold_ratio(pleated) > _hem_fold_ratio(plain) + 0.03
+
+
+def test_the_template_stage_writes_the_sewn_garment_and_its_pattern(tmp_path, body):
+    from pipeline.pattern.export import PATTERN_FILES
+    from pipeline.stage import JobParams, StageContext
+    from pipeline.template.io import read_template_ply
+    from pipeline.template.stage import run_template
+
+    spec = parse_prompt("a red denim mini skirt with pleats")
+    (tmp_path / "spec.json").write_text(spec.to_json())
+    ctx = StageContext(tmp_path, JobParams(prompt=spec.prompt, seed=0, preset="draft"), "template")
+    result = run_template(ctx)
+    assert set(PATTERN_FILES) | {"template.ply", "template.openings.json", "template.panels.npz"} <= set(result.files)
+    assert result.metrics["method"] == "pattern" and result.metrics["kind"] == "pleated skirt"
+    vertices, faces = read_template_ply(tmp_path / "template.ply")
+    panels = np.load(tmp_path / "template.panels.npz")
+    assert len(panels["panel_id"]) == len(vertices) and panels["face_uv_m"].shape == (len(faces), 3, 2)
+    doc = json.loads((tmp_path / "pattern.json").read_text())
+    assert set(doc["pattern"]["panels"]) == set(str(n) for n in panels["panel_names"])
+    openings = json.loads((tmp_path / "template.openings.json").read_text())
+    assert sorted(o["label"] for o in openings["openings"]) == ["hem", "waist"]
+
+
+def test_field_is_still_there_when_asked_for(tmp_path, body):
+    from pipeline.stage import JobParams, StageContext
+    from pipeline.template.stage import run_template
+
+    spec = parse_prompt("a red denim mini skirt with pleats")
+    (tmp_path / "spec.json").write_text(spec.to_json())
+    ctx = StageContext(tmp_path, JobParams(prompt=spec.prompt, seed=0, preset="draft",
+                                           options={"template": "field"}), "template")
+    result = run_template(ctx)
+    assert result.metrics["method"] == "field" and "pattern.json" not in result.files
