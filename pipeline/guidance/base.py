@@ -10,13 +10,17 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
 
 from pipeline.parse.spec import GarmentSpec
 from pipeline.render.cameras import Cameras
+
+if TYPE_CHECKING:
+    from pipeline.render.splat_ply import SplatCloud
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,8 @@ class GuidanceScene:
     openings: Mapping[str, np.ndarray] = field(default_factory=dict)
     """Opening label (``neck``, ``arm_l``, ``waist``, ``hem`` ...) -> ``[K]`` vertex ids of its boundary loop."""
     seed: int = 0
+    workdir: Path | None = None
+    """The stage's working folder, where a job's own inputs lie (an uploaded capture), or None outside a stage."""
 
 
 @dataclass
@@ -59,6 +65,8 @@ class Guidance(abc.ABC):
 
     background_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
     """The colour the renderer must composite over (SDS models expect a white studio background)."""
+    rasterize_mode: str = "antialiased"
+    """How the renderer draws this guidance's Gaussians (see ``render_gaussians``)."""
 
     @abc.abstractmethod
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
@@ -84,6 +92,15 @@ class Guidance(abc.ABC):
     def prepare(self, cameras: Cameras) -> None:
         """Called once with every training camera before the first step, so a guide with per-view targets can
         make them all at once (the embedded guide renders them on the render threads); the default does nothing."""
+
+    def given_gaussians(self) -> "SplatCloud | None":
+        """Gaussians the guidance supplies as they are (the user's capture, aligned to the body), or None.
+
+        When it returns some, the Gaussian stage writes them and renders its views from them instead of fitting
+        Gaussians of its own: a capture is already a radiance field fitted to real photographs, and re-fitting one
+        to its own renders could only lose detail and cost time.
+        """
+        return None
 
     def after_backward(self) -> None:
         """Called after each backward pass: a guidance with weights of its own (VSD's LoRA) steps them here."""

@@ -29,6 +29,9 @@ class Plugin(Generic[T]):
     options_cls: type
     factory: Callable[..., T]
     summary: str = ""
+    option_prefixes: tuple[str, ...] = ()
+    """Further job option prefixes the plug-in reads besides its kind's (``capture`` for ``capture.up=...``);
+    ``options_for`` merges them under the kind's own."""
 
 
 class PluginRegistry(Generic[T]):
@@ -70,6 +73,16 @@ class PluginRegistry(Generic[T]):
         """Instantiate plug-in ``name`` with its parsed options and the caller's context (scene, preset ...)."""
         options = self.parse_options(name, raw_options)
         return self.get(name).factory(options, **context)
+
+
+def options_for(registry: "PluginRegistry[Any]", name: str, job_options: Mapping[str, Any]) -> dict[str, Any]:
+    """Plug-in ``name``'s raw options from flat job options: its kind's ``kind.key`` ones and, for a plug-in with
+    ``option_prefixes``, the ``prefix.key`` ones (a key given both ways takes the kind's)."""
+    picked: dict[str, Any] = {}
+    for prefix in registry.get(name).option_prefixes:
+        picked.update(options_under(job_options, prefix)[1])
+    picked.update(options_under(job_options, registry.kind)[1])
+    return picked
 
 
 def options_under(job_options: Mapping[str, Any], kind: str) -> tuple[str | None, dict[str, Any]]:

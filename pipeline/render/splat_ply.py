@@ -69,27 +69,28 @@ def write_splat_ply(path: str | Path, cloud: SplatCloud) -> None:
     PlyData([PlyElement.describe(records, "vertex")], text=False, byte_order="<").write(str(path))
 
 
-def read_splat_ply(path: str | Path) -> SplatCloud:
-    """Read a 3DGS PLY (any property order, float or double) into activated tensors."""
+def read_splat_ply(path: str | Path, field: str = "gaussians.ply") -> SplatCloud:
+    """Read a 3DGS PLY (any property order, float or double) into activated tensors.
+
+    ``field`` names the input in errors (``gaussians.ply`` for the stage's own file, ``capture`` for an upload).
+    """
     from plyfile import PlyData, PlyParseError
 
     try:
         data = PlyData.read(str(path))
         vertex = data["vertex"]
-    except (OSError, KeyError, ValueError, PlyParseError) as exc:
-        raise InvalidInput(f"gaussians.ply: not a readable PLY with a vertex element ({exc})",
-                           field="gaussians.ply") from exc
+    except (OSError, KeyError, ValueError, TypeError, IndexError, PlyParseError) as exc:
+        raise InvalidInput(f"{field}: not a readable PLY with a vertex element ({exc})", field=field) from exc
     present = set(vertex.data.dtype.names or ())
     needed = ["x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0", "scale_1", "scale_2",
               "rot_0", "rot_1", "rot_2", "rot_3"]
     missing = [name for name in needed if name not in present]
     if missing:
-        raise InvalidInput(f"gaussians.ply: missing 3DGS properties {missing}", field="gaussians.ply")
+        raise InvalidInput(f"{field}: missing 3DGS properties {missing}", field=field)
     n_rest = sum(1 for name in present if name.startswith("f_rest_"))
     n_coeffs = 1 + n_rest // 3
     if n_rest % 3 or n_coeffs not in (1, 4, 9, 16):
-        raise InvalidInput(f"gaussians.ply: {n_rest} f_rest properties is not a full SH degree 1-3",
-                           field="gaussians.ply")
+        raise InvalidInput(f"{field}: {n_rest} f_rest properties is not a full SH degree 1-3", field=field)
 
     def column(*names: str) -> np.ndarray:
         return np.stack([np.asarray(vertex[name], dtype=np.float64) for name in names], axis=1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +52,7 @@ def load_scene(workdir: Path, seed: int) -> GuidanceScene:
     if len(faces) == 0:
         raise InvalidInput("template.ply: expected a triangle mesh, got no faces", field="template.ply")
     return GuidanceScene(spec=spec, vertices_m=vertices, faces=faces,
-                         openings=read_openings(workdir / "template.openings.json"), seed=seed)
+                         openings=read_openings(workdir / "template.openings.json"), seed=seed, workdir=workdir)
 
 
 def initial_gaussians(scene: GuidanceScene, guidance: Guidance, config: SplatsConfig, seed: int) -> GaussianSet:
@@ -98,8 +99,48 @@ def write_ply(path: Path, gaussians: GaussianSet) -> None:
                                      sh=rgb_to_sh_dc(g.colors)[:, None, :]))
 
 
+def _gaussian_set(cloud) -> GaussianSet:
+    """A SplatCloud (activated values, SH band 0) as the GaussianSet the view renderer takes."""
+    from pipeline.render.gaussian_project import SH_C0
+
+    opacity = cloud.opacities.clamp(1e-6, 1 - 1e-6)
+    return GaussianSet(means=cloud.means, log_scales=cloud.scales.log(), quats=cloud.quats,
+                       opacity_logits=torch.log(opacity / (1 - opacity)),
+                       colors=(0.5 + SH_C0 * cloud.sh[:, 0]).clamp(0, 1))
+
+
+def write_given(ctx: StageContext, scene: GuidanceScene, guidance: Guidance, estimator, cloud) -> StageResult:
+    """The guidance's own Gaussians (a capture) as the stage's output: written as they are and rendered as the 24
+    views, framed on them and the template together so that the deformer sees both whole."""
+    from pipeline.render.splat_ply import write_splat_ply
+
+    config = ctx.preset.splats
+    started = time.perf_counter()
+    framing = Framing.of(np.concatenate([np.asarray(scene.vertices_m), cloud.means.double().numpy()]),
+                         config.fov_deg)
+    cameras = paper_views(framing.distance_m, config.fov_deg, config.output_size_px, target=framing.center_m)
+    ctx.progress(0.5, "rendering the 24 views of the capture")
+    rendered = render_views(_gaussian_set(cloud), cameras, guidance.background_rgb,
+                            rasterize_mode=guidance.rasterize_mode)
+    normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
+    render_s = time.perf_counter() - started
+    write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
+    write_splat_ply(ctx.path(PLY_NAME), cloud)
+    write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
+    ctx.preview(PREVIEW_RGB)
+    write_grid_png(ctx.path(PREVIEW_NORMALS), (normals[8:16].numpy() * 0.5 + 0.5), columns=4)
+    ctx.preview(PREVIEW_NORMALS)
+    ctx.progress(1.0, "done")
+    metrics = {"guidance": guidance.metrics(), "fitted": False, "gaussians_final": len(cloud),
+               "render_seconds": round(render_s, 3), "views": len(cameras), "view_size_px": config.output_size_px,
+               "mask_threshold": config.mask_threshold,
+               "mask_coverage": round(float((rendered["alpha"] >= config.mask_threshold).float().mean()), 4)}
+    return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
+
+
 def run_splats(ctx: StageContext) -> StageResult:
-    """Grow the Gaussians under the job's guidance and write the 24 guidance views."""
+    """Grow the Gaussians under the job's guidance and write the 24 guidance views (or, where the guidance
+    supplies Gaussians of its own, a capture, write and render those)."""
     config = ctx.preset.splats
     seed = ctx.params.seed
     torch.manual_seed(seed)
@@ -107,6 +148,9 @@ def run_splats(ctx: StageContext) -> StageResult:
     ctx.progress(0.01, "preparing guidance")
     guidance = guidance_from_job(ctx.params.options, scene, ctx.preset)
     estimator = normals_from_job(ctx.params.options)
+    given = guidance.given_gaussians()
+    if given is not None:
+        return write_given(ctx, scene, guidance, estimator, given)
     framing = Framing.of(np.asarray(scene.vertices_m), config.fov_deg)
     gaussians = initial_gaussians(scene, guidance, config, seed)
     n_init = len(gaussians)

@@ -15,14 +15,15 @@ from pipeline.splats.gaussians import GaussianSet
 
 @torch.no_grad()
 def render_views(
-    gaussians: GaussianSet, cameras: Cameras, background: tuple[float, float, float], chunk: int = 4
+    gaussians: GaussianSet, cameras: Cameras, background: tuple[float, float, float], chunk: int = 4,
+    rasterize_mode: str = "antialiased",
 ) -> dict[str, torch.Tensor]:
     """RGB ``[B, H, W, 3]``, alpha ``[B, H, W]``, depth and normal of every camera, a few views at a time."""
     parts: dict[str, list[torch.Tensor]] = {}
     for start in range(0, len(cameras), chunk):
         out = render_gaussians(gaussians.means, gaussians.quats, gaussians.scales, gaussians.opacities,
                                gaussians.colors, cameras[list(range(start, min(start + chunk, len(cameras))))],
-                               background)
+                               background, rasterize_mode=rasterize_mode)
         for key, value in out.items():
             parts.setdefault(key, []).append(value.detach())
     return {key: torch.cat(values) for key, values in parts.items()}

@@ -1,0 +1,150 @@
+"""Known garments and synthetic captures of them: the truth the capture route is scored against.
+
+A known garment here is built on its own, not from a template's mesh: a knife-pleated skirt whose waist sits where
+the body's waist is (the template's waist loop says where), longer than the template and flaring past its hem, with
+sharp pleat folds that deepen towards the hem. Its capture is what a splat trainer would export for it: flat
+Gaussians on the surface (SH degree 3, noisy positions), floaters around it, a floor under it, all moved into a
+trainer's frame (another up axis, another unit, another origin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from pipeline.render.gaussian_project import SH_C0
+from pipeline.render.splat_ply import SplatCloud
+from pipeline.splats.gaussians import rotmat_to_quat
+from pipeline.geometry.normals import tangent_frame
+
+
+@dataclass(frozen=True)
+class KnownGarment:
+    """A garment mesh in the body's frame (metres, Y up) and its openings (label -> boundary loop vertex ids)."""
+
+    vertices_m: np.ndarray
+    faces: np.ndarray
+    openings: dict[str, np.ndarray]
+
+
+def _ring_axes(vertices: np.ndarray, centre: np.ndarray, ys: np.ndarray, band_m: float) -> np.ndarray:
+    """Semi-axes ``[len(ys), 2]`` (x, z) of the template's cross-section near each height (its widest reach)."""
+    axes = []
+    for y in ys:
+        near = vertices[np.abs(vertices[:, 1] - y) <= band_m]
+        if len(near) < 8:
+            axes.append(axes[-1] if axes else (0.15, 0.12))
+            continue
+        axes.append((np.percentile(np.abs(near[:, 0] - centre[0]), 97),
+                     np.percentile(np.abs(near[:, 2] - centre[2]), 97)))
+    return np.asarray(axes, float)
+
+
+def pleated_skirt(template_vertices: np.ndarray, waist_loop: np.ndarray, hem_loop: np.ndarray, *,
+                  extra_length_m: float = 0.06, flare_m: float = 0.04, pleats: int = 16,
+                  pleat_depth_m: float = 0.014, rows: int = 90, segments: int = 288) -> KnownGarment:
+    """A knife-pleated skirt hanging from the template's waist, ``extra_length_m`` longer than the template."""
+    verts = np.asarray(template_vertices, float)
+    waist, hem = verts[waist_loop], verts[hem_loop]
+    centre = waist.mean(0)
+    top_y, template_hem_y = float(waist[:, 1].mean()), float(hem[:, 1].mean())
+    bottom_y = template_hem_y - extra_length_m
+    ys = np.linspace(top_y, bottom_y, rows)
+    band = 0.6 * (top_y - template_hem_y) / rows + 0.01
+    inside = ys >= template_hem_y
+    axes = np.empty((rows, 2))
+    axes[inside] = _ring_axes(verts, centre, ys[inside], band)
+    last = axes[inside][-1]
+    past = (template_hem_y - ys[~inside]) / max(extra_length_m, 1e-9)
+    axes[~inside] = last[None] + flare_m * past[:, None]  # flaring on past the template's hem
+    down = (top_y - ys) / (top_y - bottom_y)
+    theta = np.arange(segments) * 2 * np.pi / segments
+    saw = (pleats * theta / (2 * np.pi)) % 1.0  # knife pleats: a slow rise, then a sharp fold back
+    depth = pleat_depth_m * np.clip(down, 0, 1) ** 0.7
+    radial = depth[:, None] * (saw[None, :] - 0.5)
+    x = (axes[:, :1] + radial) * np.sin(theta)[None, :]
+    z = (axes[:, 1:] + radial) * np.cos(theta)[None, :]
+    vertices = np.stack([x + centre[0], np.repeat(ys[:, None], segments, 1), z + centre[2]], -1).reshape(-1, 3)
+    faces = []
+    for i in range(rows - 1):
+        a = i * segments + np.arange(segments)
+        b = i * segments + (np.arange(segments) + 1) % segments
+        faces += [np.stack([a, a + segments, b], 1), np.stack([b, a + segments, b + segments], 1)]
+    openings = {"waist": np.arange(segments), "hem": (rows - 1) * segments + np.arange(segments)}
+    return KnownGarment(vertices, np.concatenate(faces).astype(np.int64), openings)
+
+
+@dataclass(frozen=True)
+class CaptureRecipe:
+    """How a synthetic capture is made from a known garment."""
+
+    gaussians: int = 20000
+    position_noise_m: float = 0.0015
+    floater_share: float = 0.03
+    floor_share: float = 0.25
+    sh_degree: int = 3
+    units_per_m: float = 2.7
+    """The trainer's unit: 2.7 capture units to the metre."""
+    seed: int = 0
+
+
+def _trainer_frame(seed: int, units_per_m: float) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed + 101)
+    rotation = Rotation.random(random_state=seed + 7).as_matrix()
+    return rotation, rng.uniform(-3, 3, 3)
+
+
+def synthetic_capture(garment: KnownGarment, recipe: CaptureRecipe = CaptureRecipe(),
+                      colour=(0.72, 0.12, 0.15)) -> tuple[SplatCloud, dict[str, object]]:
+    """A capture of ``garment``: surface Gaussians plus floaters and a floor, in a random trainer frame.
+
+    Returns the cloud and what was done (the frame's rotation, unit and offset, and the counts of each part).
+    """
+    rng = np.random.default_rng(recipe.seed)
+    mesh = trimesh.Trimesh(garment.vertices_m, garment.faces, process=False)
+    points, face_ids = trimesh.sample.sample_surface(mesh, recipe.gaussians, seed=recipe.seed)
+    normals = np.asarray(mesh.face_normals[face_ids])
+    spacing = float(np.sqrt(mesh.area / recipe.gaussians))
+    points = points + rng.normal(0, recipe.position_noise_m, points.shape)
+    t1, t2 = tangent_frame(normals)
+    surface_quats = rotmat_to_quat(np.stack([t1, t2, normals], axis=2))
+    surface_scales = np.tile([0.7 * spacing, 0.7 * spacing, 0.08 * spacing], (len(points), 1))
+    shade = 0.85 + 0.15 * np.sin(points[:, 1] * 40.0)[:, None]
+    surface_rgb = np.clip(np.asarray(colour)[None] * shade + rng.normal(0, 0.02, points.shape), 0, 1)
+    surface_opacity = rng.uniform(0.8, 0.99, len(points))
+
+    lo, hi = garment.vertices_m.min(0), garment.vertices_m.max(0)
+    size = hi - lo
+    n_float = int(recipe.floater_share * recipe.gaussians)
+    floaters = rng.uniform(lo - size, hi + size, (n_float, 3))
+    n_floor = int(recipe.floor_share * recipe.gaussians)
+    floor = np.stack([rng.uniform(-1.0, 1.0, n_floor), np.full(n_floor, lo[1] - 0.25),
+                      rng.uniform(-1.0, 1.0, n_floor)], 1) + np.array([lo[0] + hi[0], 0, lo[2] + hi[2]]) / 2
+    floor_spacing = float(np.sqrt(4.0 / max(n_floor, 1)))
+
+    means = np.concatenate([points, floaters, floor])
+    quats = np.concatenate([surface_quats, Rotation.random(n_float, random_state=recipe.seed).as_quat()[:, [3, 0, 1, 2]],
+                            np.tile([[np.sqrt(0.5), np.sqrt(0.5), 0, 0]], (n_floor, 1))])
+    scales = np.concatenate([surface_scales, rng.uniform(0.2, 3.0, (n_float, 3)) * spacing,
+                             np.tile([0.7 * floor_spacing, 0.7 * floor_spacing, 0.05 * floor_spacing], (n_floor, 1))])
+    opacities = np.concatenate([surface_opacity, rng.uniform(0.02, 0.9, n_float), np.full(n_floor, 0.95)])
+    rgb = np.concatenate([surface_rgb, rng.uniform(0, 1, (n_float, 3)), np.full((n_floor, 3), 0.55)])
+    n_coeffs = (recipe.sh_degree + 1) ** 2
+    sh = np.zeros((len(means), n_coeffs, 3))
+    sh[:, 0] = (rgb - 0.5) / SH_C0
+    sh[:, 1:] = rng.normal(0, 0.03, (len(means), n_coeffs - 1, 3))  # a little view dependence, as trainers leave
+
+    rotation, offset = _trainer_frame(recipe.seed, recipe.units_per_m)
+    moved = recipe.units_per_m * means @ rotation.T + offset
+    turned = (Rotation.from_matrix(rotation) * Rotation.from_quat(quats[:, [1, 2, 3, 0]])).as_quat()[:, [3, 0, 1, 2]]
+    cloud = SplatCloud(
+        means=torch.tensor(moved, dtype=torch.float32), quats=torch.tensor(turned, dtype=torch.float32),
+        scales=torch.tensor(scales * recipe.units_per_m, dtype=torch.float32),
+        opacities=torch.tensor(opacities, dtype=torch.float32), sh=torch.tensor(sh, dtype=torch.float32))
+    info = {"rotation": rotation, "units_per_m": recipe.units_per_m, "offset": offset,
+            "surface": len(points), "floaters": n_float, "floor": n_floor}
+    return cloud, info
