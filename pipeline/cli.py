@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,8 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--seed", type=int, default=0, help="same seed, same garment (default 0)")
     gen.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET)
     gen.add_argument("--until", choices=STOPPABLE_STAGES, default=None, help="last stage to run (exports follow)")
-    gen.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="stage option (repeatable)")
+    gen.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                     help="stage option (repeatable); e.g. guidance=capture capture=scan.ply capture.up=+z")
 
     add_drape_parser(sub)
 
@@ -67,10 +69,38 @@ class _StageLines:
             print(f"{prefix} done in {event['seconds']:.2f} s", file=sys.stderr, flush=True)
 
 
+def _stage_capture(options: dict[str, Any], out: Path) -> None:
+    """With ``--option capture=FILE``: check the file now (before minutes of template work) and copy it into the
+    job's folder as the capture input the Gaussian stage reads; the option then names that copy."""
+    from pipeline.guidance.capture.io import CAPTURE_FIELD, CAPTURE_FILES
+
+    source = options.get(CAPTURE_FIELD)
+    if source is None and options.get("guidance") != "capture":
+        return
+    from pipeline.guidance.capture.guide import check_capture, check_capture_choice
+
+    check_capture_choice(options, source is not None)
+    path = Path(str(source)).expanduser()
+    if not path.is_file():
+        raise PipelineError(f"{CAPTURE_FIELD}: no such file {str(source)!r}", field=CAPTURE_FIELD)
+    summary = check_capture(path, options)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in CAPTURE_FILES.values():
+        (out / name).unlink(missing_ok=True)
+    target = out / CAPTURE_FILES[summary["format"]]
+    if path.resolve() != target.resolve():
+        shutil.copyfile(path, target)
+    options[CAPTURE_FIELD] = target.name
+    print(f"capture: {summary['garment_gaussians']} of {summary['gaussians']} Gaussians look like the garment",
+          file=sys.stderr)
+
+
 def _generate(args: argparse.Namespace) -> int:
     from pipeline.runner import run_pipeline
 
-    params = JobParams(prompt=args.prompt, seed=args.seed, preset=args.preset, options=_parse_options(args.option))
+    options = _parse_options(args.option)
+    _stage_capture(options, args.out)
+    params = JobParams(prompt=args.prompt, seed=args.seed, preset=args.preset, options=options)
     stages = [s.name for s in plan(args.until, params.options, params.preset)]
     run_pipeline(params, args.out, until=args.until, on_event=_StageLines(stages))
     print(f"garment: {(args.out / 'garment.glb').resolve()}")

@@ -57,7 +57,7 @@ def write_splat_ply(path: str | Path, cloud: SplatCloud) -> None:
         cloud.means.detach().cpu().double().numpy(),
         np.zeros((n, 3)),
         sh[:, 0, :],
-        sh[:, 1:, :].transpose(0, 2, 1).reshape(n, -1),
+        sh[:, 1:, :].transpose(0, 2, 1).reshape(n, 3 * (n_coeffs - 1)),
         np.log(opacity / (1 - opacity))[:, None],
         np.log(cloud.scales.detach().cpu().double().numpy()),
         cloud.quats.detach().cpu().double().numpy(),

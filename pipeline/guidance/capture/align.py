@@ -57,7 +57,7 @@ class AlignSettings:
     """Added to the aligned capture's position (metres, body frame)."""
     anchor: str = "top"
     """``top``: scale and position from the top band (where the garment hangs from); ``whole``: from everything."""
-    band_share: float = 0.2
+    band_share: float = 0.15
     """The top band is this share of the template's height."""
     max_fit_share: float = 0.08
     """A capture whose aligned mean distance to the template exceeds this share of the template's height is not
@@ -160,20 +160,34 @@ def _band(points: np.ndarray, height_m: float) -> np.ndarray:
     return np.flatnonzero(points[:, 1] >= top - height_m)
 
 
+def _band_anchor(points: np.ndarray, bins: int = 36) -> tuple[np.ndarray, np.ndarray]:
+    """The band's anchor (x, z of its middle, y of its top) and its outer radius about it at each azimuth bin.
+
+    The outer envelope, not a point-to-point fit: a template's top band has inner layers (a waistband's facing, a
+    collar's stand) that a capture sees only from outside, and nearest-point pairs with them pull the fit inwards.
+    """
+    lo, hi = np.percentile(points[:, [0, 2]], [1, 99], axis=0)
+    middle = 0.5 * (lo + hi)
+    anchor = np.array([middle[0], np.percentile(points[:, 1], 99.5), middle[1]])
+    dx, dz = points[:, 0] - middle[0], points[:, 2] - middle[1]
+    which = ((np.arctan2(dx, dz) + np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    radius = np.hypot(dx, dz)
+    profile = np.array([np.percentile(radius[which == b], 90) if (which == b).sum() >= 3 else np.nan
+                        for b in range(bins)])
+    return anchor, profile
+
+
 def _refine_on_band(src: np.ndarray, dst: np.ndarray, sim: Similarity, band_m: float, with_scale: bool,
-                    iterations: int) -> Similarity:
-    """Scale and translation (the rotation kept) that put the capture's top band on the template's."""
-    dst_band = dst[_band(dst, band_m)]
-    tree = cKDTree(dst_band)
+                    iterations: int = 8) -> Similarity:
+    """Scale and translation (the rotation kept) that put the capture's top band on the template's: its top at
+    the template's top, its middle on the template's, its outer radius (median over azimuths) the template's."""
+    target, target_profile = _band_anchor(dst[_band(dst, band_m)])
     for _ in range(iterations):
         moved = sim.apply(src)
-        ids = _band(moved, band_m)
-        src_ids, dst_ids, _ = _pairs(moved[ids], dst_band, tree)
-        a = (sim.rotation @ src[ids][src_ids].T).T  # rotated, not yet scaled
-        b = dst_band[dst_ids]
-        a_c, b_c = a - a.mean(0), b - b.mean(0)
-        scale = float((a_c * b_c).sum() / (a_c ** 2).sum()) if with_scale else sim.scale
-        sim = Similarity(scale, sim.rotation, b.mean(0) - scale * a.mean(0))
+        anchor, profile = _band_anchor(moved[_band(moved, band_m)])
+        ratios = target_profile / profile
+        ratio = float(np.nanmedian(ratios)) if with_scale and np.isfinite(ratios).any() else 1.0
+        sim = Similarity(sim.scale * ratio, sim.rotation, ratio * (sim.translation - anchor) + target)
     return sim
 
 
@@ -204,7 +218,15 @@ def align_capture(capture_points: np.ndarray, template_points: np.ndarray, setti
     sim, cost = icp(src, dst, best[1], REFINE_ITERATIONS, with_scale, tree)
     height = float(np.ptp(dst[:, 1]))
     if settings.anchor == "top":
-        sim = _refine_on_band(src, dst, sim, settings.band_share * height, with_scale, REFINE_ITERATIONS // 2)
+        band_m = settings.band_share * height
+        sim = _refine_on_band(src, dst, sim, band_m, with_scale)
+        # A garment longer than the template tips the whole-shape fit: once it hangs from the right place, the
+        # rotation is fitted again on the part of it within the template's height only.
+        bottom = np.percentile(dst[:, 1], 0.5)
+        for _ in range(2):
+            ids = np.flatnonzero(sim.apply(src)[:, 1] >= bottom)
+            sim, _ = icp(src[ids], dst, sim, REFINE_ITERATIONS // 2, False, tree)
+            sim = _refine_on_band(src, dst, sim, band_m, with_scale)
         cost = _pairs(sim.apply(src), dst, tree)[2]
     sim = Similarity(sim.scale, sim.rotation, sim.translation + np.asarray(settings.offset_m, float))
     if not np.isfinite(sim.scale) or sim.scale <= 0 or cost > settings.max_fit_share * height:

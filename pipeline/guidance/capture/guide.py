@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -217,3 +218,33 @@ PLUGIN = Plugin(
     summary="the user's own 3D Gaussian splat of a real garment (3DGS .ply or .spz), aligned to the body",
     option_prefixes=("capture",),
 )
+
+
+def capture_options(job_options: dict[str, Any]) -> CaptureOptions:
+    """The ``capture.*`` options of a job, parsed (a bad key or value is refused naming it)."""
+    from pipeline.guidance.plugins import build_options, options_under
+
+    return build_options(CaptureOptions, options_under(job_options, CAPTURE_FIELD)[1], f"{CAPTURE_FIELD}.")
+
+
+def check_capture(path: Path, job_options: dict[str, Any]) -> dict[str, Any]:
+    """Everything about a capture that can be checked before the template exists: its format, that it holds
+    Gaussians, a garment-sized cluster among them, and the ``capture.*`` options. Returns a summary; refuses a bad
+    capture with an ``InvalidInput`` naming ``capture`` (or the option)."""
+    options = capture_options(job_options)
+    align_settings(options)
+    fmt = capture_format(path)
+    cloud = read_capture(path)
+    garment, report = cropped_capture(cloud, crop_settings(options))
+    return {"format": fmt, "gaussians": len(cloud), "garment_gaussians": len(garment), "crop": report.as_dict()}
+
+
+def check_capture_choice(job_options: dict[str, Any], has_file: bool) -> None:
+    """A capture file and ``guidance=capture`` go together: either alone is refused, naming the field."""
+    chosen = job_options.get("guidance")
+    if chosen == "capture" and not has_file:
+        raise InvalidInput(f"{CAPTURE_FIELD}: guidance=capture needs a capture file (a 3DGS .ply or .spz)",
+                           field=CAPTURE_FIELD)
+    if has_file and chosen != "capture":
+        raise InvalidInput(f"{CAPTURE_FIELD}: a capture was given but guidance is {chosen or 'embedded'}; "
+                           "choose guidance=capture to use it", field=CAPTURE_FIELD)

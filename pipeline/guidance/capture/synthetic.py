@@ -31,17 +31,30 @@ class KnownGarment:
     openings: dict[str, np.ndarray]
 
 
-def _ring_axes(vertices: np.ndarray, centre: np.ndarray, ys: np.ndarray, band_m: float) -> np.ndarray:
-    """Semi-axes ``[len(ys), 2]`` (x, z) of the template's cross-section near each height (its widest reach)."""
-    axes = []
-    for y in ys:
-        near = vertices[np.abs(vertices[:, 1] - y) <= band_m]
-        if len(near) < 8:
-            axes.append(axes[-1] if axes else (0.15, 0.12))
+def _ring_radii(vertices: np.ndarray, centre: np.ndarray, ys: np.ndarray, theta: np.ndarray, band_m: float,
+                bins: int = 36) -> np.ndarray:
+    """Radius ``[len(ys), len(theta)]`` of the template's outer surface about the vertical axis through ``centre``,
+    at each height and azimuth (the body the garment was cut for: a real skirt fits the same body)."""
+    azimuth = np.arctan2(vertices[:, 0] - centre[0], vertices[:, 2] - centre[2]) % (2 * np.pi)
+    radius = np.hypot(vertices[:, 0] - centre[0], vertices[:, 2] - centre[2])
+    edges = np.arange(bins) * 2 * np.pi / bins + np.pi / bins
+    out = np.empty((len(ys), len(theta)))
+    for i, y in enumerate(ys):
+        near = np.abs(vertices[:, 1] - y) <= band_m
+        which = (azimuth[near] / (2 * np.pi) * bins).astype(int) % bins
+        per_bin = np.full(bins, np.nan)
+        for b in range(bins):
+            values = radius[near][which == b]
+            if len(values):
+                per_bin[b] = np.percentile(values, 90)
+        if np.isnan(per_bin).all():
+            out[i] = out[i - 1] if i else 0.15
             continue
-        axes.append((np.percentile(np.abs(near[:, 0] - centre[0]), 97),
-                     np.percentile(np.abs(near[:, 2] - centre[2]), 97)))
-    return np.asarray(axes, float)
+        good = ~np.isnan(per_bin)
+        filled = np.interp(edges, edges[good], per_bin[good], period=2 * np.pi)
+        smooth = np.convolve(np.concatenate([filled[-2:], filled, filled[:2]]), np.ones(5) / 5, mode="valid")
+        out[i] = np.interp(theta, edges, smooth, period=2 * np.pi)
+    return out
 
 
 def pleated_skirt(template_vertices: np.ndarray, waist_loop: np.ndarray, hem_loop: np.ndarray, *,
@@ -55,19 +68,18 @@ def pleated_skirt(template_vertices: np.ndarray, waist_loop: np.ndarray, hem_loo
     bottom_y = template_hem_y - extra_length_m
     ys = np.linspace(top_y, bottom_y, rows)
     band = 0.6 * (top_y - template_hem_y) / rows + 0.01
-    inside = ys >= template_hem_y
-    axes = np.empty((rows, 2))
-    axes[inside] = _ring_axes(verts, centre, ys[inside], band)
-    last = axes[inside][-1]
-    past = (template_hem_y - ys[~inside]) / max(extra_length_m, 1e-9)
-    axes[~inside] = last[None] + flare_m * past[:, None]  # flaring on past the template's hem
-    down = (top_y - ys) / (top_y - bottom_y)
     theta = np.arange(segments) * 2 * np.pi / segments
+    inside = ys >= template_hem_y
+    radii = np.empty((rows, segments))
+    radii[inside] = _ring_radii(verts, centre, ys[inside], theta, band)
+    past = (template_hem_y - ys[~inside]) / max(extra_length_m, 1e-9)
+    radii[~inside] = radii[inside][-1][None] + flare_m * past[:, None]  # flaring on past the template's hem
+    down = (top_y - ys) / (top_y - bottom_y)
     saw = (pleats * theta / (2 * np.pi)) % 1.0  # knife pleats: a slow rise, then a sharp fold back
     depth = pleat_depth_m * np.clip(down, 0, 1) ** 0.7
-    radial = depth[:, None] * (saw[None, :] - 0.5)
-    x = (axes[:, :1] + radial) * np.sin(theta)[None, :]
-    z = (axes[:, 1:] + radial) * np.cos(theta)[None, :]
+    radial = radii + depth[:, None] * (saw[None, :] - 0.5)
+    x = radial * np.sin(theta)[None, :]
+    z = radial * np.cos(theta)[None, :]
     vertices = np.stack([x + centre[0], np.repeat(ys[:, None], segments, 1), z + centre[2]], -1).reshape(-1, 3)
     faces = []
     for i in range(rows - 1):
