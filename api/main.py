@@ -11,7 +11,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from api.body_limit import BodyLimitMiddleware
+from api.body_limit import BodyLimitMiddleware, PathLimit
 from api.ratelimit import RedisWindows, TokenBuckets
 from api.request_id import RequestIdMiddleware, install_request_id_logging
 from api.server_errors import ServerErrorMiddleware
@@ -136,7 +136,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(InvalidInput, _invalid_input)
     app.add_exception_handler(StarletteHTTPException, _http_error)
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes, larger={
+        jobs_routes.CAPTURE_ROUTE: PathLimit(settings.max_capture_bytes, "GARMENTDREAMER_MAX_CAPTURE_BYTES", "capture")})
     app.add_middleware(ServerErrorMiddleware)
     app.add_middleware(RequestIdMiddleware)  # added last: the outermost, so even a 413 carries the request id
     install_request_id_logging()

@@ -48,13 +48,28 @@ class JobOptions(BaseModel):
     """Options of a job; an unknown key is refused, and the drape options are checked as the drape stage reads them
     (``pipeline.drape.options``) at submit, so a bad bone fails now rather than minutes later."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, populate_by_name=True)
 
     until: str | None = Field(None, description=f"last stage to run (exports follow): {', '.join(STOPPABLE_STAGES)}",
                               json_schema_extra={"enum": [*STOPPABLE_STAGES, None]})
-    guidance: Literal["embedded", "diffusion"] | None = Field(
-        None, description="embedded (default, no weights) or diffusion (Stable Diffusion from the server's model folder)"
+    guidance: Literal["embedded", "diffusion", "capture"] | None = Field(
+        None, description="embedded (default, no weights), diffusion (Stable Diffusion from the server's model folder) "
+        "or capture (the user's own 3D Gaussian splat, uploaded with POST /v1/jobs/capture)"
     )
+    capture: StrictStr | None = Field(
+        None, max_length=40, description="set by the server to the stored capture's file name on POST /v1/jobs/capture "
+        "(never a path; a JSON submit cannot name one)")
+    capture_up: StrictStr | None = Field(
+        None, alias="capture.up", max_length=80,
+        description="the capture's up axis in its own frame: +x, -x, +y, -y, +z, -z or 'x,y,z' (default: estimated)")
+    capture_scale: float | None = Field(None, alias="capture.scale", gt=0,
+                                        description="metres per capture unit (default: estimated to fit the body)")
+    capture_offset_m: StrictStr | None = Field(
+        None, alias="capture.offset_m", max_length=80, description="'x,y,z' metres added to the aligned capture")
+    capture_anchor: Literal["top", "whole"] | None = Field(
+        None, alias="capture.anchor", description="top (scale and place from the waist / shoulders) or whole")
+    capture_min_opacity: float | None = Field(None, alias="capture.min_opacity", ge=0.0, lt=1.0,
+                                              description="Gaussians fainter than this are dropped as floaters")
     normals: Literal["embedded", "marigold"] | None = Field(
         None, description="normal estimator: embedded (default) or marigold (from the server's model folder)"
     )

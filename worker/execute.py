@@ -182,11 +182,12 @@ class StageExecution:
     # ---- inputs and outputs ----------------------------------------------------------------------------------
 
     def _fetch_inputs(self, workdir: Path) -> None:
-        """Each input file from the latest earlier stage of this job that wrote it (metrics.json too)."""
+        """Each input file from the latest earlier stage of this job that wrote it (metrics.json too), or else
+        from the job's own inputs (``input/``: an uploaded capture), which come before every stage."""
         wanted = (*self.stage.inputs, *self.stage.optional_inputs, METRICS_FILE)
         with session_scope(self.db_url) as session:
             job = jobs.job_by_id(session, self.job_id)
-            earlier = job.plan[: job.plan.index(self.stage.name)]
+            earlier = [jobs.JOB_INPUT_STAGE, *job.plan[: job.plan.index(self.stage.name)]]
             rows = session.scalars(
                 select(Artifact).where(Artifact.job_id == self.job_id, Artifact.preview.is_(False),
                                        Artifact.file.in_(wanted), Artifact.stage.in_(earlier))

@@ -23,6 +23,11 @@ from worker.db import (ACTIVE_STATES, ENDED_STATES, GONE_STATES, TERMINAL_STATES
                        as_utc, utcnow)
 
 
+JOB_INPUT_STAGE = "input"
+"""Files a job brings with it (an uploaded capture) are stored as ``jobs/<id>/input/<file>`` and recorded as its
+artifacts of this stage name; every stage may read them, after the files of the stages before it."""
+
+
 def owner_of(api_key: str | None) -> str:
     """What a job records as its owner: the key's sha256 (``anonymous`` without auth)."""
     return hashlib.sha256(api_key.encode()).hexdigest() if api_key else "anonymous"

@@ -14,7 +14,8 @@ from pathlib import Path
 
 SD_MODEL_DIR_ENV = "GARMENTDREAMER_SD_MODEL_DIR"
 MARIGOLD_MODEL_DIR_ENV = "GARMENTDREAMER_MARIGOLD_MODEL_DIR"
-EMBEDDED = ("guidance:embedded", "normals:embedded")
+EMBEDDED = ("guidance:embedded", "guidance:capture", "normals:embedded")
+"""Plug-ins every worker runs (no weights): the embedded guide, the user's capture, the embedded normals."""
 MODEL_PLUGINS = {"guidance:diffusion": SD_MODEL_DIR_ENV, "normals:marigold": MARIGOLD_MODEL_DIR_ENV}
 """Plug-in -> the variable naming its model folder."""
 

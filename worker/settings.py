@@ -62,6 +62,9 @@ class Settings(BaseSettings):
     max_prompt_chars: int = Field(500, ge=1)
     max_request_bytes: int = Field(32768, ge=1024)
     """Largest request body the API reads; more answers 413 (a job's whole request is a few KiB at most)."""
+    max_capture_bytes: int = Field(256 * 1024 * 1024, ge=1024)
+    """Largest capture upload (``POST /v1/jobs/capture``, the whole multipart body); more answers 413 naming
+    ``capture``. 256 MiB holds about a million Gaussians at SH degree 3 (248 bytes each in a 3DGS PLY)."""
     max_heavy_jobs_per_key: int = Field(2, ge=0)
     """Queued + running ``high`` or drape jobs one key may have; more answer 429 naming ``preset`` or
     ``options.drape`` (0: this deployment takes none)."""

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated
 
-from fastapi import APIRouter, BackgroundTasks, Header, HTTPException, Query, Request, Response
+from fastapi import APIRouter, BackgroundTasks, File, Form, Header, HTTPException, Query, Request, Response, UploadFile
+from pydantic import ValidationError
 from sqlalchemy.exc import IntegrityError
 
 from api.deps import OwnerDep, SessionDep, SettingsDep, StoreDep
@@ -33,16 +38,41 @@ def owned_job_or_404(session, job_id: str, owner: str):
     return job
 
 
-def _params(body: JobCreate, settings) -> JobParams:
+CAPTURE_ROUTE = "/v1/jobs/capture"
+CAPTURE_INPUT_STAGE = jobs.JOB_INPUT_STAGE
+
+
+def _check_capture_options(options: dict, has_capture: bool) -> None:
+    """guidance=capture goes with an upload (only), and the capture.* options parse as the stage will read them."""
+    if "capture" in options and not has_capture:
+        raise InvalidInput(f"options.capture: set by the server from an upload; send the file to {CAPTURE_ROUTE}",
+                           field="options.capture")
+    if options.get("guidance") != "capture" and not has_capture:
+        return
+    from pipeline.guidance.capture.guide import align_settings, capture_options, check_capture_choice
+
+    try:
+        check_capture_choice(options, has_capture)
+    except InvalidInput as exc:
+        hint = f" (upload it as the form field capture of POST {CAPTURE_ROUTE})" if not has_capture else ""
+        raise InvalidInput(exc.message + hint, field="capture") from None
+    try:
+        align_settings(capture_options(options))
+    except InvalidInput as exc:
+        raise InvalidInput(f"options.{exc.message}", field=f"options.{exc.field}") from None
+
+
+def _params(body: JobCreate, settings, has_capture: bool = False) -> JobParams:
     if len(body.prompt) > settings.max_prompt_chars:
         raise InvalidInput(
             f"prompt: expected at most {settings.max_prompt_chars} characters, got {len(body.prompt)}", field="prompt"
         )
-    options = body.options.model_dump(exclude_none=True)
+    options = body.options.model_dump(exclude_none=True, by_alias=True)
     try:
         parse_drape_options(options)
     except InvalidInput as exc:  # its fields are the stage's ("pose", "body.height"): here they are options.*
         raise InvalidInput(f"options.{exc.message}", field=f"options.{exc.field}") from None
+    _check_capture_options(options, has_capture)
     return JobParams(prompt=body.prompt, seed=body.seed or 0, preset=body.preset or DEFAULT_PRESET, options=options)
 
 
@@ -62,6 +92,13 @@ def submit_job(
 ) -> JobPublic:
     """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
     params = _params(body, settings)
+    return _submit(params, body, request, response, owner, settings, idempotency_key)
+
+
+def _submit(params: JobParams, body: JobCreate, request: Request, response: Response, owner: str, settings,
+            idempotency_key: str | None, store_inputs: Callable[[object, str], None] | None = None) -> JobPublic:
+    """Create and queue the job; ``store_inputs(session, job_id)`` stores and records its input files (a capture)
+    in the transaction that creates it, so a worker never sees the job without them."""
     callback_url = webhooks.check_callback(settings, owner, body.callback_url) if body.callback_url else None
     check_compute(params, settings)
     check_plugins(params, settings)
@@ -83,6 +120,8 @@ def submit_job(
         try:
             job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key,
                                   callback_url=callback_url)
+            if store_inputs is not None:
+                store_inputs(session, job.id)
             first_stage = job.plan[0]
             session.commit()
         except IntegrityError:
@@ -97,6 +136,67 @@ def submit_job(
     response.headers["Location"] = f"/v1/jobs/{job.id}"
     with session_scope(url) as session:
         return _public(request, session, session.merge(job, load=False))
+
+
+def _job_form(text: str) -> JobCreate:
+    """The ``job`` form field: the JSON a ``POST /v1/jobs`` takes; its errors name ``job.<field>``."""
+    try:
+        return JobCreate.model_validate_json(text)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(part) for part in first.get("loc", ())) or "job"
+        message = str(first.get("msg", "invalid value")).removeprefix("Value error, ")
+        raise InvalidInput(f"job.{where}: {message}", field=f"job.{where}") from None
+
+
+@router.post(
+    "/capture",
+    status_code=202,
+    response_model=JobPublic,
+    responses=error_responses(409, 413, 422, 503, *CALLER_ERRORS),
+)
+def submit_capture_job(
+    request: Request,
+    response: Response,
+    owner: OwnerDep,
+    settings: SettingsDep,
+    store: StoreDep,
+    job: Annotated[str, Form(description='the job as JSON, as POST /v1/jobs takes it, with options.guidance '
+                                         '"capture", e.g. {"prompt": "a pleated skirt", "options": {"guidance": '
+                                         '"capture", "capture.up": "+z"}}')],
+    capture: Annotated[UploadFile, File(description="the 3D Gaussian splat: a 3DGS .ply (SH degree 0-3) or a .spz, "
+                                                    "at most GARMENTDREAMER_MAX_CAPTURE_BYTES")],
+    idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
+) -> JobPublic:
+    """Queue a garment job guided by the user's own capture (multipart: ``job`` JSON + ``capture`` file).
+
+    The file is checked before the job is made (a 3DGS PLY or .spz with Gaussians and a garment-sized object among
+    them; 422 naming ``capture`` otherwise) and stored as the job's input ``input/capture.ply`` (or ``.spz``).
+    """
+    from pipeline.guidance.capture.guide import check_capture
+    from pipeline.guidance.capture.io import CAPTURE_FILES
+    from worker.store import artifact_key
+
+    body = _job_form(job)
+    body.options.capture = CAPTURE_FILES["ply"]
+    params = _params(body, settings, has_capture=True)  # the options first: their errors name options.*
+    with tempfile.TemporaryDirectory(prefix="capture-") as folder:
+        path = Path(folder) / "upload"
+        with path.open("wb") as handle:
+            shutil.copyfileobj(capture.file, handle, length=1 << 20)
+        # CPU here, once (about a second per 100k Gaussians): a bad scan is refused now, not minutes later
+        summary = check_capture(path, dict(params.options))
+        name = CAPTURE_FILES[summary["format"]]
+        body.options.capture = name
+        params = _params(body, settings, has_capture=True)
+
+        def store_inputs(session, job_id: str) -> None:
+            stored = store.put_file(artifact_key(job_id, CAPTURE_INPUT_STAGE, name), path)
+            jobs.record_artifact(session, job_id, stage=CAPTURE_INPUT_STAGE, file=name,
+                                 name=f"{CAPTURE_INPUT_STAGE}/{name}", key=stored.key, size_bytes=stored.size_bytes,
+                                 sha256=stored.sha256, content_type="application/octet-stream", preview=False)
+
+        return _submit(params, body, request, response, owner, settings, idempotency_key, store_inputs)
 
 
 def _public(request: Request, session, job) -> JobPublic:
