@@ -50,7 +50,9 @@ function errorFromBody(status, body) {
 
 async function request(method, path, body) {
   const init = { method, headers: authHeaders({ Accept: "application/json" }) };
-  if (body !== undefined) {
+  if (body instanceof FormData) {
+    init.body = body; // the browser writes the multipart Content-Type with its boundary
+  } else if (body !== undefined) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body);
   }
@@ -73,6 +75,17 @@ export function createJob({ prompt, seed, preset, options = {} }) {
   if (preset) body.preset = preset;
   if (Object.keys(options).length) body.options = options;
   return request("POST", "/v1/jobs", body);
+}
+
+/** POST /v1/jobs/capture: the same job as createJob, with the user's capture file (multipart: job JSON + capture). */
+export function createCaptureJob({ prompt, seed, preset, options = {}, file }) {
+  const job = { prompt, options };
+  if (seed !== null && seed !== undefined) job.seed = seed;
+  if (preset) job.preset = preset;
+  const form = new FormData();
+  form.append("job", JSON.stringify(job));
+  form.append("capture", file, file.name);
+  return request("POST", "/v1/jobs/capture", form);
 }
 
 /** GET /v1/choices: {presets, default_preset, until_stages, guidance, normals, motions}, what a job may ask for. */

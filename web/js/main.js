@@ -1,6 +1,6 @@
 // Page wiring: the prompt form, the job list and the route (#/jobs/<id>), so a reload reopens the same job.
 
-import { apiKey, createJob, getChoices, listJobs, setApiKey } from "./api.js";
+import { apiKey, createCaptureJob, createJob, getChoices, listJobs, setApiKey } from "./api.js";
 import { JobView } from "./jobview.js";
 
 const byId = (id) => document.getElementById(id);
@@ -85,8 +85,9 @@ const FIELD_IDS = {
   motion: "motion",
   "options.body.height": "body-height",
   height: "body-height",
+  capture: "capture",
 };
-const FORM_FIELDS = ["prompt", "seed", "preset", "until", "guidance", "motion", "body-height"];
+const FORM_FIELDS = ["prompt", "seed", "preset", "until", "guidance", "capture", "motion", "body-height"];
 
 function showFormError(message, field) {
   const box = byId("form-error");
@@ -117,6 +118,10 @@ function showDrapeSettings() {
   byId("drape").setAttribute("aria-expanded", String(drape));
 }
 
+function showCaptureSettings() {
+  byId("capture-settings").hidden = byId("guidance").value !== "capture";
+}
+
 function showBodyHeight() {
   byId("body-height-value").textContent = Number(byId("body-height").value).toFixed(2);
 }
@@ -132,7 +137,17 @@ async function submit(event) {
     const seed = readSeed();
     showFormError("", null);
     button.disabled = true;
-    const job = await createJob({ prompt, seed, preset: byId("preset").value, options: readOptions() });
+    const options = readOptions();
+    let job;
+    if (options.guidance === "capture") {
+      const file = byId("capture").files[0];
+      if (!file) {
+        throw Object.assign(new Error("capture: choose your splat file (.ply or .spz)"), { field: "capture" });
+      }
+      job = await createCaptureJob({ prompt, seed, preset: byId("preset").value, options, file });
+    } else {
+      job = await createJob({ prompt, seed, preset: byId("preset").value, options });
+    }
     location.hash = `#/jobs/${encodeURIComponent(job.id)}`;
     // Keyboard and screen-reader users land on the job they just started (it must be shown to take focus).
     byId("job-view").hidden = false;
@@ -171,6 +186,7 @@ async function loadChoices() {
   if (choices.guidance?.length) {
     const guidance = choices.guidance.map((name, i) => [name, i === 0 ? `${name} (default)` : name]);
     replaceOptions(byId("guidance"), guidance, choices.guidance[0]);
+    showCaptureSettings();
   }
   // Motion "pose" needs a pose (bone -> angles) the form has no editor for, so the form leaves it to the API.
   const motions = (choices.motions ?? []).filter((name) => name !== "pose");
@@ -182,6 +198,7 @@ async function loadChoices() {
 
 byId("job-form").addEventListener("submit", submit);
 byId("drape").addEventListener("change", showDrapeSettings);
+byId("guidance").addEventListener("change", showCaptureSettings);
 byId("body-height").addEventListener("input", showBodyHeight);
 // Ctrl+Enter in the prompt box submits, as in most chat-style inputs.
 byId("prompt").addEventListener("keydown", (event) => {
@@ -204,6 +221,7 @@ setInterval(() => {
 
 // A reload may keep the checkbox's and slider's state: the page must show what will be sent.
 showDrapeSettings();
+showCaptureSettings();
 showBodyHeight();
 loadChoices();
 refreshJobs();
