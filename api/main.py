@@ -136,8 +136,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(InvalidInput, _invalid_input)
     app.add_exception_handler(StarletteHTTPException, _http_error)
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes, larger={
-        jobs_routes.CAPTURE_ROUTE: PathLimit(settings.max_capture_bytes, "GARMENTDREAMER_MAX_CAPTURE_BYTES", "capture")})
+    capture_limit = PathLimit(settings.max_capture_bytes, "GARMENTDREAMER_MAX_CAPTURE_BYTES", "capture")
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_request_bytes,
+                       larger={jobs_routes.CAPTURE_ROUTE: capture_limit})
     app.add_middleware(ServerErrorMiddleware)
     app.add_middleware(RequestIdMiddleware)  # added last: the outermost, so even a 413 carries the request id
     install_request_id_logging()

@@ -234,3 +234,29 @@ def test_deformed_garment_is_within_one_percent_of_body_height_with_its_openings
     loops = {frozenset(loop.tolist()) for loop in boundary_loops(f)}
     assert all(frozenset(loop.tolist()) in loops for loop in openings.values())
     assert len(loops) == 2
+
+
+def test_the_plugin_renders_scores_and_colours_from_the_aligned_capture(capture_run):
+    from pipeline.guidance.base import RenderedViews
+    from pipeline.guidance.registry import guidance_from_job
+    from pipeline.presets import get_preset
+    from pipeline.render.cameras import paper_views
+    from pipeline.splats.stage import load_scene
+
+    folder, known, _ = capture_run
+    scene = load_scene(folder, 0)
+    guide = guidance_from_job({"guidance": "capture", "capture": "capture.ply", "capture.min_opacity": "0.1"},
+                              scene, get_preset("draft"))
+    assert guide.metrics()["kind"] == "capture" and guide.rasterize_mode == "classic"
+    centre = tuple(float(c) for c in known.vertices_m.mean(0))
+    cameras = paper_views(2.2, 40.0, 48, target=centre)[[0, 9]]
+    target = guide.reference_views(cameras)
+    assert 0.05 < float(target.alpha.mean()) < 0.9
+    same = guide.loss(RenderedViews(cameras, target.rgb.clone(), target.alpha.clone()), 0.5)
+    assert float(same.total) == pytest.approx(0.0, abs=1e-7)
+    shifted = guide.loss(RenderedViews(cameras, target.rgb.roll(6, dims=2), target.alpha.roll(6, dims=2)), 0.5)
+    assert float(shifted.total) > 0.01
+    on_garment = known.vertices_m[:: max(1, len(known.vertices_m) // 500)]
+    colours = guide.surface_rgb(on_garment, np.zeros_like(on_garment))
+    assert colours.shape == (len(on_garment), 3)
+    assert np.median(colours[:, 0]) > 0.5 > np.median(colours[:, 1])  # the capture's red

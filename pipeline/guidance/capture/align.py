@@ -25,6 +25,8 @@ ICP_POINTS = 3000
 """Points of each side the final ICP matches (subsampled: its accuracy is far below a garment's detail at this)."""
 SEARCH_POINTS = 800
 """... and the orientation search, which only has to tell the right matching from 23 wrong ones."""
+BAND_POINTS = 40000
+"""Capture points the top band's envelope is measured on (all the template's samples are used)."""
 SEARCH_ITERATIONS = 15
 REFINE_ITERATIONS = 40
 TRIM_QUANTILE = 0.9
@@ -219,19 +221,24 @@ def align_capture(capture_points: np.ndarray, template_points: np.ndarray, setti
     height = float(np.ptp(dst[:, 1]))
     if settings.anchor == "top":
         band_m = settings.band_share * height
-        sim = _refine_on_band(src, dst, sim, band_m, with_scale)
+        # The band's envelope from many points: its radius per azimuth bin is a percentile, noisy on a few.
+        many_src = np.asarray(capture_points[rng.choice(len(capture_points), min(BAND_POINTS, len(capture_points)),
+                                                        replace=False)], float)
+        many_dst = np.asarray(template_points, float)
+        sim = _refine_on_band(many_src, many_dst, sim, band_m, with_scale)
         # A garment longer than the template tips the whole-shape fit: once it hangs from the right place, the
         # rotation is fitted again on the part of it within the template's height only.
         bottom = np.percentile(dst[:, 1], 0.5)
         for _ in range(2):
             ids = np.flatnonzero(sim.apply(src)[:, 1] >= bottom)
             sim, _ = icp(src[ids], dst, sim, REFINE_ITERATIONS // 2, False, tree)
-            sim = _refine_on_band(src, dst, sim, band_m, with_scale)
+            sim = _refine_on_band(many_src, many_dst, sim, band_m, with_scale)
         cost = _pairs(sim.apply(src), dst, tree)[2]
     sim = Similarity(sim.scale, sim.rotation, sim.translation + np.asarray(settings.offset_m, float))
-    if not np.isfinite(sim.scale) or sim.scale <= 0 or cost > settings.max_fit_share * height:
+    limit_m = settings.max_fit_share * height
+    if not np.isfinite(sim.scale) or sim.scale <= 0 or cost > limit_m:
         raise InvalidInput(
             f"{CAPTURE_FIELD}: the captured object does not fit the prompt's garment in any orientation (mean "
-            f"distance {1000 * cost:.0f} mm after alignment, expected under {1000 * settings.max_fit_share * height:.0f}"
-            " mm); check the prompt's garment kind, or give capture.up / capture.scale", field=CAPTURE_FIELD)
+            f"distance {1000 * cost:.0f} mm after alignment, expected under {1000 * limit_m:.0f} mm); check the "
+            "prompt's garment kind, or give capture.up / capture.scale", field=CAPTURE_FIELD)
     return Alignment(sim, cost, len(rotations), sim.rotation.T @ np.array([0.0, 1.0, 0.0]))

@@ -46,7 +46,7 @@ def _ring_radii(vertices: np.ndarray, centre: np.ndarray, ys: np.ndarray, theta:
         for b in range(bins):
             values = radius[near][which == b]
             if len(values):
-                per_bin[b] = np.percentile(values, 90)
+                per_bin[b] = np.median(values)  # the band spans rows above and below: their middle
         if np.isnan(per_bin).all():
             out[i] = out[i - 1] if i else 0.15
             continue
@@ -139,8 +139,8 @@ def synthetic_capture(garment: KnownGarment, recipe: CaptureRecipe = CaptureReci
     floor_spacing = float(np.sqrt(4.0 / max(n_floor, 1)))
 
     means = np.concatenate([points, floaters, floor])
-    quats = np.concatenate([surface_quats, Rotation.random(n_float, random_state=recipe.seed).as_quat()[:, [3, 0, 1, 2]],
-                            np.tile([[np.sqrt(0.5), np.sqrt(0.5), 0, 0]], (n_floor, 1))])
+    floater_quats = Rotation.random(n_float, random_state=recipe.seed).as_quat()[:, [3, 0, 1, 2]]
+    quats = np.concatenate([surface_quats, floater_quats, np.tile([[np.sqrt(0.5), np.sqrt(0.5), 0, 0]], (n_floor, 1))])
     scales = np.concatenate([surface_scales, rng.uniform(0.2, 3.0, (n_float, 3)) * spacing,
                              np.tile([0.7 * floor_spacing, 0.7 * floor_spacing, 0.05 * floor_spacing], (n_floor, 1))])
     opacities = np.concatenate([surface_opacity, rng.uniform(0.02, 0.9, n_float), np.full(n_floor, 0.95)])
