@@ -10,7 +10,9 @@ random rotation, 2.7 units to the metre, an offset). The prompt's parse and temp
 ``--reuse DIR``, their files and times are taken from an earlier run's folder: the template is minutes on CPU);
 then splats (read, crop, align, render the 24 views), deform, texture and export run as a job would. Chamfer:
 symmetric mean surface distance (20k samples a side) to the known garment, in mm and in % of the body's height;
-the template's own distance is the same-run baseline (what the route would give without the capture's shape).
+the template's own distance is the same-run baseline (what the route would give without the capture's shape), and
+the embedded guide's Gaussian stage on the same template, timed in the same run, is the baseline of the splats time
+(what a prompt-only job spends there instead).
 """
 
 from __future__ import annotations
@@ -91,6 +93,11 @@ def run(gaussians: int, preset: str, prompt: str, reuse: Path | None, folder: Pa
                        options={"guidance": "capture", "capture": "capture.ply"})
     for name in STAGES_AFTER:
         seconds[name] = _timed_stage(name, folder, params)
+    baseline = folder / "embedded-baseline"
+    baseline.mkdir(exist_ok=True)
+    for name in ("spec.json", "template.ply", "template.openings.json"):
+        shutil.copy(folder / name, baseline / name)
+    seconds["splats (embedded guide, baseline)"] = _timed_stage("splats", baseline, plain)
     metrics = json.loads((folder / "metrics.json").read_text())
     guide = metrics["splats"]["guidance"]
     height_m = load_body().measurements.height_m
@@ -113,7 +120,7 @@ def run(gaussians: int, preset: str, prompt: str, reuse: Path | None, folder: Pa
         "up_error_deg": round(float(np.degrees(np.arccos(np.clip(true_up @ np.asarray(
             guide["alignment"]["up_in_capture"]), -1, 1)))), 3),
         "openings_fine": sorted(fine_openings), "boundary_loops_fine": len(boundary_loops(fine_faces)),
-        "texture_psnr_db": metrics.get("texture", {}).get("heldout_psnr_db"),
+        "texture_heldout_psnr_db": metrics.get("texture", {}).get("held_out_psnr_db"),
         "load": round(os.getloadavg()[0], 1), "cpus": os.cpu_count(),
     }
 
