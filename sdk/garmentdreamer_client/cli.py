@@ -7,6 +7,7 @@ import json
 import os
 import sys
 from dataclasses import asdict
+from pathlib import Path
 from typing import TextIO
 
 import httpx
@@ -62,6 +63,8 @@ def _parser() -> argparse.ArgumentParser:
     submit.add_argument("--seed", type=int)
     submit.add_argument("--preset")
     submit.add_argument("--until")
+    submit.add_argument("--capture", metavar="FILE",
+                        help="guide the garment by your own 3D Gaussian splat of it (a 3DGS .ply or .spz)")
     submit.add_argument("--wait", action="store_true", help="follow it to the end with a progress bar")
     submit.add_argument("--out", help="with --wait: download the artifacts into this folder")
     for name in ("get", "cancel", "delete"):
@@ -81,7 +84,10 @@ def _print_job(job) -> None:
 
 
 def _submit(client: Client, args: argparse.Namespace) -> int:
-    job = client.submit(args.prompt, seed=args.seed, preset=args.preset, until=args.until)
+    if args.capture is not None and not Path(args.capture).is_file():
+        print(f"garmentdreamer-client: error: capture: no such file {args.capture!r}", file=sys.stderr)
+        return 2
+    job = client.submit(args.prompt, seed=args.seed, preset=args.preset, until=args.until, capture=args.capture)
     print(f"job {job.id} {job.state}", file=sys.stderr)
     if not args.wait:
         print(job.id)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import email.utils
 import hashlib
+import json
 import os
 import random
 import time
@@ -182,12 +183,23 @@ class Client:
 
     def submit(self, prompt: str, *, seed: int | None = None, preset: str | None = None, until: str | None = None,
                options: dict[str, Any] | None = None, idempotency_key: str | None = None,
-               callback_url: str | None = None) -> Job:
+               callback_url: str | None = None, capture: str | os.PathLike[str] | None = None) -> Job:
         """Queue a job; the same ``idempotency_key`` returns the same job (without one, each call makes its own key,
-        so the call's own retries never queue a second job). ``callback_url`` gets the job's end POSTed, signed."""
+        so the call's own retries never queue a second job). ``callback_url`` gets the job's end POSTed, signed.
+
+        With ``capture`` (a 3DGS ``.ply`` or ``.spz`` of the garment), the job is guided by it: the file is uploaded
+        with the job (``POST /v1/jobs/capture``) and ``options.guidance`` is ``capture``.
+        """
+        if capture is not None:
+            options = {**(options or {}), "guidance": "capture"}
         body = _submit_body(prompt, seed, preset, until, options, callback_url)
-        return Job.from_json(_checked(self._request("POST", "/v1/jobs", json=body,
-                                                    headers=_submit_headers(idempotency_key))))
+        headers = _submit_headers(idempotency_key)
+        if capture is None:
+            return Job.from_json(_checked(self._request("POST", "/v1/jobs", json=body, headers=headers)))
+        payload = Path(capture).read_bytes()  # in memory, so that a retried request sends it again
+        return Job.from_json(_checked(self._request(
+            "POST", "/v1/jobs/capture", data={"job": json.dumps(body)},
+            files={"capture": (Path(capture).name, payload, "application/octet-stream")}, headers=headers)))
 
     def get(self, job_id: str) -> Job:
         return Job.from_json(_checked(self._request("GET", f"/v1/jobs/{job_id}")))

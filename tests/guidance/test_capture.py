@@ -260,3 +260,13 @@ def test_the_plugin_renders_scores_and_colours_from_the_aligned_capture(capture_
     colours = guide.surface_rgb(on_garment, np.zeros_like(on_garment))
     assert colours.shape == (len(on_garment), 3)
     assert np.median(colours[:, 0]) > 0.5 > np.median(colours[:, 1])  # the capture's red
+
+
+def test_an_spz_capture_is_read_through_the_codec(tmp_path, scene):
+    spz = pytest.importorskip("pipeline.render.spz", reason="the .spz codec (issue 18, item 4) is not merged yet")
+    cloud = subset(scene[4], np.arange(6000))
+    spz.write_spz(tmp_path / "scan.bin", cloud)  # told apart by its gzip bytes, not its name
+    summary = check_capture(tmp_path / "scan.bin", {"guidance": "capture"})
+    assert summary["format"] == "spz" and summary["gaussians"] == 6000
+    back = read_capture(tmp_path / "scan.bin")
+    assert float((back.means - cloud.means).abs().max()) < 1e-3 * float(cloud.means.abs().max())

@@ -119,3 +119,19 @@ def test_capture_guidance_without_a_file_and_bad_options_are_refused(api, captur
     assert response.status_code == 422 and response.json()["error"]["field"] == "options.capture.up"
     response = _upload(api, capture_bytes["good"], {"prompt": "", "options": {"guidance": "capture"}})
     assert response.status_code == 422 and response.json()["error"]["field"] == "job.prompt"
+
+
+def test_the_sdk_uploads_a_capture_with_the_job(embedded_settings, live_server, capture_bytes, tmp_path):
+    from garmentdreamer_client import Client
+    from garmentdreamer_client.errors import ApiError
+
+    path = tmp_path / "my-skirt.ply"
+    path.write_bytes(capture_bytes["good"])
+    with live_server(embedded_settings) as server, Client(server.url) as client:
+        job = client.submit("a red pleated skirt", until="deform", capture=path)
+        assert job.options == {"guidance": "capture", "capture": "capture.ply", "until": "deform"}
+        client.cancel(job.id)
+        path.write_bytes(b"not a splat")
+        with pytest.raises(ApiError) as err:
+            client.submit("a red pleated skirt", capture=path)
+        assert err.value.status == 422 and err.value.field == "capture"
