@@ -2,7 +2,7 @@
 
 Everything a stage stores stays listed under ``/v1/jobs/{id}/artifacts`` (inputs of later stages, previews, metrics);
 ``outputs`` picks the files a user downloads. A stage that adds a user-facing file adds one line to ``OUTPUT_KINDS``
-(sewing-pattern files will, when a stage writes them).
+(the template stage's sewing-pattern files are listed so).
 """
 
 from __future__ import annotations
@@ -21,6 +21,10 @@ OUTPUT_KINDS: dict[str, str] = {
     "splats/gaussians.ply": "gaussians",
     "drape/draped.glb": "draped_glb",
     "drape/animation.glb": "animation_glb",
+    "template/pattern.json": "pattern_json",
+    "template/pattern.svg": "pattern_svg",
+    "template/pattern.dxf": "pattern_dxf",
+    "template/pattern.pdf": "pattern_pdf",
 }
 """``<stage>/<file>`` -> kind, in the order outputs are listed (the GLB first)."""
 

@@ -28,15 +28,27 @@ def run_template(ctx: StageContext) -> StageResult:
     method = template_method(ctx.params.options, spec)
     extra_files: list[str] = []
     extra_metrics: dict = {"method": "field"}
+    template = None
     if method == "pattern":
+        from pipeline.template.openings import TemplateError
         from pipeline.template.sewn import sew_template, write_sewn_extras
 
-        template = sew_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
-        ctx.progress(0.9, "writing files")
-        extra_files = write_sewn_extras(ctx.workdir, template)
-        extra_metrics = template.metrics
-    else:
-        template = build_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+        try:
+            template = sew_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+        except TemplateError as exc:
+            if ctx.params.options.get("template") == "pattern":
+                raise
+            # the pattern was the default, not the user's ask: keep the job going on the field template and say why
+            extra_metrics = {"method": "field", "pattern_failed": str(exc)}
+            ctx.progress(0.5, "the sewn garment failed its checks; making the distance-field template instead")
+        else:
+            ctx.progress(0.9, "writing files")
+            extra_files = write_sewn_extras(ctx.workdir, template)
+            extra_metrics = template.metrics
+    if template is None:
+        start = 0.5 if method == "pattern" else 0.0
+        template = build_template(spec, ctx.params.seed, ctx.preset.template, body,
+                                  progress=lambda f, m: ctx.progress(start + (0.9 - start) * f, m))
         ctx.progress(0.9, "writing files")
     write_template_ply(ctx.path(PLY_NAME), template.vertices, template.faces)
     write_openings(ctx.path(OPENINGS_NAME), spec.category, template.openings)
