@@ -90,8 +90,10 @@ class OptionalStaticFiles(StaticFiles):
 
 
 def _mount_static(app: FastAPI, settings: Settings) -> None:
-    """The viewer at ``/`` and three.js at ``/vendor/three/``; a missing folder serves nothing (404), no crash."""
+    """The viewer at ``/``, three.js at ``/vendor/three/`` and Spark (splats) at ``/vendor/spark/``; a missing folder
+    serves nothing (404), no crash."""
     app.mount("/vendor/three", OptionalStaticFiles(directory=Path(settings.three_dir), check_dir=False), name="three")
+    app.mount("/vendor/spark", OptionalStaticFiles(directory=Path(settings.spark_dir), check_dir=False), name="spark")
     app.mount("/", OptionalStaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
 
 

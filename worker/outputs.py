@@ -19,6 +19,7 @@ OUTPUT_KINDS: dict[str, str] = {
     "export/garment_normal.png": "obj_normal_map",
     "export/preview.png": "preview",
     "splats/gaussians.ply": "gaussians",
+    "splats/gaussians.spz": "gaussians_spz",
     "drape/draped.glb": "draped_glb",
     "drape/animation.glb": "animation_glb",
 }

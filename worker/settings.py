@@ -112,6 +112,8 @@ class Settings(BaseSettings):
 
     web_dir: Path = Path("web")
     three_dir: Path = Path("node_modules/three")
+    spark_dir: Path = Path("node_modules/@sparkjsdev/spark/dist")
+    """The Gaussian-splat renderer for three.js (npm ``@sparkjsdev/spark``, pinned in package.json)."""
 
     def resolved_database_url(self) -> str:
         return self.database_url or f"sqlite:///{(self.data_dir / 'jobs.sqlite3').resolve()}"

@@ -1,4 +1,4 @@
-"""Gaussian stage (paper §3.2): spec.json + template -> gaussians.ply, views.npz, previews and metrics."""
+"""Gaussian stage (paper §3.2): spec.json + template -> gaussians.ply (and .spz), views.npz, previews and metrics."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from pipeline.splats.views import mask_iou, psnr_db, render_views, write_grid_pn
 from pipeline.stage import StageContext, StageResult
 
 PLY_NAME = "gaussians.ply"
+SPZ_NAME = "gaussians.spz"
 VIEWS_NAME = "views.npz"
 PREVIEW_RGB = "splats_preview.png"
 PREVIEW_NORMALS = "splats_normals.png"
@@ -88,14 +89,18 @@ def score_views(
             "mask_iou": round(float(np.mean(ious)), 4), "mask_iou_min": round(float(np.min(ious)), 4)}
 
 
-def write_ply(path: Path, gaussians: GaussianSet) -> None:
-    """gaussians.ply in the standard 3DGS layout (SH degree 0), through the renderer's PLY writer."""
+def write_splat_files(ply_path: Path, spz_path: Path, gaussians: GaussianSet) -> None:
+    """gaussians.ply in the standard 3DGS layout (SH degree 0) and the same Gaussians as a compressed .spz
+    (about a tenth of the size: what the web viewer loads), through the renderer's writers."""
     from pipeline.render.gaussian_project import rgb_to_sh_dc
     from pipeline.render.splat_ply import SplatCloud, write_splat_ply
+    from pipeline.render.spz import write_spz
 
     g = gaussians.detached()
-    write_splat_ply(path, SplatCloud(means=g.means, quats=g.quats, scales=g.scales, opacities=g.opacities,
-                                     sh=rgb_to_sh_dc(g.colors)[:, None, :]))
+    cloud = SplatCloud(means=g.means, quats=g.quats, scales=g.scales, opacities=g.opacities,
+                       sh=rgb_to_sh_dc(g.colors)[:, None, :])
+    write_splat_ply(ply_path, cloud)
+    write_spz(spz_path, cloud)
 
 
 def run_splats(ctx: StageContext) -> StageResult:
@@ -117,7 +122,7 @@ def run_splats(ctx: StageContext) -> StageResult:
     rendered = render_views(gaussians, cameras, guidance.background_rgb)
     normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
     write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
-    write_ply(ctx.path(PLY_NAME), gaussians)
+    write_splat_files(ctx.path(PLY_NAME), ctx.path(SPZ_NAME), gaussians)
     write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
     ctx.preview(PREVIEW_RGB)
     write_grid_png(ctx.path(PREVIEW_NORMALS), (normals[8:16].numpy() * 0.5 + 0.5), columns=4)
@@ -139,4 +144,4 @@ def run_splats(ctx: StageContext) -> StageResult:
         **score_views(guidance, cameras, rendered, config.mask_threshold, config.score_every_nth_view),
     }
     ctx.progress(1.0, "done")
-    return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
+    return StageResult(files=(PLY_NAME, SPZ_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)

@@ -19,6 +19,7 @@ from tests.service.servers import running_server
 REPO = Path(__file__).resolve().parents[2]
 WEB_DIR = REPO / "web"
 THREE_DIR = REPO / "node_modules" / "three"
+SPARK_DIR = REPO / "node_modules" / "@sparkjsdev" / "spark" / "dist"
 HARNESS = Path(__file__).with_name("harness.html")
 ARTIFACT_DIR = REPO / "test-artifacts"
 CHROMIUM = os.environ.get("GARMENTDREAMER_CHROMIUM", "/usr/bin/chromium")
@@ -49,6 +50,8 @@ def browser_context(tmp_path_factory: pytest.TempPathFactory):
         pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (make install-test does) to run tests/browser")
     if not (THREE_DIR / "build" / "three.module.js").is_file():
         pytest.fail("node_modules/three is missing: run `npm ci` (make install does)")
+    if not (SPARK_DIR / "spark.module.js").is_file():
+        pytest.fail("node_modules/@sparkjsdev/spark is missing: run `npm ci` (make install does)")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
@@ -91,7 +94,8 @@ def page(browser_context):
 
 
 class _StaticHandler(SimpleHTTPRequestHandler):
-    """Serves web/ at /, node_modules/three at /vendor/three/ (as the app does) and the module-test harness."""
+    """Serves web/ at /, node_modules/three at /vendor/three/, Spark at /vendor/spark/ (as the app does) and the
+    module-test harness."""
 
     files_dir: Path = WEB_DIR
 
@@ -101,6 +105,8 @@ class _StaticHandler(SimpleHTTPRequestHandler):
             return str(HARNESS)
         if clean.startswith("/vendor/three/"):
             return str(THREE_DIR / clean.removeprefix("/vendor/three/"))
+        if clean.startswith("/vendor/spark/"):
+            return str(SPARK_DIR / clean.removeprefix("/vendor/spark/"))
         if clean.startswith("/__files__/"):
             return str(self.files_dir / clean.removeprefix("/__files__/"))
         return str(WEB_DIR / clean.lstrip("/"))

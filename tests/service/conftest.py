@@ -36,7 +36,7 @@ def make_settings(config: dict[str, Any]) -> Settings:
 def embedded_config(tmp_path: Path) -> dict[str, Any]:
     """Embedded-mode settings (SQLite, local store, filesystem broker) under a fresh folder."""
     return {"data_dir": str(tmp_path / "data"), "web_dir": str(tmp_path / "no-web"),
-            "three_dir": str(tmp_path / "no-three")}
+            "three_dir": str(tmp_path / "no-three"), "spark_dir": str(tmp_path / "no-spark")}
 
 
 @pytest.fixture
@@ -123,6 +123,7 @@ def distributed_config(tmp_path, pg_url, redis_url, s3_server) -> dict[str, Any]
         "s3_secret_access_key": "test",
         "web_dir": str(tmp_path / "no-web"),
         "three_dir": str(tmp_path / "no-three"),
+        "spark_dir": str(tmp_path / "no-spark"),
     }
 
 

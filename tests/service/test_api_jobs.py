@@ -155,6 +155,7 @@ def test_readyz_reports_an_unreachable_broker(embedded_config):
 def test_missing_static_folders_serve_404_not_500(client):
     assert client.get("/").status_code == 404
     assert client.get("/vendor/three/build/three.module.js").status_code == 404
+    assert client.get("/vendor/spark/spark.module.js").status_code == 404
     assert client.get("/docs").status_code == 200
     paths = client.get("/openapi.json").json()["paths"]
     assert {"/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/cancel",
@@ -162,16 +163,20 @@ def test_missing_static_folders_serve_404_not_500(client):
             "/metrics"} <= set(paths)
 
 
-def test_static_viewer_and_three_are_served(embedded_config, tmp_path):
-    web, three = tmp_path / "web", tmp_path / "three"
+def test_static_viewer_three_and_spark_are_served(embedded_config, tmp_path):
+    web, three, spark = tmp_path / "web", tmp_path / "three", tmp_path / "spark"
     (three / "build").mkdir(parents=True)
     web.mkdir()
+    spark.mkdir()
     (web / "index.html").write_text("<html>viewer</html>")
     (three / "build" / "three.module.js").write_text("export const REVISION = '1';")
-    settings = make_settings({**embedded_config, "web_dir": str(web), "three_dir": str(three)})
+    (spark / "spark.module.js").write_text("export class SplatMesh {}")
+    settings = make_settings({**embedded_config, "web_dir": str(web), "three_dir": str(three),
+                              "spark_dir": str(spark)})
     with TestClient(create_app(settings), client=LOCAL_CLIENT) as client:
         assert client.get("/").text == "<html>viewer</html>"
         assert "REVISION" in client.get("/vendor/three/build/three.module.js").text
+        assert "SplatMesh" in client.get("/vendor/spark/spark.module.js").text
         assert client.get("/v1/jobs").status_code == 200
 
 

@@ -13,7 +13,7 @@ from pipeline.render.splat_ply import read_splat_ply
 
 def test_stage_writes_its_files_and_announces_previews(splats_run):
     folder, result, events = splats_run
-    for name in ("gaussians.ply", "views.npz", "splats_preview.png", "splats_normals.png", "metrics.json"):
+    for name in ("gaussians.ply", "gaussians.spz", "views.npz", "splats_preview.png", "splats_normals.png", "metrics.json"):
         assert name in result.files and (folder / name).stat().st_size > 0
     previews = {e["artifact"] for e in events if e["type"] == "preview"}
     assert previews == {"splats_preview.png", "splats_normals.png"}
@@ -80,3 +80,16 @@ def test_gaussians_ply_reads_back_with_the_final_count(splats_run):
     assert torch.all((cloud.opacities > 0) & (cloud.opacities < 1))
     lo, hi = cloud.means.min(0).values, cloud.means.max(0).values
     assert float(lo[1]) > 0.4 and float(hi[1]) < 1.05  # around the skirt (y 0.5-0.95 m)
+
+
+def test_gaussians_spz_holds_the_same_gaussians_in_a_fraction_of_the_bytes(splats_run):
+    from pipeline.render.spz import read_spz
+
+    folder = splats_run[0]
+    ply, spz = read_splat_ply(folder / "gaussians.ply"), read_spz(folder / "gaussians.spz")
+    assert len(spz) == len(ply) and spz.sh.shape == ply.sh.shape
+    # within the format's steps: 1/4096 m, 1/255 opacity, 1/16 log scale
+    assert (spz.means - ply.means).abs().max() <= 0.5 / 4096 + 1e-6
+    assert (spz.opacities - ply.opacities).abs().max() <= 0.5 / 255 + 1e-6
+    assert (spz.scales.log() - ply.scales.log()).abs().max() <= 1 / 32 + 1e-5
+    assert (folder / "gaussians.spz").stat().st_size < (folder / "gaussians.ply").stat().st_size / 4
