@@ -307,3 +307,99 @@ def test_phone_width_has_no_sideways_scroll(page, embedded_server, artifact_dir)
         assert box["x"] >= 0 and box["x"] + box["width"] <= 390, (selector, box)
     page.screenshot(path=str(artifact_dir / "web-phone.png"), full_page=True)
     assert page.console.errors == []
+
+
+SPLAT_GREEN_RGB = (40, 190, 60)
+"""The test's Gaussians are green, a colour the red t-shirt of ``finished_job`` does not have."""
+
+
+def _greenish(rgb: np.ndarray) -> np.ndarray:
+    return (rgb[..., 1] > rgb[..., 0] + 60) & (rgb[..., 1] > rgb[..., 2] + 40)
+
+
+def _canvas_rgb(page) -> np.ndarray:
+    png = page.locator("#viewer-canvas").screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int32)
+
+
+def _splats_on_the_template(url: str, job_id: str, path) -> int:
+    """Green Gaussians on the vertices of the job's own template.ply, written as .spz; returns their count."""
+    import torch
+    import trimesh
+
+    from pipeline.render.gaussian_project import rgb_to_sh_dc
+    from pipeline.render.splat_ply import SplatCloud
+    from pipeline.render.spz import write_spz
+
+    ply = httpx.get(f"{url}/v1/jobs/{job_id}/artifacts/template/template.ply").content
+    mesh = trimesh.load(io.BytesIO(ply), file_type="ply", process=False)
+    n = len(mesh.vertices)
+    size_m = float(mesh.edges_unique_length.mean())
+    colour = torch.tensor(SPLAT_GREEN_RGB, dtype=torch.float32) / 255
+    write_spz(path, SplatCloud(means=torch.tensor(mesh.vertices, dtype=torch.float32),
+                               quats=torch.tensor([[1.0, 0, 0, 0]]).repeat(n, 1),
+                               scales=torch.full((n, 3), 0.6 * size_m), opacities=torch.full((n,), 0.95),
+                               sh=rgb_to_sh_dc(colour.repeat(n, 1))[:, None, :]))
+    return n
+
+
+def test_page_shows_the_jobs_splats_beside_the_mesh_and_fetches_nothing_from_outside(
+        browser_context, finished_job, tmp_path, artifact_dir):
+    """The job view with a gaussians.spz among the job's files (added to the real listing by a route: the job itself
+    stopped after the template, to keep the suite short): the mesh / splats / both choice, and every request."""
+    url, job_id = finished_job["url"], finished_job["job_id"]
+    spz = tmp_path / "gaussians.spz"
+    count = _splats_on_the_template(url, job_id, spz)
+    listing = f"{url}/v1/jobs/{job_id}/artifacts"
+
+    def add_splats(route):
+        response = route.fetch()
+        body = response.json()
+        body["items"].append({"name": "splats/gaussians.spz", "stage": "splats", "file": "gaussians.spz",
+                              "size_bytes": spz.stat().st_size, "sha256": hashlib.sha256(spz.read_bytes()).hexdigest(),
+                              "content_type": "application/octet-stream", "preview": False,
+                              "created_at": "2026-01-01T00:00:00Z", "url": f"{listing}/splats/gaussians.spz"})
+        route.fulfill(response=response, json=body)
+
+    page = browser_context.new_page()
+    errors, requests = [], []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("request", lambda request: requests.append(request.url))
+    page.route(listing, add_splats)
+    page.route(f"{listing}/splats/gaussians.spz",
+               lambda route: route.fulfill(body=spz.read_bytes(), content_type="application/octet-stream"))
+    try:
+        page.goto(f"{url}/#/jobs/{job_id}")
+        page.wait_for_selector("#viewer[data-state='ready']", timeout=60_000)
+        assert page.locator("#viewer").get_attribute("data-splats") == str(count)
+        assert page.locator("#display-mesh").is_checked() and page.locator("#display-splats").is_enabled()
+        assert page.locator("#download-spz").is_enabled()
+        assert "Gaussians" in page.locator("#viewer-info").text_content()
+        page.uncheck("#toggle-openings")
+        mesh = _canvas_rgb(page)
+        mesh_mask = np.abs(mesh - BACKGROUND_RGB).sum(axis=-1) > 24
+        assert mesh_mask.mean() > 0.03 and not _greenish(mesh).any()
+
+        page.check("#display-splats")
+        for _ in range(100):  # Spark sorts in a worker and draws on a later frame
+            splats = _canvas_rgb(page)
+            if _greenish(splats).sum() >= 0.5 * mesh_mask.sum():
+                break
+            page.wait_for_timeout(200)
+        splat_mask = np.abs(splats - BACKGROUND_RGB).sum(axis=-1) > 24
+        iou = (splat_mask & mesh_mask).sum() / (splat_mask | mesh_mask).sum()
+        assert iou > 0.75, f"splats on the template's vertices cover the garment mesh's pixels: IoU {iou:.3f}"
+        assert (_greenish(splats) == splat_mask).mean() > 0.97
+
+        page.check("#display-both")
+        page.wait_for_timeout(500)
+        both = _canvas_rgb(page)
+        assert _greenish(both).sum() > 100 and (np.abs(both - mesh).sum(axis=-1) < 30).sum() > 100
+        page.screenshot(path=str(artifact_dir / "web-splats-both.png"), full_page=True)
+    finally:
+        page.close()
+    assert errors == []
+    origin = url.rstrip("/") + "/"
+    outside = [u for u in requests if not u.startswith((origin, "data:", "blob:"))]
+    assert outside == [], f"the page fetched from outside its server: {outside}"
+    assert f"{origin}vendor/spark/spark.module.js" in requests

@@ -12,7 +12,11 @@ const IMAGE_NAME = /\.(png|jpe?g|webp|gif)$/i;
 const BODY_ARTIFACT = /^body.*\.glb$/i;
 const DRAPED_ARTIFACT = "draped.glb"; // pipeline/drape: the draped garment and the body, one node each
 const MOTION_ARTIFACT = "animation.glb"; // pipeline/drape: both through the motion, as morph-target frames
-const TOGGLES = ["texture", "normals", "wireframe", "openings", "body", "motion"];
+// pipeline/splats: the same Gaussians twice; the viewer loads the compressed one (about a tenth of the bytes).
+const SPLAT_ARTIFACTS = ["gaussians.spz", "gaussians.ply"];
+const CAPTURE_ARTIFACT = /^capture.*\.(spz|ply)$/i; // the user's own capture, when the job was guided by one
+const TOGGLES = ["texture", "normals", "wireframe", "openings", "body", "motion", "capture"];
+const DISPLAYS = ["mesh", "splats", "both"];
 
 export class JobView {
   /** @param {{onStateChange: (job: object) => void}} hooks */
@@ -33,9 +37,15 @@ export class JobView {
     };
     byId("download-glb").addEventListener("click", () => this.download("garment.glb").catch(reportFailure));
     byId("download-ply").addEventListener("click", () => this.download("gaussians.ply").catch(reportFailure));
+    byId("download-spz").addEventListener("click", () => this.download("gaussians.spz").catch(reportFailure));
     byId("download-obj").addEventListener("click", () => this.downloadObjZip().catch(reportFailure));
     for (const name of TOGGLES) {
       byId(`toggle-${name}`).addEventListener("change", (event) => this.viewer?.setFlag(name, event.target.checked));
+    }
+    for (const mode of DISPLAYS) {
+      byId(`display-${mode}`).addEventListener("change", (event) => {
+        if (event.target.checked) this.viewer?.setDisplay(mode);
+      });
     }
   }
 
@@ -133,7 +143,7 @@ export class JobView {
     byId("viewer").dataset.state = "empty";
     byId("viewer-note").textContent = "The garment appears here when the export stage has written it.";
     byId("viewer-toggles").disabled = true;
-    for (const id of ["download-glb", "download-obj", "download-ply"]) byId(id).disabled = true;
+    for (const id of ["download-glb", "download-obj", "download-ply", "download-spz"]) byId(id).disabled = true;
     byId("download-note").textContent = "";
     byId("result-block").hidden = true;
     byId("result-pending").hidden = false;
@@ -263,14 +273,22 @@ export class JobView {
     byId("download-glb").disabled = !names.has("garment.glb");
     byId("download-obj").disabled = !names.has("garment.obj");
     byId("download-ply").disabled = !names.has("gaussians.ply");
+    byId("download-spz").disabled = !names.has("gaussians.spz");
     const missing = ["garment.glb", "garment.obj", "gaussians.ply"].filter((n) => !names.has(n));
     byId("download-note").textContent = missing.length ? `Not made by this job: ${missing.join(", ")}.` : "";
     const finalPreview = this.artifacts.find((a) => a.name === "preview.png");
     if (finalPreview) this.addPreview(finalPreview.key, finalPreview.key.split("/")[0], "preview.png");
-    if (names.has("garment.glb")) await this.showGarment(jobId);
+    const splats = this.artifacts.find((a) => a.name === SPLAT_ARTIFACTS[0]) ??
+      this.artifacts.find((a) => a.name === SPLAT_ARTIFACTS[1]);
+    const capture = this.artifacts.find((a) => CAPTURE_ARTIFACT.test(a.name));
+    if (names.has("garment.glb") || splats || capture) await this.showGarment(jobId, { splats, capture });
   }
 
-  async showGarment(jobId) {
+  /**
+   * The 3D view: the garment GLB (when the job made one) with its body and motion, and the job's splats and
+   * capture (when it has them) behind the mesh / splats / both choice.
+   */
+  async showGarment(jobId, { splats = null, capture = null } = {}) {
     const container = byId("viewer");
     const note = byId("viewer-note");
     try {
@@ -282,11 +300,13 @@ export class JobView {
       note.textContent = `3D view unavailable in this browser (${error.message}); the downloads still work.`;
       return;
     }
-    note.textContent = "Loading the garment...";
+    const hasMesh = this.artifacts.some((a) => a.name === "garment.glb");
+    note.textContent = hasMesh ? "Loading the garment..." : "Loading the splats...";
     try {
-      const bytes = await (await fetchArtifact(jobId, "garment.glb")).arrayBuffer();
+      const info = hasMesh
+        ? await this.viewer.showGarment(await (await fetchArtifact(jobId, "garment.glb")).arrayBuffer())
+        : { vertices: 0, triangles: 0, openings: [], hasBody: false, hasTexture: false, garment: null };
       if (this.model?.id !== jobId) return;
-      const info = await this.viewer.showGarment(bytes);
       const bodyArtifact =
         this.artifacts.find((a) => BODY_ARTIFACT.test(a.name)) ??
         this.artifacts.find((a) => a.name === DRAPED_ARTIFACT);
@@ -298,20 +318,64 @@ export class JobView {
       const motionSeconds = motionArtifact
         ? await this.viewer.loadMotion(await (await fetchArtifact(jobId, motionArtifact.key)).arrayBuffer())
         : 0;
-      this.syncToggles({ body: info.hasBody, motion: motionSeconds > 0, texture: info.hasTexture });
+      const counts = await this.showSplats(jobId, { splats, capture });
+      if (this.model?.id !== jobId) return;
+      this.syncToggles({ body: info.hasBody, motion: motionSeconds > 0, texture: info.hasTexture,
+                         capture: counts.capture > 0 });
+      this.syncDisplay({ mesh: hasMesh, splats: counts.gaussians + counts.capture > 0 });
       const kind = [info.garment?.category, info.garment?.material].filter(Boolean).join(", ");
+      const splatText = [counts.gaussians ? `${counts.gaussians} Gaussians` : "",
+                         counts.capture ? `a capture of ${counts.capture} Gaussians` : ""].filter(Boolean).join(", ");
       byId("viewer-info").textContent =
         `${kind ? `${kind}: ` : ""}` +
-        `${info.vertices} vertices, ${Math.round(info.triangles)} triangles, ${info.openings.length} openings` +
+        (hasMesh
+          ? `${info.vertices} vertices, ${Math.round(info.triangles)} triangles, ${info.openings.length} openings`
+          : "no mesh in this job's files") +
+        (splatText ? ` · ${splatText}` : "") +
         (info.hasBody ? "" : " · no body model in this job's files, so the body toggle is off");
       this.renderLegend(info.openings);
       container.dataset.vertices = String(info.vertices);
       container.dataset.openings = String(info.openings.length);
+      container.dataset.splats = String(counts.gaussians);
+      container.dataset.capture = String(counts.capture);
       container.dataset.state = "ready";
     } catch (error) {
       note.textContent = `Could not show the garment: ${error.message}`;
       container.dataset.state = "error";
     }
+  }
+
+  /** Load the job's splat files into the viewer; a file Spark cannot read leaves a note, not a broken view. */
+  async showSplats(jobId, { splats, capture }) {
+    const counts = { gaussians: 0, capture: 0 };
+    const loads = [["gaussians", splats], ["capture", capture]].filter(([, artifact]) => artifact);
+    for (const [name, artifact] of loads) {
+      try {
+        const bytes = await (await fetchArtifact(jobId, artifact.key)).arrayBuffer();
+        if (this.model?.id !== jobId) return counts;
+        counts[name] = (await this.viewer.showSplats(name, bytes, artifact.name)).count;
+      } catch (error) {
+        byId("download-note").textContent = `Could not show ${artifact.name}: ${error.message}`;
+      }
+    }
+    return counts;
+  }
+
+  // Mesh is the first choice when there is one; a job with splats only shows them. A choice the job has no data
+  // for is disabled, with the reason as its tooltip.
+  syncDisplay(present) {
+    const usable = { mesh: present.mesh, splats: present.splats, both: present.mesh && present.splats };
+    const reasons = { mesh: "This job made no mesh", splats: "This job has no Gaussian splats",
+                      both: "This job lacks a mesh or splats" };
+    let chosen = DISPLAYS.find((mode) => byId(`display-${mode}`).checked && usable[mode]);
+    chosen ??= present.mesh ? "mesh" : "splats";
+    for (const mode of DISPLAYS) {
+      const radio = byId(`display-${mode}`);
+      radio.disabled = !usable[mode];
+      radio.checked = mode === chosen;
+      radio.parentElement.title = usable[mode] ? "" : reasons[mode];
+    }
+    this.viewer.setDisplay(chosen);
   }
 
   // A toggle whose data the job lacks stays visible but disabled, with the reason as its tooltip.
@@ -321,12 +385,15 @@ export class JobView {
       body: "This job has no body model to show",
       motion: "This job was not draped, so there is no motion to play",
       texture: "This garment has a plain colour, no texture image",
+      capture: "This job was not guided by a capture",
     };
     for (const [name, reason] of Object.entries(reasons)) {
       const box = byId(`toggle-${name}`);
       box.disabled = !present[name];
-      // A texture toggle keeps its "on" while disabled: the garment shows its colour either way.
-      if (name !== "texture") box.checked = present[name] && box.checked;
+      // A texture toggle keeps its "on" while disabled: the garment shows its colour either way. A capture is
+      // shown whenever the job has one.
+      if (name === "capture") box.checked = present[name];
+      else if (name !== "texture") box.checked = present[name] && box.checked;
       box.parentElement.title = present[name] ? "" : reason;
     }
     for (const name of TOGGLES) this.viewer.setFlag(name, byId(`toggle-${name}`).checked);

@@ -1,5 +1,6 @@
 // The 3D view of a finished garment: three.js with GLTFLoader and OrbitControls, rendered on demand (only when
-// something changed) so an idle tab costs nothing.
+// something changed) so an idle tab costs nothing. The job's Gaussian splats (and a capture) are drawn in the same
+// scene by Spark (./splats.js, loaded only when there are splats to show): the mesh, the splats, or both.
 
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
@@ -16,6 +17,9 @@ const OPENING_LINE_PX = 3;
 const BODY_NAME = /body|mannequin|avatar/i;
 const KEY_ROTATE_RAD = Math.PI / 24;
 const KEY_ZOOM = 1.15;
+export const DISPLAYS = ["mesh", "splats", "both"];
+export const GAUSSIANS = "gaussians"; // the splat cloud names the job view gives: the splats stage's, a capture's
+export const CAPTURE = "capture";
 
 /** A three.js view of a garment GLB (and of the body it was made for, when one is given) on a canvas. */
 export class GarmentViewer {
@@ -44,7 +48,12 @@ export class GarmentViewer {
     this.garmentMeshes = [];
     this.body = null;
     this.openingLines = [];
-    this.flags = { texture: true, normals: false, wireframe: false, openings: true, body: false, motion: false };
+    this.flags = {
+      texture: true, normals: false, wireframe: false, openings: true, body: false, motion: false, capture: true,
+    };
+    this.display = "mesh"; // one of DISPLAYS
+    this.splats = null; // a SplatLayer once a splat file is shown
+    this.renderQueued = false;
     this.motion = null; // {root, mixer, duration} once a drape animation is loaded
     this.motionFrame = 0;
     this.clock = new THREE.Clock(false);
@@ -136,6 +145,29 @@ export class GarmentViewer {
     // attach() keeps the node's place in the file's frame, which is the garment's (both metres, Y up).
     this.scene.attach(body ?? gltf.scene);
     this.useBody(body ?? gltf.scene);
+    this.applyFlags();
+  }
+
+  /**
+   * Show a splat file (``fileName`` ends .spz or .ply) as cloud ``name`` (``GAUSSIANS`` or ``CAPTURE``), replacing
+   * that cloud if shown before. The display (``setDisplay``) says whether splats are drawn.
+   * @returns {Promise<{count: number}>} how many Gaussians Spark decoded
+   */
+  async showSplats(name, bytes, fileName) {
+    if (!this.splats) {
+      const { SplatLayer } = await import("./splats.js");
+      this.splats = new SplatLayer(this.renderer, this.scene, () => this.scheduleRender());
+    }
+    const info = await this.splats.load(name, bytes, fileName);
+    if (!this.garmentMeshes.length) this.frame();
+    this.applyFlags();
+    return info;
+  }
+
+  /** Draw the mesh, the splats or both (one of ``DISPLAYS``). */
+  setDisplay(mode) {
+    if (!DISPLAYS.includes(mode)) throw new Error(`unknown viewer display ${mode}: expected one of ${DISPLAYS}`);
+    this.display = mode;
     this.applyFlags();
   }
 
@@ -266,9 +298,10 @@ export class GarmentViewer {
     this.body = null;
     this.garmentMeshes = [];
     this.openingLines = [];
+    this.splats?.clear();
   }
 
-  /** Display toggles: texture (the colour and normal maps), normals, wireframe, openings, body. */
+  /** Display toggles: texture (the colour and normal maps), normals, wireframe, openings, body, motion, capture. */
   setFlag(name, on) {
     if (!(name in this.flags)) throw new Error(`unknown viewer toggle ${name}`);
     this.flags[name] = Boolean(on);
@@ -299,11 +332,16 @@ export class GarmentViewer {
     }
     // The motion replaces the still garment (and its openings, which belong to the rest shape) while it plays.
     const moving = this.flags.motion && this.motion !== null;
-    if (this.garment) this.garment.visible = !moving;
+    const meshShown = this.display !== "splats";
+    if (this.garment) this.garment.visible = !moving && meshShown;
     for (const line of this.openingLines) line.visible = openings && !moving;
     if (this.body) this.body.visible = body && !moving;
-    if (this.motion) this.motion.root.visible = moving;
+    if (this.motion) this.motion.root.visible = moving && meshShown;
     if (moving !== this.clock.running) this.playMotion(moving);
+    if (this.splats) {
+      this.splats.group.visible = this.display !== "mesh";
+      this.splats.setVisible(CAPTURE, this.flags.capture);
+    }
     this.render();
   }
 
@@ -311,6 +349,7 @@ export class GarmentViewer {
   frame() {
     const box = new THREE.Box3();
     for (const mesh of this.garmentMeshes) box.expandByObject(mesh);
+    if (box.isEmpty() && this.splats) box.union(this.splats.bounds());
     if (box.isEmpty()) box.setFromCenterAndSize(new THREE.Vector3(0, 1, 0), new THREE.Vector3(1, 1, 1));
     const sphere = box.getBoundingSphere(new THREE.Sphere());
     const radius = sphere.radius || 0.5;
@@ -365,6 +404,16 @@ export class GarmentViewer {
 
   render() {
     if (!this.holdRendering) this.renderer.render(this.scene, this.camera);
+  }
+
+  // Spark reports a finished splat sort through this; several reports in one frame draw once.
+  scheduleRender() {
+    if (this.renderQueued) return;
+    this.renderQueued = true;
+    requestAnimationFrame(() => {
+      this.renderQueued = false;
+      this.render();
+    });
   }
 }
 
