@@ -7,6 +7,7 @@ Variants are made with ``dataclasses.replace``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from pipeline.errors import InvalidInput
@@ -287,6 +288,32 @@ class TextureConfig:
 
 
 @dataclass(frozen=True)
+class DiffusionBudget:
+    """How much the diffusion guidance runs (SDS for the Gaussians, paper §3.2; VSD for the texture, §3.4) in one
+    preset on one kind of worker. It replaces the matching fields of ``splats``, ``sds`` and ``texture`` when a job's
+    guidance is ``diffusion`` (``Preset.for_diffusion``); the embedded guide keeps its own, much cheaper schedule."""
+
+    sds_iterations: int
+    """SDS steps of the Gaussians (ref: 1200)."""
+    sds_views_per_step: int
+    """Views rendered and scored per SDS step (ref: a batch of 4)."""
+    sds_render_px: int
+    """Side the Gaussians are rendered at for SDS (ref: 512-1024, GaussianDreamer's 512 / 1024)."""
+    sds_model_size_px: int | None
+    """Side the renders are resized to before the VAE; None = the model's own (512 for SD 1.5 / 2.1 base, 768 for
+    SD 2.1). Below it the UNet sees a smaller latent grid: cheaper, and further from what the model was trained on."""
+    vsd_iterations: int
+    """VSD refinement steps of the texture (ref: 200)."""
+    vsd_render_px: int
+    """Side of the textured-mesh renders VSD scores (ref: 512); resized to the model's size before the VAE."""
+
+
+PAPER_DIFFUSION_BUDGET = DiffusionBudget(sds_iterations=1200, sds_views_per_step=4, sds_render_px=512,
+                                         sds_model_size_px=None, vsd_iterations=200, vsd_render_px=512)
+"""The paper's budget (GaussianDreamer's SDS schedule, ProlificDreamer-style VSD at 512 px): a GPU worker's."""
+
+
+@dataclass(frozen=True)
 class Preset:
     name: str
     template: TemplateConfig = field(default_factory=TemplateConfig)
@@ -299,6 +326,30 @@ class Preset:
     drape_by_default: bool = False
     """Whether jobs of this preset drape the garment and play the walk unless their options say ``drape: false``
     (draft leaves it out: ~35 s more on a 3k-vertex garment; standard and high include it)."""
+    diffusion_gpu: DiffusionBudget = PAPER_DIFFUSION_BUDGET
+    """The diffusion path's budget on a CUDA worker: the paper's."""
+    diffusion_cpu: DiffusionBudget = DiffusionBudget(sds_iterations=60, sds_views_per_step=1, sds_render_px=256,
+                                                     sds_model_size_px=256, vsd_iterations=10, vsd_render_px=256)
+    """The diffusion path's budget without CUDA: a documented reduction (README, "Diffusion budgets"), sized by
+    ``bench.diffusion_budget``'s per-step seconds so a CPU stage ends in minutes, not the days 1200 x 4 full-size
+    steps would take."""
+
+    def diffusion_budget(self, device: str) -> DiffusionBudget:
+        """The budget for a diffusion model on ``device`` ("cuda..." or "cpu")."""
+        return self.diffusion_gpu if str(device).startswith("cuda") else self.diffusion_cpu
+
+    def for_diffusion(self, device: str) -> Preset:
+        """This preset with the diffusion budget for ``device`` in place of the embedded guide's schedule."""
+        budget = self.diffusion_budget(device)
+        return dataclasses.replace(
+            self,
+            splats=dataclasses.replace(self.splats, iterations=budget.sds_iterations,
+                                       views_per_step=budget.sds_views_per_step,
+                                       resolution_schedule_px=(budget.sds_render_px,), resolution_steps_at=(0.0,)),
+            sds=dataclasses.replace(self.sds, model_size_px=budget.sds_model_size_px),
+            texture=dataclasses.replace(self.texture, vsd_iterations=budget.vsd_iterations,
+                                        vsd_render_px=budget.vsd_render_px),
+        )
 
 
 PRESETS: dict[str, Preset] = {
@@ -318,6 +369,9 @@ PRESETS: dict[str, Preset] = {
                             resolution_schedule_px=(128, 256, 512), resolution_steps_at=(0.0, 0.2, 0.5),
                             output_size_px=512),
         drape_by_default=True,
+        diffusion_gpu=dataclasses.replace(PAPER_DIFFUSION_BUDGET, sds_render_px=768),
+        diffusion_cpu=DiffusionBudget(sds_iterations=120, sds_views_per_step=1, sds_render_px=256,
+                                      sds_model_size_px=256, vsd_iterations=20, vsd_render_px=256),
     ),
     "high": Preset(
         name="high", template=TemplateConfig(vertex_budget=25000), export=ExportConfig(1024),
@@ -328,6 +382,9 @@ PRESETS: dict[str, Preset] = {
                             views_per_step=2, resolution_schedule_px=(128, 256, 512, 768),
                             resolution_steps_at=(0.0, 0.2, 0.4, 0.6), output_size_px=768),
         drape_by_default=True,
+        diffusion_gpu=dataclasses.replace(PAPER_DIFFUSION_BUDGET, sds_render_px=1024),
+        diffusion_cpu=DiffusionBudget(sds_iterations=240, sds_views_per_step=1, sds_render_px=512,
+                                      sds_model_size_px=None, vsd_iterations=40, vsd_render_px=512),
     ),
 }
 

@@ -23,6 +23,24 @@ GUIDANCE: PluginRegistry[Guidance] = PluginRegistry(
 )
 
 
+def diffusion_device(job_options: Mapping[str, Any]) -> str | None:
+    """The device a job's diffusion guidance runs on (its ``guidance.device``, ``auto`` resolved), or None when the
+    job's guidance is not ``diffusion``."""
+    name, options = options_under(job_options, "guidance")
+    if name != "diffusion":
+        return None
+    from pipeline.guidance.diffusion.loading import resolve_device  # torch: only when diffusion is asked for
+
+    return resolve_device(GUIDANCE.parse_options(name, options).device, "guidance.device")
+
+
+def preset_for_guidance(job_options: Mapping[str, Any], preset: Preset) -> Preset:
+    """``preset`` as a stage runs it under the job's guidance: with the diffusion budget for the device the model
+    runs on when the guidance is ``diffusion`` (``Preset.for_diffusion``), else unchanged."""
+    device = diffusion_device(job_options)
+    return preset if device is None else preset.for_diffusion(device)
+
+
 def guidance_from_job(job_options: Mapping[str, Any], scene: GuidanceScene, preset: Preset) -> Guidance:
     """The guidance a job's options choose (``embedded`` when none), built for ``scene``."""
     name, options = options_under(job_options, "guidance")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ import torch
 from pipeline.errors import InvalidInput
 from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.base import Guidance, GuidanceScene
-from pipeline.guidance.registry import guidance_from_job
+from pipeline.guidance.registry import diffusion_device, guidance_from_job
 from pipeline.normals.base import NormalInputs
 from pipeline.normals.registry import normals_from_job
 from pipeline.parse.spec import GarmentSpec
@@ -105,12 +106,16 @@ def write_splat_files(ply_path: Path, spz_path: Path, gaussians: GaussianSet) ->
 
 def run_splats(ctx: StageContext) -> StageResult:
     """Grow the Gaussians under the job's guidance and write the 24 guidance views."""
-    config = ctx.preset.splats
+    # The diffusion guidance runs its own budget (the paper's on a GPU, a reduced one on the CPU), not the embedded
+    # guide's schedule.
+    device = diffusion_device(ctx.params.options)
+    preset = ctx.preset if device is None else ctx.preset.for_diffusion(device)
+    config = preset.splats
     seed = ctx.params.seed
     torch.manual_seed(seed)
     scene = load_scene(ctx.workdir, seed)
     ctx.progress(0.01, "preparing guidance")
-    guidance = guidance_from_job(ctx.params.options, scene, ctx.preset)
+    guidance = guidance_from_job(ctx.params.options, scene, preset)
     estimator = normals_from_job(ctx.params.options)
     framing = Framing.of(np.asarray(scene.vertices_m), config.fov_deg)
     gaussians = initial_gaussians(scene, guidance, config, seed)
@@ -129,6 +134,8 @@ def run_splats(ctx: StageContext) -> StageResult:
     ctx.preview(PREVIEW_NORMALS)
     metrics = {
         "guidance": guidance.metrics(),
+        **({"diffusion_budget": {"device": device, **dataclasses.asdict(ctx.preset.diffusion_budget(device))}}
+           if device is not None else {}),
         "gaussians_initial": n_init,
         "gaussians_final": len(gaussians),
         "iterations": log.steps,

@@ -30,12 +30,12 @@ def vsd_guidance_from_job(job_options: Mapping[str, Any], prompt: str, preset: P
         return None
     import dataclasses
 
-    from pipeline.guidance.diffusion.loading import load_stable_diffusion
+    from pipeline.guidance.diffusion.loading import load_stable_diffusion, resolve_device
     from pipeline.guidance.diffusion.sds import DiffusionOptions
     from pipeline.guidance.diffusion.vsd import VariationalScoreDistillation
 
     options = build_options(DiffusionOptions, raw, "guidance.")
-    pipe = load_stable_diffusion(options.model_dir, device=options.device)
+    pipe = load_stable_diffusion(options.model_dir, device=resolve_device(options.device, "guidance.device"))
     config = preset.vsd
     if options.guidance_scale is not None:
         config = dataclasses.replace(config, guidance_scale=float(options.guidance_scale))

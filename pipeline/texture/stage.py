@@ -15,6 +15,7 @@ import torch
 from PIL import Image
 
 from pipeline.export.mesh_source import MESH_SOURCES, choose_source, load_garment
+from pipeline.guidance.registry import preset_for_guidance
 from pipeline.presets import TextureConfig
 from pipeline.render.cameras import orbit_cameras
 from pipeline.render.mesh_raster import rasterize
@@ -109,9 +110,11 @@ def turntable(mesh: UVMesh, texture: np.ndarray, framing: Framing, config: Textu
 
 def refine_stage(ctx: StageContext, field: TextureField, verts: torch.Tensor, faces: torch.Tensor,
                  samples, framing: Framing) -> list[dict[str, float]]:
-    """VSD refinement when the job's guidance is the diffusion model; nothing with the embedded guide."""
-    config = ctx.preset.texture
-    guidance = vsd_guidance_from_job(ctx.params.options, ctx.params.prompt, ctx.preset, ctx.params.seed)
+    """VSD refinement when the job's guidance is the diffusion model (its budget for the device the model runs on);
+    nothing with the embedded guide."""
+    preset = preset_for_guidance(ctx.params.options, ctx.preset)
+    config = preset.texture
+    guidance = vsd_guidance_from_job(ctx.params.options, ctx.params.prompt, preset, ctx.params.seed)
     if guidance is None or config.vsd_iterations == 0:
         return []
     every = max(config.vsd_iterations // 10, 1)

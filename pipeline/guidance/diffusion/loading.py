@@ -18,6 +18,21 @@ MODEL_DIR_ENV = "GARMENTDREAMER_SD_MODEL_DIR"
 NORMALS_MODEL_DIR_ENV = "GARMENTDREAMER_MARIGOLD_MODEL_DIR"
 """Settings fallback for the Marigold normals folder."""
 _OFFLINE_VARS = ("HF_HUB_OFFLINE", "TRANSFORMERS_OFFLINE", "DIFFUSERS_OFFLINE")
+DEVICE_AUTO = "auto"
+"""A model option's default device: CUDA when torch sees a GPU, else the CPU (and the preset's CPU budget)."""
+
+
+def resolve_device(requested: str, field_name: str) -> str:
+    """``auto`` -> ``cuda`` when torch sees a CUDA device, else ``cpu``; ``cpu`` / ``cuda[:N]`` are checked."""
+    name = str(requested).strip().lower()
+    if name == DEVICE_AUTO:
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if name != "cpu" and not (name == "cuda" or name.startswith("cuda:")):
+        raise InvalidInput(f"{field_name}: expected auto, cpu or cuda[:N], got {requested!r}", field=field_name)
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise InvalidInput(f"{field_name}: {requested!r} asked for, but torch sees no CUDA device here; expected auto "
+                           f"or cpu", field=field_name)
+    return name
 
 
 @contextlib.contextmanager

@@ -20,7 +20,7 @@ def images_to_latents(pipe: Any, images: torch.Tensor, size_px: int, generator: 
     if images.shape[-2:] != (size_px, size_px):
         images = F.interpolate(images, size=(size_px, size_px), mode="bilinear", align_corners=False)
     vae = pipe.vae
-    x = images.to(vae.dtype) * 2.0 - 1.0
+    x = images.to(device=vae.device, dtype=vae.dtype) * 2.0 - 1.0
     posterior = vae.encode(x).latent_dist
     return posterior.sample(generator=generator) * vae.config.scaling_factor
 

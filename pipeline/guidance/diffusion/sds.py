@@ -14,7 +14,7 @@ import torch
 
 from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, RenderedViews
 from pipeline.guidance.diffusion import score
-from pipeline.guidance.diffusion.loading import load_stable_diffusion
+from pipeline.guidance.diffusion.loading import DEVICE_AUTO, load_stable_diffusion, resolve_device
 from pipeline.guidance.diffusion.prompts import conditional_and_unconditional, wrap_prompt
 from pipeline.guidance.plugins import Plugin
 from pipeline.presets import SDSConfig
@@ -26,7 +26,9 @@ class DiffusionOptions:
 
     model_dir: str | None = None
     """Local diffusers Stable Diffusion folder; default ``$GARMENTDREAMER_SD_MODEL_DIR``."""
-    device: str = "cpu"
+    device: str = DEVICE_AUTO
+    """Where the model runs: ``auto`` (CUDA when torch sees a GPU, else the CPU), ``cpu`` or ``cuda[:N]``. The
+    preset's diffusion budget follows it (``Preset.diffusion_gpu`` / ``diffusion_cpu``)."""
     guidance_scale: float | None = None
     """Override of the preset's CFG scale (ref: 100)."""
     prompt: str | None = None
@@ -40,6 +42,7 @@ class ScoreDistillation(Guidance):
 
     def __init__(self, pipe: Any, prompt: str, config: SDSConfig, seed: int = 0) -> None:
         self.pipe = pipe
+        self.device = str(pipe.vae.device)
         self.config = config
         self.text = wrap_prompt(prompt, config.prompt_prefix, config.prompt_suffix)
         self.cond, self.uncond = conditional_and_unconditional(pipe, self.text, config.negative_prompt)
@@ -67,7 +70,8 @@ class ScoreDistillation(Guidance):
                 self.pipe.unet, noisy, t, self.cond, self.uncond, self.config.guidance_scale, abar, self.predicts
             )
             grad = score.sds_weight(abar[t]).view(-1, 1, 1, 1) * (eps_hat - noise)
-        loss = score.distillation_loss(latents, grad)
+        # Back on the renders' device: the Gaussians may stay on the CPU while the model runs on a GPU.
+        loss = score.distillation_loss(latents, grad).to(images.device)
         return GuidanceLoss(
             total=loss,
             terms={"sds": float(loss.detach()), "sds_grad_norm": float(grad.norm()), "t_mean": float(t.float().mean())},
@@ -77,11 +81,12 @@ class ScoreDistillation(Guidance):
         return self.image_loss(views.rgb.permute(0, 3, 1, 2), step_fraction)
 
     def metrics(self) -> dict[str, Any]:
-        return {"kind": "diffusion", "prompt": self.text, "guidance_scale": self.config.guidance_scale}
+        return {"kind": "diffusion", "prompt": self.text, "guidance_scale": self.config.guidance_scale,
+                "device": self.device, "model_size_px": self.size_px}
 
 
 def _make_sds(options: DiffusionOptions, scene: GuidanceScene, config: SDSConfig) -> ScoreDistillation:
-    pipe = load_stable_diffusion(options.model_dir, device=options.device)
+    pipe = load_stable_diffusion(options.model_dir, device=resolve_device(options.device, "guidance.device"))
     if options.guidance_scale is not None:
         config = dataclasses.replace(config, guidance_scale=float(options.guidance_scale))
     return ScoreDistillation(pipe, options.prompt or scene.spec.prompt, config, seed=scene.seed)

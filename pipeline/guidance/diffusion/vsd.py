@@ -73,8 +73,8 @@ class VariationalScoreDistillation(Guidance):
             unet.enable_adapters()
             eps_lora = score.predict_eps(unet, noisy, t, self.cond.expand(batch, -1, -1), abar, self.predicts)
             grad = score.sds_weight(abar[t]).view(-1, 1, 1, 1) * (eps_pretrained - eps_lora)
-        vsd = score.distillation_loss(latents, grad)
-        lora = self._lora_loss(latents.detach(), abar)
+        vsd = score.distillation_loss(latents, grad).to(images.device)
+        lora = self._lora_loss(latents.detach(), abar).to(images.device)
         return GuidanceLoss(
             total=vsd + lora,
             terms={"vsd": float(vsd.detach()), "lora": float(lora.detach()), "vsd_grad_norm": float(grad.norm())},
