@@ -153,7 +153,8 @@ class OutputPublic(BaseModel):
 
     name: str = Field(description="<stage>/<file>, as in /v1/jobs/{id}/artifacts")
     kind: str = Field(description="glb, obj, obj_material, obj_texture, obj_normal_map, preview, gaussians, "
-                                  "gaussians_spz, draped_glb, animation_glb (pattern, once a stage writes sewing patterns)")
+                                  "gaussians_spz, draped_glb, animation_glb (pattern, once a stage writes sewing "
+                                  "patterns)")
     url: str = Field(description="where to download it: a presigned S3 URL (S3 store), or this API's own download "
                                  "path (local store; send the API key)")
     size: int = Field(description="bytes")

@@ -24,8 +24,8 @@ PROMPT = "a red denim skirt with pleats"
 SEED = 7
 JOB_TIMEOUT_S = 600
 # Files whose bytes are the garment; metrics.json is compared without its wall-clock figures.
-GARMENT_FILES = {"garment.glb", "garment.obj", "garment.mtl", "garment.png", "gaussians.ply", "gaussians.spz", "views.npz",
-                 "template.ply", "coarse.ply", "fine.ply", "textured.ply", "texture.png", "spec.json"}
+GARMENT_FILES = {"garment.glb", "garment.obj", "garment.mtl", "garment.png", "gaussians.ply", "gaussians.spz",
+                 "views.npz", "template.ply", "coarse.ply", "fine.ply", "textured.ply", "texture.png", "spec.json"}
 
 
 def _sha256(path: Path) -> str:

@@ -89,7 +89,8 @@ def _artifact(name: str, preview: bool = False) -> Artifact:
 
 def test_outputs_pick_the_files_a_user_downloads_in_a_fixed_order():
     stored = [_artifact(n) for n in ("parse/spec.json", "drape/animation.glb", "splats/gaussians.spz",
-                                      "splats/gaussians.ply", "splats/views.npz", "drape/draped.glb", "export/garment.glb",
+                                      "splats/gaussians.ply", "splats/views.npz", "drape/draped.glb",
+                                      "export/garment.glb",
                                       "export/metrics.json", "pattern/front.svg", "pattern/back.dxf")]
     stored.append(_artifact("export/preview-1-preview.png", preview=True))
     picked = [(artifact.name, kind) for kind, artifact in main_outputs(stored)]

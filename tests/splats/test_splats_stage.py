@@ -13,7 +13,8 @@ from pipeline.render.splat_ply import read_splat_ply
 
 def test_stage_writes_its_files_and_announces_previews(splats_run):
     folder, result, events = splats_run
-    for name in ("gaussians.ply", "gaussians.spz", "views.npz", "splats_preview.png", "splats_normals.png", "metrics.json"):
+    for name in ("gaussians.ply", "gaussians.spz", "views.npz", "splats_preview.png", "splats_normals.png",
+                 "metrics.json"):
         assert name in result.files and (folder / name).stat().st_size > 0
     previews = {e["artifact"] for e in events if e["type"] == "preview"}
     assert previews == {"splats_preview.png", "splats_normals.png"}
