@@ -6,7 +6,8 @@ architecture (UNet 320-640-1280-1280 with 768-wide cross-attention over 77 token
 12-layer 768-wide CLIP text encoder), randomly initialised: a step costs what it costs with real weights, since the
 arithmetic does not depend on the values. Each row times one real step of this project's code (``ScoreDistillation``
 / ``VariationalScoreDistillation.image_loss`` forward + backward to the images, the LoRA step for VSD) at a model
-size, median of ``BENCH_DIFFUSION_REPEATS`` (default 2) after one warm-up: wall seconds and process CPU seconds.
+size, median of ``BENCH_DIFFUSION_REPEATS`` (default 1) after one warm-up: wall seconds and process CPU seconds.
+Baseline in the same run: the tiny test pipeline itself (32 px), loaded from disk through the product's loader.
 
 The per-preset stage estimates multiply these by the CPU budget's step counts (``pipeline/presets.py``) and add the
 Gaussian / texture renders per step measured by ``bench.splats`` / ``bench.texture`` (not repeated here).
@@ -87,10 +88,25 @@ def main() -> None:
     from pipeline.guidance.diffusion.vsd import VariationalScoreDistillation
     from pipeline.presets import SDSConfig, VSDConfig
 
+    from pipeline.guidance.diffusion.loading import load_stable_diffusion
+    from tiny_diffusion_models import build_tiny_stable_diffusion
+
     sizes = [int(s) for s in os.environ.get("BENCH_DIFFUSION_SIZES", "256,512").split(",")]
-    repeats = int(os.environ.get("BENCH_DIFFUSION_REPEATS", "2"))
+    repeats = int(os.environ.get("BENCH_DIFFUSION_REPEATS", "1"))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        # Baseline, same run: the test suite's tiny pipeline (32 px), loaded from disk through the product's loader.
+        tiny = load_stable_diffusion(str(build_tiny_stable_diffusion(Path(tmp) / "tiny")))
+        tiny_sds = ScoreDistillation(tiny, "a red denim skirt", SDSConfig(), seed=0)
+        tiny_images = torch.rand(1, 3, 32, 32).requires_grad_(True)
+
+        def tiny_step() -> None:
+            tiny_images.grad = None
+            tiny_sds.image_loss(tiny_images, 0.5).total.backward()
+
+        wall, cpu = _timed(tiny_step, 5)
+        rows.append({"step": "sds (tiny test model)", "model_px": 32, "views": 1, "seconds": wall,
+                     "cpu_seconds": cpu, "load": os.getloadavg()[0]})
         started = time.perf_counter()
         pipe = sd15_sized_pipeline(Path(tmp))
         build_s = time.perf_counter() - started
@@ -124,9 +140,9 @@ def main() -> None:
     print(f"SD-1.5-sized random pipeline: UNet {sizes_m['unet']:.0f} M, VAE {sizes_m['vae']:.0f} M, "
           f"text {sizes_m['text']:.0f} M parameters; built in {build_s:.1f} s; torch threads "
           f"{torch.get_num_threads()}")
-    print(f"{'step':<6}{'model px':>10}{'views':>7}{'wall s / step':>15}{'CPU s / step':>14}{'load':>7}")
+    print(f"{'step':<22}{'model px':>10}{'views':>7}{'wall s / step':>15}{'CPU s / step':>14}{'load':>7}")
     for row in rows:
-        print(f"{row['step']:<6}{row['model_px']:>10}{row['views']:>7}{row['seconds']:>15.2f}"
+        print(f"{row['step']:<22}{row['model_px']:>10}{row['views']:>7}{row['seconds']:>15.2f}"
               f"{row['cpu_seconds']:>14.2f}{row['load']:>7.1f}")
     print(json.dumps({"benchmark": "diffusion_budget", "parameters_m": sizes_m, "rows": rows,
                       "threads": torch.get_num_threads()}))

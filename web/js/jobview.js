@@ -141,6 +141,7 @@ export class JobView {
     byId("opening-legend").replaceChildren();
     byId("viewer-info").textContent = "";
     byId("viewer").dataset.state = "empty";
+    for (const key of ["vertices", "openings", "splats", "capture"]) delete byId("viewer").dataset[key];
     byId("viewer-note").textContent = "The garment appears here when the export stage has written it.";
     byId("viewer-toggles").disabled = true;
     for (const id of ["download-glb", "download-obj", "download-ply", "download-spz"]) byId(id).disabled = true;
