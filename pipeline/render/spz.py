@@ -1,4 +1,5 @@
-"""Gaussians <-> Niantic's compressed ``.spz`` (versions 1-3 read, version 3 written), about a tenth of the PLY.
+"""Gaussians <-> Niantic's compressed ``.spz`` (versions 1-3 read, version 3 written): 20 bytes a Gaussian before
+gzip at SH degree 0 (the PLY's 68), a fifth of the PLY on disk (a draft t-shirt's 42k Gaussians: 2.86 MB -> 0.58 MB).
 
 Written from the format's public description (the nianticlabs/spz README and the v3 specification). A file is
 one gzip stream: a 16-byte little-endian header, then each attribute for every Gaussian in turn:

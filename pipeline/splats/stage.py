@@ -92,7 +92,7 @@ def score_views(
 
 def write_splat_files(ply_path: Path, spz_path: Path, gaussians: GaussianSet) -> None:
     """gaussians.ply in the standard 3DGS layout (SH degree 0) and the same Gaussians as a compressed .spz
-    (about a tenth of the size: what the web viewer loads), through the renderer's writers."""
+    (a fifth of the size: what the web viewer loads), through the renderer's writers."""
     from pipeline.render.gaussian_project import rgb_to_sh_dc
     from pipeline.render.splat_ply import SplatCloud, write_splat_ply
     from pipeline.render.spz import write_spz

@@ -12,7 +12,7 @@ const IMAGE_NAME = /\.(png|jpe?g|webp|gif)$/i;
 const BODY_ARTIFACT = /^body.*\.glb$/i;
 const DRAPED_ARTIFACT = "draped.glb"; // pipeline/drape: the draped garment and the body, one node each
 const MOTION_ARTIFACT = "animation.glb"; // pipeline/drape: both through the motion, as morph-target frames
-// pipeline/splats: the same Gaussians twice; the viewer loads the compressed one (about a tenth of the bytes).
+// pipeline/splats: the same Gaussians twice; the viewer loads the compressed one (a fifth of the bytes).
 const SPLAT_ARTIFACTS = ["gaussians.spz", "gaussians.ply"];
 const CAPTURE_ARTIFACT = /^capture.*\.(spz|ply)$/i; // the user's own capture, when the job was guided by one
 const TOGGLES = ["texture", "normals", "wireframe", "openings", "body", "motion", "capture"];
