@@ -54,10 +54,12 @@ def test_stage_refines_with_vsd_when_the_job_uses_diffusion(tmp_path, tiny_sd, m
 
     write_stage_inputs(tmp_path, size_px=32, n_views=8)
     draft = presets.PRESETS["draft"]
-    quick = dataclasses.replace(draft.texture, iterations=10, texture_size_px=64, vsd_iterations=3,
-                                vsd_render_px=32, turntable_frames=2, turntable_size_px=32)
-    monkeypatch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))
-    options = {"guidance": "diffusion", "guidance.model_dir": str(tiny_sd)}
+    quick = dataclasses.replace(draft.texture, iterations=10, texture_size_px=64, turntable_frames=2,
+                                turntable_size_px=32)
+    # The diffusion path runs the CPU budget's VSD steps (not the embedded schedule's fields): a quick one here.
+    budget = dataclasses.replace(draft.diffusion_cpu, vsd_iterations=3, vsd_render_px=32)
+    monkeypatch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick, diffusion_cpu=budget))
+    options = {"guidance": "diffusion", "guidance.model_dir": str(tiny_sd), "guidance.device": "cpu"}
     ctx = StageContext(workdir=tmp_path, params=JobParams(prompt="a red skirt", options=options),
                        stage_name="texture")
     metrics = run_texture(ctx).metrics
