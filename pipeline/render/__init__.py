@@ -17,7 +17,8 @@ Mesh ops chain as in nvdiffrast: ``rasterize`` -> ``interpolate`` -> ``antialias
 once and passes the ``Raster`` (and a ``mesh_topology(faces)`` built once per mesh) to ``render_mask``,
 ``render_positions``, ``render_normals`` and ``view_dot_normal``. Two-sided; triangles with a vertex behind the
 near plane are dropped (no clipping). Gaussians: ``render_gaussians`` (numba tile compositor, hand-written
-backward) with ``render_gaussians_reference`` as its pure-torch twin; ``read_splat_ply`` / ``write_splat_ply``.
+backward) with ``render_gaussians_reference`` as its pure-torch twin; ``read_splat_ply`` / ``write_splat_ply``, and
+``read_spz`` / ``write_spz`` for Niantic's compressed ``.spz``.
 
 ``rasterize`` and ``render_gaussians`` take ``backend=None`` ("cpu", or "cuda" = nvdiffrast / gsplat, chosen by
 the tensors' device when None, see ``backends``); ``interpolate`` and ``antialias`` follow their ``Raster``.
@@ -52,6 +53,7 @@ from pipeline.render.mesh_views import (  # noqa: E402
     view_dot_normal,
 )
 from pipeline.render.splat_ply import SplatCloud, read_splat_ply, write_splat_ply  # noqa: E402
+from pipeline.render.spz import read_spz, write_spz  # noqa: E402
 
 __all__ = [
     "Cameras",
@@ -70,6 +72,7 @@ __all__ = [
     "random_views",
     "rasterize",
     "read_splat_ply",
+    "read_spz",
     "render_gaussians",
     "render_gaussians_reference",
     "render_mask",
@@ -80,4 +83,5 @@ __all__ = [
     "vertex_normals",
     "view_dot_normal",
     "write_splat_ply",
+    "write_spz",
 ]
