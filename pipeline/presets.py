@@ -328,11 +328,13 @@ class Preset:
     (draft leaves it out: ~35 s more on a 3k-vertex garment; standard and high include it)."""
     diffusion_gpu: DiffusionBudget = PAPER_DIFFUSION_BUDGET
     """The diffusion path's budget on a CUDA worker: the paper's."""
-    diffusion_cpu: DiffusionBudget = DiffusionBudget(sds_iterations=60, sds_views_per_step=1, sds_render_px=256,
+    diffusion_cpu: DiffusionBudget = DiffusionBudget(sds_iterations=40, sds_views_per_step=1, sds_render_px=256,
                                                      sds_model_size_px=256, vsd_iterations=10, vsd_render_px=256)
-    """The diffusion path's budget without CUDA: a documented reduction (README, "Diffusion budgets"), sized by
-    ``bench.diffusion_budget``'s per-step seconds so a CPU stage ends in minutes, not the days 1200 x 4 full-size
-    steps would take."""
+    """The diffusion path's budget without CUDA: a documented reduction (README, "Diffusion budgets"). Sized by
+    ``bench.diffusion_budget`` with an SD-1.5-sized model on 2 cores: an SDS step costs 35 CPU s at 256 px and 145 at
+    512, a VSD step 63 / 248, so the paper's 1200 x 4 steps at 512 px would take about 96 h there; draft's 40 + 10
+    steps at 256 px take about 12 + 5 min. The model at 256 px (a quarter of its training size) and 40 steps is a
+    smoke run of the path: expect a garment that follows the prompt far less than under the GPU budget."""
 
     def diffusion_budget(self, device: str) -> DiffusionBudget:
         """The budget for a diffusion model on ``device`` ("cuda..." or "cpu")."""
@@ -370,7 +372,7 @@ PRESETS: dict[str, Preset] = {
                             output_size_px=512),
         drape_by_default=True,
         diffusion_gpu=dataclasses.replace(PAPER_DIFFUSION_BUDGET, sds_render_px=768),
-        diffusion_cpu=DiffusionBudget(sds_iterations=120, sds_views_per_step=1, sds_render_px=256,
+        diffusion_cpu=DiffusionBudget(sds_iterations=100, sds_views_per_step=1, sds_render_px=256,
                                       sds_model_size_px=256, vsd_iterations=20, vsd_render_px=256),
     ),
     "high": Preset(
@@ -383,8 +385,9 @@ PRESETS: dict[str, Preset] = {
                             resolution_steps_at=(0.0, 0.2, 0.4, 0.6), output_size_px=768),
         drape_by_default=True,
         diffusion_gpu=dataclasses.replace(PAPER_DIFFUSION_BUDGET, sds_render_px=1024),
-        diffusion_cpu=DiffusionBudget(sds_iterations=240, sds_views_per_step=1, sds_render_px=512,
-                                      sds_model_size_px=None, vsd_iterations=40, vsd_render_px=512),
+        # 512 px on the CPU would cost 4x a step (bench.diffusion_budget): more steps at 256 instead.
+        diffusion_cpu=DiffusionBudget(sds_iterations=200, sds_views_per_step=1, sds_render_px=256,
+                                      sds_model_size_px=256, vsd_iterations=40, vsd_render_px=256),
     ),
 }
 
