@@ -1,7 +1,8 @@
-"""Gaussian stage (paper §3.2): spec.json + template -> gaussians.ply, views.npz, previews and metrics."""
+"""Gaussian stage (paper §3.2): spec.json + template -> gaussians.ply (and .spz), views.npz, previews and metrics."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -13,7 +14,7 @@ import torch
 from pipeline.errors import InvalidInput
 from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.base import Guidance, GuidanceScene
-from pipeline.guidance.registry import guidance_from_job
+from pipeline.guidance.registry import diffusion_device, guidance_from_job
 from pipeline.normals.base import NormalInputs
 from pipeline.normals.registry import normals_from_job
 from pipeline.parse.spec import GarmentSpec
@@ -26,6 +27,7 @@ from pipeline.splats.views import mask_iou, psnr_db, render_views, write_grid_pn
 from pipeline.stage import StageContext, StageResult
 
 PLY_NAME = "gaussians.ply"
+SPZ_NAME = "gaussians.spz"
 VIEWS_NAME = "views.npz"
 PREVIEW_RGB = "splats_preview.png"
 PREVIEW_NORMALS = "splats_normals.png"
@@ -89,14 +91,18 @@ def score_views(
             "mask_iou": round(float(np.mean(ious)), 4), "mask_iou_min": round(float(np.min(ious)), 4)}
 
 
-def write_ply(path: Path, gaussians: GaussianSet) -> None:
-    """gaussians.ply in the standard 3DGS layout (SH degree 0), through the renderer's PLY writer."""
+def write_splat_files(ply_path: Path, spz_path: Path, gaussians: GaussianSet) -> None:
+    """gaussians.ply in the standard 3DGS layout (SH degree 0) and the same Gaussians as a compressed .spz
+    (a fifth of the size: what the web viewer loads), through the renderer's writers."""
     from pipeline.render.gaussian_project import rgb_to_sh_dc
     from pipeline.render.splat_ply import SplatCloud, write_splat_ply
+    from pipeline.render.spz import write_spz
 
     g = gaussians.detached()
-    write_splat_ply(path, SplatCloud(means=g.means, quats=g.quats, scales=g.scales, opacities=g.opacities,
-                                     sh=rgb_to_sh_dc(g.colors)[:, None, :]))
+    cloud = SplatCloud(means=g.means, quats=g.quats, scales=g.scales, opacities=g.opacities,
+                       sh=rgb_to_sh_dc(g.colors)[:, None, :])
+    write_splat_ply(ply_path, cloud)
+    write_spz(spz_path, cloud)
 
 
 def _gaussian_set(cloud) -> GaussianSet:
@@ -113,6 +119,7 @@ def write_given(ctx: StageContext, scene: GuidanceScene, guidance: Guidance, est
     """The guidance's own Gaussians (a capture) as the stage's output: written as they are and rendered as the 24
     views, framed on them and the template together so that the deformer sees both whole."""
     from pipeline.render.splat_ply import write_splat_ply
+    from pipeline.render.spz import write_spz
 
     config = ctx.preset.splats
     started = time.perf_counter()
@@ -126,6 +133,7 @@ def write_given(ctx: StageContext, scene: GuidanceScene, guidance: Guidance, est
     render_s = time.perf_counter() - started
     write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
     write_splat_ply(ctx.path(PLY_NAME), cloud)
+    write_spz(ctx.path(SPZ_NAME), cloud)
     write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
     ctx.preview(PREVIEW_RGB)
     write_grid_png(ctx.path(PREVIEW_NORMALS), (normals[8:16].numpy() * 0.5 + 0.5), columns=4)
@@ -135,18 +143,22 @@ def write_given(ctx: StageContext, scene: GuidanceScene, guidance: Guidance, est
                "render_seconds": round(render_s, 3), "views": len(cameras), "view_size_px": config.output_size_px,
                "mask_threshold": config.mask_threshold,
                "mask_coverage": round(float((rendered["alpha"] >= config.mask_threshold).float().mean()), 4)}
-    return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
+    return StageResult(files=(PLY_NAME, SPZ_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
 
 
 def run_splats(ctx: StageContext) -> StageResult:
     """Grow the Gaussians under the job's guidance and write the 24 guidance views (or, where the guidance
     supplies Gaussians of its own, a capture, write and render those)."""
-    config = ctx.preset.splats
+    # The diffusion guidance runs its own budget (the paper's on a GPU, a reduced one on the CPU), not the embedded
+    # guide's schedule.
+    device = diffusion_device(ctx.params.options)
+    preset = ctx.preset if device is None else ctx.preset.for_diffusion(device)
+    config = preset.splats
     seed = ctx.params.seed
     torch.manual_seed(seed)
     scene = load_scene(ctx.workdir, seed)
     ctx.progress(0.01, "preparing guidance")
-    guidance = guidance_from_job(ctx.params.options, scene, ctx.preset)
+    guidance = guidance_from_job(ctx.params.options, scene, preset)
     estimator = normals_from_job(ctx.params.options)
     given = guidance.given_gaussians()
     if given is not None:
@@ -161,13 +173,15 @@ def run_splats(ctx: StageContext) -> StageResult:
     rendered = render_views(gaussians, cameras, guidance.background_rgb)
     normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
     write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
-    write_ply(ctx.path(PLY_NAME), gaussians)
+    write_splat_files(ctx.path(PLY_NAME), ctx.path(SPZ_NAME), gaussians)
     write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
     ctx.preview(PREVIEW_RGB)
     write_grid_png(ctx.path(PREVIEW_NORMALS), (normals[8:16].numpy() * 0.5 + 0.5), columns=4)
     ctx.preview(PREVIEW_NORMALS)
     metrics = {
         "guidance": guidance.metrics(),
+        **({"diffusion_budget": {"device": device, **dataclasses.asdict(ctx.preset.diffusion_budget(device))}}
+           if device is not None else {}),
         "gaussians_initial": n_init,
         "gaussians_final": len(gaussians),
         "iterations": log.steps,
@@ -183,4 +197,4 @@ def run_splats(ctx: StageContext) -> StageResult:
         **score_views(guidance, cameras, rendered, config.mask_threshold, config.score_every_nth_view),
     }
     ctx.progress(1.0, "done")
-    return StageResult(files=(PLY_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
+    return StageResult(files=(PLY_NAME, SPZ_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)
