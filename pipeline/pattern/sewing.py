@@ -15,6 +15,7 @@ from pipeline.cloth.simulate import Schedule
 from pipeline.pattern.mesh import PanelMesh, mesh_pattern
 from pipeline.pattern.model import Pattern
 from pipeline.pattern.place import place_panels
+from pipeline.pattern.relax import relax_thin_triangles
 
 SEW_SCHEDULE = Schedule(fps=24.0, substeps=4, iterations=12, linear_iterations=5)
 """The drape's schedule: sewing and settling behave as the garment will later."""
@@ -39,6 +40,24 @@ def final_clearance_m(edge_len_m: float, least_m: float) -> float:
     """How far every garment vertex must end from the full body so no body bump rises through a triangle: the
     bump under an edge of length L on a radius-R body is L^2 / 8R high (plus a millimetre)."""
     return max(least_m, edge_len_m**2 / (8.0 * BODY_MIN_RADIUS_M) + 1.0e-3)
+
+
+LIFT_STEPS = (1.0, 2.0, 3.0)
+"""Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
+
+
+def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: float) -> np.ndarray:
+    """The settled garment with every vertex nearer the full body than the clearance moved out to it; where a
+    thin limb under a coarse triangle still pierces the cloth, a larger clearance (a few millimetres more, only
+    near the skin) is tried. Raises SewingFailed if none clears."""
+    from pipeline.template.fitting import push_outside
+
+    for step in LIFT_STEPS:
+        lifted = push_outside(body, vertices_m, step * clearance_m, rounds=8)
+        if not cloth_crosses(lifted, faces, body.vertices, body.faces):
+            return lifted
+    raise SewingFailed(f"sewing: the settled garment crosses the body even {LIFT_STEPS[-1] * clearance_m * 1000:.0f} mm"
+                       " off it")
 
 
 def collision_body(body, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -71,6 +90,8 @@ class PatternSewConfig:
     body_faces: int = 6000
     """Triangles of the decimated body the cloth collides with (the drape's)."""
     final_clearance_m: float = 0.004
+    min_angle_deg: float = 20.0
+    """Triangles the settle left thinner than this are smoothed out (connectivity kept)."""
 
 
 def sew_pattern(
@@ -108,9 +129,8 @@ def sew_pattern(
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    settled = push_outside(body, settled, final_clearance_m(edge_len_m, config.final_clearance_m))
-    if cloth_crosses(settled, welded.faces, body.vertices, body.faces):
-        raise SewingFailed(f"sewing {pattern.kind}: the settled garment crosses the body")
+    settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
+    settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
                           welded.vertex_map)
     openings = label_openings(pattern, meshes, garment)

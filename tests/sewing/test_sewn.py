@@ -58,15 +58,11 @@ def test_a_sewn_garment_passes_the_template_checks(prompt, openings, body):
     assert 0.93 < np.median(ratio) < 1.07 and np.percentile(ratio, 99) < 1.35
 
 
-def _hem_fold_ratio(t) -> float:
-    """The hem loop's length over its convex hull's perimeter (seen from above): 1 for a smooth hem, more where
-    the fabric folds in and out."""
-    from scipy.spatial import ConvexHull
+def _mean_fold_deg(t) -> float:
+    """Mean angle between neighbouring triangles' normals: a smooth drape bends gently, a pleat folds sharply."""
+    import trimesh
 
-    hem = next(o for o in t.openings if o.label == "hem")
-    ring = t.vertices[hem.loop][:, [0, 2]]
-    length = np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum()
-    return float(length / ConvexHull(ring).area)
+    return float(np.degrees(trimesh.Trimesh(t.vertices, t.faces, process=False).face_adjacency_angles).mean())
 
 
 def test_pleats_fold_the_skirt_the_plain_skirt_stays_smooth(body):
@@ -76,7 +72,7 @@ def test_pleats_fold_the_skirt_the_plain_skirt_stays_smooth(body):
     pleated_hem = next(o for o in pleated.openings if o.label == "hem").perimeter_m
     plain_hem = next(o for o in plain.openings if o.label == "hem").perimeter_m
     assert pleated_hem > plain_hem + 0.15, "the pleats' fabric is in the hem"
-    assert _hem_fold_ratio(pleated) > _hem_fold_ratio(plain) + 0.03
+    assert _mean_fold_deg(pleated) > 1.2 * _mean_fold_deg(plain), (_mean_fold_deg(pleated), _mean_fold_deg(plain))
 
 
 def test_the_template_stage_writes_the_sewn_garment_and_its_pattern(tmp_path, body):
