@@ -12,6 +12,11 @@ from pipeline.registry import STAGES
 from worker.settings import Settings
 
 QUEUES = ("cpu", "gpu")
+CHILD_START_TIMEOUT_S = 120.0
+"""How long a pool child may take to start (``worker_proc_alive_timeout``; Celery's default is 4 s). A child imports
+torch's compile stack at start (``worker.tasks``), which took over 4 s on a loaded machine: the fault campaign saw
+the replacement of a SIGKILLed child killed for "Timed out waiting for UP message", then every one after it, and
+the worker never ran a stage again."""
 
 
 def stage_task_name(stage: str) -> str:
@@ -63,5 +68,6 @@ def make_celery(settings: Settings) -> Celery:
         broker_transport_options=_broker_options(settings),
         broker_connection_retry_on_startup=True,
         worker_hijack_root_logger=False,
+        worker_proc_alive_timeout=CHILD_START_TIMEOUT_S,
     )
     return app

@@ -53,10 +53,13 @@ class SeaweedS3:
         self.folder = folder
         self.process: subprocess.Popen | None = None
         self.endpoint = ""
+        self.ports: dict[str, tuple[int, int]] = {}
 
-    def start(self, timeout_s: float = 60.0) -> None:
+    def start(self, timeout_s: float = 60.0, ports: dict[str, tuple[int, int]] | None = None) -> None:
+        """Start on free ports, or on ``ports`` (a restart: same endpoint, same data folder)."""
         weed = shutil.which("weed") or str(Path(sys.executable).with_name("weed"))
-        ports = {name: (free_port(), free_port()) for name in ("master", "volume", "filer", "s3")}
+        ports = ports or {name: (free_port(), free_port()) for name in ("master", "volume", "filer", "s3")}
+        self.ports = ports
         args = [weed, "server", "-ip=127.0.0.1", "-ip.bind=127.0.0.1", f"-dir={self.folder}", "-s3",
                 "-volume.max=4", "-master.telemetry=false", "-s3.port.iceberg=0", "-s3.port.lance=0"]
         for name, (http_port, grpc_port) in ports.items():
@@ -75,6 +78,10 @@ class SeaweedS3:
                 raise RuntimeError(f"weed exited ({self.process.returncode}); see {self.folder / 'weed.log'}")
             try:
                 client.create_bucket(Bucket="garmentdreamer-test")
+                return True
+            except client.exceptions.BucketAlreadyOwnedByYou:
+                return True  # a restart on the same folder
+            except client.exceptions.BucketAlreadyExists:
                 return True
             except Exception:
                 return False
