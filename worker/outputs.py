@@ -13,6 +13,7 @@ from worker.db import Artifact
 
 OUTPUT_KINDS: dict[str, str] = {
     "export/garment.glb": "glb",
+    "export/garment_obj.zip": "obj_zip",
     "export/garment.obj": "obj",
     "export/garment.mtl": "obj_material",
     "export/garment.png": "obj_texture",

@@ -6,12 +6,13 @@ folder and Celery's filesystem broker, so one laptop runs the service with no se
 
 from __future__ import annotations
 
+import json
 from functools import lru_cache
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 
 class Settings(BaseSettings):
@@ -95,7 +96,7 @@ class Settings(BaseSettings):
     """An ended job (succeeded, failed, canceled) older than this, counted from its end, expires: its artifacts are
     removed and its record kept as ``expired`` (done by the workers' sweepers); 0 keeps every job until it is
     deleted (``DELETE /v1/jobs/{id}``)."""
-    webhook_secrets: dict[str, str] = {}
+    webhook_secrets: Annotated[dict[str, str], NoDecode] = {}
     """Webhook signing secret per API key (JSON, ``{"<API key>": "<secret>"}``; ``anonymous`` is the keyless
     mode's entry): a job may name a ``callback_url`` only when its key has one."""
     webhook_allow_private: bool = False
@@ -109,6 +110,19 @@ class Settings(BaseSettings):
     """How long one POST may take."""
     broker_visibility_timeout_s: int = Field(7200, ge=1)
     """Redis: an unacknowledged task is redelivered after this; keep it above the hard time limit."""
+
+    @field_validator("webhook_secrets", mode="before")
+    @classmethod
+    def _secrets_json(cls, value: Any) -> Any:
+        """JSON text from the environment; empty (what docker-compose passes for an unset variable) is ``{}``."""
+        if not isinstance(value, str):
+            return value
+        if not value.strip():
+            return {}
+        try:
+            return json.loads(value)
+        except json.JSONDecodeError:
+            raise ValueError('expected a JSON object {"<API key>": "<signing secret>"}') from None
 
     web_dir: Path = Path("web")
     three_dir: Path = Path("node_modules/three")

@@ -1,4 +1,5 @@
-"""The ``export`` stage: the most refined garment mesh -> garment.glb, garment.obj + .mtl, preview.png."""
+"""The ``export`` stage: the most refined garment mesh -> garment.glb, garment.obj + .mtl (and garment_obj.zip with
+them and their textures), preview.png."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from pipeline.export.gltf import write_glb
 from pipeline.export.material import material_for
 from pipeline.export.mesh_source import GarmentMesh, boundary_loops, load_garment
 from pipeline.export.obj import write_obj
+from pipeline.export.obj_zip import write_obj_zip
 from pipeline.export.preview import render_preview, write_png
 from pipeline.export.validate import validate_gltf, validator_available
 from pipeline.parse.spec import GarmentSpec
@@ -25,6 +27,8 @@ TEXTURE_FILE = "garment.png"
 """The base-colour texture beside garment.obj (and inside garment.glb), when the mesh has one."""
 NORMAL_FILE = "garment_normal.png"
 """The tangent-space normal map beside garment.obj (and inside garment.glb), when the mesh has one."""
+OBJ_ZIP_FILE = "garment_obj.zip"
+"""garment.obj + garment.mtl + the textures the MTL names, in one archive (``pipeline.export.obj_zip``)."""
 
 
 def generator_name() -> str:
@@ -81,6 +85,9 @@ def run_export(ctx: StageContext) -> StageResult:
         uvs=mesh.uvs, texture_name=TEXTURE_FILE if texture_png is not None else None,
         normal_name=NORMAL_FILE if normal_png is not None else None,
     )
+    obj_members = [OBJ_FILE, MTL_FILE] + [name for name in (TEXTURE_FILE, NORMAL_FILE) if name in files]
+    obj_zip_bytes = write_obj_zip(ctx.path(OBJ_ZIP_FILE), [ctx.path(name) for name in obj_members])
+    files.append(OBJ_ZIP_FILE)
     ctx.progress(0.3, "glb and obj written")
 
     from pipeline.body import load_body
@@ -105,6 +112,7 @@ def run_export(ctx: StageContext) -> StageResult:
         "glb_bytes": glb_bytes,
         "obj_bytes": obj_bytes,
         "mtl_bytes": mtl_bytes,
+        "obj_zip_bytes": obj_zip_bytes,
         "preview_bytes": preview_bytes,
         "preview_garment_pixels": int(round(float(preview.garment_coverage.sum()))),
         "base_color_linear": [round(c, 6) for c in material.base_color_linear],

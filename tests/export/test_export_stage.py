@@ -33,11 +33,12 @@ def test_export_writes_every_file_and_reports_it(tube, tmp_path):
     ctx.on_event = events.append
     result = run_export(ctx)
 
-    assert set(result.files) == {"garment.glb", "garment.obj", "garment.mtl", "preview.png"}
+    assert set(result.files) == {"garment.glb", "garment.obj", "garment.mtl", "garment_obj.zip", "preview.png"}
     m = result.metrics
     assert (m["source"], m["vertices"], m["faces"]) == ("template.ply", len(vertices), len(faces))
     assert m["openings"] == 2 and m["opening_labels"] == ["hem", "waist"] and m["boundary_loops"] == 2
-    for name, key in (("garment.glb", "glb_bytes"), ("garment.obj", "obj_bytes"), ("preview.png", "preview_bytes")):
+    for name, key in (("garment.glb", "glb_bytes"), ("garment.obj", "obj_bytes"), ("preview.png", "preview_bytes"),
+                      ("garment_obj.zip", "obj_zip_bytes")):
         assert (tmp_path / name).stat().st_size == m[key]
     if validator_available():
         assert m["gltf_errors"] == 0 and m["gltf_warnings"] == 0

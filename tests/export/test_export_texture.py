@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import zipfile
 
 import numpy as np
 import pygltflib
@@ -115,6 +116,16 @@ def test_stage_exports_a_textured_mesh(tmp_path, monkeypatch):
     assert (tmp_path / "garment.png").read_bytes() == png
     if validator_available():
         assert result.metrics["gltf_errors"] == 0 and result.metrics["gltf_warnings"] == 0
+    # the OBJ zip carries the texture the MTL names; unzipped elsewhere, trimesh finds it by that name
+    assert "garment_obj.zip" in result.files
+    with zipfile.ZipFile(tmp_path / "garment_obj.zip") as archive:
+        assert archive.namelist() == ["garment.obj", "garment.mtl", "garment.png"]
+        assert archive.read("garment.png") == png
+        archive.extractall(tmp_path / "unzipped")
+    loaded = trimesh.load(tmp_path / "unzipped" / "garment.obj", force="mesh", process=False)
+    assert len(loaded.faces) == len(faces)
+    assert np.asarray(loaded.visual.material.image.convert("RGB")).tolist() == \
+        np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).tolist()
 
 
 def test_a_texture_without_uvs_is_refused(tmp_path):

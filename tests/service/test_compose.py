@@ -80,3 +80,14 @@ def test_workers_have_a_health_check_and_a_stop_grace_period(name):
 def test_api_and_datastores_have_health_checks():
     for name in ("redis", "postgres", "s3", "api"):
         assert SERVICES[name]["healthcheck"]["test"], name
+
+
+def test_the_services_get_the_retention_and_webhook_settings():
+    env = COMPOSE["x-service-env"]
+    for name in ("JOB_RETENTION_S", "WEBHOOK_SECRETS", "WEBHOOK_ALLOW_PRIVATE", "WEBHOOK_MAX_ATTEMPTS",
+                 "WEBHOOK_RETRY_S", "WEBHOOK_TIMEOUT_S"):
+        assert f"GARMENTDREAMER_{name}" in env, name
+    for name in ("api", "worker-cpu", "worker-gpu"):  # the API checks callback URLs, the workers' sweepers send
+        assert SERVICES[name]["environment"] is env, name
+    # no signing secret ships with the file: an empty default means no key may name a callback_url
+    assert env["GARMENTDREAMER_WEBHOOK_SECRETS"] == "${GARMENTDREAMER_WEBHOOK_SECRETS:-}"

@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import datetime as dt
 import hashlib
+import io
+import zipfile
 from urllib.parse import parse_qs, urlparse
 
 import httpx
+import trimesh
 from fastapi.testclient import TestClient
 
 from api.main import create_app
@@ -19,7 +22,7 @@ from worker.execute import StageExecution
 from worker.outputs import main_outputs
 from worker.store import make_store
 
-EXPORT_OUTPUTS = [("export/garment.glb", "glb"), ("export/garment.obj", "obj"),
+EXPORT_OUTPUTS = [("export/garment.glb", "glb"), ("export/garment_obj.zip", "obj_zip"), ("export/garment.obj", "obj"),
                   ("export/garment.mtl", "obj_material"), ("export/preview.png", "preview")]
 
 
@@ -79,6 +82,30 @@ def test_outputs_on_s3_are_presigned_urls_with_their_expiry(distributed_config):
         assert before + dt.timedelta(seconds=119) <= expires_at <= after + dt.timedelta(seconds=120)
         content = httpx.get(output["url"]).content  # no API key needed: the URL itself is the permission
         assert len(content) == output["size"] and hashlib.sha256(content).hexdigest() == output["sha256"]
+
+
+def test_the_obj_zip_output_opens_and_its_obj_loads_with_its_material(embedded_settings, tmp_path):
+    """(A textured garment's zip, with its PNGs: tests/export/test_export_texture.py.)"""
+    job_id = _job(embedded_settings)
+    _run_all(embedded_settings, job_id)
+    with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
+        body = client.get(f"/v1/jobs/{job_id}").json()
+        output = next(o for o in body["outputs"] if o["kind"] == "obj_zip")
+        download = client.get(output["url"])
+        obj_alone = client.get(f"/v1/jobs/{job_id}/artifacts/export/garment.obj").content
+    assert output["name"] == "export/garment_obj.zip" and download.status_code == 200
+    assert hashlib.sha256(download.content).hexdigest() == output["sha256"] and len(download.content) == output["size"]
+    archive = zipfile.ZipFile(io.BytesIO(download.content))
+    assert archive.testzip() is None
+    assert archive.namelist() == ["garment.obj", "garment.mtl"]  # the template has no texture yet
+    assert archive.read("garment.obj") == obj_alone  # the same OBJ as the separate download
+    archive.extractall(tmp_path / "unzipped")
+    mesh = trimesh.load(tmp_path / "unzipped" / "garment.obj", force="mesh", process=False)
+    template = trimesh.load(embedded_settings.resolved_store_dir() / "jobs" / job_id / "template" / "template.ply",
+                            force="mesh", process=False)
+    assert len(mesh.faces) == len(template.faces) > 1000
+    colour = mesh.visual.material.main_color[:3]  # garment.mtl's Kd, found beside the OBJ after unzipping
+    assert colour[0] > 2 * max(colour[1], colour[2])  # a red t-shirt
 
 
 def _artifact(name: str, preview: bool = False) -> Artifact:
