@@ -66,21 +66,37 @@ def _waiting_runs(settings: Settings, older_than_s: float, now: dt.datetime) -> 
         ))
 
 
+_resent_at: dict[tuple[str, str], dt.datetime] = {}
+"""(job id, stage) -> when this process last sent it again. A message that a worker has taken but not yet started
+(Celery reserves it; e.g. while its pool child is starting) is not on the broker's queue either, so without this the
+fault campaign saw one stage re-sent at every sweep, a new message every 2 s, until the worker got to it."""
+
+
 def lost_messages(settings: Settings, broker_count: Callable[[str], int],
                   now: dt.datetime | None = None) -> list[tuple[str, str]]:
     """(job id, stage) to send again: per queue, as many of the longest-waiting stages as the broker lacks.
 
-    Only stages queued for ``stage_resend_after_s`` count, so a send in progress is never doubled; an extra
-    message would be harmless anyway (it finds nothing to claim, or the scheduler's next stage).
+    Only stages queued for ``stage_resend_after_s`` count, so a send in progress is never doubled, and a stage this
+    process re-sent is re-sent again only after as long; an extra message would be harmless anyway (it finds
+    nothing to claim, or the scheduler's next stage).
     """
     now = now or utcnow()
+    again_after = dt.timedelta(seconds=settings.stage_resend_after_s)
+    for key, at in list(_resent_at.items()):
+        if now - at > 10 * again_after:
+            del _resent_at[key]
     by_queue: dict[str, list[StageRun]] = defaultdict(list)
     for run in _waiting_runs(settings, settings.stage_resend_after_s, now):
         by_queue[run.queue].append(run)
     resend = []
     for queue, runs in by_queue.items():
         missing = len(runs) - broker_count(queue)
-        resend += [(run.job_id, run.stage) for run in runs[:max(0, missing)]]
+        for run in runs[:max(0, missing)]:
+            key = (run.job_id, run.stage)
+            if key in _resent_at and now - _resent_at[key] < again_after:
+                continue
+            _resent_at[key] = now
+            resend.append(key)
     return resend
 
 

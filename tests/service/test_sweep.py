@@ -15,7 +15,7 @@ from sqlalchemy import update
 from pipeline.stage import JobParams
 from tests.service.conftest import make_settings
 from tests.service.servers import wait_for
-from worker import jobs
+from worker import jobs, sweep
 from worker.db import StageRun, session_scope, utcnow
 
 FAST_SWEEP = {"stage_lease_s": 2.0, "stage_resend_after_s": 1.0, "unserved_fail_after_s": 1.0}
@@ -35,6 +35,20 @@ def _job(settings, job_id):
     with session_scope(settings.resolved_database_url()) as session:
         job = jobs.job_by_id(session, job_id)
         return job.state, job.error_code, job.error_message
+
+
+def test_a_stage_sent_again_is_not_sent_again_at_every_sweep(embedded_config):
+    """A re-sent message a worker has taken but not started is off the broker's queue too (found by the fault
+    campaign: a re-send every sweep while the worker's new pool child started)."""
+    settings = make_settings({**embedded_config, "stage_resend_after_s": 30.0})
+    job_id = _committed_never_sent(settings, queued_s_ago=60.0)
+    now = utcnow()
+    nothing_on_the_broker = lambda queue: 0  # noqa: E731
+    assert sweep.lost_messages(settings, nothing_on_the_broker, now) == [(job_id, "parse")]
+    for later_s in (2.0, 29.0):  # the next sweeps within the resend interval
+        assert sweep.lost_messages(settings, nothing_on_the_broker, now + dt.timedelta(seconds=later_s)) == []
+    assert sweep.lost_messages(settings, nothing_on_the_broker, now + dt.timedelta(seconds=31)) == \
+        [(job_id, "parse")]
 
 
 @pytest.mark.parametrize("mode", ["redis", "filesystem"])
