@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api.body_limit import BodyLimitMiddleware
+from api.job_cache import JobBodyCache
 from api.ratelimit import RedisWindows, TokenBuckets
 from api.request_id import RequestIdMiddleware, install_request_id_logging
 from api.server_errors import ServerErrorMiddleware
@@ -111,6 +112,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         if settings.redis_url else TokenBuckets(settings.rate_limit_per_minute)
     )
     app.state.metrics_registry = health.metrics_registry(settings)
+    app.state.job_cache = JobBodyCache(settings.resolved_database_url())
 
     def enqueue(job_id: str, stage: str) -> None:
         try:

@@ -441,6 +441,7 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
                 jobs.end_stage(session, claim, state="failed", code="time_limit",
                                message=f"stage {run.stage!r} ran past its {hard_limit_s} s hard limit")
                 continue
+            jobs.touch_job(session, run.job_id)
             result = session.execute(
                 update(StageRun).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
                                        StageRun.state == "running")

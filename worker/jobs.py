@@ -278,6 +278,7 @@ def renew_lease(session: Session, claim: Claim, lease_s: float) -> bool:
 
 def release_claim(session: Session, claim: Claim) -> None:
     """Give a stage back to the queue (a transient error; the task retries). Not counted as an attempt."""
+    touch_job(session, claim.job_id)
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)
@@ -306,6 +307,13 @@ def record_progress(session: Session, claim: Claim, stage_fraction: float, messa
     if store_event:
         add_event(session, job, "progress", stage=claim.stage, stage_progress=round(stage_fraction, 4),
                   progress=round(job.progress, 4), message=message)
+
+
+def touch_job(session: Session, job_id: str) -> None:
+    """Mark the job record changed (``updated_at``) when only one of its stage runs did: a stage run's state and
+    attempts are part of the job's public body, which the API caches while ``updated_at`` stays the same
+    (``api.job_cache``). Taken first, as ``lock_job`` is, so every writer locks the job row before its runs."""
+    session.execute(update(Job).where(Job.id == job_id).values(updated_at=utcnow()))
 
 
 def lock_job(session: Session, job_id: str) -> Job | None:
@@ -371,6 +379,7 @@ def end_stage(session: Session, claim: Claim, *, state: str, code: str, message:
     """A stage stopped without finishing: ``canceled`` (the job already is) or ``failed`` (the job fails)."""
     now = utcnow()
     job = lock_job(session, claim.job_id)
+    job.updated_at = now  # the stage's state is part of the job's public body (a canceled job's running stage)
     session.execute(
         update(StageRun)
         .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token)

@@ -8,6 +8,7 @@ from fastapi import APIRouter, BackgroundTasks, Header, HTTPException, Query, Re
 from sqlalchemy.exc import IntegrityError
 
 from api.deps import OwnerDep, SessionDep, SettingsDep, StoreDep
+from api.job_cache import JobBodyCache
 from api.limits import check_compute, check_heavy, check_plugins
 from api.presenters import job_public
 from api.ratelimit import retry_after_header
@@ -130,9 +131,36 @@ def list_jobs(
 
 
 @router.get("/{job_id}", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
-def get_job(job_id: str, request: Request, session: SessionDep, owner: OwnerDep) -> JobPublic:
+def get_job(job_id: str, request: Request, owner: OwnerDep, settings: SettingsDep) -> Response:
     """One job: state, stage, progress, queue position, error, and once it has ended its outputs."""
-    return _public(request, session, owned_job_or_404(session, job_id, owner))
+    cache: JobBodyCache = request.app.state.job_cache
+    cached = cache.lookup(job_id, owner)
+    if cached is not None:
+        return Response(cached, media_type="application/json")
+    version = cache.version(job_id)  # read before the body: a write in between leaves the body the newer one
+    with session_scope(settings.resolved_database_url()) as session:
+        public = _public(request, session, owned_job_or_404(session, job_id, owner))
+    body = public.model_dump_json().encode()
+    fresh_for_s = _cacheable_for_s(public, settings)
+    if fresh_for_s > 0 and version is not None:
+        cache.keep(job_id, owner, version.updated_at, body, fresh_for_s)
+    return Response(body, media_type="application/json")
+
+
+CACHE_FRESH_S = 3600.0
+"""How long a cached body is reused at most while its job record stays the same (every read still checks it)."""
+
+
+def _cacheable_for_s(public: JobPublic, settings) -> float:
+    """Seconds the body may be served again while the record is unchanged; 0: build it on every read
+    (``api.job_cache`` says why for each case)."""
+    if public.waiting is not None or public.queue_position is not None:
+        return 0.0
+    if public.callback_url and public.state not in ("queued", "running"):
+        return 0.0
+    if any(o.expires_at is not None for o in public.outputs):
+        return settings.s3_presign_expiry_s / 2
+    return CACHE_FRESH_S
 
 
 @router.delete("/{job_id}", status_code=204, response_class=Response,
