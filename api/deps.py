@@ -8,6 +8,7 @@ from collections.abc import Iterator
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
+from fastapi.concurrency import run_in_threadpool
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
@@ -20,11 +21,15 @@ from worker.store import ArtifactStore
 _bearer = HTTPBearer(auto_error=False)
 
 
-def get_settings(request: Request) -> Settings:
+# The dependencies that do no I/O are ``async def``: FastAPI runs a plain ``def`` dependency in its thread pool,
+# one thread hop each, and a status read's four hops cost more than its (cached) body (BENCHMARKS.md, Service).
+
+
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_store(request: Request) -> ArtifactStore:
+async def get_store(request: Request) -> ArtifactStore:
     return request.app.state.store
 
 
@@ -47,7 +52,7 @@ def is_local_client(request: Request) -> bool:
         return False
 
 
-def get_owner(
+async def get_owner(
     request: Request,
     settings: Annotated[Settings, Depends(get_settings)],
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
@@ -73,10 +78,11 @@ def get_owner(
     return owner_of(given)
 
 
-def rate_limited_owner(request: Request, owner: Annotated[str, Depends(get_owner)]) -> str:
+async def rate_limited_owner(request: Request, owner: Annotated[str, Depends(get_owner)]) -> str:
     """The caller, after spending one request from its rate budget (429 with Retry-After when empty)."""
     buckets: TokenBuckets | RedisWindows = request.app.state.rate_buckets
-    wait_s = buckets.take(owner)
+    # the in-process bucket is a few arithmetic operations; Redis is I/O, kept off the event loop
+    wait_s = buckets.take(owner) if isinstance(buckets, TokenBuckets) else await run_in_threadpool(buckets.take, owner)
     if wait_s > 0:
         raise HTTPException(
             status_code=429,
