@@ -26,7 +26,7 @@ import datetime as dt
 from collections import defaultdict
 from dataclasses import dataclass
 
-from sqlalchemy import func, select
+from sqlalchemy import String, cast, func, select
 from sqlalchemy.orm import Session
 
 from worker import estimates
@@ -75,20 +75,24 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
                 now: dt.datetime | None = None) -> list[Queued]:
     """The queued stage runs of ``queue``, first to run first."""
     now = now or utcnow()
+    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
+    # params and plan in Python was most of a submit's reply with 200 jobs queued (BENCHMARKS.md, Service).
     rows = session.execute(
         select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
-               Job.owner, Job.state, Job.params, Job.plan)
+               Job.owner, Job.state, Job.params["preset"].as_string(),
+               cast(Job.plan, String).like('%"drape"%'))
         .join(Job, Job.id == StageRun.job_id)
         .where(StageRun.queue == queue, StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
     ).all()
     if not rows:
         return []
     queued = []
-    for run_id, job_id, stage, position, queued_at, seq, owner, state, params, plan_names in rows:
-        preset = str((params or {}).get("preset"))
-        waited = max(0.0, (now - as_utc(queued_at)).total_seconds()) if queued_at else 0.0
-        lane = max(0, lane_of(preset, plan_names) - int(waited // lane_aging_s))
-        queued.append(Queued(run_id, job_id, stage, position, as_utc(queued_at), seq, owner, state == "running",
+    for run_id, job_id, stage, position, queued_at, seq, owner, state, preset, drapes in rows:
+        preset = str(preset)
+        queued_at = as_utc(queued_at)
+        waited = max(0.0, (now - queued_at).total_seconds()) if queued_at else 0.0
+        lane = max(0, lane_of(preset, ["drape"] if drapes else None) - int(waited // lane_aging_s))
+        queued.append(Queued(run_id, job_id, stage, position, queued_at, seq, owner, state == "running",
                              preset, lane))
     served = dict(session.execute(
         select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
