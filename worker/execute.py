@@ -423,16 +423,28 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
     """
     import datetime as dt
 
+    url = settings.resolved_database_url()
     now = utcnow()
     requeued: list[tuple[str, str]] = []
-    with session_scope(settings.resolved_database_url()) as session:
+    with session_scope(url) as session:
         runs = session.scalars(
             select(StageRun).join(Job, Job.id == StageRun.job_id)
             .where(StageRun.state == "running", Job.state.in_(("queued", "running")))
         ).all()
-        for run in runs:
-            expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
-            if not (expired or (worker is not None and run.worker == worker)):
+    for run in runs:
+        expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
+        if not (expired or (worker is not None and run.worker == worker)):
+            continue
+        # One orphan per transaction, its job row locked first as every writer does. A run row someone else holds
+        # locked (its worker recording its finish this moment, a claim) is skipped until the next sweep: waiting
+        # for it while holding the job row would stall that job's progress writes (the fault campaign's gate
+        # found it: the stage's progress waited on the sweeper, the sweeper on the run row).
+        with session_scope(url) as session:
+            jobs.lock_job(session, run.job_id)
+            held = session.scalar(
+                select(StageRun.id).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
+                                          StageRun.state == "running").with_for_update(skip_locked=True))
+            if held is None:
                 continue
             hard_limit_s = settings.hard_limit_s(run.stage)
             if run.started_at is not None and as_utc(run.started_at) + dt.timedelta(seconds=hard_limit_s) < now:
@@ -442,11 +454,9 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
                                message=f"stage {run.stage!r} ran past its {hard_limit_s} s hard limit")
                 continue
             jobs.touch_job(session, run.job_id)
-            result = session.execute(
-                update(StageRun).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
-                                       StageRun.state == "running")
-                .values(state="queued", claim_token=None, lease_expires_at=None, queued_at=now)
+            session.execute(
+                update(StageRun).where(StageRun.id == run.id)
+                .values(state="queued", claim_token=None, lease_expires_at=None, queued_at=utcnow())
             )
-            if result.rowcount == 1:
-                requeued.append((run.job_id, run.stage))
+            requeued.append((run.job_id, run.stage))
     return requeued

@@ -25,14 +25,17 @@ from garmentdreamer_client import Client
 from tests.service import faults
 from tests.service.conftest import make_settings
 from tests.service.servers import SeaweedS3, wait_for
+from pipeline.stage import JobParams
 from worker import jobs
 from worker.db import session_scope
+from worker.execute import requeue_orphans
 
 PROMPT = "a red t-shirt"
 CHEAP_DRAPE = {"drape": True, "motion": "rest", "seconds": 0.25, "fps": 4.0}
 """The cheapest drape the product allows that still simulates: a settle frame and a motion frame (4 fps)."""
-LEASE_S = 3.0
-"""A killed child's stage is taken back after its lease runs out; short, so the campaign does not wait long."""
+LEASE_S = 10.0
+"""A killed child's stage is taken back after its lease runs out: short, so the campaign does not wait long, but
+not so short that a live stage loses it (3 s did, at a load average of 9 on 2 cores: its renewals came late)."""
 
 
 def _attempts(settings, job_id) -> dict[str, int]:
@@ -54,23 +57,31 @@ def test_sigkill_mid_every_preview_stage_loses_nothing_and_reruns_only_the_kille
     settings = make_settings(config)
     url = settings.resolved_database_url()
     worker = start_worker(config, name="faults@test")
-    # (stage, attempt to kill, what dies): the child in each preview stage; export's second attempt loses the
-    # whole worker (no main process left to redeliver: the restarted one resumes its own orphaned stage)
-    kills = [("splats", 1, "child"), ("deform", 1, "child"), ("texture", 1, "child"), ("drape", 1, "child"),
-             ("export", 1, "child"), ("export", 2, "worker")]
+    # (stage, attempt to kill, when, what dies): the child in each preview stage; export's second attempt loses the
+    # whole worker (no main process left to redeliver: the restarted one resumes its own orphaned stage). Splats
+    # and texture make their previews last, so they die early (at their first progress), which keeps the campaign
+    # short; deform (a preview halfway), drape and export die after a preview that their next attempt must not
+    # write over.
+    kills = [("splats", 1, "progress", "child"), ("deform", 1, "preview", "child"),
+             ("texture", 1, "progress", "child"), ("drape", 1, "preview", "child"),
+             ("export", 1, "preview", "child"), ("export", 2, "preview", "worker")]
     with live_server(settings) as server, Client(server.url) as client:
         job = client.submit(PROMPT, seed=11, options=CHEAP_DRAPE)
         assert job.stages and [s.name for s in job.stages][-2:] == ["drape", "export"]
         previews_seen: dict[str, int] = {}
-        for stage, attempt, what in kills:
-            faults.wait_event(settings, job.id, "stage_started", 300, stage=stage, attempt=attempt)
+        for stage, attempt, when, what in kills:
+            faults.wait_event(settings, job.id, "stage_started", 600, stage=stage, attempt=attempt)
             with faults.gated(url, job.id, stage) as gate:
                 assert (gate.state, gate.attempts) == ("running", attempt), f"{stage}: the gate came too late"
-                seen = previews_seen.get(stage, 0)
-                wait_for(lambda: sum(1 for e in faults.events(settings, job.id)
-                                     if e["type"] == "preview" and e["stage"] == stage) > seen,
-                         300, 0.05, f"a preview of {stage} attempt {attempt}")
-                previews_seen[stage] = seen + 1
+                if when == "progress":
+                    wait_for(lambda: _job_row(settings, job.id).stage_progress > 0.05, 600, 0.05,
+                             f"{stage} attempt {attempt} under way")
+                else:
+                    seen = previews_seen.get(stage, 0)
+                    wait_for(lambda: sum(1 for e in faults.events(settings, job.id)
+                                         if e["type"] == "preview" and e["stage"] == stage) > seen,
+                             600, 0.05, f"a preview of {stage} attempt {attempt}")
+                    previews_seen[stage] = seen + 1
                 if what == "child":
                     faults.kill_pool_child(worker.process.pid)
                 else:
@@ -78,7 +89,7 @@ def test_sigkill_mid_every_preview_stage_loses_nothing_and_reruns_only_the_kille
             if what == "worker":
                 worker = start_worker(config, name="faults@test")  # same name: it takes back its own stage
 
-        final = client.wait(job.id, timeout_s=600)
+        final = client.wait(job.id, timeout_s=900)
         assert final.state == "succeeded", (final.error, worker.log_tail())
         assert _attempts(settings, job.id) == {"parse": 1, "template": 1, "splats": 2, "deform": 2, "texture": 2,
                                                "drape": 2, "export": 3}
@@ -100,6 +111,31 @@ def test_sigkill_mid_every_preview_stage_loses_nothing_and_reruns_only_the_kille
         glb = next(o for o in final.outputs if o.name == "export/garment.glb")
         body = httpx.get(glb.url).content
         assert body[:4] == b"glTF" and hashlib.sha256(body).hexdigest() == glb.sha256
+
+
+def test_the_sweeper_skips_a_run_row_held_locked_and_never_stalls_the_jobs_writes(distributed_config):
+    """PostgreSQL: a sweeper that met a locked run row while holding its job row stalled that job's progress writes
+    (found by this campaign's gate). It skips such a row until its next sweep."""
+    settings = make_settings(distributed_config)
+    url = settings.resolved_database_url()
+    with session_scope(url) as session:
+        job_id = jobs.create_job(session, owner="anonymous", idempotency_key=None,
+                                 params=JobParams(prompt=PROMPT, options={"until": "template"})).id
+    with session_scope(url) as session:  # a lease that has already run out: an orphan for the sweeper
+        claim = jobs.claim_stage(session, job_id, "parse", worker="gone@test", lease_s=0.001)
+    with faults.gated(url, job_id, "parse"):
+        started = time.monotonic()
+        assert requeue_orphans(settings) == []  # skipped, not waited for
+        with session_scope(url) as session:  # the stage's own progress write goes through meanwhile
+            jobs.record_progress(session, claim, 0.5, "halfway", store_event=False)
+        assert time.monotonic() - started < 5
+    assert requeue_orphans(settings) == [(job_id, "parse")]  # the next sweep takes it
+    assert {r.stage: r.state for r in jobs_runs(settings, job_id)}["parse"] == "queued"
+
+
+def jobs_runs(settings, job_id):
+    with session_scope(settings.resolved_database_url()) as session:
+        return jobs.stage_runs(session, job_id)
 
 
 def _distributed_private(tmp_path, distributed_config, **overrides):
