@@ -8,6 +8,7 @@ nothing is downloaded. Importable without torch (the API uses it): the folder va
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 from pathlib import Path
@@ -23,10 +24,17 @@ def _has_model(folder: str | None) -> bool:
     return bool(folder) and (Path(folder).expanduser() / "model_index.json").is_file()
 
 
+@functools.lru_cache(maxsize=1)
+def _diffusers_installed() -> bool:
+    """Whether diffusers is importable here (looked up once: every submit asks, and the import system's search
+    was a few percent of a submit's time)."""
+    return importlib.util.find_spec("diffusers") is not None
+
+
 def local_plugins() -> list[str]:
     """The plug-ins this process could run: the embedded ones, and each model one whose folder is here."""
     offered = list(EMBEDDED)
-    if importlib.util.find_spec("diffusers") is not None:
+    if _diffusers_installed():
         offered += [name for name, env in MODEL_PLUGINS.items() if _has_model(os.environ.get(env))]
     return offered
 
