@@ -11,6 +11,8 @@ import mimetypes
 import os
 import shutil
 import signal
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -101,12 +103,14 @@ class StageExecution:
         if claim is None:
             return None
         self.claim = claim
+        keeper = _start_lease_keeper(self.db_url, claim, self.settings.stage_lease_s)
         heartbeat = threading.Thread(target=self._heartbeat, name=f"lease-{self.job_id[:8]}", daemon=True)
         heartbeat.start()
         try:
             return self._run_claimed()
         finally:
             self.live.running = False
+            _stop_lease_keeper(keeper)
             if self._workdir is not None:
                 shutil.rmtree(self._workdir, ignore_errors=True)
 
@@ -394,6 +398,34 @@ class StageExecution:
                 if time.monotonic() - canceled_at >= CANCEL_GRACE_S:
                     _interrupt_main_thread()
                     return
+
+
+def _start_lease_keeper(db_url: str, claim: jobs.Claim, lease_s: float) -> subprocess.Popen | None:
+    """The attempt's lease renewed from a process of its own (``worker.lease_keeper``: a stage holding the GIL
+    starves the heartbeat thread). None if it cannot start: the heartbeat thread still renews."""
+    from worker.lease_keeper import URL_VARIABLE
+
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-m", "worker.lease_keeper", claim.job_id, claim.stage, claim.token, str(lease_s),
+             str(os.getpid())],
+            stdin=subprocess.PIPE, env={**os.environ, URL_VARIABLE: db_url}, cwd=Path(__file__).resolve().parents[1],
+        )
+    except OSError:
+        log.exception("lease keeper of stage %s of job %s not started", claim.stage, claim.job_id)
+        return None
+
+
+def _stop_lease_keeper(keeper: subprocess.Popen | None) -> None:
+    """Close its pipe (it stops within one renewal interval's select) and reap it."""
+    if keeper is None:
+        return
+    try:
+        keeper.stdin.close()
+        keeper.wait(timeout=5)
+    except (OSError, subprocess.TimeoutExpired):
+        keeper.kill()
+        keeper.wait()
 
 
 def _interrupt_main_thread() -> None:
