@@ -57,7 +57,7 @@ def _short_seconds(seconds: float) -> str:
 
 @dataclass(frozen=True)
 class Output:
-    """One main output of an ended job: ``kind`` (glb, obj, obj_material, obj_texture, obj_normal_map, preview,
+    """One main output of an ended job: ``kind`` (glb, obj_zip, obj, obj_material, obj_texture, obj_normal_map, preview,
     gaussians, draped_glb, animation_glb), ``url`` (presigned S3, or the API's own path), ``expires_at`` (of a
     presigned URL; None: no expiry)."""
 
