@@ -152,8 +152,9 @@ class OutputPublic(BaseModel):
          "size": 482113, "sha256": "5e1f...", "expires_at": None}]})
 
     name: str = Field(description="<stage>/<file>, as in /v1/jobs/{id}/artifacts")
-    kind: str = Field(description="glb, obj_zip (OBJ + MTL + textures), obj, obj_material, obj_texture, obj_normal_map, preview, gaussians, "
-                                  "draped_glb, animation_glb (pattern, once a stage writes sewing patterns)")
+    kind: str = Field(description="glb, obj_zip (OBJ + MTL + textures), obj, obj_material, obj_texture, "
+                                  "obj_normal_map, preview, gaussians, draped_glb, animation_glb (pattern, once a "
+                                  "stage writes sewing patterns)")
     url: str = Field(description="where to download it: a presigned S3 URL (S3 store), or this API's own download "
                                  "path (local store; send the API key)")
     size: int = Field(description="bytes")
