@@ -77,7 +77,8 @@ def _commit_and_notify(settings: Settings, job_id: str) -> None:
 class StageExecution:
     """One attempt at one stage; ``run()`` returns the next stage to enqueue (or None)."""
 
-    def __init__(self, settings: Settings, store: ArtifactStore, job_id: str, stage_name: str, worker: str) -> None:
+    def __init__(self, settings: Settings, store: ArtifactStore, job_id: str, stage_name: str, worker: str,
+                 *, lease_keeper: bool = False) -> None:
         self.settings = settings
         self.db_url = settings.resolved_database_url()
         self.store = store
@@ -85,6 +86,9 @@ class StageExecution:
         self.stage = get_stage(stage_name)
         self.worker = worker
         self.live = _LiveState()
+        self.lease_keeper = lease_keeper
+        """Also renew the lease from a process of its own (``worker.lease_keeper``): what worker tasks do. A test
+        that runs a stage in its own process leaves it out (no sweeper races it; ~0.7 s of CPU a stage saved)."""
         self.claim: jobs.Claim | None = None
         """Set once this attempt holds the stage; None: it was not ours to run (taken, finished or ended)."""
         self._last_db_progress = 0.0
@@ -103,7 +107,7 @@ class StageExecution:
         if claim is None:
             return None
         self.claim = claim
-        keeper = _start_lease_keeper(self.db_url, claim, self.settings.stage_lease_s)
+        keeper = _start_lease_keeper(self.db_url, claim, self.settings.stage_lease_s) if self.lease_keeper else None
         heartbeat = threading.Thread(target=self._heartbeat, name=f"lease-{self.job_id[:8]}", daemon=True)
         heartbeat.start()
         try:

@@ -63,7 +63,7 @@ def _run_ticket(worker: str, queue: str, named: tuple[str, str]) -> tuple[str, s
     for _ in range(MAX_PICKS):
         chosen = _choose(settings, queue, skip) if settings.scheduler == "fair" else None
         job_id, stage = chosen or named  # nothing else queued: the named run (a redelivery may still claim it)
-        execution = StageExecution(settings, make_store(settings), job_id, stage, worker=worker)
+        execution = StageExecution(settings, make_store(settings), job_id, stage, worker=worker, lease_keeper=True)
         try:
             next_stage = execution.run()
         except TransientError as exc:
