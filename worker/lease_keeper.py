@@ -9,7 +9,8 @@ stops at once, so a dead attempt's lease still runs out as before.
 
 Input: the database URL on the environment (``GARMENTDREAMER_LEASE_DATABASE_URL``, never on the command line, where
 ``ps`` shows it); job id, stage, claim token and lease seconds as arguments. It exits when its stdin closes, when
-its parent is gone, or when the claim is no longer held (another attempt took the stage, or it ended).
+its parent is gone, or when the claim is no longer held (another attempt took the stage, it ended, or its lease ran
+out before a renewal came).
 """
 
 from __future__ import annotations
@@ -18,10 +19,13 @@ import os
 import select
 import sys
 
+import datetime as dt
+
+from sqlalchemy import update
 from sqlalchemy.exc import SQLAlchemyError
 
-from worker.db import session_scope
-from worker.jobs import Claim, renew_lease
+from worker.db import StageRun, session_scope, utcnow
+from worker.jobs import Claim
 
 URL_VARIABLE = "GARMENTDREAMER_LEASE_DATABASE_URL"
 
@@ -37,10 +41,23 @@ def keep(db_url: str, claim: Claim, lease_s: float, parent_pid: int) -> str:
             return "parent gone"
         try:
             with session_scope(db_url) as session:
-                if not renew_lease(session, claim, lease_s):
+                if not renew_unexpired(session, claim, lease_s):
                     return "claim lost"
         except SQLAlchemyError:
             continue  # the database is away: the next tick tries again (as the heartbeat does)
+
+
+def renew_unexpired(session, claim: Claim, lease_s: float) -> bool:
+    """Renew the lease only while it has not run out: an expired lease is the sweeper's to re-queue, and a keeper
+    that outlived its attempt by one renewal (its last write waited on a lock) must not bring it back."""
+    now = utcnow()
+    result = session.execute(
+        update(StageRun)
+        .where(StageRun.job_id == claim.job_id, StageRun.stage == claim.stage, StageRun.claim_token == claim.token,
+               StageRun.state == "running", StageRun.lease_expires_at > now)
+        .values(lease_expires_at=now + dt.timedelta(seconds=lease_s))
+    )
+    return result.rowcount == 1
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -16,12 +16,12 @@ from worker.execute import _start_lease_keeper, _stop_lease_keeper
 LEASE_S = 0.4
 
 
-def _claimed(settings) -> jobs.Claim:
+def _claimed(settings, lease_s: float = 30.0) -> jobs.Claim:
     with session_scope(settings.resolved_database_url()) as session:
         job_id = jobs.create_job(session, owner="anonymous", idempotency_key=None,
                                  params=JobParams(prompt="a red t-shirt", options={"until": "template"})).id
     with session_scope(settings.resolved_database_url()) as session:
-        return jobs.claim_stage(session, job_id, "parse", worker="w@test", lease_s=LEASE_S)
+        return jobs.claim_stage(session, job_id, "parse", worker="w@test", lease_s=lease_s)
 
 
 def _lease_left_s(settings, claim) -> float:
@@ -55,8 +55,8 @@ def test_the_lease_is_renewed_while_the_stage_holds_the_gil_and_no_longer_once_i
     ticker = threading.Thread(target=tick)
     ticker.start()
     try:
-        time.sleep(2 * LEASE_S)  # past the claim's own lease: only the keeper keeps it now, once it has started
-        wait_for(lambda: _lease_left_s(embedded_settings, claim) > 0, 60, 0.05, "the keeper renewing")
+        # the claim's lease is long enough for the keeper to start (its imports); its renewals make it LEASE_S
+        wait_for(lambda: _lease_left_s(embedded_settings, claim) < 2 * LEASE_S, 60, 0.05, "the keeper renewing")
         held_s = _hold_the_gil(6 * LEASE_S)
         assert _lease_left_s(embedded_settings, claim) > 0  # renewed throughout: the lease never ran out
     finally:
@@ -69,6 +69,16 @@ def test_the_lease_is_renewed_while_the_stage_holds_the_gil_and_no_longer_once_i
     assert keeper.returncode == 0
     time.sleep(2 * LEASE_S)
     assert _lease_left_s(embedded_settings, claim) < 0  # an ended attempt's lease runs out as before
+
+
+def test_the_keeper_never_renews_a_lease_that_ran_out(embedded_settings):
+    """A dead attempt's keeper whose last renewal waited on a lock must not bring its lease back."""
+    claim = _claimed(embedded_settings, lease_s=0.001)
+    time.sleep(0.05)
+    keeper = _start_lease_keeper(embedded_settings.resolved_database_url(), claim, LEASE_S)
+    keeper.wait(timeout=30)
+    assert keeper.returncode == 0 and _lease_left_s(embedded_settings, claim) < 0
+    _stop_lease_keeper(keeper)
 
 
 def test_the_keeper_stops_once_another_attempt_holds_the_stage(embedded_settings):
