@@ -8,8 +8,10 @@
 
 The restart tests use servers of their own (``tests/service/faults.py``): the machine's Redis and PostgreSQL are
 shared. Kills land mid-stage deterministically: a gate (a row lock) holds the stage short of its uploads until the
-kill (see ``faults.py``). Cost: one draft job with the cheapest real drape (2 frames at 4 fps) and five re-run
-stages, and three template jobs.
+kill (see ``faults.py``). Cost: one draft job with the cheapest real drape (a settle and a motion frame at 4 fps)
+and six re-run stage attempts (splats and texture die early; deform halfway), then three template jobs and their
+resubmissions. Measured at a load average of 5-6 on 2 cores: 443 s for the kill test, 19-46 s for each restart test,
+9.5 min for the file (over the 4 min it was meant to take; a quiet machine has not been seen this session).
 """
 
 from __future__ import annotations
