@@ -8,7 +8,7 @@
 
 The restart tests use servers of their own (``tests/service/faults.py``): the machine's Redis and PostgreSQL are
 shared. Kills land mid-stage deterministically: a gate (a row lock) holds the stage short of its uploads until the
-kill (see ``faults.py``). Cost: one draft job with the cheapest real drape (a settle and a motion frame at 4 fps)
+kill (see ``faults.py``). Cost: one draft job with a cheap real drape (three frames at 4 fps)
 and six re-run stage attempts (splats and texture die early; deform halfway), then three template jobs and their
 resubmissions. Measured at a load average of 5-6 on 2 cores: 443 s for the kill test, 19-46 s for each restart test,
 9.5 min for the file (over the 4 min it was meant to take; a quiet machine has not been seen this session).
@@ -34,7 +34,7 @@ from worker.execute import requeue_orphans
 
 PROMPT = "a red t-shirt"
 CHEAP_DRAPE = {"drape": True, "motion": "rest", "seconds": 0.25, "fps": 4.0}
-"""The cheapest drape the product allows that still simulates: a settle frame and a motion frame (4 fps)."""
+"""A cheap real drape: at 4 fps, two settle frames (the drape settles 0.5 s) and one frame of motion."""
 LEASE_S = 10.0
 """A killed child's stage is taken back after its lease runs out: short, so the campaign does not wait long, but
 not so short that a live stage loses it (3 s did, at a load average of 9 on 2 cores: its renewals came late)."""
