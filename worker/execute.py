@@ -11,6 +11,8 @@ import mimetypes
 import os
 import shutil
 import signal
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -75,7 +77,8 @@ def _commit_and_notify(settings: Settings, job_id: str) -> None:
 class StageExecution:
     """One attempt at one stage; ``run()`` returns the next stage to enqueue (or None)."""
 
-    def __init__(self, settings: Settings, store: ArtifactStore, job_id: str, stage_name: str, worker: str) -> None:
+    def __init__(self, settings: Settings, store: ArtifactStore, job_id: str, stage_name: str, worker: str,
+                 *, lease_keeper: bool = False) -> None:
         self.settings = settings
         self.db_url = settings.resolved_database_url()
         self.store = store
@@ -83,6 +86,9 @@ class StageExecution:
         self.stage = get_stage(stage_name)
         self.worker = worker
         self.live = _LiveState()
+        self.lease_keeper = lease_keeper
+        """Also renew the lease from a process of its own (``worker.lease_keeper``): what worker tasks do. A test
+        that runs a stage in its own process leaves it out (no sweeper races it; ~0.7 s of CPU a stage saved)."""
         self.claim: jobs.Claim | None = None
         """Set once this attempt holds the stage; None: it was not ours to run (taken, finished or ended)."""
         self._last_db_progress = 0.0
@@ -101,12 +107,14 @@ class StageExecution:
         if claim is None:
             return None
         self.claim = claim
+        keeper = _start_lease_keeper(self.db_url, claim, self.settings.stage_lease_s) if self.lease_keeper else None
         heartbeat = threading.Thread(target=self._heartbeat, name=f"lease-{self.job_id[:8]}", daemon=True)
         heartbeat.start()
         try:
             return self._run_claimed()
         finally:
             self.live.running = False
+            _stop_lease_keeper(keeper)
             if self._workdir is not None:
                 shutil.rmtree(self._workdir, ignore_errors=True)
 
@@ -397,6 +405,34 @@ class StageExecution:
                     return
 
 
+def _start_lease_keeper(db_url: str, claim: jobs.Claim, lease_s: float) -> subprocess.Popen | None:
+    """The attempt's lease renewed from a process of its own (``worker.lease_keeper``: a stage holding the GIL
+    starves the heartbeat thread). None if it cannot start: the heartbeat thread still renews."""
+    from worker.lease_keeper import URL_VARIABLE
+
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-m", "worker.lease_keeper", claim.job_id, claim.stage, claim.token, str(lease_s),
+             str(os.getpid())],
+            stdin=subprocess.PIPE, env={**os.environ, URL_VARIABLE: db_url}, cwd=Path(__file__).resolve().parents[1],
+        )
+    except OSError:
+        log.exception("lease keeper of stage %s of job %s not started", claim.stage, claim.job_id)
+        return None
+
+
+def _stop_lease_keeper(keeper: subprocess.Popen | None) -> None:
+    """Close its pipe (it stops within one renewal interval's select) and reap it."""
+    if keeper is None:
+        return
+    try:
+        keeper.stdin.close()
+        keeper.wait(timeout=5)
+    except (OSError, subprocess.TimeoutExpired):
+        keeper.kill()
+        keeper.wait()
+
+
 def _interrupt_main_thread() -> None:
     # In a Celery prefork child SIGUSR1 is the soft-time-limit signal: it raises SoftTimeLimitExceeded in the
     # stage's thread even when the stage never reports progress. Elsewhere (eager tests) there is no such handler.
@@ -424,16 +460,28 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
     """
     import datetime as dt
 
+    url = settings.resolved_database_url()
     now = utcnow()
     requeued: list[tuple[str, str]] = []
-    with session_scope(settings.resolved_database_url()) as session:
+    with session_scope(url) as session:
         runs = session.scalars(
             select(StageRun).join(Job, Job.id == StageRun.job_id)
             .where(StageRun.state == "running", Job.state.in_(("queued", "running")))
         ).all()
-        for run in runs:
-            expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
-            if not (expired or (worker is not None and run.worker == worker)):
+    for run in runs:
+        expired = run.lease_expires_at is not None and as_utc(run.lease_expires_at) < now
+        if not (expired or (worker is not None and run.worker == worker)):
+            continue
+        # One orphan per transaction, its job row locked first as every writer does. A run row someone else holds
+        # locked (its worker recording its finish this moment, a claim) is skipped until the next sweep: waiting
+        # for it while holding the job row would stall that job's progress writes (the fault campaign's gate
+        # found it: the stage's progress waited on the sweeper, the sweeper on the run row).
+        with session_scope(url) as session:
+            jobs.lock_job(session, run.job_id)
+            held = session.scalar(
+                select(StageRun.id).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
+                                          StageRun.state == "running").with_for_update(skip_locked=True))
+            if held is None:
                 continue
             hard_limit_s = settings.hard_limit_s(run.stage)
             if run.started_at is not None and as_utc(run.started_at) + dt.timedelta(seconds=hard_limit_s) < now:
@@ -442,11 +490,10 @@ def requeue_orphans(settings: Settings, *, worker: str | None = None) -> list[tu
                 jobs.end_stage(session, claim, state="failed", code="time_limit",
                                message=f"stage {run.stage!r} ran past its {hard_limit_s} s hard limit")
                 continue
-            result = session.execute(
-                update(StageRun).where(StageRun.id == run.id, StageRun.claim_token == run.claim_token,
-                                       StageRun.state == "running")
-                .values(state="queued", claim_token=None, lease_expires_at=None, queued_at=now)
+            jobs.touch_job(session, run.job_id)
+            session.execute(
+                update(StageRun).where(StageRun.id == run.id)
+                .values(state="queued", claim_token=None, lease_expires_at=None, queued_at=utcnow())
             )
-            if result.rowcount == 1:
-                requeued.append((run.job_id, run.stage))
+            requeued.append((run.job_id, run.stage))
     return requeued
