@@ -40,5 +40,10 @@ run: install
 test: install-test
 	$(PY) -m pytest $(PYTEST_ARGS)
 
+# The SIGKILL fault campaign (tests/service/test_fault_campaign.py, marked campaign): about 7 minutes on 2 cores,
+# kept out of `make test` so the whole suite stays within CI's time.
+test-faults: install-test
+	$(PY) -m pytest -m campaign tests/service/test_fault_campaign.py
+
 clean:
 	rm -rf $(VENV) node_modules out .pytest_cache

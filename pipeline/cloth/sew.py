@@ -181,7 +181,11 @@ def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray,
     merged = np.zeros((len(keep), 3))
     np.add.at(merged, new_index, x)
     merged /= np.bincount(new_index)[:, None]
-    return Welded(merged, new_index[faces], panel_id[keep], uv[faces], new_index)
+    welded_faces = new_index[faces]
+    # a triangle with two corners on one seam (the fabric of a tuck folded shut) closes to nothing: drop it
+    whole = (welded_faces[:, 0] != welded_faces[:, 1]) & (welded_faces[:, 1] != welded_faces[:, 2]) & (
+        welded_faces[:, 0] != welded_faces[:, 2])
+    return Welded(merged, welded_faces[whole], panel_id[keep], uv[faces][whole], new_index)
 
 
 def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 
 from pipeline.pattern.model import Pattern, PatternPanel
 
-MIN_ANGLE_DEG = 32.0
+MIN_ANGLE_DEG = 28.0
 """Triangle's quality bound; the sewn garment must keep >= 20 deg after the cloth has moved it."""
 
 

@@ -53,6 +53,7 @@ def _job_row(settings, job_id):
 
 
 @pytest.mark.slow
+@pytest.mark.campaign
 def test_sigkill_mid_every_preview_stage_loses_nothing_and_reruns_only_the_killed_stage(
         distributed_config, start_worker, live_server):
     config = {**distributed_config, "stage_lease_s": LEASE_S}
