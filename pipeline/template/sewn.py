@@ -53,6 +53,9 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
                            progress=lambda f, m: progress(0.05 + 0.8 * f, m))
     except SewingFailed as exc:
         raise TemplateError(f"template: {exc}") from None
+    except ValueError as exc:
+        # the engine refusing the welded mesh (e.g. an edge it cannot pair) is this garment's failure, not the job's
+        raise TemplateError(f"template: the cloth engine refused the sewn {pattern.kind}: {exc}") from None
     sew_s = time.perf_counter() - started
     mark_warm()
     g = sewn.garment

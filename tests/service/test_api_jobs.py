@@ -213,6 +213,9 @@ def test_choices_list_the_plugins_and_motions_submit_accepts(client, tmp_path, m
     for key, values in (("guidance", choices["guidance"]), ("normals", choices["normals"])):
         for value in values:
             response = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {key: value}})
+            if value == "capture":  # a capture comes with its file, on the upload route
+                assert response.status_code == 422 and "/v1/jobs/capture" in response.text, response.text
+                continue
             assert response.status_code in (202, 429), response.text
     for motion in choices["motions"]:
         options = {"drape": True, "motion": motion}
