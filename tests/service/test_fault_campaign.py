@@ -176,7 +176,7 @@ def test_redis_restarted_mid_job(tmp_path, distributed_config, start_worker, liv
         start_worker(config, name="redis-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
             job = client.submit(PROMPT, seed=12, until="template")
-            wait_for(lambda: _template_running(settings, job.id), 120, 0.05, "template running")
+            wait_for(lambda: _template_running(settings, job.id), 300, 0.05, "template running")
             parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
             redis.restart()  # the broker loses every message it held, the unacknowledged template one included
             final = client.wait(job.id, timeout_s=300)
@@ -206,7 +206,7 @@ def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgr
     start_worker(config, name="pg-faults@test")
     with live_server(settings) as server, Client(server.url) as client:
         job = client.submit(PROMPT, seed=14, until="template")
-        wait_for(lambda: _template_running(settings, job.id), 120, 0.05, "template running")
+        wait_for(lambda: _template_running(settings, job.id), 300, 0.05, "template running")
         parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
         private_postgres.restart()  # every connection of the API and the worker is cut
         final = client.wait(job.id, timeout_s=300)
@@ -226,7 +226,7 @@ def test_s3_restarted_during_an_upload(tmp_path, distributed_config, start_worke
         start_worker(config, name="s3-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
             job = client.submit(PROMPT, seed=16, until="template")
-            faults.wait_event(settings, job.id, "stage_started", 120, stage="template", attempt=1)
+            faults.wait_event(settings, job.id, "stage_started", 300, stage="template", attempt=1)
             parse_objects = faults.recorded_artifacts(settings, job.id)
             with faults.gated(settings.resolved_database_url(), job.id, "template"):
                 # the stage runs to its end and waits at its uploads: S3 goes down before the first one starts

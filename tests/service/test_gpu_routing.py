@@ -47,7 +47,8 @@ def test_a_model_plugin_no_worker_has_is_refused_and_not_offered(embedded_settin
         monkeypatch.delenv(env, raising=False)
     with TestClient(create_app(embedded_settings), client=LOCAL_CLIENT) as client:
         choices = client.get("/v1/choices").json()
-        assert choices["guidance"] == ["embedded"] and choices["normals"] == ["embedded"]
+        # a capture needs no model folder: the user brings the Gaussians
+        assert choices["guidance"] == ["embedded", "capture"] and choices["normals"] == ["embedded"]
         refused = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "diffusion"}})
         assert refused.status_code == 422
         error = refused.json()["error"]
@@ -59,7 +60,7 @@ def test_a_model_plugin_no_worker_has_is_refused_and_not_offered(embedded_settin
 
         # a live GPU worker that has the Stable Diffusion folder: offered and accepted, though the API has none
         _beat(embedded_settings, "gpu@host", [*plugins.EMBEDDED, "guidance:diffusion"])
-        assert client.get("/v1/choices").json()["guidance"] == ["embedded", "diffusion"]
+        assert client.get("/v1/choices").json()["guidance"] == ["embedded", "diffusion", "capture"]
         accepted = client.post("/v1/jobs", json={"prompt": "a red skirt", "options": {"guidance": "diffusion"}})
         assert accepted.status_code == 202, accepted.text
         assert client.post("/v1/jobs", json={"prompt": "a skirt", "options": {"normals": "marigold"}}).status_code == 422
