@@ -13,7 +13,7 @@ from pipeline.template.params import SeedVariation
 
 KINDS: tuple[str, ...] = (
     "t-shirt", "long-sleeve shirt", "tank top", "sweatshirt", "hoodie", "cardigan", "jacket", "coat",
-    "dress", "sleeveless dress", "skirt", "pleated skirt", "a-line skirt", "pencil skirt",
+    "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
 )
 """Garment kinds the pattern library sews. Jumpsuits are not sewn yet (they keep the distance-field template)."""
