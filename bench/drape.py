@@ -24,7 +24,8 @@ from bench._drape_previous.elastic import ClothElasticity, ClothMaterial, build_
 from bench._drape_previous.solver import ClothSolver, SolverConfig
 from pipeline.body import load_body
 from pipeline.body.pose import bone_labels, make_proxy, pose_body
-from pipeline.drape.drape import DrapeConfig, DrapeRequest, _outward, drape_garment
+from pipeline.drape.drape import DrapeConfig, DrapeRequest, drape_garment
+from pipeline.geometry.normals import outward_faces
 from pipeline.drape.fit import FitConfig, pbd_fit
 from pipeline.drape.motion import motion_rotations
 from pipeline.presets import TemplateConfig
@@ -78,7 +79,7 @@ def previous_solver(vertices, faces, frames: int, fps: float = 24.0, substeps: i
     posed = pose_body(rotations)
     proxy = make_proxy(posed.vertices_m[0], posed.faces, 6000)
     body_frames = proxy.apply(posed.vertices_m)
-    body_faces = _outward(body_frames[0], proxy.faces)
+    body_faces = outward_faces(body_frames[0], proxy.faces)
     fitted, _ = pbd_fit(vertices, faces, body_frames[0], body_faces, FitConfig())
     config = SolverConfig()
     scene = ContactScene.build(fitted, faces, body_frames[0], body_faces, config.dhat_m)

@@ -17,6 +17,7 @@ import numpy as np
 
 from pipeline.body.shape import BodyShape
 from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
+from pipeline.geometry.normals import outward_faces
 from pipeline.cloth.fabrics import fabric_for
 from pipeline.cloth.piece import piece_from_surface
 from pipeline.cloth.simulate import ClothSim, Schedule
@@ -101,13 +102,6 @@ def _check_garment(vertices: np.ndarray, faces: np.ndarray) -> None:
         raise InvalidInput("garment: expected [T, 3] triangle indices into its vertices", field="garment")
 
 
-def _outward(body_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Body faces wound counter-clockwise seen from outside (newton culls back-face contacts)."""
-    tri = body_m[faces]
-    signed_volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
-    return faces if signed_volume > 0 else faces[:, ::-1].copy()
-
-
 def _bounds(frames_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     flat = frames_m.reshape(-1, 3)
     return flat.min(0) - COLLIDER_BOUNDS_PAD_M, flat.max(0) + COLLIDER_BOUNDS_PAD_M
@@ -164,7 +158,7 @@ def drape_garment(
     frames_full = pose_body(rotations, target_shape)
     proxy = make_proxy(frames_full.vertices_m[0], frames_full.faces, config.body_faces)
     body_frames = proxy.apply(frames_full.vertices_m)
-    body_faces = _outward(body_frames[0], proxy.faces)
+    body_faces = outward_faces(body_frames[0], proxy.faces)
     report(0.05, "body posed")
 
     placed = garment_m

@@ -27,6 +27,14 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return unit[inverse]
 
 
+def outward_faces(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """A closed mesh's faces wound counter-clockwise seen from outside (positive signed volume); newton's cloth
+    contact culls back faces."""
+    tri = np.asarray(vertices, dtype=np.float64)[faces]
+    signed_volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
+    return faces if signed_volume > 0 else faces[:, ::-1].copy()
+
+
 def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit tangents ``[N, 3]`` perpendicular to each unit normal ``[N, 3]`` and to each other.
 

@@ -9,11 +9,9 @@ import numpy as np
 from pipeline.parse.spec import GarmentSpec
 from pipeline.pattern.design import GarmentDesign
 from pipeline.pattern.fit import arm_girth_m, shoulder_line
-from pipeline.pattern.library.common import stitch
+from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, stitch
 from pipeline.pattern.library.garments import top_pattern
-from pipeline.pattern.library.skirt import SkirtCut, skirt_panel
-from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC
-from pipeline.pattern.library.skirt import skirt_pattern
+from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, SkirtCut, side_seams, skirt_panel, skirt_pattern
 from pipeline.pattern.library.tops import BodiceCut, SleeveCut
 from pipeline.pattern.library.trousers import TrouserCut, trouser_pattern
 from pipeline.pattern.model import Pattern
@@ -126,14 +124,10 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
     waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
     top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
-    from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M
-
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * bodice.hem_half_m)
     s_front, s_back = skirt_panel("skirt_front", skirt, FRONT_ARC), skirt_panel("skirt_back", skirt, BACK_ARC)
-    from pipeline.pattern.library.skirt import side_seams
-
     f, b = top.panel("front"), top.panel("back")
     stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + (
         stitch(f, "hem", s_front, "top_0"), stitch(b, "hem", s_back, "top_0"))

@@ -7,20 +7,17 @@ import numpy as np
 
 
 def face_min_angles_deg(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = vertices[faces]
-    out = np.full(len(faces), 180.0)
-    for k in range(3):
-        a, b, c = tri[:, k], tri[:, (k + 1) % 3], tri[:, (k + 2) % 3]
-        u, v = b - a, c - a
-        cos = (u * v).sum(1) / np.maximum(np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-18)
-        out = np.minimum(out, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
-    return out
+    """Each face's smallest corner angle (degrees)."""
+    from pipeline.geometry.quality import corner_angles_deg
+
+    return corner_angles_deg(vertices, faces).min(axis=1)
 
 
 def relax_thin_triangles(vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, rounds: int = 30,
                          step: float = 0.5) -> np.ndarray:
     """Move the corners of triangles under ``min_angle_deg`` (+1 deg of margin) part way to their neighbours'
     average, within the surface's tangent plane (boundary vertices along their boundary neighbours only)."""
+    from pipeline.geometry.normals import vertex_normals
     from pipeline.geometry.topology import boundary_loops
 
     v = np.array(vertices, dtype=np.float64)
@@ -49,17 +46,8 @@ def relax_thin_triangles(vertices: np.ndarray, faces: np.ndarray, min_angle_deg:
         for x in np.flatnonzero(moving & on_boundary):
             p, q = boundary_next[int(x)]
             target[x] = 0.5 * (v[p] + v[q])
-        normals = _vertex_normals(v, faces)
+        normals = vertex_normals(v, faces)
         delta = target - v
         delta -= (delta * normals).sum(1, keepdims=True) * normals
         v[moving] += step * delta[moving]
     return v
-
-
-def _vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = v[faces]
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    out = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(out, faces[:, k], fn)
-    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-18)

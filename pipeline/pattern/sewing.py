@@ -65,10 +65,10 @@ def collision_body(body, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     from pipeline.body.pose import make_proxy
 
     proxy = make_proxy(body.vertices, body.faces, n_faces)
+    from pipeline.geometry.normals import outward_faces
+
     vertices = proxy.apply(body.vertices[None])[0]
-    tri = vertices[proxy.faces]
-    volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
-    return vertices, (proxy.faces if volume > 0 else proxy.faces[:, ::-1].copy())
+    return vertices, outward_faces(vertices, proxy.faces)
 
 
 def pattern_stitches(pattern: Pattern, meshes: list[PanelMesh]) -> list[Stitch]:

@@ -70,7 +70,8 @@ def edge_length_for_budget(area_m2: float, vertex_budget: int) -> float:
     return float(np.sqrt(2.0 * area_m2 / (np.sqrt(3.0) * vertices)))
 
 
-def _orient_outwards(body: Body, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+def orient_outwards(body: Body, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces of an open garment wound so their normals point away from the body."""
     tri = vertices[faces]
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     centres = tri.mean(axis=1)
@@ -124,7 +125,7 @@ def build_template(
             f"{REMESH_ATTEMPTS} remeshing attempts"
         )
     verts, faces = out_v, out_f
-    faces = _orient_outwards(body, verts, faces)
+    faces = orient_outwards(body, verts, faces)
     openings = label_loops(verts, boundary_loops(faces), params, body)
     if len(verts) > config.vertex_budget:
         raise TemplateError(f"template: {len(verts)} vertices exceed the budget of {config.vertex_budget}")

@@ -42,6 +42,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
     from pipeline.pattern.cut import cut_pattern
     from pipeline.pattern.design import design_from_spec
     from pipeline.pattern.sewing import expected_openings, sew_pattern
+    from pipeline.template.build import orient_outwards
 
     init_engine()
     announce_cold_start(lambda message: progress(0.02, message))
@@ -77,15 +78,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         "placement_max_stitch_gap_m": round(float(g.max_stitch_gap_m), 5),
         "sew_seconds": round(sew_s, 2),
     }
-    return SewnTemplate(g.vertices_m, _outward(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
-
-
-def _outward(body, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = vertices[faces]
-    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    centres = tri.mean(axis=1)
-    away = centres - body.distance_query().closest_points(centres)
-    return faces if np.sum(np.einsum("ij,ij->i", normals, away)) >= 0 else faces[:, ::-1].copy()
+    return SewnTemplate(g.vertices_m, orient_outwards(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
 
 
 def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:

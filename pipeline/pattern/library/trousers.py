@@ -7,9 +7,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pipeline.pattern.library.common import panel, stitch
+from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, panel, stitch
 from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, band_panel, side_seams
-from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC
 from pipeline.pattern.model import Pattern, PatternPanel, Placement
 
 CROTCH_EASE_M = 0.025
