@@ -20,13 +20,13 @@ STAGES: tuple[Stage, ...] = (
         "template.openings.json", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
     Stage("drape", "pipeline.drape.stage:run_drape",
-          optional_inputs=("spec.json", "template.ply", "coarse.ply", "fine.ply")),
+          optional_inputs=("spec.json", "template.ply", "template.body.json", "coarse.ply", "fine.ply")),
     Stage(
         "export",
         "pipeline.export.stage:run_export",
         inputs=("spec.json",),
         optional_inputs=(
-            "template.ply", "template.openings.json",
+            "template.ply", "template.openings.json", "template.body.json",
             "coarse.ply", "coarse.openings.json", "fine.ply", "fine.openings.json",
             "textured.ply", "textured.openings.json", "texture.png", "texture_normal.png",
         ),

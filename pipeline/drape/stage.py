@@ -86,10 +86,14 @@ def load_garment_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def run_drape(ctx: StageContext) -> StageResult:
     """Drape the job's most refined garment mesh on the body and play the requested motion."""
     from pipeline.export.mesh_source import load_garment
+    from pipeline.template.io import BODY_NAME, read_made_for
 
     request, config = request_from_options(ctx.params.options)
     if config.material is None:
         config = dataclasses.replace(config, material=spec_material(ctx.workdir))
+    made_for = read_made_for(ctx.workdir / BODY_NAME)
+    if made_for is not None:
+        request = dataclasses.replace(request, made_for=made_for)
     garment = load_garment(ctx.workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
     result = drape_garment(vertices, faces, request, config, progress=ctx.progress)

@@ -91,8 +91,9 @@ def run_export(ctx: StageContext) -> StageResult:
     ctx.progress(0.3, "glb and obj written")
 
     from pipeline.body import load_body
+    from pipeline.template.io import BODY_NAME, read_made_for
 
-    body = load_body()
+    body = load_body(read_made_for(ctx.path(BODY_NAME)))
     preview = render_preview(
         mesh.vertices, mesh.faces, material.base_color_srgb, body.vertices, body.faces,
         size_px=ctx.preset.export.preview_size_px, garment_uvs=mesh.uvs, garment_texture=_texture_pixels(mesh),

@@ -39,3 +39,27 @@ def openings_document(category: str, openings: list[Opening] | tuple[Opening, ..
 
 def write_openings(path: Path, category: str, openings) -> None:
     path.write_text(json.dumps(openings_document(category, openings), indent=2) + "\n")
+
+
+BODY_NAME = "template.body.json"
+"""The body the template was made for: its anny shape and the tape measurements the pattern was cut to."""
+
+
+def write_made_for(path: Path, body) -> None:
+    """``template.body.json`` for ``body`` (a pipeline.body.Body): later stages drape and preview on this body."""
+    document = {
+        "shape": body.shape.to_dict(),
+        "measurements_m": body.measurements.to_dict(),
+        "anny_version": body.anny_version,
+    }
+    path.write_text(json.dumps(document, indent=2) + "\n")
+
+
+def read_made_for(path: Path):
+    """The BodyShape a template was made for, or None when the file is absent (templates of earlier versions were
+    all made for the reference body)."""
+    from pipeline.body.shape import BodyShape
+
+    if not path.is_file():
+        return None
+    return BodyShape.from_dict(json.loads(path.read_text())["shape"])

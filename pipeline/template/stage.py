@@ -7,11 +7,14 @@ import os
 from pipeline.errors import InvalidInput
 from pipeline.parse.spec import GarmentSpec
 from pipeline.stage import StageContext, StageResult
-from pipeline.template.io import OPENINGS_NAME, PLY_NAME, write_openings, write_template_ply
+from pipeline.template.io import BODY_NAME, OPENINGS_NAME, PLY_NAME, write_made_for, write_openings, write_template_ply
 
 
 def run_template(ctx: StageContext) -> StageResult:
-    """Build the garment template on the reference body and write it with its labelled openings."""
+    """Build the garment template and write it with its labelled openings and the body it was made for.
+
+    A sewn garment is cut to the measurements of the job's ``body`` option (an anny shape; the reference body when
+    unset); the distance-field template is always made on the reference body (the drape carries it over)."""
     from pipeline.body import load_body
     from pipeline.template.build import build_template
     from pipeline.template.checks import template_metrics
@@ -23,9 +26,10 @@ def run_template(ctx: StageContext) -> StageResult:
         if isinstance(exc, InvalidInput):
             raise
         raise InvalidInput(f"spec.json: not a garment spec ({exc})", field="spec") from None
-    ctx.progress(0.0, "loading the body")
-    body = load_body()
     method = template_method(ctx.params.options, spec)
+    ctx.progress(0.0, "loading the body")
+    reference = load_body()
+    body = load_body(made_to_measure_shape(ctx.params.options)) if method == "pattern" else reference
     extra_files: list[str] = []
     extra_metrics: dict = {"method": "field"}
     template = None
@@ -40,6 +44,7 @@ def run_template(ctx: StageContext) -> StageResult:
                 raise
             # the pattern was the default, not the user's ask: keep the job going on the field template and say why
             extra_metrics = {"method": "field", "pattern_failed": str(exc)}
+            body = reference
             ctx.progress(0.5, "the sewn garment failed its checks; making the distance-field template instead")
         else:
             ctx.progress(0.9, "writing files")
@@ -52,12 +57,22 @@ def run_template(ctx: StageContext) -> StageResult:
         ctx.progress(0.9, "writing files")
     write_template_ply(ctx.path(PLY_NAME), template.vertices, template.faces)
     write_openings(ctx.path(OPENINGS_NAME), spec.category, template.openings)
+    write_made_for(ctx.path(BODY_NAME), body)
     metrics = template_metrics(
         body, template.vertices, template.faces, [o.label for o in template.openings], spec.category
     )
     metrics.update(extra_metrics)
+    metrics["made_for"] = body.shape.to_dict()
     ctx.progress(1.0, "template ready")
-    return StageResult(files=(PLY_NAME, OPENINGS_NAME, *extra_files), metrics=metrics)
+    return StageResult(files=(PLY_NAME, OPENINGS_NAME, BODY_NAME, *extra_files), metrics=metrics)
+
+
+def made_to_measure_shape(options):
+    """The anny shape a sewn garment is cut for: the job's ``body`` option (checked where the drape checks it), or
+    None for the reference body."""
+    from pipeline.drape.options import parse_drape_options
+
+    return parse_drape_options(options).shape
 
 
 TEMPLATE_METHODS = ("pattern", "field")

@@ -107,3 +107,31 @@ def test_field_is_still_there_when_asked_for(tmp_path, body):
                                            options={"template": "field"}), "template")
     result = run_template(ctx)
     assert result.metrics["method"] == "field" and "pattern.json" not in result.files
+
+
+def test_a_sewn_garment_is_cut_for_the_body_the_job_names(tmp_path, body):
+    """Made to measure: a pencil skirt for a heavier anny shape is cut to that body's waist, sewn on it without
+    crossing it, and template.body.json tells the drape and the preview which body that was."""
+    from pipeline.body import load_body
+    from pipeline.body.shape import BodyShape
+    from pipeline.stage import JobParams, StageContext
+    from pipeline.template.io import BODY_NAME, read_made_for, read_template_ply
+    from pipeline.template.stage import run_template
+
+    shape = {"weight": 0.9, "gender": 0.3}
+    heavier = load_body(BodyShape.from_dict(shape))
+    assert heavier.measurements.waist_girth_m > 1.08 * body.measurements.waist_girth_m, "needs a body that differs"
+    spec = parse_prompt("a tight black pencil skirt")
+    (tmp_path / "spec.json").write_text(spec.to_json())
+    ctx = StageContext(tmp_path, JobParams(prompt=spec.prompt, seed=0, preset="draft", options={"body": shape}),
+                       "template")
+    result = run_template(ctx)
+    assert result.metrics["method"] == "pattern" and BODY_NAME in result.files
+    assert read_made_for(tmp_path / BODY_NAME) == BodyShape.from_dict(shape)
+    openings = json.loads((tmp_path / "template.openings.json").read_text())["openings"]
+    waist_m = next(o["perimeter_m"] for o in openings if o["label"] == "waist")
+    # a fitted waist sits on the body it was cut for with a little ease; on the reference body it would hang loose
+    assert 1.0 <= waist_m / heavier.measurements.waist_girth_m <= 1.12, waist_m
+    assert waist_m / body.measurements.waist_girth_m > 1.12, waist_m
+    vertices, faces = read_template_ply(tmp_path / "template.ply")
+    assert not cloth_crosses(vertices, faces, heavier.vertices, heavier.faces)

@@ -35,7 +35,7 @@ def skirt_run(tmp_path_factory):
 
 def test_files_read_back_with_the_loops_the_json_names(skirt_run):
     folder, result, _ = skirt_run
-    assert set(result.files) == {"template.ply", "template.openings.json"}
+    assert set(result.files) == {"template.ply", "template.openings.json", "template.body.json"}
     vertices, faces = read_template_ply(folder / "template.ply")
     doc = json.loads((folder / "template.openings.json").read_text())
     assert doc["category"] == "skirt"
