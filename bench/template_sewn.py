@@ -22,6 +22,7 @@ from pipeline.presets import get_preset
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds run: first-seed .. first-seed + seeds - 1")
     parser.add_argument("--preset", default="draft")
     parser.add_argument("--kinds", default=",".join(PROMPTS))
     args = parser.parse_args()
@@ -41,7 +42,7 @@ def main() -> None:
     for kind in args.kinds.split(","):
         spec = parse_prompt(PROMPTS[kind])
         walls, field_walls, oks = [], [], []
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             started = time.perf_counter()
             try:
                 t = sew_template(spec, seed, config, body)
@@ -91,7 +92,7 @@ def main() -> None:
     passed = sum(k["pass"] for k in per_kind.values())
     walls = [k["median_wall_s"] for k in per_kind.values() if k["median_wall_s"] is not None]
     print(json.dumps({
-        "preset": args.preset, "seeds": args.seeds, "kinds": per_kind, "runs": runs, "passed": passed,
+        "preset": args.preset, "seeds": list(range(args.first_seed, args.first_seed + args.seeds)), "kinds": per_kind, "runs": runs, "passed": passed,
         "success_rate": round(passed / max(runs, 1), 4), "max_median_wall_s": max(walls) if walls else None,
         "failures": failures,
     }, sort_keys=True))
