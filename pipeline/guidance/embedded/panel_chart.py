@@ -1,0 +1,92 @@
+"""Pattern coordinates at points on a sewn garment: where a print sits on the cloth it was cut from.
+
+A sewn template carries, per face corner, the pattern's own coordinates in metres (``template.panels.npz``,
+grain along v). A print laid in those coordinates follows each panel's grain and breaks at the seams, as a
+printed fabric does once cut and sewn; the cylindrical chart wraps one print round the whole garment instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+CANDIDATE_FACES = 8
+"""Nearest face centroids tried per point (a point lies on, or within a millimetre of, one of them)."""
+CHUNK_POINTS = 131072
+"""Points projected at once: bounds the [chunk, candidates, 3, 3] work arrays to ~300 MB."""
+NO_WRAP_M = 1.0e3
+"""The panel chart does not wrap: a period is kept as asked, and cell hashes never repeat round it."""
+
+
+@dataclass(frozen=True)
+class PanelChart:
+    """``uv(points)``: pattern metres at surface points, by projection onto the nearest template triangle."""
+
+    vertices_m: np.ndarray
+    faces: np.ndarray
+    face_uv_m: np.ndarray
+    """``[F, 3, 2]`` pattern coordinates of each face corner."""
+    _tree: cKDTree = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.face_uv_m.shape != (len(self.faces), 3, 2):
+            raise ValueError(f"face_uv_m: expected [{len(self.faces)}, 3, 2], got {list(self.face_uv_m.shape)}")
+        object.__setattr__(self, "_tree", cKDTree(self.vertices_m[self.faces].mean(axis=1)))
+
+    @property
+    def circumference_m(self) -> float:
+        return NO_WRAP_M
+
+    def snap_period(self, period_m: float) -> float:
+        return period_m
+
+    def uv(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``u`` across the grain and ``v`` along it, metres, for ``points [N, 3]``."""
+        points = np.asarray(points, dtype=np.float64)
+        out = np.empty((len(points), 2))
+        for start in range(0, len(points), CHUNK_POINTS):
+            chunk = points[start:start + CHUNK_POINTS]
+            out[start:start + len(chunk)] = self._uv_chunk(chunk)
+        return out[:, 0], out[:, 1]
+
+    def _uv_chunk(self, points: np.ndarray) -> np.ndarray:
+        k = min(CANDIDATE_FACES, len(self.faces))
+        _, candidates = self._tree.query(points, k=k)
+        candidates = candidates.reshape(len(points), k)
+        tri = self.vertices_m[self.faces[candidates]]  # [N, k, 3, 3]
+        bary = _clamped_barycentric(points[:, None, :], tri)  # [N, k, 3]
+        closest = np.einsum("nkc,nkcd->nkd", bary, tri)
+        best = np.argmin(np.linalg.norm(closest - points[:, None, :], axis=-1), axis=1)
+        rows = np.arange(len(points))
+        uv = self.face_uv_m[candidates[rows, best]]  # [N, 3, 2]
+        return np.einsum("nc,ncd->nd", bary[rows, best], uv)
+
+
+def _clamped_barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates of each point's projection on each triangle's plane, clipped into the triangle
+    (near enough to the closest point for choosing among a few candidates and for a print's coordinates)."""
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    e0, e1, d = b - a, c - a, p - a
+    d00, d01, d11 = (e0 * e0).sum(-1), (e0 * e1).sum(-1), (e1 * e1).sum(-1)
+    d20, d21 = (d * e0).sum(-1), (d * e1).sum(-1)
+    denom = np.maximum(d00 * d11 - d01 * d01, 1e-30)
+    w1 = (d11 * d20 - d01 * d21) / denom
+    w2 = (d00 * d21 - d01 * d20) / denom
+    bary = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=-1), 0.0, None)
+    return bary / np.maximum(bary.sum(-1, keepdims=True), 1e-12)
+
+
+def load_panel_chart(path, vertices_m: np.ndarray, faces: np.ndarray) -> PanelChart | None:
+    """The chart of a sewn template from its ``template.panels.npz``, or None (a field template has none, or the
+    file is for another mesh)."""
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.is_file():
+        return None
+    face_uv_m = np.load(path)["face_uv_m"].astype(np.float64)
+    if face_uv_m.shape != (len(faces), 3, 2):
+        return None
+    return PanelChart(np.asarray(vertices_m, np.float64), np.asarray(faces, np.int64), face_uv_m)
