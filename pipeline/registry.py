@@ -13,7 +13,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("parse", "pipeline.parse.stage:run_parse"),
     Stage("template", "pipeline.template.stage:run_template", inputs=("spec.json",)),
     Stage("splats", "pipeline.splats.stage:run_splats", inputs=("spec.json", "template.ply"),
-          optional_inputs=("template.openings.json", "capture.ply", "capture.spz")),
+          optional_inputs=("template.openings.json", "template.panels.npz", "capture.ply", "capture.spz")),
     Stage("deform", "pipeline.deform.stage:run_deform", inputs=("template.ply", "template.openings.json", "views.npz")),
     Stage("texture", "pipeline.texture.stage:run_texture", inputs=("views.npz",), optional_inputs=(
         "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",

@@ -36,6 +36,9 @@ class GuidanceScene:
     """Opening label (``neck``, ``arm_l``, ``waist``, ``hem`` ...) -> ``[K]`` vertex ids of its boundary loop."""
     seed: int = 0
     workdir: Path | None = None
+    print_chart: Any = None
+    """A sewn template's pattern coordinates at surface points (``PanelChart``), or None: prints then wrap
+    round the garment on a cylindrical chart."""
     """The stage's working folder, where a job's own inputs lie (an uploaded capture), or None outside a stage."""
 
 

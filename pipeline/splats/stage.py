@@ -53,8 +53,12 @@ def load_scene(workdir: Path, seed: int) -> GuidanceScene:
     vertices, faces = read_template_ply(workdir / "template.ply")
     if len(faces) == 0:
         raise InvalidInput("template.ply: expected a triangle mesh, got no faces", field="template.ply")
+    from pipeline.guidance.embedded.panel_chart import load_panel_chart
+    from pipeline.template.sewn import PANELS_NAME
+
     return GuidanceScene(spec=spec, vertices_m=vertices, faces=faces,
-                         openings=read_openings(workdir / "template.openings.json"), seed=seed, workdir=workdir)
+                         openings=read_openings(workdir / "template.openings.json"), seed=seed, workdir=workdir,
+                         print_chart=load_panel_chart(workdir / PANELS_NAME, vertices, faces))
 
 
 def initial_gaussians(scene: GuidanceScene, guidance: Guidance, config: SplatsConfig, seed: int) -> GaussianSet:

@@ -220,3 +220,24 @@ def test_prepared_targets_are_the_bits_rendered_one_by_one():
             assert torch.equal(a, b)
         assert float(mine.alpha.sum()) > 100  # the view sees the skirt
     assert len(threaded._cache) == len(cams)  # prepare rendered every view; the reads above added none
+
+
+def test_a_sewn_garments_print_is_laid_on_its_panels_grain():
+    """With a panel chart whose grain runs round the skirt (pattern v = arc across the front), the guide's
+    horizontal stripes stand upright: the print follows the cloth it was cut from, not the garment's axis."""
+    from dataclasses import replace
+
+    from pipeline.guidance.embedded.panel_chart import PanelChart
+
+    scene = skirt_scene(pattern="stripes", color=("red", (0.8, 0.1, 0.12)))
+    corners = scene.vertices_m[scene.faces]
+    turned = np.stack([corners[..., 1], np.arctan2(corners[..., 0], corners[..., 2]) * 0.3], axis=-1)
+    guide = EmbeddedGuidance(replace(scene, print_chart=PanelChart(scene.vertices_m, scene.faces, turned)))
+    views = guide.render_targets(_front())
+    rgb, alpha = views.rgb[0].numpy(), views.alpha[0].numpy()
+    rows, cols = np.nonzero(alpha >= 0.99)
+    r0, r1, c_mid = rows.min() + 6, rows.max() - 6, int(np.median(cols))
+    patch = _second_colour_mask(guide, rgb, alpha)[r0:r1, c_mid - 24:c_mid + 24].astype(float)
+    down, across = patch.mean(axis=1), patch.mean(axis=0)
+    assert patch.mean() > 0.1, "the second colour is there"
+    assert down.std() < 0.25 * across.std(), (down.std(), across.std())

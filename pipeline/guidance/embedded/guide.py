@@ -76,7 +76,7 @@ class EmbeddedGuidance(Guidance):
         self.faces = np.asarray(scene.faces, dtype=np.int64)
         self.normals = vertex_normals(self.vertices, self.faces)
         frame = GarmentFrame.from_mesh(self.vertices, scene.openings)
-        self.look = calibrated(SurfaceLook.create(scene.spec, frame, scene.seed), self.normals)
+        self.look = calibrated(SurfaceLook.create(scene.spec, frame, scene.seed, scene.print_chart), self.normals)
         self._verts_t = torch.from_numpy(self.vertices).float()
         self._faces_t = torch.from_numpy(self.faces)
         self._normals_t = torch.from_numpy(self.normals).float()

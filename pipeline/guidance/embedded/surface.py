@@ -7,7 +7,8 @@ scaled so its median over the garment is 1: the garment's median colour is the c
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -37,18 +38,22 @@ class SurfaceLook:
     details: DetailParams
     seed: int
     shade_scale: float = 1.0
+    print_chart: Any = None
+    """Where the print is laid: a sewn garment's panel chart (pattern metres, on the grain), else ``frame``."""
 
     @classmethod
-    def create(cls, spec: GarmentSpec, frame: GarmentFrame, seed: int) -> "SurfaceLook":
+    def create(cls, spec: GarmentSpec, frame: GarmentFrame, seed: int, print_chart: Any = None) -> "SurfaceLook":
         rng = np.random.default_rng(seed)
-        return cls(spec, frame, PatternParams.draw(rng, PATTERNS[spec.pattern][1]), DetailParams.draw(rng), seed)
+        return cls(spec, frame, PatternParams.draw(rng, PATTERNS[spec.pattern][1]), DetailParams.draw(rng), seed,
+                   print_chart=print_chart)
 
 
 def albedo_linear(
     look: SurfaceLook, points: np.ndarray, footprint_m: np.ndarray, layers: DetailLayers | None = None
 ) -> np.ndarray:
     """``[N, 3]`` linear albedo: pattern over the palette, times the fabric's variation, under the details' paint."""
-    weights = pattern_weights(look.spec.pattern, look.frame, points, footprint_m, look.pattern)
+    chart = look.frame if look.print_chart is None else look.print_chart
+    weights = pattern_weights(look.spec.pattern, chart, points, footprint_m, look.pattern)
     base = np.einsum("nk,kc->nc", weights, palette_linear(look.spec))
     gain = fabric_albedo_gain(look.spec.material, look.frame, points, footprint_m, look.seed)
     if layers is None:
@@ -91,8 +96,8 @@ def shading(look: SurfaceLook, normals: np.ndarray) -> np.ndarray:
 
 def calibrated(look: SurfaceLook, template_normals: np.ndarray) -> SurfaceLook:
     """``look`` with its shading scaled so the median shade over the template's normals is 1."""
-    raw = shading(SurfaceLook(look.spec, look.frame, look.pattern, look.details, look.seed, 1.0), template_normals)
-    return SurfaceLook(look.spec, look.frame, look.pattern, look.details, look.seed, float(1.0 / np.median(raw)))
+    raw = shading(replace(look, shade_scale=1.0), template_normals)
+    return replace(look, shade_scale=float(1.0 / np.median(raw)))
 
 
 def lit_srgb(look: SurfaceLook, points: np.ndarray, normals: np.ndarray, footprint_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
