@@ -17,7 +17,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("deform", "pipeline.deform.stage:run_deform", inputs=("template.ply", "template.openings.json", "views.npz")),
     Stage("texture", "pipeline.texture.stage:run_texture", inputs=("views.npz",), optional_inputs=(
         "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
-        "template.openings.json", "gaussians.ply")),
+        "template.openings.json", "template.panels.npz", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
     Stage("drape", "pipeline.drape.stage:run_drape",
           optional_inputs=("spec.json", "template.ply", "template.body.json", "coarse.ply", "fine.ply")),

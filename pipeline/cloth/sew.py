@@ -77,6 +77,8 @@ class SewnGarment:
     sew_frames: int
     vertex_map: np.ndarray
     """[sum of panel vertices] the welded vertex each panel vertex (panels stacked in order) became."""
+    face_panel: np.ndarray | None = None
+    """[T] panel each face was cut from."""
 
 
 def _stack(panels: Sequence[Panel]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -163,7 +165,8 @@ def sew(
     if body_m is not None and cloth_crosses(settled, welded.faces, np.asarray(body_m), np.asarray(body_faces)):
         # e.g. flat panels closed around the hips with no waistband: the tube slid down through the thighs
         raise SewingFailed("sewing: the settled garment crosses the body (place the panels closer to where they sit)")
-    return SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, gap, frame, welded.vertex_map)
+    return SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, gap, frame, welded.vertex_map,
+                       welded.face_panel)
 
 
 @dataclass
@@ -173,6 +176,8 @@ class Welded:
     panel_id: np.ndarray
     face_uv_m: np.ndarray
     vertex_map: np.ndarray
+    face_panel: np.ndarray
+    """[T] panel each face was cut from (a seam vertex's panel_id names only one of its panels)."""
 
 
 def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray, pairs: np.ndarray) -> Welded:
@@ -185,7 +190,7 @@ def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray,
     # a triangle with two corners on one seam (the fabric of a tuck folded shut) closes to nothing: drop it
     whole = (welded_faces[:, 0] != welded_faces[:, 1]) & (welded_faces[:, 1] != welded_faces[:, 2]) & (
         welded_faces[:, 0] != welded_faces[:, 2])
-    return Welded(merged, welded_faces[whole], panel_id[keep], uv[faces][whole], new_index)
+    return Welded(merged, welded_faces[whole], panel_id[keep], uv[faces][whole], new_index, panel_id[faces[whole, 0]])
 
 
 def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True) -> np.ndarray:

@@ -132,7 +132,7 @@ def sew_pattern(
     settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
-                          welded.vertex_map)
+                          welded.vertex_map, welded.face_panel)
     openings = label_openings(pattern, meshes, garment)
     return SewnPattern(garment, meshes, placed, openings, edge_len_m)
 

@@ -53,7 +53,7 @@ def load_scene(workdir: Path, seed: int) -> GuidanceScene:
     vertices, faces = read_template_ply(workdir / "template.ply")
     if len(faces) == 0:
         raise InvalidInput("template.ply: expected a triangle mesh, got no faces", field="template.ply")
-    from pipeline.guidance.embedded.panel_chart import load_panel_chart
+    from pipeline.geometry.panel_chart import load_panel_chart
     from pipeline.template.sewn import PANELS_NAME
 
     return GuidanceScene(spec=spec, vertices_m=vertices, faces=faces,

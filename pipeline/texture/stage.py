@@ -157,6 +157,17 @@ def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces:
     return metrics, True
 
 
+def garment_uv_mesh(workdir: Path, vertices_m: np.ndarray, faces: np.ndarray, size_px: int) -> tuple[UVMesh, str]:
+    """The garment's UV layout: its sewing pattern's panels when the template was sewn (``panels``), else xatlas
+    charts (``xatlas``)."""
+    from pipeline.texture.panel_uv import panel_unwrap, sewn_pattern_chart
+
+    sewn = sewn_pattern_chart(workdir)
+    if sewn is not None:
+        return panel_unwrap(*sewn, vertices_m, faces, size_px, CHART_PADDING_PX), "panels"
+    return unwrap(vertices_m, faces, size_px, CHART_PADDING_PX), "xatlas"
+
+
 def run_texture(ctx: StageContext) -> StageResult:
     """Fit the NeTF to the Gaussian renders, unwrap, bake, score and write the textured garment."""
     config = ctx.preset.texture
@@ -180,7 +191,7 @@ def run_texture(ctx: StageContext) -> StageResult:
     vsd_log = refine_stage(ctx, field, verts, faces, samples, framing)
     save_field(field, ctx.path(FIELD_FILE))
 
-    uv_mesh = unwrap(garment.vertices, garment.faces, config.texture_size_px, CHART_PADDING_PX)
+    uv_mesh, uv_layout = garment_uv_mesh(ctx.workdir, garment.vertices, garment.faces, config.texture_size_px)
     texture, filled = bake_texture(field.colours, uv_mesh, config.texture_size_px, config.gutter_px)
     Image.fromarray((np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
     normal_metrics, normal_written = (bake_normals(ctx, uv_mesh, verts, faces, held_out) if config.normal_map
@@ -219,6 +230,7 @@ def run_texture(ctx: StageContext) -> StageResult:
         "held_out_psnr_edge_db": round(psnr_db(rendered, held_out.rgb, edge), 3),
         "held_out_edge_share": round(float(edge.sum()) / max(int(both.sum()), 1), 4),
         "texture_size_px": config.texture_size_px,
+        "uv_layout": uv_layout,
         "charts": uv_mesh.charts,
         "uv_utilization": round(uv_mesh.utilization, 4),
         "texel_coverage": round(float(filled.mean()), 4),

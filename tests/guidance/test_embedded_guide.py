@@ -227,7 +227,7 @@ def test_a_sewn_garments_print_is_laid_on_its_panels_grain():
     horizontal stripes stand upright: the print follows the cloth it was cut from, not the garment's axis."""
     from dataclasses import replace
 
-    from pipeline.guidance.embedded.panel_chart import PanelChart
+    from pipeline.geometry.panel_chart import PanelChart
 
     scene = skirt_scene(pattern="stripes", color=("red", (0.8, 0.1, 0.12)))
     corners = scene.vertices_m[scene.faces]

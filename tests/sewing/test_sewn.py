@@ -91,6 +91,13 @@ def test_the_template_stage_writes_the_sewn_garment_and_its_pattern(tmp_path, bo
     vertices, faces = read_template_ply(tmp_path / "template.ply")
     panels = np.load(tmp_path / "template.panels.npz")
     assert len(panels["panel_id"]) == len(vertices) and panels["face_uv_m"].shape == (len(faces), 3, 2)
+    assert panels["face_panel"].shape == (len(faces),) and set(panels["face_panel"]) == set(range(len(panels["panel_names"])))
+    # each corner's pattern coordinates belong to that corner of template.ply's face: every edge keeps its cut length
+    tri, uv = vertices[faces], panels["face_uv_m"]
+    l3 = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2)
+    l2 = np.linalg.norm(uv - np.roll(uv, -1, axis=1), axis=2)
+    # (with the corners' coordinates wound the other way a third of a Triangle mesh's edges are off by > 15%)
+    assert np.mean(np.abs(l3 / l2 - 1.0) > 0.15) < 0.1, np.mean(np.abs(l3 / l2 - 1.0) > 0.15)
     doc = json.loads((tmp_path / "pattern.json").read_text())
     assert set(doc["pattern"]["panels"]) == set(str(n) for n in panels["panel_names"])
     openings = json.loads((tmp_path / "template.openings.json").read_text())

@@ -44,14 +44,20 @@ class PanelChart:
 
     def uv(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``u`` across the grain and ``v`` along it, metres, for ``points [N, 3]``."""
+        _, uv = self.project(points)
+        return uv[:, 0], uv[:, 1]
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(``[N]`` index of the nearest template face, ``[N, 2]`` pattern metres there) for ``points [N, 3]``."""
         points = np.asarray(points, dtype=np.float64)
+        face = np.empty(len(points), dtype=np.int64)
         out = np.empty((len(points), 2))
         for start in range(0, len(points), CHUNK_POINTS):
             chunk = points[start:start + CHUNK_POINTS]
-            out[start:start + len(chunk)] = self._uv_chunk(chunk)
-        return out[:, 0], out[:, 1]
+            face[start:start + len(chunk)], out[start:start + len(chunk)] = self._project_chunk(chunk)
+        return face, out
 
-    def _uv_chunk(self, points: np.ndarray) -> np.ndarray:
+    def _project_chunk(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = min(CANDIDATE_FACES, len(self.faces))
         _, candidates = self._tree.query(points, k=k)
         candidates = candidates.reshape(len(points), k)
@@ -60,8 +66,8 @@ class PanelChart:
         closest = np.einsum("nkc,nkcd->nkd", bary, tri)
         best = np.argmin(np.linalg.norm(closest - points[:, None, :], axis=-1), axis=1)
         rows = np.arange(len(points))
-        uv = self.face_uv_m[candidates[rows, best]]  # [N, 3, 2]
-        return np.einsum("nc,ncd->nd", bary[rows, best], uv)
+        face = candidates[rows, best]
+        return face, np.einsum("nc,ncd->nd", bary[rows, best], self.face_uv_m[face])
 
 
 def _clamped_barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pipeline.guidance.embedded.panel_chart import PanelChart, load_panel_chart
+from pipeline.geometry.panel_chart import PanelChart, load_panel_chart
 
 
 def _two_panels():
