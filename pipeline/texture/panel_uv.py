@@ -36,15 +36,22 @@ def _corner_uvs(chart: PanelChart, face_panel: np.ndarray, vertices_m: np.ndarra
 
 
 def _shelf_pack(sizes: np.ndarray, gap: float) -> tuple[np.ndarray, float, float]:
-    """Lower-left corners of rectangles ``sizes [K, 2]`` laid in rows, tallest first, within a square of side
-    ``sqrt(area) * 1.2`` widened until every row fits; returns (corners, width, height) of the layout."""
-    order = np.argsort(-sizes[:, 1], kind="stable")
-    side = max(float(np.sqrt(((sizes + gap) ** 2).sum()) * 1.1), float(sizes[:, 0].max() + gap))
-    corners = np.zeros_like(sizes)
+    """Lower-left corners of rectangles ``sizes [K, 2]`` laid in rows, tallest first (no rotation: the grain
+    stays along v), for the row width whose layout has the smallest bounding square; returns (corners, width,
+    height) of that layout."""
+    padded = sizes + gap
+    widths = np.linspace(padded[:, 0].max(), padded[:, 0].sum(), 48)
+    layouts = [_rows(padded, gap, float(w)) for w in widths]
+    return min(layouts, key=lambda layout: max(layout[1], layout[2]))
+
+
+def _rows(padded: np.ndarray, gap: float, side: float) -> tuple[np.ndarray, float, float]:
+    order = np.argsort(-padded[:, 1], kind="stable")
+    corners = np.zeros_like(padded)
     x = y = row_h = width = 0.0
     for k in order:
-        w, h = sizes[k] + gap
-        if x > 0 and x + w > side:
+        w, h = padded[k]
+        if x > 0 and x + w > side + 1e-12:
             x, y, row_h = 0.0, y + row_h, 0.0
         corners[k] = (x + gap / 2, y + gap / 2)
         x += w
