@@ -63,8 +63,11 @@ def check_heavy(session: Session, owner: str, params: JobParams, settings: Setti
 def check_plugins(params: JobParams, settings: Settings) -> None:
     """Refuse (422) a guidance or normals plug-in that no live worker of this deployment can run (its model
     folder, or the diffusion extra, is missing there): the job would only fail minutes later in its stage."""
+    asked = plugins.requested(params.options)
+    if all(plugin in plugins.EMBEDDED for _, plugin in asked):
+        return  # every worker runs these (no weights): no need to read the workers' beats (a query per submit)
     offered = sweep.offered_plugins(settings)
-    for field, plugin in plugins.requested(params.options):
+    for field, plugin in asked:
         if plugin in offered:
             continue
         kind, name = plugin.split(":")

@@ -26,7 +26,7 @@ import datetime as dt
 from collections import defaultdict
 from dataclasses import dataclass
 
-from sqlalchemy import String, cast, func, select
+from sqlalchemy import String, bindparam, cast, func, select
 from sqlalchemy.orm import Session
 
 from worker import estimates
@@ -71,19 +71,31 @@ SERVED_WINDOW = dt.timedelta(days=1)
 """Round robin looks at stage starts this recent; a key not served for longer counts as never served."""
 
 
+# Both statements are built once: building a select (its clauses, their coercions) cost more than running it on
+# a short queue, and the order is read on every submit and every status read of a waiting job (BENCHMARKS.md,
+# Service). They run on the session's Core connection: the rows are plain tuples, no ORM entities are made.
+_QUEUED_RUNS = (
+    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
+    # params and plan in Python was most of a submit's reply with 200 jobs queued.
+    select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
+           Job.owner, Job.state, Job.params["preset"].as_string(), cast(Job.plan, String).like('%"drape"%'))
+    .join(Job, Job.id == StageRun.job_id)
+    .where(StageRun.queue == bindparam("queue"), StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
+)
+_LAST_SERVED = (
+    select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
+    .where(Job.owner.in_(bindparam("owners", expanding=True)), StageRun.queue == bindparam("queue"),
+           StageRun.started_at > bindparam("since", type_=StageRun.started_at.type))
+    .group_by(Job.owner)
+)
+
+
 def queue_order(session: Session, queue: str, *, lane_aging_s: float,
                 now: dt.datetime | None = None) -> list[Queued]:
     """The queued stage runs of ``queue``, first to run first."""
     now = now or utcnow()
-    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
-    # params and plan in Python was most of a submit's reply with 200 jobs queued (BENCHMARKS.md, Service).
-    rows = session.execute(
-        select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
-               Job.owner, Job.state, Job.params["preset"].as_string(),
-               cast(Job.plan, String).like('%"drape"%'))
-        .join(Job, Job.id == StageRun.job_id)
-        .where(StageRun.queue == queue, StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
-    ).all()
+    connection = session.connection()
+    rows = connection.execute(_QUEUED_RUNS, {"queue": queue}).all()
     if not rows:
         return []
     queued = []
@@ -94,12 +106,8 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
         lane = max(0, lane_of(preset, ["drape"] if drapes else None) - int(waited // lane_aging_s))
         queued.append(Queued(run_id, job_id, stage, position, queued_at, seq, owner, state == "running",
                              preset, lane))
-    served = dict(session.execute(
-        select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
-        .where(Job.owner.in_({q.owner for q in queued}), StageRun.queue == queue,
-               StageRun.started_at > now - SERVED_WINDOW)
-        .group_by(Job.owner)
-    ).all())
+    served = dict(connection.execute(_LAST_SERVED, {"owners": sorted({q.owner for q in queued}), "queue": queue,
+                                                     "since": now - SERVED_WINDOW}).all())
 
     def within_key(q: Queued) -> tuple:
         return 0 if q.started else 1, q.seq, q.position

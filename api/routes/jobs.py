@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Annotated
 
 from fastapi import APIRouter, BackgroundTasks, File, Form, Header, HTTPException, Query, Request, Response, UploadFile
+from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 from sqlalchemy.exc import IntegrityError
 
@@ -231,12 +232,23 @@ def list_jobs(
 
 
 @router.get("/{job_id}", response_model=JobPublic, responses=error_responses(404, 422, *CALLER_ERRORS))
-def get_job(job_id: str, request: Request, owner: OwnerDep, settings: SettingsDep) -> Response:
+async def get_job(job_id: str, request: Request, owner: OwnerDep, settings: SettingsDep) -> Response:
     """One job: state, stage, progress, queue position, error, and once it has ended its outputs."""
     cache: JobBodyCache = request.app.state.job_cache
-    cached = cache.lookup(job_id, owner)
+    # ``async``: a sync route is a thread-pool hop per read, which cost more than a cached read itself; the
+    # version check runs on the event loop only where it is a local file read (``JobBodyCache.inline``)
+    if cache.inline:
+        cached = cache.lookup(job_id, owner)
+    else:
+        cached = await run_in_threadpool(cache.lookup, job_id, owner)
     if cached is not None:
         return Response(cached, media_type="application/json")
+    body = await run_in_threadpool(_built_job_body, cache, job_id, request, owner, settings)
+    return Response(body, media_type="application/json")
+
+
+def _built_job_body(cache: JobBodyCache, job_id: str, request: Request, owner: str, settings) -> bytes:
+    """The full path of a status read (ORM queries, the public model), kept in the cache when it may be reused."""
     version = cache.version(job_id)  # read before the body: a write in between leaves the body the newer one
     with session_scope(settings.resolved_database_url()) as session:
         public = _public(request, session, owned_job_or_404(session, job_id, owner))
@@ -244,7 +256,7 @@ def get_job(job_id: str, request: Request, owner: OwnerDep, settings: SettingsDe
     fresh_for_s = _cacheable_for_s(public, settings)
     if fresh_for_s > 0 and version is not None:
         cache.keep(job_id, owner, version.updated_at, body, fresh_for_s)
-    return Response(body, media_type="application/json")
+    return body
 
 
 CACHE_FRESH_S = 3600.0
