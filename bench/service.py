@@ -3,7 +3,8 @@ worker computes, against a bare FastAPI endpoint served the same way in the same
 
 Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the service runs its embedded mode
 (SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
-Bounded: ``--submits`` requests for latency, ``--seconds`` per throughput window. Last line: one JSON object.
+Bounded: ``--submits`` requests for latency (sequential, httpx), ``--seconds`` per throughput window (``wrk`` when
+installed, else httpx; ``--client``). Last line: one JSON object.
 
 ``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, then key B at
 once submits three draft jobs (all ``--until`` a stage, default template, to keep it short).
@@ -18,6 +19,8 @@ import argparse
 import asyncio
 import json
 import os
+import re
+import shutil
 import socket
 import subprocess
 import sys
@@ -104,7 +107,12 @@ async def _reader(client: httpx.AsyncClient, path: str, stop_at: float) -> int:
     return done
 
 
-def read_throughput(url: str, path: str, seconds: float, concurrency: int) -> float:
+def read_throughput(url: str, path: str, seconds: float, concurrency: int, client: str = "httpx") -> float:
+    """Status reads per second from ``concurrency`` keep-alive connections for ``seconds``; ``client`` "wrk" (a C
+    load generator) or "httpx" (asyncio in this process: its own ceiling was about 230 reads/s here)."""
+    if client == "wrk":
+        return wrk_throughput(url + path, seconds, concurrency)
+
     async def run() -> float:
         limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
         async with httpx.AsyncClient(base_url=url, timeout=30, limits=limits) as client:
@@ -113,6 +121,31 @@ def read_throughput(url: str, path: str, seconds: float, concurrency: int) -> fl
             return sum(counts) / (time.perf_counter() - started)
 
     return asyncio.run(run())
+
+
+WRK_THREADS = 1
+"""One wrk thread: on 2 cores a second one only competes with the server it measures for the CPU."""
+
+
+def wrk_throughput(url: str, seconds: float, concurrency: int) -> float:
+    """Requests per second that ``wrk`` reached; fails on any answer that is not a 2xx."""
+    result = subprocess.run(["wrk", f"-t{min(WRK_THREADS, concurrency)}", f"-c{concurrency}", f"-d{seconds:g}s", url],
+                            capture_output=True, text=True, check=True, timeout=seconds + 60)
+    if "Non-2xx" in result.stdout or "Socket errors" in result.stdout:
+        raise RuntimeError(f"wrk saw failed reads:\n{result.stdout}")
+    rate = re.search(r"Requests/sec:\s+([0-9.]+)", result.stdout)
+    if rate is None:
+        raise RuntimeError(f"wrk printed no rate:\n{result.stdout}{result.stderr}")
+    return float(rate.group(1))
+
+
+def read_client(choice: str) -> str:
+    """``auto``: wrk where it is installed (Debian's ``wrk`` package), else the httpx client."""
+    if choice == "auto":
+        return "wrk" if shutil.which("wrk") else "httpx"
+    if choice == "wrk" and not shutil.which("wrk"):
+        raise SystemExit("--client wrk: wrk is not installed (apt-get install wrk)")
+    return choice
 
 
 def _stop(process: subprocess.Popen) -> None:
@@ -133,6 +166,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--submits", type=int, default=200)
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--concurrency", type=int, default=8)
+    parser.add_argument("--client", choices=("auto", "wrk", "httpx"), default="auto",
+                        help="status reads' load generator (auto: wrk if installed, else httpx)")
     parser.add_argument("--mix", action="store_true", help="fair scheduling: one high job of key A, drafts of B")
     parser.add_argument("--drafts", type=int, default=3)
     parser.add_argument("--until", default="template", help="--mix: last stage of every job (exports follow)")
@@ -161,8 +196,9 @@ def main(argv: list[str] | None = None) -> None:
         with httpx.Client(base_url=api_url) as client:
             running = client.get(f"/v1/jobs/{warm}").json()
             finished_before = _finished_stages(client, api_url)
-        bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency)
-        api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency)
+        reads_by = read_client(args.client)
+        bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
+        api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
         with httpx.Client(base_url=api_url) as client:
             stages_during = _finished_stages(client, api_url) - finished_before
     finally:
@@ -183,11 +219,18 @@ def main(argv: list[str] | None = None) -> None:
         "submits": args.submits,
         "seconds": args.seconds,
         "concurrency": args.concurrency,
+        "read_client": reads_by,
+        "submit_client": "httpx",
+        "http_parser": _http_parser(),
+        "load_average": [round(x, 2) for x in os.getloadavg()],
     }
     print(f"{'figure':32s} {'service':>10s} {'bare FastAPI':>13s}")
     print(f"{'submit latency p50 (ms)':32s} {figures['submit_p50_ms']:10.2f} {figures['bare_post_p50_ms']:13.2f}")
     print(f"{'submit latency p99 (ms)':32s} {figures['submit_p99_ms']:10.2f} {figures['bare_post_p99_ms']:13.2f}")
-    print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}")
+    print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}"
+          f"  ({reads_by})")
+    print(f"submits: sequential httpx on one connection; HTTP parser: {figures['http_parser']}; load average at the "
+          f"end: {figures['load_average']}")
     print(f"stage runs the worker finished during the read windows: {stages_during}")
     print(json.dumps(figures))
 
@@ -292,6 +335,13 @@ def mix(drafts: int, until: str) -> None:
         "high_stage_s_fair": fair["high_stage_s"], "high_stage_s_fifo": fifo["high_stage_s"],
     }
     print(json.dumps(figures))
+
+
+def _http_parser() -> str:
+    """What uvicorn's ``--http auto`` picks in both servers: httptools when installed, else h11."""
+    import importlib.util
+
+    return "httptools" if importlib.util.find_spec("httptools") else "h11"
 
 
 def _finished_stages(client: httpx.Client, url: str) -> int:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import func, select, update
+from sqlalchemy import bindparam, func, select, update
 from sqlalchemy.orm import Session
 
 from pipeline.registry import plan
@@ -98,9 +98,13 @@ def get_owned_job(session: Session, job_id: str, owner: str) -> Job | None:
     return session.scalar(select(Job).where(Job.id == job_id, Job.owner == owner))
 
 
+_COUNT_ACTIVE = select(func.count()).select_from(Job).where(Job.owner == bindparam("owner"),
+                                                            Job.state.in_(ACTIVE_STATES))
+"""Built once: building it cost more than running it (it runs on every submit)."""
+
+
 def count_active(session: Session, owner: str) -> int:
-    return session.scalar(select(func.count()).select_from(Job).where(Job.owner == owner,
-                                                                       Job.state.in_(ACTIVE_STATES))) or 0
+    return session.connection().execute(_COUNT_ACTIVE, {"owner": owner}).scalar() or 0
 
 
 def list_jobs(session: Session, owner: str, *, state: str | None, limit: int, cursor: int | None) -> list[Job]:

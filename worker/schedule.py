@@ -25,6 +25,7 @@ from __future__ import annotations
 import datetime as dt
 from collections import defaultdict
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from sqlalchemy import String, bindparam, cast, func, select
 from sqlalchemy.orm import Session
@@ -49,10 +50,10 @@ def is_heavy(preset: str, plan_names: list[str]) -> bool:
     return lane_of(preset, plan_names) >= HEAVY_LANE
 
 
-@dataclass(frozen=True)
-class Queued:
+class Queued(NamedTuple):
     """One queued stage run, with what the order needs of its job (read as plain columns: this runs on every
-    status read of a waiting job)."""
+    status read of a waiting job and every submit, once per queued run: a tuple is made several times faster than
+    a frozen dataclass)."""
 
     run_id: int
     job_id: str
@@ -87,6 +88,12 @@ _LAST_SERVED = (
     .where(Job.owner.in_(bindparam("owners", expanding=True)), StageRun.queue == bindparam("queue"),
            StageRun.started_at > bindparam("since", type_=StageRun.started_at.type))
     .group_by(Job.owner)
+)
+
+_RUNNING_RUNS = (
+    select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
+    .join(Job, Job.id == StageRun.job_id)
+    .where(StageRun.queue == bindparam("queue"), StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
 )
 
 
@@ -166,11 +173,7 @@ def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
     now = utcnow()
     order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
     index = next((i for i, q in enumerate(order) if q.run_id == run.id), len(order))
-    running = session.execute(
-        select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
-        .join(Job, Job.id == StageRun.job_id)
-        .where(StageRun.queue == run.queue, StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
-    ).all()
+    running = session.connection().execute(_RUNNING_RUNS, {"queue": run.queue}).all()
     recorded = estimates.recorded_stage_s(session)
 
     left_running = 0.0

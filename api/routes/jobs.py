@@ -91,10 +91,18 @@ def submit_job(
     owner: OwnerDep,
     settings: SettingsDep,
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
-) -> JobPublic:
+) -> Response:
     """Queue a garment job; a repeated ``Idempotency-Key`` returns the job it created."""
     params = _params(body, settings)
-    return _submit(params, body, request, response, owner, settings, idempotency_key)
+    return _accepted(_submit(params, body, request, response, owner, settings, idempotency_key), response)
+
+
+def _accepted(public: JobPublic, response: Response) -> Response:
+    """The 202 with the body ``response_model`` would send (and the ``Location`` the route set). Sent as is: FastAPI
+    would check a returned model once more in a second thread-pool hop of a sync route (BENCHMARKS.md, Service)."""
+    headers = {"Location": response.headers["location"]} if "location" in response.headers else None
+    return Response(public.model_dump_json(by_alias=True), status_code=202, media_type="application/json",
+                    headers=headers)
 
 
 def _submit(params: JobParams, body: JobCreate, request: Request, response: Response, owner: str, settings,
@@ -169,7 +177,7 @@ def submit_capture_job(
     capture: Annotated[UploadFile, File(description="the 3D Gaussian splat: a 3DGS .ply (SH degree 0-3) or a .spz, "
                                                     "at most GARMENTDREAMER_MAX_CAPTURE_BYTES")],
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
-) -> JobPublic:
+) -> Response:
     """Queue a garment job guided by the user's own capture (multipart: ``job`` JSON + ``capture`` file).
 
     The file is checked before the job is made (a 3DGS PLY or .spz with Gaussians and a garment-sized object among
@@ -198,7 +206,8 @@ def submit_capture_job(
                                  name=f"{CAPTURE_INPUT_STAGE}/{name}", key=stored.key, size_bytes=stored.size_bytes,
                                  sha256=stored.sha256, content_type="application/octet-stream", preview=False)
 
-        return _submit(params, body, request, response, owner, settings, idempotency_key, store_inputs)
+        return _accepted(_submit(params, body, request, response, owner, settings, idempotency_key, store_inputs),
+                         response)
 
 
 def _public(request: Request, session, job) -> JobPublic:
