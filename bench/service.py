@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import os
 import re
@@ -191,14 +192,18 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with httpx.Client(base_url=api_url) as client:
             warm = client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).json()["id"]
-        bare_submit = submit_latency_ms(bare_url, args.submits)
-        api_submit = submit_latency_ms(api_url, args.submits)
+        with _cpu_spent(bare) as bare_submit_cpu:
+            bare_submit = submit_latency_ms(bare_url, args.submits)
+        with _cpu_spent(api) as api_submit_cpu:
+            api_submit = submit_latency_ms(api_url, args.submits)
         with httpx.Client(base_url=api_url) as client:
             running = client.get(f"/v1/jobs/{warm}").json()
             finished_before = _finished_stages(client, api_url)
         reads_by = read_client(args.client)
-        bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
-        api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
+        with _cpu_spent(bare) as bare_read_cpu:
+            bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
+        with _cpu_spent(api) as api_read_cpu:
+            api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
         with httpx.Client(base_url=api_url) as client:
             stages_during = _finished_stages(client, api_url) - finished_before
     finally:
@@ -214,6 +219,11 @@ def main(argv: list[str] | None = None) -> None:
         "status_reads_per_s": round(api_reads, 1),
         "bare_reads_per_s": round(bare_reads, 1),
         "status_read_ratio": round(api_reads / bare_reads, 3),
+        # the server process's CPU per request: what the load on the machine changes least (None off Linux)
+        "submit_cpu_ms": _per_request_ms(api_submit_cpu, args.submits),
+        "bare_post_cpu_ms": _per_request_ms(bare_submit_cpu, args.submits),
+        "status_read_cpu_ms": _per_request_ms(api_read_cpu, api_reads * args.seconds),
+        "bare_read_cpu_ms": _per_request_ms(bare_read_cpu, bare_reads * args.seconds),
         "stages_finished_during_reads": stages_during,
         "first_job_state_at_reads": running["state"],
         "submits": args.submits,
@@ -229,6 +239,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'submit latency p99 (ms)':32s} {figures['submit_p99_ms']:10.2f} {figures['bare_post_p99_ms']:13.2f}")
     print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}"
           f"  ({reads_by})")
+    if figures["submit_cpu_ms"] is not None:
+        print(f"{'server CPU per submit (ms)':32s} {figures['submit_cpu_ms']:10.2f} {figures['bare_post_cpu_ms']:13.2f}")
+        print(f"{'server CPU per status read (ms)':32s} {figures['status_read_cpu_ms']:10.3f} "
+              f"{figures['bare_read_cpu_ms']:13.3f}")
     print(f"submits: sequential httpx on one connection; HTTP parser: {figures['http_parser']}; load average at the "
           f"end: {figures['load_average']}")
     print(f"stage runs the worker finished during the read windows: {stages_during}")
@@ -335,6 +349,33 @@ def mix(drafts: int, until: str) -> None:
         "high_stage_s_fair": fair["high_stage_s"], "high_stage_s_fifo": fifo["high_stage_s"],
     }
     print(json.dumps(figures))
+
+
+class _CpuSpent:
+    seconds: float | None = None
+
+
+@contextlib.contextmanager
+def _cpu_spent(process: subprocess.Popen):
+    """CPU seconds (user + system) ``process`` spends in the block, from /proc (None where there is none)."""
+    spent = _CpuSpent()
+    before = _cpu_s(process.pid)
+    yield spent
+    after = _cpu_s(process.pid)
+    if before is not None and after is not None:
+        spent.seconds = after - before
+
+
+def _cpu_s(pid: int) -> float | None:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime (fields 14, 15)
+
+
+def _per_request_ms(spent: _CpuSpent, requests: float) -> float | None:
+    return None if spent.seconds is None or requests <= 0 else round(spent.seconds * 1000 / requests, 3)
 
 
 def _http_parser() -> str:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import bindparam, func, select, update
+from sqlalchemy import bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from pipeline.registry import plan
@@ -77,12 +77,17 @@ def create_job(session: Session, *, owner: str, params: JobParams, idempotency_k
         stage_progress=0.0,
         params=params.to_dict(),
         plan=[s.name for s in stages],
+        # set, not left out: a column left out of the INSERT is expired and re-read by a SELECT on first access
+        error_code=None, error_message=None, error_stage=None, started_at=None, finished_at=None, removed_at=None,
     )
     session.add(job)
     session.flush()
-    session.add_all([
-        StageRun(job_id=job.id, stage=stage.name, position=position, queue=stage.queue,
-                 state="queued" if position == 0 else "pending", queued_at=utcnow() if position == 0 else None)
+    # One INSERT for all the stage runs: as ORM objects each was its own statement (SQLite's RETURNING keeps no
+    # row order, so the ORM inserts one row at a time to learn each id); nothing here needs their ids.
+    now = utcnow()
+    session.execute(insert(StageRun.__table__), [
+        {"job_id": job.id, "stage": stage.name, "position": position, "queue": stage.queue,
+         "state": "queued" if position == 0 else "pending", "queued_at": now if position == 0 else None}
         for position, stage in enumerate(stages)
     ])
     _state_event(session, job)
