@@ -379,10 +379,12 @@ def _per_request_ms(spent: _CpuSpent, requests: float) -> float | None:
 
 
 def _http_parser() -> str:
-    """What uvicorn's ``--http auto`` picks in both servers: httptools when installed, else h11."""
-    import importlib.util
-
-    return "httptools" if importlib.util.find_spec("httptools") else "h11"
+    """What uvicorn's ``--http auto`` picks in both servers: httptools when it imports, else h11."""
+    try:
+        import httptools  # noqa: F401
+    except ImportError:
+        return "h11"
+    return "httptools"
 
 
 def _finished_stages(client: httpx.Client, url: str) -> int:
