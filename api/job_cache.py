@@ -64,9 +64,9 @@ class JobBodyCache:
     def __init__(self, db_url: str, max_entries: int = MAX_ENTRIES) -> None:
         self.engine = version_engine(db_url)
         self.inline = self.engine.dialect.name == "sqlite"
-        """Whether ``lookup`` may run on the event loop: on SQLite (WAL) the version check is a read of a local
-        file that does not wait for writers in WAL mode (~50 us, less than the thread-pool hop it saves); a server database is a
-        network round trip, kept in the thread pool."""
+        """Whether ``lookup`` may run on the event loop: on SQLite the version check reads a local file, and in
+        WAL mode a reader does not wait for writers (~50 us, less than the thread-pool hop it saves); on a server
+        database it is a network round trip, kept in the thread pool."""
         marker = "?" if self.engine.dialect.paramstyle == "qmark" else "%s"
         self._sql = f"SELECT owner, state, updated_at FROM jobs WHERE id = {marker}"
         self.max_entries = max_entries

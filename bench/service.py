@@ -240,7 +240,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'status reads / s':32s} {figures['status_reads_per_s']:10.1f} {figures['bare_reads_per_s']:13.1f}"
           f"  ({reads_by})")
     if figures["submit_cpu_ms"] is not None:
-        print(f"{'server CPU per submit (ms)':32s} {figures['submit_cpu_ms']:10.2f} {figures['bare_post_cpu_ms']:13.2f}")
+        print(f"{'server CPU per submit (ms)':32s} {figures['submit_cpu_ms']:10.2f} "
+              f"{figures['bare_post_cpu_ms']:13.2f}")
         print(f"{'server CPU per status read (ms)':32s} {figures['status_read_cpu_ms']:10.3f} "
               f"{figures['bare_read_cpu_ms']:13.3f}")
     print(f"submits: sequential httpx on one connection; HTTP parser: {figures['http_parser']}; load average at the "

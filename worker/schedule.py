@@ -72,8 +72,8 @@ SERVED_WINDOW = dt.timedelta(days=1)
 """Round robin looks at stage starts this recent; a key not served for longer counts as never served."""
 
 
-# Both statements are built once: building a select (its clauses, their coercions) cost more than running it on
-# a short queue, and the order is read on every submit and every status read of a waiting job (BENCHMARKS.md,
+# The queue's statements are built once: building a select (its clauses, their coercions) cost more than running
+# it on a short queue, and the order is read on every submit and every status read of a waiting job (BENCHMARKS.md,
 # Service). They run on the session's Core connection: the rows are plain tuples, no ORM entities are made.
 _QUEUED_RUNS = (
     # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
