@@ -25,8 +25,9 @@ from __future__ import annotations
 import datetime as dt
 from collections import defaultdict
 from dataclasses import dataclass
+from typing import NamedTuple
 
-from sqlalchemy import String, cast, func, select
+from sqlalchemy import String, bindparam, cast, func, select
 from sqlalchemy.orm import Session
 
 from worker import estimates
@@ -49,10 +50,10 @@ def is_heavy(preset: str, plan_names: list[str]) -> bool:
     return lane_of(preset, plan_names) >= HEAVY_LANE
 
 
-@dataclass(frozen=True)
-class Queued:
+class Queued(NamedTuple):
     """One queued stage run, with what the order needs of its job (read as plain columns: this runs on every
-    status read of a waiting job)."""
+    status read of a waiting job and every submit, once per queued run: a tuple is made several times faster than
+    a frozen dataclass)."""
 
     run_id: int
     job_id: str
@@ -71,19 +72,37 @@ SERVED_WINDOW = dt.timedelta(days=1)
 """Round robin looks at stage starts this recent; a key not served for longer counts as never served."""
 
 
+# The queue's statements are built once: building a select (its clauses, their coercions) cost more than running
+# it on a short queue, and the order is read on every submit and every status read of a waiting job (BENCHMARKS.md,
+# Service). They run on the session's Core connection: the rows are plain tuples, no ORM entities are made.
+_QUEUED_RUNS = (
+    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
+    # params and plan in Python was most of a submit's reply with 200 jobs queued.
+    select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
+           Job.owner, Job.state, Job.params["preset"].as_string(), cast(Job.plan, String).like('%"drape"%'))
+    .join(Job, Job.id == StageRun.job_id)
+    .where(StageRun.queue == bindparam("queue"), StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
+)
+_LAST_SERVED = (
+    select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
+    .where(Job.owner.in_(bindparam("owners", expanding=True)), StageRun.queue == bindparam("queue"),
+           StageRun.started_at > bindparam("since", type_=StageRun.started_at.type))
+    .group_by(Job.owner)
+)
+
+_RUNNING_RUNS = (
+    select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
+    .join(Job, Job.id == StageRun.job_id)
+    .where(StageRun.queue == bindparam("queue"), StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
+)
+
+
 def queue_order(session: Session, queue: str, *, lane_aging_s: float,
                 now: dt.datetime | None = None) -> list[Queued]:
     """The queued stage runs of ``queue``, first to run first."""
     now = now or utcnow()
-    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
-    # params and plan in Python was most of a submit's reply with 200 jobs queued (BENCHMARKS.md, Service).
-    rows = session.execute(
-        select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
-               Job.owner, Job.state, Job.params["preset"].as_string(),
-               cast(Job.plan, String).like('%"drape"%'))
-        .join(Job, Job.id == StageRun.job_id)
-        .where(StageRun.queue == queue, StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
-    ).all()
+    connection = session.connection()
+    rows = connection.execute(_QUEUED_RUNS, {"queue": queue}).all()
     if not rows:
         return []
     queued = []
@@ -94,12 +113,8 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
         lane = max(0, lane_of(preset, ["drape"] if drapes else None) - int(waited // lane_aging_s))
         queued.append(Queued(run_id, job_id, stage, position, queued_at, seq, owner, state == "running",
                              preset, lane))
-    served = dict(session.execute(
-        select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
-        .where(Job.owner.in_({q.owner for q in queued}), StageRun.queue == queue,
-               StageRun.started_at > now - SERVED_WINDOW)
-        .group_by(Job.owner)
-    ).all())
+    served = dict(connection.execute(_LAST_SERVED, {"owners": sorted({q.owner for q in queued}), "queue": queue,
+                                                     "since": now - SERVED_WINDOW}).all())
 
     def within_key(q: Queued) -> tuple:
         return 0 if q.started else 1, q.seq, q.position
@@ -158,11 +173,7 @@ def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
     now = utcnow()
     order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
     index = next((i for i, q in enumerate(order) if q.run_id == run.id), len(order))
-    running = session.execute(
-        select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
-        .join(Job, Job.id == StageRun.job_id)
-        .where(StageRun.queue == run.queue, StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
-    ).all()
+    running = session.connection().execute(_RUNNING_RUNS, {"queue": run.queue}).all()
     recorded = estimates.recorded_stage_s(session)
 
     left_running = 0.0
