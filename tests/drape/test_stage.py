@@ -53,3 +53,29 @@ def test_stage_refuses_a_bad_motion_before_any_work(tmp_path):
     with pytest.raises(Exception) as err:
         run_one_stage(get_stage("drape"), tmp_path, params)
     assert getattr(err.value, "field", None) == "motion"
+
+
+def test_stage_drapes_a_made_to_measure_garment_on_the_body_it_was_cut_for(tmp_path, monkeypatch):
+    """template.body.json names the body the pattern was cut for: the drape starts from that body (no carrying
+    the garment over from the reference body), and a job that names another body carries it from there."""
+    from pipeline.body.shape import BodyShape
+    from pipeline.template.io import BODY_NAME
+
+    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=600), load_body())
+    write_template_ply(tmp_path / "template.ply", template.vertices, template.faces)
+    cut_for = {"gender": 0.5, "age": 0.5, "muscle": 0.5, "weight": 0.9, "height": 0.5, "proportions": 0.5}
+    (tmp_path / BODY_NAME).write_text(json.dumps({"shape": cut_for}))
+    seen = []
+
+    def capture(vertices, faces, request, config, progress=None):
+        seen.append(request)
+        raise RuntimeError("captured")
+
+    monkeypatch.setattr(drape_stage, "drape_garment", capture)
+    for options in ({"drape": True, "body": {"weight": 0.9}}, {"drape": True, "body": {"height": 0.8}}, {"drape": True}):
+        with pytest.raises(RuntimeError, match="captured"):
+            run_one_stage(get_stage("drape"), tmp_path, JobParams(prompt="a mini skirt", options=options))
+    made_for = BodyShape.from_dict(cut_for)
+    assert [r.made_for for r in seen] == [made_for] * 3
+    assert seen[0].shape == made_for, "the body it was cut for: nothing to carry over"
+    assert seen[1].shape == BodyShape(height=0.8) and seen[2].shape is None
