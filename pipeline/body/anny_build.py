@@ -97,9 +97,13 @@ def _dressing_pose(heads: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 
 def build_raw_body(shape: BodyShape) -> RawBody:
-    """Run anny (slow the first time on a machine: it builds and caches its model data) and pose the result."""
+    """Run anny (about a minute the first time on a machine: it builds and caches its model data) and pose it."""
     import anny
     import torch
+
+    from pipeline.body.anny_fast_load import install
+
+    install()
 
     model = anny.Anny()
     model = model.to(dtype=torch.float64)

@@ -27,6 +27,10 @@ def _anny_model():
     import anny  # heavy: torch + warp; loaded only when a body is posed
     import torch
 
+    from pipeline.body.anny_fast_load import install
+
+    install()
+
     return anny.Anny().to(dtype=torch.float64)
 
 
