@@ -42,3 +42,25 @@ def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
     """Intersection over union of two boolean masks of one shape (1.0 when both are empty)."""
     union = np.logical_or(a, b).sum()
     return float(np.logical_and(a, b).sum() / union) if union else 1.0
+
+
+def distance_to_truth(
+    verts: np.ndarray, faces: np.ndarray, truth_verts: np.ndarray, truth_faces: np.ndarray, count: int = 20000,
+    seed: int = 0,
+) -> dict[str, float]:
+    """A mesh scored against a truth surface, both area-sampled (``count`` points each), in the units the issue
+    asks for: Chamfer in millimetres (each direction's mean nearest-sample distance and their mean) and the mean
+    angle in degrees between each sample's face normal and its nearest neighbour's (orientation ignored, both
+    directions)."""
+    pa, na = _samples(verts, faces, count, seed)
+    pb, nb = _samples(truth_verts, truth_faces, count, seed + 1)
+    dist_ab, idx_ab = cKDTree(pb).query(pa)
+    dist_ba, idx_ba = cKDTree(pa).query(pb)
+    angle_ab = np.degrees(np.arccos(np.clip(np.abs((na * nb[idx_ab]).sum(1)), 0.0, 1.0)))
+    angle_ba = np.degrees(np.arccos(np.clip(np.abs((nb * na[idx_ba]).sum(1)), 0.0, 1.0)))
+    return {
+        "chamfer_mm": round(float(0.5 * (dist_ab.mean() + dist_ba.mean())) * 1e3, 3),
+        "to_truth_mm": round(float(dist_ab.mean()) * 1e3, 3),
+        "from_truth_mm": round(float(dist_ba.mean()) * 1e3, 3),
+        "normal_angle_deg": round(float(0.5 * (angle_ab.mean() + angle_ba.mean())), 3),
+    }

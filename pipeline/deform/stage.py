@@ -18,6 +18,7 @@ from pipeline.deform.io import read_garment, read_openings_header, write_garment
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter
 from pipeline.deform.quality import ensure_min_angle, mesh_report
+from pipeline.deform.self_check import split_views, view_agreement
 from pipeline.deform.smooth import taubin_smooth
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
@@ -60,12 +61,36 @@ def _perimeters(verts_m: np.ndarray, openings: dict[str, np.ndarray]) -> dict[st
     return {label: round(loop_perimeter(verts_m, loop), 5) for label, loop in openings.items()}
 
 
+def self_check(template_m, template_f, coarse_m, coarse_f, fine_m, fine_f, held_out) -> dict[str, Any]:
+    """The fine mesh against the template on the held-out views (pipeline.deform.self_check): ``kept_input``
+    and every mesh's figures; nothing when no view was held out."""
+    if len(held_out) == 0:
+        return {}
+    figures = {"template": view_agreement(template_m, template_f, held_out),
+               "coarse": view_agreement(coarse_m, coarse_f, held_out),
+               "fine": view_agreement(fine_m, fine_f, held_out)}
+    return {"kept_input": figures["fine"]["error"] > figures["template"]["error"], "self_check": figures}
+
+
+def teacher_scores(ctx: StageContext, meshes: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+    """Chamfer (mm) and normal angle (deg) of each mesh to the guidance's truth (the embedded teacher), or {}
+    where the guidance has none. Scoring only: nothing here reaches the fit."""
+    from pipeline.guidance.scoring import job_truth, mesh_scores
+
+    truth = job_truth(ctx.workdir, ctx.params.seed, dict(ctx.params.options), ctx.preset)
+    if truth is None:
+        return {}
+    return {name: mesh_scores(v, f, truth) for name, (v, f) in meshes.items()}
+
+
 def run_deform(ctx: StageContext) -> StageResult:
     """Coarse then fine deformation of ``template.ply`` against ``views.npz``; see the module doc for outputs."""
     config = deform_config(ctx)
     verts_m, faces, openings = read_garment(ctx.path("template.ply"), ctx.path("template.openings.json"))
     header = read_openings_header(ctx.path("template.openings.json"))
-    guidance = resize_guidance(read_views(ctx.path("views.npz")), config.render_size_px)
+    all_views = resize_guidance(read_views(ctx.path("views.npz")), config.render_size_px)
+    train_index, held_index = split_views(len(all_views))
+    guidance = all_views.select(train_index)  # the held-out views judge the output (self_check)
     frame = UnitFrame.fit(verts_m)
     generator = torch.Generator().manual_seed(ctx.params.seed)
     torch.manual_seed(ctx.params.seed)
@@ -89,6 +114,11 @@ def run_deform(ctx: StageContext) -> StageResult:
     fine = ensure_min_angle(fine, config.min_angle_deg)
     fine_s = time.perf_counter() - started
     fine_m = frame.to_world(fine.verts)
+    check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, all_views.select(held_index))
+    fitted = (fine_m, fine.faces)
+    if check.get("kept_input"):  # the fit made the garment worse on views it did not see: hand on the template
+        fine = DeformMesh(frame.to_unit(verts_m), faces, openings)
+        fine_m = verts_m
     write_garment(fine_m, fine.faces, fine.openings, ctx.path("fine.ply"), ctx.path("fine.openings.json"), header)
     write_normal_preview(fine_m, fine.faces, ctx.path("fine_normals.png"))
     ctx.preview("fine_normals.png")
@@ -107,7 +137,14 @@ def run_deform(ctx: StageContext) -> StageResult:
         },
         "coarse": mesh_report(coarse_m, coarse.faces),
         "fine": mesh_report(fine_m, fine.faces),
+        "held_out_views": int(len(held_index)),
+        **check,
     }
+    teacher = teacher_scores(ctx, {"template": (verts_m, faces), "coarse": (coarse_m, coarse.faces),
+                                   "fine": (fine_m, fine.faces),
+                                   **({"fine_fitted": fitted} if check.get("kept_input") else {})})
+    if teacher:
+        metrics["teacher"] = teacher
     files = (
         "coarse.ply", "coarse.openings.json", "coarse_normals.png",
         "fine.ply", "fine.openings.json", "fine_normals.png",

@@ -60,6 +60,21 @@ class GuidanceLoss:
     terms: dict[str, float] = field(default_factory=dict)
 
 
+class GuidanceTruth:
+    """What a guidance's views were made from, for scoring only: a surface (metres, Y up) and its true albedo.
+
+    Metrics and benchmarks read it through ``Guidance.truth()``; no optimiser may (the stages see only views).
+    """
+
+    def __init__(self, vertices_m: np.ndarray, faces: np.ndarray) -> None:
+        self.vertices_m = np.asarray(vertices_m, dtype=np.float64)
+        self.faces = np.asarray(faces, dtype=np.int64)
+
+    def albedo_srgb(self, points_m: np.ndarray, footprint_m: float | None = None) -> np.ndarray | None:
+        """``[N, 3]`` true albedo (sRGB, [0, 1]) at points on the surface, or None when the truth has none."""
+        return None
+
+
 class Guidance(abc.ABC):
     """A plug-in that scores rendered views. ``step_fraction`` (0..1) is how far the optimisation has come."""
 
@@ -104,6 +119,11 @@ class Guidance(abc.ABC):
 
     def after_backward(self) -> None:
         """Called after each backward pass: a guidance with weights of its own (VSD's LoRA) steps them here."""
+
+    def truth(self) -> GuidanceTruth | None:
+        """The surface the guidance's views show, for scoring a stage's output (metrics.json, benchmarks), or None
+        when the guidance has none (diffusion). Never called while optimising: a stage fits views only."""
+        return None
 
     def metrics(self) -> dict[str, Any]:
         """Plain numbers describing the guidance (names, model folder ...) for metrics.json."""

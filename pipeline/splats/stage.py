@@ -91,6 +91,24 @@ def score_views(
             "mask_iou": round(float(np.mean(ious)), 4), "mask_iou_min": round(float(np.min(ious)), 4)}
 
 
+def kept_initial(
+    guidance: Guidance, cameras, initial: GaussianSet, final_scores: dict[str, Any], threshold: float, every_nth: int
+) -> dict[str, Any]:
+    """"No stage makes it worse": the fitted Gaussians' held-out figures against the Gaussians they started as (on
+    the template, coloured by the guide), on the same reference views. ``kept_input`` is true when the fit lowered
+    the held-out PSNR; both sets of figures are returned. Nothing when the guide has no reference views."""
+    if not final_scores:
+        return {}
+    picked = list(range(0, len(cameras), max(every_nth, 1)))
+    start = render_views(initial, cameras[picked], guidance.background_rgb)
+    padded = {key: torch.zeros((len(cameras),) + value.shape[1:], dtype=value.dtype) for key, value in start.items()}
+    for key, value in start.items():
+        padded[key][picked] = value
+    initial_scores = score_views(guidance, cameras, padded, threshold, every_nth)
+    return {"kept_input": initial_scores["heldout_psnr_db"] > final_scores["heldout_psnr_db"],
+            "self_check": {"initial": initial_scores, "fitted": final_scores}}
+
+
 def write_splat_files(ply_path: Path, spz_path: Path, gaussians: GaussianSet) -> None:
     """gaussians.ply in the standard 3DGS layout (SH degree 0) and the same Gaussians as a compressed .spz
     (a fifth of the size: what the web viewer loads), through the renderer's writers."""
@@ -166,11 +184,18 @@ def run_splats(ctx: StageContext) -> StageResult:
     framing = Framing.of(np.asarray(scene.vertices_m), config.fov_deg)
     gaussians = initial_gaussians(scene, guidance, config, seed)
     n_init = len(gaussians)
+    initial = gaussians.detached()
     log: TrainLog = optimise(gaussians, guidance, config, framing, seed,
                              progress=lambda f, m: ctx.progress(0.05 + 0.85 * f, m))
     ctx.progress(0.92, "rendering the 24 views")
     cameras = paper_views(framing.distance_m, config.fov_deg, config.output_size_px, target=framing.center_m)
     rendered = render_views(gaussians, cameras, guidance.background_rgb)
+    scores = score_views(guidance, cameras, rendered, config.mask_threshold, config.score_every_nth_view)
+    check = kept_initial(guidance, cameras, initial, scores, config.mask_threshold, config.score_every_nth_view)
+    if check.get("kept_input"):  # the fit did worse than its start on the views it is judged on: keep the start
+        gaussians = initial
+        rendered = render_views(gaussians, cameras, guidance.background_rgb)
+        scores = check["self_check"]["initial"]
     normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
     write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
     write_splat_files(ctx.path(PLY_NAME), ctx.path(SPZ_NAME), gaussians)
@@ -194,7 +219,8 @@ def run_splats(ctx: StageContext) -> StageResult:
         "views": len(cameras),
         "view_size_px": config.output_size_px,
         "mask_threshold": config.mask_threshold,
-        **score_views(guidance, cameras, rendered, config.mask_threshold, config.score_every_nth_view),
+        **scores,
+        **check,
     }
     ctx.progress(1.0, "done")
     return StageResult(files=(PLY_NAME, SPZ_NAME, VIEWS_NAME, PREVIEW_RGB, PREVIEW_NORMALS), metrics=metrics)

@@ -157,6 +157,16 @@ def bake_normals(ctx: StageContext, uv_mesh: UVMesh, verts: torch.Tensor, faces:
     return metrics, True
 
 
+def teacher_texture_scores(ctx: StageContext, uv_mesh: UVMesh, baked: np.ndarray) -> dict[str, Any]:
+    """The baked texture against the guidance truth's albedo (the embedded teacher), or {} where there is none."""
+    from pipeline.guidance.scoring import job_truth, texture_scores
+
+    truth = job_truth(ctx.workdir, ctx.params.seed, dict(ctx.params.options), ctx.preset)
+    if truth is None:
+        return {}
+    return texture_scores(uv_mesh.vertices_m, uv_mesh.faces, uv_mesh.uvs, baked, truth, seed=ctx.params.seed)
+
+
 def run_texture(ctx: StageContext) -> StageResult:
     """Fit the NeTF to the Gaussian renders, unwrap, bake, score and write the textured garment."""
     config = ctx.preset.texture
@@ -231,6 +241,9 @@ def run_texture(ctx: StageContext) -> StageResult:
         "vsd_steps": len(vsd_log),
     }
     metrics.update(normal_metrics)
+    teacher = teacher_texture_scores(ctx, uv_mesh, baked)
+    if teacher:
+        metrics["teacher"] = teacher
     if vsd_log:
         metrics["vsd_reconstruction_last"] = round(vsd_log[-1]["reconstruction"], 6)
     files = (MESH_FILE, OPENINGS_FILE, TEXTURE_FILE, FIELD_FILE, TURNTABLE_FILE) + ((NORMAL_FILE,) if normal_written

@@ -79,11 +79,11 @@ def folds(frame, probe, spec, p, layers):
 
 
 def hems(frame, probe, spec, p, layers):
-    """Turned-up hem band at the bottom openings: a raised band and the stitch line above it."""
-    points = probe.points
+    """Turned-up hem band at the bottom openings: the turned-back fabric's thickness (2.5 mm) and the stitch line
+    above it."""
     labels = _openings(frame, "hem") + _openings(frame, "leg")
     d = probe.loop_distance(labels)
-    layers.height_m += 0.0012 * _ramp(d - 0.02, 0.004) - 0.0008 * _groove(d - 0.022, 0.0015)
+    layers.height_m += 0.0025 * _ramp(d - 0.02, 0.004) - 0.0008 * _groove(d - 0.022, 0.0015)
 
 
 def pleats(frame, probe, spec, p, layers):
@@ -98,11 +98,12 @@ def pleats(frame, probe, spec, p, layers):
 
 
 def seams(frame, probe, spec, p, layers):
-    """Side seams: a groove with a lighter stitch line at theta = +-90 degrees."""
+    """Side seams: the seam's ridge (1 mm, the seam allowance pressed under it) with its groove and a lighter
+    topstitch line at theta = +-90 degrees."""
     points = probe.points
     theta = frame.theta(points)
     dist = frame.radius_m * np.minimum(np.abs(theta - np.pi / 2), np.abs(theta + np.pi / 2))
-    layers.height_m -= 0.0012 * _groove(dist, 0.002)
+    layers.height_m += 0.001 * _groove(dist - 0.005, 0.003) - 0.0012 * _groove(dist, 0.002)
     layers.paint(0.5 * _groove(dist - 0.004, 0.0008), [0.8, 0.78, 0.7])
 
 
@@ -126,9 +127,8 @@ def cuffs(frame, probe, spec, p, layers):
 
 
 def collar(frame, probe, spec, p, layers):
-    """A standing band round the neck opening."""
-    points = probe.points
-    _band_at(frame, probe, ("neck",), 0.045, layers, 0.003)
+    """A standing band round the neck opening: the collar's volume, 5 mm proud of the body fabric."""
+    _band_at(frame, probe, ("neck",), 0.045, layers, 0.005)
 
 
 def hood(frame, probe, spec, p, layers):
@@ -166,12 +166,14 @@ def pockets(frame, probe, spec, p, layers):
         du, dv = np.abs(u - (cu + p.pocket_shift_m)), np.abs(v - cv)
         outside = np.maximum(du - 0.06, dv - 0.065)  # box signed distance (negative inside)
         inside = _ramp(outside, 0.002) * front
-        layers.height_m += front * (0.0015 * inside - 0.001 * _groove(outside, 0.0012))
+        # The patch's two layers and turned edge stand 2 mm proud; the edge's stitch line sinks 1 mm.
+        layers.height_m += front * (0.002 * inside - 0.001 * _groove(outside, 0.0012))
         layers.paint(0.6 * front * _groove(outside + 0.004, 0.0007), [0.85, 0.8, 0.6])
 
 
 def buttons(frame, probe, spec, p, layers):
-    """A column of buttons down the front centre (on the waistband for bottoms)."""
+    """A column of 3 mm buttons down the front centre (on the waistband for bottoms); on tops they sit on a
+    placket, a 3 cm strip of doubled fabric 1.5 mm proud with its edges stitched."""
     points = probe.points
     u, v = frame.uv(points)
     front = np.cos(frame.theta(points)) > 0.5
@@ -181,9 +183,12 @@ def buttons(frame, probe, spec, p, layers):
         top = (frame.loop_height("neck") or frame.y_max_m) - 0.05
         ys = top - p.button_spacing_m * np.arange(6)
         ys = ys[ys > frame.y_min_m + 0.05]
-    dist = np.min(np.hypot(u[:, None], v[:, None] - ys[None, :]), axis=1)
+    if spec.category not in BOTTOMS and len(ys):
+        along = (v < ys.max() + 0.05) & (v > ys.min() - 0.05)
+        layers.height_m += 0.0015 * front * along * _ramp(np.abs(u) - 0.015, 0.002)
+    dist = np.min(np.hypot(u[:, None], v[:, None] - ys[None, :]), axis=1) if len(ys) else np.full(len(u), np.inf)
     disc = _ramp(dist - 0.007, 0.0015) * front
-    layers.height_m += 0.002 * disc * np.sqrt(np.clip(1.0 - (dist / 0.009) ** 2, 0.0, 1.0))
+    layers.height_m += 0.003 * disc * np.sqrt(np.clip(1.0 - (dist / 0.009) ** 2, 0.0, 1.0))
     layers.paint(disc, [0.02, 0.02, 0.02] if np.mean(spec.primary_srgb) > 0.3 else [0.8, 0.78, 0.72])
 
 

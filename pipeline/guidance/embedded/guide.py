@@ -1,4 +1,5 @@
-"""The embedded guidance plug-in: target views of the dressed template, and the loss against them."""
+"""The embedded guidance plug-in: target views of the teacher (the dressed template refined and displaced by its
+relief, pipeline.guidance.embedded.teacher), and the loss against them; ``truth()`` hands the teacher to scoring."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ import torch
 import torch.nn.functional as F
 
 from pipeline.geometry.normals import vertex_normals
-from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, RenderedViews
+from pipeline.guidance.base import Guidance, GuidanceLoss, GuidanceScene, GuidanceTruth, RenderedViews
 from pipeline.guidance.embedded.chart import GarmentFrame
 from pipeline.guidance.embedded.surface import SurfaceLook, calibrated, lit_srgb
+from pipeline.guidance.embedded.teacher import MAX_FACES, TARGET_EDGE_M, TeacherTruth, build_teacher
 from pipeline.guidance.plugins import Plugin
 from pipeline.render._threads import parallel_kernels_allowed
 from pipeline.render.cameras import Cameras
@@ -43,6 +45,10 @@ class EmbeddedOptions:
     """Weight of the (1 - cos) normal term in the loss."""
     background: float = 1.0
     """Grey level of the background the views are composited over (white, as SDS models expect)."""
+    teacher_edge_m: float = TARGET_EDGE_M
+    """The teacher's mean edge: the template is subdivided until it is this fine (or reaches teacher_max_faces)."""
+    teacher_max_faces: int = MAX_FACES
+    """The most triangles the teacher may have."""
 
 
 @dataclass
@@ -66,7 +72,7 @@ def scaled_cameras(cameras: Cameras, factor: int) -> Cameras:
 
 
 class EmbeddedGuidance(Guidance):
-    """The template dressed procedurally after the spec; views rendered through the mesh rasterizer."""
+    """The template dressed procedurally after the spec; views of its teacher surface through the mesh rasterizer."""
 
     def __init__(self, scene: GuidanceScene, options: EmbeddedOptions | None = None) -> None:
         self.options = options or EmbeddedOptions()
@@ -77,9 +83,13 @@ class EmbeddedGuidance(Guidance):
         self.normals = vertex_normals(self.vertices, self.faces)
         frame = GarmentFrame.from_mesh(self.vertices, scene.openings)
         self.look = calibrated(SurfaceLook.create(scene.spec, frame, scene.seed), self.normals)
-        self._verts_t = torch.from_numpy(self.vertices).float()
-        self._faces_t = torch.from_numpy(self.faces)
-        self._normals_t = torch.from_numpy(self.normals).float()
+        # The views show the teacher (displaced) and are shaded at its rest points on the template.
+        self._teacher = build_teacher(self.look, self.vertices, self.faces, self.normals,
+                                      self.options.teacher_edge_m, self.options.teacher_max_faces)
+        self._verts_t = torch.from_numpy(self._teacher.vertices_m).float()
+        self._faces_t = torch.from_numpy(self._teacher.faces)
+        self._rest_t = torch.from_numpy(self._teacher.rest_m).float()
+        self._normals_t = torch.from_numpy(self._teacher.rest_normals).float()
         self._cache: dict[bytes, TargetViews] = {}
 
     def render_targets(self, cameras: Cameras, supersample: int | None = None) -> TargetViews:
@@ -115,7 +125,7 @@ class EmbeddedGuidance(Guidance):
         hi = scaled_cameras(cameras, ss)
         raster = rasterize(self._verts_t, self._faces_t, cameras=hi)
         b, h, w = raster.shape
-        points = interpolate(self._verts_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
+        points = interpolate(self._rest_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
         normals = interpolate(self._normals_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         view = raster.fg_view.numpy()
@@ -166,9 +176,16 @@ class EmbeddedGuidance(Guidance):
                              np.full(len(points_m), float(footprint_m)))
         return colour
 
+    def truth(self) -> GuidanceTruth:
+        """The teacher surface and its true albedo (for metrics and benchmarks only)."""
+        return TeacherTruth(self._teacher, self.look)
+
     def metrics(self) -> dict[str, Any]:
         spec = self.scene.spec
-        return {"kind": "embedded", "material": spec.material, "pattern": spec.pattern, "details": list(spec.details)}
+        return {"kind": "embedded", "material": spec.material, "pattern": spec.pattern, "details": list(spec.details),
+                "teacher_faces": int(len(self._teacher.faces)),
+                "teacher_relief_mm": {"mean_abs": round(float(np.abs(self._teacher.height_m).mean()) * 1e3, 3),
+                                      "max": round(float(np.abs(self._teacher.height_m).max()) * 1e3, 3)}}
 
 
 def _box_down(image: torch.Tensor, factor: int) -> torch.Tensor:

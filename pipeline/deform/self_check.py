@@ -1,0 +1,49 @@
+""""No stage makes it worse": the deformer's output against its input, on guidance views it did not fit.
+
+Every ``HELD_OUT_EVERY``-th guidance view is kept out of both optimisation stages. On those views the template and
+the fine mesh are each rendered and compared with the guidance: mask IoU (coverage vs the guidance mask, both
+thresholded at 0.5) and the mean angle between the mesh's and the guidance's normals where both cover the pixel.
+One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pixel only one of them covers counts
+about as much as a normal at right angles). When the fine mesh's error is the larger, the stage keeps its input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from pipeline.deform.guidance import Guidance
+from pipeline.deform.render_ops import render_geometry
+
+HELD_OUT_EVERY = 6
+"""One guidance view in this many is held out of the fit (4 of the paper's 24)."""
+MISMATCH_DEG = 90.0
+"""What a pixel covered by only one of mesh and guidance costs in the combined error."""
+
+
+def split_views(count: int, every: int = HELD_OUT_EVERY) -> tuple[torch.Tensor, torch.Tensor]:
+    """Indices ``(train, held_out)`` of ``count`` views: every ``every``-th view (from the 3rd) is held out; with
+    fewer than ``2 * every`` views nothing is held out (the fit needs them all)."""
+    index = torch.arange(count)
+    if count < 2 * every:
+        return index, index[:0]
+    held = (index % every) == (every // 2)
+    return index[~held], index[held]
+
+
+@torch.no_grad()
+def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> dict[str, float]:
+    """Mask IoU, mean normal error (deg) and the combined error of a mesh on ``views``."""
+    v = torch.as_tensor(np.asarray(verts_m), dtype=torch.float32)
+    f = torch.as_tensor(np.asarray(faces), dtype=torch.int64)
+    render = render_geometry(v, f, views.cameras, True)
+    mine = render.mask > 0.5
+    theirs = views.mask > 0.5
+    union = (mine | theirs).sum().item()
+    iou = (mine & theirs).sum().item() / union if union else 1.0
+    target = views.normals.reshape(-1, 3)[render.fg_index]
+    both = theirs.reshape(-1)[render.fg_index] & (target.norm(dim=-1) > 0.5)
+    cos = (render.normals[both] * target[both]).sum(-1).abs() / target[both].norm(dim=-1).clamp_min(1e-6)
+    normal_deg = float(torch.rad2deg(torch.arccos(cos.clamp(0, 1))).mean()) if both.any() else MISMATCH_DEG
+    return {"mask_iou": round(float(iou), 4), "normal_error_deg": round(normal_deg, 3),
+            "error": round(normal_deg + MISMATCH_DEG * (1.0 - float(iou)), 3)}
