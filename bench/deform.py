@@ -41,6 +41,7 @@ import torch
 import trimesh
 
 import pipeline.deform.stage as deform_stage
+from bench import teacher_chain
 from pipeline.deform.fine import facing_away_masks, hole_image, run_fine
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import Guidance, read_views, resize_guidance, write_views
@@ -242,7 +243,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--keep", type=Path, default=None, help="copy each run's stage folder under this folder")
     parser.add_argument("--seeds", default="0", help="comma-separated job seeds; each variant runs once per seed")
     parser.add_argument("--study", action="store_true", help="also the fine-stage loss-off study (hole off)")
+    teacher_chain.add_arguments(parser)
     args = parser.parse_args(argv)
+    if args.teacher:
+        teacher_chain.main_teacher(args)
+        return
     variants = [v for v in args.variants.split(",") if v]
     if unknown := set(variants) - set(VARIANTS):
         parser.error(f"--variants: unknown {sorted(unknown)}; expected {', '.join(VARIANTS)}")

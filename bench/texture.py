@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from bench import teacher_chain
 from bench.timing import median_seconds
 
 
@@ -298,7 +299,12 @@ def main() -> None:
     parser.add_argument("--diagnose", type=Path, metavar="STRIPED_DIR",
                         help="only the fidelity diagnosis of a draft upstream folder (embedded guidance)")
     parser.add_argument("--diagnose-steps", type=int, default=200)
+    teacher_chain.add_arguments(parser)
+    parser.add_argument("--preset", default="draft", help="with --teacher: the preset the chain runs")
     args = parser.parse_args()
+    if args.teacher:
+        teacher_chain.main_teacher(args)
+        return
     torch.manual_seed(0)
     figures: dict[str, float] = {}
     if args.diagnose:

@@ -44,20 +44,43 @@ def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.logical_and(a, b).sum() / union) if union else 1.0
 
 
+def _spacing(verts: np.ndarray, faces: np.ndarray, count: int) -> float:
+    """Typical distance between ``count`` area samples of a mesh."""
+    return float(np.sqrt(trimesh.Trimesh(verts, faces, process=False).area / max(count, 1)))
+
+
+def _to_surface(points: np.ndarray, samples: np.ndarray, normals: np.ndarray, slack_m: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each point to the surface ``samples`` stand for (see ``distance_to_truth``), and the index of
+    the nearest sample."""
+    _, idx = cKDTree(samples).query(points)
+    offset = points - samples[idx]
+    along = np.abs((offset * normals[idx]).sum(1))
+    across = np.sqrt(np.maximum((offset**2).sum(1) - along**2, 0.0))
+    return np.hypot(along, np.maximum(across - slack_m, 0.0)), idx
+
+
 def distance_to_truth(
     verts: np.ndarray, faces: np.ndarray, truth_verts: np.ndarray, truth_faces: np.ndarray, count: int = 20000,
-    seed: int = 0,
+    seed: int = 0, reference_count: int = 200_000,
 ) -> dict[str, float]:
-    """A mesh scored against a truth surface, both area-sampled (``count`` points each), in the units the issue
-    asks for: Chamfer in millimetres (each direction's mean nearest-sample distance and their mean) and the mean
-    angle in degrees between each sample's face normal and its nearest neighbour's (orientation ignored, both
-    directions)."""
+    """A mesh scored against a truth surface, in the units the issue asks for: Chamfer in millimetres (each
+    direction's mean distance and their mean) and the mean angle in degrees between a point's face normal and the
+    nearest point's on the other surface (orientation ignored, both directions).
+
+    Each direction queries ``count`` area-sampled points against ``reference_count`` samples of the other surface,
+    and measures to the nearest sample's tangent plane, allowing a tangential slack of one sample spacing (beyond
+    it, past an open edge, the tangential distance counts): two coincident surfaces sampled alike would otherwise
+    read about half their sample spacing apart (2-3 mm at 20k samples on a garment, as much as the relief scored).
+    """
     pa, na = _samples(verts, faces, count, seed)
     pb, nb = _samples(truth_verts, truth_faces, count, seed + 1)
-    dist_ab, idx_ab = cKDTree(pb).query(pa)
-    dist_ba, idx_ba = cKDTree(pa).query(pb)
-    angle_ab = np.degrees(np.arccos(np.clip(np.abs((na * nb[idx_ab]).sum(1)), 0.0, 1.0)))
-    angle_ba = np.degrees(np.arccos(np.clip(np.abs((nb * na[idx_ba]).sum(1)), 0.0, 1.0)))
+    ref_a, ref_na = _samples(verts, faces, reference_count, seed + 2)
+    ref_b, ref_nb = _samples(truth_verts, truth_faces, reference_count, seed + 3)
+    dist_ab, idx_ab = _to_surface(pa, ref_b, ref_nb, _spacing(truth_verts, truth_faces, reference_count))
+    dist_ba, idx_ba = _to_surface(pb, ref_a, ref_na, _spacing(verts, faces, reference_count))
+    angle_ab = np.degrees(np.arccos(np.clip(np.abs((na * ref_nb[idx_ab]).sum(1)), 0.0, 1.0)))
+    angle_ba = np.degrees(np.arccos(np.clip(np.abs((nb * ref_na[idx_ba]).sum(1)), 0.0, 1.0)))
     return {
         "chamfer_mm": round(float(0.5 * (dist_ab.mean() + dist_ba.mean())) * 1e3, 3),
         "to_truth_mm": round(float(dist_ab.mean()) * 1e3, 3),

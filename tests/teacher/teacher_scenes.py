@@ -19,7 +19,8 @@ VIEW_PX = 96
 FOV_DEG = 40.0
 
 
-def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200) -> GuidanceScene:
+def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200, view_px: int = VIEW_PX
+              ) -> GuidanceScene:
     """spec.json, a field template (template.ply + openings) and teacher views.npz for ``prompt`` in ``folder``."""
     from pipeline.body import load_body
     from pipeline.parse.parser import parse_prompt
@@ -37,7 +38,7 @@ def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 120
                           seed=seed, workdir=folder)
     guide = EmbeddedGuidance(scene)
     framing = Framing.of(np.asarray(template.vertices), FOV_DEG)
-    cameras = paper_views(framing.distance_m, FOV_DEG, VIEW_PX, target=framing.center_m)
+    cameras = paper_views(framing.distance_m, FOV_DEG, view_px, target=framing.center_m)
     views = guide.render_targets(cameras)
     normals = views.normals / views.normals.norm(dim=-1, keepdim=True).clamp_min(1e-6)  # unit, as the stage writes
     write_views_npz(folder / "views.npz", cameras, views.rgb, views.alpha, 0.5, normals * (views.alpha[..., None] > 0))

@@ -1,0 +1,71 @@
+"""No stage makes it worse, scored against the teacher: on a pleated skirt, a shirt with a collar and placket and
+cargo trousers with pockets, the deformer's fine mesh is nearer the embedded guide's teacher surface than the
+template it started from, or the stage kept the template and says so with the figures.
+
+The views are the teacher's own renders (perfect Gaussians); the template is the field template (fast); the
+deformer runs at TEST_DEFORM, a reduced draft budget.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import pipeline.deform.stage as deform_stage
+from pipeline.pattern.design import KIND_EXAMPLES
+from pipeline.presets import get_preset
+from pipeline.stage import JobParams, StageContext
+
+from .teacher_scenes import write_job
+
+PROMPTS = {
+    "pleated skirt": (KIND_EXAMPLES["pleated skirt"], ("pleats",)),
+    "shirt": ("a white shirt with a collar and button placket", ("collar", "buttons")),
+    "trousers": ("cargo trousers with pockets", ("pockets",)),
+}
+TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
+
+
+@pytest.fixture(scope="module", params=sorted(PROMPTS))
+def deformed(request, tmp_path_factory):
+    prompt, details = PROMPTS[request.param]
+    folder = tmp_path_factory.mktemp(request.param.replace(" ", "_"))
+    scene = write_job(folder, prompt)
+    original = deform_stage.deform_config
+    deform_stage.deform_config = lambda ctx: TEST_DEFORM
+    try:
+        result = deform_stage.run_deform(StageContext(workdir=folder, params=JobParams(prompt=prompt, seed=0)))
+    finally:
+        deform_stage.deform_config = original
+    return request.param, scene, details, result.metrics
+
+
+def test_the_spec_names_the_details_the_teacher_carries(deformed):
+    _, scene, details, _ = deformed
+    assert set(details) <= set(scene.spec.details)
+
+
+def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deformed):
+    kind, _, _, metrics = deformed
+    teacher = metrics["teacher"]
+    for name in ("template", "coarse", "fine"):
+        assert teacher[name]["chamfer_mm"] > 0 and 0 < teacher[name]["normal_angle_deg"] < 90
+    checked = metrics["self_check"]
+    assert set(checked) == {"template", "coarse", "fine"} and metrics["held_out_views"] == 4
+    if metrics["kept_input"]:
+        assert teacher["fine"] == teacher["template"] and "fine_fitted" in teacher
+        assert checked["fine"]["error"] > checked["template"]["error"]
+    else:
+        assert teacher["fine"]["chamfer_mm"] < teacher["template"]["chamfer_mm"], (kind, teacher)
+        assert checked["fine"]["error"] <= checked["template"]["error"]
+
+
+def test_the_template_is_millimetres_off_the_teacher(deformed):
+    """The relief is real geometry: the template misses it by millimetres, not by nothing nor by centimetres."""
+    teacher = deformed[3]["teacher"]
+    assert 0.5 < teacher["template"]["chamfer_mm"] < 8.0
+    assert json.dumps(teacher)  # plain numbers for metrics.json
+    assert np.isfinite([v for fig in teacher.values() for v in fig.values()]).all()
