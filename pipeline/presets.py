@@ -181,8 +181,12 @@ class DeformConfig:
     """Views per coarse step (ref: 1); more views per step, far fewer steps."""
     coarse_lr: float = 3e-3
     """Adam on vertex offsets in the unit-ball frame (ref: 1e-3 over 3000 steps)."""
-    coarse_weights: DeformLossWeights = field(default_factory=DeformLossWeights)
-    """ref: mask 2, normal consistency 0.1, Laplacian 800."""
+    coarse_weights: DeformLossWeights = field(default_factory=lambda: DeformLossWeights(mask=0.5))
+    """ref: mask 2, normal consistency 0.1, Laplacian 800. Ours: mask 0.5. A silhouette shows the envelope of the
+    relief (fold and pleat crests), so at mask 2 the coarse mesh followed it outwards, 3.2 mm on average on the
+    pleated skirt, and ended farther from the embedded teacher than the template (Chamfer 2.89 -> 3.46 mm); at 0.5
+    it takes the hem and waistband thickness and stays on the folds' mean, 2.89 -> 2.71 mm, held-out error
+    12.76 -> 11.37 (BENCHMARKS.md, Deformer against the teacher)."""
     remesh_at_fraction: float = 0.5
     """Where in the coarse stage the one isotropic remesh happens (ref: part-way)."""
     remesh_edge_factor: float = 0.5

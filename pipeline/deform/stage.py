@@ -62,14 +62,21 @@ def _perimeters(verts_m: np.ndarray, openings: dict[str, np.ndarray]) -> dict[st
 
 
 def self_check(template_m, template_f, coarse_m, coarse_f, fine_m, fine_f, held_out) -> dict[str, Any]:
-    """The fine mesh against the template on the held-out views (pipeline.deform.self_check): ``kept_input``
-    and every mesh's figures; nothing when no view was held out."""
+    """Each sub-stage against its input on the held-out views (pipeline.deform.self_check): the coarse mesh is
+    kept only if it beats the template, the fine mesh only if it beats what it would replace. Returns
+    ``handed_on`` (``template``, ``coarse`` or ``fine``), ``kept_input`` (the template handed on) and every mesh's
+    figures; nothing when no view was held out."""
     if len(held_out) == 0:
         return {}
     figures = {"template": view_agreement(template_m, template_f, held_out),
                "coarse": view_agreement(coarse_m, coarse_f, held_out),
                "fine": view_agreement(fine_m, fine_f, held_out)}
-    return {"kept_input": figures["fine"]["error"] > figures["template"]["error"], "self_check": figures}
+    handed = "template"
+    if figures["coarse"]["error"] < figures["template"]["error"]:
+        handed = "coarse"
+    if figures["fine"]["error"] < figures[handed]["error"]:
+        handed = "fine"
+    return {"handed_on": handed, "kept_input": handed == "template", "self_check": figures}
 
 
 def teacher_scores(ctx: StageContext, meshes: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
@@ -116,9 +123,11 @@ def run_deform(ctx: StageContext) -> StageResult:
     fine_m = frame.to_world(fine.verts)
     check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, all_views.select(held_index))
     fitted = (fine_m, fine.faces)
-    if check.get("kept_input"):  # the fit made the garment worse on views it did not see: hand on the template
-        fine = DeformMesh(frame.to_unit(verts_m), faces, openings)
-        fine_m = verts_m
+    # A sub-stage that made the garment worse on views it did not see hands on its input instead.
+    if check.get("handed_on") == "template":
+        fine, fine_m = DeformMesh(frame.to_unit(verts_m), faces, openings), verts_m
+    elif check.get("handed_on") == "coarse":
+        fine, fine_m = coarse, coarse_m
     write_garment(fine_m, fine.faces, fine.openings, ctx.path("fine.ply"), ctx.path("fine.openings.json"), header)
     write_normal_preview(fine_m, fine.faces, ctx.path("fine_normals.png"))
     ctx.preview("fine_normals.png")
@@ -142,7 +151,7 @@ def run_deform(ctx: StageContext) -> StageResult:
     }
     teacher = teacher_scores(ctx, {"template": (verts_m, faces), "coarse": (coarse_m, coarse.faces),
                                    "fine": (fine_m, fine.faces),
-                                   **({"fine_fitted": fitted} if check.get("kept_input") else {})})
+                                   **({"fine_fitted": fitted} if check.get("handed_on", "fine") != "fine" else {})})
     if teacher:
         metrics["teacher"] = teacher
     files = (

@@ -102,7 +102,7 @@ def test_losses_can_be_switched_off_by_name_and_unknown_names_are_refused():
     assert deform_stage.losses_switched_off({"deform.off": "hole, shading"}) == ("hole", "shading")
     config = deform_stage.without_losses(DeformConfig(), ("hole", "laplacian"))
     assert config.fine_weights.hole == 0.0 and config.fine_weights.laplacian == 0.0
-    assert config.coarse_weights.laplacian == 0.0 and config.coarse_weights.mask == 2.0
+    assert config.coarse_weights.laplacian == 0.0 and config.coarse_weights.mask == 0.5
     with pytest.raises(InvalidInput) as err:
         deform_stage.losses_switched_off({"deform.off": "holes"})
     assert err.value.field == "options.deform.off" and "holes" in err.value.message

@@ -53,14 +53,14 @@ def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deforme
     teacher = metrics["teacher"]
     for name in ("template", "coarse", "fine"):
         assert teacher[name]["chamfer_mm"] > 0 and 0 < teacher[name]["normal_angle_deg"] < 90
-    checked = metrics["self_check"]
+    checked, handed = metrics["self_check"], metrics["handed_on"]
     assert set(checked) == {"template", "coarse", "fine"} and metrics["held_out_views"] == 4
-    if metrics["kept_input"]:
-        assert teacher["fine"] == teacher["template"] and "fine_fitted" in teacher
-        assert checked["fine"]["error"] > checked["template"]["error"]
-    else:
-        assert teacher["fine"]["chamfer_mm"] < teacher["template"]["chamfer_mm"], (kind, teacher)
-        assert checked["fine"]["error"] <= checked["template"]["error"]
+    assert metrics["kept_input"] == (handed == "template")
+    assert checked[handed]["error"] <= checked["template"]["error"]
+    if handed != "fine":  # what the fit made is still scored, beside what was handed on
+        assert teacher["fine"] == teacher[handed] and "fine_fitted" in teacher
+    if not metrics["kept_input"]:
+        assert teacher["fine"]["chamfer_mm"] < teacher["template"]["chamfer_mm"], (kind, handed, teacher)
 
 
 def test_the_template_is_millimetres_off_the_teacher(deformed):
