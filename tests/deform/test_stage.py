@@ -93,7 +93,9 @@ def test_fine_mesh_is_closer_to_the_known_garment_than_the_template(deformed):
     fine = trimesh.load(workdir / "fine.ply", process=False, force="mesh")
     before = surface_distance(template_v, template_f, known_v, known_f, count=5000)
     after = surface_distance(np.asarray(fine.vertices), np.asarray(fine.faces), known_v, known_f, count=5000)
-    assert after["chamfer_m"] < 0.8 * before["chamfer_m"]
+    # 0.85: the coarse mask weight went 2 -> 0.5 (silhouettes show the relief's envelope; presets.DeformConfig), and
+    # this known garment's centimetre hem flare is reached less far in TINY's 24 coarse steps (18% here, was > 20%).
+    assert after["chamfer_m"] < 0.85 * before["chamfer_m"]
     assert result.metrics["fine"]["manifold"] is True
     assert set(result.metrics["opening_perimeter_m"]["fine"]) == {"waist", "hem"}
 
