@@ -28,6 +28,11 @@ def test_heldout_views_match_the_guide(splats_run):
     assert metrics["mask_iou"] >= 0.97, metrics
     assert metrics["gaussians_final"] != metrics["gaussians_initial"]  # density control ran
     assert metrics["guidance"]["kind"] == "embedded"
+    # The reference views are the teacher's; the fit beat the Gaussians it started as (on the template) on them.
+    assert metrics["guidance"]["teacher_faces"] >= 4 * 4000
+    check = metrics["self_check"]
+    assert metrics["kept_input"] is False
+    assert check["fitted"]["heldout_psnr_db"] > check["initial"]["heldout_psnr_db"], check
 
 
 def test_views_npz_holds_24_cameras_images_masks_and_normals(splats_run):

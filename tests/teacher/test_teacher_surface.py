@@ -96,3 +96,22 @@ def test_no_guidance_call_a_stage_makes_reaches_the_truth(monkeypatch):
     guide.reference_views(cams)
     guide.surface_rgb(guide.vertices[:10], guide.normals[:10])
     guide.metrics()
+
+
+def test_texture_scores_read_the_albedo_in_the_garments_own_uvs():
+    """A texture baked from the truth's albedo scores high against it; one flat colour, or a shifted print, low."""
+    from pipeline.guidance.scoring import texture_scores
+    from pipeline.texture.bake import bake_texture
+    from pipeline.texture.uv import unwrap
+
+    guide = EmbeddedGuidance(skirt_scene(pattern="stripes", material="polyester",
+                                         colors=[("red", (0.8, 0.1, 0.12)), ("white", (0.95, 0.95, 0.95))]))
+    truth = guide.truth()
+    mesh = unwrap(guide.vertices, guide.faces, 512, 4)
+    baked, _ = bake_texture(truth.albedo_srgb, mesh, 512, 8)
+    right = texture_scores(mesh.vertices_m, mesh.faces, mesh.uvs, baked, truth, count=8000)
+    shifted, _ = bake_texture(lambda p: truth.albedo_srgb(p + np.array([0.0, 0.02, 0.0])), mesh, 512, 8)
+    wrong = texture_scores(mesh.vertices_m, mesh.faces, mesh.uvs, shifted, truth, count=8000)
+    assert right["psnr_vs_albedo_db"] > 22.0
+    assert right["psnr_vs_albedo_db"] > right["flat_colour_psnr_vs_albedo_db"] + 8.0
+    assert wrong["psnr_vs_albedo_db"] < right["psnr_vs_albedo_db"] - 6.0
