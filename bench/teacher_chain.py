@@ -58,7 +58,8 @@ def teacher_views(folder: Path, seed: int, preset: str) -> float:
     cameras = paper_views(framing.distance_m, FOV_DEG, TEACHER_VIEW_PX, target=framing.center_m)
     views = guide.render_targets(cameras)
     normals = views.normals / views.normals.norm(dim=-1, keepdim=True).clamp_min(1e-6)
-    write_views_npz(folder / "views.npz", cameras, views.rgb, views.alpha, 0.5, normals * (views.alpha[..., None] > 0))
+    write_views_npz(folder / "views.npz", cameras, views.rgb, views.alpha, 0.5, normals * (views.alpha[..., None] > 0),
+                    views.depth)
     return round(time.perf_counter() - started, 2)
 
 

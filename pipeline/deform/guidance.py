@@ -27,13 +27,16 @@ class Guidance:
     rgb: torch.Tensor
     mask: torch.Tensor
     normals: torch.Tensor
+    depth: torch.Tensor | None = None
+    """``[B, H, W]`` camera depth in metres where views.npz has it (0 off the garment); only the self-check reads it."""
 
     def __len__(self) -> int:
         return len(self.cameras)
 
     def select(self, index: torch.Tensor) -> "Guidance":
         """The views ``index`` ``[K]``."""
-        return Guidance(self.cameras[index], self.rgb[index], self.mask[index], self.normals[index])
+        depth = None if self.depth is None else self.depth[index]
+        return Guidance(self.cameras[index], self.rgb[index], self.mask[index], self.normals[index], depth)
 
 
 def _as_float_image(array: np.ndarray, field: str) -> torch.Tensor:
@@ -60,6 +63,8 @@ def read_views(path: Path) -> Guidance:
         normals = torch.from_numpy(np.ascontiguousarray(data["normals"], dtype=np.float32))
         world_to_cam = torch.from_numpy(np.ascontiguousarray(data["world_to_cam"], dtype=np.float32))
         intrinsics = torch.from_numpy(np.ascontiguousarray(data["intrinsics"], dtype=np.float32))
+        depth = (torch.from_numpy(np.ascontiguousarray(data["depth"], dtype=np.float32)) if "depth" in data.files
+                 else None)
     if mask.ndim == 4:
         mask = mask[..., 0]
     b, h, w = mask.shape
@@ -69,7 +74,9 @@ def read_views(path: Path) -> Guidance:
             field="views.npz",
         )
     cameras = Cameras.from_intrinsics(world_to_cam, intrinsics, w, h)
-    return Guidance(cameras, rgb, mask, normals)
+    if depth is not None and depth.shape != (b, h, w):
+        depth = None  # a depth map of another size is no depth map of these views
+    return Guidance(cameras, rgb, mask, normals, depth)
 
 
 def resize_guidance(guidance: Guidance, size_px: int) -> Guidance:
@@ -92,7 +99,13 @@ def resize_guidance(guidance: Guidance, size_px: int) -> Guidance:
         cams.world_to_cam, cams.fx * scale, cams.fy * scale, cams.cx * scale, cams.cy * scale,
         size_px, size_px, cams.near_m, cams.far_m,
     )
-    return Guidance(scaled, resample(guidance.rgb), resample(guidance.mask[..., None])[..., 0], normals)
+    depth = None
+    if guidance.depth is not None:  # averaged over covered pixels only: the background's 0 is no depth
+        covered = (guidance.depth > 0).float()[..., None]
+        weight = resample(covered)[..., 0]
+        depth = torch.where(weight > 0.5, resample(guidance.depth[..., None] * covered)[..., 0] / weight.clamp_min(1e-6),
+                            0.0)
+    return Guidance(scaled, resample(guidance.rgb), resample(guidance.mask[..., None])[..., 0], normals, depth)
 
 
 def write_views(path: Path, guidance: Guidance) -> None:

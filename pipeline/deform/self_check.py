@@ -4,7 +4,10 @@ Every ``HELD_OUT_EVERY``-th guidance view is kept out of both optimisation stage
 the fine mesh are each rendered and compared with the guidance: mask IoU (coverage vs the guidance mask, both
 thresholded at 0.5) and the mean angle between the mesh's and the guidance's normals where both cover the pixel.
 One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pixel only one of them covers counts
-about as much as a normal at right angles). When the fine mesh's error is the larger, the stage keeps its input.
+about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
+depth difference on pixels both cover (``depth_error_mm``) is the geometry itself: a mesh that moved a few
+millimetres off the garment keeps its silhouette and normals within a pixel's worth, and only depth shows it. An
+output replaces its input only when its error is lower and its depth error no higher (``improves``).
 """
 
 from __future__ import annotations
@@ -45,5 +48,20 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
     both = theirs.reshape(-1)[render.fg_index] & (target.norm(dim=-1) > 0.5)
     cos = (render.normals[both] * target[both]).sum(-1).abs() / target[both].norm(dim=-1).clamp_min(1e-6)
     normal_deg = float(torch.rad2deg(torch.arccos(cos.clamp(0, 1))).mean()) if both.any() else MISMATCH_DEG
-    return {"mask_iou": round(float(iou), 4), "normal_error_deg": round(normal_deg, 3),
-            "error": round(normal_deg + MISMATCH_DEG * (1.0 - float(iou)), 3)}
+    figures = {"mask_iou": round(float(iou), 4), "normal_error_deg": round(normal_deg, 3),
+               "error": round(normal_deg + MISMATCH_DEG * (1.0 - float(iou)), 3)}
+    if views.depth is not None:
+        mesh_depth = render.raster.depth
+        seen = mine & theirs & (views.depth > 0) & (mesh_depth > 0)
+        if seen.any():
+            figures["depth_error_mm"] = round(float((mesh_depth[seen] - views.depth[seen]).abs().mean()) * 1e3, 3)
+    return figures
+
+
+def improves(output: dict[str, float], start: dict[str, float]) -> bool:
+    """Whether ``output``'s held-out figures beat ``start``'s: a lower error and, where both have one, a depth error
+    no higher."""
+    if output["error"] >= start["error"]:
+        return False
+    return not ("depth_error_mm" in output and "depth_error_mm" in start
+                and output["depth_error_mm"] > start["depth_error_mm"])

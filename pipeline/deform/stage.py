@@ -18,7 +18,7 @@ from pipeline.deform.io import read_garment, read_openings_header, write_garment
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter
 from pipeline.deform.quality import ensure_min_angle, mesh_report
-from pipeline.deform.self_check import split_views, view_agreement
+from pipeline.deform.self_check import improves, split_views, view_agreement
 from pipeline.deform.smooth import taubin_smooth
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
@@ -72,9 +72,9 @@ def self_check(template_m, template_f, coarse_m, coarse_f, fine_m, fine_f, held_
                "coarse": view_agreement(coarse_m, coarse_f, held_out),
                "fine": view_agreement(fine_m, fine_f, held_out)}
     handed = "template"
-    if figures["coarse"]["error"] < figures["template"]["error"]:
+    if improves(figures["coarse"], figures["template"]):
         handed = "coarse"
-    if figures["fine"]["error"] < figures[handed]["error"]:
+    if improves(figures["fine"], figures[handed]):
         handed = "fine"
     return {"handed_on": handed, "kept_input": handed == "template", "self_check": figures}
 

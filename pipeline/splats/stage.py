@@ -197,7 +197,8 @@ def run_splats(ctx: StageContext) -> StageResult:
         rendered = render_views(gaussians, cameras, guidance.background_rgb)
         scores = check["self_check"]["initial"]
     normals = estimator.estimate(NormalInputs(cameras, rendered["rgb"], rendered["alpha"], rendered["normal"]))
-    write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals)
+    write_views_npz(ctx.path(VIEWS_NAME), cameras, rendered["rgb"], rendered["alpha"], config.mask_threshold, normals,
+                    rendered.get("depth"))
     write_splat_files(ctx.path(PLY_NAME), ctx.path(SPZ_NAME), gaussians)
     write_grid_png(ctx.path(PREVIEW_RGB), rendered["rgb"][8:16].numpy(), columns=4)
     ctx.preview(PREVIEW_RGB)

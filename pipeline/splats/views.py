@@ -50,11 +50,11 @@ def paper_view_angles() -> tuple[np.ndarray, np.ndarray]:
 
 def write_views_npz(
     path: Path, cameras: Cameras, rgb: torch.Tensor, alpha: torch.Tensor, mask_threshold: float,
-    normals: torch.Tensor,
+    normals: torch.Tensor, depth: torch.Tensor | None = None,
 ) -> None:
     """views.npz: cameras (``world_to_cam [B, 4, 4]``, ``intrinsics [B, 3, 3]``, ``image_size`` (H, W)), ``rgb``
     uint8 ``[B, H, W, 3]``, ``alpha`` float32 ``[B, H, W]``, ``mask`` bool (alpha >= ``mask_threshold``),
-    ``normals`` float16 ``[B, H, W, 3]`` (world, unit, zero off the garment), ``elevation_deg``/``azimuth_deg``."""
+    ``normals`` float16 ``[B, H, W, 3]`` (world, unit, zero off the garment), ``elevation_deg``/``azimuth_deg``; and ``depth`` float32 ``[B, H, W]`` (camera depth, metres) when given."""
     elev, azim = paper_view_angles() if len(cameras) == 24 else (np.zeros(len(cameras)), np.zeros(len(cameras)))
     np.savez_compressed(
         path,
@@ -68,6 +68,7 @@ def write_views_npz(
         normals=normals.numpy().astype(np.float16),
         elevation_deg=elev.astype(np.float32),
         azimuth_deg=azim.astype(np.float32),
+        **({} if depth is None else {"depth": depth.numpy().astype(np.float32)}),
     )
 
 

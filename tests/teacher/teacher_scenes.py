@@ -41,6 +41,7 @@ def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 120
     cameras = paper_views(framing.distance_m, FOV_DEG, view_px, target=framing.center_m)
     views = guide.render_targets(cameras)
     normals = views.normals / views.normals.norm(dim=-1, keepdim=True).clamp_min(1e-6)  # unit, as the stage writes
-    write_views_npz(folder / "views.npz", cameras, views.rgb, views.alpha, 0.5, normals * (views.alpha[..., None] > 0))
+    write_views_npz(folder / "views.npz", cameras, views.rgb, views.alpha, 0.5, normals * (views.alpha[..., None] > 0),
+                    views.depth)
     (folder / "metrics.json").write_text(json.dumps({}))
     return scene

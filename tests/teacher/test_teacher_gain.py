@@ -57,6 +57,7 @@ def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deforme
     assert set(checked) == {"template", "coarse", "fine"} and metrics["held_out_views"] == 4
     assert metrics["kept_input"] == (handed == "template")
     assert checked[handed]["error"] <= checked["template"]["error"]
+    assert checked[handed]["depth_error_mm"] <= checked["template"]["depth_error_mm"]  # the views carry depth
     if handed != "fine":  # what the fit made is still scored, beside what was handed on
         assert teacher["fine"] == teacher[handed] and "fine_fitted" in teacher
     if not metrics["kept_input"]:

@@ -61,6 +61,8 @@ class TargetViews:
     """``[B, H, W]`` coverage in [0, 1] (fractional on silhouette pixels)."""
     normals: torch.Tensor
     """``[B, H, W, 3]`` world normals facing the camera, times coverage (zero on background)."""
+    depth: torch.Tensor | None = None
+    """``[B, H, W]`` camera depth of the teacher (metres, averaged over the covered samples; 0 on background)."""
 
 
 def scaled_cameras(cameras: Cameras, factor: int) -> Cameras:
@@ -100,10 +102,10 @@ class EmbeddedGuidance(Guidance):
         if missing:
             fresh = self._render(cameras[missing], ss)
             for j, i in enumerate(missing):
-                self._cache[keys[i]] = TargetViews(fresh.rgb[j], fresh.alpha[j], fresh.normals[j])
+                self._cache[keys[i]] = TargetViews(fresh.rgb[j], fresh.alpha[j], fresh.normals[j], fresh.depth[j])
         views = [self._cache[key] for key in keys]
         return TargetViews(torch.stack([v.rgb for v in views]), torch.stack([v.alpha for v in views]),
-                           torch.stack([v.normals for v in views]))
+                           torch.stack([v.normals for v in views]), torch.stack([v.depth for v in views]))
 
     def prepare(self, cameras: Cameras) -> None:
         """Render and cache the training targets of ``cameras`` on threads of its own: the shading is
@@ -140,10 +142,13 @@ class EmbeddedGuidance(Guidance):
         rgb[raster.fg_index] = torch.from_numpy(colour)
         nrm[raster.fg_index] = torch.from_numpy(bent)
         cov[raster.fg_index] = 1.0
+        alpha = _box_down(cov.reshape(b, h, w, 1), ss)[..., 0]
+        depth_sum = _box_down(raster.depth.double().reshape(b, h, w, 1), ss)[..., 0]
         return TargetViews(
             rgb=_box_down(rgb.reshape(b, h, w, 3), ss).float(),
-            alpha=_box_down(cov.reshape(b, h, w, 1), ss)[..., 0].float(),
+            alpha=alpha.float(),
             normals=_box_down(nrm.reshape(b, h, w, 3), ss).float(),
+            depth=torch.where(alpha > 0, depth_sum / alpha.clamp_min(1e-9), 0.0).float(),
         )
 
     def reference_views(self, cameras: Cameras) -> RenderedViews:
