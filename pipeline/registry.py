@@ -14,9 +14,11 @@ STAGES: tuple[Stage, ...] = (
     Stage("template", "pipeline.template.stage:run_template", inputs=("spec.json",)),
     Stage("splats", "pipeline.splats.stage:run_splats", inputs=("spec.json", "template.ply"),
           optional_inputs=("template.openings.json", "template.panels.npz", "capture.ply", "capture.spz")),
-    Stage("deform", "pipeline.deform.stage:run_deform", inputs=("template.ply", "template.openings.json", "views.npz")),
+    # spec.json and the panels: the guidance's truth is rebuilt from them to score the stage (metrics only)
+    Stage("deform", "pipeline.deform.stage:run_deform", inputs=("template.ply", "template.openings.json", "views.npz"),
+          optional_inputs=("spec.json", "template.panels.npz")),
     Stage("texture", "pipeline.texture.stage:run_texture", inputs=("views.npz",), optional_inputs=(
-        "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
+        "spec.json", "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
         "template.openings.json", "template.panels.npz", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
     Stage("drape", "pipeline.drape.stage:run_drape",
