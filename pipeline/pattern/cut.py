@@ -39,7 +39,13 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
     if design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
     elif design.category in ("trousers", "shorts"):
-        pattern = trouser_pattern(_trouser_cut(design, spec, body, rng), design.kind)
+        cut = _trouser_cut(design, spec, body, rng)
+        pattern = trouser_pattern(cut, design.kind)
+        if design.pockets != "none":
+            from pipeline.pattern.library.pockets import trouser_pockets
+
+            panels, stitches = trouser_pockets(pattern.panels, pattern.stitches, design.pockets, cut.crotch_y_m)
+            pattern = replace(pattern, panels=panels, stitches=stitches)
     elif design.category == "dress":
         pattern = _dress(design, spec, body, rng)
     else:

@@ -15,6 +15,7 @@ KINDS: tuple[str, ...] = (
     "t-shirt", "long-sleeve shirt", "tank top", "sweatshirt", "hoodie", "cardigan", "jacket", "coat",
     "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
+    "jeans", "cargo trousers",
 )
 """Garment kinds the pattern library sews. Jumpsuits are not sewn yet (they keep the distance-field template)."""
 
@@ -37,6 +38,8 @@ KIND_EXAMPLES: dict[str, str] = {
     "slim trousers": "slim black trousers",
     "flared trousers": "flared trousers",
     "shorts": "denim shorts",
+    "jeans": "a pair of blue jeans",
+    "cargo trousers": "olive cargo trousers",
 }
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
@@ -60,6 +63,9 @@ _WORDS = {
     "wide": r"\b(wide[- ]leg|wide|palazzo|baggy)\b",
     "slim": r"\b(slim|skinny|tapered)\b",
     "flared": r"\b(flare|flared|bootcut|bell[- ]bottom)s?\b",
+    "jeans": r"\b(jeans|five[- ]pocket)\b",
+    "cargo": r"\bcargos?\b",
+    "pockets": r"\bpockets?\b",
 }
 
 
@@ -91,6 +97,9 @@ class GarmentDesign:
     """Chest (tops) or hip (bottoms) ease: garment girth minus body girth."""
     flare: float = 0.0
     """Hem girth over hip girth minus one (skirts), or hem over thigh (trousers)."""
+    pockets: str = "none"
+    """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
+    ``jeans`` (pointed patch back pockets) or ``cargo`` (back pockets and a flapped cargo pocket on each thigh)."""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -138,8 +147,15 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
                  "wide": rng.uniform("flare", 0.15, 0.35), "flared": rng.uniform("flare", 0.3, 0.5)}[legs]
         kind = "shorts" if spec.category == "shorts" else {"wide": "wide-leg trousers", "slim": "slim trousers",
                                                             "flared": "flared trousers"}.get(legs, "trousers")
+        pockets = "cargo" if _said(prompt, "cargo") else "jeans" if _said(prompt, "jeans") else (
+            "patch" if "pockets" in spec.details or _said(prompt, "pockets") else "none")
+        if pockets == "cargo" and spec.category == "shorts":
+            notes.append("cargo: shorts get patch back pockets; the leg is too short for a flapped cargo pocket")
+            pockets = "patch"
+        elif spec.category != "shorts" and pockets in ("cargo", "jeans"):
+            kind = {"cargo": "cargo trousers", "jeans": "jeans"}[pockets]
         return GarmentDesign(kind=kind, sleeve="none", legs=legs, ease_m=min(ease, 0.1), flare=flare,
-                             notes=tuple(notes), **common)
+                             pockets=pockets, notes=tuple(notes), **common)
     # tops
     kind = spec.category
     open_front = _said(prompt, "open_front")

@@ -4,11 +4,11 @@ extra points on the outline or on fold lines."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.pattern.model import Pattern, PatternPanel
+from pipeline.pattern.model import EdgeRef, Pattern, PatternPanel
 
 MIN_ANGLE_DEG = 28.0
 """Triangle's quality bound; the sewn garment must keep >= 20 deg after the cloth has moved it."""
@@ -22,6 +22,18 @@ class PanelMesh:
     """[t, 3] counter-clockwise in pattern space."""
     edge_vertices: tuple[np.ndarray, ...]
     """Per outline edge, its vertex indices from the edge's start corner to its end corner."""
+    line_vertices: dict[str, np.ndarray] = field(default_factory=dict)
+    """Per interior stitch line (SewnOnSite), its vertex indices from start to end (the outside faces' copies)."""
+    loose_vertices: dict[str, np.ndarray] = field(default_factory=dict)
+    """Per site, the copies of its line vertices that the faces cut loose under the sewn-on panel use."""
+
+    def ref_vertices(self, ref: EdgeRef) -> np.ndarray:
+        return self.line_vertices[ref.line] if ref.line else self.edge_vertices[ref.edge]
+
+
+def ref_key(ref: EdgeRef) -> tuple[str, int | str]:
+    """The sample-count key of the edge or interior line a stitch end names."""
+    return (ref.panel, ref.line) if ref.line else (ref.panel, ref.edge)
 
 
 def edge_len_for_budget(pattern: Pattern, vertex_budget: int, fill: float = 0.85) -> float:
@@ -30,15 +42,20 @@ def edge_len_for_budget(pattern: Pattern, vertex_budget: int, fill: float = 0.85
     return float(np.sqrt(2.0 * area_m2 / (np.sqrt(3.0) * fill * vertex_budget)))
 
 
-def edge_sample_counts(pattern: Pattern, edge_len_m: float) -> dict[tuple[str, int], int]:
-    """Points per edge (ends included); both edges of a stitch get the larger of their two counts."""
-    counts = {
+def edge_sample_counts(pattern: Pattern, edge_len_m: float) -> dict[tuple[str, int | str], int]:
+    """Points per edge and per interior stitch line (ends included); both ends of a stitch get the larger of
+    their two counts."""
+    counts: dict[tuple[str, int | str], int] = {
         (p.name, i): max(2, int(round(p.edge_length_m(i) / edge_len_m)) + 1)
         for p in pattern.panels
         for i in range(len(p.edges))
     }
+    for p in pattern.panels:
+        for site in p.sites:
+            for name, a, b in site.lines():
+                counts[(p.name, name)] = max(2, int(round(float(np.linalg.norm(b - a)) / edge_len_m)) + 1)
     for s in pattern.stitches:
-        ka, kb = (s.a.panel, s.a.edge), (s.b.panel, s.b.edge)
+        ka, kb = ref_key(s.a), ref_key(s.b)
         counts[ka] = counts[kb] = max(counts[ka], counts[kb])
     return counts
 
@@ -87,10 +104,29 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
         start = len(points)
         points.extend(line)
         segments.extend([[start + k, start + k + 1] for k in range(len(line) - 1)])
+    line_vertices: dict[str, np.ndarray] = {}
+    for site in panel.sites:
+        # consecutive lines share their corner: one point each
+        corner_index: dict[int, int] = {}
+        for k, (name, a, b) in enumerate(site.lines()):
+            pts = np.linspace(a, b, counts[(panel.name, name)])
+            idx = []
+            for j, pt in enumerate(pts):
+                corner = k if j == 0 else k + 1 if j == len(pts) - 1 else None
+                if corner is not None and corner in corner_index:
+                    idx.append(corner_index[corner])
+                    continue
+                idx.append(len(points))
+                points.append(pt)
+                if corner is not None:
+                    corner_index[corner] = idx[-1]
+            segments.extend([[idx[j], idx[j + 1]] for j in range(len(idx) - 1)])
+            line_vertices[name] = np.asarray(idx)
     max_area = 0.5 * np.sqrt(3.0) / 4.0 * edge_len_m**2 * 3.0
+    # YY: no Steiner points on any segment, so an interior stitch line keeps exactly its sampled vertices
     result = triangle.triangulate(
         {"vertices": np.asarray(points), "segments": np.asarray(segments)},
-        f"pq{MIN_ANGLE_DEG:.0f}a{max_area:.10f}YQ",
+        f"pq{MIN_ANGLE_DEG:.0f}a{max_area:.10f}{'YY' if panel.sites else 'Y'}Q",
     )
     uv = np.asarray(result["vertices"], dtype=np.float64)
     faces = np.asarray(result["triangles"], dtype=np.int64)
@@ -99,7 +135,40 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
     e1, e2 = uv[faces[:, 1]] - uv[faces[:, 0]], uv[faces[:, 2]] - uv[faces[:, 0]]
     flip = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
     faces[flip] = faces[flip][:, ::-1]
-    return PanelMesh(uv, faces, edge_vertices)
+    uv, faces, loose = _cut_loose(panel, uv, faces, line_vertices)
+    return PanelMesh(uv, faces, edge_vertices, line_vertices, loose)
+
+
+def _cut_loose(panel: PatternPanel, uv: np.ndarray, faces: np.ndarray, line_vertices: dict[str, np.ndarray]
+               ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """Each site's covered faces get their own copies of the site's line vertices (not of the chain's two ends):
+    three sheets (host outside, host under, sewn-on panel) would otherwise meet at every seam edge."""
+    loose: dict[str, np.ndarray] = {}
+    faces = faces.copy()
+    for site in panel.sites:
+        chain = np.concatenate([line_vertices[name][:-1] for name, _, _ in site.lines()] +
+                               [line_vertices[site.lines()[-1][0]][-1:]])
+        inner = chain[1:-1]
+        covered = points_in_polygon(uv[faces].mean(axis=1), np.asarray(site.region_m, dtype=np.float64))
+        copies = np.arange(len(uv), len(uv) + len(inner))
+        remap = dict(zip(inner.tolist(), copies.tolist()))
+        sub = faces[covered]
+        faces[covered] = np.vectorize(lambda v: remap.get(int(v), int(v)))(sub) if len(sub) else sub
+        uv = np.concatenate([uv, uv[inner]])
+        loose[site.name] = copies
+    return uv, faces, loose
+
+
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """[n] bool: each 2D point strictly inside the polygon (even-odd ray casting)."""
+    x, y = points[:, 0], points[:, 1]
+    inside = np.zeros(len(points), dtype=bool)
+    for (x0, y0), (x1, y1) in zip(polygon, np.roll(polygon, -1, axis=0)):
+        crosses = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_hit = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= crosses & (x < x_hit)
+    return inside
 
 
 def mesh_pattern(pattern: Pattern, vertex_budget: int) -> tuple[list[PanelMesh], float]:

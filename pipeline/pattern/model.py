@@ -46,6 +46,33 @@ class Placement:
 
 
 @dataclass(frozen=True)
+class SewnOnSite:
+    """Where another panel (a pocket, a flap) is sewn onto the inside of this one: a chain of straight stitch lines
+    through ``corners_m`` (line k runs from corner k to corner k + 1) and the ``region_m`` polygon the sewn-on
+    panel covers.
+
+    Meshing puts a row of vertices along each line; the host's faces inside the region are cut loose along the
+    lines (their line vertices duplicated, except the chain's two ends) so the sewn-on panel's edges weld to the
+    outside faces' copies. Every seam then joins two sheets, as a 2-manifold needs: the host's fabric under a
+    pocket hangs as its own layer from the pocket's open top, and the pocket's mouth is one boundary loop (its
+    open edge, then the loose side of the lines)."""
+
+    name: str
+    corners_m: np.ndarray
+    """[k, 2] the stitch chain's corners in this panel's pattern space (k - 1 lines)."""
+    region_m: np.ndarray
+    """[m, 2] counter-clockwise polygon of the covered region (its faces are the ones cut loose)."""
+
+    def line_name(self, k: int) -> str:
+        return f"{self.name}:{k}"
+
+    def lines(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(name, start, end) of every stitch line."""
+        c = np.asarray(self.corners_m, dtype=np.float64)
+        return [(self.line_name(k), c[k], c[k + 1]) for k in range(len(c) - 1)]
+
+
+@dataclass(frozen=True)
 class PatternPanel:
     name: str
     corners_m: np.ndarray
@@ -54,6 +81,24 @@ class PatternPanel:
     """The closed outline: ``edges[i].end == edges[i + 1].start``."""
     placement: Placement
     folds: tuple[Fold, ...] = ()
+    sites: tuple[SewnOnSite, ...] = ()
+    """Interior stitch lines where other panels are sewn on (pockets, flaps)."""
+
+    def line(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end of the interior stitch line ``name`` (see SewnOnSite)."""
+        for site in self.sites:
+            for line_name, a, b in site.lines():
+                if line_name == name:
+                    return a, b
+        raise KeyError(f"panel {self.name!r} has no interior line {name!r}")
+
+    def line_length_m(self, name: str) -> float:
+        a, b = self.line(name)
+        return float(np.linalg.norm(b - a))
+
+    def ref_length_m(self, ref: "EdgeRef") -> float:
+        """Length of the edge or interior line a stitch end names."""
+        return self.line_length_m(ref.line) if ref.line else self.edge_length_m(ref.edge)
 
     def edge_points(self, index: int, samples: int) -> np.ndarray:
         """[samples, 2] points along edge ``index`` from its start corner to its end corner, evenly spaced by
@@ -90,6 +135,10 @@ class PatternPanel:
 class EdgeRef:
     panel: str
     edge: int
+    """Outline edge index; -1 when ``line`` names an interior stitch line instead."""
+    line: str = ""
+    """An interior stitch line of the panel (``SewnOnSite.line_name``): the other end is sewn onto the panel's
+    inside, not onto its outline."""
 
 
 @dataclass(frozen=True)
@@ -123,7 +172,7 @@ class Pattern:
         return [p.name for p in self.panels].index(name)
 
     def stitched_edges(self) -> set[tuple[str, int]]:
-        return {(r.panel, r.edge) for s in self.stitches for r in (s.a, s.b)}
+        return {(r.panel, r.edge) for s in self.stitches for r in (s.a, s.b) if not r.line}
 
     def opening_edges(self) -> list[tuple[str, int, str]]:
         """(panel, edge, label) of every edge no stitch closes."""

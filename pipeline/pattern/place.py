@@ -212,9 +212,12 @@ def place_panels(pattern: Pattern, meshes: Sequence, body) -> list[np.ndarray]:
     """3D start positions of every panel's mesh vertices, outside the body by the clearance."""
     from pipeline.template.fitting import push_outside
 
-    placed = []
+    placed: list[np.ndarray | None] = []
     for panel, mesh in zip(pattern.panels, meshes):
         kind = panel.placement.kind
+        if kind == "on":
+            placed.append(None)  # after its host
+            continue
         if kind == "torso":
             xyz = place_torso(pattern, panel, mesh.uv_m, body)
         elif kind == "limb":
@@ -223,8 +226,82 @@ def place_panels(pattern: Pattern, meshes: Sequence, body) -> list[np.ndarray]:
             xyz = _place_blend(pattern, panel, mesh.uv_m, body)
         else:
             raise ValueError(f"panel {panel.name}: unknown placement {kind!r}")
-        placed.append(push_outside(body, xyz, CLEARANCE_M))
+        placed.append(_loosen(mesh, push_outside(body, xyz, CLEARANCE_M)))
+    for i, (panel, mesh) in enumerate(zip(pattern.panels, meshes)):
+        if panel.placement.kind == "on":
+            host = pattern.panel_index(panel.placement.params["host"])
+            placed[i] = place_on_host(panel, mesh, meshes[host], placed[host], body)
     return placed
+
+
+LOOSE_INSET_M = 0.006
+"""The host's fabric cut loose under a pocket starts with its free edge this far inside the seam (towards the
+pocket's middle), so the two layers do not start on one line."""
+
+
+def _loosen(mesh, xyz: np.ndarray) -> np.ndarray:
+    for copies in getattr(mesh, "loose_vertices", {}).values():
+        if len(copies) == 0:
+            continue
+        # towards the middle of the faces cut loose (below a flap's line, inside a pocket's chain)
+        loose_faces = mesh.faces[np.isin(mesh.faces, copies).any(axis=1)]
+        centre = xyz[np.setdiff1d(loose_faces.ravel(), copies)].mean(axis=0)
+        towards = centre - xyz[copies]
+        xyz[copies] += LOOSE_INSET_M * towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
+    return xyz
+
+
+SEWN_ON_STANDOFF_M = 0.004
+"""How far a sewn-on panel (pocket, flap) starts off its host's surface: about a fabric layer and the cloth's
+contact radius, so it starts as a second layer."""
+
+
+def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, body) -> np.ndarray:
+    """A panel drawn in its host's pattern space (a pocket), lifted through the host's own placement: each vertex
+    lands where the host's point of the same pattern coordinates went, pushed off the host's surface by
+    ``layer`` x the standoff away from the body, less near its sewn edges (they lie on the host's line)."""
+    uv = mesh.uv_m
+    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, uv)
+    tri = host_xyz[host_mesh.faces[face]]
+    xyz = np.einsum("nk,nkd->nd", bary, tri)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    query = body.distance_query()
+    outward = query.signed_distance(xyz + 0.005 * normal) >= query.signed_distance(xyz - 0.005 * normal)
+    normal[~outward] *= -1.0
+    open_edges = set(panel.placement.params.get("open_edges", ()))
+    sewn = [i for i in range(len(panel.edges)) if i not in open_edges]
+    edge_len = float(np.median(np.linalg.norm(np.diff(uv[mesh.edge_vertices[sewn[0]]], axis=0), axis=1))) if sewn else 0.02
+    dist = np.full(len(uv), np.inf)
+    for i in sewn:
+        dist = np.minimum(dist, _segment_distance(uv, panel.edge_polyline(i, 2)))
+    lift = panel.placement.params.get("layer", 1.0) * SEWN_ON_STANDOFF_M * np.clip(dist / edge_len, 0.0, 1.0)
+    return xyz + lift[:, None] * normal
+
+
+def _segment_distance(points: np.ndarray, segment: np.ndarray) -> np.ndarray:
+    a, b = segment[0], segment[-1]
+    d = b - a
+    t = np.clip(((points - a) @ d) / max(float(d @ d), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * d), axis=1)
+
+
+def locate_in_mesh(uv: np.ndarray, faces: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The face of a 2D mesh holding each point and the point's barycentric coordinates there (the nearest face,
+    clamped, for a point just outside)."""
+    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
+    v0, v1 = b - a, c - a
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    p = points[:, None, :] - a[None]
+    l1 = (p[..., 0] * v1[None, :, 1] - v1[None, :, 0] * p[..., 1]) / den[None]
+    l2 = (v0[None, :, 0] * p[..., 1] - p[..., 0] * v0[None, :, 1]) / den[None]
+    l0 = 1.0 - l1 - l2
+    worst = np.minimum(np.minimum(l0, l1), l2)
+    face = np.argmax(worst, axis=1)
+    bary = np.stack([l0[np.arange(len(points)), face], l1[np.arange(len(points)), face],
+                     l2[np.arange(len(points)), face]], 1)
+    bary = np.clip(bary, 0.0, None)
+    return face, bary / bary.sum(axis=1, keepdims=True)
 
 
 def _place_blend(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -> np.ndarray:

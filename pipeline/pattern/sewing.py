@@ -75,8 +75,8 @@ def pattern_stitches(pattern: Pattern, meshes: list[PanelMesh]) -> list[Stitch]:
     out = []
     for s in pattern.stitches:
         ia, ib = pattern.panel_index(s.a.panel), pattern.panel_index(s.b.panel)
-        a = meshes[ia].edge_vertices[s.a.edge]
-        b = meshes[ib].edge_vertices[s.b.edge]
+        a = meshes[ia].ref_vertices(s.a)
+        b = meshes[ib].ref_vertices(s.b)
         out.append(Stitch(ia, a, ib, b[::-1] if s.reverse else b))
     return out
 
