@@ -36,7 +36,9 @@ def measurements_used(body) -> dict[str, float]:
 def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
     """The design's pattern, cut for ``body``."""
     rng = SeedVariation(seed, "cut|" + design.kind)
-    if design.category in ("skirt",):
+    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
+        pattern = _full_skirt(design, spec, body, rng)
+    elif design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
     elif design.category in ("trousers", "shorts"):
         cut = _trouser_cut(design, spec, body, rng)
@@ -48,6 +50,8 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
             pattern = replace(pattern, panels=panels, stitches=stitches)
     elif design.category == "dress":
         pattern = _dress(design, spec, body, rng)
+    elif design.category == "jumpsuit":
+        pattern = _jumpsuit(design, spec, body, rng)
     else:
         pattern = top_pattern(design.kind, _bodice_cut(design, spec, body, rng, None),
                               _sleeve_cut(design, body, rng), design.open_front)
@@ -104,6 +108,19 @@ def _skirt_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariatio
     )
 
 
+def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+    from pipeline.pattern.library.skirts_full import FullSkirtCut, circle_skirt_pattern, gathered_skirt_pattern
+
+    m, h = body.measurements, body.measurements.heights_m
+    cut = FullSkirtCut(
+        waist_y_m=float(h["waist"] + rng.uniform("waist", -0.04, 0.0)), hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        waist_girth_m=float(m.waist_girth_m + 0.02), sweep=0.5 if design.skirt == "half_circle" else 1.0,
+        gather=design.gather, tiers=design.tiers)
+    if design.skirt in ("circle", "half_circle"):
+        return circle_skirt_pattern(cut, design.kind)
+    return gathered_skirt_pattern(cut, design.kind)
+
+
 def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:
     m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
     thigh = _thigh_girth_m(body) + 0.06 + 0.5 * design.ease_m
@@ -122,6 +139,38 @@ def _thigh_girth_m(body) -> float:
     y = body.measurements.heights_m["crotch"] - 0.05
     pieces = [p for p in section_components(body.vertices, body.faces, float(y)) if p[:, 0].mean() > 0.02]
     return float(max(tape_length_m(p) for p in pieces)) if pieces else 0.55
+
+
+def _jumpsuit(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+    """Trousers with equal front and back halves, and a bodice from the waistband up whose hem is as wide as
+    each half of the band."""
+    from pipeline.pattern.library.jumpsuit import jumpsuit_pattern
+
+    leg_spec = replace(spec, category="trousers")
+    cut = replace(_trouser_cut(design, leg_spec, body, rng), back_share=0.5)
+    trousers = trouser_pattern(cut, design.kind)
+    front_l = trousers.panel("front_l")
+    top_half = front_l.edge_length_m([e.label for e in front_l.edges].index("top"))
+    bodice = replace(_bodice_cut(design, spec, body, rng, cut.waist_y_m), hem_half_m=float(top_half))
+    if design.straps in ("spaghetti", "bib"):
+        # narrow straps from a lowered neckline (the bib's square front, or a camisole's scoop)
+        neck_x = bodice.neck_x_m + (0.02 if design.straps == "spaghetti" else 0.0)
+        shoulder_x = neck_x + STRAP_M[design.straps]
+        y_np, y_sp = shoulder_line(body, neck_x, shoulder_x)
+        bodice = replace(bodice, neck_x_m=neck_x, shoulder_x_m=shoulder_x, neck_y_m=y_np, shoulder_y_m=y_sp,
+                         front_neck_drop_m=bodice.front_neck_drop_m + (0.08 if design.straps == "bib" else 0.04))
+    top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    if design.pockets != "none":
+        from pipeline.pattern.library.pockets import trouser_pockets
+
+        panels, stitches = trouser_pockets(trousers.panels, trousers.stitches, design.pockets, cut.crotch_y_m)
+        trousers = replace(trousers, panels=panels, stitches=stitches)
+    return jumpsuit_pattern(design.kind, top, trousers)
+
+
+STRAP_M = {"spaghetti": 0.03, "bib": 0.04}
+"""Strap widths at the shoulder: a spaghetti strap is as narrow as the draft mesh keeps with a sound triangle
+across it; the bib's straps are a little wider."""
 
 
 def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:

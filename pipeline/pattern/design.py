@@ -15,9 +15,11 @@ KINDS: tuple[str, ...] = (
     "t-shirt", "long-sleeve shirt", "tank top", "sweatshirt", "hoodie", "cardigan", "jacket", "coat",
     "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
-    "jeans", "cargo trousers",
+    "jeans", "cargo trousers", "circle skirt", "half-circle skirt", "gathered skirt", "tiered skirt",
+    "jumpsuit", "overalls",
 )
-"""Garment kinds the pattern library sews. Jumpsuits are not sewn yet (they keep the distance-field template)."""
+"""Garment kinds the pattern library sews: every category the parser gives has a pattern (the distance-field
+template stays as ``options.template=field`` and as the fallback)."""
 
 KIND_EXAMPLES: dict[str, str] = {
     "t-shirt": "a white cotton t-shirt",
@@ -40,11 +42,17 @@ KIND_EXAMPLES: dict[str, str] = {
     "shorts": "denim shorts",
     "jeans": "a pair of blue jeans",
     "cargo trousers": "olive cargo trousers",
+    "circle skirt": "a red circle skirt",
+    "half-circle skirt": "a navy half-circle skirt",
+    "gathered skirt": "a floral gathered skirt",
+    "tiered skirt": "a white tiered maxi skirt",
+    "jumpsuit": "a black jumpsuit",
+    "overalls": "denim overalls",
 }
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
-SKIRT_SHAPES = ("straight", "a_line", "pleated")
+SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
 
 _WORDS = {
@@ -66,6 +74,13 @@ _WORDS = {
     "jeans": r"\b(jeans|five[- ]pocket)\b",
     "cargo": r"\bcargos?\b",
     "pockets": r"\bpockets?\b",
+    "circle": r"\b(full[- ])?circle[- ]skirts?\b",
+    "half_circle": r"\b(half|semi)[- ]circle\b",
+    "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
+    "tiered": r"\b(tiered|tiers|ruffle[ds]? tiers)\b",
+    "overalls": r"\b(overalls|dungarees|bib)\b",
+    "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b",
+    "strapless": r"\bstrapless\b",
 }
 
 
@@ -88,7 +103,15 @@ class GarmentDesign:
     neckline: str = "crew"
     open_front: bool = False
     skirt: str = "a_line"
-    """``straight`` (pencil), ``a_line`` or ``pleated``."""
+    """``straight`` (pencil), ``a_line``, ``pleated``, ``circle`` / ``half_circle`` (gores whose hems add up
+    to a full / half circle's), ``gathered`` (panels ``gather`` x the waistband, gathered onto it) or ``tiered``
+    (``tiers`` tiers, each ``gather`` x the one above)."""
+    gather: float = 1.0
+    """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""
+    tiers: int = 1
+    straps: str = "none"
+    """Jumpsuits without sleeves: ``none`` (tank straps), ``spaghetti`` (3 cm straps, a lowered scoop) or
+    ``bib`` (overalls: 4 cm straps over a square bib)."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"
@@ -109,8 +132,9 @@ class GarmentDesign:
 
 
 def has_pattern(spec: GarmentSpec) -> bool:
-    """Whether the pattern library sews this spec's category."""
-    return spec.category != "jumpsuit"
+    """Whether the pattern library sews this spec's category (every category the parser gives, since
+    jumpsuits are sewn)."""
+    return True
 
 
 def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
@@ -125,6 +149,11 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
         pleated = "pleats" in spec.details or _said(prompt, "box_pleats")
         shape = "pleated" if pleated else "straight" if _said(prompt, "pencil") else "a_line" if (
             _said(prompt, "a_line") or spec.fit != "tight") else "straight"
+        full = next((w for w in ("half_circle", "circle", "tiered", "gathered") if _said(prompt, w)), None)
+        if full and spec.category == "skirt":
+            return _full_skirt(full, prompt, rng, ease, common)
+        if full:
+            notes.append(f"{full.replace('_', '-')}: a dress's skirt is sewn as an A-line for now")
         flare = {"straight": rng.uniform("flare", -0.04, 0.02), "a_line": rng.uniform("flare", 0.25, 0.6),
                  "pleated": rng.uniform("flare", 0.0, 0.1)}[shape]
         pleats = int(round(rng.uniform("pleats", 4.0, 8.0))) if pleated else 0
@@ -156,6 +185,8 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
             kind = {"cargo": "cargo trousers", "jeans": "jeans"}[pockets]
         return GarmentDesign(kind=kind, sleeve="none", legs=legs, ease_m=min(ease, 0.1), flare=flare,
                              pockets=pockets, notes=tuple(notes), **common)
+    if spec.category == "jumpsuit":
+        return _jumpsuit(spec, prompt, rng, ease, common)
     # tops
     kind = spec.category
     open_front = _said(prompt, "open_front")
@@ -173,3 +204,41 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
     if kind in ("cardigan", "jacket", "coat", "sweatshirt", "hoodie") and sleeve in ("none", "cap", "short"):
         sleeve = "long"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common)
+
+
+def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:
+    """Circle, half-circle, gathered and tiered skirts (their fullness from the words, the amount from the seed)."""
+    notes = []
+    if _said(prompt, "box_pleats") or re.search(r"\bpleat", prompt.lower()):
+        notes.append(f"pleats: a {shape.replace('_', '-')} skirt is sewn without pleats")
+    kind = {"circle": "circle skirt", "half_circle": "half-circle skirt", "gathered": "gathered skirt",
+            "tiered": "tiered skirt"}[shape]
+    gather = rng.uniform("gather", 1.6, 2.0) if shape == "gathered" else rng.uniform("gather", 1.3, 1.5) \
+        if shape == "tiered" else 1.0
+    tiers = (3 if re.search(r"\b(three|3)[- ]tier", prompt.lower()) else 2) if shape == "tiered" else 1
+    return GarmentDesign(kind=kind, sleeve="none", skirt=shape, gather=round(gather, 3), tiers=tiers,
+                         ease_m=min(ease, 0.08), flare=0.0, notes=tuple(notes), **common)
+
+
+def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:
+    """A bodice on trousers: sleeves as the spec says; without sleeves, tank straps, spaghetti straps or an
+    overalls' bib (straps and a square front)."""
+    notes = []
+    overalls = _said(prompt, "overalls")
+    sleeve = "none" if overalls else spec.sleeve_length
+    straps = "bib" if overalls else "spaghetti" if _said(prompt, "spaghetti") else "none"
+    if sleeve != "none" and straps == "spaghetti":
+        notes.append("spaghetti straps: the jumpsuit has sleeves; straps are sewn only on a sleeveless one")
+        straps = "none"
+    if _said(prompt, "strapless"):
+        notes.append("strapless: a jumpsuit is sewn with straps (a strapless bodice needs boning the cloth "
+                     "engine cannot hold up)")
+    legs = next((w for w in ("wide", "slim", "flared") if _said(prompt, w)), None)
+    legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
+    flare = {"slim": rng.uniform("flare", -0.35, -0.25), "straight": rng.uniform("flare", -0.15, -0.05),
+             "wide": rng.uniform("flare", 0.15, 0.35), "flared": rng.uniform("flare", 0.3, 0.5)}[legs]
+    pockets = "patch" if (overalls or "pockets" in spec.details or _said(prompt, "pockets")) else "none"
+    if overalls:
+        common = dict(common, neckline="square")
+    return GarmentDesign(kind="overalls" if overalls else "jumpsuit", sleeve=sleeve, legs=legs, ease_m=ease,
+                         flare=flare, pockets=pockets, straps=straps, notes=tuple(notes), **common)

@@ -149,6 +149,9 @@ class PatternStitch:
     a: EdgeRef
     b: EdgeRef
     reverse: bool = True
+    gather: float = 1.0
+    """``b`` is this many times longer than ``a`` and gathered onto it (a gathered skirt's top onto its band);
+    both get the same stitch count, so the cloth takes up the extra length in gathers."""
 
 
 @dataclass(frozen=True)

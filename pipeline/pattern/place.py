@@ -134,26 +134,68 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
     ring = params.get("ring", "torso")
     u, v = uv_m[:, 0], uv_m[:, 1]
     v_row = np.minimum(v, top)
-    lo, hi = row_extent(panel, v_row)
+    # a curved hem's lowest mesh points can sit a hair below the sampled outline: read their row just inside
+    outline_v = panel.outline()[:, 1]
+    lo, hi = row_extent(panel, np.clip(v_row, outline_v.min() + 1e-6, outline_v.max() - 1e-6))
     u_eff, lo_eff, hi_eff = folded_width(panel, u), folded_width(panel, lo), folded_width(panel, hi)
     fraction = (u_eff - lo_eff) / np.maximum(hi_eff - lo_eff, 1e-9)
     out = np.zeros((len(uv_m), 3))
+    out[:, 1] = v
     rows = np.unique(np.round(v_row, 4))
     girth = dict(zip(rows, _torso_girth(pattern, ring, rows)))
+    full = _FullRows(panel, girth) if ("gather" in params or "cone" in params) else None
     for y in rows:
         sel = np.abs(np.round(v_row, 4) - y) < 1e-9
-        ellipse = body_ellipse(body, float(y), max_abs_x)
-        if girth[y] > ellipse.perimeter():
-            ellipse = ellipse.scaled_to(girth[y])
+        y_world, target = full.row(float(y)) if full else (float(y), girth[y])
+        ellipse = body_ellipse(body, y_world, max_abs_x)
+        if target > ellipse.perimeter():
+            ellipse = ellipse.scaled_to(target)
         xz, normal = ellipse.points_between(theta0, theta1, fraction[sel])
-        offset = fold_offset_m(panel, u[sel])[:, None]
-        out[sel, 0] = xz[:, 0] + offset[:, 0] * normal[:, 0]
-        out[sel, 2] = xz[:, 1] + offset[:, 0] * normal[:, 1]
-    out[:, 1] = v
+        offset = fold_offset_m(panel, u[sel])
+        if full:
+            offset = offset + full.waves(ellipse, theta0, theta1, hi_eff[sel][0] - lo_eff[sel][0], fraction[sel])
+            out[sel, 1] = y_world
+        out[sel, 0] = xz[:, 0] + offset * normal[:, 0]
+        out[sel, 2] = xz[:, 1] + offset * normal[:, 1]
     above = v > top
     if np.any(above):
         out[above] = _draw_in(body, out[above])
     return out
+
+
+class _FullRows:
+    """Rows of a panel with more fabric than its ring: gathered (``gather``: the top ``ratio`` x its seam's
+    girth, easing to its own width at the bottom) or hung as a cone (``cone``: a circle skirt's gores, the rows
+    raised so the cone's slant keeps the fabric's length, the girth grown at the cone's angle). The fabric a row
+    has beyond its arc is laid as radial zig-zag folds, ``wave_m`` of fabric each (the cloth then gathers or
+    hangs in godets from there)."""
+
+    def __init__(self, panel: PatternPanel, girth: dict) -> None:
+        params = panel.placement.params
+        self.gather = params.get("gather")
+        self.cone = params.get("cone")
+        self.v_top = float(panel.corners_m[:, 1].max())
+        self.v_bot = float(panel.corners_m[:, 1].min())
+        self.girth = girth
+        self.top_girth = girth[max(girth)]
+        self.wave_m = (self.gather or self.cone)["wave_m"]
+
+    def row(self, v: float) -> tuple[float, float]:
+        """World height and the girth to lay the row on."""
+        if self.cone:
+            phi = np.radians(self.cone["deg"])
+            drop = self.v_top - v
+            return self.v_top - drop * float(np.cos(phi)), min(self.girth[v], self.top_girth + 2 * np.pi * drop * float(np.sin(phi)))
+        t = np.clip((v - self.v_bot) / max(self.v_top - self.v_bot, 1e-9), 0.0, 1.0)
+        return v, self.girth[v] / (1.0 + (self.gather["ratio"] - 1.0) * float(t))
+
+    def waves(self, ellipse: "Ellipse", theta0: float, theta1: float, width_m: float, fraction: np.ndarray) -> np.ndarray:
+        arc_m = ellipse.perimeter() * abs(theta1 - theta0) / (2 * np.pi)
+        excess = max(width_m / max(arc_m, 1e-9), 1.0)
+        n = max(1, int(round(width_m / self.wave_m)))
+        depth = 0.5 * arc_m / n * float(np.sqrt(excess**2 - 1.0))
+        x = fraction * n
+        return depth * (1.0 - np.abs(2.0 * (x - np.floor(x)) - 1.0))
 
 
 def _draw_in(body, points: np.ndarray, steps: int = 24) -> np.ndarray:

@@ -105,6 +105,7 @@ VARIATION_PRIMES = {
     "hem_tilt": 37,
     "pleats": 41,
     "intake": 43,
+    "gather": 59,
 }
 
 

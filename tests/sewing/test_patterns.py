@@ -32,8 +32,9 @@ def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(
     for p in pattern.panels:
         assert p.area_m2() > 0, f"{p.name} is not counter-clockwise"
     for s in pattern.stitches:
-        la = pattern.panel(s.a.panel).edge_length_m(s.a.edge)
-        lb = pattern.panel(s.b.panel).edge_length_m(s.b.edge)
+        # a gathered edge is ``gather`` x the seam it is gathered onto; a pocket's edge meets a line on its host
+        la = s.gather * pattern.panel(s.a.panel).ref_length_m(s.a)
+        lb = pattern.panel(s.b.panel).ref_length_m(s.b)
         # a sleeve cap is eased into its armhole (4%); everything else is cut to the same length within 2 mm or
         # 1.5% (a long inseam whose two sides slant differently)
         tolerance = 0.06 * max(la, lb) if "sleeve" in s.a.panel + s.b.panel else max(0.002, 0.015 * max(la, lb))
@@ -44,8 +45,11 @@ def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(
     for s in pattern_stitches(pattern, meshes):
         gap = np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max()
         assert gap < 0.15, f"{kind}: a stitch starts {gap * 1000:.0f} mm apart"
-    assert set(expected_openings(pattern)) >= {"hem"} or set(expected_openings(pattern)) >= {"waist"} or \
-        "front" in expected_openings(pattern)
+    # the garment's main openings (a jumpsuit's are the neck, arms and legs), and beyond them pockets' mouths
+    opened = set(expected_openings(pattern))
+    assert opened & {"hem", "waist", "front", "neck"}
+    assert all(label.startswith("pocket_") or label in {"hem", "waist", "front", "neck", "arm_l", "arm_r", "leg_l",
+                                                        "leg_r"} for label in opened), opened
 
 
 def test_pleats_are_fabric_folded_into_the_panel_not_paint(body):

@@ -70,6 +70,13 @@ def check_pattern(pattern: Pattern) -> None:
                                    f"{edge.control_m!r}", field="pattern")
     for stitch in pattern.stitches:
         for ref in (stitch.a, stitch.b):
+            if ref.line and ref.panel in names:
+                try:
+                    pattern.panel(ref.panel).line(ref.line)
+                except KeyError:
+                    raise InvalidInput(f"pattern: a stitch names interior line {ref.line!r} of panel {ref.panel!r}, "
+                                       "which does not exist", field="pattern") from None
+                continue
             if ref.panel not in names or not 0 <= ref.edge < len(pattern.panel(ref.panel).edges):
                 raise InvalidInput(f"pattern: a stitch names edge {ref.edge} of panel {ref.panel!r}, which does not "
                                    "exist", field="pattern")
@@ -171,8 +178,15 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
     for name, (uv_m, xyz_m) in (placements or {}).items():
         frames[name] = rigid_frame(uv_m, xyz_m)
         rms_cm[name] = frame_rms_cm(uv_m, xyz_m, *frames[name])
-    stitches = []
+    stitches, sewn_on = [], []
     for stitch in pattern.stitches:
+        if stitch.b.line:
+            # GarmentCode's stitches join outline edges only: a pocket sewn onto a panel's inside is kept here,
+            # its line in the host panel's own centimetres
+            start, end = pattern.panel(stitch.b.panel).line(stitch.b.line)
+            sewn_on.append({"panel": stitch.a.panel, "edge": int(stitch.a.edge), "onto": stitch.b.panel,
+                            "line": stitch.b.line, "line_cm": [(start * CM_PER_M).tolist(), (end * CM_PER_M).tolist()]})
+            continue
         pair: list[Any] = [{"panel": stitch.a.panel, "edge": int(stitch.a.edge)},
                            {"panel": stitch.b.panel, "edge": int(stitch.b.edge)}]
         if not stitch.reverse:
@@ -186,7 +200,9 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
         "folds": {p.name: [{"u_from_cm": f.u_from_m * CM_PER_M, "u_to_cm": f.u_to_m * CM_PER_M, "kind": f.kind}
                            for f in p.folds] for p in pattern.panels if p.folds},
         "placements": {p.name: {"kind": p.placement.kind, "params": p.placement.params} for p in pattern.panels},
-        "stitch_reverse": [bool(s.reverse) for s in pattern.stitches],
+        "stitch_reverse": [bool(s.reverse) for s in pattern.stitches if not s.b.line],
+        "stitch_gather": [float(s.gather) for s in pattern.stitches if not s.b.line],
+        "sewn_on": sewn_on,
         "frame_rms_cm": rms_cm,
         "grain": "panel +y (pattern V) runs along the warp",
     }

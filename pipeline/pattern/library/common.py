@@ -44,8 +44,9 @@ def edge(p: PatternPanel, label: str) -> EdgeRef:
     return EdgeRef(p.name, hits[0])
 
 
-def stitch(pa: PatternPanel, la: str, pb: PatternPanel, lb: str, reverse: bool = True) -> PatternStitch:
-    return PatternStitch(edge(pa, la), edge(pb, lb), reverse)
+def stitch(pa: PatternPanel, la: str, pb: PatternPanel, lb: str, reverse: bool = True,
+           gather: float = 1.0) -> PatternStitch:
+    return PatternStitch(edge(pa, la), edge(pb, lb), reverse, gather)
 
 
 def relabel(p: PatternPanel, mapping: dict[str, str]) -> PatternPanel:

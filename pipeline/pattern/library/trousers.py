@@ -29,6 +29,9 @@ class TrouserCut:
     hem_girth_m: float
     """Garment girth of one leg at the hem."""
     hip_joint_y_m: float
+    back_share: float = 0.55
+    """The back panels' share of the hip girth (wider than the front's: the back covers the seat); a jumpsuit
+    cuts both halves alike, so its bodice's front and back meet equal waistband halves."""
 
 
 def _leg_half(name: str, cut: TrouserCut, front: bool) -> PatternPanel:
@@ -36,7 +39,7 @@ def _leg_half(name: str, cut: TrouserCut, front: bool) -> PatternPanel:
     +U for the front; the back is drafted the same way and mirrored so its outline stays counter-clockwise."""
     top = cut.waist_y_m - WAISTBAND_HEIGHT_M
     crotch = cut.crotch_y_m - CROTCH_EASE_M
-    share = 0.45 if front else 0.55  # the back is cut wider: it covers the seat
+    share = 1.0 - cut.back_share if front else cut.back_share
     w_hip = 0.5 * cut.hip_girth_m * share
     # the side seam takes the same share of the hip-to-waist shaping on front and back, so both sides of the
     # seam are the same length (the back's extra width is at the centre back)

@@ -1,0 +1,139 @@
+"""Bottoms and assemblies sewn on the cloth engine at the draft budget, each kind once for the whole module:
+pockets (their own panels sewn onto the legs' inside), circle / gathered / tiered skirts, jumpsuits and overalls.
+Each passes issue 16's checks, and the word that made it changes the mesh (a pocket is a boundary loop and a
+second layer; a circle skirt's hem is wide; tiers are ridges)."""
+
+import numpy as np
+import pytest
+
+from pipeline.cloth.contact_check import cloth_crosses
+from pipeline.parse.parser import parse_prompt
+from pipeline.pattern.design import KIND_EXAMPLES
+from pipeline.presets import get_preset
+from pipeline.template.checks import template_metrics
+from pipeline.template.params import OPENINGS
+from pipeline.template.sewn import sew_template
+
+pytestmark = pytest.mark.slow
+
+KINDS = ("jeans", "cargo trousers", "circle skirt", "gathered skirt", "tiered skirt", "jumpsuit", "overalls")
+
+
+@pytest.fixture(scope="module")
+def sewn(body):
+    """Each kind's example prompt sewn once (seed 0, the draft preset's budget)."""
+    config = get_preset("draft").template
+    out = {}
+    for kind in KINDS:
+        spec = parse_prompt(KIND_EXAMPLES[kind])
+        out[kind] = (spec, sew_template(spec, 0, config, body))
+    return out
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_sewn_kind_passes_the_template_checks(kind, sewn, body):
+    from pipeline.pattern.sewing import pattern_stitches
+
+    spec, t = sewn[kind]
+    assert t.pattern.kind == kind
+    labels = [o.label for o in t.openings]
+    m = template_metrics(body, t.vertices, t.faces, labels, spec.category)
+    assert m["manifold_with_boundary"], "one connected piece whose boundary is its openings"
+    # the category's openings, and beyond them only pockets' mouths
+    assert set(OPENINGS[spec.category]) <= set(labels)
+    assert all(label.startswith("pocket_") for label in set(labels) - set(OPENINGS[spec.category])), labels
+    assert len(labels) == len(set(labels))
+    assert m["min_angle_deg"] >= 20.0 and m["degenerate_faces"] == 0
+    assert m["self_intersections"] == 0
+    assert not cloth_crosses(t.vertices, t.faces, body.vertices, body.faces)
+    assert m["vertex_count"] <= get_preset("draft").template.vertex_budget
+    g, offsets = t.sewn.garment, np.cumsum([0] + [len(x.uv_m) for x in t.sewn.meshes])
+    for s in pattern_stitches(t.pattern, t.sewn.meshes):
+        a = g.vertex_map[offsets[s.panel_a] + s.a]
+        b = g.vertex_map[offsets[s.panel_b] + s.b]
+        assert np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)) <= 1e-3
+
+
+def _panel_vertices(t, prefix: str) -> np.ndarray:
+    names = [p.name for p in t.pattern.panels]
+    ids = [i for i, n in enumerate(names) if n.startswith(prefix)]
+    return np.isin(t.sewn.garment.panel_id, ids)
+
+
+def test_pockets_are_sewn_on_layers_with_their_own_mouths(sewn, body):
+    _, jeans = sewn["jeans"]
+    _, cargo = sewn["cargo trousers"]
+    assert sorted(o.label for o in jeans.openings) == ["leg_l", "leg_r", "pocket_back_l", "pocket_back_r", "waist"]
+    assert {"pocket_cargo_l", "pocket_cargo_r", "pocket_cargo_l_flap", "pocket_cargo_r_flap"} <= {
+        o.label for o in cargo.openings}
+    query = body.distance_query()
+    for t in (jeans, cargo):
+        pocket = _panel_vertices(t, "pocket_back_")
+        assert pocket.sum() >= 20, "a pocket is a meshed panel, not paint"
+        # the host's fabric under the pocket: vertices of the back panels inside the pockets' footprint
+        v = t.vertices
+        d = query.signed_distance(v)
+        for side in "lr":
+            mouth = next(o for o in t.openings if o.label == f"pocket_back_{side}")
+            centre = v[mouth.loop].mean(axis=0)
+            own = pocket & (np.linalg.norm(v - centre, axis=1) < 0.12) & _panel_vertices(t, f"pocket_back_{side}")
+            under = _panel_vertices(t, f"back_{side}") & (np.linalg.norm(v - centre, axis=1) < 0.12)
+            # the pocket stands off the leg by about a layer of cloth over the host fabric under it
+            gap = np.median(d[own]) - np.median(d[under])
+            assert 0.001 < gap < 0.03, f"pocket {side}: {gap * 1000:.1f} mm over its host"
+
+
+def _girth_at(t, y: float, band: float = 0.015) -> float:
+    """Convex girth of the garment's slab at height ``y``."""
+    from scipy.spatial import ConvexHull
+
+    v = t.vertices[np.abs(t.vertices[:, 1] - y) < band][:, [0, 2]]
+    return float(ConvexHull(v).area) if len(v) >= 3 else 0.0
+
+
+def test_a_circle_skirt_hem_is_more_than_twice_a_pencil_skirts(sewn, body):
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import design_from_spec
+
+    _, circle = sewn["circle skirt"]
+    spec = parse_prompt("a tight black pencil skirt")
+    pencil = cut_pattern(design_from_spec(spec, 0), spec, body, 0)
+    pencil_hem = sum(p.edge_length_m(i) for p, i, _ in ((pencil.panel(n), e, l) for n, e, l in pencil.opening_edges())
+                     if p.edges[i].label == "hem")
+    circle_hem = next(o for o in circle.openings if o.label == "hem").perimeter_m
+    assert circle_hem > 2.0 * pencil_hem, (circle_hem, pencil_hem)
+    assert len(circle.pattern.panels) == 10, "eight gores and a two-piece band"
+
+
+def test_gathers_and_tiers_are_in_the_mesh(sewn):
+    _, gathered = sewn["gathered skirt"]
+    _, tiered = sewn["tiered skirt"]
+    design = gathered.metrics["design"]
+    assert design["skirt"] == "gathered" and design["gather"] >= 1.5
+    band = gathered.pattern.panel("band_front")
+    front = gathered.pattern.panel("tier0_front")
+    assert front.edge_length_m(2) > 1.5 * band.edge_length_m(0), "the skirt's top is wider than its band"
+    # the gathered top puffs out: the skirt's girth a few cm under the band is well over the band's
+    top = band.corners_m[:, 1].min()
+    assert _girth_at(gathered, top - 0.05) > 1.15 * _girth_at(gathered, top + 0.015)
+    # two tiers gathered onto the band and onto each other: a ridge under each seam
+    assert tiered.metrics["design"]["tiers"] == 2
+    seams = [tiered.pattern.panel(f"tier{t}_front").corners_m[:, 1].max() for t in range(2)]
+    for y in seams:
+        assert _girth_at(tiered, y - 0.05) > 1.1 * _girth_at(tiered, y + 0.02), f"no ridge under the seam at {y:.2f} m"
+
+
+def test_jumpsuit_and_overalls_are_one_garment_from_neck_to_legs(sewn):
+    _, jumpsuit = sewn["jumpsuit"]
+    _, overalls = sewn["overalls"]
+    for t in (jumpsuit, overalls):
+        names = {p.name for p in t.pattern.panels}
+        assert {"front", "back", "front_l", "front_r", "back_l", "back_r"} <= names
+        span = t.vertices[:, 1].max() - t.vertices[:, 1].min()
+        assert span > 1.1, "shoulders to ankles"
+    assert overalls.metrics["design"]["straps"] == "bib"
+    # front bodice corners: 3 the shoulder point, 4 the side neck point, 5 the centre-front neck
+    strap = lambda t: t.pattern.panel("front").corners_m[3, 0] - t.pattern.panel("front").corners_m[4, 0]  # noqa: E731
+    drop = lambda t: t.pattern.panel("front").corners_m[4, 1] - t.pattern.panel("front").corners_m[5, 1]  # noqa: E731
+    assert strap(overalls) < strap(jumpsuit) - 0.01 and drop(overalls) > drop(jumpsuit) + 0.05
+    assert any(o.label.startswith("pocket_") for o in overalls.openings)
