@@ -36,7 +36,7 @@ def measurements_used(body) -> dict[str, float]:
 def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
     """The design's pattern, cut for ``body``."""
     rng = SeedVariation(seed, "cut|" + design.kind)
-    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
+    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered", "wrap"):
         pattern = _full_skirt(design, spec, body, rng)
     elif design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
@@ -118,6 +118,12 @@ def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
         gather=design.gather, tiers=design.tiers)
     if design.skirt in ("circle", "half_circle"):
         return circle_skirt_pattern(cut, design.kind)
+    if design.skirt == "wrap":
+        from pipeline.pattern.library.skirts_full import WrapCut, wrap_skirt_pattern
+
+        plain = _skirt_cut(design, spec, body, rng, cut.waist_y_m)
+        return wrap_skirt_pattern(WrapCut(plain.waist_y_m, plain.hip_y_m, plain.hem_y_m, plain.waist_girth_m,
+                                          plain.hip_girth_m, plain.hem_girth_m), design.kind)
     return gathered_skirt_pattern(cut, design.kind)
 
 
@@ -179,6 +185,8 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
     waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
     top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    if design.pleats:
+        return _pleated_dress(design, spec, body, rng, top, bodice, waist_seam)
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * bodice.hem_half_m)
@@ -189,3 +197,15 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
     panels = tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
                    if p.name in ("front", "back") else p for p in top.panels)
     return Pattern(design.kind, panels + (s_front, s_back), stitches)
+
+
+def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, top: Pattern,
+                   bodice: BodiceCut, waist_seam_m: float) -> Pattern:
+    """A bodice, a waistband under it and a pleated skirt under the band: the band's lower edge is split where
+    the skirt's pleats are tucked (as a pleated skirt's own waistband), its top edge sewn to the bodice hem."""
+    skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * bodice.hem_half_m)
+    skirt = skirt_pattern(skirt_cut, design.kind)
+    f, b = top.panel("front"), top.panel("back")
+    band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
+    seams = (stitch(band_front, "waist", f, "hem"), stitch(band_back, "waist", b, "hem"))
+    return Pattern(design.kind, top.panels + skirt.panels, top.stitches + skirt.stitches + seams)

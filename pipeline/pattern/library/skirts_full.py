@@ -16,7 +16,7 @@ from pipeline.pattern.model import Pattern, PatternPanel, PatternStitch, Placeme
 GORES_PER_HALF = 4
 """A circle skirt is cut as 2 x this many gores: a gore's flare (its hem half-width minus its top half-width)
 stays below its length, so it can be drafted as a panel with straight sides and a curved hem."""
-CONE_DEG = {1.0: 40.0, 0.5: 30.0}
+CONE_DEG = {1.0: 20.0, 0.5: 30.0}
 """The cone a circle skirt's gores are hung on before they settle (by sweep): its slant keeps the fabric's length
 and its girth takes part of the hem's; the rest starts as folds."""
 GATHER_WAVE_M = 0.06
@@ -113,3 +113,73 @@ def gathered_skirt_pattern(cut: FullSkirtCut, kind: str) -> Pattern:
     first = tiers[0]
     pattern = _banded(kind, list(first), cut, cut.gather, tuple(extra))
     return Pattern(kind, pattern.panels + tuple(p for tier in tiers[1:] for p in tier), pattern.stitches)
+
+
+WRAP_OVERLAP = 0.5
+"""A wrap skirt's front panels each reach this fraction of the front's width past the centre front (they overlap
+over the middle half of the front)."""
+WRAP_LAYER_M = 0.006
+"""The over panel starts this far outside the under one."""
+
+
+@dataclass(frozen=True)
+class WrapCut:
+    waist_y_m: float
+    hip_y_m: float
+    hem_y_m: float
+    waist_girth_m: float
+    hip_girth_m: float
+    hem_girth_m: float
+
+
+def wrap_skirt_pattern(cut: WrapCut, kind: str) -> Pattern:
+    """A wrap skirt: a back panel and two front panels that overlap over the middle of the front, each with its
+    own stretch of waistband. The fronts' free edges (``front``) run from the hem up the band to the waist: with
+    the waist and the hem they make one opening, as on a real wrap skirt before it is tied."""
+    from pipeline.pattern.library.skirt import SkirtCut, skirt_panel
+
+    back = skirt_panel("skirt_back", SkirtCut(cut.waist_y_m, cut.hip_y_m, cut.hem_y_m, cut.waist_girth_m,
+                                              cut.hip_girth_m, cut.hem_girth_m), BACK_ARC)
+    band_back = band_panel("band_back", 0.5 * cut.waist_girth_m, cut.waist_y_m, BACK_ARC, "band")
+    under, band_under = _wrap_front("skirt_under", "band_under", cut, over=False)
+    over, band_over = _wrap_front("skirt_over", "band_over", cut, over=True)
+    stitches = (
+        # the over panel is the front's +U side (the body's left), the under panel its -U side (the right)
+        stitch(over, "side_low_l", back, "side_low_r"), stitch(over, "side_high_l", back, "side_high_r"),
+        stitch(back, "side_low_l", under, "side_low_r"), stitch(back, "side_high_l", under, "side_high_r"),
+        stitch(band_over, "side_l", band_back, "side_r"), stitch(band_back, "side_l", band_under, "side_r"),
+        stitch(band_back, "join_0", back, "top_0"), stitch(band_under, "join", under, "top"),
+        stitch(band_over, "join", over, "top"),
+    )
+    return Pattern(kind, (band_back, band_under, band_over, back, under, over), stitches)
+
+
+def _wrap_front(name: str, band_name: str, cut: WrapCut, over: bool) -> tuple[PatternPanel, PatternPanel]:
+    """One front panel of a wrap skirt and its band, drafted as the under (right) panel, side seam at -U, and
+    mirrored for the over panel. Shaped at the side seam as a plain skirt's front, straight at the free edge."""
+    top = cut.waist_y_m - WAISTBAND_HEIGHT_M
+    w_top, w_hip, w_hem = 0.25 * cut.waist_girth_m, max(0.25 * cut.hip_girth_m, 0.25 * cut.waist_girth_m), 0.25 * cut.hem_girth_m
+    hip = min(cut.hip_y_m, top - 0.05)
+    reach = WRAP_OVERLAP
+    corners = [(-w_hem, cut.hem_y_m), (reach * w_hem, cut.hem_y_m), (reach * w_top, top), (-w_top, top), (-w_hip, hip)]
+    labels = ["hem", "front", "top", "side_high_r", "side_low_r"]
+    bow = (0.15 * (w_hip - w_top), 0.6 * (top - hip))
+    controls = {3: ((-w_hip - bow[0], hip + bow[1]),)}
+    band = [(-w_top, top), (reach * w_top, top), (reach * w_top, cut.waist_y_m), (-w_top, cut.waist_y_m)]
+    band_labels = ["join", "front", "waist", "side_r"]
+    # the under panel covers the front from the right side (angle pi) past the centre; the over one mirrors it
+    share = 1.0 / (1.0 + reach)  # of each front's width, the part not doubled by the other front
+    end = np.pi - (1.0 + reach) * np.pi / 2
+    arc = (np.pi, end)
+    if over:
+        mirrored = [(-u, v) for u, v in reversed(corners)]
+        corners = mirrored[3:] + mirrored[:3]  # from the free edge's hem corner, counter-clockwise
+        labels = ["hem", "side_low_l", "side_high_l", "top", "front"]
+        controls = {2: ((w_hip + bow[0], hip + bow[1]),)}
+        band = [(-reach * w_top, top), (w_top, top), (w_top, cut.waist_y_m), (-reach * w_top, cut.waist_y_m)]
+        band_labels = ["join", "side_l", "waist", "front"]
+        arc = (np.pi - end, 0.0)
+    params = {"arc": arc, "max_abs_x_m": 0.3, "girth_share": share, "layer_m": WRAP_LAYER_M if over else 0.0}
+    skirt = panel(name, corners, labels, Placement("torso", params), controls)
+    band_panel_ = panel(band_name, band, band_labels, Placement("torso", dict(params, ring="band")))
+    return skirt, band_panel_
