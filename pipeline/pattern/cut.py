@@ -36,7 +36,7 @@ def measurements_used(body) -> dict[str, float]:
 def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
     """The design's pattern, cut for ``body``."""
     rng = SeedVariation(seed, "cut|" + design.kind)
-    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered", "wrap"):
+    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
         pattern = _full_skirt(design, spec, body, rng)
     elif design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
@@ -118,12 +118,6 @@ def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
         gather=design.gather, tiers=design.tiers)
     if design.skirt in ("circle", "half_circle"):
         return circle_skirt_pattern(cut, design.kind)
-    if design.skirt == "wrap":
-        from pipeline.pattern.library.skirts_full import WrapCut, wrap_skirt_pattern
-
-        plain = _skirt_cut(design, spec, body, rng, cut.waist_y_m)
-        return wrap_skirt_pattern(WrapCut(plain.waist_y_m, plain.hip_y_m, plain.hem_y_m, plain.waist_girth_m,
-                                          plain.hip_girth_m, plain.hem_girth_m), design.kind)
     return gathered_skirt_pattern(cut, design.kind)
 
 

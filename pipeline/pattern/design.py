@@ -16,7 +16,7 @@ KINDS: tuple[str, ...] = (
     "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
     "jeans", "cargo trousers", "circle skirt", "half-circle skirt", "gathered skirt", "tiered skirt",
-    "wrap skirt", "jumpsuit", "overalls",
+    "jumpsuit", "overalls",
 )
 """Garment kinds the pattern library sews: every category the parser gives has a pattern (the distance-field
 template stays as ``options.template=field`` and as the fallback)."""
@@ -46,7 +46,6 @@ KIND_EXAMPLES: dict[str, str] = {
     "half-circle skirt": "a navy half-circle skirt",
     "gathered skirt": "a floral gathered skirt",
     "tiered skirt": "a white tiered maxi skirt",
-    "wrap skirt": "a green wrap skirt",
     "jumpsuit": "a black jumpsuit",
     "overalls": "denim overalls",
 }
@@ -75,7 +74,7 @@ _WORDS = {
     "jeans": r"\b(jeans|five[- ]pocket)\b",
     "cargo": r"\bcargos?\b",
     "pockets": r"\bpockets?\b",
-    "circle": r"\b(full[- ])?circle[- ]skirts?\b",
+    "circle": r"\b(full[- ])?circle\b",
     "half_circle": r"\b(half|semi)[- ]circle\b",
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
     "tiered": r"\b(tiered|tiers|ruffle[ds]? tiers)\b",
@@ -107,8 +106,7 @@ class GarmentDesign:
     skirt: str = "a_line"
     """``straight`` (pencil), ``a_line``, ``pleated``, ``circle`` / ``half_circle`` (gores whose hems add up
     to a full / half circle's), ``gathered`` (panels ``gather`` x the waistband, gathered onto it) or ``tiered``
-    (``tiers`` tiers, each ``gather`` x the one above) or ``wrap`` (two front panels overlapping over the middle
-    of the front, their free edges and the waist and hem one ``front`` opening)."""
+    (``tiers`` tiers, each ``gather`` x the one above)."""
     gather: float = 1.0
     """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""
     tiers: int = 1
@@ -152,7 +150,10 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
         pleated = "pleats" in spec.details or _said(prompt, "box_pleats")
         shape = "pleated" if pleated else "straight" if _said(prompt, "pencil") else "a_line" if (
             _said(prompt, "a_line") or spec.fit != "tight") else "straight"
-        full = next((w for w in ("half_circle", "circle", "tiered", "gathered", "wrap") if _said(prompt, w)), None)
+        if _said(prompt, "wrap"):
+            notes.append("wrap: the skirt is sewn closed (a wrap's overlapping fronts need a tie or button sewn "
+                         "onto the under layer to hold the waistband; not built yet)")
+        full = next((w for w in ("half_circle", "circle", "tiered", "gathered") if _said(prompt, w)), None)
         if full and spec.category == "skirt":
             return _full_skirt(full, prompt, rng, ease, common)
         if full:
@@ -214,13 +215,12 @@ def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common
     if _said(prompt, "box_pleats") or re.search(r"\bpleat", prompt.lower()):
         notes.append(f"pleats: a {shape.replace('_', '-')} skirt is sewn without pleats")
     kind = {"circle": "circle skirt", "half_circle": "half-circle skirt", "gathered": "gathered skirt",
-            "tiered": "tiered skirt", "wrap": "wrap skirt"}[shape]
+            "tiered": "tiered skirt"}[shape]
     gather = rng.uniform("gather", 1.4, 1.6) if shape == "gathered" else rng.uniform("gather", 1.3, 1.5) \
         if shape == "tiered" else 1.0
     tiers = (3 if re.search(r"\b(three|3)[- ]tier", prompt.lower()) else 2) if shape == "tiered" else 1
-    flare = rng.uniform("flare", 0.2, 0.4) if shape == "wrap" else 0.0
     return GarmentDesign(kind=kind, sleeve="none", skirt=shape, gather=round(gather, 3), tiers=tiers,
-                         ease_m=min(ease, 0.08), flare=flare, notes=tuple(notes), **common)
+                         ease_m=min(ease, 0.08), flare=0.0, notes=tuple(notes), **common)
 
 
 def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:

@@ -121,8 +121,7 @@ def _torso_girth(pattern: Pattern, ring: str, v_m: np.ndarray) -> np.ndarray:
         if params is not None and params.get("ring", "torso") == ring:
             top = params.get("top_v_m", np.inf)
             lo, hi = row_extent(panel, np.minimum(v_m, top))
-            # a wrap's overlapping fronts count once: each names the share of its width that is not doubled
-            width = params.get("girth_share", 1.0) * (folded_width(panel, hi) - folded_width(panel, lo))
+            width = folded_width(panel, hi) - folded_width(panel, lo)
             total += np.where(np.isfinite(width), width, 0.0)
     return total
 
@@ -152,7 +151,7 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
         if target > ellipse.perimeter():
             ellipse = ellipse.scaled_to(target)
         xz, normal = ellipse.points_between(theta0, theta1, fraction[sel])
-        offset = fold_offset_m(panel, u[sel]) + params.get("layer_m", 0.0)
+        offset = fold_offset_m(panel, u[sel])
         if full:
             offset = offset + full.waves(ellipse, theta0, theta1, hi_eff[sel][0] - lo_eff[sel][0], fraction[sel])
             out[sel, 1] = y_world

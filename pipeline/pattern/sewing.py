@@ -159,8 +159,8 @@ def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarme
 
 def expected_openings(pattern: Pattern) -> list[str]:
     """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck and front edges
-    are one loop; so are a wrap skirt's hem, free front edges and waist)."""
+    are one loop)."""
     labels = {label for _, _, label in pattern.opening_edges()}
     if "front" in labels:
-        labels -= {"hem", "neck", "waist"}
+        labels -= {"hem", "neck"}
     return sorted(labels)
