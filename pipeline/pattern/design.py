@@ -42,7 +42,7 @@ KIND_EXAMPLES: dict[str, str] = {
     "shorts": "denim shorts",
     "jeans": "a pair of blue jeans",
     "cargo trousers": "olive cargo trousers",
-    "circle skirt": "a red circle skirt",
+    "circle skirt": "a red circle mini skirt",
     "half-circle skirt": "a navy half-circle skirt",
     "gathered skirt": "a floral gathered skirt",
     "tiered skirt": "a white tiered maxi skirt",
@@ -111,8 +111,8 @@ class GarmentDesign:
     """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""
     tiers: int = 1
     straps: str = "none"
-    """Jumpsuits without sleeves: ``none`` (tank straps), ``spaghetti`` (3 cm straps, a lowered scoop) or
-    ``bib`` (overalls: 4 cm straps over a square bib)."""
+    """Jumpsuits without sleeves: ``none`` (9 cm tank straps), ``spaghetti`` (3 cm straps, a lowered scoop) or
+    ``bib`` (overalls: 6 cm straps over a square bib)."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"

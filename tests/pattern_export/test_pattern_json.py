@@ -191,3 +191,29 @@ def test_bad_inputs_name_the_field():
         layout_sheet(Pattern("tank", (panel,), (PatternStitch(EdgeRef("bodice", 7), EdgeRef("bodice", 0)),)))
     with pytest.raises(InvalidInput, match="expected at least one panel"):
         layout_sheet(Pattern("empty", (), ()))
+
+
+def test_a_pocket_sewn_onto_a_panels_inside_reads_back_with_its_line_in_extras(tmp_path):
+    """GarmentCode's stitches join outline edges: a pocket's stitches onto its host's interior line stay out of
+    them (pygarment still reads the file) and are listed under extras.sewn_on with the line in centimetres."""
+    from pipeline.pattern.library.common import panel
+    from pipeline.pattern.library.pockets import patch_pocket
+    from pipeline.pattern.model import Placement
+
+    host = panel("leg", [(0, 0), (0.4, 0), (0.4, 0.6), (0, 0.6)], ["hem", "side", "top", "centre"],
+                 Placement("torso", {"arc": (0.0, 1.0)}))
+    host, pocket, stitches = patch_pocket(host, "back", 0.2, 0.5, 0.14, 0.15, point_m=0.02)
+    pattern = Pattern("pocketed", (host, pocket), stitches)
+    path = write_pattern_json(pattern, tmp_path / "pocketed_specification.json")
+    loaded = load(path)
+    assert sorted(loaded.pattern["panels"]) == ["leg", "pocket_back"] and loaded.pattern["stitches"] == []
+    extras = json.loads(path.read_text())["garmentdreamer"]
+    sewn_on = extras["sewn_on"]
+    assert [(s["panel"], s["edge"], s["onto"]) for s in sewn_on] == [("pocket_back", k, "leg") for k in range(4)]
+    # the lines run along the pocket's own sewn edges, in the host's centimetres
+    for s in sewn_on:
+        start_cm = np.asarray(loaded.pattern["panels"]["pocket_back"]["vertices"][s["edge"]])
+        np.testing.assert_allclose(s["line_cm"][0], start_cm, atol=1e-9)
+    # the pocket's sewn edges are not openings; its top is
+    assert [o["edge"] for o in extras["openings"] if o["panel"] == "pocket_back"] == [4]
+    assert [o["label"] for o in extras["openings"] if o["panel"] == "pocket_back"] == ["pocket_back"]

@@ -96,7 +96,7 @@ def test_a_circle_skirt_hem_is_more_than_twice_a_pencil_skirts(sewn, body):
     from pipeline.pattern.design import design_from_spec
 
     _, circle = sewn["circle skirt"]
-    spec = parse_prompt("a tight black pencil skirt")
+    spec = parse_prompt("a tight black pencil mini skirt")
     pencil = cut_pattern(design_from_spec(spec, 0), spec, body, 0)
     pencil_hem = sum(p.edge_length_m(i) for p, i, _ in ((pencil.panel(n), e, l) for n, e, l in pencil.opening_edges())
                      if p.edges[i].label == "hem")
@@ -135,5 +135,5 @@ def test_jumpsuit_and_overalls_are_one_garment_from_neck_to_legs(sewn):
     # front bodice corners: 3 the shoulder point, 4 the side neck point, 5 the centre-front neck
     strap = lambda t: t.pattern.panel("front").corners_m[3, 0] - t.pattern.panel("front").corners_m[4, 0]  # noqa: E731
     drop = lambda t: t.pattern.panel("front").corners_m[4, 1] - t.pattern.panel("front").corners_m[5, 1]  # noqa: E731
-    assert strap(overalls) < strap(jumpsuit) - 0.01 and drop(overalls) > drop(jumpsuit) + 0.05
+    assert strap(overalls) < strap(jumpsuit) - 0.02 and drop(overalls) > drop(jumpsuit) + 0.05
     assert any(o.label.startswith("pocket_") for o in overalls.openings)
