@@ -153,13 +153,13 @@ def _jumpsuit(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation
     top_half = front_l.edge_length_m([e.label for e in front_l.edges].index("top"))
     bodice = replace(_bodice_cut(design, spec, body, rng, cut.waist_y_m), hem_half_m=float(top_half))
     if design.sleeve == "none":
-        # the straps carry the legs' weight too: wider than a tank top's (a tank's 6-8.5 cm sheared below 20 deg
-        # at the draft budget); spaghetti straps and the bib's from a lowered neckline
-        neck_x = bodice.neck_x_m + (0.02 if design.straps == "spaghetti" else 0.0)
-        shoulder_x = neck_x + STRAP_M[design.straps]
+        # the straps carry the legs' weight too: wider than a tank top's (6-8.5 cm straps sheared below 20 deg at
+        # the draft budget, 6 cm bib straps cut into the trapezius)
+        neck_x = bodice.neck_x_m
+        shoulder_x = neck_x + STRAP_M + (0.02 if design.straps == "bib" else 0.0)
         y_np, y_sp = shoulder_line(body, neck_x, shoulder_x)
         bodice = replace(bodice, neck_x_m=neck_x, shoulder_x_m=shoulder_x, neck_y_m=y_np, shoulder_y_m=y_sp,
-                         front_neck_drop_m=bodice.front_neck_drop_m + {"bib": 0.08, "spaghetti": 0.04}.get(design.straps, 0.0))
+                         front_neck_drop_m=bodice.front_neck_drop_m + (0.05 if design.straps == "bib" else 0.0))
     top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
     if design.pockets != "none":
         from pipeline.pattern.library.pockets import trouser_pockets
@@ -169,9 +169,8 @@ def _jumpsuit(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation
     return jumpsuit_pattern(design.kind, top, trousers)
 
 
-STRAP_M = {"none": 0.09, "spaghetti": 0.03, "bib": 0.06}
-"""A sleeveless jumpsuit's strap widths at the shoulder: tank straps, spaghetti straps (as narrow as the draft
-mesh keeps with a sound triangle across), the overalls' bib straps."""
+STRAP_M = 0.09
+"""A sleeveless jumpsuit's strap width at the shoulder (the overalls' are 2 cm wider: denim legs are heavier)."""
 
 
 def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:

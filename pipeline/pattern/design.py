@@ -111,8 +111,8 @@ class GarmentDesign:
     """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""
     tiers: int = 1
     straps: str = "none"
-    """Jumpsuits without sleeves: ``none`` (9 cm tank straps), ``spaghetti`` (3 cm straps, a lowered scoop) or
-    ``bib`` (overalls: 6 cm straps over a square bib)."""
+    """Jumpsuits: ``none`` (sleeves as the spec says; without them, 9 cm straps) or ``bib`` (overalls: 11 cm
+    straps over a square bib cut 5 cm deeper at the front)."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"
@@ -229,10 +229,10 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
     notes = []
     overalls = _said(prompt, "overalls")
     sleeve = "none" if overalls else spec.sleeve_length
-    straps = "bib" if overalls else "spaghetti" if _said(prompt, "spaghetti") else "none"
-    if sleeve != "none" and straps == "spaghetti":
-        notes.append("spaghetti straps: the jumpsuit has sleeves; straps are sewn only on a sleeveless one")
-        straps = "none"
+    straps = "bib" if overalls else "none"
+    if _said(prompt, "spaghetti"):
+        notes.append("spaghetti straps: a jumpsuit's straps carry its legs' weight; they are sewn 9 cm wide (3 cm "
+                     "straps sheared and cut into the shoulders on the cloth engine)")
     if _said(prompt, "strapless"):
         notes.append("strapless: a jumpsuit is sewn with straps (a strapless bodice needs boning the cloth "
                      "engine cannot hold up)")
