@@ -118,7 +118,28 @@ def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
         gather=design.gather, tiers=design.tiers)
     if design.skirt in ("circle", "half_circle"):
         return circle_skirt_pattern(cut, design.kind)
+    if design.skirt == "gathered":
+        return _gathered_skirt(design, cut, body, rng)
     return gathered_skirt_pattern(cut, design.kind)
+
+
+GATHER_TUCK_M = 0.045
+"""Fabric per tuck of a gathered skirt's top (a draft mesh's edge is 2-2.5 cm: a tuck needs two)."""
+
+
+def _gathered_skirt(design: GarmentDesign, cut, body, rng: SeedVariation) -> Pattern:
+    """A gathered skirt: a front and a back rectangle ``gather`` x the band's width, the extra taken up at the
+    band by tucks of ``GATHER_TUCK_M`` (the pleated skirt's tucks, unpressed and at every few cm). The band
+    then holds a seam of its own length: gathered as one long edge, the compressed top row pushed the band
+    over the hips (the engine's cotton stretches 25% under that)."""
+    half_band_m = 0.5 * cut.waist_girth_m
+    intake_m = (design.gather - 1.0) * half_band_m
+    tucks = max(2, int(intake_m / GATHER_TUCK_M))
+    h = body.measurements.heights_m
+    skirt = SkirtCut(waist_y_m=cut.waist_y_m, hip_y_m=float(h["hip"]), hem_y_m=cut.hem_y_m,
+                     waist_girth_m=cut.waist_girth_m, hip_girth_m=cut.waist_girth_m,
+                     hem_girth_m=cut.waist_girth_m, pleats=tucks, pleat_intake_m=intake_m / tucks, pleat_kind="knife")
+    return skirt_pattern(skirt, design.kind)
 
 
 def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:

@@ -105,7 +105,8 @@ class GarmentDesign:
     open_front: bool = False
     skirt: str = "a_line"
     """``straight`` (pencil), ``a_line``, ``pleated``, ``circle`` / ``half_circle`` (gores whose hems add up
-    to a full / half circle's), ``gathered`` (panels ``gather`` x the waistband, gathered onto it) or ``tiered``
+    to a full / half circle's), ``gathered`` (rectangles ``gather`` x the waistband, the extra tucked at the band
+    every few cm) or ``tiered``
     (``tiers`` tiers, each ``gather`` x the one above)."""
     gather: float = 1.0
     """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""

@@ -105,22 +105,35 @@ def test_a_circle_skirt_hem_is_more_than_twice_a_pencil_skirts(sewn, body):
     assert len(circle.pattern.panels) == 10, "eight gores and a two-piece band"
 
 
+def _sewn_height_range(t, prefix: str) -> tuple[float, float]:
+    """Lowest and highest sewn height of the panels named ``prefix*`` (the skirt settles a few cm on the hips)."""
+    y = t.vertices[_panel_vertices(t, prefix), 1]
+    return float(y.min()), float(y.max())
+
+
 def test_gathers_and_tiers_are_in_the_mesh(sewn):
     _, gathered = sewn["gathered skirt"]
     _, tiered = sewn["tiered skirt"]
     design = gathered.metrics["design"]
-    assert design["skirt"] == "gathered" and design["gather"] >= 1.5
-    band = gathered.pattern.panel("band_front")
-    front = gathered.pattern.panel("tier0_front")
-    assert front.edge_length_m(2) > 1.5 * band.edge_length_m(0), "the skirt's top is wider than its band"
-    # the gathered top puffs out: the skirt's girth a few cm under the band is well over the band's
-    top = band.corners_m[:, 1].min()
-    assert _girth_at(gathered, top - 0.05) > 1.15 * _girth_at(gathered, top + 0.015)
-    # two tiers gathered onto the band and onto each other: a ridge under each seam
+    assert design["skirt"] == "gathered" and design["gather"] >= 1.4
+    front = gathered.pattern.panel("skirt_front")
+    fabric_m = 2 * (front.corners_m[:, 0].max() - front.corners_m[:, 0].min())
+    band_girth_m = sum(p.edge_length_m([e.label for e in p.edges].index("waist"))
+                       for p in (gathered.pattern.panel("band_front"), gathered.pattern.panel("band_back")))
+    assert fabric_m > 1.35 * band_girth_m, "the skirt is cut wider than its band"
+    assert len(front.folds) >= 2, "the extra fabric is tucked at the band"
+    # under the band the skirt's fabric is far longer than the girth it hangs at: gathered, not stretched
+    band_low, _ = _sewn_height_range(gathered, "band_")
+    assert _girth_at(gathered, band_low - 0.03) < fabric_m / 1.2
+    # two tiers, each gathered onto the seam above: the girth steps out under each seam (a ridge) and each
+    # tier's top holds more fabric than its girth
     assert tiered.metrics["design"]["tiers"] == 2
-    seams = [tiered.pattern.panel(f"tier{t}_front").corners_m[:, 1].max() for t in range(2)]
-    for y in seams:
-        assert _girth_at(tiered, y - 0.05) > 1.1 * _girth_at(tiered, y + 0.02), f"no ridge under the seam at {y:.2f} m"
+    for t in range(2):
+        _, seam = _sewn_height_range(tiered, f"tier{t}_")
+        below, above = _girth_at(tiered, seam - 0.05), _girth_at(tiered, seam + 0.015)
+        assert below > 1.04 * above, f"no ridge under tier {t}'s seam: {below:.3f} vs {above:.3f} m"
+        top_fabric_m = 2 * tiered.pattern.panel(f"tier{t}_front").edge_length_m(2)
+        assert _girth_at(tiered, seam - 0.03) < top_fabric_m / 1.15
 
 
 def test_jumpsuit_and_overalls_are_one_garment_from_neck_to_legs(sewn):

@@ -1,5 +1,5 @@
-"""Full skirts: circle and half-circle skirts cut as gores, gathered skirts (panels wider than the waistband they
-are sewn to) and tiered skirts (each tier gathered onto the one above). Pattern V is world height, as for every
+"""Full skirts: circle and half-circle skirts cut as gores, and tiered skirts (each tier wider than the one above,
+gathered onto it). (A gathered skirt is a rectangle tucked at its band: ``pipeline.pattern.cut``.) Pattern V is world height, as for every
 torso panel; the waistband is ``skirt.band_panel``'s.
 """
 
@@ -85,9 +85,9 @@ def _banded(kind: str, panels: list[PatternPanel], cut: FullSkirtCut, gather: fl
 
 
 def gathered_skirt_pattern(cut: FullSkirtCut, kind: str) -> Pattern:
-    """A gathered (``tiers`` 1) or tiered skirt: each tier a front and a back rectangle, the first ``gather`` x
-    as wide as the waistband, each next tier ``gather`` x as wide as the one above, its top gathered onto the
-    tier above's lower edge. The tiers share the skirt's length equally."""
+    """A tiered skirt: each tier a front and a back rectangle, the first ``gather`` x as wide as the waistband,
+    each next tier ``gather`` x as wide as the one above, its top gathered onto the tier above's lower edge (one
+    long edge each: the cloth takes the extra length up). The tiers share the skirt's length equally."""
     top = cut.waist_y_m - WAISTBAND_HEIGHT_M
     step = (top - cut.hem_y_m) / cut.tiers
     width = cut.waist_girth_m
