@@ -1,9 +1,7 @@
-"""Jumpsuits and overalls: a bodice (with sleeves, sleeveless, or on narrow straps) sewn at the waist to
-trousers' waistband, whose top edge is then a seam instead of the waist opening."""
+"""Jumpsuits and overalls: a bodice (with sleeves, or sleeveless on straps) sewn at the waist to trousers'
+waistband, whose top edge is then a seam instead of the waist opening."""
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 from pipeline.pattern.library.common import stitch
 from pipeline.pattern.model import Pattern
