@@ -36,12 +36,22 @@ def measurements_used(body) -> dict[str, float]:
 def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
     """The design's pattern, cut for ``body``."""
     rng = SeedVariation(seed, "cut|" + design.kind)
-    if design.category in ("skirt",):
+    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
+        pattern = _full_skirt(design, spec, body, rng)
+    elif design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
     elif design.category in ("trousers", "shorts"):
-        pattern = trouser_pattern(_trouser_cut(design, spec, body, rng), design.kind)
+        cut = _trouser_cut(design, spec, body, rng)
+        pattern = trouser_pattern(cut, design.kind)
+        if design.pockets != "none":
+            from pipeline.pattern.library.pockets import trouser_pockets
+
+            panels, stitches = trouser_pockets(pattern.panels, pattern.stitches, design.pockets, cut.crotch_y_m)
+            pattern = replace(pattern, panels=panels, stitches=stitches)
     elif design.category == "dress":
         pattern = _dress(design, spec, body, rng)
+    elif design.category == "jumpsuit":
+        pattern = _jumpsuit(design, spec, body, rng)
     else:
         pattern = top_pattern(design.kind, _bodice_cut(design, spec, body, rng, None),
                               _sleeve_cut(design, body, rng), design.open_front)
@@ -98,6 +108,40 @@ def _skirt_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariatio
     )
 
 
+def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+    from pipeline.pattern.library.skirts_full import FullSkirtCut, circle_skirt_pattern, gathered_skirt_pattern
+
+    m, h = body.measurements, body.measurements.heights_m
+    cut = FullSkirtCut(
+        waist_y_m=float(h["waist"] + rng.uniform("waist", -0.04, 0.0)), hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        waist_girth_m=float(m.waist_girth_m + 0.02), sweep=0.5 if design.skirt == "half_circle" else 1.0,
+        gather=design.gather, tiers=design.tiers)
+    if design.skirt in ("circle", "half_circle"):
+        return circle_skirt_pattern(cut, design.kind)
+    if design.skirt == "gathered":
+        return _gathered_skirt(design, cut, body, rng)
+    return gathered_skirt_pattern(cut, design.kind)
+
+
+GATHER_TUCK_M = 0.045
+"""Fabric per tuck of a gathered skirt's top (a draft mesh's edge is 2-2.5 cm: a tuck needs two)."""
+
+
+def _gathered_skirt(design: GarmentDesign, cut, body, rng: SeedVariation) -> Pattern:
+    """A gathered skirt: a front and a back rectangle ``gather`` x the band's width, the extra taken up at the
+    band by tucks of ``GATHER_TUCK_M`` (the pleated skirt's tucks, unpressed and at every few cm). The band
+    then holds a seam of its own length: gathered as one long edge, the compressed top row pushed the band
+    over the hips (the engine's cotton stretches 25% under that)."""
+    half_band_m = 0.5 * cut.waist_girth_m
+    intake_m = (design.gather - 1.0) * half_band_m
+    tucks = max(2, int(intake_m / GATHER_TUCK_M))
+    h = body.measurements.heights_m
+    skirt = SkirtCut(waist_y_m=cut.waist_y_m, hip_y_m=float(h["hip"]), hem_y_m=cut.hem_y_m,
+                     waist_girth_m=cut.waist_girth_m, hip_girth_m=cut.waist_girth_m,
+                     hem_girth_m=cut.waist_girth_m, pleats=tucks, pleat_intake_m=intake_m / tucks, pleat_kind="knife")
+    return skirt_pattern(skirt, design.kind)
+
+
 def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:
     m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
     thigh = _thigh_girth_m(body) + 0.06 + 0.5 * design.ease_m
@@ -118,12 +162,46 @@ def _thigh_girth_m(body) -> float:
     return float(max(tape_length_m(p) for p in pieces)) if pieces else 0.55
 
 
+def _jumpsuit(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+    """Trousers with equal front and back halves, and a bodice from the waistband up whose hem is as wide as
+    each half of the band."""
+    from pipeline.pattern.library.jumpsuit import jumpsuit_pattern
+
+    leg_spec = replace(spec, category="trousers")
+    cut = replace(_trouser_cut(design, leg_spec, body, rng), back_share=0.5)
+    trousers = trouser_pattern(cut, design.kind)
+    front_l = trousers.panel("front_l")
+    top_half = front_l.edge_length_m([e.label for e in front_l.edges].index("top"))
+    bodice = replace(_bodice_cut(design, spec, body, rng, cut.waist_y_m), hem_half_m=float(top_half))
+    if design.sleeve == "none":
+        # the straps carry the legs' weight too: wider than a tank top's (6-8.5 cm straps sheared below 20 deg at
+        # the draft budget, 6 cm bib straps cut into the trapezius)
+        neck_x = bodice.neck_x_m
+        shoulder_x = neck_x + STRAP_M + (0.02 if design.straps == "bib" else 0.0)
+        y_np, y_sp = shoulder_line(body, neck_x, shoulder_x)
+        bodice = replace(bodice, neck_x_m=neck_x, shoulder_x_m=shoulder_x, neck_y_m=y_np, shoulder_y_m=y_sp,
+                         front_neck_drop_m=bodice.front_neck_drop_m + (0.05 if design.straps == "bib" else 0.0))
+    top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    if design.pockets != "none":
+        from pipeline.pattern.library.pockets import trouser_pockets
+
+        panels, stitches = trouser_pockets(trousers.panels, trousers.stitches, design.pockets, cut.crotch_y_m)
+        trousers = replace(trousers, panels=panels, stitches=stitches)
+    return jumpsuit_pattern(design.kind, top, trousers)
+
+
+STRAP_M = 0.09
+"""A sleeveless jumpsuit's strap width at the shoulder (the overalls' are 2 cm wider: denim legs are heavier)."""
+
+
 def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
     """A bodice to the waist seam and a skirt sewn to it."""
     h = body.measurements.heights_m
     waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
     top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    if design.pleats:
+        return _pleated_dress(design, spec, body, rng, top, bodice, waist_seam)
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * bodice.hem_half_m)
@@ -134,3 +212,15 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
     panels = tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
                    if p.name in ("front", "back") else p for p in top.panels)
     return Pattern(design.kind, panels + (s_front, s_back), stitches)
+
+
+def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, top: Pattern,
+                   bodice: BodiceCut, waist_seam_m: float) -> Pattern:
+    """A bodice, a waistband under it and a pleated skirt under the band: the band's lower edge is split where
+    the skirt's pleats are tucked (as a pleated skirt's own waistband), its top edge sewn to the bodice hem."""
+    skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * bodice.hem_half_m)
+    skirt = skirt_pattern(skirt_cut, design.kind)
+    f, b = top.panel("front"), top.panel("back")
+    band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
+    seams = (stitch(band_front, "waist", f, "hem"), stitch(band_back, "waist", b, "hem"))
+    return Pattern(design.kind, top.panels + skirt.panels, top.stitches + skirt.stitches + seams)
