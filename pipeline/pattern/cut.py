@@ -43,8 +43,13 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
     elif design.category == "dress":
         pattern = _dress(design, spec, body, rng)
     else:
-        pattern = top_pattern(design.kind, _bodice_cut(design, spec, body, rng, None),
-                              _sleeve_cut(design, body, rng), design.open_front)
+        from pipeline.pattern.library.dressed import components_of, dressed_top_pattern
+
+        bodice, sleeve, parts = _bodice_cut(design, spec, body, rng, None), _sleeve_cut(design, body, rng), components_of(design)
+        if parts.dressed():
+            pattern = dressed_top_pattern(design.kind, bodice, sleeve, parts, body, rng)
+        else:
+            pattern = top_pattern(design.kind, bodice, sleeve, design.open_front)
     return replace(pattern, design=design.to_dict(), measurements=measurements_used(body))
 
 

@@ -15,6 +15,7 @@ KINDS: tuple[str, ...] = (
     "t-shirt", "long-sleeve shirt", "tank top", "sweatshirt", "hoodie", "cardigan", "jacket", "coat",
     "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
+    "shirt", "polo", "blouse", "vest",
 )
 """Garment kinds the pattern library sews. Jumpsuits are not sewn yet (they keep the distance-field template)."""
 
@@ -37,6 +38,10 @@ KIND_EXAMPLES: dict[str, str] = {
     "slim trousers": "slim black trousers",
     "flared trousers": "flared trousers",
     "shorts": "denim shorts",
+    "shirt": "a white button-down oxford shirt",
+    "polo": "a navy polo shirt",
+    "blouse": "a white silk blouse with puff sleeves",
+    "vest": "a black buttoned vest",
 }
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
@@ -60,6 +65,21 @@ _WORDS = {
     "wide": r"\b(wide[- ]leg|wide|palazzo|baggy)\b",
     "slim": r"\b(slim|skinny|tapered)\b",
     "flared": r"\b(flare|flared|bootcut|bell[- ]bottom)s?\b",
+    # tops' kinds and components (pipeline.pattern.library.dressed)
+    "shirt": r"\b(button[- ]?(down|up)s?|oxfords?|flannels?|dress shirts?)\b|(?<![\w-])(?<!\bt )(?<!sleeve )(?<!sleeved )shirts?\b",
+    "polo": r"\bpolos?\b",
+    "blouse": r"\bblouses?\b",
+    "vest": r"\b(vest|waistcoat|gilet)s?\b(?![- ]top)",
+    "hood": r"\bhood(s|ed|ie|ies|y)?\b",
+    "zip": r"\b(zip|zips|zipped|zipper|zip[- ]up|zip[- ]front)\b",
+    "buttons": r"\bbutton(s|ed)?\b",
+    "collar": r"\bcollar(s|ed)?\b",
+    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up|turtle[- ]?neck)",
+    "peter_pan": r"\bpeter[- ]pan\b",
+    "puff": r"\bpuff(ed|y)?\b",
+    "bell": r"\bbell[- ]sleeve",
+    "raglan": r"\braglan\b",
+    "cuffs": r"\bcuff(s|ed)?\b",
 }
 
 
@@ -91,6 +111,21 @@ class GarmentDesign:
     """Chest (tops) or hip (bottoms) ease: garment girth minus body girth."""
     flare: float = 0.0
     """Hem girth over hip girth minus one (skirts), or hem over thigh (trousers)."""
+    closure: str = "none"
+    """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
+    fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
+    first 14 cm) or ``zip`` (the fronts sewn at the centre, the seam standing out as teeth)."""
+    buttons: int = 0
+    """Buttons on the placket (real discs in the mesh, 3 mm proud)."""
+    collar: str = "none"
+    """Tops: ``none``, ``shirt`` (one-piece with points), ``polo``, ``mandarin`` (a stand), ``peter_pan`` (flat,
+    rounded, over the shoulders); a panel sewn to the neckline."""
+    hood: bool = False
+    """Tops: a two-panel hood sewn to the neckline (the ``neck`` opening becomes ``hood``)."""
+    sleeve_style: str = "set_in"
+    """``set_in``, ``puff`` (cap 1.35x the armhole, gathered in) or ``bell`` (hem 1.9x the underarm width)."""
+    cuffs: bool = False
+    """Long sleeves end in a cuff band sewn on."""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -129,6 +164,7 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
             shape, pleats, flare = "a_line", 0, rng.uniform("flare", 0.25, 0.6)
         sleeve = spec.sleeve_length
         kind = "sleeveless dress" if sleeve == "none" else "dress"
+        _note_top_words(spec, prompt, notes)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, ease_m=ease, flare=flare, notes=tuple(notes),
                              **common)
     if spec.category in ("trousers", "shorts"):
@@ -149,11 +185,85 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
             ease += {"cardigan": 0.02, "jacket": 0.06, "coat": 0.1}[word]
             break
     else:
-        if spec.category in ("long-sleeve shirt", "hoodie") and _said(prompt, "sweatshirt"):
+        kind = _top_kind(spec, prompt) or kind
+        if kind == spec.category and spec.category in ("long-sleeve shirt", "hoodie") and _said(prompt, "sweatshirt"):
             kind = "sweatshirt"
-    if spec.category == "hoodie" or "hood" in spec.details:
-        notes.append("hood: the pattern library has no hood panel yet; the garment is sewn without one")
-    sleeve = "none" if spec.category == "tank top" else spec.sleeve_length
+    sleeve = "none" if spec.category == "tank top" or kind == "vest" else spec.sleeve_length
     if kind in ("cardigan", "jacket", "coat", "sweatshirt", "hoodie") and sleeve in ("none", "cap", "short"):
         sleeve = "long"
-    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common)
+    if kind == "polo" and sleeve == "none":
+        sleeve = "short"
+    parts = _top_parts(spec, prompt, kind, sleeve, open_front, rng, notes)
+    if parts.pop("neckline_v", False) and neckline == "crew":
+        common["neckline"] = "v"
+    if parts["closure"] != "none":
+        open_front = False
+    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common,
+                         **parts)
+
+
+def _note_top_words(spec: GarmentSpec, prompt: str, notes: list[str]) -> None:
+    """A dress is sewn from the plain bodice: the tops' components its words ask for go into ``notes``."""
+    asked = [w for w in ("hood", "collar", "buttons", "zip", "puff", "bell", "cuffs", "raglan") if _said(prompt, w)]
+    asked += [d for d in ("hood", "collar", "buttons") if d in spec.details and d not in asked]
+    if asked:
+        notes.append(f"{', '.join(asked)}: a dress's bodice is sewn without tops' components (collar, hood, placket,"
+                     " styled sleeves) for now")
+
+
+def _top_kind(spec: GarmentSpec, prompt: str) -> str | None:
+    """A shirt, polo, blouse or vest when the words say one (checked after cardigan / jacket / coat)."""
+    if spec.category not in ("t-shirt", "long-sleeve shirt", "tank top"):
+        return None
+    for kind in ("polo", "vest", "blouse", "shirt"):
+        if _said(prompt, kind):
+            return kind
+    if "buttons" in spec.details and "collar" in spec.details:
+        return "shirt"  # the lexicon's button-down / dress shirt words
+    return None
+
+
+def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
+               notes: list[str]) -> dict:
+    """Closure, buttons, collar, hood, sleeve style and cuffs of a top (GarmentDesign's fields of those names)."""
+    hood = kind == "hoodie" or "hood" in spec.details or _said(prompt, "hood")
+    closure, buttons = "none", 0
+    if kind == "shirt" or (kind == "vest" and not open_front):
+        closure, buttons = "buttons", int(round(rng.uniform("buttons", 6.0, 8.0) if kind == "shirt" else
+                                                rng.uniform("buttons", 4.0, 5.0)))
+    elif kind == "polo":
+        closure, buttons = "half_placket", int(round(rng.uniform("buttons", 2.0, 3.0)))
+    elif _said(prompt, "zip") and kind in ("hoodie", "jacket", "sweatshirt", "coat", "cardigan", "long-sleeve shirt"):
+        closure = "zip"
+    elif kind in ("jacket", "coat", "cardigan") and _said(prompt, "buttons"):
+        closure, buttons = "buttons", int(round(rng.uniform("buttons", 4.0, 6.0)))
+    collar = "none"
+    asked = "collar" in spec.details or _said(prompt, "collar") or _said(prompt, "mandarin") or _said(prompt, "peter_pan")
+    if _said(prompt, "peter_pan"):
+        collar = "peter_pan"
+    elif _said(prompt, "mandarin"):
+        collar = "mandarin"
+        if re.search(r"turtle[- ]?neck", prompt.lower()):
+            notes.append("turtleneck: sewn as a mandarin stand collar (no folded tube collar yet)")
+    elif kind in ("polo", "shirt"):
+        collar = kind
+    elif asked:
+        collar = "shirt"
+    if hood and collar != "none":
+        if asked:
+            notes.append("collar: a hooded top is sewn with its hood, not a collar")
+        collar = "none"
+    if kind == "vest" and collar != "none":
+        notes.append("collar: a vest is sewn collarless")
+        collar = "none"
+    style = "puff" if _said(prompt, "puff") else "bell" if _said(prompt, "bell") else "set_in"
+    if _said(prompt, "raglan"):
+        notes.append("raglan: raglan sleeves are not built; set-in sleeves are sewn")
+    if sleeve == "none" and style != "set_in":
+        notes.append(f"{style} sleeves: the garment is sleeveless")
+        style = "set_in"
+    cuffs = sleeve == "long" and (kind == "shirt" or _said(prompt, "cuffs"))
+    if _said(prompt, "cuffs") and sleeve != "long":
+        notes.append("cuffs: only long sleeves get a cuff band")
+    return dict(closure=closure, buttons=buttons, collar=collar, hood=hood, sleeve_style=style, cuffs=cuffs,
+                neckline_v=kind == "vest")

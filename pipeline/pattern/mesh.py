@@ -12,6 +12,8 @@ from pipeline.pattern.model import Pattern, PatternPanel
 
 MIN_ANGLE_DEG = 28.0
 """Triangle's quality bound; the sewn garment must keep >= 20 deg after the cloth has moved it."""
+BUTTON_RIM_POINTS = 6
+RIM_ANGLES = np.linspace(0.0, 2.0 * np.pi, BUTTON_RIM_POINTS, endpoint=False)
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,8 @@ class PanelMesh:
     """[t, 3] counter-clockwise in pattern space."""
     edge_vertices: tuple[np.ndarray, ...]
     """Per outline edge, its vertex indices from the edge's start corner to its end corner."""
+    button_vertices: tuple[np.ndarray, ...] = ()
+    """Per button of the panel, its vertex indices: the centre, then the rim ring."""
 
 
 def edge_len_for_budget(pattern: Pattern, vertex_budget: int, fill: float = 0.85) -> float:
@@ -33,7 +37,7 @@ def edge_len_for_budget(pattern: Pattern, vertex_budget: int, fill: float = 0.85
 def edge_sample_counts(pattern: Pattern, edge_len_m: float) -> dict[tuple[str, int], int]:
     """Points per edge (ends included); both edges of a stitch get the larger of their two counts."""
     counts = {
-        (p.name, i): max(2, int(round(p.edge_length_m(i) / edge_len_m)) + 1)
+        (p.name, i): max(2, int(round(p.edge_length_m(i) / (edge_len_m * p.mesh_scale))) + 1)
         for p in pattern.panels
         for i in range(len(p.edges))
     }
@@ -87,7 +91,14 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
         start = len(points)
         points.extend(line)
         segments.extend([[start + k, start + k + 1] for k in range(len(line) - 1)])
-    max_area = 0.5 * np.sqrt(3.0) / 4.0 * edge_len_m**2 * 3.0
+    button_vertices = []
+    for button in panel.buttons:
+        # a centre and a rim of BUTTON_RIM_POINTS: the disc gets its own vertices whatever the edge length
+        ring = button.radius_m * np.stack([np.cos(RIM_ANGLES), np.sin(RIM_ANGLES)], 1)
+        button_vertices.append(np.arange(len(points), len(points) + 1 + len(ring)))
+        points.extend(np.array([[button.u_m, button.v_m]]))
+        points.extend(ring + [button.u_m, button.v_m])
+    max_area = 0.5 * np.sqrt(3.0) / 4.0 * (edge_len_m * panel.mesh_scale) ** 2 * 3.0
     result = triangle.triangulate(
         {"vertices": np.asarray(points), "segments": np.asarray(segments)},
         f"pq{MIN_ANGLE_DEG:.0f}a{max_area:.10f}YQ",
@@ -99,7 +110,7 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
     e1, e2 = uv[faces[:, 1]] - uv[faces[:, 0]], uv[faces[:, 2]] - uv[faces[:, 0]]
     flip = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
     faces[flip] = faces[flip][:, ::-1]
-    return PanelMesh(uv, faces, edge_vertices)
+    return PanelMesh(uv, faces, edge_vertices, tuple(button_vertices))
 
 
 def mesh_pattern(pattern: Pattern, vertex_budget: int) -> tuple[list[PanelMesh], float]:

@@ -37,11 +37,24 @@ class Fold:
 
 
 @dataclass(frozen=True)
+class Button:
+    """A button on a panel: a disc of ``radius_m`` centred at (``u_m``, ``v_m``) in pattern space, standing
+    ``thickness_m`` off the cloth. The mesher puts a ring of vertices on its rim; the sewn garment raises the rim
+    and centre by the thickness (pipeline.pattern.closures)."""
+
+    u_m: float
+    v_m: float
+    radius_m: float = 0.0065
+    thickness_m: float = 0.003
+
+
+@dataclass(frozen=True)
 class Placement:
     """How the flat panel is lifted around the body before sewing (see pipeline.pattern.place)."""
 
     kind: str
-    """``torso`` (wrapped on the torso's cylinder), ``limb`` (wrapped around an arm or leg), ``hood``."""
+    """``torso`` (wrapped on the torso's cylinder), ``limb`` (wrapped around an arm or leg), ``blend``, or one
+    laid from the panels it is sewn to (``collar``, ``cuff``, ``hood``: see pipeline.pattern.attach)."""
     params: dict[str, Any] = field(default_factory=dict)
 
 
@@ -54,6 +67,9 @@ class PatternPanel:
     """The closed outline: ``edges[i].end == edges[i + 1].start``."""
     placement: Placement
     folds: tuple[Fold, ...] = ()
+    buttons: tuple[Button, ...] = ()
+    mesh_scale: float = 1.0
+    """This panel's mesh edge length over the pattern's (a narrow placket carrying buttons is meshed finer)."""
 
     def edge_points(self, index: int, samples: int) -> np.ndarray:
         """[samples, 2] points along edge ``index`` from its start corner to its end corner, evenly spaced by
@@ -100,6 +116,8 @@ class PatternStitch:
     a: EdgeRef
     b: EdgeRef
     reverse: bool = True
+    ridge_m: float = 0.0
+    """How far the sewn seam stands out of the cloth (a zip's teeth); 0 for a plain seam."""
 
 
 @dataclass(frozen=True)

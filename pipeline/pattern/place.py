@@ -212,9 +212,14 @@ def place_panels(pattern: Pattern, meshes: Sequence, body) -> list[np.ndarray]:
     """3D start positions of every panel's mesh vertices, outside the body by the clearance."""
     from pipeline.template.fitting import push_outside
 
-    placed = []
+    from pipeline.pattern.attach import ATTACHED, place_attached
+
+    placed: list[np.ndarray | None] = []
     for panel, mesh in zip(pattern.panels, meshes):
         kind = panel.placement.kind
+        if kind in ATTACHED:
+            placed.append(None)  # laid from its partners once they are placed (below)
+            continue
         if kind == "torso":
             xyz = place_torso(pattern, panel, mesh.uv_m, body)
         elif kind == "limb":
@@ -224,6 +229,11 @@ def place_panels(pattern: Pattern, meshes: Sequence, body) -> list[np.ndarray]:
         else:
             raise ValueError(f"panel {panel.name}: unknown placement {kind!r}")
         placed.append(push_outside(body, xyz, CLEARANCE_M))
+    # collars, cuffs and hoods start from where the edges they are sewn to were laid (in pattern order: a cuff on
+    # a sleeve, a hood on the neckline)
+    for i, (panel, mesh) in enumerate(zip(pattern.panels, meshes)):
+        if placed[i] is None:
+            placed[i] = push_outside(body, place_attached(pattern, i, meshes, placed, body), CLEARANCE_M)
     return placed
 
 

@@ -130,6 +130,10 @@ def sew_pattern(
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
     settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
+    # buttons and zip teeth stand off the settled cloth (pipeline.pattern.library.closures)
+    from pipeline.pattern.library.closures import raise_closures
+
+    settled = raise_closures(body, settled, welded.faces, pattern, meshes, welded.vertex_map)
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
                           welded.vertex_map)
@@ -158,9 +162,9 @@ def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarme
 
 
 def expected_openings(pattern: Pattern) -> list[str]:
-    """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck and front edges
-    are one loop)."""
+    """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck (or hood) and
+    front edges are one loop)."""
     labels = {label for _, _, label in pattern.opening_edges()}
     if "front" in labels:
-        labels -= {"hem", "neck"}
+        labels -= {"hem", "neck", "hood"}
     return sorted(labels)

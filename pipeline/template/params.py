@@ -105,6 +105,10 @@ VARIATION_PRIMES = {
     "hem_tilt": 37,
     "pleats": 41,
     "intake": 43,
+    # tops' components (pipeline.pattern.design, pipeline.pattern.library.hoods)
+    "buttons": 47,
+    "hood_height": 53,
+    "hood_depth": 59,
 }
 
 

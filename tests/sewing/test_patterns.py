@@ -34,9 +34,11 @@ def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(
     for s in pattern.stitches:
         la = pattern.panel(s.a.panel).edge_length_m(s.a.edge)
         lb = pattern.panel(s.b.panel).edge_length_m(s.b.edge)
-        # a sleeve cap is eased into its armhole (4%); everything else is cut to the same length within 2 mm or
-        # 1.5% (a long inseam whose two sides slant differently)
-        tolerance = 0.06 * max(la, lb) if "sleeve" in s.a.panel + s.b.panel else max(0.002, 0.015 * max(la, lb))
+        # a sleeve cap is eased into its armhole (4%), a puff sleeve's gathered in (35%); everything else is cut to
+        # the same length within 2 mm or 1.5% (a long inseam whose two sides slant differently)
+        cap = 0.4 if pattern.design.get("sleeve_style") == "puff" else 0.06
+        sleeve_seam = "sleeve" in s.a.panel + s.b.panel and "cuff" not in s.a.panel + s.b.panel
+        tolerance = cap * max(la, lb) if sleeve_seam else max(0.002, 0.015 * max(la, lb))
         assert abs(la - lb) <= tolerance, f"{kind}: {s} {la:.4f} vs {lb:.4f} m"
     meshes, _ = mesh_pattern(pattern, 1500)
     assert sum(len(m.uv_m) for m in meshes) <= 1500

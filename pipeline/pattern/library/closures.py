@@ -1,0 +1,157 @@
+"""Front closures: a button placket (full length for a shirt, a short one at the neck for a polo), buttons, and a
+zip.
+
+A buttoned front's two fronts overlap by the placket's width; sewn, buttoned up, that overlap is the placket: its
+own strip panel the overlap's width on the centre front, sewn to both fronts, so the front is closed and the
+shirt's openings are the hem and the neck, as a buttoned shirt's are. A polo's placket stops part way down; below
+it the fronts are sewn to each other.
+
+Buttons are real geometry: each is a disc in the placket's mesh (a centre vertex and a rim ring the mesher keeps),
+raised off the settled cloth by the button's thickness. A separate disc mesh welded on would be a second piece or
+a non-manifold join; a disc of the placket's own vertices keeps the garment one manifold piece and shows in the
+mesh. A zip is a stitched centre-front seam (the fronts sewn edge to edge) whose seam vertices stand out by the
+zip's thickness as a ridge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from pipeline.pattern.library.common import panel, stitch
+from pipeline.pattern.library.tops import BodiceCut, bodice_panel
+from pipeline.pattern.library.trousers import _mirror
+from pipeline.pattern.model import Button, PatternPanel, PatternStitch, Placement
+
+PLACKET_WIDTH_M = 0.032
+"""A shirt's button stand (the two fronts' overlap)."""
+PLACKET_MESH_SCALE = 0.5
+"""The placket is meshed at half the garment's edge length, so its buttons' rims have room."""
+POLO_PLACKET_M = 0.14
+"""A polo's placket length below the neck."""
+ZIP_RIDGE_M = 0.003
+"""How far a zip's teeth stand off the centre-front seam."""
+
+
+def _split_cubic(p0, c, p1, t: float):
+    """de Casteljau: control points of the part [0, t] of a Bezier (straight, quadratic or cubic) and its end."""
+    pts = [np.asarray(p0, float)] + [np.asarray(x, float) for x in c] + [np.asarray(p1, float)]
+    left = [pts[0]]
+    while len(pts) > 1:
+        pts = [(1 - t) * a + t * b for a, b in zip(pts[:-1], pts[1:])]
+        left.append(pts[0])
+    return tuple(tuple(x) for x in left[1:-1]), tuple(left[-1])
+
+
+def _neck_to(front: PatternPanel, u_cut_m: float):
+    """The +U neck edge of a whole front cut where it reaches ``u_cut_m``: (controls, end point)."""
+    i = [e.label for e in front.edges].index("neck_p")
+    e = front.edges[i]
+    p0, p1 = front.corners_m[e.start], front.corners_m[e.end]
+    lo, hi = 0.0, 1.0
+    line = lambda t: _split_cubic(p0, e.control_m, p1, t)[1]
+    for _ in range(50):  # U falls from the side neck point to the centre front
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if line(mid)[0] > u_cut_m else (lo, mid)
+    return _split_cubic(p0, e.control_m, p1, 0.5 * (lo + hi))
+
+
+def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m: float | None = None,
+                   buttons: int = 0) -> tuple[PatternPanel, PatternPanel, PatternPanel]:
+    """(front_p, placket, front_m): the fronts stop half the placket's width short of the centre front above
+    ``bottom_y_m`` (the hem when None: a shirt) and are sewn to each other below it (a polo); ``buttons`` evenly
+    spaced on the placket's centre line."""
+    whole = bodice_panel("front", cut, True)
+    c = whole.corners_m
+    w = 0.5 * width_m
+    ctrl, (u_cut, y_cut) = _neck_to(whole, w)
+    y_hem = float(c[0][1])
+    full = bottom_y_m is None
+    y_pb = y_hem if full else float(bottom_y_m)
+    edges_of = {e.label: e for e in whole.edges}
+    corners = [(w if full else 0.0, y_hem), tuple(c[1]), tuple(c[2]), tuple(c[3]), tuple(c[4]), (u_cut, y_cut),
+               (w, y_pb)]
+    labels = ["hem", "side_p", "armhole_p", "shoulder_p", "neck_p", "placket_p"]
+    if not full:
+        corners.append((0.0, y_pb))
+        labels += ["jog_p", "cf_low"]
+    else:
+        corners = corners[:-1]
+    controls = {2: edges_of["armhole_p"].control_m, 4: ctrl}
+    params = dict(whole.placement.params)
+    theta0, theta1 = params["arc"]
+    mid = 0.5 * (theta0 + theta1)
+    # the placket takes its share of the front's arc at the centre
+    half_arc = abs(theta1 - theta0) * w / max(float(c[1][0] - c[0][0]), 1e-6)
+    front_p = panel("front_l", corners, labels, Placement("torso", dict(params, arc=(mid - half_arc, theta1))),
+                    {k: v for k, v in controls.items() if v})
+    front_m = _mirror(front_p, "front_r")
+    front_m = replace(front_m, edges=tuple(replace(e, label=e.label.replace("_p", "_m")) for e in front_m.edges),
+                      placement=Placement("torso", dict(params, arc=(theta0, mid + half_arc))))
+    if full:
+        p_corners, p_labels = [(-w, y_pb), (w, y_pb)], ["hem"]
+    else:
+        p_corners, p_labels = [(-w, y_pb), (0.0, y_pb), (w, y_pb)], ["bottom_m", "bottom_p"]
+    p_corners += [(w, y_cut), (-w, y_cut)]
+    p_labels += ["edge_p", "neck", "edge_m"]
+    top, low = y_cut - 0.025, (y_hem + 0.09) if full else (y_pb + 0.02)
+    ys = np.linspace(top, low, buttons) if buttons > 1 else [top] * buttons
+    placket = panel("placket", p_corners, p_labels,
+                    Placement("torso", dict(params, arc=(mid + half_arc, mid - half_arc))))
+    placket = replace(placket, buttons=tuple(Button(0.0, float(y)) for y in ys), mesh_scale=PLACKET_MESH_SCALE)
+    return front_p, placket, front_m
+
+
+def placket_stitches(front_p: PatternPanel, placket: PatternPanel, front_m: PatternPanel) -> tuple[PatternStitch, ...]:
+    out = [stitch(front_p, "placket_p", placket, "edge_p"), stitch(front_m, "placket_m", placket, "edge_m")]
+    if any(e.label == "cf_low" for e in front_p.edges):
+        out += [stitch(front_p, "jog_p", placket, "bottom_p"), stitch(front_m, "jog_m", placket, "bottom_m"),
+                stitch(front_p, "cf_low", front_m, "cf_low")]
+    return tuple(out)
+
+
+def zip_stitch(front_p: PatternPanel, front_m: PatternPanel) -> PatternStitch:
+    """The zip closed: the two fronts' centre-front edges sewn edge to edge, the seam standing out as teeth."""
+    return replace(stitch(front_p, "front", front_m, "front"), ridge_m=ZIP_RIDGE_M)
+
+
+def _outward(body, vertices: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """``normals`` flipped where they point into the body."""
+    query = body.distance_query()
+    ahead = query.signed_distance(vertices + 0.003 * normals)
+    behind = query.signed_distance(vertices - 0.003 * normals)
+    return np.where((ahead >= behind)[:, None], normals, -normals)
+
+
+def raise_buttons(body, vertices: np.ndarray, faces: np.ndarray, pattern, meshes, vertex_map: np.ndarray) -> np.ndarray:
+    """Each button's centre and rim moved off the settled cloth along the cloth's outward normal at the centre
+    by the button's thickness: a flat disc standing on the placket."""
+    from pipeline.geometry.normals import vertex_normals
+
+    v = np.array(vertices, dtype=np.float64)
+    normals = vertex_normals(v, faces)
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    for i, (p, mesh) in enumerate(zip(pattern.panels, meshes)):
+        for button, local in zip(p.buttons, mesh.button_vertices):
+            ids = vertex_map[offsets[i] + local]
+            n = _outward(body, v[ids[:1]], normals[ids[:1]])[0]
+            v[ids] += button.thickness_m * n
+    return v
+
+
+def raise_closures(body, vertices: np.ndarray, faces: np.ndarray, pattern, meshes, vertex_map: np.ndarray) -> np.ndarray:
+    """The buttons raised (raise_buttons) and every ridged seam's vertices moved out along the cloth's outward
+    normal by its ``ridge_m`` (a zip's teeth). Unchanged when the pattern has neither."""
+    from pipeline.geometry.normals import vertex_normals
+
+    v = raise_buttons(body, vertices, faces, pattern, meshes, vertex_map)
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    for s in pattern.stitches:
+        if s.ridge_m <= 0.0:
+            continue
+        i = pattern.panel_index(s.a.panel)
+        seam = np.unique(vertex_map[offsets[i] + meshes[i].edge_vertices[s.a.edge]])
+        n = _outward(body, v[seam], vertex_normals(v, faces)[seam])
+        v[seam] += s.ridge_m * n
+    return v

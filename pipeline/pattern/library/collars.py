@@ -1,0 +1,70 @@
+"""Collars sewn to the neckline: one strip whose lower edge is split into ``join_<k>`` stretches, one per neckline
+edge it is sewn to, so each stretch pairs with an edge of its own length. The style sets its height, its ends
+(pointed, square, rounded) and how it is laid: standing up the neck or lying out over the shoulders. Its top and
+ends are the garment's ``neck`` opening.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from pipeline.pattern.library.common import panel, stitch
+from pipeline.pattern.model import PatternPanel, PatternStitch, Placement
+
+
+@dataclass(frozen=True)
+class CollarStyle:
+    height_m: float
+    """Strip height (stand and fall together for a one-piece shirt or polo collar)."""
+    end_reach_m: float
+    """How far each top corner reaches past the lower edge's end: > 0 a point (shirt), < 0 cut back (mandarin)."""
+    top_scale: float
+    """Top edge length over the neckline's: > 1 lets the collar spread out (a peter pan lies flat on the
+    shoulders), < 1 hugs the neck."""
+    rise: float
+    spread: float
+    """How it is laid: the direction off the neckline is ``rise`` x up + ``spread`` x away from the neck."""
+    front_spread: float = 0.0
+    """Extra spread where the neckline faces forward (a collar leans out under the chin)."""
+    rounded: bool = False
+
+
+COLLARS: dict[str, CollarStyle] = {
+    "shirt": CollarStyle(0.075, 0.03, 1.12, rise=1.0, spread=0.45, front_spread=0.9),
+    "polo": CollarStyle(0.065, 0.0, 1.1, rise=1.0, spread=0.4, front_spread=0.9),
+    "mandarin": CollarStyle(0.035, -0.012, 0.96, rise=1.0, spread=-0.05, front_spread=0.4, rounded=True),
+    "peter_pan": CollarStyle(0.065, 0.0, 1.45, rise=-0.35, spread=1.0, rounded=True),
+}
+"""Collar styles by the word that asks for them (design.collar)."""
+
+
+def collar_panel(style_name: str, segment_lengths_m: Sequence[float]) -> PatternPanel:
+    """A collar for a neckline made of edges of ``segment_lengths_m`` (in the order the collar's lower edge runs,
+    left to right): lower edge on V = 0 from U = 0 to the neckline's length."""
+    style = COLLARS[style_name]
+    total = float(sum(segment_lengths_m))
+    stops = [0.0]
+    for length in segment_lengths_m:
+        stops.append(stops[-1] + float(length))
+    grow = 0.5 * (style.top_scale - 1.0) * total
+    h, reach = style.height_m, style.end_reach_m + grow
+    corners = [(u, 0.0) for u in stops] + [(total + reach, h), (-reach, h)]
+    n = len(segment_lengths_m)
+    labels = [f"join_{k}" for k in range(n)] + ["neck", "neck", "neck"]
+    controls = {}
+    if style.rounded:
+        # round the front ends: each end edge bows out towards the top's corner
+        controls[n] = ((total + reach + 0.35 * h, 0.45 * h),)
+        controls[n + 2] = ((-reach - 0.35 * h, 0.45 * h),)
+    placement = Placement("collar", {"base_v_m": 0.0, "rise": style.rise, "spread": style.spread,
+                                     "front_spread": style.front_spread})
+    return panel("collar", corners, labels, placement, controls)
+
+
+def collar_stitches(collar: PatternPanel, neck_loop: Sequence[tuple[PatternPanel, str]]) -> tuple[PatternStitch, ...]:
+    """``neck_loop``: the neckline edges as (panel, label), in the direction their panels run them (each panel's
+    outline counter-clockwise) from a centre-front point round to it. The collar's lower edge, laid face to face,
+    runs the other way: its stretch k meets the loop's edge n - 1 - k."""
+    n = len(neck_loop)
+    return tuple(stitch(collar, f"join_{k}", *neck_loop[n - 1 - k]) for k in range(n))

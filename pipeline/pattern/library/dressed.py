@@ -1,0 +1,113 @@
+"""Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
+(button placket, polo placket, zip, or open), a collar or a hood on the neckline, styled sleeves (puff, bell) and
+cuffs. pipeline.pattern.library.garments.top_pattern stays the plain top; this is the top the design dresses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.pattern.library.closures import POLO_PLACKET_M, placket_fronts, placket_stitches, zip_stitch
+from pipeline.pattern.library.collars import collar_panel, collar_stitches
+from pipeline.pattern.library.common import relabel
+from pipeline.pattern.library.garments import NECK
+from pipeline.pattern.library.hoods import hood_cut, hood_panels, hood_stitches
+from pipeline.pattern.library.sleeves import CUFF_HEIGHT_M, cuff_panel, cuff_stitches, styled_sleeve
+from pipeline.pattern.library.tops import (
+    BodiceCut, SleeveCut, bodice_panel, bodice_stitches, sleeve_panel, sleeve_stitches,
+)
+from pipeline.pattern.model import Pattern, PatternPanel
+
+
+@dataclass(frozen=True)
+class TopComponents:
+    closure: str = "none"
+    """``none`` (a pullover front), ``open``, ``buttons`` (full placket), ``half_placket`` (polo), ``zip``."""
+    buttons: int = 0
+    collar: str = "none"
+    """``none`` or a style of pipeline.pattern.library.collars.COLLARS."""
+    hood: bool = False
+    sleeve_style: str = "set_in"
+    cuffs: bool = False
+
+    def dressed(self) -> bool:
+        """Whether anything here differs from the plain top."""
+        return self != TopComponents() and self != TopComponents(closure="open")
+
+
+def components_of(design) -> TopComponents:
+    """The components a GarmentDesign asks of a top."""
+    closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
+    return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
+                         sleeve_style=design.sleeve_style, cuffs=design.cuffs)
+
+
+def _length(p: PatternPanel, label: str) -> float:
+    return p.edge_length_m([e.label for e in p.edges].index(label))
+
+
+def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
+                        design: dict | None = None) -> Pattern:
+    back = bodice_panel("back", bodice, False)
+    stitches = []
+    placket = None
+    if parts.closure in ("buttons", "half_placket"):
+        bottom = None
+        if parts.closure == "half_placket":
+            bottom = bodice.neck_y_m - bodice.front_neck_drop_m - POLO_PLACKET_M
+        front_l, placket, front_r = placket_fronts(bodice, bottom_y_m=bottom, buttons=parts.buttons)
+        stitches += placket_stitches(front_l, placket, front_r)
+        fronts: tuple = (front_l, front_r)
+    elif parts.closure in ("open", "zip"):
+        front_l = bodice_panel("front_l", bodice, True, "p")
+        front_r = bodice_panel("front_r", bodice, True, "m")
+        fronts = (front_l, front_r)
+        if parts.closure == "zip":
+            stitches.append(zip_stitch(front_l, front_r))
+    else:
+        front_l = front_r = bodice_panel("front", bodice, True)
+        fronts = (front_l,)
+    pair = (front_l, front_r) if len(fronts) == 2 else front_l
+    stitches += bodice_stitches(pair, back)
+    panels: list[PatternPanel] = [front_l] + ([placket] if placket is not None else []) + list(fronts[1:]) + [back]
+
+    # the neckline from a centre-front point round to it, in the direction each panel's outline runs it
+    neck_loop = [(front_r, "neck_m"), (back, "neck_p"), (back, "neck_m"), (front_l, "neck_p")]
+    if placket is not None:
+        neck_loop.insert(0, (placket, "neck"))
+    if parts.hood:
+        neck_p = front_l.edges[[e.label for e in front_l.edges].index("neck_p")]
+        cut = hood_cut(body, _length(front_l, "neck_p"), _length(back, "neck_m"),
+                       float(front_l.corners_m[neck_p.end, 1]), rng)
+        hood_l, hood_r = hood_panels(cut)
+        stitches += hood_stitches(hood_l, hood_r, (front_l, "neck_p"), (front_r, "neck_m"), back)
+        panels += [hood_l, hood_r]
+    elif parts.collar != "none":
+        collar = collar_panel(parts.collar, [_length(p, label) for p, label in reversed(neck_loop)])
+        stitches += collar_stitches(collar, neck_loop)
+        panels.append(collar)
+
+    arm: dict[str, dict[str, str]] = {}
+    if sleeve is not None:
+        if parts.cuffs:
+            sleeve = SleeveCut(max(sleeve.length_m - CUFF_HEIGHT_M, 0.04), sleeve.cap_height_m, sleeve.bicep_m,
+                               sleeve.cuff_m)
+        sleeve = styled_sleeve(sleeve, _length(back, "armhole_p"), parts.sleeve_style)
+        sleeve_l, sleeve_r = sleeve_panel("sleeve_l", sleeve, "arm_l"), sleeve_panel("sleeve_r", sleeve, "arm_r")
+        stitches += sleeve_stitches(pair, back, sleeve_l, sleeve_r)
+        if parts.cuffs:
+            cuff_l, cuff_r = cuff_panel("cuff_l", sleeve, "arm_l"), cuff_panel("cuff_r", sleeve, "arm_r")
+            stitches += cuff_stitches(sleeve_l, cuff_l) + cuff_stitches(sleeve_r, cuff_r)
+            panels += [sleeve_l, sleeve_r, cuff_l, cuff_r]
+        else:
+            panels += [relabel(sleeve_l, {"cuff": "arm_l"}), relabel(sleeve_r, {"cuff": "arm_r"})]
+    else:
+        arm = {"front": {"armhole_p": "arm_l", "armhole_m": "arm_r"},
+               "back": {"armhole_m": "arm_l", "armhole_p": "arm_r"}}
+    out = []
+    for p in panels:
+        mapping = dict(NECK)
+        if arm and p.name in ("front", "front_l", "front_r", "back"):
+            mapping.update(arm["back" if p.name == "back" else "front"])
+        out.append(relabel(p, mapping))
+    return Pattern(kind, tuple(out), tuple(stitches), dict(design or {}))

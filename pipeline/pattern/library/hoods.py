@@ -1,0 +1,74 @@
+"""A two-panel hood sewn to the neckline: each half's lower edge is sewn to its half of the front and back neck,
+the halves are sewn to each other along the centre seam (up the back of the head and over the crown), and the
+front edges are the face opening ``hood``. Sewn on, the hood replaces the ``neck`` opening.
+
+Pattern of the left half: the front (face) edge at U = 0, U growing to the back, V up from the neckline; the
+right half is its mirror image.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.pattern.library.common import panel, stitch
+from pipeline.pattern.library.trousers import _mirror
+from pipeline.pattern.model import PatternPanel, PatternStitch, Placement
+
+HOOD_CROWN_EASE_M = 0.06
+"""How far the hood's top stands above the crown of the head (room to pull it on)."""
+HOOD_DEPTH_EASE_M = 0.07
+"""Front-to-back room over the head's depth."""
+
+
+@dataclass(frozen=True)
+class HoodCut:
+    front_neck_m: float
+    """Length of the half front neckline the hood is sewn to (side neck point to centre front)."""
+    back_neck_m: float
+    """Length of the half back neckline."""
+    height_m: float
+    """Centre-front neck to the top of the hood."""
+    depth_m: float
+    """Greatest front-to-back width of a half."""
+
+
+def hood_cut(body, front_neck_m: float, back_neck_m: float, neck_front_y_m: float, rng) -> HoodCut:
+    """The hood for ``body``: as tall as the centre-front neck to the crown plus ease, as deep as the head plus
+    ease (the seed varies the ease by a centimetre or two)."""
+    v = body.vertices
+    head = v[v[:, 1] > body.landmarks["neck_top"][1]]
+    top, depth = float(head[:, 1].max()), float(head[:, 2].max() - head[:, 2].min())
+    return HoodCut(
+        front_neck_m=front_neck_m, back_neck_m=back_neck_m,
+        height_m=top + HOOD_CROWN_EASE_M + rng.uniform("hood_height", 0.0, 0.02) - neck_front_y_m,
+        depth_m=max(depth + HOOD_DEPTH_EASE_M + rng.uniform("hood_depth", 0.0, 0.02), front_neck_m + back_neck_m + 0.02),
+    )
+
+
+def hood_panels(cut: HoodCut) -> tuple[PatternPanel, PatternPanel]:
+    """(left half, right half). Edges: ``join_front`` / ``join_back`` (the neckline halves), ``seam`` (the
+    centre seam from the back neck over the crown to the top of the face edge) and ``hood`` (the face edge)."""
+    n_f, n = cut.front_neck_m, cut.front_neck_m + cut.back_neck_m
+    h, d = cut.height_m, cut.depth_m
+    top_front = (0.03, h)
+    corners = [(0.0, 0.0), (n_f, 0.0), (n, 0.0), top_front]
+    labels = ["join_front", "join_back", "seam", "hood"]
+    # the centre seam bows out behind the head and rounds over the crown
+    controls = {2: ((d + 0.05, 0.45 * h), (0.8 * d, h + 0.03))}
+    left = panel("hood_l", corners, labels, Placement("hood", {"base_v_m": 0.0, "side": 1.0}), controls)
+    right = _mirror(left, "hood_r")
+    from dataclasses import replace
+
+    right = replace(right, placement=Placement("hood", {"base_v_m": 0.0, "side": -1.0}))
+    return left, right
+
+
+def hood_stitches(hood_l: PatternPanel, hood_r: PatternPanel, front_left, front_right, back) -> tuple[PatternStitch, ...]:
+    """Each half to its side of the neckline (edges given as (panel, label)), and the halves to each other."""
+    return (
+        stitch(hood_l, "join_front", *front_left),
+        stitch(hood_l, "join_back", back, "neck_m"),
+        stitch(hood_r, "join_front", *front_right),
+        stitch(hood_r, "join_back", back, "neck_p"),
+        stitch(hood_l, "seam", hood_r, "seam"),
+    )
