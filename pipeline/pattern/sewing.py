@@ -129,16 +129,31 @@ def sew_pattern(
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
-    # buttons and zip teeth stand off the settled cloth (pipeline.pattern.library.closures)
+    # buttons and zip teeth stand off the settled cloth, a hood off the head (pipeline.pattern.library.closures,
+    # .hoods), before the thin triangles those moves leave are relaxed
     from pipeline.pattern.library.closures import raise_closures
+    from pipeline.pattern.library.hoods import clear_head
 
     settled = raise_closures(body, settled, welded.faces, pattern, meshes, welded.vertex_map)
+    settled = clear_head(body, settled, pattern, meshes, welded.vertex_map)
+    settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
+    settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg)
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
                           welded.vertex_map)
     openings = label_openings(pattern, meshes, garment)
     return SewnPattern(garment, meshes, placed, openings, edge_len_m)
+
+
+def _relax_after_lift(body, vertices_m: np.ndarray, faces: np.ndarray, min_angle_deg: float) -> np.ndarray:
+    """The lift moves single vertices off the skin and can leave a triangle thinner than the bound; relax those
+    once more, keeping the result only if it still clears the body."""
+    from pipeline.pattern.relax import face_min_angles_deg
+
+    if face_min_angles_deg(vertices_m, faces).min() >= min_angle_deg:
+        return vertices_m
+    relaxed = relax_thin_triangles(vertices_m, faces, min_angle_deg)
+    return vertices_m if cloth_crosses(relaxed, faces, body.vertices, body.faces) else relaxed
 
 
 def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarment) -> list[tuple[str, np.ndarray]]:

@@ -97,8 +97,10 @@ def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m:
     p_labels += ["edge_p", "neck", "edge_m"]
     top, low = y_cut - 0.025, (y_hem + 0.09) if full else (y_pb + 0.02)
     ys = np.linspace(top, low, buttons) if buttons > 1 else [top] * buttons
+    # a polo's placket starts above the armholes: its rows take their width from its own lowest row
     placket = panel("placket", p_corners, p_labels,
-                    Placement("torso", dict(params, arc=(mid + half_arc, mid - half_arc))))
+                    Placement("torso", dict(params, arc=(mid + half_arc, mid - half_arc),
+                                            top_v_m=max(params["top_v_m"], y_pb))))
     placket = replace(placket, buttons=tuple(Button(0.0, float(y)) for y in ys), mesh_scale=PLACKET_MESH_SCALE)
     return front_p, placket, front_m
 

@@ -34,7 +34,8 @@ COLLARS: dict[str, CollarStyle] = {
     "shirt": CollarStyle(0.075, 0.03, 1.12, rise=1.0, spread=0.45, front_spread=0.9),
     "polo": CollarStyle(0.065, 0.0, 1.1, rise=1.0, spread=0.4, front_spread=0.9),
     "mandarin": CollarStyle(0.035, -0.012, 0.96, rise=1.0, spread=-0.05, front_spread=0.4, rounded=True),
-    "peter_pan": CollarStyle(0.065, 0.0, 1.45, rise=-0.35, spread=1.0, rounded=True),
+    # laid almost flat out from the neckline (just above the bodice), it settles onto the shoulders
+    "peter_pan": CollarStyle(0.065, 0.0, 1.45, rise=0.25, spread=1.0, rounded=True),
 }
 """Collar styles by the word that asks for them (design.collar)."""
 

@@ -18,6 +18,9 @@ HOOD_CROWN_EASE_M = 0.06
 """How far the hood's top stands above the crown of the head (room to pull it on)."""
 HOOD_DEPTH_EASE_M = 0.07
 """Front-to-back room over the head's depth."""
+HOOD_HEAD_CLEARANCE_M = 0.016
+"""A settled hood rests on the head, and an ear's rim (a few millimetres round) would poke through a 2 cm
+triangle lying 8 mm off it (the bump under an edge L on radius R is L^2 / 8R): the hood is held this far off."""
 
 
 @dataclass(frozen=True)
@@ -72,3 +75,21 @@ def hood_stitches(hood_l: PatternPanel, hood_r: PatternPanel, front_left, front_
         stitch(hood_r, "join_back", back, "neck_p"),
         stitch(hood_l, "seam", hood_r, "seam"),
     )
+
+
+def clear_head(body, vertices, pattern, meshes, vertex_map):
+    """The settled hood's vertices pushed out to HOOD_HEAD_CLEARANCE_M off the body (see there)."""
+    import numpy as np
+
+    from pipeline.template.fitting import push_outside
+
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    ids = [vertex_map[offsets[i]:offsets[i + 1]] for i, p in enumerate(pattern.panels) if p.placement.kind == "hood"]
+    if not ids:
+        return vertices
+    ids = np.unique(np.concatenate(ids))
+    # only round the head (above the neck): lower down the hood meets the bodice, which rests closer
+    ids = ids[vertices[ids, 1] > body.landmarks["neck_top"][1] + 0.02]
+    out = np.array(vertices, dtype=np.float64)
+    out[ids] = push_outside(body, out[ids], HOOD_HEAD_CLEARANCE_M, rounds=8)
+    return out
