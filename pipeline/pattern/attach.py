@@ -68,6 +68,19 @@ def place_attached(pattern: Pattern, index: int, meshes, placed, body) -> np.nda
     curve, (u_lo, u_hi) = _base_curve(base_uv, base_xyz)
     u, v = mesh.uv_m[:, 0], mesh.uv_m[:, 1]
     base_v = float(params["base_v_m"])
+    if "polar" in params:
+        # a ring-sector collar: the seam is the inner arc (radius r, from angle a0 down to a1), so a point's
+        # place along the seam is its angle and its distance off the seam its radius past r
+        r, a0, a1 = params["polar"]
+        angle = np.arctan2(v, u)
+        angle = np.where(angle < a1 - 1e-6, angle + 2 * np.pi, angle)
+        fraction = np.clip((a0 - angle) / (a0 - a1), 0.0, 1.0)
+        base_angle = np.arctan2(base_uv[:, 1], base_uv[:, 0])
+        base_angle = np.where(base_angle < a1 - 1e-6, base_angle + 2 * np.pi, base_angle)
+        curve, _ = _base_curve(np.stack([(a0 - base_angle) / (a0 - a1), base_uv[:, 1]], 1), base_xyz)
+        on_base = curve(fraction)
+        distance = np.maximum(np.hypot(u, v) - r, 0.0)[:, None]
+        return on_base + distance * collar_direction(body, on_base, params)
     lo, hi = row_extent(panel, v)
     fraction = np.clip((u - lo) / np.maximum(hi - lo, 1e-9), 0.0, 1.0)
     on_base = curve(u_lo + fraction * (u_hi - u_lo))

@@ -54,13 +54,15 @@ def _edge_ids(t, panel: str, label_prefix: str) -> np.ndarray:
     return np.unique(np.concatenate([_welded(t, panel, t.sewn.meshes[i].edge_vertices[k]) for k in edges]))
 
 
-def _stand_off_m(t, ids: np.ndarray, radius_m: float = 0.03) -> float:
+def _stand_off_m(t, ids: np.ndarray, radius_m: float = 0.03, exclude: np.ndarray | None = None) -> float:
     """Distance of the points ``ids`` from the plane of the cloth around them (their neighbours within
-    ``radius_m``, themselves left out)."""
+    ``radius_m``, themselves and ``exclude`` left out)."""
     v = t.sewn.garment.vertices_m
     centre = v[ids].mean(axis=0)
     near = np.linalg.norm(v - centre, axis=1) < radius_m
     near[ids] = False
+    if exclude is not None:
+        near[exclude] = False
     ring = v[near]
     mean = ring.mean(axis=0)
     normal = np.linalg.svd(ring - mean)[2][-1]
@@ -108,8 +110,8 @@ def test_buttons_and_zip_teeth_stand_off_the_cloth(sewn):
     _, hoodie = sewn["hoodie"]
     seam = _edge_ids(hoodie, "front_l", "front")
     inner = seam[hoodie.sewn.garment.vertices_m[seam, 1] < np.percentile(hoodie.sewn.garment.vertices_m[seam, 1], 70)]
-    offs = [_stand_off_m(hoodie, np.array([i]), 0.035) for i in inner[2:-2]]
-    assert np.median(offs) > 0.0015, offs
+    offs = [_stand_off_m(hoodie, np.array([i]), 0.035, exclude=seam) for i in inner[2:-2]]
+    assert np.median(offs) > 0.0015, offs  # the teeth: 3 mm out of the cloth either side
 
 
 @pytest.mark.slow

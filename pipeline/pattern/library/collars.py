@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from pipeline.pattern.library.common import panel, stitch
 from pipeline.pattern.model import PatternPanel, PatternStitch, Placement
 
@@ -28,6 +30,9 @@ class CollarStyle:
     front_spread: float = 0.0
     """Extra spread where the neckline faces forward (a collar leans out under the chin)."""
     rounded: bool = False
+    flat_turn: float = 0.0
+    """> 0: a flat collar, drafted as a ring sector (its seam an arc turning this fraction of a full turn) so it
+    lies out over the shoulders instead of standing up as a straight strip would; ``top_scale`` is then unused."""
 
 
 COLLARS: dict[str, CollarStyle] = {
@@ -35,7 +40,7 @@ COLLARS: dict[str, CollarStyle] = {
     "polo": CollarStyle(0.065, 0.0, 1.1, rise=1.0, spread=0.4, front_spread=0.9),
     "mandarin": CollarStyle(0.035, -0.012, 0.96, rise=1.0, spread=-0.05, front_spread=0.4, rounded=True),
     # laid almost flat out from the neckline (just above the bodice), it settles onto the shoulders
-    "peter_pan": CollarStyle(0.065, 0.0, 1.45, rise=0.25, spread=1.0, rounded=True),
+    "peter_pan": CollarStyle(0.065, 0.0, 1.0, rise=0.25, spread=1.0, flat_turn=0.85),
 }
 """Collar styles by the word that asks for them (design.collar)."""
 
@@ -44,6 +49,8 @@ def collar_panel(style_name: str, segment_lengths_m: Sequence[float]) -> Pattern
     """A collar for a neckline made of edges of ``segment_lengths_m`` (in the order the collar's lower edge runs,
     left to right): lower edge on V = 0 from U = 0 to the neckline's length."""
     style = COLLARS[style_name]
+    if style.flat_turn > 0.0:
+        return _flat_collar(style, segment_lengths_m)
     total = float(sum(segment_lengths_m))
     stops = [0.0]
     for length in segment_lengths_m:
@@ -69,3 +76,37 @@ def collar_stitches(collar: PatternPanel, neck_loop: Sequence[tuple[PatternPanel
     runs the other way: its stretch k meets the loop's edge n - 1 - k."""
     n = len(neck_loop)
     return tuple(stitch(collar, f"join_{k}", *neck_loop[n - 1 - k]) for k in range(n))
+
+
+OUTER_ARC_PIECES = 6
+
+
+def _arc_edge(r: float, a: float, b: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Cubic controls of the circle arc of radius ``r`` round the origin from angle ``a`` to ``b``."""
+    h = 4.0 / 3.0 * np.tan(abs(b - a) / 4.0) * r * np.sign(b - a)
+    p = lambda t: np.array([r * np.cos(t), r * np.sin(t)])
+    tangent = lambda t: np.array([-np.sin(t), np.cos(t)])
+    return tuple(p(a) + h * tangent(a)), tuple(p(b) - h * tangent(b))
+
+
+def _flat_collar(style: CollarStyle, segment_lengths_m: Sequence[float]) -> PatternPanel:
+    """A ring sector round the pattern origin: the seam (``join_<k>`` arcs, left to right) on the inner circle
+    turning clockwise over its top, the outer edge (the opening) back round the outer circle, straight ends."""
+    total = float(sum(segment_lengths_m))
+    turn = 2.0 * np.pi * style.flat_turn
+    r_in = total / turn
+    r_out = r_in + style.height_m
+    angles = [np.pi / 2 + turn / 2]
+    for length in segment_lengths_m:
+        angles.append(angles[-1] - float(length) / r_in)
+    corners = [(r_in * np.cos(a), r_in * np.sin(a)) for a in angles]
+    outer = np.linspace(angles[-1], angles[0], OUTER_ARC_PIECES + 1)
+    corners += [(r_out * np.cos(a), r_out * np.sin(a)) for a in outer]
+    n = len(segment_lengths_m)
+    labels = [f"join_{k}" for k in range(n)] + ["neck"] * (OUTER_ARC_PIECES + 2)
+    controls = {k: _arc_edge(r_in, angles[k], angles[k + 1]) for k in range(n)}
+    controls.update({n + 1 + k: _arc_edge(r_out, outer[k], outer[k + 1]) for k in range(OUTER_ARC_PIECES)})
+    placement = Placement("collar", {"base_v_m": 0.0, "rise": style.rise, "spread": style.spread,
+                                     "front_spread": style.front_spread,
+                                     "polar": (float(r_in), float(angles[0]), float(angles[-1]))})
+    return panel("collar", corners, labels, placement, controls)
