@@ -144,7 +144,8 @@ def test_a_puff_sleeve_gathers_its_cap_into_the_armhole(sewn):
     ring = v[ids[np.argsort(angle)]]
     sewn_length = np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum()
     assert t.metrics["design"]["sleeve_style"] == "puff"
-    assert sewn_length < 0.85 * cap, (sewn_length, cap)
+    # a set-in cap is eased in by 4% (sewn at >= 0.96x its cut); the puff's cap is held to well under that
+    assert sewn_length < 0.9 * cap, (sewn_length, cap)
 
 
 def _cut(prompt: str, body):
