@@ -226,7 +226,8 @@ def _top_kind(spec: GarmentSpec, prompt: str) -> str | None:
 def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
                notes: list[str]) -> dict:
     """Closure, buttons, collar, hood, sleeve style and cuffs of a top (GarmentDesign's fields of those names)."""
-    hood = kind == "hoodie" or "hood" in spec.details or _said(prompt, "hood")
+    # the parser's details, not the bare word: it has already read "a hoodie with no hood"
+    hood = "hood" in spec.details
     closure, buttons = "none", 0
     if kind == "shirt" or (kind == "vest" and not open_front):
         closure, buttons = "buttons", int(round(rng.uniform("buttons", 6.0, 8.0) if kind == "shirt" else

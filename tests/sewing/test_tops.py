@@ -169,6 +169,7 @@ def test_the_words_pick_the_tops_components(body):
     assert zipped.closure == "zip" and not zipped.open_front and "front" not in expected_openings(zipped_pattern)
     hooded, _ = _cut("a navy hoodie", body)
     assert hooded.hood and not any("hood" in n for n in hooded.notes)
+    assert not design_from_spec(parse_prompt("a hoodie with no hood"), 0).hood
     raglan, _ = _cut("a raglan t-shirt", body)
     assert any(n.startswith("raglan") for n in raglan.notes)
     assert design_from_spec(parse_prompt("a grey long-sleeve shirt"), 0).kind == "long-sleeve shirt"
