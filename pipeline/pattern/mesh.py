@@ -14,6 +14,8 @@ MIN_ANGLE_DEG = 28.0
 """Triangle's quality bound; the sewn garment must keep >= 20 deg after the cloth has moved it."""
 BUTTON_RIM_POINTS = 6
 RIM_ANGLES = np.linspace(0.0, 2.0 * np.pi, BUTTON_RIM_POINTS, endpoint=False)
+BUTTON_FOOT = 1.8
+"""The ring of cloth vertices round a button, at this many button radii."""
 
 
 @dataclass(frozen=True)
@@ -93,11 +95,16 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
         segments.extend([[start + k, start + k + 1] for k in range(len(line) - 1)])
     button_vertices = []
     for button in panel.buttons:
-        # a centre and a rim of BUTTON_RIM_POINTS: the disc gets its own vertices whatever the edge length
+        # a centre and a rim of BUTTON_RIM_POINTS: the disc gets its own vertices whatever the edge length; a
+        # ring further out (staggered) stays on the cloth, so the disc's raised edge slopes down over well-shaped
+        # triangles instead of slivers
         ring = button.radius_m * np.stack([np.cos(RIM_ANGLES), np.sin(RIM_ANGLES)], 1)
+        foot = BUTTON_FOOT * button.radius_m * np.stack([np.cos(RIM_ANGLES + np.pi / BUTTON_RIM_POINTS),
+                                                         np.sin(RIM_ANGLES + np.pi / BUTTON_RIM_POINTS)], 1)
         button_vertices.append(np.arange(len(points), len(points) + 1 + len(ring)))
         points.extend(np.array([[button.u_m, button.v_m]]))
         points.extend(ring + [button.u_m, button.v_m])
+        points.extend(foot + [button.u_m, button.v_m])
     max_area = 0.5 * np.sqrt(3.0) / 4.0 * (edge_len_m * panel.mesh_scale) ** 2 * 3.0
     result = triangle.triangulate(
         {"vertices": np.asarray(points), "segments": np.asarray(segments)},
