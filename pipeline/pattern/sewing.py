@@ -129,16 +129,19 @@ def sew_pattern(
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    # a hood is held off the head before the thin triangles that move leaves are relaxed; buttons and zip teeth
-    # stand off the cloth after it (the relax would flatten them) (pipeline.pattern.library.hoods, .closures)
+    # a hood is held off the head before the thin triangles that move leaves are relaxed
+    # (pipeline.pattern.library.hoods)
     from pipeline.pattern.library.closures import raise_closures
     from pipeline.pattern.library.hoods import clear_head
 
     settled = clear_head(body, settled, pattern, meshes, welded.vertex_map)
     settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
-    settled = raise_closures(body, settled, welded.faces, pattern, meshes, welded.vertex_map)
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
     settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg)
+    # buttons and zip teeth stand off the cloth last: the relax would flatten them and the lift would raise the
+    # cloth round them to their height; moved away from the body, they cannot cross it
+    # (pipeline.pattern.library.closures)
+    settled = raise_closures(body, settled, welded.faces, pattern, meshes, welded.vertex_map)
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
                           welded.vertex_map)
     openings = label_openings(pattern, meshes, garment)
