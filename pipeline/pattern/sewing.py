@@ -127,8 +127,6 @@ def sew_pattern(
     welded.vertices_m = relaxed
     settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
-    # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
-    # than the final clearance to the full body, then judge against the full body
     # a hood is held off the head before the thin triangles that move leaves are relaxed
     # (pipeline.pattern.library.hoods)
     from pipeline.pattern.library.closures import raise_closures
@@ -136,6 +134,8 @@ def sew_pattern(
 
     settled = clear_head(body, settled, pattern, meshes, welded.vertex_map)
     settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
+    # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
+    # than the final clearance to the full body, then judge against the full body
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
     settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg)
     # buttons and zip teeth stand off the cloth last: the relax would flatten them and the lift would raise the

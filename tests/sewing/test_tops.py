@@ -54,12 +54,14 @@ def _edge_ids(t, panel: str, label_prefix: str) -> np.ndarray:
     return np.unique(np.concatenate([_welded(t, panel, t.sewn.meshes[i].edge_vertices[k]) for k in edges]))
 
 
-def _stand_off_m(t, ids: np.ndarray, radius_m: float = 0.03, exclude: np.ndarray | None = None) -> float:
-    """Distance of the points ``ids`` from the plane of the cloth around them (their neighbours within
-    ``radius_m``, themselves and ``exclude`` left out)."""
-    v = t.sewn.garment.vertices_m
+def _stand_off_m(t, ids: np.ndarray, radius_m: float = 0.02, exclude: np.ndarray | None = None) -> float:
+    """Distance of the points ``ids`` from the plane of the cloth around them (their neighbours on the placket
+    and the fronts within ``radius_m``, themselves and ``exclude`` left out: a collar standing just above the
+    top button is not the cloth it sits on)."""
+    v, g = t.sewn.garment.vertices_m, t.sewn.garment
+    on = [t.pattern.panel_index(p.name) for p in t.pattern.panels if p.name in ("placket", "front_l", "front_r")]
     centre = v[ids].mean(axis=0)
-    near = np.linalg.norm(v - centre, axis=1) < radius_m
+    near = (np.linalg.norm(v - centre, axis=1) < radius_m) & np.isin(g.panel_id, on)
     near[ids] = False
     if exclude is not None:
         near[exclude] = False
