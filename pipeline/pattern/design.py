@@ -17,6 +17,7 @@ KINDS: tuple[str, ...] = (
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
     "jeans", "cargo trousers", "circle skirt", "half-circle skirt", "gathered skirt", "tiered skirt",
     "jumpsuit", "overalls",
+    "shirt", "polo", "blouse", "vest",
 )
 """Garment kinds the pattern library sews: every category the parser gives has a pattern (the distance-field
 template stays as ``options.template=field`` and as the fallback)."""
@@ -48,6 +49,10 @@ KIND_EXAMPLES: dict[str, str] = {
     "tiered skirt": "a white tiered maxi skirt",
     "jumpsuit": "a black jumpsuit",
     "overalls": "denim overalls",
+    "shirt": "a white button-down oxford shirt",
+    "polo": "a navy polo shirt",
+    "blouse": "a white silk blouse with puff sleeves",
+    "vest": "a black buttoned vest",
 }
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
@@ -82,6 +87,21 @@ _WORDS = {
     "overalls": r"\b(overalls|dungarees|bib)\b",
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b",
     "strapless": r"\bstrapless\b",
+    # tops' kinds and components (pipeline.pattern.library.dressed)
+    "shirt": r"\b(button[- ]?(down|up)s?|oxfords?|flannels?|dress shirts?)\b|(?<![\w-])(?<!\bt )(?<!sleeve )(?<!sleeved )shirts?\b",
+    "polo": r"\bpolos?\b",
+    "blouse": r"\bblouses?\b",
+    "vest": r"\b(vest|waistcoat|gilet)s?\b(?![- ]top)",
+    "hood": r"\bhood(s|ed|ie|ies|y)?\b",
+    "zip": r"\b(zip|zips|zipped|zipper|zip[- ]up|zip[- ]front)\b",
+    "buttons": r"\bbutton(s|ed)?\b",
+    "collar": r"\bcollar(s|ed)?\b",
+    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up|turtle[- ]?neck)",
+    "peter_pan": r"\bpeter[- ]pan\b",
+    "puff": r"\bpuff(ed|y)?\b",
+    "bell": r"\bbell[- ]sleeve",
+    "raglan": r"\braglan\b",
+    "cuffs": r"\bcuff(s|ed)?\b",
 }
 
 
@@ -125,6 +145,21 @@ class GarmentDesign:
     pockets: str = "none"
     """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
     ``jeans`` (pointed patch back pockets) or ``cargo`` (back pockets and a flapped cargo pocket on each thigh)."""
+    closure: str = "none"
+    """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
+    fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
+    first 14 cm) or ``zip`` (the fronts sewn at the centre, the seam standing out as teeth)."""
+    buttons: int = 0
+    """Buttons on the placket (real discs in the mesh, 3 mm proud)."""
+    collar: str = "none"
+    """Tops: ``none``, ``shirt`` (one-piece with points), ``polo``, ``mandarin`` (a stand), ``peter_pan`` (flat,
+    rounded, over the shoulders); a panel sewn to the neckline."""
+    hood: bool = False
+    """Tops: a two-panel hood sewn to the neckline (the ``neck`` opening becomes ``hood``)."""
+    sleeve_style: str = "set_in"
+    """``set_in``, ``puff`` (cap 1.35x the armhole, gathered in) or ``bell`` (hem 1.9x the underarm width)."""
+    cuffs: bool = False
+    """Long sleeves end in a cuff band sewn on."""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -169,6 +204,7 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
                                  ease_m=min(ease, 0.08), flare=flare, notes=tuple(notes), **common)
         sleeve = spec.sleeve_length
         kind = "sleeveless dress" if sleeve == "none" else "dress"
+        _note_top_words(spec, prompt, notes)
         # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
                              pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease, flare=flare,
@@ -200,14 +236,22 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
             ease += {"cardigan": 0.02, "jacket": 0.06, "coat": 0.1}[word]
             break
     else:
-        if spec.category in ("long-sleeve shirt", "hoodie") and _said(prompt, "sweatshirt"):
+        kind = _top_kind(spec, prompt) or kind
+        if kind == spec.category and spec.category in ("long-sleeve shirt", "hoodie") and _said(prompt, "sweatshirt"):
             kind = "sweatshirt"
-    if spec.category == "hoodie" or "hood" in spec.details:
-        notes.append("hood: the pattern library has no hood panel yet; the garment is sewn without one")
-    sleeve = "none" if spec.category == "tank top" else spec.sleeve_length
+    sleeve = "none" if spec.category == "tank top" or kind == "vest" else spec.sleeve_length
     if kind in ("cardigan", "jacket", "coat", "sweatshirt", "hoodie") and sleeve in ("none", "cap", "short"):
         sleeve = "long"
-    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common)
+    if kind == "polo" and sleeve == "none":
+        sleeve = "short"
+    parts = _top_parts(spec, prompt, kind, sleeve, open_front, rng, notes)
+    if parts.pop("neckline_v", False) and neckline == "crew":
+        common["neckline"] = "v"
+    if parts["closure"] != "none":
+        open_front = False
+    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common,
+                         **parts)
+
 
 
 def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:
@@ -246,3 +290,71 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
         common = dict(common, neckline="square")
     return GarmentDesign(kind="overalls" if overalls else "jumpsuit", sleeve=sleeve, legs=legs, ease_m=ease,
                          flare=flare, pockets=pockets, straps=straps, notes=tuple(notes), **common)
+
+
+def _note_top_words(spec: GarmentSpec, prompt: str, notes: list[str]) -> None:
+    """A dress is sewn from the plain bodice: the tops' components its words ask for go into ``notes``."""
+    asked = [w for w in ("hood", "collar", "buttons", "zip", "puff", "bell", "cuffs", "raglan") if _said(prompt, w)]
+    asked += [d for d in ("hood", "collar", "buttons") if d in spec.details and d not in asked]
+    if asked:
+        notes.append(f"{', '.join(asked)}: a dress's bodice is sewn without tops' components (collar, hood, placket,"
+                     " styled sleeves) for now")
+
+
+def _top_kind(spec: GarmentSpec, prompt: str) -> str | None:
+    """A shirt, polo, blouse or vest when the words say one (checked after cardigan / jacket / coat)."""
+    if spec.category not in ("t-shirt", "long-sleeve shirt", "tank top"):
+        return None
+    for kind in ("polo", "vest", "blouse", "shirt"):
+        if _said(prompt, kind):
+            return kind
+    if "buttons" in spec.details and "collar" in spec.details:
+        return "shirt"  # the lexicon's button-down / dress shirt words
+    return None
+
+
+def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
+               notes: list[str]) -> dict:
+    """Closure, buttons, collar, hood, sleeve style and cuffs of a top (GarmentDesign's fields of those names)."""
+    # the parser's details, not the bare word: it has already read "a hoodie with no hood"
+    hood = "hood" in spec.details
+    closure, buttons = "none", 0
+    if kind == "shirt" or (kind == "vest" and not open_front):
+        closure, buttons = "buttons", int(round(rng.uniform("buttons", 6.0, 8.0) if kind == "shirt" else
+                                                rng.uniform("buttons", 4.0, 5.0)))
+    elif kind == "polo":
+        closure, buttons = "half_placket", int(round(rng.uniform("buttons", 2.0, 3.0)))
+    elif _said(prompt, "zip") and kind in ("hoodie", "jacket", "sweatshirt", "coat", "cardigan", "long-sleeve shirt"):
+        closure = "zip"
+    elif kind in ("jacket", "coat", "cardigan") and _said(prompt, "buttons"):
+        closure, buttons = "buttons", int(round(rng.uniform("buttons", 4.0, 6.0)))
+    collar = "none"
+    asked = "collar" in spec.details or _said(prompt, "collar") or _said(prompt, "mandarin") or _said(prompt, "peter_pan")
+    if _said(prompt, "peter_pan"):
+        collar = "peter_pan"
+    elif _said(prompt, "mandarin"):
+        collar = "mandarin"
+        if re.search(r"turtle[- ]?neck", prompt.lower()):
+            notes.append("turtleneck: sewn as a mandarin stand collar (no folded tube collar yet)")
+    elif kind in ("polo", "shirt"):
+        collar = kind
+    elif asked:
+        collar = "shirt"
+    if hood and collar != "none":
+        if asked:
+            notes.append("collar: a hooded top is sewn with its hood, not a collar")
+        collar = "none"
+    if kind == "vest" and collar != "none":
+        notes.append("collar: a vest is sewn collarless")
+        collar = "none"
+    style = "puff" if _said(prompt, "puff") else "bell" if _said(prompt, "bell") else "set_in"
+    if _said(prompt, "raglan"):
+        notes.append("raglan: raglan sleeves are not built; set-in sleeves are sewn")
+    if sleeve == "none" and style != "set_in":
+        notes.append(f"{style} sleeves: the garment is sleeveless")
+        style = "set_in"
+    cuffs = sleeve == "long" and (kind == "shirt" or _said(prompt, "cuffs"))
+    if _said(prompt, "cuffs") and sleeve != "long":
+        notes.append("cuffs: only long sleeves get a cuff band")
+    return dict(closure=closure, buttons=buttons, collar=collar, hood=hood, sleeve_style=style, cuffs=cuffs,
+                neckline_v=kind == "vest")

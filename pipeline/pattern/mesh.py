@@ -12,6 +12,10 @@ from pipeline.pattern.model import EdgeRef, Pattern, PatternPanel
 
 MIN_ANGLE_DEG = 28.0
 """Triangle's quality bound; the sewn garment must keep >= 20 deg after the cloth has moved it."""
+BUTTON_RIM_POINTS = 6
+RIM_ANGLES = np.linspace(0.0, 2.0 * np.pi, BUTTON_RIM_POINTS, endpoint=False)
+BUTTON_FOOT = 1.8
+"""The ring of cloth vertices round a button, at this many button radii."""
 
 
 @dataclass(frozen=True)
@@ -26,6 +30,8 @@ class PanelMesh:
     """Per interior stitch line (SewnOnSite), its vertex indices from start to end (the outside faces' copies)."""
     loose_vertices: dict[str, np.ndarray] = field(default_factory=dict)
     """Per site, the copies of its line vertices that the faces cut loose under the sewn-on panel use."""
+    button_vertices: tuple[np.ndarray, ...] = ()
+    """Per button of the panel, its vertex indices: the centre, then the rim ring."""
 
     def ref_vertices(self, ref: EdgeRef) -> np.ndarray:
         return self.line_vertices[ref.line] if ref.line else self.edge_vertices[ref.edge]
@@ -46,7 +52,7 @@ def edge_sample_counts(pattern: Pattern, edge_len_m: float) -> dict[tuple[str, i
     """Points per edge and per interior stitch line (ends included); both ends of a stitch get the larger of
     their two counts."""
     counts: dict[tuple[str, int | str], int] = {
-        (p.name, i): max(2, int(round(p.edge_length_m(i) / edge_len_m)) + 1)
+        (p.name, i): max(2, int(round(p.edge_length_m(i) / (edge_len_m * p.mesh_scale))) + 1)
         for p in pattern.panels
         for i in range(len(p.edges))
     }
@@ -122,7 +128,19 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
                     corner_index[corner] = idx[-1]
             segments.extend([[idx[j], idx[j + 1]] for j in range(len(idx) - 1)])
             line_vertices[name] = np.asarray(idx)
-    max_area = 0.5 * np.sqrt(3.0) / 4.0 * edge_len_m**2 * 3.0
+    button_vertices = []
+    for button in panel.buttons:
+        # a centre and a rim of BUTTON_RIM_POINTS: the disc gets its own vertices whatever the edge length; a
+        # ring further out (staggered) stays on the cloth, so the disc's raised edge slopes down over well-shaped
+        # triangles instead of slivers
+        ring = button.radius_m * np.stack([np.cos(RIM_ANGLES), np.sin(RIM_ANGLES)], 1)
+        foot = BUTTON_FOOT * button.radius_m * np.stack([np.cos(RIM_ANGLES + np.pi / BUTTON_RIM_POINTS),
+                                                         np.sin(RIM_ANGLES + np.pi / BUTTON_RIM_POINTS)], 1)
+        button_vertices.append(np.arange(len(points), len(points) + 1 + len(ring)))
+        points.extend(np.array([[button.u_m, button.v_m]]))
+        points.extend(ring + [button.u_m, button.v_m])
+        points.extend(foot + [button.u_m, button.v_m])
+    max_area = 0.5 * np.sqrt(3.0) / 4.0 * (edge_len_m * panel.mesh_scale) ** 2 * 3.0
     # YY: no Steiner points on any segment, so an interior stitch line keeps exactly its sampled vertices
     result = triangle.triangulate(
         {"vertices": np.asarray(points), "segments": np.asarray(segments)},
@@ -136,7 +154,7 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
     flip = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
     faces[flip] = faces[flip][:, ::-1]
     uv, faces, loose = _cut_loose(panel, uv, faces, line_vertices)
-    return PanelMesh(uv, faces, edge_vertices, line_vertices, loose)
+    return PanelMesh(uv, faces, edge_vertices, line_vertices, loose, tuple(button_vertices))
 
 
 def _cut_loose(panel: PatternPanel, uv: np.ndarray, faces: np.ndarray, line_vertices: dict[str, np.ndarray]

@@ -37,11 +37,24 @@ class Fold:
 
 
 @dataclass(frozen=True)
+class Button:
+    """A button on a panel: a disc of ``radius_m`` centred at (``u_m``, ``v_m``) in pattern space, standing
+    ``thickness_m`` off the cloth. The mesher puts a ring of vertices on its rim; the sewn garment raises the rim
+    and centre by the thickness (pipeline.pattern.closures)."""
+
+    u_m: float
+    v_m: float
+    radius_m: float = 0.0065
+    thickness_m: float = 0.003
+
+
+@dataclass(frozen=True)
 class Placement:
     """How the flat panel is lifted around the body before sewing (see pipeline.pattern.place)."""
 
     kind: str
-    """``torso`` (wrapped on the torso's cylinder), ``limb`` (wrapped around an arm or leg), ``hood``."""
+    """``torso`` (wrapped on the torso's cylinder), ``limb`` (wrapped around an arm or leg), ``blend``, or one
+    laid from the panels it is sewn to (``collar``, ``cuff``, ``hood``: see pipeline.pattern.attach)."""
     params: dict[str, Any] = field(default_factory=dict)
 
 
@@ -99,6 +112,9 @@ class PatternPanel:
     def ref_length_m(self, ref: "EdgeRef") -> float:
         """Length of the edge or interior line a stitch end names."""
         return self.line_length_m(ref.line) if ref.line else self.edge_length_m(ref.edge)
+    buttons: tuple[Button, ...] = ()
+    mesh_scale: float = 1.0
+    """This panel's mesh edge length over the pattern's (a narrow placket carrying buttons is meshed finer)."""
 
     def edge_points(self, index: int, samples: int) -> np.ndarray:
         """[samples, 2] points along edge ``index`` from its start corner to its end corner, evenly spaced by
@@ -152,6 +168,8 @@ class PatternStitch:
     gather: float = 1.0
     """``b`` is this many times longer than ``a`` and gathered onto it (a gathered skirt's top onto its band);
     both get the same stitch count, so the cloth takes up the extra length in gathers."""
+    ridge_m: float = 0.0
+    """How far the sewn seam stands out of the cloth (a zip's teeth); 0 for a plain seam."""
 
 
 @dataclass(frozen=True)

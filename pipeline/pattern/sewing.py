@@ -127,14 +127,36 @@ def sew_pattern(
     welded.vertices_m = relaxed
     settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
                      lambda f, m: report(0.4 + 0.5 * f, "settling"))
+    # a hood is held off the head before the thin triangles that move leaves are relaxed
+    # (pipeline.pattern.library.hoods)
+    from pipeline.pattern.library.closures import raise_closures
+    from pipeline.pattern.library.hoods import clear_head
+
+    settled = clear_head(body, settled, pattern, meshes, welded.vertex_map)
+    settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
     settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
+    settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg)
+    # buttons and zip teeth stand off the cloth last: the relax would flatten them and the lift would raise the
+    # cloth round them to their height; moved away from the body, they cannot cross it
+    # (pipeline.pattern.library.closures)
+    settled = raise_closures(body, settled, welded.faces, pattern, meshes, welded.vertex_map)
     garment = SewnGarment(settled, welded.faces, welded.panel_id, welded.face_uv_m, first_gap_m, 0,
                           welded.vertex_map, welded.face_panel)
     openings = label_openings(pattern, meshes, garment)
     return SewnPattern(garment, meshes, placed, openings, edge_len_m)
+
+
+def _relax_after_lift(body, vertices_m: np.ndarray, faces: np.ndarray, min_angle_deg: float) -> np.ndarray:
+    """The lift moves single vertices off the skin and can leave a triangle thinner than the bound; relax those
+    once more, keeping the result only if it still clears the body."""
+    from pipeline.pattern.relax import face_min_angles_deg
+
+    if face_min_angles_deg(vertices_m, faces).min() >= min_angle_deg:
+        return vertices_m
+    relaxed = relax_thin_triangles(vertices_m, faces, min_angle_deg)
+    return vertices_m if cloth_crosses(relaxed, faces, body.vertices, body.faces) else relaxed
 
 
 def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarment) -> list[tuple[str, np.ndarray]]:
@@ -158,9 +180,9 @@ def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarme
 
 
 def expected_openings(pattern: Pattern) -> list[str]:
-    """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck and front edges
-    are one loop)."""
+    """The boundary loops a correctly sewn ``pattern`` has, by label (an open front's hem, neck (or hood) and
+    front edges are one loop)."""
     labels = {label for _, _, label in pattern.opening_edges()}
     if "front" in labels:
-        labels -= {"hem", "neck"}
+        labels -= {"hem", "neck", "hood"}
     return sorted(labels)
