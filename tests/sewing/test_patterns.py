@@ -47,11 +47,12 @@ def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(
     for s in pattern_stitches(pattern, meshes):
         gap = np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max()
         assert gap < 0.15, f"{kind}: a stitch starts {gap * 1000:.0f} mm apart"
-    # the garment's main openings (a jumpsuit's are the neck, arms and legs), and beyond them pockets' mouths
+    # the garment's main openings (a jumpsuit's are the neck, arms and legs; a hood's face edge replaces the
+    # neck), and beyond them pockets' mouths
     opened = set(expected_openings(pattern))
-    assert opened & {"hem", "waist", "front", "neck"}
-    assert all(label.startswith("pocket_") or label in {"hem", "waist", "front", "neck", "arm_l", "arm_r", "leg_l",
-                                                        "leg_r"} for label in opened), opened
+    assert opened & {"hem", "waist", "front", "neck", "hood"}
+    assert all(label.startswith("pocket_") or label in {"hem", "waist", "front", "neck", "hood", "arm_l", "arm_r",
+                                                        "leg_l", "leg_r"} for label in opened), opened
 
 
 def test_pleats_are_fabric_folded_into_the_panel_not_paint(body):
