@@ -83,7 +83,7 @@ a fast smoke deployment, and the test suite's jobs that are not about templates 
 
 def template_method(options, spec: GarmentSpec) -> str:
     """``pattern`` (sewn from a sewing pattern; the default wherever the library has the garment) or ``field``
-    (the smooth distance-field template; the only one for jumpsuits)."""
+    (the smooth distance-field template, also what a failed sew falls back to)."""
     from pipeline.pattern.design import has_pattern
 
     asked = options.get("template")
