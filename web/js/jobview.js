@@ -6,6 +6,7 @@ import {
 } from "./progress.js";
 import { followEvents } from "./sse.js";
 import { PatternView } from "./patternview.js";
+import { saveBlob, saveUrl } from "./save.js";
 import { mtlTextureNames, storedZip } from "./zip.js";
 
 const byId = (id) => document.getElementById(id);
@@ -469,20 +470,4 @@ function stageLine(m) {
   }
   if (m.state === "succeeded") return "Finished";
   return { canceled: "Canceled", deleted: "Deleted", expired: "Expired" }[m.state] ?? "Failed";
-}
-
-function saveUrl(url, name) {
-  const link = document.createElement("a");
-  link.href = url;
-  link.download = name;
-  document.body.append(link);
-  link.click();
-  link.remove();
-}
-
-function saveBlob(blob, name) {
-  const url = URL.createObjectURL(blob);
-  saveUrl(url, name);
-  // The click has handed the blob to the download by now; free it a little later, not at once.
-  setTimeout(() => URL.revokeObjectURL(url), 10000);
 }

@@ -3,6 +3,7 @@
 // the job's files are listed and reset() when another job is opened.
 
 import { fetchArtifact } from "./api.js";
+import { saveBlob } from "./save.js";
 
 /** File name -> button text, in the order the buttons appear. */
 export const PATTERN_DOWNLOADS = [
@@ -83,15 +84,7 @@ export class PatternView {
 
   async download(jobId, key, name) {
     try {
-      const blob = await fetchArtifact(jobId, key);
-      const url = URL.createObjectURL(blob);
-      const link = document.createElement("a");
-      link.href = url;
-      link.download = name;
-      document.body.append(link);
-      link.click();
-      link.remove();
-      setTimeout(() => URL.revokeObjectURL(url), 10000);
+      saveBlob(await fetchArtifact(jobId, key), name);
     } catch (error) {
       this.note.textContent = `Download failed: ${error.message}`;
     }
