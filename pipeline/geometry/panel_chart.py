@@ -14,6 +14,10 @@ from scipy.spatial import cKDTree
 
 CANDIDATE_FACES = 8
 """Nearest face centroids tried per point (a point lies on, or within a millimetre of, one of them)."""
+ON_FACE_M = 2.0e-6
+"""A point this close to its nearest-centroid triangle lies on it (a rendered pixel's rest point, interpolated in
+float32, is within ~0.1 um of its triangle): another candidate can then be as near only within microns of a shared
+edge. At 0.1 mm, 1.8% of a pleated skirt's pixels took a neighbour across a seam or fold instead."""
 CHUNK_POINTS = 131072
 """Points projected at once: bounds the [chunk, candidates, 3, 3] work arrays to ~300 MB."""
 NO_WRAP_M = 1.0e3
@@ -58,6 +62,20 @@ class PanelChart:
         return face, out
 
     def _project_chunk(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # Most queries are rendered pixels' rest points, which lie on a template triangle, nearly always the one
+        # with the nearest centroid: settle those on that one triangle, and search the candidates for the rest.
+        _, nearest = self._tree.query(points, k=1)
+        tri = self.vertices_m[self.faces[nearest]]  # [N, 3, 3]
+        bary = _clamped_barycentric(points, tri)
+        on_face = np.linalg.norm(np.einsum("nc,ncd->nd", bary, tri) - points, axis=-1) < ON_FACE_M
+        face = nearest.copy()
+        uv = np.einsum("nc,ncd->nd", bary, self.face_uv_m[nearest])
+        rest = ~on_face
+        if rest.any():
+            face[rest], uv[rest] = self._search_candidates(points[rest])
+        return face, uv
+
+    def _search_candidates(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = min(CANDIDATE_FACES, len(self.faces))
         _, candidates = self._tree.query(points, k=k)
         candidates = candidates.reshape(len(points), k)
