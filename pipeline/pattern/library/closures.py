@@ -19,9 +19,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from pipeline.pattern.library.common import panel, stitch
+from pipeline.pattern.library.common import mirrored, panel, stitch
 from pipeline.pattern.library.tops import BodiceCut, bodice_panel
-from pipeline.pattern.library.trousers import _mirror
 from pipeline.pattern.model import Button, PatternPanel, PatternStitch, Placement
 
 PLACKET_WIDTH_M = 0.032
@@ -86,7 +85,7 @@ def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m:
     half_arc = abs(theta1 - theta0) * w / max(float(c[1][0] - c[0][0]), 1e-6)
     front_p = panel("front_l", corners, labels, Placement("torso", dict(params, arc=(mid - half_arc, theta1))),
                     {k: v for k, v in controls.items() if v})
-    front_m = _mirror(front_p, "front_r")
+    front_m = mirrored(front_p, "front_r")
     front_m = replace(front_m, edges=tuple(replace(e, label=e.label.replace("_p", "_m")) for e in front_m.edges),
                       placement=Placement("torso", dict(params, arc=(theta0, mid + half_arc))))
     if full:

@@ -55,3 +55,17 @@ def relabel(p: PatternPanel, mapping: dict[str, str]) -> PatternPanel:
 
     edges = tuple(replace(e, label=mapping.get(e.label, e.label)) for e in p.edges)
     return replace(p, edges=edges)
+
+
+def mirrored(p: PatternPanel, name: str) -> PatternPanel:
+    """The panel mirrored in U (outline reversed to stay counter-clockwise); edge labels keep their meaning."""
+    n = len(p.corners_m)
+    corners = [(-p.corners_m[(n - k) % n][0], p.corners_m[(n - k) % n][1]) for k in range(n)]
+    # new edge k runs from old corner (n - k) to old corner (n - k - 1): the old edge (n - k - 1) reversed
+    labels, controls = [], {}
+    for k in range(n):
+        old = p.edges[(n - k - 1) % n]
+        labels.append(old.label)
+        if old.control_m:
+            controls[k] = tuple((-u, v) for u, v in reversed(old.control_m))
+    return panel(name, corners, labels, p.placement, controls)

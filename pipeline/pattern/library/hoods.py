@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pipeline.pattern.library.common import panel, stitch
-from pipeline.pattern.library.trousers import _mirror
+from pipeline.pattern.library.common import mirrored, panel, stitch
 from pipeline.pattern.model import PatternPanel, PatternStitch, Placement
 
 HOOD_CROWN_EASE_M = 0.06
@@ -59,7 +58,7 @@ def hood_panels(cut: HoodCut) -> tuple[PatternPanel, PatternPanel]:
     # the centre seam bows out behind the head and rounds over the crown
     controls = {2: ((d + 0.05, 0.45 * h), (0.8 * d, h + 0.03))}
     left = panel("hood_l", corners, labels, Placement("hood", {"base_v_m": 0.0, "side": 1.0}), controls)
-    right = _mirror(left, "hood_r")
+    right = mirrored(left, "hood_r")
     from dataclasses import replace
 
     right = replace(right, placement=Placement("hood", {"base_v_m": 0.0, "side": -1.0}))

@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, panel, stitch
+from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, mirrored, panel, stitch
 from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, band_panel, side_seams
 from pipeline.pattern.model import Pattern, PatternPanel, Placement
 
@@ -67,20 +67,6 @@ def _leg_half(name: str, cut: TrouserCut, front: bool) -> PatternPanel:
     return panel(name, corners, labels, Placement("blend", {}), controls)
 
 
-def _mirror(p: PatternPanel, name: str) -> PatternPanel:
-    """The panel mirrored in U (outline reversed to stay counter-clockwise); edge labels keep their meaning."""
-    n = len(p.corners_m)
-    corners = [(-p.corners_m[(n - k) % n][0], p.corners_m[(n - k) % n][1]) for k in range(n)]
-    # new edge k runs from old corner (n - k) to old corner (n - k - 1): the old edge (n - k - 1) reversed
-    labels, controls = [], {}
-    for k in range(n):
-        old = p.edges[(n - k - 1) % n]
-        labels.append(old.label)
-        if old.control_m:
-            controls[k] = tuple((-u, v) for u, v in reversed(old.control_m))
-    return panel(name, corners, labels, p.placement, controls)
-
-
 def _placement(cut: TrouserCut, leg: str, front: bool) -> Placement:
     """Seat on the torso ring above the crotch, leg ring below (see pipeline.pattern.place)."""
     left = leg == "leg_l"
@@ -101,9 +87,9 @@ def _placement(cut: TrouserCut, leg: str, front: bool) -> Placement:
 
 def trouser_pattern(cut: TrouserCut, kind: str = "trousers", design: dict | None = None) -> Pattern:
     front_l = _leg_half("front_l", cut, True)
-    back_l = _mirror(_leg_half("back_l", cut, False), "back_l")
-    front_r = _mirror(front_l, "front_r")
-    back_r = _mirror(back_l, "back_r")
+    back_l = mirrored(_leg_half("back_l", cut, False), "back_l")
+    front_r = mirrored(front_l, "front_r")
+    back_r = mirrored(back_l, "back_r")
     front_l, front_r = (replace(p, placement=_placement(cut, leg, True)) for p, leg in ((front_l, "leg_l"), (front_r, "leg_r")))
     back_l, back_r = (replace(p, placement=_placement(cut, leg, False)) for p, leg in ((back_l, "leg_l"), (back_r, "leg_r")))
     top = lambda p: p.edge_length_m([e.label for e in p.edges].index("top"))
