@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
+from collections.abc import AsyncIterator
 from pathlib import Path
 
 from fastapi import FastAPI, HTTPException, Request
@@ -24,6 +26,7 @@ from worker.db import session_scope
 from worker.notify import notify_job
 from worker.settings import Settings, get_settings
 from worker.store import make_store
+from worker.wal_checkpoint import WalCheckpointer
 
 log = logging.getLogger(__name__)
 
@@ -98,10 +101,22 @@ def _mount_static(app: FastAPI, settings: Settings) -> None:
     app.mount("/", OptionalStaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
 
 
+@contextlib.asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    # On SQLite, no request's commit copies the write-ahead log back: a thread does (worker.wal_checkpoint)
+    checkpointer = WalCheckpointer(app.state.settings.resolved_database_url())
+    checkpointer.start()
+    try:
+        yield
+    finally:
+        checkpointer.stop()
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The API with its stores, broker connection and limits built from ``settings``."""
     settings = settings or get_settings()
     app = FastAPI(
+        lifespan=_lifespan,
         title="GarmentDreamer",
         version="1",
         description="Text prompt -> wearable, simulation-ready, textured 3D garment, as queued jobs.",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import datetime as dt
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import lru_cache
 from typing import Any
@@ -112,7 +112,10 @@ class StageRun(Base):
 
     __table_args__ = (
         UniqueConstraint("job_id", "stage", name="uq_stage_runs_job_stage"),
-        Index("ix_stage_runs_state", "state"),
+        # the scheduler reads one queue's queued runs (state first: most runs of a queue have ended), and each
+        # key's last start on a queue within a day (worker.schedule)
+        Index("ix_stage_runs_state_queue", "state", "queue"),
+        Index("ix_stage_runs_queue_started_at", "queue", "started_at"),
     )
 
 
@@ -180,14 +183,39 @@ class WorkerBeat(Base):
     seen_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
 
-def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
-    # API and worker are separate processes writing one file: WAL lets readers run beside the writer.
-    cursor = dbapi_conn.cursor()
-    cursor.execute("PRAGMA journal_mode=WAL")
-    cursor.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: no fsync per commit, still crash-safe
-    cursor.execute("PRAGMA busy_timeout=10000")
-    cursor.execute("PRAGMA foreign_keys=ON")
-    cursor.close()
+_background_checkpoints: set[str] = set()
+"""SQLite URLs whose write-ahead log this process copies back into the database from a thread of its own
+(``worker.wal_checkpoint``): its connections to them never checkpoint inside a commit."""
+
+
+def _sqlite_pragmas(url: str) -> Callable[[Any, Any], None]:
+    def on_connect(dbapi_conn: Any, _record: Any) -> None:
+        # API and worker are separate processes writing one file: WAL lets readers run beside the writer.
+        cursor = dbapi_conn.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: no fsync per commit, still crash-safe
+        cursor.execute("PRAGMA busy_timeout=10000")
+        cursor.execute("PRAGMA foreign_keys=ON")
+        if url in _background_checkpoints:
+            # the commit that crosses the log's 1000 pages would copy them back and fsync: 10-13 ms, one submit
+            # in 80 (BENCHMARKS.md, Service)
+            cursor.execute("PRAGMA wal_autocheckpoint=0")
+        cursor.close()
+
+    return on_connect
+
+
+def checkpoint_in_background(url: str, enabled: bool = True) -> None:
+    """Whether this process's connections to ``url`` leave checkpoints to a thread (``worker.wal_checkpoint``)
+    instead of running one inside the commit that fills the log. Pooled connections are dropped so every
+    connection from now on follows the choice."""
+    if enabled:
+        _background_checkpoints.add(url)
+    else:
+        _background_checkpoints.discard(url)
+    engine = _engines.get(url)
+    if engine is not None:
+        engine.dispose()
 
 
 _engines: dict[str, Engine] = {}
@@ -199,7 +227,7 @@ def get_engine(url: str) -> Engine:
     if engine is None:
         if url.startswith("sqlite"):
             engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 10})
-            event.listen(engine, "connect", _sqlite_pragmas)
+            event.listen(engine, "connect", _sqlite_pragmas(url))
         else:
             engine = create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=10)
         engine = _engines.setdefault(url, engine)

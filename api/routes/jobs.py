@@ -141,11 +141,11 @@ def _submit(params: JobParams, body: JobCreate, request: Request, response: Resp
             if existing is None:
                 raise
             return _replay(request, session, existing, params, callback_url)
-    # enqueue only after the commit, so a worker never sees a job that is not in the database yet
-    request.app.state.enqueue(job.id, first_stage)
-    response.headers["Location"] = f"/v1/jobs/{job.id}"
-    with session_scope(url) as session:
-        return _public(request, session, session.merge(job, load=False))
+        # enqueue only after the commit, so a worker never sees a job that is not in the database yet; the session
+        # holds no transaction meanwhile, and the reply reads the queue as it is once the job is on it
+        request.app.state.enqueue(job.id, first_stage)
+        response.headers["Location"] = f"/v1/jobs/{job.id}"
+        return _public(request, session, job)
 
 
 def _job_form(text: str) -> JobCreate:
