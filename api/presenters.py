@@ -9,19 +9,21 @@ from sqlalchemy.orm import Session
 from api.schemas import (ArtifactPublic, JobError, JobPublic, OutputPublic, StagePublic, WaitingPublic,
                          WebhookDeliveryPublic)
 from worker import jobs, outputs, schedule, webhooks
-from worker.db import ENDED_STATES, Artifact, Job, as_utc, utcnow
+from worker.db import ENDED_STATES, Artifact, Job, StageRun, as_utc, utcnow
 from worker.settings import Settings, get_settings
 from worker.store import ArtifactStore
 
 
 def job_public(session: Session, job: Job, *, store: ArtifactStore | None = None,
-               settings: Settings | None = None) -> JobPublic:
+               settings: Settings | None = None, runs: list[StageRun] | None = None) -> JobPublic:
     """The public body. ``store``: where output URLs point (None: the API's own download paths); ``settings``
-    default to this process's (the workers read the same variables)."""
+    default to this process's (the workers read the same variables); ``runs``: the job's stage runs in order when
+    the caller has them (a submit: the rows it inserted)."""
     settings = settings or get_settings()
     error = jobs.error_of(job)
     aging = settings.lane_aging_s
-    runs = jobs.stage_runs(session, job.id)
+    if runs is None:
+        runs = jobs.stage_runs(session, job.id)
     waiting = schedule.waiting_of(session, job, lane_aging_s=aging, runs=runs)
     return JobPublic(
         id=job.id,

@@ -63,6 +63,14 @@ def error_of(job: Job) -> dict[str, Any] | None:
 def create_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None,
                callback_url: str | None = None) -> Job:
     """A queued job with one stage run per planned stage, the first queued (the caller commits, then enqueues)."""
+    return new_job(session, owner=owner, params=params, idempotency_key=idempotency_key,
+                   callback_url=callback_url)[0]
+
+
+def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None,
+            callback_url: str | None = None) -> tuple[Job, list[StageRun]]:
+    """``create_job``, and its stage runs as they were inserted (not attached to the session, no ids): what the
+    submit's reply shows without reading them back."""
     until = params.options.get("until")
     stages = plan(until, params.options, params.preset)
     job = Job(
@@ -85,13 +93,14 @@ def create_job(session: Session, *, owner: str, params: JobParams, idempotency_k
     # One INSERT for all the stage runs: as ORM objects each was its own statement (SQLite's RETURNING keeps no
     # row order, so the ORM inserts one row at a time to learn each id); nothing here needs their ids.
     now = utcnow()
-    session.execute(insert(StageRun.__table__), [
+    rows = [
         {"job_id": job.id, "stage": stage.name, "position": position, "queue": stage.queue,
          "state": "queued" if position == 0 else "pending", "queued_at": now if position == 0 else None}
         for position, stage in enumerate(stages)
-    ])
+    ]
+    session.execute(insert(StageRun.__table__), rows)
     _state_event(session, job)
-    return job
+    return job, [StageRun(**row, attempts=0, seconds=None) for row in rows]
 
 
 def find_idempotent(session: Session, owner: str, idempotency_key: str) -> Job | None:

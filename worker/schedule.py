@@ -40,9 +40,11 @@ EPOCH = dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)
 
 def lane_of(preset: str, plan_names: list[str] | None) -> int:
     """The job's weight: its preset's lane, the heaviest for a drape job (frames of cloth simulation)."""
-    if "drape" in (plan_names or []):
-        return HEAVY_LANE
-    return LANES.get(preset, HEAVY_LANE)
+    return base_lane(preset, "drape" in (plan_names or []))
+
+
+def base_lane(preset: str, drapes: bool) -> int:
+    return HEAVY_LANE if drapes else LANES.get(preset, HEAVY_LANE)
 
 
 def is_heavy(preset: str, plan_names: list[str]) -> bool:
@@ -60,6 +62,7 @@ class Queued(NamedTuple):
     stage: str
     position: int
     queued_at: dt.datetime | None
+    """As the database gives it: naive UTC on SQLite, with its zone on PostgreSQL."""
     seq: int
     owner: str
     started: bool
@@ -105,12 +108,18 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
     rows = connection.execute(_QUEUED_RUNS, {"queue": queue}).all()
     if not rows:
         return []
+    # This loop runs once per queued run on every submit: naive UTC arithmetic, not a zone attached to each row
+    now_naive = now.astimezone(dt.timezone.utc).replace(tzinfo=None)
     queued = []
     for run_id, job_id, stage, position, queued_at, seq, owner, state, preset, drapes in rows:
         preset = str(preset)
-        queued_at = as_utc(queued_at)
-        waited = max(0.0, (now - queued_at).total_seconds()) if queued_at else 0.0
-        lane = max(0, lane_of(preset, ["drape"] if drapes else None) - int(waited // lane_aging_s))
+        lane = base_lane(preset, bool(drapes))
+        if lane and queued_at is not None:
+            queued_naive = (queued_at if queued_at.tzinfo is None
+                            else queued_at.astimezone(dt.timezone.utc).replace(tzinfo=None))
+            waited_s = (now_naive - queued_naive).total_seconds()
+            if waited_s >= lane_aging_s:
+                lane = max(0, lane - int(waited_s // lane_aging_s))
         queued.append(Queued(run_id, job_id, stage, position, queued_at, seq, owner, state == "running",
                              preset, lane))
     served = dict(connection.execute(_LAST_SERVED, {"owners": sorted({q.owner for q in queued}), "queue": queue,
@@ -161,7 +170,7 @@ def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
                runs: list[StageRun] | None = None) -> Waiting | None:
     """Where the job's queued stage stands, or None when the job has no queued stage (running, ended).
 
-    ``runs``: the job's stage runs when the caller has them already (no query then for a job that is not waiting).
+    ``runs``: the job's stage runs when the caller has them already (no query then).
     """
     if job.state not in ACTIVE_STATES:
         return None
@@ -172,7 +181,8 @@ def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
         return None
     now = utcnow()
     order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
-    index = next((i for i, q in enumerate(order) if q.run_id == run.id), len(order))
+    # by (job, stage), unique, not by run id: the runs of a job just created are what was inserted, without ids
+    index = next((i for i, q in enumerate(order) if q.job_id == job.id and q.stage == run.stage), len(order))
     running = session.connection().execute(_RUNNING_RUNS, {"queue": run.queue}).all()
     recorded = estimates.recorded_stage_s(session)
 

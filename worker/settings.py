@@ -7,6 +7,7 @@ folder and Celery's filesystem broker, so one laptop runs the service with no se
 from __future__ import annotations
 
 import json
+import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -133,7 +134,9 @@ class Settings(BaseSettings):
     """The Gaussian-splat renderer for three.js (npm ``@sparkjsdev/spark``, pinned in package.json)."""
 
     def resolved_database_url(self) -> str:
-        return self.database_url or f"sqlite:///{(self.data_dir / 'jobs.sqlite3').resolve()}"
+        if self.database_url:
+            return self.database_url
+        return _sqlite_url(self.data_dir, None if self.data_dir.is_absolute() else os.getcwd())
 
     def resolved_broker_url(self) -> str:
         return self.broker_url or "filesystem://"
@@ -163,3 +166,10 @@ class Settings(BaseSettings):
 def get_settings() -> Settings:
     """The process's settings, read once from the environment."""
     return Settings()
+
+
+@lru_cache(maxsize=32)
+def _sqlite_url(data_dir: Path, cwd: str | None) -> str:
+    # resolving the folder is a system call per part, and every request asks for the URL (several times a submit);
+    # a relative folder is remembered per working directory
+    return f"sqlite:///{(data_dir / 'jobs.sqlite3').resolve()}"

@@ -128,8 +128,8 @@ def _submit(params: JobParams, body: JobCreate, request: Request, response: Resp
             )
         check_heavy(session, owner, params, settings)
         try:
-            job = jobs.create_job(session, owner=owner, params=params, idempotency_key=idempotency_key,
-                                  callback_url=callback_url)
+            job, runs = jobs.new_job(session, owner=owner, params=params, idempotency_key=idempotency_key,
+                                     callback_url=callback_url)
             if store_inputs is not None:
                 store_inputs(session, job.id)
             first_stage = job.plan[0]
@@ -145,7 +145,7 @@ def _submit(params: JobParams, body: JobCreate, request: Request, response: Resp
         # holds no transaction meanwhile, and the reply reads the queue as it is once the job is on it
         request.app.state.enqueue(job.id, first_stage)
         response.headers["Location"] = f"/v1/jobs/{job.id}"
-        return _public(request, session, job)
+        return _public(request, session, job, runs)
 
 
 def _job_form(text: str) -> JobCreate:
@@ -210,8 +210,8 @@ def submit_capture_job(
                          response)
 
 
-def _public(request: Request, session, job) -> JobPublic:
-    return job_public(session, job, store=request.app.state.store, settings=request.app.state.settings)
+def _public(request: Request, session, job, runs: list | None = None) -> JobPublic:
+    return job_public(session, job, store=request.app.state.store, settings=request.app.state.settings, runs=runs)
 
 
 def _replay(request: Request, session, existing, params: JobParams, callback_url: str | None) -> JobPublic:
