@@ -10,6 +10,7 @@ repeated vertex id, as in anny's loop), and anny then caches its model data as b
 from __future__ import annotations
 
 import gzip
+import warnings
 
 import numpy as np
 
@@ -22,7 +23,9 @@ def read_blend_shape(filename, vertices_count: int, world_transformation, dtype)
     """anny's ``load_blend_shape``: ``[vertices_count, 3]`` offsets in anny's world frame."""
     import torch
 
-    with gzip.open(filename, "rt") as archive:
+    with gzip.open(filename, "rt") as archive, warnings.catch_warnings():
+        # a few of anny's targets are empty files (no offsets): a zero blend shape, not something to warn about
+        warnings.filterwarnings("ignore", message="loadtxt: input contained no data", category=UserWarning)
         rows = np.loadtxt(archive, dtype=np.float64, ndmin=2)
     blend_shape = torch.zeros((vertices_count, 3), dtype=dtype)
     if len(rows):
