@@ -153,7 +153,10 @@ def _template_running(settings, job_id) -> bool:
 
 
 def _resubmit_succeeds(client: Client, settings, seed: int) -> None:
-    again = client.wait(client.submit(PROMPT, seed=seed, until="template").id, timeout_s=300)
+    # the field template: what is checked is that the service takes and finishes a job again, and a second sew
+    # would add 15-30 s a test (the faulted job before it is sewn, its long stage the window the fault lands in)
+    again = client.wait(client.submit(PROMPT, seed=seed, until="template", options={"template": "field"}).id,
+                        timeout_s=300)
     assert again.state == "succeeded", again.error
     assert faults.stored_mismatches(settings, again.id) == {}
 
