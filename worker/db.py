@@ -75,6 +75,10 @@ class Job(Base):
     stage_progress: Mapped[float] = mapped_column(Float, default=0.0)
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
     plan: Mapped[list[str]] = mapped_column(JSON)
+    preset: Mapped[str] = mapped_column(String(16), default="draft")
+    """``params["preset"]``, and whether ``plan`` drapes: written once at submit, as columns because the scheduler
+    reads them for every queued run on every submit (out of the JSON they were half of its select)."""
+    drapes: Mapped[bool] = mapped_column(Boolean, default=False)
     error_code: Mapped[str | None] = mapped_column(String(64))
     error_message: Mapped[str | None] = mapped_column(Text)
     error_stage: Mapped[str | None] = mapped_column(String(64))

@@ -85,6 +85,8 @@ def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key:
         stage_progress=0.0,
         params=params.to_dict(),
         plan=[s.name for s in stages],
+        preset=params.preset,
+        drapes=any(s.name == "drape" for s in stages),
         # set, not left out: a column left out of the INSERT is expired and re-read by a SELECT on first access
         error_code=None, error_message=None, error_stage=None, started_at=None, finished_at=None, removed_at=None,
     )

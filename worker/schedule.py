@@ -27,7 +27,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from sqlalchemy import String, bindparam, cast, func, select
+from sqlalchemy import bindparam, func, select
 from sqlalchemy.orm import Session
 
 from worker import estimates
@@ -79,10 +79,10 @@ SERVED_WINDOW = dt.timedelta(days=1)
 # it on a short queue, and the order is read on every submit and every status read of a waiting job (BENCHMARKS.md,
 # Service). They run on the session's Core connection: the rows are plain tuples, no ORM entities are made.
 _QUEUED_RUNS = (
-    # The preset and whether the plan drapes come out of the JSON columns in SQL: decoding every queued job's
-    # params and plan in Python was most of a submit's reply with 200 jobs queued.
+    # The preset and whether the plan drapes are plain columns of the job: out of its JSON, in SQL or in Python,
+    # they were half of this select with 200 jobs queued.
     select(StageRun.id, StageRun.job_id, StageRun.stage, StageRun.position, StageRun.queued_at, Job.seq,
-           Job.owner, Job.state, Job.params["preset"].as_string(), cast(Job.plan, String).like('%"drape"%'))
+           Job.owner, Job.state, Job.preset, Job.drapes)
     .join(Job, Job.id == StageRun.job_id)
     .where(StageRun.queue == bindparam("queue"), StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
 )
@@ -112,7 +112,6 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
     now_naive = now.astimezone(dt.timezone.utc).replace(tzinfo=None)
     queued = []
     for run_id, job_id, stage, position, queued_at, seq, owner, state, preset, drapes in rows:
-        preset = str(preset)
         lane = base_lane(preset, bool(drapes))
         if lane and queued_at is not None:
             queued_naive = (queued_at if queued_at.tzinfo is None

@@ -38,3 +38,28 @@ def test_migrate_command_reads_the_settings(tmp_path):
                           text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "d" / "jobs.sqlite3").is_file()
+
+
+def test_jobs_recorded_before_0006_get_their_preset_and_drape_flag(tmp_path):
+    from alembic import command
+    from sqlalchemy import text
+
+    from worker.migrate import alembic_config
+
+    url = f"sqlite:///{tmp_path / 'jobs.sqlite3'}"
+    engine = get_engine(url)
+    with engine.begin() as connection:
+        config = alembic_config(url)
+        config.attributes["connection"] = connection
+        command.upgrade(config, "0005")
+        for seq, (job_id, preset, plan) in enumerate([("a" * 32, "high", '["parse", "template", "drape"]'),
+                                                     ("b" * 32, "standard", '["parse", "template"]')]):
+            connection.execute(text(
+                "INSERT INTO jobs (id, owner, request_sha256, state, progress, stage_progress, params, plan, "
+                "created_at, updated_at, webhook_done) VALUES (:id, 'k', 'x', 'queued', 0, 0, :params, :plan, "
+                "'2026-01-01 00:00:00', '2026-01-01 00:00:00', 0)"),
+                {"id": job_id, "params": f'{{"preset": "{preset}", "prompt": "p", "seed": {seq}}}', "plan": plan})
+    upgrade_database(url)
+    with engine.connect() as connection:
+        rows = connection.execute(text("SELECT id, preset, drapes FROM jobs ORDER BY id")).all()
+    assert [(r[1], bool(r[2])) for r in rows] == [("high", True), ("standard", False)]
