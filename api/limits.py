@@ -44,8 +44,8 @@ def check_heavy(session: Session, owner: str, params: JobParams, settings: Setti
     stages = [s.name for s in plan(params.options.get("until"), params.options, params.preset)]
     if not schedule.is_heavy(params.preset, stages):
         return
-    active = session.execute(select(Job.params, Job.plan).where(Job.owner == owner, Job.state.in_(ACTIVE_STATES)))
-    heavy = sum(1 for job_params, job_plan in active if schedule.is_heavy(str(job_params.get("preset")), job_plan))
+    active = session.execute(select(Job.preset, Job.drapes).where(Job.owner == owner, Job.state.in_(ACTIVE_STATES)))
+    heavy = sum(1 for preset, drapes in active if schedule.base_lane(preset, drapes) >= schedule.HEAVY_LANE)
     if heavy < settings.max_heavy_jobs_per_key:
         return
     # what makes it heavy: the high preset itself, else its drape (asked for, or the preset's default)
