@@ -3,7 +3,8 @@
 For each kind (one prompt each, tests/sewing/test_patterns.py's) and each seed: design -> pattern cut for the
 reference body -> meshed to the preset's vertex budget -> placed, sewn, relaxed and settled on the cloth engine ->
 the template checks (one connected piece with its boundary, the design's openings, smallest angle >= 20 deg,
-edge CV, no degenerate faces, no self-intersections, no crossing of the full body (ipctk), clearance). Baseline,
+edge CV, no degenerate faces, no self-intersections, no crossing of the full body (ipctk), clearance, every stitched
+pair within 1 mm after settling: the largest such gap is its own column). Baseline,
 same run: the distance-field template of the same spec and seed (``build_template``), the method it replaces.
 Warm kernel cache assumed. Last line: one JSON object.
 """
@@ -41,7 +42,7 @@ def main() -> None:
     rows, per_kind, failures = [], {}, []
     for kind in args.kinds.split(","):
         spec = parse_prompt(PROMPTS[kind])
-        walls, field_walls, oks = [], [], []
+        walls, field_walls, oks, gaps_mm = [], [], [], []
         for seed in range(args.first_seed, args.first_seed + args.seeds):
             started = time.perf_counter()
             try:
@@ -70,10 +71,12 @@ def main() -> None:
             walls.append(wall)
             field_walls.append(field_wall)
             oks.append(ok)
+            gaps_mm.append(t.metrics["settled_max_stitch_gap_m"] * 1000)
             rows.append(
                 f"| {kind} | {seed} | {t.pattern.kind} | {len(t.pattern.panels)} | {m['vertex_count']} | {wall:.1f} | "
                 f"{field_wall:.1f}{field_error} | {m['min_angle_deg']:.1f} | {m['self_intersections']} | "
-                f"{'yes' if crosses else 'no'} | {m['min_body_clearance_m'] * 1000:.1f} | {','.join(sorted(labels))} | "
+                f"{'yes' if crosses else 'no'} | {m['min_body_clearance_m'] * 1000:.1f} | {gaps_mm[-1]:.3f} | "
+                f"{','.join(sorted(labels))} | "
                 f"{'yes' if ok else 'NO'} |"
             )
             print(rows[-1], flush=True)
@@ -81,11 +84,12 @@ def main() -> None:
             "median_wall_s": round(statistics.median(walls), 2) if walls else None,
             "field_median_wall_s": round(statistics.median(field_walls), 2) if field_walls else None,
             "pass": sum(oks), "runs": len(oks),
+            "max_stitch_gap_mm": round(max(gaps_mm), 4) if gaps_mm else None,
         }
     print()
     print("| kind | seed | pattern kind | panels | vertices | sew + settle s | field template s (baseline) | "
-          "min angle | self-x | crosses body | min clearance mm | openings | checks |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "min angle | self-x | crosses body | min clearance mm | max stitch gap mm | openings | checks |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         print(row)
     runs = sum(k["runs"] for k in per_kind.values())

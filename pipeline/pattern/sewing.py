@@ -81,6 +81,21 @@ def pattern_stitches(pattern: Pattern, meshes: list[PanelMesh]) -> list[Stitch]:
     return out
 
 
+STITCH_CLOSED_M = 1.0e-3
+"""Issue 16's check: every stitched pair of panel vertices ends within this of each other after settling."""
+
+
+def settled_stitch_gap_m(pattern: Pattern, sewn: "SewnPattern") -> float:
+    """The largest distance, in the settled garment, between the two panel vertices of any stitched pair (0 when
+    each pair became one welded vertex, as sew_pattern makes them; a pair the weld missed shows here)."""
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in sewn.meshes])
+    pairs = stitch_pairs(pattern_stitches(pattern, sewn.meshes), offsets)
+    if not len(pairs):
+        return 0.0
+    ends = sewn.garment.vertices_m[sewn.garment.vertex_map[pairs]]
+    return float(np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1).max())
+
+
 @dataclass(frozen=True)
 class PatternSewConfig:
     relax_frames: int = 10

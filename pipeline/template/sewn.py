@@ -41,7 +41,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
     from pipeline.geometry.quality import min_angle_deg
     from pipeline.pattern.cut import cut_pattern
     from pipeline.pattern.design import design_from_spec
-    from pipeline.pattern.sewing import expected_openings, sew_pattern
+    from pipeline.pattern.sewing import STITCH_CLOSED_M, expected_openings, settled_stitch_gap_m, sew_pattern
     from pipeline.template.build import orient_outwards
 
     init_engine()
@@ -67,6 +67,10 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
     angle = min_angle_deg(g.vertices_m, g.faces)
     if angle < config.min_angle_deg:
         raise TemplateError(f"template: sewn {pattern.kind} kept a {angle:.1f} deg triangle (< {config.min_angle_deg})")
+    gap_m = settled_stitch_gap_m(pattern, sewn)
+    if gap_m > STITCH_CLOSED_M:
+        raise TemplateError(f"template: sewn {pattern.kind} has a stitch {gap_m * 1000:.1f} mm open after settling "
+                            f"(> {STITCH_CLOSED_M * 1000:g} mm)")
     if len(g.vertices_m) > config.vertex_budget:
         raise TemplateError(f"template: {len(g.vertices_m)} vertices exceed the budget of {config.vertex_budget}")
     metrics = {
@@ -76,6 +80,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         "panels": len(pattern.panels),
         "stitches": len(pattern.stitches),
         "placement_max_stitch_gap_m": round(float(g.max_stitch_gap_m), 5),
+        "settled_max_stitch_gap_m": round(gap_m, 6),
         "sew_seconds": round(sew_s, 2),
     }
     return SewnTemplate(g.vertices_m, orient_outwards(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)

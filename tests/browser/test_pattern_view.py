@@ -23,7 +23,7 @@ from tests.pattern_export.hand_patterns import skirt
 
 JOB_ID = "0f3c9a51-pattern-view"
 CSS_PX_PER_MM = 96 / 25.4
-CUT_FILL_RGB = np.array([0xF6, 0xE7, 0xEA])  # pipeline/pattern/export/svg.py: .cut fill
+CUT_FILL_RGB = np.array([0xF6, 0xE7, 0xEA])  # pipeline/pattern/export/svg.py: .seam fill (inside the stitch line)
 
 
 @pytest.fixture(scope="module")

@@ -75,3 +75,33 @@ def bodice_area_mm2() -> float:
         integrand = (x * y.deriv() - y * x.deriv()).integ()
         total += 0.5 * (integrand(1.0) - integrand(0.0))
     return float(total)
+
+
+FRONT_W_M, FRONT_H_M = 0.3, 0.6
+PLACKET_W_M = 0.032
+BUTTON_V_M = (0.55, 0.43, 0.31, 0.19, 0.07)
+"""Five buttons on the placket's centre line (U = 16 mm), 6.5 mm in radius and 3 mm thick (the model's defaults)."""
+POCKET_CHAIN_M = ((0.05, 0.45), (0.05, 0.30), (0.17, 0.30), (0.17, 0.45))
+"""A 12 x 15 cm patch pocket's stitch chain on the front: down its left side, along its bottom, up its right."""
+
+
+def buttoned_front() -> Pattern:
+    """A front with a patch pocket, and a placket carrying five buttons sewn to the front's right side."""
+    from pipeline.pattern.library.pockets import patch_pocket
+    from pipeline.pattern.model import Button
+
+    front = rectangle("front", FRONT_W_M, FRONT_H_M, ("hem", "", "neck", "front"))
+    front, pocket, pocket_stitches = patch_pocket(front, "chest", 0.11, 0.45, 0.12, 0.15)
+    placket = rectangle("placket", PLACKET_W_M, FRONT_H_M, ("hem", "edge", "neck", ""))
+    placket = type(placket)(placket.name, placket.corners_m, placket.edges, placket.placement,
+                            buttons=tuple(Button(PLACKET_W_M / 2, v) for v in BUTTON_V_M))
+    stitches = (PatternStitch(EdgeRef("front", 1), EdgeRef("placket", 3)), *pocket_stitches)
+    return Pattern("buttoned front", (front, placket, pocket), stitches, design={"buttons": len(BUTTON_V_M)})
+
+
+def box_pleated() -> Pattern:
+    """The skirt() with its front's pleat a box pleat over 30-40 cm."""
+    base = skirt()
+    front = base.panel("front")
+    front = type(front)(front.name, front.corners_m, front.edges, front.placement, (Fold(0.3, 0.4, "box"),))
+    return Pattern("box pleated", (front, base.panel("back")), base.stitches)

@@ -59,12 +59,12 @@ def test_svg_is_true_scale_and_the_bodice_outline_has_its_length(files):
     view = [float(v) for v in root.get("viewBox").split()]
     assert view[:2] == [0, 0] and view[2] == float(width[:-2]) and view[3] == float(height[:-2])  # 1 unit = 1 mm
     bodice = svg_panels(root)["bodice"]
-    path = svgpath.parse_path(bodice.find("svg:path[@class='cut']", NS).get("d"))
+    path = svgpath.parse_path(bodice.find("svg:g[@data-layer='SEAM']/svg:path[@class='seam']", NS).get("d"))
     assert abs(path.length(error=1e-9) - bodice_perimeter_mm()) < 0.1
     xmin, xmax, ymin, ymax = path.bbox()
     assert abs((xmax - xmin) - (BODICE_W_M + 0.75 * 0.06) * 1000) < 1e-6  # a cubic whose controls sit 6 cm out bulges 4.5
     assert abs((ymax - ymin) - BODICE_H_M * 1000) < 1e-6
-    names = [t.text for t in bodice.findall("svg:text[@class='name']", NS)]
+    names = [t.text for t in bodice.findall("svg:g[@data-layer='LABEL']/svg:text[@class='name']", NS)]
     assert names == ["bodice"]
 
 
@@ -72,21 +72,29 @@ def test_svg_panels_do_not_overlap_and_carry_grain_notches_folds(files):
     root = ET.parse(files["skirt"] / "pattern.svg").getroot()
     panels = svg_panels(root)
     assert sorted(panels) == ["back", "front"]
-    boxes = {n: svgpath.parse_path(g.find("svg:path", NS).get("d")).bbox() for n, g in panels.items()}
+    # the cut lines (the seam allowance outside the outlines) do not overlap
+    boxes = {}
+    for n, g in panels.items():
+        pts = np.array([[float(v) for v in p.split(",")] for p in
+                        g.find("svg:g[@data-layer='CUT']/svg:polygon", NS).get("points").split()])
+        boxes[n] = (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max())
     (a, b) = boxes.values()
     assert a[1] < b[0] or b[1] < a[0] or a[3] < b[2] or b[3] < a[2], boxes
     for name, group in panels.items():
-        shaft = group.find("svg:g[@class='grain']/svg:line", NS)
+        shaft = group.find("svg:g[@data-layer='GRAIN']/svg:line", NS)
         x1, y1, x2, y2 = (float(shaft.get(k)) for k in ("x1", "y1", "x2", "y2"))
         assert x1 == x2 and y2 < y1  # along V, pointing up the sheet (SVG y grows down)
         assert y1 - y2 > 0.5 * SKIRT_H_M * 1000
         # Two stitched side seams: a notch near each end of each.
-        assert len(group.findall("svg:line[@class='notch']", NS)) == 4
-        labels = sorted(t.text for t in group.findall("svg:text[@class='stitch']", NS))
-        assert labels == ["S1", "S2"]
-        assert sorted(t.text for t in group.findall("svg:text[@class='opening']", NS)) == ["hem", "waist"]
-    folds = panels["front"].findall("svg:line[@class='fold']", NS)
-    assert len(folds) == 2 and not panels["back"].findall("svg:line[@class='fold']", NS)
+        assert len(group.findall("svg:g[@data-layer='NOTCH']/svg:line[@class='notch']", NS)) == 4
+        text = group.find("svg:g[@data-layer='LABEL']", NS)
+        assert sorted(t.text for t in text.findall("svg:text[@class='stitch']", NS)) == ["S1", "S2"]
+        assert sorted(t.text for t in text.findall("svg:text[@class='notch']", NS)) == ["S1.1", "S1.2", "S2.1", "S2.2"]
+        assert sorted(t.text for t in text.findall("svg:text[@class='opening']", NS)) == ["hem", "waist"]
+    fold_layer = {n: g.find("svg:g[@data-layer='FOLD']", NS) for n, g in panels.items()}
+    folds = fold_layer["front"].findall("svg:line[@class='fold']", NS) + fold_layer["front"].findall(
+        "svg:line[@class='place']", NS)
+    assert len(folds) == 2 and not list(fold_layer["back"])
     fold_x = sorted(float(f.get("x1")) for f in folds)
     assert abs((fold_x[1] - fold_x[0]) - 50.0) < 1e-6  # the 10-15 cm pleat, 50 mm wide
     assert all(abs(abs(float(f.get("y2")) - float(f.get("y1"))) - SKIRT_H_M * 1000) < 1e-6 for f in folds)
@@ -97,11 +105,12 @@ def test_dxf_blocks_layers_units_and_the_bodice_cut_line(files):
     auditor = doc.audit()
     assert not auditor.has_errors and not auditor.has_fixes, [str(e) for e in auditor.errors + auditor.fixes]
     assert doc.header["$INSUNITS"] == 4
-    assert {"CUT", "GRAIN", "NOTCH", "LABEL", "FOLD"} <= {layer.dxf.name for layer in doc.layers}
+    assert {"CUT", "SEAM", "GRAIN", "NOTCH", "LABEL", "FOLD", "BUTTON", "POCKET"} <= {layer.dxf.name for layer in doc.layers}
     inserts = {e.dxf.name: e for e in doc.modelspace().query("INSERT")}
     assert sorted(inserts) == ["PANEL_back", "PANEL_bodice"]
     block = doc.blocks.get("PANEL_bodice")
-    cuts = block.query("LWPOLYLINE[layer=='CUT']")
+    assert len(block.query("LWPOLYLINE[layer=='CUT']")) == 1 and block.query("LWPOLYLINE[layer=='CUT']")[0].closed
+    cuts = block.query("LWPOLYLINE[layer=='SEAM']")  # the stitch line: the outline itself
     assert len(cuts) == 1 and cuts[0].closed
     points = np.array([p[:2] for p in cuts[0].get_points()])
     closed = np.vstack([points, points[:1]])
@@ -112,13 +121,13 @@ def test_dxf_blocks_layers_units_and_the_bodice_cut_line(files):
     assert len(block.query("LINE[layer=='NOTCH']")) == 4
     assert len(block.query("LINE[layer=='GRAIN']")) == 5  # shaft and two arrowheads
     assert [t.dxf.text for t in block.query("TEXT[layer=='LABEL']") if t.dxf.text == "bodice"] == ["bodice"]
-    back = doc.blocks.get("PANEL_back").query("LWPOLYLINE[layer=='CUT']")[0]
+    back = doc.blocks.get("PANEL_back").query("LWPOLYLINE[layer=='SEAM']")[0]
     back_pts = np.array([p[:2] for p in back.get_points()])
     np.testing.assert_allclose(np.ptp(back_pts, axis=0), [BODICE_W_M * 1000, BODICE_H_M * 1000])
     # The inserts lay the two blocks side by side without overlap.
     x_ranges = []
     for name, insert in inserts.items():
-        pts = np.array([p[:2] for p in doc.blocks.get(name).query("LWPOLYLINE")[0].get_points()])
+        pts = np.array([p[:2] for p in doc.blocks.get(name).query("LWPOLYLINE[layer=='CUT']")[0].get_points()])
         x_ranges.append(tuple(pts[:, 0].min() + insert.dxf.insert.x + [0, np.ptp(pts[:, 0])]))
     x_ranges.sort()
     assert x_ranges[0][1] < x_ranges[1][0]
@@ -126,9 +135,11 @@ def test_dxf_blocks_layers_units_and_the_bodice_cut_line(files):
 
 
 
-# Counted by hand from the layout rules (20 mm margins, 30 mm gaps, a 30 mm scale band, 190 x 277 mm tiles):
-# skirt 1270 x 570 mm -> 7 columns x 3 rows, the bottom row empty; tank 915 x 570 mm -> 5 x 3, the bottom row empty.
-PRINTED_TILES = {"skirt": 14, "tank": 10}
+# Counted by hand from the layout rules (20 mm margins, 30 mm gaps, a 40 mm band for the scale bar and legend,
+# 190 x 277 mm tiles): the skirt's panels are 620 x 535 mm with their allowances (10 mm, 25 mm under the hem), so the
+# sheet is 20 + 620 + 30 + 620 + 20 = 1310 wide and 20 + 535 + 40 + 20 = 615 high -> 7 columns x 3 rows; the cut
+# lines' bottom (y = 60) reaches 1 mm into the bottom row (y < 615 - 2 x 277 = 61): all 21 tiles print.
+PRINTED_TILES = {"skirt": 21}
 
 
 def test_pdf_pages_are_a4_with_a_10_cm_test_square_and_tiles(files):

@@ -50,10 +50,14 @@ def test_a_sewn_garment_passes_the_template_checks(prompt, openings, budget, bod
     g, offsets = t.sewn.garment, np.cumsum([0] + [len(x.uv_m) for x in t.sewn.meshes])
     from pipeline.pattern.sewing import pattern_stitches
 
+    gaps_m = []
     for s in pattern_stitches(t.pattern, t.sewn.meshes):
         a = g.vertex_map[offsets[s.panel_a] + s.a]
         b = g.vertex_map[offsets[s.panel_b] + s.b]
-        assert np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)) <= 1e-3
+        gaps_m.append(np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)))
+    assert max(gaps_m) <= 1e-3
+    # and the template's metrics (what bench.template_sewn reports per garment) say the same
+    assert t.metrics["settled_max_stitch_gap_m"] == pytest.approx(max(gaps_m), abs=1e-6)
     # the garment's UVs are the pattern's own metres: the settled cloth is near its cut size
     ratio = _edge_ratio(t)
     assert 0.93 < np.median(ratio) < 1.07 and np.percentile(ratio, 99) < 1.35

@@ -1,6 +1,14 @@
 """``pattern.dxf`` (ezdxf): one block per panel in panel-local millimetres, inserted at its place on the layout.
-Layers: CUT (the outline, one closed LWPOLYLINE, curves flattened to under 0.05 mm), GRAIN (the grain line and its
-arrowheads), NOTCH, FOLD (dashed) and LABEL (TEXT). ``$INSUNITS`` = 4 (millimetres)."""
+``$INSUNITS`` = 4 (millimetres). Layers:
+
+- CUT: the cut line, the seam allowance outside the stitch line (one closed LWPOLYLINE, dashed);
+- SEAM: the stitch line, the panel's outline (one closed LWPOLYLINE, curves flattened to under 0.05 mm);
+- GRAIN: the grain line and its arrowheads; NOTCH: the matching notches;
+- FOLD: pleat fold lines (dashed), placement lines and the arrows from one to the other;
+- BUTTON: a CIRCLE per button and an open LWPOLYLINE per buttonhole (its slit and the bars across its ends);
+- POCKET: an open LWPOLYLINE per pocket placement line (the stitch chain a pocket is sewn along);
+- LABEL: every TEXT (panel names, seam and notch labels, openings, button counts, pocket names, the legend).
+"""
 
 from __future__ import annotations
 
@@ -10,10 +18,11 @@ from pathlib import Path
 import ezdxf
 from ezdxf.enums import TextEntityAlignment
 
-from pipeline.pattern.export.sheet import Sheet
+from pipeline.pattern.export.sheet import Label, Sheet
 
-LAYERS = {"CUT": 7, "GRAIN": 5, "NOTCH": 1, "FOLD": 8, "LABEL": 3}
+LAYERS = {"CUT": 7, "SEAM": 7, "GRAIN": 5, "NOTCH": 1, "FOLD": 8, "BUTTON": 6, "POCKET": 3, "LABEL": 3}
 """Layer name: AutoCAD colour index."""
+DASHED_LAYERS = ("CUT", "FOLD")
 BLOCK_PREFIX = "PANEL_"
 
 
@@ -22,11 +31,17 @@ def block_name(panel_name: str) -> str:
     return BLOCK_PREFIX + re.sub(r"[^A-Za-z0-9_\-]", "_", panel_name)
 
 
+def _add_text(space, label: Label, offset=(0.0, 0.0)) -> None:
+    align = TextEntityAlignment.MIDDLE_LEFT if label.anchor == "start" else TextEntityAlignment.MIDDLE_CENTER
+    text = space.add_text(label.text, height=label.height_mm, rotation=label.angle_deg, dxfattribs={"layer": "LABEL"})
+    text.set_placement((label.at_mm[0] + offset[0], label.at_mm[1] + offset[1]), align=align)
+
+
 def sheet_dxf(sheet: Sheet) -> ezdxf.document.Drawing:
     doc = ezdxf.new("R2010", setup=True, units=ezdxf.units.MM)
     for name, colour in LAYERS.items():
         attribs = {"color": colour}
-        if name == "FOLD":
+        if name in DASHED_LAYERS:
             attribs["linetype"] = "DASHED"
         doc.layers.add(name, **attribs)
     msp = doc.modelspace()
@@ -39,19 +54,29 @@ def sheet_dxf(sheet: Sheet) -> ezdxf.document.Drawing:
             name = f"{block_name(panel.name)}_{suffix}"
         used.add(name)
         block = doc.blocks.new(name=name)
-        block.add_lwpolyline([tuple(p) for p in panel.outline_mm()], close=True, dxfattribs={"layer": "CUT"})
+        block.add_lwpolyline([tuple(p) for p in panel.cut_mm], close=True, dxfattribs={"layer": "CUT"})
+        block.add_lwpolyline([tuple(p) for p in panel.outline_mm()], close=True, dxfattribs={"layer": "SEAM"})
         for layer, segments in (("GRAIN", panel.grain_lines_mm()), ("NOTCH", panel.notches_mm),
                                 ("FOLD", panel.folds_mm)):
             for a, b in segments:
                 block.add_line(tuple(a), tuple(b), dxfattribs={"layer": layer})
+        # placement lines and arrows are solid on the dashed FOLD layer
+        for a, b in (*panel.pleat_places_mm, *panel.pleat_arrows_mm):
+            block.add_line(tuple(a), tuple(b), dxfattribs={"layer": "FOLD", "linetype": "CONTINUOUS"})
+        for button in panel.buttons:
+            block.add_circle(tuple(button.centre_mm), button.radius_mm, dxfattribs={"layer": "BUTTON"})
+            block.add_lwpolyline([tuple(p) for p in button.hole_mm], dxfattribs={"layer": "BUTTON"})
+        for pocket in panel.pockets:
+            block.add_lwpolyline([tuple(p) for p in pocket.line_mm], dxfattribs={"layer": "POCKET"})
         for label in panel.labels:
-            block.add_text(label.text, height=label.height_mm, dxfattribs={"layer": "LABEL"}).set_placement(
-                tuple(label.at_mm), align=TextEntityAlignment.MIDDLE_CENTER)
+            _add_text(block, label)
         msp.add_blockref(name, tuple(panel.offset_mm), dxfattribs={"layer": "0"})
     a, b = sheet.scale_bar_mm
     msp.add_line(tuple(a), tuple(b), dxfattribs={"layer": "LABEL"})
     msp.add_text("100 mm", height=5.0, dxfattribs={"layer": "LABEL"}).set_placement(
         ((a[0] + b[0]) / 2, a[1] + 7.0), align=TextEntityAlignment.MIDDLE_CENTER)
+    for label in sheet.legend:
+        _add_text(msp, label)
     return doc
 
 

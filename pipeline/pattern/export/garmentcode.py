@@ -16,8 +16,10 @@ Layout, as pygarment 2.0's ``pattern.core.BasicPattern`` reads it (and ``garment
 - ``pattern.panel_order``: panel names; ``properties.normalized_edge_loops`` True (our outlines already run
   counter-clockwise, so the loader keeps our edge indices, which the stitches name).
 
-Our own extras (garment kind, design, measurements, opening labels, folds, stitch orientation) live under the
-top-level key ``garmentdreamer``, which pygarment carries along untouched.
+Our own extras live under the top-level key ``garmentdreamer``, which pygarment carries along untouched: garment
+kind, design, measurements, opening labels, stitch orientation and gathers, pockets sewn onto interior lines
+(``sewn_on``, ``pocket_sites``), pleats (``folds``, with their fold and placement lines), buttons and buttonholes,
+and each edge's seam allowance (GarmentCode's panels are net: its edges are stitch lines).
 """
 
 from __future__ import annotations
@@ -31,7 +33,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from pipeline.errors import InvalidInput
-from pipeline.pattern.model import Pattern, PatternPanel
+from pipeline.pattern.export.allowance import seam_allowances_mm
+from pipeline.pattern.export.marks import buttonhole_length_m, pleat_lines_m
+from pipeline.pattern.model import Button, Fold, Pattern, PatternPanel
 
 CM_PER_M = 100.0
 EXTRAS_KEY = "garmentdreamer"
@@ -152,6 +156,19 @@ def panel_spec(panel: PatternPanel, translation_cm: list[float], rotation_deg: l
             "vertices": corners_cm.tolist(), "edges": edges}
 
 
+def fold_spec(fold: Fold) -> dict[str, Any]:
+    """A pleat: the folded-under span and where it is creased and laid (``marks.pleat_lines_m``), cm."""
+    fold_us, place_us, _ = pleat_lines_m(fold)
+    return {"u_from_cm": fold.u_from_m * CM_PER_M, "u_to_cm": fold.u_to_m * CM_PER_M, "kind": fold.kind,
+            "fold_u_cm": [u * CM_PER_M for u in fold_us], "placement_u_cm": [u * CM_PER_M for u in place_us]}
+
+
+def button_spec(button: Button) -> dict[str, Any]:
+    """A button on its panel (cm) with the buttonhole that takes it (mm, along the row of buttons)."""
+    return {"u_cm": button.u_m * CM_PER_M, "v_cm": button.v_m * CM_PER_M, "diameter_mm": 2000 * button.radius_m,
+            "thickness_mm": 1000 * button.thickness_m, "buttonhole_mm": 1000 * buttonhole_length_m(button)}
+
+
 def flat_frames(pattern: Pattern) -> dict[str, tuple[list[float], list[float]]]:
     """Panels side by side along X in the Z = 0 plane, unrotated, ``FLAT_GAP_CM`` apart, bottoms at Y = 0."""
     frames = {}
@@ -197,8 +214,12 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
         "design": pattern.design,
         "measurements_m": pattern.measurements,
         "openings": [{"panel": panel, "edge": edge, "label": label} for panel, edge, label in pattern.opening_edges()],
-        "folds": {p.name: [{"u_from_cm": f.u_from_m * CM_PER_M, "u_to_cm": f.u_to_m * CM_PER_M, "kind": f.kind}
-                           for f in p.folds] for p in pattern.panels if p.folds},
+        "folds": {p.name: [fold_spec(f) for f in p.folds] for p in pattern.panels if p.folds},
+        "buttons": {p.name: [button_spec(b) for b in p.buttons] for p in pattern.panels if p.buttons},
+        "pocket_sites": {p.name: [{"name": site.name, "line_cm": (np.asarray(site.corners_m) * CM_PER_M).tolist(),
+                                   "region_cm": (np.asarray(site.region_m) * CM_PER_M).tolist()}
+                                  for site in p.sites] for p in pattern.panels if p.sites},
+        "seam_allowance_mm": {name: list(mm) for name, mm in seam_allowances_mm(pattern).items()},
         "placements": {p.name: {"kind": p.placement.kind, "params": p.placement.params} for p in pattern.panels},
         "stitch_reverse": [bool(s.reverse) for s in pattern.stitches if not s.b.line],
         "stitch_gather": [float(s.gather) for s in pattern.stitches if not s.b.line],

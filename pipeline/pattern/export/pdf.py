@@ -1,6 +1,7 @@
 """``pattern.pdf`` (fpdf2): the flat layout at true scale, tiled over A4 pages to print at 100 % and tape together.
 
-Page 1: the garment, a 100 mm test square to check the printer's scale, a map of the tiles and the panel list.
+Page 1: the garment, a 100 mm test square to check the printer's scale, the legend (stitch and cut lines, the
+seam allowances, notches, pleats, buttons, pockets), a map of the tiles and the panel list.
 Then one page per tile that holds any of the layout (row by row from its top-left; empty tiles are not printed):
 the tile's part of the layout inside a 10 mm margin, its border as the line to trim and butt against the
 neighbours, corner cross marks, and its row/column.
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from fpdf import FPDF
 
-from pipeline.pattern.export.sheet import Sheet
+from pipeline.pattern.export.sheet import LEGEND, Label, Sheet, SheetPanel
 
 A4_MM = (210.0, 297.0)
 PAGE_MARGIN_MM = 10.0
@@ -37,11 +38,13 @@ def tile_box_mm(sheet: Sheet, row: int, col: int) -> tuple[np.ndarray, np.ndarra
 
 
 def printed_tiles(sheet: Sheet) -> list[tuple[int, int]]:
-    """(row, column) of every tile that a panel or the scale bar reaches, in print order."""
+    """(row, column) of every tile that a panel, the scale bar or the legend reaches, in print order."""
     rows, cols = tile_grid(sheet)
     boxes = [(p.low_mm + p.offset_mm, p.high_mm + p.offset_mm) for p in sheet.panels]
     bar = sheet.scale_bar_mm
     boxes.append((np.minimum(bar[0], bar[1]), np.maximum(bar[0], bar[1])))
+    if sheet.legend_box_mm() is not None:
+        boxes.append(sheet.legend_box_mm())
     tiles = []
     for r in range(rows):
         for c in range(cols):
@@ -71,8 +74,11 @@ def _cover(pdf: FPDF, sheet: Sheet, rows: int, cols: int, pages: dict[tuple[int,
     pdf.rect(x, y, TEST_SQUARE_MM, TEST_SQUARE_MM)
     pdf.set_font("Helvetica", "", 11)
     pdf.text(x + 8, y + TEST_SQUARE_MM / 2, "Test square: 10 cm x 10 cm")
+    pdf.set_font("Helvetica", "", 8)
+    pdf.set_xy(20, 150)
+    pdf.multi_cell(170, 3.6, _latin1("\n".join(LEGEND)))
     # Tile map, scaled to fit the rest of the page.
-    map_x, map_y, map_w, map_h = 20.0, 160.0, 170.0, 95.0
+    map_x, map_y, map_w, map_h = 20.0, 185.0, 170.0, 75.0
     scale = min(map_w / (cols * TILE_MM[0]), map_h / (rows * TILE_MM[1]))  # the whole tile grid fits
     pdf.set_font("Helvetica", "", 8)
     pdf.text(map_x, map_y - 3, "Tile map (page numbers)")
@@ -107,30 +113,12 @@ def _tile(pdf: FPDF, sheet: Sheet, row: int, col: int, rows: int, cols: int) -> 
             low, high = panel.low_mm + panel.offset_mm, panel.high_mm + panel.offset_mm
             if (low > tile_high).any() or (high < tile_low).any():
                 continue
-            off = panel.offset_mm
-            pdf.set_draw_color(0)
-            pdf.set_line_width(0.4)
-            pdf.polygon([page_xy(p + off) for p in panel.outline_mm()])
-            pdf.set_line_width(0.3)
-            pdf.set_draw_color(31, 95, 153)
-            for a, b in panel.grain_lines_mm():
-                pdf.line(*page_xy(a + off), *page_xy(b + off))
-            pdf.set_draw_color(192, 57, 43)
-            for a, b in panel.notches_mm:
-                pdf.line(*page_xy(a + off), *page_xy(b + off))
-            pdf.set_draw_color(90)
-            pdf.set_dash_pattern(dash=3, gap=1.5)
-            for a, b in panel.folds_mm:
-                pdf.line(*page_xy(a + off), *page_xy(b + off))
-            pdf.set_dash_pattern()
-            for label in panel.labels:
-                pdf.set_font("Helvetica", "B" if label.kind == "name" else "", label.height_mm * PT_PER_MM)
-                text = _latin1(label.text)
-                x, y = page_xy(label.at_mm + off)
-                pdf.text(x - pdf.get_string_width(text) / 2, y + label.height_mm * 0.35, text)
+            _draw_panel(pdf, panel, lambda p, off=panel.offset_mm: page_xy(p + off))
         if tile_low[1] <= sheet.scale_bar_mm[0][1] <= tile_high[1]:
             pdf.set_draw_color(0)
             pdf.line(*page_xy(sheet.scale_bar_mm[0]), *page_xy(sheet.scale_bar_mm[1]))
+        for label in sheet.legend:
+            _draw_label(pdf, label, page_xy)
     # Tile border (the trim line) and corner crosses, outside the clip so they always print.
     pdf.set_draw_color(160)
     pdf.set_line_width(0.2)
@@ -143,6 +131,55 @@ def _tile(pdf: FPDF, sheet: Sheet, row: int, col: int, rows: int, cols: int) -> 
     pdf.set_font("Helvetica", "", 8)
     pdf.text(PAGE_MARGIN_MM + 7, 7, _latin1(f"{sheet.kind} - tile row {row + 1}/{rows}, column {col + 1}/{cols}"
                                             f" - page {pdf.page_no()}"))
+
+
+def _draw_label(pdf: FPDF, label: Label, page_xy) -> None:
+    pdf.set_font("Helvetica", "B" if label.kind == "name" else "", label.height_mm * PT_PER_MM)
+    text = _latin1(label.text)
+    x, y = page_xy(label.at_mm)
+    dx = 0.0 if label.anchor == "start" else -pdf.get_string_width(text) / 2
+    if not label.angle_deg:
+        pdf.text(x + dx, y + label.height_mm * 0.35, text)
+        return
+    with pdf.rotation(label.angle_deg, x, y):
+        pdf.text(x + dx, y + label.height_mm * 0.35, text)
+
+
+def _draw_panel(pdf: FPDF, panel: SheetPanel, page_xy) -> None:
+    """One panel's lines, marks and labels in page mm (``page_xy`` maps panel-local mm there)."""
+    pdf.set_draw_color(0)
+    pdf.set_line_width(0.3)
+    pdf.set_dash_pattern(dash=3, gap=1.5)
+    pdf.polygon([page_xy(p) for p in panel.cut_mm])
+    pdf.set_dash_pattern()
+    pdf.set_line_width(0.4)
+    pdf.polygon([page_xy(p) for p in panel.outline_mm()])
+    pdf.set_line_width(0.3)
+    pdf.set_draw_color(31, 95, 153)
+    for a, b in panel.grain_lines_mm():
+        pdf.line(*page_xy(a), *page_xy(b))
+    pdf.set_draw_color(192, 57, 43)
+    for a, b in panel.notches_mm:
+        pdf.line(*page_xy(a), *page_xy(b))
+    pdf.set_draw_color(90)
+    pdf.set_dash_pattern(dash=3, gap=1.5)
+    for a, b in panel.folds_mm:
+        pdf.line(*page_xy(a), *page_xy(b))
+    pdf.set_dash_pattern()
+    for a, b in (*panel.pleat_places_mm, *panel.pleat_arrows_mm):
+        pdf.line(*page_xy(a), *page_xy(b))
+    pdf.set_draw_color(108, 52, 131)
+    for button in panel.buttons:
+        x, y = page_xy(button.centre_mm)
+        r = button.radius_mm
+        pdf.ellipse(x - r, y - r, 2 * r, 2 * r)
+        pdf.polyline([page_xy(p) for p in button.hole_mm])
+    pdf.set_draw_color(17, 122, 101)
+    for pocket in panel.pockets:
+        pdf.polyline([page_xy(p) for p in pocket.line_mm])
+    pdf.set_draw_color(0)
+    for label in panel.labels:
+        _draw_label(pdf, label, page_xy)
 
 
 def sheet_pdf(sheet: Sheet) -> FPDF:

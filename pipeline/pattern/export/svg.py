@@ -1,6 +1,7 @@
 """``pattern.svg``: the flat layout at true scale (``width``/``height`` in mm and a viewBox in mm, so one user unit
-is one millimetre). Cut lines keep their Bezier curves (SVG ``Q`` / ``C``); grain lines, notches and fold lines are
-lines; every panel is a ``<g class="panel" data-name=...>``."""
+is one millimetre). Every panel is a ``<g class="panel" data-name=...>`` holding one group per layer, named as the
+DXF's layers (``data-layer``: CUT, SEAM, GRAIN, NOTCH, FOLD, BUTTON, POCKET, LABEL; ``id`` ``panel-<i>-<LAYER>``).
+The stitch line keeps its Bezier curves (SVG ``Q`` / ``C``); the cut line is the seam allowance's polyline."""
 
 from __future__ import annotations
 
@@ -9,22 +10,30 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.pattern.export.sheet import Sheet, SheetPanel
+from pipeline.pattern.export.sheet import Label, Sheet, SheetPanel
 
 SVG_NS = "http://www.w3.org/2000/svg"
 STYLE = """
-path, line { vector-effect: non-scaling-stroke; }
-.cut { fill: #f6e7ea; stroke: #333; stroke-width: 1.5; }
-.grain line { stroke: #1f5f99; stroke-width: 1.2; }
+path, line, circle, polyline { vector-effect: non-scaling-stroke; }
+.seam { fill: #f6e7ea; stroke: #333; stroke-width: 1.5; }
+.cut { fill: none; stroke: #333; stroke-width: 1; stroke-dasharray: 8 4; }
+.grain { stroke: #1f5f99; stroke-width: 1.2; }
 .notch { stroke: #c0392b; stroke-width: 1.5; }
 .fold { stroke: #555; stroke-width: 1.2; stroke-dasharray: 6 3; }
+.place, .pleat-arrow { stroke: #555; stroke-width: 1.2; }
+.button { fill: none; stroke: #6c3483; stroke-width: 1.2; }
+.buttonhole { fill: none; stroke: #6c3483; stroke-width: 1.5; }
+.pocket { fill: none; stroke: #117a65; stroke-width: 1.5; stroke-dasharray: 2 2; }
 .scale line { stroke: #000; stroke-width: 1.5; }
 text { font-family: sans-serif; fill: #222; }
-text.stitch { fill: #c0392b; }
+text.stitch, text.notch { fill: #c0392b; }
 text.opening, text.fold { fill: #666; font-style: italic; }
+text.button { fill: #6c3483; }
+text.pocket { fill: #117a65; }
 """
 """Strokes keep their width on screen (non-scaling, CSS px: about 0.3-0.4 mm printed at 1:1), so a whole garment's
 layout shrunk into the page still shows its cut lines."""
+LAYERS = ("CUT", "SEAM", "GRAIN", "NOTCH", "FOLD", "BUTTON", "POCKET", "LABEL")
 
 
 def _fmt(value: float) -> str:
@@ -43,7 +52,7 @@ class _Flip:
 
 
 def panel_path_d(panel: SheetPanel, flip: _Flip) -> str:
-    """The cut outline as SVG path data, curves kept as Beziers."""
+    """The stitch line (outline) as SVG path data, curves kept as Beziers."""
     parts = ["M {} {}".format(*flip(panel.edges[0].points[0], panel.offset_mm))]
     for edge in panel.edges:
         pts = [" ".join(flip(p, panel.offset_mm)) for p in edge.points[1:]]
@@ -51,6 +60,10 @@ def panel_path_d(panel: SheetPanel, flip: _Flip) -> str:
         parts.append(f"{command} {' '.join(pts)}")
     parts.append("Z")
     return " ".join(parts)
+
+
+def _points(points: np.ndarray, flip: _Flip, offset: np.ndarray) -> str:
+    return " ".join(",".join(flip(p, offset)) for p in points)
 
 
 def _line(parent: ET.Element, a: np.ndarray, b: np.ndarray, flip: _Flip, offset: np.ndarray | None,
@@ -62,10 +75,41 @@ def _line(parent: ET.Element, a: np.ndarray, b: np.ndarray, flip: _Flip, offset:
     ET.SubElement(parent, "line", attrs)
 
 
-def _text(parent: ET.Element, text: str, at: tuple[str, str], height_mm: float, css: str) -> None:
-    node = ET.SubElement(parent, "text", {"x": at[0], "y": at[1], "font-size": _fmt(height_mm), "class": css,
-                                          "text-anchor": "middle", "dominant-baseline": "middle"})
-    node.text = text
+def _text(parent: ET.Element, label: Label, flip: _Flip, offset: np.ndarray | None) -> None:
+    x, y = flip(label.at_mm, offset)
+    attrs = {"x": x, "y": y, "font-size": _fmt(label.height_mm), "class": label.kind,
+             "text-anchor": "start" if label.anchor == "start" else "middle", "dominant-baseline": "middle"}
+    if label.angle_deg:
+        attrs["transform"] = f"rotate({_fmt(-label.angle_deg)} {x} {y})"  # SVG's y runs down
+    ET.SubElement(parent, "text", attrs).text = label.text
+
+
+def _panel_group(root: ET.Element, index: int, panel: SheetPanel, flip: _Flip) -> None:
+    group = ET.SubElement(root, "g", {"class": "panel", "id": f"panel-{index}", "data-name": panel.name})
+    layer = {name: ET.SubElement(group, "g", {"class": "layer", "data-layer": name, "id": f"panel-{index}-{name}"})
+             for name in LAYERS}
+    off = panel.offset_mm
+    ET.SubElement(layer["CUT"], "polygon", {"class": "cut", "points": _points(panel.cut_mm, flip, off)})
+    ET.SubElement(layer["SEAM"], "path", {"class": "seam", "d": panel_path_d(panel, flip)})
+    for a, b in panel.grain_lines_mm():
+        _line(layer["GRAIN"], a, b, flip, off, "grain")
+    for a, b in panel.notches_mm:
+        _line(layer["NOTCH"], a, b, flip, off, "notch")
+    for css, segments in (("fold", panel.folds_mm), ("place", panel.pleat_places_mm),
+                          ("pleat-arrow", panel.pleat_arrows_mm)):
+        for a, b in segments:
+            _line(layer["FOLD"], a, b, flip, off, css)
+    for button in panel.buttons:
+        cx, cy = flip(button.centre_mm, off)
+        ET.SubElement(layer["BUTTON"], "circle", {"class": "button", "cx": cx, "cy": cy,
+                                                  "r": _fmt(button.radius_mm), "data-name": button.name})
+        ET.SubElement(layer["BUTTON"], "polyline", {"class": "buttonhole", "points": _points(button.hole_mm, flip, off),
+                                                    "data-name": button.name})
+    for pocket in panel.pockets:
+        ET.SubElement(layer["POCKET"], "polyline", {"class": "pocket", "points": _points(pocket.line_mm, flip, off),
+                                                    "data-name": pocket.name})
+    for label in panel.labels:
+        _text(layer["LABEL"], label, flip, off)
 
 
 def sheet_svg(sheet: Sheet) -> ET.Element:
@@ -78,24 +122,17 @@ def sheet_svg(sheet: Sheet) -> ET.Element:
     ET.SubElement(root, "title").text = f"{sheet.kind} sewing pattern (1 unit = 1 mm)"
     ET.SubElement(root, "style").text = STYLE
     for index, panel in enumerate(sheet.panels):
-        group = ET.SubElement(root, "g", {"class": "panel", "id": f"panel-{index}", "data-name": panel.name})
-        ET.SubElement(group, "path", {"class": "cut", "d": panel_path_d(panel, flip)})
-        grain = ET.SubElement(group, "g", {"class": "grain"})
-        for a, b in panel.grain_lines_mm():
-            _line(grain, a, b, flip, panel.offset_mm)
-        for a, b in panel.folds_mm:
-            _line(group, a, b, flip, panel.offset_mm, "fold")
-        for a, b in panel.notches_mm:
-            _line(group, a, b, flip, panel.offset_mm, "notch")
-        for label in panel.labels:
-            _text(group, label.text, flip(label.at_mm, panel.offset_mm), label.height_mm, label.kind)
+        _panel_group(root, index, panel, flip)
     scale = ET.SubElement(root, "g", {"class": "scale", "data-length-mm": _fmt(float(
         np.linalg.norm(sheet.scale_bar_mm[1] - sheet.scale_bar_mm[0])))})
     a, b = sheet.scale_bar_mm
     _line(scale, a, b, flip, None)
     for end in (a, b):
         _line(scale, end + np.array([0.0, -3.0]), end + np.array([0.0, 3.0]), flip, None)
-    _text(scale, "100 mm", flip((a + b) / 2 + np.array([0.0, 7.0])), 5.0, "scale-label")
+    _text(scale, Label("100 mm", (a + b) / 2 + np.array([0.0, 7.0]), 5.0, "scale-label"), flip, None)
+    legend = ET.SubElement(root, "g", {"class": "legend", "id": "legend"})
+    for label in sheet.legend:
+        _text(legend, label, flip, None)
     return root
 
 
