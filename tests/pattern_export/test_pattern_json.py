@@ -97,7 +97,9 @@ def test_extras_sit_beside_the_layout_and_name_openings_and_folds(tmp_path):
     assert extras["kind"] == "skirt" and extras["design"] == {"pleats": 1}
     assert sorted((o["panel"], o["edge"], o["label"]) for o in extras["openings"]) == [
         ("back", 0, "hem"), ("back", 2, "waist"), ("front", 0, "hem"), ("front", 2, "waist")]
-    assert extras["folds"] == {"front": [{"u_from_cm": 10.0, "u_to_cm": 15.0, "kind": "knife"}]}
+    # a knife pleat is creased at its right edge and laid onto its left (pipeline.pattern.export.marks)
+    assert extras["folds"] == {"front": [{"u_from_cm": 10.0, "u_to_cm": 15.0, "kind": "knife", "fold_u_cm": [15.0],
+                                          "placement_u_cm": [10.0]}]}
     assert load(tmp_path / "skirt.json").spec["garmentdreamer"] == extras  # the loader carries it along
 
 

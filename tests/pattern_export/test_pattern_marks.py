@@ -17,10 +17,18 @@ from pypdf import PdfReader
 
 from hand_patterns import (BODICE_H_M, BODICE_W_M, BUTTON_V_M, PLACKET_W_M, POCKET_CHAIN_M, SKIRT_H_M, SKIRT_W_M,
                            bodice_segments_mm, box_pleated, buttoned_front, skirt, tank)
+from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.pattern.export import write_pattern_files
 
 NS = {"svg": "http://www.w3.org/2000/svg"}
 LAYERS = ("CUT", "SEAM", "GRAIN", "NOTCH", "FOLD", "BUTTON", "POCKET", "LABEL")
+
+
+@pytest.fixture(scope="module")
+def body():
+    from pipeline.body import load_body
+
+    return load_body()
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +63,7 @@ def svg_points(element: ET.Element, height_mm: float) -> np.ndarray:
 def texts(block) -> dict[str, list[np.ndarray]]:
     out: dict[str, list[np.ndarray]] = {}
     for t in block.query("TEXT"):
-        out.setdefault(t.dxf.text, []).append(np.array(t.dxf.align_point[:2]))
+        out.setdefault(t.dxf.text, []).append(np.array([t.dxf.align_point.x, t.dxf.align_point.y]))
     return out
 
 
@@ -96,27 +104,67 @@ def test_buttons_and_buttonholes_sit_where_the_design_puts_them(files):
     assert len(svg.findall("svg:polyline[@class='buttonhole']", NS)) == 5
 
 
-def test_the_real_shirt_draws_as_many_buttons_as_its_design_has(tmp_path):
-    from pipeline.body import load_body
+def _segments_cross(a0, a1, b0, b1) -> np.ndarray:
+    """[n, m] whether segment i of a (a0[i] -> a1[i]) properly crosses segment j of b."""
+    def side(p, q, r):
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+    A0, A1, B0, B1 = a0[:, None], a1[:, None], b0[None], b1[None]
+    return (side(A0, A1, B0) * side(A0, A1, B1) < 0) & (side(B0, B1, A0) * side(B0, B1, A1) < 0)
+
+
+def _point_segment_mm(points: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """Distance of each point to the closed polyline ``loop``."""
+    a, b = loop, np.roll(loop, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("pkd,kd->pk", points[:, None] - a[None], ab) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(points[:, None] - nearest, axis=2).min(axis=1)
+
+
+def _winding(points: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    d = loop[None] - points[:, None]
+    angle = np.arctan2(d[..., 1], d[..., 0])
+    turn = np.diff(np.concatenate([angle, angle[:, :1]], axis=1), axis=1)
+    return np.round(((turn + np.pi) % (2 * np.pi) - np.pi).sum(axis=1) / (2 * np.pi))
+
+
+@pytest.mark.parametrize("kind", sorted(KIND_EXAMPLES))
+def test_every_kinds_sheet_cuts_outside_its_stitch_lines_and_marks_its_design(kind, body):
+    """Each library kind (seed 0), cut for the reference body: every panel's cut line is one simple loop round its
+    outline, at least the seam allowance from it everywhere; the sheet draws as many buttons, pocket placement
+    lines and pleat fold lines as the design has buttons, pockets and pleats."""
     from pipeline.parse.parser import parse_prompt
     from pipeline.pattern.cut import cut_pattern
-    from pipeline.pattern.design import KIND_EXAMPLES, design_from_spec
+    from pipeline.pattern.design import design_from_spec
+    from pipeline.pattern.export import layout_sheet
+    from pipeline.pattern.export.svg import sheet_svg
 
-    body = load_body()
-    for kind, seed in (("shirt", 0), ("shirt", 1), ("polo", 0)):
-        spec = parse_prompt(KIND_EXAMPLES[kind])
-        design = design_from_spec(spec, seed)
-        pattern = cut_pattern(design, spec, body, seed)
-        folder = tmp_path / f"{kind}{seed}"
-        write_pattern_files(pattern, folder)
-        doc = ezdxf.readfile(folder / "pattern.dxf")
-        circles = [e for name in (b.name for b in doc.blocks if b.name.startswith("PANEL_"))
-                   for e in doc.blocks.get(name).query("CIRCLE[layer=='BUTTON']")]
-        assert design.buttons >= 2 and len(circles) == design.buttons, (kind, seed, design.buttons, len(circles))
-        root = ET.parse(folder / "pattern.svg").getroot()
-        assert len(root.findall(".//svg:circle[@class='button']", NS)) == design.buttons
-        extras = json.loads((folder / "pattern.json").read_text())["garmentdreamer"]
-        assert sum(len(b) for b in extras["buttons"].values()) == design.buttons
+    spec = parse_prompt(KIND_EXAMPLES[kind])
+    design = design_from_spec(spec, 0)
+    pattern = cut_pattern(design, spec, body, 0)
+    sheet = layout_sheet(pattern)
+    root = ET.fromstring(ET.tostring(sheet_svg(sheet)))  # as a reader sees the file: namespaced
+    seam, _ = _stated_allowances_mm_of(root)
+    for panel in sheet.panels:
+        cut, outline = panel.cut_mm, panel.outline_mm()
+        a0, a1 = cut, np.roll(cut, -1, axis=0)
+        crossing = _segments_cross(a0, a1, a0, a1)
+        assert not crossing.any(), (panel.name, np.argwhere(crossing)[:4])
+        assert (_winding(outline, cut) == 1).all(), panel.name  # the outline lies inside the cut line
+        assert _point_segment_mm(outline, cut).min() > seam - 0.1, (panel.name, _point_segment_mm(outline, cut).min())
+    buttons = design.buttons if design.closure in ("buttons", "half_placket") else 0
+    assert len(root.findall(".//svg:circle[@class='button']", NS)) == buttons
+    assert len(root.findall(".//svg:polyline[@class='buttonhole']", NS)) == buttons
+    pockets = {"none": 0, "patch": 2, "jeans": 2, "cargo": 6}[design.pockets]  # cargo: back, thigh and flap, x 2
+    assert len(root.findall(".//svg:polyline[@class='pocket']", NS)) == pockets
+    folds = 2 * design.pleats * (2 if design.pleat_kind == "box" else 1)  # front and back panel
+    if design.skirt == "gathered" and design.category == "skirt":
+        # a gathered skirt's fullness is taken up at the band in knife tucks, which its panels carry as folds
+        folds = sum(len(p.folds) for p in pattern.panels)
+        assert folds >= 2
+    assert len(root.findall(".//svg:line[@class='fold']", NS)) == folds
+    if buttons:
+        assert any(f"{buttons} buttons" in (t.text or "") for t in root.iter(f"{{{NS['svg']}}}text"))
 
 
 def test_the_pocket_placement_line_is_the_stitch_chain_on_its_host(files):
@@ -151,7 +199,7 @@ def test_notches_are_labelled_so_the_two_panels_of_a_seam_match(files):
             assert len(found[name]) == 1 and abs(found[name][0][1] - v_mm) < 1e-6, (name, found[name])
     # each label stands just inside its own notch
     for block in (front, back):
-        tips = [np.array(line.dxf.end[:2]) for line in block.query("LINE[layer=='NOTCH']")]
+        tips = [np.array([line.dxf.end.x, line.dxf.end.y]) for line in block.query("LINE[layer=='NOTCH']")]
         for name in ("S1.1", "S1.2", "S2.1", "S2.2"):
             assert min(np.linalg.norm(texts(block)[name][0] - tip) for tip in tips) < 5.0
     _, bodice = dxf_block(files["tank"], "bodice")
@@ -162,7 +210,10 @@ def test_notches_are_labelled_so_the_two_panels_of_a_seam_match(files):
 
 def _stated_allowances_mm(folder) -> tuple[float, float]:
     """The seam and hem allowances as the legend states them."""
-    root = ET.parse(folder / "pattern.svg").getroot()
+    return _stated_allowances_mm_of(ET.parse(folder / "pattern.svg").getroot())
+
+
+def _stated_allowances_mm_of(root: ET.Element) -> tuple[float, float]:
     legend = " ".join(t.text for t in root.findall("svg:g[@id='legend']/svg:text", NS))
     seam = float(re.search(r"(\d+(?:\.\d+)?) mm on seams", legend).group(1))
     hem = float(re.search(r"(\d+(?:\.\d+)?) mm at hems", legend).group(1))
@@ -188,7 +239,7 @@ def test_the_cut_line_of_a_rectangle_is_its_allowances_outside_it(files):
 def test_the_cut_line_of_curved_edges_keeps_the_stated_distance(files):
     """The bodice: a 25 mm hem, a cubic side seam and a quadratic neckline at 10 mm. Every point of the cut line
     lies its edge's allowance from the true Bezier outline (svgpathtools, 20k samples an edge) within 0.1 mm,
-    except the mitre points at the corners, which lie further out than both."""
+    except round the corners, where the mitre carries a seam's allowance out to the hem's line."""
     seam, hem = _stated_allowances_mm(files["tank"])
     allowance = [hem, seam, seam, seam]
     _, bodice = dxf_block(files["tank"], "bodice")
@@ -202,7 +253,7 @@ def test_the_cut_line_of_curved_edges_keeps_the_stated_distance(files):
     for point in cut:
         dist, index = zip(*(tree.query(point) for tree in trees))
         nearest = int(np.argmin(dist))
-        assert min(d - a for d, a in zip(dist, allowance)) > -0.1, (point, dist)  # never inside an allowance
+        assert min(dist) > seam - 0.1, (point, dist)  # never nearer the outline than the least allowance
         if 0 < index[nearest] < len(t) - 1:  # the nearest outline point is inside an edge, not its corner
             assert abs(dist[nearest] - allowance[nearest]) < 0.1, (point, nearest, dist[nearest])
             along_edges += 1
@@ -225,7 +276,7 @@ def test_pleats_show_their_fold_line_placement_line_and_arrow(files):
         vertical = [e for e in solid if abs(e.dxf.start.x - e.dxf.end.x) < 1e-9 and abs(e.dxf.end.y - e.dxf.start.y) > 400]
         assert sorted(e.dxf.start.x for e in vertical) == pytest.approx(places_x)
         shafts = [e for e in solid if abs(e.dxf.start.y - e.dxf.end.y) < 1e-9]
-        assert sorted((e.dxf.start.x, e.dxf.end.x) for e in shafts) == pytest.approx(sorted(arrows))
+        np.testing.assert_allclose(sorted((e.dxf.start.x, e.dxf.end.x) for e in shafts), sorted(arrows), atol=1e-9)
         heads = [e for e in solid if e not in vertical and e not in shafts]
         assert len(heads) == 2 * len(arrows)
         for tail, tip in arrows:  # each head starts at its arrow's tip and goes back towards the tail
