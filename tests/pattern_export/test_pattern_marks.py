@@ -193,19 +193,25 @@ def test_notches_are_labelled_so_the_two_panels_of_a_seam_match(files):
     _, front = dxf_block(files["skirt"], "front")
     _, back = dxf_block(files["skirt"], "back")
     for block in (front, back):
-        found = texts(block)
         assert len(block.query("LINE[layer=='NOTCH']")) == 4
         for name, v_mm in (("S1.1", 10.0), ("S1.2", 490.0), ("S2.1", 490.0), ("S2.2", 10.0)):
-            assert len(found[name]) == 1 and abs(found[name][0][1] - v_mm) < 1e-6, (name, found[name])
-    # each label stands just inside its own notch
-    for block in (front, back):
-        tips = [np.array([line.dxf.end.x, line.dxf.end.y]) for line in block.query("LINE[layer=='NOTCH']")]
-        for name in ("S1.1", "S1.2", "S2.1", "S2.2"):
-            assert min(np.linalg.norm(texts(block)[name][0] - tip) for tip in tips) < 5.0
+            assert abs(_labelled_notch(block, name)[1] - v_mm) < 1e-6, name
     _, bodice = dxf_block(files["tank"], "bodice")
     _, tank_back = dxf_block(files["tank"], "back")
-    assert abs(texts(bodice)["S2.1"][0][1] - (BODICE_H_M * 1000 - 10)) < 1e-6
-    assert abs(texts(tank_back)["S2.1"][0][1] - 10.0) < 1e-6
+    assert abs(_labelled_notch(bodice, "S2.1")[1] - (BODICE_H_M * 1000 - 10)) < 1e-6
+    assert abs(_labelled_notch(tank_back, "S2.1")[1] - 10.0) < 1e-6
+
+
+def _labelled_notch(block, name: str) -> np.ndarray:
+    """Where on the outline the notch that the label ``name`` stands beside is cut (its label is 8 mm from its tip
+    along the edge; the next notch is further)."""
+    (at,) = texts(block)[name]
+    lines = block.query("LINE[layer=='NOTCH']")
+    tips = np.array([[e.dxf.end.x, e.dxf.end.y] for e in lines])
+    distance = np.linalg.norm(tips - at, axis=1)
+    nearest = int(np.argmin(distance))
+    assert distance[nearest] == pytest.approx(8.0) and np.sort(distance)[1] > 8.5, (name, distance)
+    return np.array([lines[nearest].dxf.start.x, lines[nearest].dxf.start.y])
 
 
 def _stated_allowances_mm(folder) -> tuple[float, float]:

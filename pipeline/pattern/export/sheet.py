@@ -41,6 +41,8 @@ NAME_TEXT_MM = 12.0
 EDGE_TEXT_MM = 6.0
 EDGE_TEXT_INSET_MM = 9.0
 NOTCH_TEXT_MM = 4.0
+NOTCH_TEXT_SHIFT_MM = 8.0
+"""A notch's label sits this far along its edge from the notch, towards the edge's middle."""
 MARK_TEXT_MM = 4.0
 LEGEND_TEXT_MM = 5.0
 LEGEND_LINE_MM = 8.0
@@ -261,11 +263,15 @@ def _edge_marks(panel: PatternPanel, edges: list[EdgePath], notch_labels: dict[t
         names = notch_labels.get((panel.name, i))
         if names is not None:
             inset = min(NOTCH_INSET_MM, total / 4)
-            for s, text in zip((inset, total - inset), names):
+            shift = min(NOTCH_TEXT_SHIFT_MM, total / 2 - inset)
+            for s, towards_middle, text in zip((inset, total - inset), (shift, -shift), names):
                 point, tangent = _at_length(poly, s)
                 inward = np.array([-tangent[1], tangent[0]])  # outlines run counter-clockwise: inside is left
                 notches.append((point, point + NOTCH_LEN_MM * inward))
-                labels.append(Label(text, point + (NOTCH_LEN_MM + NOTCH_TEXT_MM) * inward, NOTCH_TEXT_MM, "notch"))
+                # the label beside its notch's tip, towards the edge's middle: clear of the next edge's notch
+                at, at_tangent = _at_length(poly, s + towards_middle)
+                labels.append(Label(text, at + NOTCH_LEN_MM * np.array([-at_tangent[1], at_tangent[0]]),
+                                    NOTCH_TEXT_MM, "notch"))
             labels.append(Label(names[0].split(".")[0], mid + EDGE_TEXT_INSET_MM * inward_mid, EDGE_TEXT_MM, "stitch"))
         elif edge.label:
             labels.append(Label(edge.label, mid + EDGE_TEXT_INSET_MM * inward_mid, EDGE_TEXT_MM, "opening"))

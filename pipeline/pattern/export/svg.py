@@ -14,18 +14,18 @@ from pipeline.pattern.export.sheet import Label, Sheet, SheetPanel
 
 SVG_NS = "http://www.w3.org/2000/svg"
 STYLE = """
-path, line, circle, polyline { vector-effect: non-scaling-stroke; }
-.seam { fill: #f6e7ea; stroke: #333; stroke-width: 1.5; }
-.cut { fill: none; stroke: #333; stroke-width: 1; stroke-dasharray: 8 4; }
-.grain { stroke: #1f5f99; stroke-width: 1.2; }
-.notch { stroke: #c0392b; stroke-width: 1.5; }
-.fold { stroke: #555; stroke-width: 1.2; stroke-dasharray: 6 3; }
-.place, .pleat-arrow { stroke: #555; stroke-width: 1.2; }
-.button { fill: none; stroke: #6c3483; stroke-width: 1.2; }
-.buttonhole { fill: none; stroke: #6c3483; stroke-width: 1.5; }
-.pocket { fill: none; stroke: #117a65; stroke-width: 1.5; stroke-dasharray: 2 2; }
+path, line, circle, polyline, polygon { vector-effect: non-scaling-stroke; }
+path.seam { fill: #f6e7ea; stroke: #333; stroke-width: 1.5; }
+polygon.cut { fill: none; stroke: #333; stroke-width: 1; stroke-dasharray: 8 4; }
+line.grain { stroke: #1f5f99; stroke-width: 1.2; }
+line.notch { stroke: #c0392b; stroke-width: 1.5; }
+line.fold { stroke: #555; stroke-width: 1.2; stroke-dasharray: 6 3; }
+line.place, line.pleat-arrow { stroke: #555; stroke-width: 1.2; }
+circle.button { fill: none; stroke: #6c3483; stroke-width: 1.2; }
+polyline.buttonhole { fill: none; stroke: #6c3483; stroke-width: 1.5; }
+polyline.pocket { fill: none; stroke: #117a65; stroke-width: 1.5; stroke-dasharray: 2 2; }
 .scale line { stroke: #000; stroke-width: 1.5; }
-text { font-family: sans-serif; fill: #222; }
+text { font-family: sans-serif; fill: #222; stroke: none; }
 text.stitch, text.notch { fill: #c0392b; }
 text.opening, text.fold { fill: #666; font-style: italic; }
 text.button { fill: #6c3483; }
