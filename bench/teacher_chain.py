@@ -1,12 +1,14 @@
 """The chain scored against the embedded guide's teacher, per garment kind and seed (``bench.deform --teacher``,
 ``bench.texture --teacher``).
 
-Each case: the prompt of ``pipeline.pattern.design.KIND_EXAMPLES[kind]``, its field template (the distance-field
-template at the preset's budget: seconds, where a sewn one costs 20-60 s), the embedded guide built on it, and then
-either the splats stage (``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what
-perfect Gaussians would give: isolates the deformer), then the deform and texture stages of the preset. Scored:
-Chamfer (mm) and normal angle (deg) of template, coarse and fine to the teacher; the texture's PSNR against the
-teacher's albedo in the garment's UVs (and a flat colour's); each stage's seconds; each stage's ``kept_input``.
+Each case: the prompt of ``pipeline.pattern.design.KIND_EXAMPLES[kind]`` (or ``--prompts``), its template (the
+product's default, sewn from its pattern by the template stage: 15-60 s; ``--template field``: the distance-field
+template at the preset's budget, seconds), the embedded guide built on it, and then either the splats stage
+(``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what perfect Gaussians would
+give: isolates the deformer), then the deform and texture stages of the preset (the texture once per
+``--delight`` mode, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
+fine to the teacher; the texture's PSNR against the teacher's albedo in the garment's UVs (and a flat colour's);
+each stage's seconds; what each stage handed on.
 """
 
 from __future__ import annotations
@@ -23,8 +25,11 @@ TEACHER_VIEW_PX = 256
 FOV_DEG = 40.0
 
 
-def make_job(folder: Path, prompt: str, seed: int, preset: str) -> dict:
-    """spec.json and the field template of ``prompt`` in ``folder``; returns its seconds and the template's size."""
+def make_job(folder: Path, prompt: str, seed: int, preset: str, template: str = "pattern") -> dict:
+    """spec.json and the template of ``prompt`` in ``folder`` (``template``: ``pattern``, sewn by the template
+    stage, or ``field``); returns its seconds and the template's size."""
+    if template == "pattern":
+        return sewn_job(folder, prompt, seed, preset)
     from pipeline.body import load_body
     from pipeline.parse.parser import parse_prompt
     from pipeline.presets import get_preset
@@ -39,7 +44,26 @@ def make_job(folder: Path, prompt: str, seed: int, preset: str) -> dict:
     write_template_ply(folder / "template.ply", template.vertices, template.faces)
     write_openings(folder / "template.openings.json", spec.category, template.openings)
     return {"template_s": round(time.perf_counter() - started, 2), "template_vertices": int(len(template.vertices)),
-            "details": list(spec.details), "category": spec.category}
+            "details": list(spec.details), "category": spec.category, "template_method": "field"}
+
+
+def sewn_job(folder: Path, prompt: str, seed: int, preset: str) -> dict:
+    """The parse and template stages with ``template=pattern`` in ``folder`` (the product's default template)."""
+    from pipeline.registry import get_stage
+    from pipeline.runner import run_one_stage
+    from pipeline.stage import JobParams
+
+    folder.mkdir(parents=True, exist_ok=True)
+    params = JobParams(prompt=prompt, seed=seed, preset=preset, options={"template": "pattern"})
+    started = time.perf_counter()
+    for stage in ("parse", "template"):
+        run_one_stage(get_stage(stage), folder, params)
+    seconds = time.perf_counter() - started
+    metrics = json.loads((folder / "metrics.json").read_text())
+    spec = json.loads((folder / "spec.json").read_text())
+    return {"template_s": round(seconds, 2), "template_vertices": metrics["template"].get("vertices"),
+            "details": list(spec.get("details", [])), "category": spec.get("category"),
+            "template_method": metrics["template"].get("method")}
 
 
 def teacher_views(folder: Path, seed: int, preset: str) -> float:
@@ -63,16 +87,42 @@ def teacher_views(folder: Path, seed: int, preset: str) -> float:
     return round(time.perf_counter() - started, 2)
 
 
-def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path) -> dict:
-    """One kind and seed through the chain; its figures."""
+def run_texture(folder: Path, params, delight: str) -> tuple[dict, float]:
+    """The texture stage with ``TextureConfig.delight = delight``: its metrics and seconds."""
+    import dataclasses
+
+    from pipeline import presets
+    from pipeline.registry import get_stage
+    from pipeline.runner import run_one_stage
+
+    preset = presets.PRESETS[params.preset]
+    patched = dataclasses.replace(preset, texture=dataclasses.replace(preset.texture, delight=delight))
+    presets.PRESETS[params.preset] = patched
+    try:
+        started = time.perf_counter()
+        result = run_one_stage(get_stage("texture"), folder, params)
+        return dict(result.metrics), round(time.perf_counter() - started, 2)
+    finally:
+        presets.PRESETS[params.preset] = preset
+
+
+def texture_figures(t: dict, seconds: float) -> dict:
+    """The texture stage's figures the table reports."""
+    return {**t.get("teacher", {}), "held_out_psnr_db": t.get("held_out_psnr_db"), "handed_on": t.get("handed_on"),
+            "self_check": t.get("self_check"), "lighting": t.get("lighting"), "texture_s": seconds}
+
+
+def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
+             template: str = "pattern", delight: tuple[str, ...] = ("views",)) -> dict:
+    """One kind (or ``prompt``) and seed through the chain; its figures."""
     from pipeline.pattern.design import KIND_EXAMPLES
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
     from pipeline.stage import JobParams
 
-    prompt = KIND_EXAMPLES[kind]
-    folder = root / f"{kind.replace(' ', '_')}_{seed}"
-    row: dict = {"kind": kind, "prompt": prompt, "seed": seed, **make_job(folder, prompt, seed, preset)}
+    prompt = prompt or KIND_EXAMPLES[kind]
+    folder = root / f"{kind.replace(' ', '_')}_{seed}_{abs(hash(prompt)) % 10_000}"
+    row: dict = {"kind": kind, "prompt": prompt, "seed": seed, **make_job(folder, prompt, seed, preset, template)}
     params = JobParams(prompt=prompt, seed=seed, preset=preset)
     if splats:
         started = time.perf_counter()
@@ -80,40 +130,49 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path) -> dic
         row["splats_s"] = round(time.perf_counter() - started, 2)
     else:
         row["teacher_views_s"] = teacher_views(folder, seed, preset)
-    for stage in ("deform", "texture"):
-        started = time.perf_counter()
-        run_one_stage(get_stage(stage), folder, params)
-        row[f"{stage}_s"] = round(time.perf_counter() - started, 2)
+    started = time.perf_counter()
+    run_one_stage(get_stage("deform"), folder, params)
+    row["deform_s"] = round(time.perf_counter() - started, 2)
+    row["texture_by_delight"] = {}
+    for mode in delight:
+        t, seconds = run_texture(folder, params, mode)
+        row["texture_by_delight"][mode] = texture_figures(t, seconds)
     metrics = json.loads((folder / "metrics.json").read_text())
     if splats:
         s = metrics["splats"]
         row["splats"] = {k: s.get(k) for k in ("heldout_psnr_db", "mask_iou", "kept_input")}
-    d, t = metrics["deform"], metrics["texture"]
+    d = metrics["deform"]
     row["teacher"] = d.get("teacher", {})
+    row["deform_handed_on"] = d.get("handed_on")
     row["deform_kept_input"] = d.get("kept_input")
     row["self_check"] = d.get("self_check", {})
-    row["texture"] = {**t.get("teacher", {}), "held_out_psnr_db": t.get("held_out_psnr_db")}
+    row["texture"] = row["texture_by_delight"][delight[-1]]
+    row["texture_s"] = row["texture"]["texture_s"]
     return row
 
 
-def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool) -> dict:
-    """Every kind x seed; prints one line per case and returns the figures."""
-    figures: dict = {"preset": preset, "template": "field", "views": "splats stage" if splats else "teacher renders",
-                     "seeds": seeds, "load_average": list(os.getloadavg()), "cases": []}
-    print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'fine':>6} {'kept':>5} "
-          f"{'tex dB':>6} {'flat dB':>7} {'deform s':>8} {'texture s':>9}")
+def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, prompts: list[str] | None = None,
+              template: str = "pattern", delight: tuple[str, ...] = ("views",)) -> dict:
+    """Every kind x seed (``prompts[i]`` replacing kind i's example prompt); prints one line per case and texture
+    mode, and returns the figures."""
+    figures: dict = {"preset": preset, "template": template, "views": "splats stage" if splats else "teacher renders",
+                     "seeds": seeds, "delight": list(delight), "load_average": list(os.getloadavg()), "cases": []}
+    print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'fine':>6} {'out':>8} "
+          f"{'delight':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} {'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
     with tempfile.TemporaryDirectory() as root:
-        for kind in kinds:
+        for i, kind in enumerate(kinds):
+            prompt = prompts[i] if prompts and i < len(prompts) else None
             for seed in seeds:
-                row = run_case(kind, seed, preset, splats, Path(root))
+                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, delight)
                 figures["cases"].append(row)
-                t, x = row["teacher"], row["texture"]
-                print(f"{kind:<18} {seed:>4} {t['template']['chamfer_mm']:7.2f} {t['coarse']['chamfer_mm']:7.2f} "
-                      f"{t['fine']['chamfer_mm']:7.2f} {t['template']['normal_angle_deg']:7.2f} "
-                      f"{t['fine']['normal_angle_deg']:6.2f} {str(row['deform_kept_input'])[0]:>5} "
-                      f"{x.get('psnr_vs_albedo_db', float('nan')):6.2f} "
-                      f"{x.get('flat_colour_psnr_vs_albedo_db', float('nan')):7.2f} {row['deform_s']:8.1f} "
-                      f"{row['texture_s']:9.1f}", flush=True)
+                t = row["teacher"]
+                for mode, x in row["texture_by_delight"].items():
+                    print(f"{kind:<18} {seed:>4} {t['template']['chamfer_mm']:7.2f} {t['coarse']['chamfer_mm']:7.2f} "
+                          f"{t['fine']['chamfer_mm']:7.2f} {t['template']['normal_angle_deg']:7.2f} "
+                          f"{t['fine']['normal_angle_deg']:6.2f} {str(row['deform_handed_on']):>8} {mode:>7} "
+                          f"{x.get('psnr_vs_albedo_db', float('nan')):6.2f} "
+                          f"{x.get('flat_colour_psnr_vs_albedo_db', float('nan')):7.2f} {str(x['handed_on']):>7} "
+                          f"{row['template_s']:6.1f} {row['deform_s']:8.1f} {x['texture_s']:9.1f}", flush=True)
     figures["load_average_end"] = list(os.getloadavg())
     return figures
 
@@ -125,6 +184,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--kinds", default="", help="with --teacher: comma-separated KINDS (default: all)")
     parser.add_argument("--teacher-seeds", default="0,1,2", help="with --teacher: job seeds")
     parser.add_argument("--splats", action="store_true", help="with --teacher: the real splats stage makes the views")
+    parser.add_argument("--template", choices=("pattern", "field"), default="pattern",
+                        help="with --teacher: the sewn template (the product's default) or the distance-field one")
+    parser.add_argument("--prompts", default="", help="with --teacher: ';'-separated prompts, one per --kinds entry "
+                        "in order, in place of the kinds' example prompts")
+    parser.add_argument("--delight", default="views", help="with --teacher: comma-separated texture.delight modes "
+                        "(views, mesh, off), each a run of the texture stage on the same deformed mesh")
 
 
 def main_teacher(args) -> None:
@@ -134,4 +199,7 @@ def main_teacher(args) -> None:
     if unknown := set(kinds) - set(KINDS):
         raise SystemExit(f"--kinds: unknown {sorted(unknown)}; expected some of {', '.join(KINDS)}")
     seeds = [int(s) for s in args.teacher_seeds.split(",") if s.strip()]
-    print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats), default=float))
+    prompts = [p.strip() for p in args.prompts.split(";") if p.strip()]
+    delight = tuple(m.strip() for m in args.delight.split(",") if m.strip())
+    print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
+                               delight), default=float))

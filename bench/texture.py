@@ -64,8 +64,9 @@ def bench_fit_step(repeats: int) -> dict[str, float]:
 
     config = dataclasses.replace(get_preset("draft").texture, iterations=10)
     gen = torch.Generator().manual_seed(1)
+    normals = torch.nn.functional.normalize(torch.randn(200000, 3, generator=gen), dim=-1)
     samples = PixelSamples(torch.rand(200000, 3, generator=gen), torch.rand(200000, 3, generator=gen),
-                           torch.zeros(200000, dtype=torch.int64))
+                           torch.zeros(200000, dtype=torch.int64), normals, torch.ones(200000))
     field = TextureField(config, np.zeros(3), 1.0)
     return {"fit_step_draft_s": median_seconds(lambda: fit_field(field, samples, config), repeats, warmup=1)
             / config.iterations}

@@ -289,6 +289,10 @@ class TextureConfig:
     turntable_size_px: int = 256
     normal_map: bool = True
     """Bake a tangent-space normal map from views.npz's normals into the same UVs (texture_normal.png)."""
+    delight: str = "views"
+    """Divide the views' lighting out of the texture (``pipeline.texture.lighting``): ``views`` fits the shading
+    at the views' own normals (relief finer than the mesh included, as texture_normal.png carries it), ``mesh`` at
+    the mesh's, ``off`` bakes the lit colours as they are (radiance, what the stage did before)."""
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 """Fitting the NeTF to the Gaussian renders through the mesh rasterizer (paper §3.4, the reconstruction loss).
 
 The mesh does not move in this stage, so every training view is rasterized once: each garment pixel becomes a
-(surface point, target colour) pair and the fit draws batches of pairs, an MSE on colour per step.
+(surface point, normal, target colour) triple and the fit draws batches of them, an MSE on colour per step. Where
+the samples carry the views' shading (``pipeline.texture.lighting``) the field is albedo and is lit by it before
+the comparison, so the lit views' shading stays out of the texture.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pipeline.presets import TextureConfig
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import rasterize
 from pipeline.texture.field import TextureField
+from pipeline.texture.lighting import mesh_vertex_normals, pixel_normals, relit_srgb
 
 
 @dataclass
@@ -26,11 +29,17 @@ class PixelSamples:
         points_m: ``[P, 3]`` float32 surface points under the pixel centres.
         rgb: ``[P, 3]`` float32 target colours in [0, 1].
         view: ``[P]`` int64 view each pixel came from.
+        normals: ``[P, 3]`` float32 unit normals facing the pixel's camera: the view's own where it has one, else
+            the mesh's.
+        shade: ``[P]`` float32 grey shading the pixel was lit with, or None (the field is fitted to the colours
+            as they are).
     """
 
     points_m: torch.Tensor
     rgb: torch.Tensor
     view: torch.Tensor
+    normals: torch.Tensor
+    shade: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return int(self.points_m.shape[0])
@@ -38,15 +47,17 @@ class PixelSamples:
 
 @torch.no_grad()
 def surface_samples(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras, rgb: torch.Tensor,
-                    mask: torch.Tensor, chunk: int = 8) -> PixelSamples:
+                    mask: torch.Tensor, view_normals: torch.Tensor | None = None, chunk: int = 8) -> PixelSamples:
     """Rasterize ``verts_m [V, 3]`` into each view; keep pixels the mesh covers where ``mask [B, H, W]`` > 0.5.
 
-    ``rgb [B, H, W, 3]`` are the Gaussian renders the colours are read from.
+    ``rgb [B, H, W, 3]`` are the Gaussian renders the colours are read from; ``view_normals [B, H, W, 3]``
+    (optional) their unit normals, which hold relief finer than the mesh; a pixel without one takes the mesh's.
     """
     if rgb.shape[:3] != mask.shape or rgb.shape[0] != len(cameras):
         raise InvalidInput(f"views: rgb {list(rgb.shape)} and mask {list(mask.shape)} do not match "
                            f"{len(cameras)} cameras", field="views.npz")
-    points, colours, views = [], [], []
+    points, colours, views, normals = [], [], [], []
+    vertex_normals = mesh_vertex_normals(verts_m, faces)
     for start in range(0, len(cameras), chunk):
         index = list(range(start, min(start + chunk, len(cameras))))
         raster = rasterize(verts_m, faces, cameras=cameras[index])
@@ -57,10 +68,22 @@ def surface_samples(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras
         flat_rgb = rgb[index].reshape(len(index), -1, 3)
         flat_mask = mask[index].reshape(len(index), -1)
         keep = flat_mask[view_local, pixel] > 0.5
+        facing = pixel_normals(verts_m, vertex_normals, raster, cameras[index],
+                               None if view_normals is None else view_normals[index])
         points.append(surface[keep].float())
         colours.append(flat_rgb[view_local, pixel][keep].float())
         views.append(view_local[keep] + start)
-    return PixelSamples(torch.cat(points), torch.cat(colours), torch.cat(views))
+        normals.append(facing[keep])
+    return PixelSamples(torch.cat(points), torch.cat(colours), torch.cat(views), torch.cat(normals))
+
+
+def predicted_rgb(field: TextureField, samples: PixelSamples, pick: torch.Tensor) -> torch.Tensor:
+    """``[K, 3]`` the colours the field predicts for samples ``pick [K]``: lit by their shading when they carry
+    one (the field then holds albedo), else the field as it is."""
+    colour = field(samples.points_m[pick])
+    if samples.shade is None:
+        return colour
+    return relit_srgb(colour, samples.shade[pick])
 
 
 @dataclass
@@ -86,7 +109,7 @@ def fit_field(field: TextureField, samples: PixelSamples, config: TextureConfig,
     started = time.perf_counter()
     for step in range(config.iterations):
         pick = torch.randint(0, len(samples), (batch,), generator=gen)
-        loss = torch.nn.functional.mse_loss(field(samples.points_m[pick]), samples.rgb[pick])
+        loss = torch.nn.functional.mse_loss(predicted_rgb(field, samples, pick), samples.rgb[pick])
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()

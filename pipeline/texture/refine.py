@@ -17,7 +17,7 @@ import torch
 from pipeline.presets import Preset
 from pipeline.render.cameras import orbit_cameras
 from pipeline.texture.field import TextureField
-from pipeline.texture.fit import PixelSamples, render_field
+from pipeline.texture.fit import PixelSamples, predicted_rgb, render_field
 from pipeline.texture.views import Framing
 
 
@@ -63,7 +63,7 @@ def refine_with_vsd(
         image = render_field(field, verts_m, faces, cams, guidance.background_rgb)
         vsd = guidance.image_loss(image.permute(0, 3, 1, 2), step / max(iterations, 1))
         pick = torch.randint(0, len(samples), (batch,), generator=gen)
-        recon = torch.nn.functional.mse_loss(field(samples.points_m[pick]), samples.rgb[pick])
+        recon = torch.nn.functional.mse_loss(predicted_rgb(field, samples, pick), samples.rgb[pick])
         optimizer.zero_grad(set_to_none=True)
         (vsd.total + recon).backward()
         optimizer.step()

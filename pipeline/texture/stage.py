@@ -2,6 +2,11 @@
 
 Writes ``textured.ply`` (the mesh split along UV seams, per-vertex ``s``/``t`` with v up), its openings file
 and ``texture.png``, which the export stage embeds; ``netf.pt`` (the field's weights) and ``turntable.webp``.
+
+The texture is albedo, glTF's base colour: the views' lighting (a grey SH2 function of the normal, fitted to the
+training pixels, ``pipeline.texture.lighting``) is divided out by fitting the field through it, and the held-out
+scores light the texture the same way. The stage then checks its own output: where one flat colour scores better
+on the held-out views than the baked texture, the flat colour goes out (``handed_on``, ``self_check``).
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import numpy as np
 import torch
 from PIL import Image
 
+from pipeline.errors import InvalidInput
 from pipeline.export.mesh_source import MESH_SOURCES, choose_source, load_garment
 from pipeline.guidance.registry import preset_for_guidance
 from pipeline.presets import TextureConfig
@@ -22,7 +28,8 @@ from pipeline.render.mesh_raster import rasterize
 from pipeline.stage import StageContext, StageResult
 from pipeline.texture.bake import bake_texture
 from pipeline.texture.field import TextureField, save_field
-from pipeline.texture.fit import fit_field, render_field, surface_samples
+from pipeline.texture.fit import PixelSamples, fit_field, render_field, surface_samples
+from pipeline.texture.lighting import Shading, fit_shading, mesh_vertex_normals, relit_srgb, shade_images
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
 from pipeline.texture.normal_map import ViewNormals, bake_normal_map, held_out_normal_error_deg, vertex_tangents
@@ -73,6 +80,48 @@ def edge_band(verts_m: torch.Tensor, faces: torch.Tensor, cameras, both: torch.T
     return torch.from_numpy(region & ~interior)
 
 
+DELIGHT_MODES = ("views", "mesh", "off")
+"""``TextureConfig.delight``: where the shading is read (the views' normals, the mesh's), or not divided out."""
+
+
+def views_shading(config: TextureConfig, samples: PixelSamples, verts: torch.Tensor, faces: torch.Tensor
+                  ) -> Shading | None:
+    """The lighting the training views carry (``pipeline.texture.lighting``), or None with ``delight=off``."""
+    if config.delight not in DELIGHT_MODES:
+        raise InvalidInput(f"texture.delight: expected one of {', '.join(DELIGHT_MODES)}, got {config.delight!r}",
+                           field="texture.delight")
+    if config.delight == "off":
+        return None
+    return fit_shading(samples.normals, samples.rgb, mesh_vertex_normals(verts, faces))
+
+
+def lit_like_views(image: torch.Tensor, shade: torch.Tensor | None) -> torch.Tensor:
+    """Renders of the texture ``[B, H, W, 3]`` under the views' shading ``[B, H, W]`` (as they are without one)."""
+    return image if shade is None else relit_srgb(image, shade)
+
+
+def choose_texture(uv_mesh: UVMesh, baked: np.ndarray, filled: np.ndarray, held_out: ViewSet,
+                   shade: torch.Tensor | None, both: torch.Tensor) -> tuple[str, np.ndarray, dict[str, Any]]:
+    """The stage's self-check: the baked texture against its fallback, one flat colour (the texture's mean over
+    its charts), both under the views' shading on the held-out views; the better one goes out (``handed_on``)."""
+    flat = np.round(baked[filled].mean(0) * 255.0) / 255.0
+    candidates = {"texture": baked, "flat": np.broadcast_to(flat, baked.shape).astype(np.float32)}
+    figures: dict[str, Any] = {}
+    for name, image in candidates.items():
+        rendered, _ = render_textured(uv_mesh, image, held_out.cameras)
+        figures[name] = {"held_out_psnr_db": round(psnr_db(lit_like_views(rendered, shade), held_out.rgb, both), 3)}
+    handed = "texture" if figures["texture"]["held_out_psnr_db"] >= figures["flat"]["held_out_psnr_db"] else "flat"
+    return handed, candidates[handed], figures
+
+
+def lighting_metrics(shading: Shading | None, samples: PixelSamples, config: TextureConfig) -> dict[str, Any]:
+    """What was divided out: the mode, the SH coefficients and the spread of the shading over the training pixels."""
+    if shading is None:
+        return {"delight": "off"}
+    return {"delight": config.delight, "sh2": [round(c, 5) for c in shading.coefficients],
+            **shading.spread(samples.normals)}
+
+
 def untextured_sources():
     """The mesh stages' outputs, most refined first (never this stage's own textured.ply)."""
     return tuple(s for s in MESH_SOURCES if s.texture_file is None)
@@ -98,13 +147,20 @@ def _openings_header(path: Path) -> dict[str, Any]:
     return {k: v for k, v in data.items() if k != "openings"} if isinstance(data, dict) else {}
 
 
-def turntable(mesh: UVMesh, texture: np.ndarray, framing: Framing, config: TextureConfig) -> torch.Tensor:
-    """Frames ``[N, S, S, 3]`` of the textured mesh turning once, seen from 10 deg above."""
+def turntable(mesh: UVMesh, texture: np.ndarray, framing: Framing, config: TextureConfig,
+              shading: Shading | None = None) -> torch.Tensor:
+    """Frames ``[N, S, S, 3]`` of the textured mesh turning once, seen from 10 deg above, lit by ``shading`` at
+    the mesh's normals (the texture is albedo; unlit it would look flat) or, without one, as the texture is."""
     azim = np.arange(config.turntable_frames) * (360.0 / config.turntable_frames)
     cams = orbit_cameras(10.0, azim, framing.distance_m, framing.fov_deg, config.turntable_size_px, framing.target)
+    verts = torch.as_tensor(mesh.vertices_m, dtype=torch.float32)
+    faces = torch.as_tensor(mesh.faces)
     frames = []
     for start in range(0, len(cams), 6):
-        frames.append(render_textured(mesh, texture, cams[list(range(start, min(start + 6, len(cams))))])[0])
+        part = cams[list(range(start, min(start + 6, len(cams))))]
+        image = render_textured(mesh, texture, part)[0]
+        shade = None if shading is None else shade_images(verts, faces, part, shading)
+        frames.append(lit_like_views(image, shade))
     return torch.cat(frames)
 
 
@@ -189,7 +245,12 @@ def run_texture(ctx: StageContext) -> StageResult:
     ctx.progress(0.02, f"texturing {garment.source}")
 
     train, held_out = training_and_held_out(ctx.workdir, config.train_views, config.held_out_views, seed)
-    samples = surface_samples(verts, faces, train.cameras, train.rgb, train.mask)
+    from_views = config.delight == "views"
+    samples = surface_samples(verts, faces, train.cameras, train.rgb, train.mask,
+                              train.normals if from_views else None)
+    shading = views_shading(config, samples, verts, faces)
+    if shading is not None:  # the field is fitted as albedo, lit by the views' shading
+        samples.shade = shading.of(samples.normals)
     ctx.progress(0.1, f"{len(samples)} garment pixels from {len(train)} views")
 
     field = TextureField.around(garment.vertices, config, seed)
@@ -203,7 +264,7 @@ def run_texture(ctx: StageContext) -> StageResult:
 
     uv_mesh, uv_layout = garment_uv_mesh(ctx.workdir, garment.vertices, garment.faces, config.texture_size_px)
     texture, filled = bake_texture(field.colours, uv_mesh, config.texture_size_px, config.gutter_px)
-    Image.fromarray((np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
+    baked = (np.clip(texture, 0, 1) * 255 + 0.5).astype(np.uint8).astype(np.float32) / 255.0  # what the PNG holds
     normal_metrics, normal_written = (bake_normals(ctx, uv_mesh, verts, faces, held_out) if config.normal_map
                                       else ({}, False))
     if not normal_written:  # an earlier run's map would not fit this run's UVs
@@ -212,15 +273,19 @@ def run_texture(ctx: StageContext) -> StageResult:
     write_textured_mesh(uv_mesh, split_openings(garment.openings, uv_mesh.source_vertex), header, ctx.workdir)
     ctx.progress(0.8, "texture baked")
 
-    # Score what the exports carry: the 8-bit PNG on the UV mesh, against Gaussian renders it never saw.
-    baked = np.asarray(Image.open(ctx.path(TEXTURE_FILE)).convert("RGB"), dtype=np.float32) / 255.0
-    rendered, coverage = render_textured(uv_mesh, baked, held_out.cameras)
+    # Score what the exports carry: the 8-bit texture on the UV mesh, lit as the views were, against Gaussian
+    # renders it never saw; then hand on the texture or, where it does worse there, one flat colour.
+    held_shade = None if shading is None else shade_images(verts, faces, held_out.cameras, shading,
+                                                           held_out.normals if from_views else None)
+    both = (render_textured(uv_mesh, baked, held_out.cameras)[1] > 0) & (held_out.mask > 0)
+    handed_on, baked, self_check = choose_texture(uv_mesh, baked, filled, held_out, held_shade, both)
+    Image.fromarray((baked * 255 + 0.5).astype(np.uint8)).save(ctx.path(TEXTURE_FILE))
+    rendered = lit_like_views(render_textured(uv_mesh, baked, held_out.cameras)[0], held_shade)
     with torch.no_grad():  # the field itself on the mesh: what the bake had to keep
-        field_rendered = render_field(field, verts, faces, held_out.cameras)
-    both = (coverage > 0) & (held_out.mask > 0)
+        field_rendered = lit_like_views(render_field(field, verts, faces, held_out.cameras), held_shade)
     edge = edge_band(verts, faces, held_out.cameras, both)
     seams = seam_report(uv_mesh, baked, seed=seed)
-    frames = turntable(uv_mesh, baked, framing, config)
+    frames = turntable(uv_mesh, baked, framing, config, shading)
     turntable_bytes = write_turntable(ctx.path(TURNTABLE_FILE), frames)
     ctx.preview(TURNTABLE_FILE)
     ctx.progress(1.0, "texture scored")
@@ -251,6 +316,10 @@ def run_texture(ctx: StageContext) -> StageResult:
         "turntable_frames": int(len(frames)),
         "turntable_bytes": int(turntable_bytes),
         "vsd_steps": len(vsd_log),
+        "handed_on": handed_on,
+        "kept_input": handed_on == "flat",
+        "self_check": self_check,
+        "lighting": lighting_metrics(shading, samples, config),
     }
     metrics.update(normal_metrics)
     teacher = teacher_texture_scores(ctx, uv_mesh, baked)

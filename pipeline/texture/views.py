@@ -25,8 +25,9 @@ BACKGROUND = (1.0, 1.0, 1.0)
 
 @dataclass
 class ViewSet:
-    """``B`` views: cameras, rgb ``[B, H, W, 3]`` in [0, 1] and mask ``[B, H, W]`` in {0, 1}; fresh renders of
-    gaussians.ply also carry the Gaussians' unit normals ``[B, H, W, 3]`` (world, facing the camera)."""
+    """``B`` views: cameras, rgb ``[B, H, W, 3]`` in [0, 1] and mask ``[B, H, W]`` in {0, 1}, and unit normals
+    ``[B, H, W, 3]`` (world, facing the camera; zero off the garment) where the views have them: views.npz's and
+    fresh renders of gaussians.ply do."""
 
     cameras: Cameras
     rgb: torch.Tensor
@@ -97,7 +98,8 @@ def concat(a: ViewSet, b: ViewSet) -> ViewSet:
                    torch.cat([a.cameras.fx, b.cameras.fx]), torch.cat([a.cameras.fy, b.cameras.fy]),
                    torch.cat([a.cameras.cx, b.cameras.cx]), torch.cat([a.cameras.cy, b.cameras.cy]),
                    a.cameras.width, a.cameras.height, a.cameras.near_m, a.cameras.far_m)
-    return ViewSet(cams, torch.cat([a.rgb, b.rgb]), torch.cat([a.mask, b.mask]))
+    normals = None if a.normals is None or b.normals is None else torch.cat([a.normals, b.normals])
+    return ViewSet(cams, torch.cat([a.rgb, b.rgb]), torch.cat([a.mask, b.mask]), normals)
 
 
 def training_and_held_out(workdir: Path, train_views: int, held_out: int, seed: int) -> tuple[ViewSet, ViewSet]:
@@ -106,13 +108,13 @@ def training_and_held_out(workdir: Path, train_views: int, held_out: int, seed: 
     Without gaussians.ply the scoring views are every k-th view of views.npz, left out of training.
     """
     guidance = read_views(workdir / "views.npz")
-    stored = ViewSet(guidance.cameras, guidance.rgb, (guidance.mask > 0.5).float())
+    stored = ViewSet(guidance.cameras, guidance.rgb, (guidance.mask > 0.5).float(), guidance.normals)
     ply = workdir / "gaussians.ply"
     if not ply.is_file():
         step = max(len(stored) // max(held_out, 1), 2)
         score = torch.arange(len(stored)) % step == step - 1
         pick = lambda keep: ViewSet(stored.cameras[torch.nonzero(keep).squeeze(1)], stored.rgb[keep],  # noqa: E731
-                                    stored.mask[keep])
+                                    stored.mask[keep], stored.normals[keep])
         return pick(~score), pick(score)
     framing = framing_of(stored.cameras, look_target(stored.cameras))
     train = stored

@@ -80,13 +80,34 @@ def mesh_normal_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Camera
     return out.reshape(b, h, w, 3)
 
 
-def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24) -> None:
+LIGHT_DIRS = torch.nn.functional.normalize(torch.tensor([[0.5, 0.8, 0.3], [-0.7, 0.2, -0.6]]), dim=-1)
+
+
+def studio_shade(normals: torch.Tensor) -> torch.Tensor:
+    """``[...]`` a grey two-sided light at unit ``normals [..., 3]``: ambient plus two directional lights (the
+    embedded teacher's form, other directions), about 0.7-1.4 over the tube."""
+    return 0.4 + 0.6 * (normals @ LIGHT_DIRS[0]).abs() + 0.3 * (normals @ LIGHT_DIRS[1]).abs()
+
+
+def lit_views(rgb: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+    """``rgb [B, H, W, 3]`` (albedo, sRGB) lit by ``studio_shade`` at ``normals [B, H, W, 3]``, in sRGB clipped at
+    white; background (zero normal) left as it is."""
+    from pipeline.texture.lighting import relit_srgb
+
+    on = normals.norm(dim=-1) > 0.5
+    shade = torch.where(on, studio_shade(normals), torch.ones_like(on, dtype=torch.float32))
+    return relit_srgb(rgb, shade)
+
+
+def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24, lit: bool = False) -> None:
     """A texture stage's inputs in ``folder``: the tube as fine.ply (+ openings) and its views as views.npz
-    (normal maps: the tube's own normals, so the baked normal map should come out flat)."""
+    (normal maps: the tube's own normals, so the baked normal map should come out flat); ``lit``: the colours
+    lit by ``studio_shade``, else the albedo straight."""
     vertices, faces, rims = open_tube()
     trimesh.Trimesh(vertices, faces, process=False).export(folder / "fine.ply")
     (folder / "fine.openings.json").write_text(json.dumps(
         {"category": "skirt", "openings": [{"label": k, "loop": [int(i) for i in v]} for k, v in rims.items()]}))
     cams = ring_cameras(n_views, size_px)
     rgb, mask = field_views(vertices, faces, cams)
-    write_views(folder / "views.npz", Guidance(cams, rgb, mask, mesh_normal_views(vertices, faces, cams)))
+    normals = mesh_normal_views(vertices, faces, cams)
+    write_views(folder / "views.npz", Guidance(cams, lit_views(rgb, normals) if lit else rgb, mask, normals))

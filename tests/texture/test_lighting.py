@@ -1,0 +1,81 @@
+"""The views' lighting, fitted and divided out: a known light over known albedos, prints and clipped whites."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from pipeline.texture.lighting import (
+    Shading, delit_srgb, fit_shading, linear_to_srgb, relit_srgb, sh2_basis, srgb_to_linear,
+)
+
+LIGHTS = torch.nn.functional.normalize(torch.tensor([[0.35, 0.75, 0.55], [-0.6, 0.3, -0.5]]), dim=-1)
+
+
+def _two_sided(normals: torch.Tensor) -> torch.Tensor:
+    """A light the fit never saw the form of: ambient plus two two-sided directional lights (as the teacher's)."""
+    return 0.45 + 0.55 * (normals @ LIGHTS[0]).abs() + 0.25 * (normals @ LIGHTS[1]).abs()
+
+
+def _sphere(count: int, seed: int) -> torch.Tensor:
+    gen = torch.Generator().manual_seed(seed)
+    return torch.nn.functional.normalize(torch.randn(count, 3, generator=gen, dtype=torch.float64), dim=-1).float()
+
+
+def _lit(albedo_srgb: torch.Tensor, normals: torch.Tensor, surface: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Lit sRGB of ``albedo_srgb`` under ``_two_sided`` scaled to median 1 over ``surface``; and that shading."""
+    shade = _two_sided(normals) / _two_sided(surface).median()
+    return linear_to_srgb(srgb_to_linear(albedo_srgb) * shade[:, None]), shade
+
+
+def test_the_basis_is_orthonormal_over_the_sphere():
+    basis = sh2_basis(_sphere(200_000, 0)).double()
+    gram = basis.T @ basis * (4.0 * np.pi / len(basis))
+    assert torch.allclose(gram, torch.eye(9, dtype=torch.float64), atol=0.02)
+
+
+def test_a_solid_colours_shading_is_recovered_to_a_few_percent():
+    normals, surface = _sphere(60_000, 1), _sphere(20_000, 2)
+    lit, shade = _lit(torch.tensor([[0.2, 0.45, 0.7]]).expand(len(normals), 3), normals, surface)
+    fitted = fit_shading(normals, lit, surface).of(normals)
+    assert (fitted - shade).abs().mean() < 0.03 * shade.mean()  # |n . l| is not quadratic: a few per cent left
+    assert abs(float(fitted.median()) - float(shade.median())) < 0.02
+
+
+def test_a_prints_colours_average_out_of_the_fit():
+    """Two-colour stripes (dark navy and white), uncorrelated with the normal: the shading is still the light's."""
+    normals, surface = _sphere(60_000, 3), _sphere(20_000, 4)
+    gen = torch.Generator().manual_seed(5)
+    stripe = torch.rand(len(normals), generator=gen) < 0.5
+    albedo = torch.where(stripe[:, None], torch.tensor([0.08, 0.1, 0.3]), torch.tensor([0.9, 0.9, 0.88]))
+    lit, shade = _lit(albedo, normals, surface)
+    fitted = fit_shading(normals, lit, surface).of(normals)
+    assert (fitted - shade).abs().mean() < 0.05 * shade.mean()
+    delit = delit_srgb(lit, fitted)
+    unlit_error = float((lit - albedo).abs().mean())
+    assert float((delit - albedo).abs().mean()) < 0.35 * unlit_error  # most of the light is out of the colours
+
+
+def test_clipped_whites_are_fitted_as_lower_bounds():
+    """A white garment: the brightest pixels clip at 1 in the renders; the fit still finds the light's spread."""
+    normals, surface = _sphere(60_000, 6), _sphere(20_000, 7)
+    lit, shade = _lit(torch.tensor([[0.95, 0.95, 0.95]]).expand(len(normals), 3), normals, surface)
+    clipped = (lit >= 0.996).any(-1).float().mean()
+    assert clipped > 0.2  # the case this is about
+    fitted = fit_shading(normals, lit, surface).of(normals)
+    spread_true = float(shade.quantile(0.95) - shade.quantile(0.05))
+    spread_fit = float(fitted.quantile(0.95) - fitted.quantile(0.05))
+    assert abs(spread_fit - spread_true) < 0.15 * spread_true
+    naive = fit_shading(normals, lit.clamp(max=0.99), surface).of(normals)  # clipped pixels taken as they read
+    assert spread_fit > float(naive.quantile(0.95) - naive.quantile(0.05)) + 0.1 * spread_true
+
+
+def test_unlit_views_give_unit_shading_and_relighting_inverts_delighting():
+    normals, surface = _sphere(20_000, 8), _sphere(5_000, 9)
+    colours = torch.rand(len(normals), 3, generator=torch.Generator().manual_seed(10)) * 0.8 + 0.1
+    shading = fit_shading(normals, colours, surface)  # albedo straight: no light to divide out
+    assert (shading.of(normals) - 1.0).abs().max() < 0.08
+    assert torch.allclose(Shading.unlit().of(normals), torch.ones(len(normals)), atol=1e-5)
+    shade = 0.6 + 0.8 * torch.rand(len(normals), generator=torch.Generator().manual_seed(11))
+    dark = colours * 0.7  # nothing clips
+    assert torch.allclose(delit_srgb(relit_srgb(dark, shade), shade), dark, atol=2e-4)
