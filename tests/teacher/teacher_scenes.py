@@ -1,5 +1,5 @@
-"""Job folders for the teacher tests: a field template of a product kind, and views.npz rendered straight from the
-embedded guide's teacher (what perfect Gaussians would hand the deformer; the splats stage is tested apart)."""
+"""Job folders for the teacher tests: a template of a product kind (field or sewn), and views.npz rendered straight
+from the embedded guide's teacher (what perfect Gaussians would hand the deformer; the splats stage is tested apart)."""
 
 from __future__ import annotations
 
@@ -19,23 +19,31 @@ VIEW_PX = 96
 FOV_DEG = 40.0
 
 
-def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200, view_px: int = VIEW_PX
-              ) -> GuidanceScene:
-    """spec.json, a field template (template.ply + openings) and teacher views.npz for ``prompt`` in ``folder``."""
+def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200, view_px: int = VIEW_PX,
+              sewn: bool = False) -> GuidanceScene:
+    """spec.json, a template (template.ply + openings; ``sewn``: sewn from its pattern, as the product's default,
+    with template.panels.npz, else the distance-field template) and teacher views.npz for ``prompt`` in
+    ``folder``."""
     from pipeline.body import load_body
+    from pipeline.geometry.panel_chart import load_panel_chart
     from pipeline.parse.parser import parse_prompt
     from pipeline.template.build import build_template
     from pipeline.template.io import write_openings, write_template_ply
+    from pipeline.template.sewn import PANELS_NAME, sew_template, write_sewn_extras
 
     spec = parse_prompt(prompt)
-    template = build_template(spec, seed, TemplateConfig(vertex_budget=vertex_budget), load_body())
+    config = TemplateConfig(vertex_budget=vertex_budget)
+    template = (sew_template if sewn else build_template)(spec, seed, config, load_body())
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "spec.json").write_text(spec.to_json())
     write_template_ply(folder / "template.ply", template.vertices, template.faces)
     write_openings(folder / "template.openings.json", spec.category, template.openings)
+    if sewn:  # the print is laid in the pattern's coordinates, as the splats stage's guide lays it
+        write_sewn_extras(folder, template)
     openings = {o.label: np.asarray(o.loop, dtype=np.int64) for o in template.openings}
     scene = GuidanceScene(spec=spec, vertices_m=template.vertices, faces=template.faces, openings=openings,
-                          seed=seed, workdir=folder)
+                          seed=seed, workdir=folder,
+                          print_chart=load_panel_chart(folder / PANELS_NAME, template.vertices, template.faces))
     guide = EmbeddedGuidance(scene)
     framing = Framing.of(np.asarray(template.vertices), FOV_DEG)
     cameras = paper_views(framing.distance_m, FOV_DEG, view_px, target=framing.center_m)

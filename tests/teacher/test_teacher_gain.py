@@ -2,8 +2,9 @@
 cargo trousers with pockets, the deformer's fine mesh is nearer the embedded guide's teacher surface than the
 template it started from, or the stage kept the template and says so with the figures.
 
-The views are the teacher's own renders (perfect Gaussians); the template is the field template (fast); the
-deformer runs at TEST_DEFORM, a reduced draft budget.
+The views are the teacher's own renders (perfect Gaussians); the template is the product's sewn one for the kinds
+in SEWN (a sew costs 15-30 s), else the field template (fast); the deformer runs at TEST_DEFORM, a reduced draft
+budget.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ PROMPTS = {
     "shirt": ("a white shirt with a collar and button placket", ("collar", "buttons")),
     "trousers": ("cargo trousers with pockets", ("pockets",)),
 }
+SEWN = ("pleated skirt",)
+"""Kinds whose template is sewn from its pattern (the product's default) rather than the distance-field one."""
 TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
 
 
@@ -33,7 +36,7 @@ TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iter
 def deformed(request, tmp_path_factory):
     prompt, details = PROMPTS[request.param]
     folder = tmp_path_factory.mktemp(request.param.replace(" ", "_"))
-    scene = write_job(folder, prompt)
+    scene = write_job(folder, prompt, sewn=request.param in SEWN)
     original = deform_stage.deform_config
     deform_stage.deform_config = lambda ctx: TEST_DEFORM
     try:

@@ -12,7 +12,7 @@ import torch
 import trimesh
 from PIL import Image
 
-from texture_scenes import field_views, open_tube, ring_cameras, stripe_colour, write_stage_inputs
+from texture_scenes import field_views, open_tube, print_colour, ring_cameras, stripe_colour, write_stage_inputs
 from pipeline import presets
 from pipeline.guidance.base import GuidanceTruth
 from pipeline.guidance.scoring import texture_scores
@@ -23,11 +23,11 @@ from pipeline.texture.uv import unwrap
 from pipeline.texture.views import ViewSet
 
 
-class StripeTruth(GuidanceTruth):
-    """The tube and its known colour field as a scoring truth."""
+class PrintTruth(GuidanceTruth):
+    """The tube and the print its lit views show, as a scoring truth."""
 
     def albedo_srgb(self, points_m, footprint_m=None):
-        return stripe_colour(points_m).double().numpy()
+        return print_colour(points_m).double().numpy()
 
 
 def _scores(folder) -> dict:
@@ -35,19 +35,20 @@ def _scores(folder) -> dict:
     texture = np.asarray(Image.open(folder / "texture.png").convert("RGB"), dtype=np.float32) / 255.0
     vertices, faces, _ = open_tube()
     return texture_scores(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(mesh.visual.uv), texture,
-                          StripeTruth(vertices, faces), count=20000)
+                          PrintTruth(vertices, faces), count=20000)
 
 
 @pytest.fixture(scope="module")
 def lit_tube(tmp_path_factory):
-    """The stage on the lit tube twice (a quick draft, 120 steps at 256²): lit colours baked as they are
-    (``delight=off``, what the stage did before) and the views' lighting divided out (the default)."""
+    """The stage on the lit tube twice (a quick draft, 80 steps of 8192 pixels, 256²): lit colours baked as they
+    are (``delight=off``, what the stage did before) and the views' lighting divided out (the default)."""
     draft = presets.PRESETS["draft"]
     out = {}
     for mode in ("off", "views"):
         folder = tmp_path_factory.mktemp(f"lit_tube_{mode}")
         write_stage_inputs(folder, lit=True)
-        quick = dataclasses.replace(draft.texture, iterations=120, texture_size_px=256, turntable_frames=4,
+        quick = dataclasses.replace(draft.texture, iterations=80, pixels_per_step=8192, texture_size_px=256,
+                                    turntable_frames=4,
                                     turntable_size_px=48, normal_map=False, delight=mode)
         with pytest.MonkeyPatch.context() as patch:
             patch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))

@@ -42,6 +42,16 @@ def stripe_colour(points_m: np.ndarray | torch.Tensor) -> torch.Tensor:
     return torch.stack([0.2 + 0.7 * stripes, 0.15 + 0.6 * drift, 0.8 - 0.5 * stripes * drift], dim=-1)
 
 
+def print_colour(points_m: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """A print that does not follow the normal: soft 6 cm horizontal stripes crossed by nine soft stripes round the
+    tube (finer than any second-order function of the normal), two colours blended."""
+    p = torch.as_tensor(points_m, dtype=torch.float32)
+    rows = 0.5 + 0.5 * torch.sin(p[:, 1] * (2 * np.pi / 0.06))
+    columns = 0.5 + 0.5 * torch.sin(9.0 * torch.atan2(p[:, 0], p[:, 2]))
+    weight = (0.5 * rows + 0.5 * columns)[:, None]
+    return torch.tensor([0.75, 0.2, 0.15]) * weight + torch.tensor([0.15, 0.3, 0.6]) * (1.0 - weight)
+
+
 def ring_cameras(n_views: int, size_px: int, azimuth_offset_deg: float = 0.0, elevations=(-30.0, 0.0, 30.0)
                  ) -> Cameras:
     per_row = -(-n_views // len(elevations))
@@ -51,15 +61,16 @@ def ring_cameras(n_views: int, size_px: int, azimuth_offset_deg: float = 0.0, el
 
 
 @torch.no_grad()
-def field_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras) -> tuple[torch.Tensor, torch.Tensor]:
-    """Views of ``stripe_colour`` on the mesh over white: rgb ``[B, H, W, 3]`` and mask ``[B, H, W]``."""
+def field_views(vertices_m: np.ndarray, faces: np.ndarray, cameras: Cameras, colour=stripe_colour
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Views of ``colour`` (``stripe_colour``) on the mesh over white: rgb ``[B, H, W, 3]`` and mask ``[B, H, W]``."""
     verts = torch.as_tensor(vertices_m, dtype=torch.float32)
     raster = rasterize(verts, torch.as_tensor(faces), cameras=cameras)
     tri = raster.faces[raster.fg_face]
     surface = (raster.fg_bary[..., None] * verts[tri]).sum(1)
     b, h, w = raster.shape
     rgb = torch.ones(b * h * w, 3)
-    rgb[raster.fg_index] = stripe_colour(surface)
+    rgb[raster.fg_index] = colour(surface)
     return rgb.reshape(b, h, w, 3), raster.coverage
 
 
@@ -85,8 +96,8 @@ LIGHT_DIRS = torch.nn.functional.normalize(torch.tensor([[0.5, 0.8, 0.3], [-0.7,
 
 def studio_shade(normals: torch.Tensor) -> torch.Tensor:
     """``[...]`` a grey two-sided light at unit ``normals [..., 3]``: ambient plus two directional lights (the
-    embedded teacher's form, other directions), about 0.7-1.4 over the tube."""
-    return 0.4 + 0.6 * (normals @ LIGHT_DIRS[0]).abs() + 0.3 * (normals @ LIGHT_DIRS[1]).abs()
+    embedded teacher's form, other directions), 0.6-1.3 over the tube (median about 1)."""
+    return 1.25 * (0.4 + 0.6 * (normals @ LIGHT_DIRS[0]).abs() + 0.3 * (normals @ LIGHT_DIRS[1]).abs())
 
 
 def lit_views(rgb: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
@@ -101,13 +112,14 @@ def lit_views(rgb: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
 
 def write_stage_inputs(folder: Path, size_px: int = 96, n_views: int = 24, lit: bool = False) -> None:
     """A texture stage's inputs in ``folder``: the tube as fine.ply (+ openings) and its views as views.npz
-    (normal maps: the tube's own normals, so the baked normal map should come out flat); ``lit``: the colours
-    lit by ``studio_shade``, else the albedo straight."""
+    (normal maps: the tube's own normals, so the baked normal map should come out flat): ``stripe_colour``
+    straight, or with ``lit`` ``print_colour`` lit by ``studio_shade`` (``stripe_colour`` drifts round the tube,
+    i.e. with the normal, as no garment's colour does)."""
     vertices, faces, rims = open_tube()
     trimesh.Trimesh(vertices, faces, process=False).export(folder / "fine.ply")
     (folder / "fine.openings.json").write_text(json.dumps(
         {"category": "skirt", "openings": [{"label": k, "loop": [int(i) for i in v]} for k, v in rims.items()]}))
     cams = ring_cameras(n_views, size_px)
-    rgb, mask = field_views(vertices, faces, cams)
+    rgb, mask = field_views(vertices, faces, cams, print_colour if lit else stripe_colour)
     normals = mesh_normal_views(vertices, faces, cams)
     write_views(folder / "views.npz", Guidance(cams, lit_views(rgb, normals) if lit else rgb, mask, normals))
