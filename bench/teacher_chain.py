@@ -161,7 +161,7 @@ def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, pro
           f"{'delight':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} {'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
     with tempfile.TemporaryDirectory() as root:
         for i, kind in enumerate(kinds):
-            prompt = prompts[i] if prompts and i < len(prompts) else None
+            prompt = (prompts[i] if i < len(prompts) else "") or None
             for seed in seeds:
                 row = run_case(kind, seed, preset, splats, Path(root), prompt, template, delight)
                 figures["cases"].append(row)
@@ -187,7 +187,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--template", choices=("pattern", "field"), default="pattern",
                         help="with --teacher: the sewn template (the product's default) or the distance-field one")
     parser.add_argument("--prompts", default="", help="with --teacher: ';'-separated prompts, one per --kinds entry "
-                        "in order, in place of the kinds' example prompts")
+                        "in order, in place of the kinds' example prompts (an empty one keeps the example)")
     parser.add_argument("--delight", default="views", help="with --teacher: comma-separated texture.delight modes "
                         "(views, mesh, off), each a run of the texture stage on the same deformed mesh")
 
@@ -199,7 +199,7 @@ def main_teacher(args) -> None:
     if unknown := set(kinds) - set(KINDS):
         raise SystemExit(f"--kinds: unknown {sorted(unknown)}; expected some of {', '.join(KINDS)}")
     seeds = [int(s) for s in args.teacher_seeds.split(",") if s.strip()]
-    prompts = [p.strip() for p in args.prompts.split(";") if p.strip()]
+    prompts = [p.strip() for p in args.prompts.split(";")] if args.prompts.strip() else []  # "" keeps the kind's
     delight = tuple(m.strip() for m in args.delight.split(",") if m.strip())
     print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
                                delight), default=float))

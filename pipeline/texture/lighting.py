@@ -2,10 +2,12 @@
 renders; glTF's ``baseColorTexture`` is albedo, which an engine lights again).
 
 A lit view's pixel is, in linear light, the surface's albedo times the shading at its normal. Here the shading is
-a grey second-order spherical-harmonic function of the normal (9 coefficients: ambient, one directional band and
-the quadratic band, which holds two-sided light such as ``|n . l|`` to a few per cent), fitted by least squares to
-the training pixels' linear luminance as if the garment had one flat albedo: a print's colours do not follow the
-normal over a whole garment, so they average out of the fit and the shading's dependence on the normal is left.
+a grey polynomial of the unit normal of degree 4 (the span of the spherical harmonics up to degree 4, 25 functions
+on the sphere: second order alone leaves two-sided light such as ``|n . l|`` 4% off, mean absolute, and on the
+sewn white tee's teacher views the texture 4.7 dB further from the true albedo than degree 4 did), fitted by least
+squares to the training pixels' linear luminance as if the garment had one flat albedo: a print's colours do not
+follow the normal over a whole garment, so they average out of the fit and the shading's dependence on the normal
+is left.
 Pixels clipped at white carry only a lower bound and are fitted as censored values. The shading is scaled so its
 median over the garment's surface is 1: the texture keeps the views' median brightness (the colour the prompt
 named) and loses only the variation with the normal.
@@ -18,8 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-SH_BANDS = 9
-"""Real spherical harmonics up to degree 2."""
+LIGHT_DEGREE = 4
+"""Degree of the shading polynomial in the normal's coordinates."""
+EXPONENTS = tuple((a, b, c) for a in range(LIGHT_DEGREE + 1) for b in range(LIGHT_DEGREE + 1 - a)
+                  for c in range(LIGHT_DEGREE + 1 - a - b))
+"""``x^a y^b z^c`` with ``a + b + c <= LIGHT_DEGREE``: 35 monomials, which on the unit sphere span the 25 spherical
+harmonics of degree <= 4 (x² + y² + z² = 1 makes some combinations equal: the ridge picks the smallest)."""
 MIN_SHADE = 0.05
 """Floor of the fitted shading (a clipped-dark pixel must not make the albedo infinite)."""
 WHITE_CLIP = 0.996
@@ -45,33 +51,28 @@ def linear_to_srgb(linear: torch.Tensor) -> torch.Tensor:
     return torch.where(c <= 0.0031308, c * 12.92, 1.055 * c.clamp_min(1e-8) ** (1.0 / 2.4) - 0.055)
 
 
-def sh2_basis(normals: torch.Tensor) -> torch.Tensor:
-    """``[N, 9]`` real spherical harmonics of degree 0-2 at unit ``normals [N, 3]`` (the usual orthonormal
-    constants; any scale would do, the fit is linear in them)."""
-    x, y, z = normals.double().unbind(-1)
-    return torch.stack([
-        torch.full_like(x, 0.282095),
-        0.488603 * y, 0.488603 * z, 0.488603 * x,
-        1.092548 * x * y, 1.092548 * y * z, 0.315392 * (3.0 * z * z - 1.0), 1.092548 * x * z,
-        0.546274 * (x * x - y * y),
-    ], dim=-1)
+def normal_basis(normals: torch.Tensor) -> torch.Tensor:
+    """``[N, len(EXPONENTS)]`` float64 monomials ``x^a y^b z^c`` of unit ``normals [N, 3]``; the first is 1."""
+    n = normals.double()
+    powers = [torch.stack([n[:, axis] ** k for k in range(LIGHT_DEGREE + 1)], dim=-1) for axis in range(3)]
+    return torch.stack([powers[0][:, a] * powers[1][:, b] * powers[2][:, c] for a, b, c in EXPONENTS], dim=-1)
 
 
 @dataclass(frozen=True)
 class Shading:
-    """Grey shading as a function of the unit normal: ``max(sh2_basis(n) . coefficients, MIN_SHADE)``."""
+    """Grey shading as a function of the unit normal: ``max(normal_basis(n) . coefficients, MIN_SHADE)``."""
 
     coefficients: tuple[float, ...]
 
     @classmethod
     def unlit(cls) -> "Shading":
         """Shading 1 at every normal: the views are taken as albedo (nothing is divided out)."""
-        return cls((1.0 / 0.282095,) + (0.0,) * (SH_BANDS - 1))
+        return cls((1.0,) + (0.0,) * (len(EXPONENTS) - 1))
 
     def of(self, normals: torch.Tensor) -> torch.Tensor:
         """``[N]`` float32 shading at unit ``normals [N, 3]``."""
         c = torch.tensor(self.coefficients, dtype=torch.float64)
-        return (sh2_basis(normals) @ c).clamp_min(MIN_SHADE).float()
+        return (normal_basis(normals) @ c).clamp_min(MIN_SHADE).float()
 
     def spread(self, normals: torch.Tensor) -> dict[str, float]:
         """The 5th and 95th percentiles of the shading over ``normals [N, 3]`` (how much light was divided out)."""
@@ -88,18 +89,19 @@ def luminance(linear_rgb: torch.Tensor) -> torch.Tensor:
 def fit_shading(normals: torch.Tensor, srgb: torch.Tensor, surface_normals: torch.Tensor) -> Shading:
     """The shading of lit pixels: unit ``normals [P, 3]`` (facing the camera) and their colours ``srgb [P, 3]``;
     scaled so its median over ``surface_normals [V, 3]`` (the garment's own, one per vertex) is 1."""
-    basis = sh2_basis(normals)
+    basis = normal_basis(normals)
     target = luminance(srgb_to_linear(srgb.float()))
     clipped = (srgb >= WHITE_CLIP).any(dim=-1)
     gram = basis.T @ basis
-    gram = gram + RIDGE * torch.trace(gram) / SH_BANDS * torch.eye(SH_BANDS, dtype=torch.float64)
+    size = len(EXPONENTS)
+    gram = gram + RIDGE * torch.trace(gram) / size * torch.eye(size, dtype=torch.float64)
     observed = target.clone()
     coefficients = torch.linalg.solve(gram, basis.T @ observed)
     for _ in range(CENSORED_ROUNDS if bool(clipped.any()) else 0):
         # A clipped pixel was at least as bright as it reads: take the fit's value where that is brighter.
         observed = torch.where(clipped, torch.maximum(target, basis @ coefficients), target)
         coefficients = torch.linalg.solve(gram, basis.T @ observed)
-    median = float(torch.median((sh2_basis(surface_normals) @ coefficients).clamp_min(1e-9)))
+    median = float(torch.median((normal_basis(surface_normals) @ coefficients).clamp_min(1e-9)))
     if not np.isfinite(median) or median <= 1e-6:  # views darker than any light explains: leave them as they are
         return Shading.unlit()
     return Shading(tuple(float(c) for c in (coefficients / median)))

@@ -3,9 +3,9 @@
 Writes ``textured.ply`` (the mesh split along UV seams, per-vertex ``s``/``t`` with v up), its openings file
 and ``texture.png``, which the export stage embeds; ``netf.pt`` (the field's weights) and ``turntable.webp``.
 
-The texture is albedo, glTF's base colour: the views' lighting (a grey SH2 function of the normal, fitted to the
-training pixels, ``pipeline.texture.lighting``) is divided out by fitting the field through it, and the held-out
-scores light the texture the same way. The stage then checks its own output: where one flat colour scores better
+The texture is albedo, glTF's base colour: the views' lighting (a grey degree-4 polynomial of the normal, fitted
+to the training pixels, ``pipeline.texture.lighting``) is divided out by fitting the field through it, and the
+held-out scores light the texture the same way. The stage then checks its own output: where one flat colour scores better
 on the held-out views than the baked texture, the flat colour goes out (``handed_on``, ``self_check``).
 """
 
@@ -29,7 +29,7 @@ from pipeline.stage import StageContext, StageResult
 from pipeline.texture.bake import bake_texture
 from pipeline.texture.field import TextureField, save_field
 from pipeline.texture.fit import PixelSamples, fit_field, render_field, surface_samples
-from pipeline.texture.lighting import Shading, fit_shading, mesh_vertex_normals, relit_srgb, shade_images
+from pipeline.texture.lighting import LIGHT_DEGREE, Shading, fit_shading, mesh_vertex_normals, relit_srgb, shade_images
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
 from pipeline.texture.normal_map import ViewNormals, bake_normal_map, held_out_normal_error_deg, vertex_tangents
@@ -115,10 +115,11 @@ def choose_texture(uv_mesh: UVMesh, baked: np.ndarray, filled: np.ndarray, held_
 
 
 def lighting_metrics(shading: Shading | None, samples: PixelSamples, config: TextureConfig) -> dict[str, Any]:
-    """What was divided out: the mode, the SH coefficients and the spread of the shading over the training pixels."""
+    """What was divided out: the mode, the shading polynomial and the spread of the shading over the training
+    pixels."""
     if shading is None:
         return {"delight": "off"}
-    return {"delight": config.delight, "sh2": [round(c, 5) for c in shading.coefficients],
+    return {"delight": config.delight, "degree": LIGHT_DEGREE, "coefficients": [round(c, 5) for c in shading.coefficients],
             **shading.spread(samples.normals)}
 
 

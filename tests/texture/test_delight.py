@@ -64,7 +64,7 @@ def test_the_delit_texture_is_nearer_the_albedo_than_the_lit_one(lit_tube):
     # Relit by what it fitted, it still matches the lit views it never saw.
     assert delit_metrics["held_out_psnr_db"] > lit_metrics["held_out_psnr_db"] - 1.0
     light = delit_metrics["lighting"]
-    assert light["delight"] == "views" and len(light["sh2"]) == 9
+    assert light["delight"] == "views" and light["degree"] == 4 and len(light["coefficients"]) == 35
     assert light["shade_p95"] / light["shade_p5"] > 1.3  # the studio light's spread, found
     assert lit_metrics["lighting"] == {"delight": "off"}
 

@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from pipeline.texture.lighting import (
-    Shading, delit_srgb, fit_shading, linear_to_srgb, relit_srgb, sh2_basis, srgb_to_linear,
+    Shading, delit_srgb, fit_shading, linear_to_srgb, normal_basis, relit_srgb, srgb_to_linear,
 )
 
 LIGHTS = torch.nn.functional.normalize(torch.tensor([[0.35, 0.75, 0.55], [-0.6, 0.3, -0.5]]), dim=-1)
@@ -28,19 +28,25 @@ def _lit(albedo_srgb: torch.Tensor, normals: torch.Tensor, surface: torch.Tensor
     return linear_to_srgb(srgb_to_linear(albedo_srgb) * shade[:, None]), shade
 
 
-def test_the_basis_is_orthonormal_over_the_sphere():
-    basis = sh2_basis(_sphere(200_000, 0)).double()
-    gram = basis.T @ basis * (4.0 * np.pi / len(basis))
-    assert torch.allclose(gram, torch.eye(9, dtype=torch.float64), atol=0.02)
+def test_a_light_of_degree_four_in_the_normal_is_recovered():
+    """Any shading in the basis's span (a quadratic light times a quartic one, unnormalised) comes back to within
+    a few thousandths once scaled to median 1, from one flat albedo."""
+    normals, surface = _sphere(30_000, 0), _sphere(10_000, 12)
+    light = lambda n: (1.0 + 0.3 * n[:, 1] + 0.2 * n[:, 0] * n[:, 2]) * (1.0 + 0.1 * n[:, 2] ** 4)  # noqa: E731
+    shade = light(normals) / light(surface).median()
+    lit = linear_to_srgb(srgb_to_linear(torch.tensor([[0.3, 0.5, 0.4]])) * shade[:, None])
+    assert normal_basis(normals).shape == (len(normals), 35)
+    assert (fit_shading(normals, lit, surface).of(normals) - shade).abs().max() < 5e-3  # float32 colours, the ridge
 
 
 def test_a_solid_colours_shading_is_recovered_to_a_few_percent():
     normals, surface = _sphere(60_000, 1), _sphere(20_000, 2)
     lit, shade = _lit(torch.tensor([[0.2, 0.45, 0.7]]).expand(len(normals), 3), normals, surface)
     fitted = fit_shading(normals, lit, surface).of(normals)
-    # |n . l| is not quadratic: the best SH2 fit of this light leaves 4.3% (mean absolute), against its 15% (mean absolute deviation from 1).
-    assert (fitted - shade).abs().mean() < 0.06 * shade.mean()
-    assert (fitted - shade).abs().mean() < 0.4 * (shade - 1.0).abs().mean()
+    # |n . l| is no polynomial: a second-degree fit of this light leaves 4.3% (mean absolute), against its 15%
+    # spread (mean absolute deviation from 1); the fourth-degree one 2.3%.
+    assert (fitted - shade).abs().mean() < 0.03 * shade.mean()
+    assert (fitted - shade).abs().mean() < 0.2 * (shade - 1.0).abs().mean()
     assert abs(float(fitted.median()) - float(shade.median())) < 0.02
 
 
