@@ -19,12 +19,14 @@ from pipeline.texture.stage import run_texture
 
 @pytest.fixture(scope="module")
 def textured(tmp_path_factory):
-    """The stage run once on the tube (a quick draft: 120 steps, 256² texture): its folder and result."""
+    """The stage run once on the tube (a quick draft: 120 steps, 256² texture): its folder and result. Its views
+    are the colour field unlit, and that field drifts round the tube (with the normal), which a lighting fit would
+    take for light: the lighting stays in (``delight=off``); tests/texture/test_delight.py lights its views."""
     folder = tmp_path_factory.mktemp("texture_stage")
     write_stage_inputs(folder)
     draft = presets.PRESETS["draft"]
     quick = dataclasses.replace(draft.texture, iterations=120, texture_size_px=256, turntable_frames=6,
-                                turntable_size_px=64)
+                                turntable_size_px=64, delight="off")
     with pytest.MonkeyPatch.context() as patch:
         patch.setitem(presets.PRESETS, "draft", dataclasses.replace(draft, texture=quick))
         ctx = StageContext(workdir=folder, params=JobParams(prompt="a striped skirt"), stage_name="texture")
