@@ -5,8 +5,9 @@ and ``texture.png``, which the export stage embeds; ``netf.pt`` (the field's wei
 
 The texture is albedo, glTF's base colour: the views' lighting (a grey degree-4 polynomial of the normal, fitted
 to the training pixels, ``pipeline.texture.lighting``) is divided out by fitting the field through it, and the
-held-out scores light the texture the same way. The stage then checks its own output: where one flat colour scores better
-on the held-out views than the baked texture, the flat colour goes out (``handed_on``, ``self_check``).
+held-out scores light the texture the same way. The stage then checks its own output: where one flat colour
+scores better on the held-out views than the baked texture, the flat colour goes out (``handed_on``,
+``self_check``).
 """
 
 from __future__ import annotations
@@ -119,8 +120,8 @@ def lighting_metrics(shading: Shading | None, samples: PixelSamples, config: Tex
     pixels."""
     if shading is None:
         return {"delight": "off"}
-    return {"delight": config.delight, "degree": LIGHT_DEGREE, "coefficients": [round(c, 5) for c in shading.coefficients],
-            **shading.spread(samples.normals)}
+    return {"delight": config.delight, "degree": LIGHT_DEGREE,
+            "coefficients": [round(c, 5) for c in shading.coefficients], **shading.spread(samples.normals)}
 
 
 def untextured_sources():
