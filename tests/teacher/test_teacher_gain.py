@@ -28,7 +28,9 @@ PROMPTS = {
     "trousers": ("cargo trousers with pockets", ("pockets",)),
 }
 SEWN = ("pleated skirt",)
-"""Kinds whose template is sewn from its pattern (the product's default) rather than the distance-field one."""
+"""Kinds whose template is sewn from its pattern (the product's default) rather than the distance-field one; at the
+draft preset's vertex budget (at 1200 vertices the cloth engine refuses the sewn pleated skirt)."""
+SEWN_VERTEX_BUDGET = get_preset("draft").template.vertex_budget
 TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
 
 
@@ -36,7 +38,9 @@ TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iter
 def deformed(request, tmp_path_factory):
     prompt, details = PROMPTS[request.param]
     folder = tmp_path_factory.mktemp(request.param.replace(" ", "_"))
-    scene = write_job(folder, prompt, sewn=request.param in SEWN)
+    sewn = request.param in SEWN
+    scene = (write_job(folder, prompt, vertex_budget=SEWN_VERTEX_BUDGET, sewn=True) if sewn
+             else write_job(folder, prompt))
     original = deform_stage.deform_config
     deform_stage.deform_config = lambda ctx: TEST_DEFORM
     try:
