@@ -1,6 +1,7 @@
 """``python -m bench.template_sewn``: templates sewn from patterns, per garment kind x seed (issue 16's figures).
 
-For each kind (one prompt each, tests/sewing/test_patterns.py's) and each seed: design -> pattern cut for the
+For each kind (its example prompt, pipeline.pattern.design.KIND_EXAMPLES) and each extra prompt (``--prompts``) and
+each seed: design -> pattern cut for the
 reference body -> meshed to the preset's vertex budget -> placed, sewn, relaxed and settled on the cloth engine ->
 the template checks (one connected piece with its boundary, the design's openings, smallest angle >= 20 deg,
 edge CV, no degenerate faces, no self-intersections, no crossing of the full body (ipctk), clearance). Baseline,
@@ -24,8 +25,14 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--first-seed", type=int, default=0, help="seeds run: first-seed .. first-seed + seeds - 1")
     parser.add_argument("--preset", default="draft")
-    parser.add_argument("--kinds", default=",".join(PROMPTS))
+    parser.add_argument("--kinds", default=None, help="comma-separated kinds, each sewn from its example prompt "
+                        "(default: every kind, or none when --prompts is given)")
+    parser.add_argument("--prompts", default="", help="semicolon-separated prompts sewn beside the kinds (their rows "
+                        "are labelled by the prompt): components that are no kind of their own, e.g. 'a grey raglan "
+                        "sweatshirt'")
     args = parser.parse_args()
+    runs = [(kind, PROMPTS[kind]) for kind in (args.kinds.split(",") if args.kinds else [] if args.prompts else PROMPTS)]
+    runs += [(prompt.strip(), prompt.strip()) for prompt in args.prompts.split(";") if prompt.strip()]
 
     from bench.template import checks_pass
     from pipeline.body import load_body
@@ -39,8 +46,8 @@ def main() -> None:
     body = load_body()
     config = get_preset(args.preset).template
     rows, per_kind, failures = [], {}, []
-    for kind in args.kinds.split(","):
-        spec = parse_prompt(PROMPTS[kind])
+    for kind, prompt in runs:
+        spec = parse_prompt(prompt)
         walls, field_walls, oks = [], [], []
         for seed in range(args.first_seed, args.first_seed + args.seeds):
             started = time.perf_counter()

@@ -13,7 +13,7 @@ import numpy as np
 
 from pipeline.pattern.model import Pattern
 
-ATTACHED = ("collar", "cuff", "hood")
+ATTACHED = ("collar", "cuff", "hood", "strap")
 """Placement kinds laid from their partners (pipeline.pattern.place places them after every other panel)."""
 
 HOOD_EASE_M = 0.03
@@ -86,6 +86,8 @@ def place_attached(pattern: Pattern, index: int, meshes, placed, body) -> np.nda
     on_base = curve(u_lo + fraction * (u_hi - u_lo))
     if panel.placement.kind == "hood":
         return _hood(panel, mesh.uv_m, on_base, base_v, body, params)
+    if panel.placement.kind == "strap":
+        return _strap(panel, mesh.uv_m, base_uv, base_xyz, body)
     distance = np.abs(v - base_v)[:, None]
     if panel.placement.kind == "cuff":
         from pipeline.pattern.place import limb_axis
@@ -138,3 +140,33 @@ def _hood(panel, uv_m: np.ndarray, on_base: np.ndarray, base_v: float, body, par
     stand = on_base + v[:, None] * collar_direction(body, on_base, {"rise": 1.0, "spread": 0.3, "front_spread": 0.6})
     w = np.clip(1.0 - v / HOOD_BASE_BLEND_M, 0.0, 1.0)[:, None]
     return w * stand + (1.0 - w) * shell
+
+
+def _strap(panel, uv_m: np.ndarray, base_uv: np.ndarray, base_xyz: np.ndarray, body) -> np.ndarray:
+    """A strap laid from the front's strap base (its V = 0 end) up over the shoulder to the back's (its top
+    end): its centre line a curve through both ends' middles and a point over the shoulder between them, its
+    width along each end's own line, blended along the strap."""
+    from pipeline.pattern.fit import shoulder_top_profile
+    from pipeline.pattern.place import CLEARANCE_M
+
+    length = float(panel.corners_m[:, 1].max())
+    ends = []
+    for at_front in (True, False):
+        sel = base_uv[:, 1] < 0.5 * length if at_front else base_uv[:, 1] >= 0.5 * length
+        u, xyz = base_uv[sel, 0], base_xyz[sel]
+        # the end's line fitted through its partners: xyz = at_zero + u * slope (U = 0 is the strap's middle)
+        centre, du = xyz.mean(axis=0), u - u.mean()
+        slope = (du[:, None] * (xyz - centre)).sum(axis=0) / max(float(du @ du), 1e-12)
+        ends.append((centre - u.mean() * slope, slope))
+    (p0, across0), (p1, across1) = ends
+    x = 0.5 * (p0[0] + p1[0])
+    top = np.array([x, shoulder_top_profile(body, np.array([abs(x)]))[0] + CLEARANCE_M, body.landmarks["neck_base"][2]])
+    control = 2.0 * top - 0.5 * (p0 + p1)  # the quadratic through ``top`` at its middle
+    t = np.linspace(0.0, 1.0, 201)[:, None]
+    curve = (1 - t) ** 2 * p0 + 2 * (1 - t) * t * control + t**2 * p1
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
+    along = np.clip(uv_m[:, 1] / length, 0.0, 1.0) * s[-1]
+    point = np.stack([np.interp(along, s, curve[:, k]) for k in range(3)], 1)
+    w = (along / s[-1])[:, None]
+    across = (1.0 - w) * across0[None] + w * across1[None]
+    return point + uv_m[:, :1] * across

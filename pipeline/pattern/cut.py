@@ -9,7 +9,7 @@ import numpy as np
 from pipeline.parse.spec import GarmentSpec
 from pipeline.pattern.design import GarmentDesign
 from pipeline.pattern.fit import arm_girth_m, shoulder_line
-from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, stitch
+from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, split_straight_edge, stitch
 from pipeline.pattern.library.garments import top_pattern
 from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, SkirtCut, side_seams, skirt_panel, skirt_pattern
 from pipeline.pattern.library.tops import BodiceCut, SleeveCut
@@ -200,23 +200,61 @@ STRAP_M = 0.09
 
 
 def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
-    """A bodice to the waist seam and a skirt sewn to it."""
+    """A bodice to the waist seam (with the tops' components the design asks for) and a skirt sewn to it."""
     h = body.measurements.heights_m
     waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
-    top = top_pattern(design.kind, bodice, _sleeve_cut(design, body, rng), False)
+    top = _dress_bodice(design, bodice, body, rng)
     if design.pleats:
         return _pleated_dress(design, spec, body, rng, top, bodice, waist_seam)
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * bodice.hem_half_m)
     s_front, s_back = skirt_panel("skirt_front", skirt, FRONT_ARC), skirt_panel("skirt_back", skirt, BACK_ARC)
-    f, b = top.panel("front"), top.panel("back")
-    stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + (
-        stitch(f, "hem", s_front, "top_0"), stitch(b, "hem", s_back, "top_0"))
-    panels = tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
-                   if p.name in ("front", "back") else p for p in top.panels)
-    return Pattern(design.kind, panels + (s_front, s_back), stitches)
+    s_front, front_seams = _under_front_hems(top, s_front, "top_0")
+    b = top.panel("back")
+    stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + front_seams + (
+        stitch(b, "hem", s_back, "top_0"),)
+    return Pattern(design.kind, _hems_sewn(top) + (s_front, s_back), stitches)
+
+
+def _dress_bodice(design: GarmentDesign, bodice: BodiceCut, body, rng: SeedVariation) -> Pattern:
+    """The dress's bodice: the plain top, or the dressed one when the design asks for components."""
+    from pipeline.pattern.library.dressed import components_of, dressed_top_pattern
+
+    sleeve, parts = _sleeve_cut(design, body, rng), components_of(design)
+    if parts.dressed():
+        return dressed_top_pattern(design.kind, bodice, sleeve, parts, body, rng)
+    return top_pattern(design.kind, bodice, sleeve, False)
+
+
+BODICE_FRONTS = ("front", "front_l", "placket", "front_r")
+"""Bodice panels whose hems make up the front waist seam (a buttoned bodice has three)."""
+
+
+def _under_front_hems(top: Pattern, skirt_front, label: str, bodice_first: bool = True):
+    """``skirt_front`` with its straight top edge ``label`` split where the bodice's front pieces meet (their hems
+    side by side across the front), and the stitches of each stretch to its piece's hem (the bodice's edge as
+    the stitch's first end unless ``bodice_first`` is False)."""
+    pieces = []
+    for p in top.panels:
+        if p.name in BODICE_FRONTS:
+            e = p.edges[[x.label for x in p.edges].index("hem")]
+            pieces.append((float(p.corners_m[e.start, 0]), p))
+    # the skirt's top runs right to left (+U to -U): the pieces in that order, cut between them
+    pieces.sort(key=lambda x: -x[0])
+    names = [f"{label}_{k}" for k in range(len(pieces))] if len(pieces) > 1 else [label]
+    if len(pieces) > 1:
+        skirt_front = split_straight_edge(skirt_front, label, [u for u, _ in pieces[:-1]], names)
+    pairs = [((p, "hem"), (skirt_front, name)) for (_, p), name in zip(pieces, names)]
+    return skirt_front, tuple(stitch(*a, *b) if bodice_first else stitch(*b, *a) for a, b in pairs)
+
+
+def _hems_sewn(top: Pattern) -> tuple:
+    """The bodice's panels with their hems no longer an opening (sewn to the skirt)."""
+    sewn = BODICE_FRONTS + ("back",)
+    return tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
+                 if p.name in sewn else p for p in top.panels)
 
 
 def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, top: Pattern,
@@ -225,7 +263,9 @@ def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVari
     the skirt's pleats are tucked (as a pleated skirt's own waistband), its top edge sewn to the bodice hem."""
     skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * bodice.hem_half_m)
     skirt = skirt_pattern(skirt_cut, design.kind)
-    f, b = top.panel("front"), top.panel("back")
+    b = top.panel("back")
     band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
-    seams = (stitch(band_front, "waist", f, "hem"), stitch(band_back, "waist", b, "hem"))
-    return Pattern(design.kind, top.panels + skirt.panels, top.stitches + skirt.stitches + seams)
+    band_front, front_seams = _under_front_hems(top, band_front, "waist", bodice_first=False)
+    panels = tuple(band_front if p.name == "band_front" else p for p in skirt.panels)
+    seams = front_seams + (stitch(band_back, "waist", b, "hem"),)
+    return Pattern(design.kind, top.panels + panels, top.stitches + skirt.stitches + seams)

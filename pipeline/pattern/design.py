@@ -85,8 +85,8 @@ _WORDS = {
     "tiered": r"\b(tiered|tiers|ruffle[ds]? tiers)\b",
     "wrap": r"\b(wrap|wrap[- ]around|wrapped)[- ]skirts?\b",
     "overalls": r"\b(overalls|dungarees|bib)\b",
-    "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b",
-    "strapless": r"\bstrapless\b",
+    "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
+    "strapless": r"\b(strapless|tube[- ]tops?|bandeau)\b",
     # tops' kinds and components (pipeline.pattern.library.dressed)
     "shirt": r"\b(button[- ]?(down|up)s?|oxfords?|flannels?|dress shirts?)\b|(?<![\w-])(?<!\bt )(?<!sleeve )(?<!sleeved )shirts?\b",
     "polo": r"\bpolos?\b",
@@ -96,7 +96,8 @@ _WORDS = {
     "zip": r"\b(zip|zips|zipped|zipper|zip[- ]up|zip[- ]front)\b",
     "buttons": r"\bbutton(s|ed)?\b",
     "collar": r"\bcollar(s|ed)?\b",
-    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up|turtle[- ]?neck)",
+    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up)",
+    "turtleneck": r"\b(turtle|roll|mock|funnel)[- ]?necks?\b",
     "peter_pan": r"\bpeter[- ]pan\b",
     "puff": r"\bpuff(ed|y)?\b",
     "bell": r"\bbell[- ]sleeve",
@@ -133,7 +134,8 @@ class GarmentDesign:
     tiers: int = 1
     straps: str = "none"
     """Jumpsuits: ``none`` (sleeves as the spec says; without them, 9 cm straps) or ``bib`` (overalls: 11 cm
-    straps over a square bib cut 5 cm deeper at the front)."""
+    straps over a square bib cut 5 cm deeper at the front). Tank tops and sleeveless dresses: ``spaghetti``
+    (1.5-2.2 cm straps sewn on over a bodice cut straight across the bust) or ``strapless``."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"
@@ -153,11 +155,13 @@ class GarmentDesign:
     """Buttons on the placket (real discs in the mesh, 3 mm proud)."""
     collar: str = "none"
     """Tops: ``none``, ``shirt`` (one-piece with points), ``polo``, ``mandarin`` (a stand), ``peter_pan`` (flat,
-    rounded, over the shoulders); a panel sewn to the neckline."""
+    rounded, over the shoulders), ``turtleneck`` (a 7 cm tube sewn closed at the centre back, pullovers); a panel
+    sewn to the neckline."""
     hood: bool = False
     """Tops: a two-panel hood sewn to the neckline (the ``neck`` opening becomes ``hood``)."""
     sleeve_style: str = "set_in"
-    """``set_in``, ``puff`` (cap 1.35x the armhole, gathered in) or ``bell`` (hem 1.9x the underarm width)."""
+    """``set_in``, ``puff`` (cap 1.35x the armhole, gathered in), ``bell`` (hem 1.9x the underarm width) or
+    ``raglan`` (the cap runs up to the neckline in diagonal seams; pullovers without a hood)."""
     cuffs: bool = False
     """Long sleeves end in a cuff band sewn on."""
     notes: tuple[str, ...] = field(default_factory=tuple)
@@ -202,13 +206,18 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
             return GarmentDesign(kind=kind, sleeve="none", skirt=shape, pleats=pleats,
                                  pleat_kind="box" if _said(prompt, "box_pleats") else "knife",
                                  ease_m=min(ease, 0.08), flare=flare, notes=tuple(notes), **common)
-        sleeve = spec.sleeve_length
+        straps = _straps(prompt, notes)
+        sleeve = "none" if straps != "none" else spec.sleeve_length
         kind = "sleeveless dress" if sleeve == "none" else "dress"
-        _note_top_words(spec, prompt, notes)
+        # the bodice takes the tops' components (a shirt dress's collar and placket, a hood, styled sleeves)
+        parts = _top_parts(spec, prompt, "dress", sleeve, False, rng, notes)
+        if parts.pop("neckline_v", False) and neckline == "crew":
+            common["neckline"] = "v"
+        _no_components_on_straps(straps, parts, notes)
         # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
                              pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease, flare=flare,
-                             notes=tuple(notes), **common)
+                             straps=straps, notes=tuple(notes), **common, **parts)
     if spec.category in ("trousers", "shorts"):
         legs = next((w for w in ("wide", "slim", "flared") if _said(prompt, w)), None)
         legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
@@ -247,10 +256,18 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
     parts = _top_parts(spec, prompt, kind, sleeve, open_front, rng, notes)
     if parts.pop("neckline_v", False) and neckline == "crew":
         common["neckline"] = "v"
+    straps = "none"
+    if _said(prompt, "spaghetti") or _said(prompt, "strapless"):
+        if sleeve == "none" and kind == "tank top" and not open_front:
+            straps = _straps(prompt, notes)
+            _no_components_on_straps(straps, parts, notes)
+        else:
+            notes.append(f"straps: a {kind.replace('-', ' ')} keeps its own shoulders (spaghetti straps and strapless "
+                         "are cut on tank tops and sleeveless dresses)")
     if parts["closure"] != "none":
         open_front = False
-    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, notes=tuple(notes), **common,
-                         **parts)
+    return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
+                         notes=tuple(notes), **common, **parts)
 
 
 
@@ -292,13 +309,25 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
                          flare=flare, pockets=pockets, straps=straps, notes=tuple(notes), **common)
 
 
-def _note_top_words(spec: GarmentSpec, prompt: str, notes: list[str]) -> None:
-    """A dress is sewn from the plain bodice: the tops' components its words ask for go into ``notes``."""
-    asked = [w for w in ("hood", "collar", "buttons", "zip", "puff", "bell", "cuffs", "raglan") if _said(prompt, w)]
-    asked += [d for d in ("hood", "collar", "buttons") if d in spec.details and d not in asked]
-    if asked:
-        notes.append(f"{', '.join(asked)}: a dress's bodice is sewn without tops' components (collar, hood, placket,"
-                     " styled sleeves) for now")
+def _straps(prompt: str, notes: list[str]) -> str:
+    """``strapless``, ``spaghetti`` or ``none``, from the words (a camisole or a slip dress has spaghetti
+    straps)."""
+    if _said(prompt, "strapless"):
+        return "strapless"
+    return "spaghetti" if _said(prompt, "spaghetti") else "none"
+
+
+def _no_components_on_straps(straps: str, parts: dict, notes: list[str]) -> None:
+    """A strap neckline has no shoulders to hang a collar, hood or placket from: those are dropped, said in
+    ``notes``."""
+    if straps == "none":
+        return
+    dropped = [name for name, off in (("collar", "none"), ("hood", False), ("closure", "none")) if parts[name] != off]
+    for name in dropped:
+        parts[name] = {"collar": "none", "hood": False, "closure": "none"}[name]
+    if dropped:
+        parts["buttons"] = 0
+        notes.append(f"{', '.join(dropped)}: a {straps} bodice is sewn without it")
 
 
 def _top_kind(spec: GarmentSpec, prompt: str) -> str | None:
@@ -311,6 +340,20 @@ def _top_kind(spec: GarmentSpec, prompt: str) -> str | None:
     if "buttons" in spec.details and "collar" in spec.details:
         return "shirt"  # the lexicon's button-down / dress shirt words
     return None
+
+
+def _raglan_or_note(style: str, sleeve: str, closure: str, hood: bool, collar: str, notes: list[str]) -> str:
+    """``raglan`` where the top can take raglan sleeves (a sleeved pullover without a hood); otherwise the style
+    asked for beside it, and a note saying why."""
+    if sleeve == "none":
+        return style  # the sleeveless note below says it
+    if closure != "none" or hood:
+        what = "a hood" if hood else "a front opening or placket"
+        notes.append(f"raglan: set-in sleeves are sewn on a top with {what} (raglan sleeves are cut for pullovers)")
+        return style
+    if style != "set_in":
+        notes.append(f"{style}: a raglan sleeve is sewn without the {style}")
+    return "raglan"
 
 
 def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
@@ -328,14 +371,22 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
         closure = "zip"
     elif kind in ("jacket", "coat", "cardigan") and _said(prompt, "buttons"):
         closure, buttons = "buttons", int(round(rng.uniform("buttons", 4.0, 6.0)))
+    elif kind in ("dress", "sleeveless dress") and ("buttons" in spec.details or _said(prompt, "buttons")):
+        # a shirt dress: the placket runs from the neck to the waist seam
+        closure, buttons = "buttons", int(round(rng.uniform("buttons", 4.0, 6.0)))
+    if kind in ("dress", "sleeveless dress") and _said(prompt, "zip"):
+        notes.append("zip: a dress is sewn without its zip (a dress's zip is at the back; not built)")
     collar = "none"
-    asked = "collar" in spec.details or _said(prompt, "collar") or _said(prompt, "mandarin") or _said(prompt, "peter_pan")
+    asked = "collar" in spec.details or any(_said(prompt, w) for w in ("collar", "mandarin", "peter_pan", "turtleneck"))
     if _said(prompt, "peter_pan"):
         collar = "peter_pan"
+    elif _said(prompt, "turtleneck"):
+        # a tube sewn closed round the neck needs a neckline without a front opening
+        collar = "turtleneck" if closure == "none" else "mandarin"
+        if closure != "none":
+            notes.append("turtleneck: a top with a front opening gets a mandarin stand (a turtleneck is a closed tube)")
     elif _said(prompt, "mandarin"):
         collar = "mandarin"
-        if re.search(r"turtle[- ]?neck", prompt.lower()):
-            notes.append("turtleneck: sewn as a mandarin stand collar (no folded tube collar yet)")
     elif kind in ("polo", "shirt"):
         collar = kind
     elif asked:
@@ -349,7 +400,7 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
         collar = "none"
     style = "puff" if _said(prompt, "puff") else "bell" if _said(prompt, "bell") else "set_in"
     if _said(prompt, "raglan"):
-        notes.append("raglan: raglan sleeves are not built; set-in sleeves are sewn")
+        style = _raglan_or_note(style, sleeve, closure, hood, collar, notes)
     if sleeve == "none" and style != "set_in":
         notes.append(f"{style} sleeves: the garment is sleeveless")
         style = "set_in"

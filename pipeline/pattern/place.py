@@ -247,6 +247,35 @@ def place_limb(panel: PatternPanel, uv_m: np.ndarray, body) -> np.ndarray:
     radius = np.maximum(width / max(full_circle, 1e-6) / (2 * np.pi), min_radius)
     angle = theta0 + fraction * (theta1 - theta0)
     centre = start[None] + (params["axis_v_m"] - v)[:, None] * d[None]
+    out = centre + radius[:, None] * (np.cos(angle)[:, None] * e0[None] + np.sin(angle)[:, None] * e1[None])
+    if params.get("past_joint") == "neck":
+        past = v > params["axis_v_m"]
+        out[past] = _past_joint_to_neck(panel, body, start, ref, params, v[past], radius[past], angle[past],
+                                        bool(params.get("flip", False)))
+    return out
+
+
+RAGLAN_NECK_REACH_M = 0.065
+"""A raglan sleeve's top row is laid round a point this far out from the neck's axis (beside the neck)."""
+
+
+def _past_joint_to_neck(panel: PatternPanel, body, joint: np.ndarray, ref: np.ndarray, params: dict, v: np.ndarray,
+                        radius: np.ndarray, angle: np.ndarray, flip: bool) -> np.ndarray:
+    """A raglan sleeve's rows above the shoulder joint: their centres run from the joint in along the shoulder to
+    beside the neck (reached by the panel's top row), each row an arc over the top as the cap's rows are, so the
+    sleeve's top lies over the shoulder and its top edge on the neckline."""
+    neck = np.array(body.landmarks["neck_base"], dtype=np.float64)
+    target = neck + np.array([np.sign(joint[0]) * RAGLAN_NECK_REACH_M, 0.0, 0.0])
+    along = target - joint
+    d = along / np.linalg.norm(along)
+    e0 = ref - (ref @ d) * d
+    e0 /= np.linalg.norm(e0)
+    e1 = np.cross(d, e0)
+    if flip:
+        e1 = -e1
+    top = float(panel.corners_m[:, 1].max())
+    t = np.clip((v - params["axis_v_m"]) / max(top - params["axis_v_m"], 1e-9), 0.0, 1.0)
+    centre = joint[None] + t[:, None] * along[None]
     return centre + radius[:, None] * (np.cos(angle)[:, None] * e0[None] + np.sin(angle)[:, None] * e1[None])
 
 

@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from pipeline.pattern.library.common import mirrored, panel, stitch
+from pipeline.pattern.library.common import mirrored, panel, split_at_u, stitch
 from pipeline.pattern.library.tops import BodiceCut, bodice_panel
 from pipeline.pattern.model import Button, PatternPanel, PatternStitch, Placement
 
@@ -33,27 +33,10 @@ ZIP_RIDGE_M = 0.003
 """How far a zip's teeth stand off the centre-front seam."""
 
 
-def _split_cubic(p0, c, p1, t: float):
-    """de Casteljau: control points of the part [0, t] of a Bezier (straight, quadratic or cubic) and its end."""
-    pts = [np.asarray(p0, float)] + [np.asarray(x, float) for x in c] + [np.asarray(p1, float)]
-    left = [pts[0]]
-    while len(pts) > 1:
-        pts = [(1 - t) * a + t * b for a, b in zip(pts[:-1], pts[1:])]
-        left.append(pts[0])
-    return tuple(tuple(x) for x in left[1:-1]), tuple(left[-1])
-
-
 def _neck_to(front: PatternPanel, u_cut_m: float):
     """The +U neck edge of a whole front cut where it reaches ``u_cut_m``: (controls, end point)."""
-    i = [e.label for e in front.edges].index("neck_p")
-    e = front.edges[i]
-    p0, p1 = front.corners_m[e.start], front.corners_m[e.end]
-    lo, hi = 0.0, 1.0
-    line = lambda t: _split_cubic(p0, e.control_m, p1, t)[1]
-    for _ in range(50):  # U falls from the side neck point to the centre front
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if line(mid)[0] > u_cut_m else (lo, mid)
-    return _split_cubic(p0, e.control_m, p1, 0.5 * (lo + hi))
+    head, point, _ = split_at_u(front, "neck_p", u_cut_m)
+    return head, point
 
 
 def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m: float | None = None,

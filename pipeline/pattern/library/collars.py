@@ -33,6 +33,9 @@ class CollarStyle:
     flat_turn: float = 0.0
     """> 0: a flat collar, drafted as a ring sector (its seam an arc turning this fraction of a full turn) so it
     lies out over the shoulders instead of standing up as a straight strip would; ``top_scale`` is then unused."""
+    closed: bool = False
+    """The strip's two ends are sewn to each other (``end_p`` to ``end_m``): a tube round the neck whose only
+    opening is its top edge (a turtleneck, on a pullover's neckline that starts and ends at the centre back)."""
 
 
 COLLARS: dict[str, CollarStyle] = {
@@ -41,6 +44,10 @@ COLLARS: dict[str, CollarStyle] = {
     "mandarin": CollarStyle(0.035, -0.012, 0.96, rise=1.0, spread=-0.05, front_spread=0.4, rounded=True),
     # laid almost flat out from the neckline (just above the bodice), it settles onto the shoulders
     "peter_pan": CollarStyle(0.065, 0.0, 1.0, rise=0.25, spread=1.0, flat_turn=0.85),
+    # one layer standing against the neck, twice the mandarin's height, its top drawn in to hug the neck; a
+    # folded (two-layer) tube would rest its outer layer a contact thickness off the inner one all round, where
+    # the lift off the body and the relax can push one through the other
+    "turtleneck": CollarStyle(0.07, 0.0, 0.9, rise=1.0, spread=-0.05, front_spread=0.3, closed=True),
 }
 """Collar styles by the word that asks for them (design.collar)."""
 
@@ -59,7 +66,7 @@ def collar_panel(style_name: str, segment_lengths_m: Sequence[float]) -> Pattern
     h, reach = style.height_m, style.end_reach_m + grow
     corners = [(u, 0.0) for u in stops] + [(total + reach, h), (-reach, h)]
     n = len(segment_lengths_m)
-    labels = [f"join_{k}" for k in range(n)] + ["neck", "neck", "neck"]
+    labels = [f"join_{k}" for k in range(n)] + (["end_p", "neck", "end_m"] if style.closed else ["neck"] * 3)
     controls = {}
     if style.rounded:
         # round the front ends: each end edge bows out towards the top's corner
@@ -75,7 +82,11 @@ def collar_stitches(collar: PatternPanel, neck_loop: Sequence[tuple[PatternPanel
     outline counter-clockwise) from a centre-front point round to it. The collar's lower edge, laid face to face,
     runs the other way: its stretch k meets the loop's edge n - 1 - k."""
     n = len(neck_loop)
-    return tuple(stitch(collar, f"join_{k}", *neck_loop[n - 1 - k]) for k in range(n))
+    joins = tuple(stitch(collar, f"join_{k}", *neck_loop[n - 1 - k]) for k in range(n))
+    if any(e.label == "end_p" for e in collar.edges):
+        # a closed tube: its right end (bottom to top) meets its left end (top to bottom) face to face
+        joins += (stitch(collar, "end_p", collar, "end_m"),)
+    return joins
 
 
 OUTER_ARC_PIECES = 6

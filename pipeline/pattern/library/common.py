@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -49,10 +50,60 @@ def stitch(pa: PatternPanel, la: str, pb: PatternPanel, lb: str, reverse: bool =
     return PatternStitch(edge(pa, la), edge(pb, lb), reverse, gather)
 
 
+def bezier_split(p0, controls, p1, t: float) -> tuple[tuple, tuple[float, float], tuple]:
+    """de Casteljau on a straight, quadratic or cubic edge: (controls of the part [0, t], the point at t,
+    controls of the part [t, 1])."""
+    pts = [np.asarray(p0, float)] + [np.asarray(x, float) for x in controls] + [np.asarray(p1, float)]
+    head, tail = [pts[0]], [pts[-1]]
+    while len(pts) > 1:
+        pts = [(1 - t) * a + t * b for a, b in zip(pts[:-1], pts[1:])]
+        head.append(pts[0])
+        tail.append(pts[-1])
+    return tuple(tuple(x) for x in head[1:-1]), tuple(head[-1]), tuple(tuple(x) for x in reversed(tail[1:-1]))
+
+
+def split_at_u(p: PatternPanel, label: str, u_m: float) -> tuple[tuple, tuple[float, float], tuple]:
+    """``bezier_split`` of the edge ``label`` where it reaches pattern U ``u_m`` (the edge's U must run
+    monotonically, as a neckline's does from the side neck point to the centre front)."""
+    e = p.edges[edge(p, label).edge]
+    p0, p1 = p.corners_m[e.start], p.corners_m[e.end]
+    falling = p0[0] > p1[0]
+    lo, hi = 0.0, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        u = bezier_split(p0, e.control_m, p1, mid)[1][0]
+        lo, hi = (mid, hi) if (u > u_m) == falling else (lo, mid)
+    return bezier_split(p0, e.control_m, p1, 0.5 * (lo + hi))
+
+
+def split_straight_edge(p: PatternPanel, label: str, us_m: Sequence[float], labels: Sequence[str]) -> PatternPanel:
+    """The panel with its straight edge ``label`` cut into ``len(us_m) + 1`` edges at the points where it reaches
+    pattern U ``us_m`` (given in the edge's own direction), named ``labels`` in that order: one seam sewn to
+    several edges (a dress skirt's top under a buttoned bodice's two fronts and placket)."""
+    i = edge(p, label).edge
+    e = p.edges[i]
+    if e.control_m:
+        raise ValueError(f"panel {p.name}: edge {label!r} is curved")
+    a, b = p.corners_m[e.start], p.corners_m[e.end]
+    cuts = [tuple(a + (u - a[0]) / (b[0] - a[0]) * (b - a)) for u in us_m]
+    n = len(p.edges)
+    corners, names, controls = [], [], {}
+    for k in range(n):
+        old = p.edges[k]
+        corners.append(tuple(p.corners_m[old.start]))
+        if k == i:
+            corners += cuts
+            names += list(labels)
+            continue
+        if old.control_m:
+            controls[len(names)] = old.control_m
+        names.append(old.label)
+    out = panel(p.name, corners, names, p.placement, controls, p.folds)
+    return replace(out, sites=p.sites, buttons=p.buttons, mesh_scale=p.mesh_scale)
+
+
 def relabel(p: PatternPanel, mapping: dict[str, str]) -> PatternPanel:
     """The same panel with stitched edges' working labels replaced by opening labels (or emptied)."""
-    from dataclasses import replace
-
     edges = tuple(replace(e, label=mapping.get(e.label, e.label)) for e in p.edges)
     return replace(p, edges=edges)
 

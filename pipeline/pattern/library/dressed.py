@@ -1,18 +1,21 @@
 """Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
-(button placket, polo placket, zip, or open), a collar or a hood on the neckline, styled sleeves (puff, bell) and
-cuffs. pipeline.pattern.library.garments.top_pattern stays the plain top; this is the top the design dresses.
+(button placket, polo placket, zip, or open), a collar or a hood on the neckline, styled sleeves (puff, bell,
+raglan) and cuffs, or a strap neckline (spaghetti straps, strapless). pipeline.pattern.library.garments.top_pattern
+stays the plain top; this is the top the design dresses (a dress's bodice too).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pipeline.pattern.library.closures import POLO_PLACKET_M, placket_fronts, placket_stitches, zip_stitch
-from pipeline.pattern.library.collars import collar_panel, collar_stitches
+from pipeline.pattern.library.collars import COLLARS, collar_panel, collar_stitches
 from pipeline.pattern.library.common import relabel
 from pipeline.pattern.library.garments import NECK
 from pipeline.pattern.library.hoods import hood_cut, hood_panels, hood_stitches
+from pipeline.pattern.library.raglan import raglan_bodice_panel, raglan_sleeves, raglan_stitches
 from pipeline.pattern.library.sleeves import CUFF_HEIGHT_M, cuff_panel, cuff_stitches, styled_sleeve
+from pipeline.pattern.library.straps import strap_cut, strap_top_pattern
 from pipeline.pattern.library.tops import (
     BodiceCut, SleeveCut, bodice_panel, bodice_stitches, sleeve_panel, sleeve_stitches,
 )
@@ -29,6 +32,9 @@ class TopComponents:
     hood: bool = False
     sleeve_style: str = "set_in"
     cuffs: bool = False
+    straps: str = "none"
+    """``none`` (the bodice's own shoulders), ``spaghetti`` or ``strapless`` (pipeline.pattern.library.straps;
+    sleeveless, no closure, collar or hood)."""
 
     def dressed(self) -> bool:
         """Whether anything here differs from the plain top."""
@@ -38,8 +44,19 @@ class TopComponents:
 def components_of(design) -> TopComponents:
     """The components a GarmentDesign asks of a top."""
     closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
+    straps = design.straps if design.straps in ("spaghetti", "strapless") else "none"
     return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
-                         sleeve_style=design.sleeve_style, cuffs=design.cuffs)
+                         sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps)
+
+
+def _sleeves_with_cuffs(sleeve_l: PatternPanel, sleeve_r: PatternPanel, sleeve: SleeveCut, cuffs: bool,
+                        stitches: list) -> list[PatternPanel]:
+    """The sleeves, and their cuff bands (stitches appended) or their ends labelled as the arm openings."""
+    if not cuffs:
+        return [relabel(sleeve_l, {"cuff": "arm_l"}), relabel(sleeve_r, {"cuff": "arm_r"})]
+    cuff_l, cuff_r = cuff_panel("cuff_l", sleeve, "arm_l"), cuff_panel("cuff_r", sleeve, "arm_r")
+    stitches += cuff_stitches(sleeve_l, cuff_l) + cuff_stitches(sleeve_r, cuff_r)
+    return [sleeve_l, sleeve_r, cuff_l, cuff_r]
 
 
 def _length(p: PatternPanel, label: str) -> float:
@@ -48,7 +65,13 @@ def _length(p: PatternPanel, label: str) -> float:
 
 def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
                         design: dict | None = None) -> Pattern:
-    back = bodice_panel("back", bodice, False)
+    if parts.straps != "none" and sleeve is None:
+        return strap_top_pattern(kind, bodice, strap_cut(body, bodice, parts.straps == "strapless", rng), design)
+    # raglan sleeves come on a pullover front (the design says so in notes otherwise): the bodice is cut away
+    # along the raglan seams and the sleeves' tops join the neckline
+    raglan = parts.sleeve_style == "raglan" and sleeve is not None and parts.closure == "none" and not parts.hood
+    cut_bodice = raglan_bodice_panel if raglan else bodice_panel
+    back = cut_bodice("back", bodice, False)
     stitches = []
     placket = None
     if parts.closure in ("buttons", "half_placket"):
@@ -65,14 +88,22 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
         if parts.closure == "zip":
             stitches.append(zip_stitch(front_l, front_r))
     else:
-        front_l = front_r = bodice_panel("front", bodice, True)
+        front_l = front_r = cut_bodice("front", bodice, True)
         fronts = (front_l,)
     pair = (front_l, front_r) if len(fronts) == 2 else front_l
-    stitches += bodice_stitches(pair, back)
     panels: list[PatternPanel] = [front_l] + ([placket] if placket is not None else []) + list(fronts[1:]) + [back]
 
     # the neckline from a centre-front point round to it, in the direction each panel's outline runs it
     neck_loop = [(front_r, "neck_m"), (back, "neck_p"), (back, "neck_m"), (front_l, "neck_p")]
+    if raglan:
+        if parts.cuffs:
+            sleeve = replace(sleeve, length_m=max(sleeve.length_m - CUFF_HEIGHT_M, 0.04))
+        raglan_l, raglan_r = raglan_sleeves(sleeve, bodice, front_l, back)
+        stitches += raglan_stitches(front_l, back, raglan_l, raglan_r)
+        neck_loop = [(front_r, "neck_m"), (raglan_r, "neck"), (back, "neck_p"), (back, "neck_m"),
+                     (raglan_l, "neck"), (front_l, "neck_p")]
+    else:
+        stitches += bodice_stitches(pair, back)
     if placket is not None:
         neck_loop.insert(0, (placket, "neck"))
     if parts.hood:
@@ -83,24 +114,25 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
         stitches += hood_stitches(hood_l, hood_r, (front_l, "neck_p"), (front_r, "neck_m"), back)
         panels += [hood_l, hood_r]
     elif parts.collar != "none":
+        if COLLARS[parts.collar].closed:
+            # a tube's seam goes at the centre back: the loop starts there (the back's -U neck edge leaves it)
+            start = next(i for i, (p, label) in enumerate(neck_loop) if p is back and label == "neck_m")
+            neck_loop = neck_loop[start:] + neck_loop[:start]
         collar = collar_panel(parts.collar, [_length(p, label) for p, label in reversed(neck_loop)])
         stitches += collar_stitches(collar, neck_loop)
         panels.append(collar)
 
     arm: dict[str, dict[str, str]] = {}
-    if sleeve is not None:
+    if raglan:
+        panels += _sleeves_with_cuffs(raglan_l, raglan_r, sleeve, parts.cuffs, stitches)
+    elif sleeve is not None:
         if parts.cuffs:
             sleeve = SleeveCut(max(sleeve.length_m - CUFF_HEIGHT_M, 0.04), sleeve.cap_height_m, sleeve.bicep_m,
                                sleeve.cuff_m)
         sleeve = styled_sleeve(sleeve, _length(back, "armhole_p"), parts.sleeve_style)
         sleeve_l, sleeve_r = sleeve_panel("sleeve_l", sleeve, "arm_l"), sleeve_panel("sleeve_r", sleeve, "arm_r")
         stitches += sleeve_stitches(pair, back, sleeve_l, sleeve_r)
-        if parts.cuffs:
-            cuff_l, cuff_r = cuff_panel("cuff_l", sleeve, "arm_l"), cuff_panel("cuff_r", sleeve, "arm_r")
-            stitches += cuff_stitches(sleeve_l, cuff_l) + cuff_stitches(sleeve_r, cuff_r)
-            panels += [sleeve_l, sleeve_r, cuff_l, cuff_r]
-        else:
-            panels += [relabel(sleeve_l, {"cuff": "arm_l"}), relabel(sleeve_r, {"cuff": "arm_r"})]
+        panels += _sleeves_with_cuffs(sleeve_l, sleeve_r, sleeve, parts.cuffs, stitches)
     else:
         arm = {"front": {"armhole_p": "arm_l", "armhole_m": "arm_r"},
                "back": {"armhole_m": "arm_l", "armhole_p": "arm_r"}}

@@ -11,7 +11,8 @@ from pipeline.pattern.library.common import panel, stitch
 from pipeline.pattern.library.tops import CAP_EASE, SleeveCut, fitted_sleeve
 from pipeline.pattern.model import PatternPanel, PatternStitch, Placement
 
-SLEEVE_STYLES = ("set_in", "puff", "bell")
+SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
+"""``raglan``: pipeline.pattern.library.raglan (its own bodice cut, not a set-in sleeve)."""
 PUFF_GATHER = 1.35
 """A puff sleeve's cap over the armhole it is gathered into (a set-in cap is eased in at CAP_EASE)."""
 PUFF_BICEP = 1.3
