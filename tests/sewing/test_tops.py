@@ -22,12 +22,20 @@ PROMPTS = {
     "blouse": "a white silk blouse with puff sleeves and a peter pan collar",
     "vest": KIND_EXAMPLES["vest"],
     "hoodie": "a grey zip-up hoodie",
+    "raglan": "a grey raglan sweatshirt",
+    "turtleneck": "a black turtleneck sweater",
+    "camisole": "a white silk camisole",
+    "shirt dress": "a blue shirt dress",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
     "blouse": ["arm_l", "arm_r", "hem", "neck"], "vest": ["arm_l", "arm_r", "hem", "neck"],
     "hoodie": ["arm_l", "arm_r", "hem", "hood"],
+    "raglan": ["arm_l", "arm_r", "hem", "neck"], "turtleneck": ["arm_l", "arm_r", "hem", "neck"],
+    "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
 }
+KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress"}
+"""The pattern kind of the prompts that are components, not kinds of their own."""
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +83,7 @@ def _stand_off_m(t, ids: np.ndarray, radius_m: float = 0.02, exclude: np.ndarray
 @pytest.mark.parametrize("kind", sorted(PROMPTS))
 def test_a_sewn_top_passes_the_checks_with_its_openings(kind, sewn, body):
     spec, t = sewn[kind]
-    assert t.metrics["kind"] == kind
+    assert t.metrics["kind"] == KINDS.get(kind, kind)
     m = template_metrics(body, t.vertices, t.faces, [o.label for o in t.openings], spec.category)
     assert m["manifold_with_boundary"], "one connected piece whose boundary is its openings"
     assert sorted(m["opening_labels"]) == OPENINGS[kind] == expected_openings(t.pattern)
@@ -101,7 +109,7 @@ def test_the_hood_covers_the_head_and_replaces_the_neck(sewn, body):
 
 @pytest.mark.slow
 def test_buttons_and_zip_teeth_stand_off_the_cloth(sewn):
-    for kind in ("shirt", "polo", "vest"):
+    for kind in ("shirt", "polo", "vest", "shirt dress"):
         _, t = sewn[kind]
         placket = t.pattern.panel("placket")
         assert len(placket.buttons) == t.metrics["design"]["buttons"] >= 2
@@ -119,7 +127,7 @@ def test_buttons_and_zip_teeth_stand_off_the_cloth(sewn):
 @pytest.mark.slow
 def test_collars_stand_or_lie_off_the_neckline(sewn, body):
     axis = body.landmarks["neck_base"]
-    for kind, stands in (("shirt", True), ("polo", True), ("blouse", False)):
+    for kind, stands in (("shirt", True), ("polo", True), ("blouse", False), ("shirt dress", True)):
         _, t = sewn[kind]
         v = t.sewn.garment.vertices_m
         base, free = _edge_ids(t, "collar", "join"), _edge_ids(t, "collar", "neck")
@@ -173,6 +181,134 @@ def test_the_words_pick_the_tops_components(body):
     assert hooded.hood and not any("hood" in n for n in hooded.notes)
     assert not design_from_spec(parse_prompt("a hoodie with no hood"), 0).hood
     raglan, _ = _cut("a raglan t-shirt", body)
-    assert any(n.startswith("raglan") for n in raglan.notes)
+    assert raglan.sleeve_style == "raglan" and not raglan.notes
     assert design_from_spec(parse_prompt("a grey long-sleeve shirt"), 0).kind == "long-sleeve shirt"
     assert design_from_spec(parse_prompt("a white cotton t-shirt"), 0).kind == "t-shirt"
+
+
+def _welded_ids(t, panel: str) -> set[int]:
+    i = t.pattern.panel_index(panel)
+    return set(_welded(t, panel, np.arange(len(t.sewn.meshes[i].uv_m))).tolist())
+
+
+@pytest.mark.slow
+def test_raglan_sleeves_run_up_to_the_neckline(sewn, body):
+    _, t = sewn["raglan"]
+    assert t.metrics["design"]["sleeve_style"] == "raglan"
+    g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
+    neck = next(o for o in t.openings if o.label == "neck")
+    on_neck = [names[i] for i in g.panel_id[neck.loop]]
+    assert {"sleeve_l", "sleeve_r", "front", "back"} <= set(on_neck)
+    for side in ("sleeve_l", "sleeve_r"):
+        ring = g.vertices_m[neck.loop[np.array(on_neck) == side]]
+        assert np.ptp(ring, axis=0).max() > 0.03, "each sleeve's top is a stretch of the neckline"
+    # no shoulder seam: the front and the back share only their side seams, below the armpits
+    shared = np.array(sorted(_welded_ids(t, "front") & _welded_ids(t, "back")))
+    assert len(shared) and g.vertices_m[shared, 1].max() < body.measurements.heights_m["armpit"]
+    # the raglan seams: each sleeve meets the front and the back from the underarm up to the neck
+    for side in ("sleeve_l", "sleeve_r"):
+        for bodice in ("front", "back"):
+            seam = np.array(sorted(_welded_ids(t, side) & _welded_ids(t, bodice)))
+            assert np.ptp(g.vertices_m[seam, 1]) > 0.12, (side, bodice)
+
+
+@pytest.mark.slow
+def test_a_turtleneck_is_a_tall_closed_tube_round_the_neck(sewn, body):
+    _, t = sewn["turtleneck"]
+    assert t.metrics["design"]["collar"] == "turtleneck"
+    g = t.sewn.garment
+    neck = next(o for o in t.openings if o.label == "neck")
+    collar = t.pattern.panel_index("collar")
+    assert np.all(g.panel_id[neck.loop] == collar), "the tube's ends are sewn: its top edge is the only neck opening"
+    v = g.vertices_m
+    base, top = _edge_ids(t, "collar", "join"), _edge_ids(t, "collar", "neck")
+    assert v[top, 1].mean() > v[base, 1].mean() + 0.045, "it stands about 2x a mandarin stand"
+    axis = body.landmarks["neck_base"]
+    radial = lambda ids: np.linalg.norm((v[ids] - axis)[:, [0, 2]], axis=1)
+    assert radial(top).mean() < radial(base).mean() and radial(top).max() < 0.11, "it hugs the neck"
+
+
+@pytest.mark.slow
+def test_spaghetti_straps_hold_the_camisole_over_the_shoulders(sewn, body):
+    from pipeline.pattern.library.straps import SPAGHETTI_WIDTH_M
+
+    _, t = sewn["camisole"]
+    assert t.metrics["design"]["straps"] == "spaghetti"
+    g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
+    shoulder_y = body.measurements.heights_m["shoulder"]
+    for side, arm in (("strap_l", "arm_l"), ("strap_r", "arm_r")):
+        strap = t.pattern.panel(side)
+        width = float(np.ptp(strap.corners_m[:, 0]))
+        assert SPAGHETTI_WIDTH_M[0] <= width <= SPAGHETTI_WIDTH_M[1]
+        ids = np.array(sorted(_welded_ids(t, side)))
+        assert g.vertices_m[ids, 1].max() > shoulder_y, "the strap goes over the shoulder"
+        loop = next(o for o in t.openings if o.label == arm).loop
+        assert side in {names[i] for i in g.panel_id[loop]}, "the strap's outer side bounds the armhole"
+        # sewn, the strap keeps about its cut width: its two sides' vertices at mid-length stay that far apart
+        i = t.pattern.panel_index(side)
+        mesh = t.sewn.meshes[i]
+        mid = [np.asarray(e)[len(e) // 2] for k, e in enumerate(mesh.edge_vertices) if k in (1, 3)]
+        sides = g.vertices_m[_welded(t, side, np.array(mid))]
+        assert 0.6 * width < np.linalg.norm(sides[0] - sides[1]) < 1.6 * width
+
+
+@pytest.mark.slow
+def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
+    _, t = sewn["shirt dress"]
+    names = {p.name for p in t.pattern.panels}
+    assert {"placket", "collar", "skirt_front", "skirt_back"} <= names
+    assert t.metrics["design"]["closure"] == "buttons" and t.metrics["design"]["collar"] == "shirt"
+    # the skirt's front is sewn under the two fronts and the placket: one waist seam across all three
+    skirt = _welded_ids(t, "skirt_front")
+    for piece in ("front_l", "placket", "front_r"):
+        assert skirt & _welded_ids(t, piece), piece
+
+
+@pytest.mark.parametrize("prompt", [
+    "a grey raglan sweatshirt", "a black turtleneck sweater", "a white silk camisole", "a blue shirt dress",
+    "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",
+])
+def test_the_new_components_cut_seams_of_matching_length(prompt, body):
+    from pipeline.pattern.mesh import mesh_pattern
+    from pipeline.pattern.place import place_panels
+
+    _, pattern = _cut(prompt, body)
+    for s in pattern.stitches:
+        la = s.gather * pattern.panel(s.a.panel).ref_length_m(s.a)
+        lb = pattern.panel(s.b.panel).ref_length_m(s.b)
+        # a set-in cap is eased into its armhole (4%); a raglan sleeve's edges are cut to their seams' length
+        eased = "sleeve" in s.a.panel + s.b.panel and pattern.design["sleeve_style"] != "raglan"
+        tolerance = 0.06 * max(la, lb) if eased else max(0.002, 0.015 * max(la, lb))
+        assert abs(la - lb) <= tolerance, (prompt, s, la, lb)
+    meshes, _ = mesh_pattern(pattern, 1500)
+    placed = place_panels(pattern, meshes, body)
+    for s in pattern_stitches(pattern, meshes):
+        gap = np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max()
+        assert gap < 0.15, f"{prompt}: a stitch starts {gap * 1000:.0f} mm apart"
+
+
+def test_the_words_pick_raglan_turtleneck_and_straps(body):
+    raglan, pattern = _cut("a grey raglan sweatshirt", body)
+    assert raglan.sleeve_style == "raglan" and not any(n.startswith("raglan") for n in raglan.notes)
+    front = pattern.panel("front")
+    labels = {e.label for e in front.edges}
+    assert {"raglan_p", "raglan_m"} <= labels and not labels & {"shoulder_p", "shoulder_m", "arm_l", "arm_r"}
+    assert "neck" in {e.label for e in pattern.panel("sleeve_l").edges}
+    hooded, _ = _cut("a navy raglan hoodie", body)
+    assert hooded.sleeve_style == "set_in" and any(n.startswith("raglan") for n in hooded.notes)
+    turtle, turtle_pattern = _cut("a black turtleneck sweater", body)
+    _, mandarin_pattern = _cut("a black sweater with a mandarin collar", body)
+    height = lambda p: float(np.ptp(p.panel("collar").corners_m[:, 1]))
+    assert turtle.collar == "turtleneck" and height(turtle_pattern) >= 1.9 * height(mandarin_pattern)
+    collar = turtle_pattern.panel("collar")
+    assert any(s.a.panel == s.b.panel == "collar" for s in turtle_pattern.stitches), "the tube's ends are sewn"
+    assert [e.label for e in collar.edges].count("neck") == 1
+    zipped, _ = _cut("a black zip-up turtleneck sweater", body)
+    assert zipped.collar == "mandarin" and any(n.startswith("turtleneck") for n in zipped.notes)
+    cami, cami_pattern = _cut("a white silk camisole", body)
+    assert cami.straps == "spaghetti" and {"strap_l", "strap_r"} <= {p.name for p in cami_pattern.panels}
+    strapless, strapless_pattern = _cut("a red strapless dress", body)
+    assert strapless.straps == "strapless" and strapless.kind == "sleeveless dress"
+    assert expected_openings(strapless_pattern) == ["hem", "neck"]
+    tee, _ = _cut("a white t-shirt with spaghetti straps", body)
+    assert tee.straps == "none" and any(n.startswith("straps") for n in tee.notes)
