@@ -107,7 +107,7 @@ def strap_panels(straps: StrapCut) -> tuple[PatternPanel, PatternPanel]:
     out = []
     for name, labels in (("strap_l", ["join_front", "arm_l", "join_back", "neck"]),
                          ("strap_r", ["join_front", "neck", "join_back", "arm_r"])):
-        p = panel(name, corners, labels, Placement("strap", {}))
+        p = panel(name, corners, labels, Placement("strap", {"base_v_m": 0.0}))
         out.append(replace(p, mesh_scale=STRAP_MESH_SCALE))
     return out[0], out[1]
 
