@@ -135,7 +135,8 @@ class GarmentDesign:
     straps: str = "none"
     """Jumpsuits: ``none`` (sleeves as the spec says; without them, 9 cm straps) or ``bib`` (overalls: 11 cm
     straps over a square bib cut 5 cm deeper at the front). Tank tops and sleeveless dresses: ``spaghetti``
-    (1.5-2.2 cm straps sewn on over a bodice cut straight across the bust) or ``strapless``."""
+    (1.5-2.2 cm straps sewn on over a bodice cut straight across the bust; "strapless" is sewn so, with a
+    note)."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"
@@ -310,10 +311,12 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
 
 
 def _straps(prompt: str, notes: list[str]) -> str:
-    """``strapless``, ``spaghetti`` or ``none``, from the words (a camisole or a slip dress has spaghetti
-    straps)."""
+    """``spaghetti`` or ``none``, from the words (a camisole or a slip dress has spaghetti straps; strapless is
+    sewn with them, said in ``notes``)."""
     if _said(prompt, "strapless"):
-        return "strapless"
+        notes.append("strapless: sewn with spaghetti straps (the straps option): a strapless bodice slid down to the "
+                     "hips on the cloth engine (tried on a top cut 12 cm under the chest girth; no boning holds it)")
+        return "spaghetti"
     return "spaghetti" if _said(prompt, "spaghetti") else "none"
 
 

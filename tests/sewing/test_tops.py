@@ -308,7 +308,8 @@ def test_the_words_pick_raglan_turtleneck_and_straps(body):
     cami, cami_pattern = _cut("a white silk camisole", body)
     assert cami.straps == "spaghetti" and {"strap_l", "strap_r"} <= {p.name for p in cami_pattern.panels}
     strapless, strapless_pattern = _cut("a red strapless dress", body)
-    assert strapless.straps == "strapless" and strapless.kind == "sleeveless dress"
-    assert expected_openings(strapless_pattern) == ["hem", "neck"]
+    assert strapless.straps == "spaghetti" and strapless.kind == "sleeveless dress"
+    assert any(n.startswith("strapless") for n in strapless.notes)
+    assert {"strap_l", "strap_r"} <= {p.name for p in strapless_pattern.panels}
     tee, _ = _cut("a white t-shirt with spaghetti straps", body)
     assert tee.straps == "none" and any(n.startswith("straps") for n in tee.notes)

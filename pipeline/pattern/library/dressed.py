@@ -1,6 +1,6 @@
 """Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
 (button placket, polo placket, zip, or open), a collar or a hood on the neckline, styled sleeves (puff, bell,
-raglan) and cuffs, or a strap neckline (spaghetti straps, strapless). pipeline.pattern.library.garments.top_pattern
+raglan) and cuffs, or a strap neckline (spaghetti straps). pipeline.pattern.library.garments.top_pattern
 stays the plain top; this is the top the design dresses (a dress's bodice too).
 """
 
@@ -33,8 +33,8 @@ class TopComponents:
     sleeve_style: str = "set_in"
     cuffs: bool = False
     straps: str = "none"
-    """``none`` (the bodice's own shoulders), ``spaghetti`` or ``strapless`` (pipeline.pattern.library.straps;
-    sleeveless, no closure, collar or hood)."""
+    """``none`` (the bodice's own shoulders) or ``spaghetti`` (pipeline.pattern.library.straps; sleeveless, no
+    closure, collar or hood)."""
 
     def dressed(self) -> bool:
         """Whether anything here differs from the plain top."""
@@ -44,7 +44,7 @@ class TopComponents:
 def components_of(design) -> TopComponents:
     """The components a GarmentDesign asks of a top."""
     closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
-    straps = design.straps if design.straps in ("spaghetti", "strapless") else "none"
+    straps = design.straps if design.straps == "spaghetti" else "none"
     return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
                          sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps)
 
@@ -66,7 +66,7 @@ def _length(p: PatternPanel, label: str) -> float:
 def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
                         design: dict | None = None) -> Pattern:
     if parts.straps != "none" and sleeve is None:
-        return strap_top_pattern(kind, bodice, strap_cut(body, bodice, parts.straps == "strapless", rng), design)
+        return strap_top_pattern(kind, bodice, strap_cut(body, bodice, rng), design)
     # raglan sleeves come on a pullover front (the design says so in notes otherwise): the bodice is cut away
     # along the raglan seams and the sleeves' tops join the neckline
     raglan = parts.sleeve_style == "raglan" and sleeve is not None and parts.closure == "none" and not parts.hood

@@ -1,5 +1,7 @@
 """Strap necklines: a bodice cut straight across the bust (no shoulders), held up by spaghetti straps sewn on as
-their own panels, or strapless.
+their own panels. A strapless bodice is this one without the straps; on the cloth engine it slid down to the hips
+(without boning nothing holds it up, even cut 12 cm under the chest girth), so "strapless" is sewn with the straps
+(pipeline.pattern.design says so in ``notes``).
 
 The front's top edge rises from the side seam's top to the strap, then runs down to the centre front (a shallow
 V); the back's is lower and flatter. A strap is a narrow strip from the front's top edge over the shoulder to the
@@ -38,28 +40,21 @@ class StrapCut:
     inner_x_m: float
     """Half the distance between the straps' inner edges."""
     width_m: float
-    """0 for a strapless bodice."""
     length_m: float
 
 
 def strap_bodice_panel(name: str, cut: BodiceCut, front: bool, straps: StrapCut) -> PatternPanel:
     """Front or back: hem, side seams, then the top edge: ``armhole_p`` up to the strap, ``strap_p`` (the strap's
-    base, absent when strapless), ``neck_p`` to the centre, and their mirror images."""
+    base), ``neck_p`` to the centre, and their mirror images."""
     w_hem, w_c, y_hem, y_as = cut.hem_half_m, cut.chest_half_m, cut.hem_y_m, cut.armpit_seam_y_m
     y_t = y_as + (FRONT_TOP_RISE_M if front else BACK_TOP_RISE_M)
     y_cf = y_as + (FRONT_CF_RISE_M if front else BACK_CF_RISE_M)
     x_i, x_o = straps.inner_x_m, straps.inner_x_m + straps.width_m
     # out of the side seam level (the armhole's bottom), then up to the strap
     arm_ctrl = ((x_o + 0.4 * (w_c - x_o), y_as),)
-    right = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (x_o, y_t)]
-    labels = ["hem", "side_p", "armhole_p"]
-    if straps.width_m > 0:
-        right.append((x_i, y_t))
-        labels.append("strap_p")
-    right.append((0.0, y_cf))
-    labels += ["neck_p", "neck_m"]
+    right = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (x_o, y_t), (x_i, y_t), (0.0, y_cf)]
     left = [(-u, v) for u, v in reversed(right[2:-1])]
-    labels += (["strap_m"] if straps.width_m > 0 else []) + ["armhole_m", "side_m"]
+    labels = ["hem", "side_p", "armhole_p", "strap_p", "neck_p", "neck_m", "strap_m", "armhole_m", "side_m"]
     corners = right + left
     n = len(corners)
     controls = {2: arm_ctrl, n - 2: tuple((-u, v) for u, v in reversed(arm_ctrl))}
@@ -88,11 +83,9 @@ def over_shoulder_m(body, x_m: float, y_front_m: float, y_back_m: float) -> floa
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum() + np.pi * CLEARANCE_M)
 
 
-def strap_cut(body, cut: BodiceCut, strapless: bool, rng) -> StrapCut:
+def strap_cut(body, cut: BodiceCut, rng) -> StrapCut:
     """Where the straps sit and how long they are, for ``cut``'s bodice on ``body``."""
     inner = cut.neck_x_m + STRAP_INSET_M
-    if strapless:
-        return StrapCut(inner_x_m=inner, width_m=0.0, length_m=0.0)
     width = rng.uniform("strap", *SPAGHETTI_WIDTH_M)
     y_as = cut.armpit_seam_y_m
     length = over_shoulder_m(body, inner + 0.5 * width, y_as + FRONT_TOP_RISE_M, y_as + BACK_TOP_RISE_M)
@@ -129,18 +122,12 @@ STRAP_OPENINGS = {"armhole_p": "arm_l", "armhole_m": "arm_r", "neck_p": "neck", 
 
 
 def strap_top_pattern(kind: str, bodice: BodiceCut, straps: StrapCut, design: dict | None = None) -> Pattern:
-    """A camisole-style bodice: front and back sewn at the sides, with two spaghetti straps, or strapless (then
-    the whole top edge is the ``neck`` opening)."""
+    """A camisole-style bodice: front and back sewn at the sides, with two spaghetti straps."""
     front = strap_bodice_panel("front", bodice, True, straps)
     back = strap_bodice_panel("back", bodice, False, straps)
+    strap_l, strap_r = strap_panels(straps)
     stitches = [stitch(front, "side_p", back, "side_m"), stitch(front, "side_m", back, "side_p")]
-    panels = [front, back]
-    if straps.width_m > 0:
-        strap_l, strap_r = strap_panels(straps)
-        stitches += strap_stitches(front, back, strap_l, strap_r)
-        panels += [strap_l, strap_r]
-        front_map, back_map = STRAP_OPENINGS, dict(STRAP_OPENINGS, armhole_p="arm_r", armhole_m="arm_l")
-    else:
-        front_map = back_map = {k: "neck" for k in STRAP_OPENINGS}
-    panels = [relabel(p, front_map if p.name == "front" else back_map if p.name == "back" else {}) for p in panels]
+    stitches += strap_stitches(front, back, strap_l, strap_r)
+    front_map, back_map = STRAP_OPENINGS, dict(STRAP_OPENINGS, armhole_p="arm_r", armhole_m="arm_l")
+    panels = [relabel(front, front_map), relabel(back, back_map), strap_l, strap_r]
     return Pattern(kind, tuple(panels), tuple(stitches), dict(design or {}))
