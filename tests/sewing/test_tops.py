@@ -1,8 +1,9 @@
 """Tops with components, sewn on the cloth engine at the draft budget, each once for the module: the issue's
 checks on every one (one piece, its openings, angles, no self- or body intersections, stitches closed), and what
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
-proud of the cloth, a puff sleeve's gathered cap). Styles that need no sewing to show (mandarin, bell) are
-checked on the cut."""
+proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
+tube, spaghetti straps over the shoulders, a shirt dress's placket and collar). Styles that need no sewing to show
+(mandarin, bell) are checked on the cut."""
 
 import numpy as np
 import pytest
@@ -267,6 +268,7 @@ def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
 @pytest.mark.parametrize("prompt", [
     "a grey raglan sweatshirt", "a black turtleneck sweater", "a white silk camisole", "a blue shirt dress",
     "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",
+    "a grey hooded dress", "a white dress with puff sleeves and a peter pan collar", "a red shirt dress with pleats",
 ])
 def test_the_new_components_cut_seams_of_matching_length(prompt, body):
     from pipeline.pattern.mesh import mesh_pattern
