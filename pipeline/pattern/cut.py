@@ -22,6 +22,10 @@ NECK_HALF_WIDTH_M = {"crew": 0.075, "scoop": 0.09, "v": 0.08, "square": 0.085, "
 ARMHOLE_DROP_M = 0.05
 SLEEVE_EASE_M = 0.07
 TANK_STRAP_M = 0.06
+TURTLENECK_DROP_M = 0.02
+"""A turtleneck's front neckline is cut this much lower than a crew's, so its 7 cm tube ends lower under the chin
+(seeds 1 and 2, whose crew necklines were the shallowest, 6.6-7.1 cm, crossed the body; 7.6-8.6 cm ones
+passed)."""
 
 
 def measurements_used(body) -> dict[str, float]:
@@ -82,7 +86,8 @@ def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
         chest_half_m=float(chest_half),
         hem_half_m=float(max(0.25 * (hem_girth + design.ease_m), 0.9 * chest_half)),
         shoulder_x_m=float(shoulder_x), neck_x_m=float(neck_x),
-        front_neck_drop_m=float(NECK_DROP_M[design.neckline] + rng.uniform("neck_drop", -0.01, 0.015)),
+        front_neck_drop_m=float(NECK_DROP_M[design.neckline] + rng.uniform("neck_drop", -0.01, 0.015)
+                                + (TURTLENECK_DROP_M if design.collar == "turtleneck" else 0.0)),
         neckline=design.neckline,
         max_abs_x_m=float(lm["armpit_l"][0] + 0.01),
     )

@@ -44,10 +44,11 @@ COLLARS: dict[str, CollarStyle] = {
     "mandarin": CollarStyle(0.035, -0.012, 0.96, rise=1.0, spread=-0.05, front_spread=0.4, rounded=True),
     # laid almost flat out from the neckline (just above the bodice), it settles onto the shoulders
     "peter_pan": CollarStyle(0.065, 0.0, 1.0, rise=0.25, spread=1.0, flat_turn=0.85),
-    # one layer standing against the neck, twice the mandarin's height, its top drawn in to hug the neck; a
-    # folded (two-layer) tube would rest its outer layer a contact thickness off the inner one all round, where
-    # the lift off the body and the relax can push one through the other
-    "turtleneck": CollarStyle(0.07, 0.0, 0.9, rise=1.0, spread=-0.05, front_spread=0.3, closed=True),
+    # one layer standing round the neck, twice the mandarin's height; a folded (two-layer) tube would rest its
+    # outer layer a contact thickness off the inner one all round, where the lift off the body and the relax can
+    # push one through the other. Its top is as long as the neckline: drawn in to 0.9x, the two tightest necklines'
+    # tubes (tops of 0.33-0.34 m round a 0.34 m neck) crossed the body
+    "turtleneck": CollarStyle(0.07, 0.0, 1.0, rise=1.0, spread=-0.05, front_spread=0.3, closed=True),
 }
 """Collar styles by the word that asks for them (design.collar)."""
 
