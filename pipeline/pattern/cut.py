@@ -270,7 +270,18 @@ def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVari
     skirt = skirt_pattern(skirt_cut, design.kind)
     b = top.panel("back")
     band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
-    band_front, front_seams = _under_front_hems(top, band_front, "waist", bodice_first=False)
-    panels = tuple(band_front if p.name == "band_front" else p for p in skirt.panels)
+    split, front_seams = _under_front_hems(top, band_front, "waist", bodice_first=False)
+    panels = tuple(split if p.name == "band_front" else p for p in skirt.panels)
     seams = front_seams + (stitch(band_back, "waist", b, "hem"),)
-    return Pattern(design.kind, top.panels + panels, top.stitches + skirt.stitches + seams)
+    return Pattern(design.kind, top.panels + panels, top.stitches + _reindexed(skirt.stitches, band_front, split) + seams)
+
+
+def _reindexed(stitches, old, new) -> tuple:
+    """``stitches`` with their ends on ``old``'s edges moved to the same-labelled edges of ``new`` (``old`` with
+    an edge split: the later edges' indices moved up)."""
+    from pipeline.pattern.library.common import edge
+
+    def moved(ref):
+        return edge(new, old.edges[ref.edge].label) if ref.panel == old.name and not ref.line else ref
+
+    return tuple(replace(s, a=moved(s.a), b=moved(s.b)) for s in stitches)

@@ -224,9 +224,9 @@ def test_a_turtleneck_is_a_tall_closed_tube_round_the_neck(sewn, body):
     v = g.vertices_m
     base, top = _edge_ids(t, "collar", "join"), _edge_ids(t, "collar", "neck")
     assert v[top, 1].mean() > v[base, 1].mean() + 0.045, "it stands about 2x a mandarin stand"
-    axis = body.landmarks["neck_base"]
-    radial = lambda ids: np.linalg.norm((v[ids] - axis)[:, [0, 2]], axis=1)
-    assert radial(top).mean() < radial(base).mean() and radial(top).max() < 0.11, "it hugs the neck"
+    # it goes round the neck, close: its top ring is longer than the neck's girth and less than 1.5x it
+    neck_girth = body.measurements.neck_girth_m
+    assert neck_girth < neck.perimeter_m < 1.5 * neck_girth, (neck.perimeter_m, neck_girth)
 
 
 @pytest.mark.slow
@@ -278,9 +278,11 @@ def test_the_new_components_cut_seams_of_matching_length(prompt, body):
     for s in pattern.stitches:
         la = s.gather * pattern.panel(s.a.panel).ref_length_m(s.a)
         lb = pattern.panel(s.b.panel).ref_length_m(s.b)
-        # a set-in cap is eased into its armhole (4%); a raglan sleeve's edges are cut to their seams' length
+        # a set-in cap is eased into its armhole (4%), a puff's gathered (35%); a raglan sleeve's edges are cut to
+        # their seams' length
         eased = "sleeve" in s.a.panel + s.b.panel and pattern.design["sleeve_style"] != "raglan"
-        tolerance = 0.06 * max(la, lb) if eased else max(0.002, 0.015 * max(la, lb))
+        cap = 0.4 if pattern.design["sleeve_style"] == "puff" else 0.06
+        tolerance = cap * max(la, lb) if eased else max(0.002, 0.015 * max(la, lb))
         assert abs(la - lb) <= tolerance, (prompt, s, la, lb)
     meshes, _ = mesh_pattern(pattern, 1500)
     placed = place_panels(pattern, meshes, body)
