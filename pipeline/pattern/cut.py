@@ -13,6 +13,7 @@ from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, stitch
 from pipeline.pattern.library.garments import top_pattern
 from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, SkirtCut, side_seams, skirt_panel, skirt_pattern
 from pipeline.pattern.library.tops import BodiceCut, SleeveCut
+from pipeline.pattern.library.pockets import CARGO_OUTSEAM_SHIFT_M
 from pipeline.pattern.library.trousers import TrouserCut, trouser_pattern
 from pipeline.pattern.model import Pattern
 from pipeline.template.params import SLEEVE_FRACTION, SeedVariation, _leg_hem_y, _skirt_hem_y, _top_hem_y
@@ -38,6 +39,10 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
     rng = SeedVariation(seed, "cut|" + design.kind)
     if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
         pattern = _full_skirt(design, spec, body, rng)
+    elif design.category == "skirt" and design.skirt == "wrap":
+        from pipeline.pattern.library.wrap import wrap_skirt_pattern
+
+        pattern = wrap_skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
     elif design.category in ("skirt",):
         pattern = skirt_pattern(_skirt_cut(design, spec, body, rng), design.kind)
     elif design.category in ("trousers", "shorts"):
@@ -147,24 +152,35 @@ def _gathered_skirt(design: GarmentDesign, cut, body, rng: SeedVariation) -> Pat
     return skirt_pattern(skirt, design.kind)
 
 
+LEG_HEM_EASE_M = 0.06
+"""A leg's hem is at least the body's leg girth at the hem's height plus this (a shorts' hem at mid-thigh)."""
+
+
 def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:
     m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
-    thigh = _thigh_girth_m(body) + 0.06 + 0.5 * design.ease_m
+    thigh = _leg_girth_m(body, h["crotch"] - 0.05, 0.55) + 0.06 + 0.5 * design.ease_m
+    hem_y = float(_leg_hem_y(spec, body, rng))
+    # the taper (hem over thigh) is a full-length leg's; a leg that ends on the thigh (shorts) is cut no tighter
+    # than the thigh there: a 0.34 m hem on a 0.5 m mid-thigh pinched the cloth between the thighs, where it was
+    # lifted through them
+    hem_girth = max(thigh * (0.62 + design.flare), _leg_girth_m(body, hem_y, 0.0) + LEG_HEM_EASE_M, 0.3)
     return TrouserCut(
         waist_y_m=float(h["waist"] + rng.uniform("waist", -0.05, -0.01)), hip_y_m=float(h["hip"]),
-        crotch_y_m=float(h["crotch"]), hem_y_m=float(_leg_hem_y(spec, body, rng)),
+        crotch_y_m=float(h["crotch"]), hem_y_m=hem_y,
         waist_girth_m=float(m.waist_girth_m + 0.03), hip_girth_m=float(m.hip_girth_m + design.ease_m),
-        thigh_girth_m=float(thigh), hem_girth_m=float(max(thigh * (0.62 + design.flare), 0.3)),
+        thigh_girth_m=float(thigh), hem_girth_m=float(hem_girth),
         hip_joint_y_m=float(lm["hip_l"][1]),
+        outseam_shift_m=CARGO_OUTSEAM_SHIFT_M if design.pockets == "cargo" else 0.0,
+        yoke=design.pockets == "jeans", scoop=design.pockets == "jeans",
     )
 
 
-def _thigh_girth_m(body) -> float:
+def _leg_girth_m(body, y_m: float, default_m: float) -> float:
+    """Tape girth of the body's left leg at height ``y_m`` (``default_m`` where the section finds no leg)."""
     from pipeline.body.sections import section_components, tape_length_m
 
-    y = body.measurements.heights_m["crotch"] - 0.05
-    pieces = [p for p in section_components(body.vertices, body.faces, float(y)) if p[:, 0].mean() > 0.02]
-    return float(max(tape_length_m(p) for p in pieces)) if pieces else 0.55
+    pieces = [p for p in section_components(body.vertices, body.faces, float(y_m)) if p[:, 0].mean() > 0.02]
+    return float(max(tape_length_m(p) for p in pieces)) if pieces else default_m
 
 
 def _jumpsuit(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:

@@ -16,7 +16,7 @@ KINDS: tuple[str, ...] = (
     "dress", "sleeveless dress", "pleated skirt", "a-line skirt", "pencil skirt",
     "trousers", "wide-leg trousers", "slim trousers", "flared trousers", "shorts",
     "jeans", "cargo trousers", "circle skirt", "half-circle skirt", "gathered skirt", "tiered skirt",
-    "jumpsuit", "overalls",
+    "wrap skirt", "jumpsuit", "overalls",
     "shirt", "polo", "blouse", "vest",
 )
 """Garment kinds the pattern library sews: every category the parser gives has a pattern (the distance-field
@@ -47,6 +47,7 @@ KIND_EXAMPLES: dict[str, str] = {
     "half-circle skirt": "a navy half-circle skirt",
     "gathered skirt": "a floral gathered skirt",
     "tiered skirt": "a white tiered maxi skirt",
+    "wrap skirt": "a navy wrap skirt",
     "jumpsuit": "a black jumpsuit",
     "overalls": "denim overalls",
     "shirt": "a white button-down oxford shirt",
@@ -57,7 +58,7 @@ KIND_EXAMPLES: dict[str, str] = {
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
-SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered")
+SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered", "wrap")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
 
 _WORDS = {
@@ -126,8 +127,9 @@ class GarmentDesign:
     skirt: str = "a_line"
     """``straight`` (pencil), ``a_line``, ``pleated``, ``circle`` / ``half_circle`` (gores whose hems add up
     to a full / half circle's), ``gathered`` (rectangles ``gather`` x the waistband, the extra tucked at the band
-    every few cm) or ``tiered``
-    (``tiers`` tiers, each ``gather`` x the one above)."""
+    every few cm), ``tiered``
+    (``tiers`` tiers, each ``gather`` x the one above) or ``wrap`` (two A-line fronts crossing over the centre
+    front, the overlap's edge an opening, in a closed band: pipeline.pattern.library.wrap)."""
     gather: float = 1.0
     """Gathered and tiered skirts: a gathered edge's length over the seam it is gathered onto."""
     tiers: int = 1
@@ -186,9 +188,10 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
         pleated = "pleats" in spec.details or _said(prompt, "box_pleats")
         shape = "pleated" if pleated else "straight" if _said(prompt, "pencil") else "a_line" if (
             _said(prompt, "a_line") or spec.fit != "tight") else "straight"
+        if _said(prompt, "wrap") and spec.category == "skirt":
+            return _wrap_skirt(prompt, rng, ease, common)
         if _said(prompt, "wrap"):
-            notes.append("wrap: the skirt is sewn closed (a wrap's overlapping fronts need a tie or button sewn "
-                         "onto the under layer to hold the waistband; not built yet)")
+            notes.append("wrap: a dress's skirt is sewn closed (the wrap is built for skirts only)")
         full = next((w for w in ("half_circle", "circle", "tiered", "gathered") if _said(prompt, w)), None)
         if full and spec.category == "skirt":
             return _full_skirt(full, prompt, rng, ease, common)
@@ -266,6 +269,16 @@ def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common
     tiers = (3 if re.search(r"\b(three|3)[- ]tier", prompt.lower()) else 2) if shape == "tiered" else 1
     return GarmentDesign(kind=kind, sleeve="none", skirt=shape, gather=round(gather, 3), tiers=tiers,
                          ease_m=min(ease, 0.08), flare=0.0, notes=tuple(notes), **common)
+
+
+def _wrap_skirt(prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:
+    """A wrap skirt: A-line fronts crossing over (the flare from the seed, a little less than an A-line's: the
+    overlap's edge hangs straighter)."""
+    notes = []
+    if "pleat" in prompt.lower():
+        notes.append("pleats: a wrap skirt is sewn without pleats")
+    return GarmentDesign(kind="wrap skirt", sleeve="none", skirt="wrap", ease_m=min(ease, 0.08),
+                         flare=rng.uniform("flare", 0.15, 0.35), notes=tuple(notes), **common)
 
 
 def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:

@@ -45,6 +45,22 @@ def row_extent(panel: PatternPanel, v_m: np.ndarray) -> tuple[np.ndarray, np.nda
     return lo, hi
 
 
+def torso_row_span(pattern: Pattern, panel: PatternPanel, v_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The U range a torso panel's rows are laid over on its arc: the row's own extent; with ``span: mirrored``
+    (a wrap's fronts, each covering part of a front symmetric about U = 0) the whole front's, -M..M with M the
+    row's farthest U from the centre; with ``span_with`` (a yoke and the back below its slanted seam) the joint
+    extent of the panel and the panels named, drawn in the same pattern space."""
+    lo, hi = row_extent(panel, v_m)
+    params = torso_params(panel)
+    if params.get("span") == "mirrored":
+        far = np.maximum(np.abs(lo), np.abs(hi))
+        return -far, far
+    for name in params.get("span_with", ()):
+        other_lo, other_hi = row_extent(pattern.panel(name), v_m)
+        lo, hi = np.minimum(lo, other_lo), np.maximum(hi, other_hi)
+    return lo, hi
+
+
 def folded_width(panel: PatternPanel, u_m: np.ndarray) -> np.ndarray:
     """Pattern U minus the folded-under fabric to its left (the width a row takes once its pleats are laid)."""
     out = np.array(u_m, dtype=np.float64)
@@ -120,7 +136,12 @@ def _torso_girth(pattern: Pattern, ring: str, v_m: np.ndarray) -> np.ndarray:
         params = torso_params(panel)
         if params is not None and params.get("ring", "torso") == ring:
             top = params.get("top_v_m", np.inf)
-            lo, hi = row_extent(panel, np.minimum(v_m, top))
+            if params.get("span") == "mirrored":
+                # two layered panels share one span: each counts half of it
+                lo, hi = torso_row_span(pattern, panel, np.minimum(v_m, top))
+                lo, hi = 0.5 * lo, 0.5 * hi
+            else:
+                lo, hi = row_extent(panel, np.minimum(v_m, top))
             width = folded_width(panel, hi) - folded_width(panel, lo)
             total += np.where(np.isfinite(width), width, 0.0)
     return total
@@ -136,7 +157,7 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
     v_row = np.minimum(v, top)
     # a curved hem's lowest mesh points can sit a hair below the sampled outline: read their row just inside
     outline_v = panel.outline()[:, 1]
-    lo, hi = row_extent(panel, np.clip(v_row, outline_v.min() + 1e-6, outline_v.max() - 1e-6))
+    lo, hi = torso_row_span(pattern, panel, np.clip(v_row, outline_v.min() + 1e-6, outline_v.max() - 1e-6))
     u_eff, lo_eff, hi_eff = folded_width(panel, u), folded_width(panel, lo), folded_width(panel, hi)
     fraction = (u_eff - lo_eff) / np.maximum(hi_eff - lo_eff, 1e-9)
     out = np.zeros((len(uv_m), 3))
@@ -151,7 +172,8 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
         if target > ellipse.perimeter():
             ellipse = ellipse.scaled_to(target)
         xz, normal = ellipse.points_between(theta0, theta1, fraction[sel])
-        offset = fold_offset_m(panel, u[sel])
+        # an outer layer (a wrap's overlap) starts its standoff outside the panels it lies over
+        offset = fold_offset_m(panel, u[sel]) + params.get("standoff_m", 0.0)
         if full:
             offset = offset + full.waves(ellipse, theta0, theta1, hi_eff[sel][0] - lo_eff[sel][0], fraction[sel])
             out[sel, 1] = y_world

@@ -16,7 +16,8 @@ from pipeline.template.sewn import sew_template
 
 pytestmark = pytest.mark.slow
 
-KINDS = ("jeans", "cargo trousers", "circle skirt", "gathered skirt", "tiered skirt", "jumpsuit", "overalls")
+KINDS = ("jeans", "cargo trousers", "circle skirt", "gathered skirt", "tiered skirt", "wrap skirt", "jumpsuit",
+         "overalls")
 
 
 class _SewnOnce(dict):
@@ -71,7 +72,8 @@ def _panel_vertices(t, prefix: str) -> np.ndarray:
 def test_pockets_are_sewn_on_layers_with_their_own_mouths(sewn, body):
     _, jeans = sewn["jeans"]
     _, cargo = sewn["cargo trousers"]
-    assert sorted(o.label for o in jeans.openings) == ["leg_l", "leg_r", "pocket_back_l", "pocket_back_r", "waist"]
+    assert sorted(o.label for o in jeans.openings) == ["leg_l", "leg_r", "pocket_back_l", "pocket_back_r",
+                                                       "pocket_front_l", "pocket_front_r", "waist"]
     assert {"pocket_cargo_l", "pocket_cargo_r", "pocket_cargo_l_flap", "pocket_cargo_r_flap"} <= {
         o.label for o in cargo.openings}
     query = body.distance_query()
@@ -89,6 +91,108 @@ def test_pockets_are_sewn_on_layers_with_their_own_mouths(sewn, body):
             # the pocket stands off the leg by about a layer of cloth over the host fabric under it
             gap = np.median(d[own]) - np.median(d[under])
             assert 0.001 < gap < 0.03, f"pocket {side}: {gap * 1000:.1f} mm over its host"
+
+
+def _panel_exact(t, name: str) -> np.ndarray:
+    """Vertices of the one panel ``name`` (``_panel_vertices`` takes a prefix: a pocket's name is its flap's)."""
+    return t.sewn.garment.panel_id == t.pattern.panel_index(name)
+
+
+def _distance_to_panel_m(t, points: np.ndarray, name: str) -> np.ndarray:
+    """Distance of ``points`` to the sewn surface of panel ``name`` (its own faces)."""
+    import gpytoolbox
+
+    g = t.sewn.garment
+    faces = g.faces[g.face_panel == t.pattern.panel_index(name)]
+    d2, _, _ = gpytoolbox.squared_distance(np.ascontiguousarray(points, dtype=np.float64), g.vertices_m, faces,
+                                           use_cpp=True)
+    return np.sqrt(d2)
+
+
+def _angle_round_leg_deg(body, side: str, point: np.ndarray) -> float:
+    """Angle of ``point`` round the leg's hip-knee axis: 0 at the front (+Z), 90 at the leg's outside."""
+    hip, knee = body.landmarks[f"hip_{side}"], body.landmarks[f"knee_{side}"]
+    axis = (knee - hip) / np.linalg.norm(knee - hip)
+    flat = lambda d: d - (d @ axis) * axis  # noqa: E731
+    front, outside = flat(np.array([0.0, 0.0, 1.0])), flat(np.array([1.0 if side == "l" else -1.0, 0.0, 0.0]))
+    radial = flat(point - hip)
+    return float(np.degrees(np.arctan2(radial @ outside / np.linalg.norm(outside), radial @ front / np.linalg.norm(front))))
+
+
+def test_a_cargo_pocket_sits_on_the_side_of_the_thigh_a_hand_below_the_crotch_under_a_flat_flap(sewn, body):
+    _, cargo = sewn["cargo trousers"]
+    v = cargo.vertices
+    crotch_y = body.measurements.heights_m["crotch"]
+    for side in "lr":
+        pocket = _panel_exact(cargo, f"pocket_cargo_{side}")
+        top_y = v[pocket, 1].max()
+        assert 0.06 <= crotch_y - top_y <= 0.14, f"{side}: mouth {(crotch_y - top_y) * 100:.1f} cm below the crotch"
+        # on the side of the thigh (the outseam at 90 deg) or a little forward of it, not on the front (0 deg)
+        angle = _angle_round_leg_deg(body, side, v[pocket].mean(axis=0))
+        assert 60.0 <= angle <= 100.0, f"{side}: the pocket's centre is {angle:.0f} deg round the leg from the front"
+        # the flap hangs over the mouth and lies on the pocket: its part below the mouth within a few mm of it
+        flap = _panel_exact(cargo, f"pocket_cargo_{side}_flap")
+        assert v[flap, 1].min() < top_y - 0.01, "the flap covers the mouth"
+        over = v[flap & (v[:, 1] < top_y - 0.005)]
+        gap = _distance_to_panel_m(cargo, over, f"pocket_cargo_{side}")
+        assert len(over) >= 3 and gap.max() < 0.008, f"{side}: the flap stands {gap.max() * 1000:.1f} mm off the pocket"
+
+
+def test_jeans_have_a_back_yoke_of_their_own_deeper_at_the_centre_back(sewn):
+    _, jeans = sewn["jeans"]
+    for side in "lr":
+        seams = {(s.a.panel, s.b.panel) for s in jeans.pattern.stitches if f"yoke_{side}" in (s.a.panel, s.b.panel)}
+        # sewn to the band, to its back below it, to the front pocket's facing at the outseam and to the other yoke
+        assert {p for pair in seams for p in pair} == {f"yoke_{side}", "band_back", f"back_{side}",
+                                                       f"pocket_front_{side}", "yoke_" + ("r" if side == "l" else "l")}
+    v = jeans.vertices
+    yoke = _panel_exact(jeans, "yoke_l") | _panel_exact(jeans, "yoke_r")
+    assert yoke.sum() >= 20, "the yoke is meshed cloth"
+    assert v[yoke, 1].min() > v[_panel_vertices(jeans, "pocket_back_"), 1].max(), "the back pockets sit below it"
+    x = np.abs(v[yoke, 0])
+    centre_low, side_low = v[yoke][x < 0.03, 1].min(), v[yoke][x > 0.8 * x.max(), 1].min()
+    assert centre_low < side_low - 0.015, f"the yoke seam: {centre_low:.3f} m at the centre, {side_low:.3f} at the side"
+
+
+def test_jeans_front_pockets_are_curved_mouths_at_the_hip_over_a_facing(sewn, body):
+    _, jeans = sewn["jeans"]
+    v, h = jeans.vertices, body.measurements.heights_m
+    for side in "lr":
+        mouth = next(o for o in jeans.openings if o.label == f"pocket_front_{side}")
+        front, facing = _panel_exact(jeans, f"front_{side}"), _panel_exact(jeans, f"pocket_front_{side}")
+        assert facing.sum() >= 8, "the pocket's inside is a panel of its own"
+        ring = v[mouth.loop]
+        # on the front, at the hip, on the body's own side
+        assert np.all(ring[:, 2] > 0) and np.all(np.sign(ring[:, 0]) == (1 if side == "l" else -1))
+        assert h["hip"] - 0.05 < ring[:, 1].mean() < h["waist"] + 0.02
+        # the front's edge of the mouth is a curve: it runs down and out, and its middle bows off the chord
+        edge = v[mouth.loop[front[mouth.loop]]]
+        assert np.ptp(edge[:, 1]) > 0.04 and np.ptp(edge[:, 0]) > 0.04
+        ends = edge[[np.argmax(edge[:, 1]), np.argmin(edge[:, 1])]]
+        chord = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+        off = np.linalg.norm(np.cross(edge - ends[0], chord), axis=1)
+        assert off.max() > 0.01, f"{side}: the mouth is a straight slit ({off.max() * 1000:.1f} mm off its chord)"
+
+
+def test_a_wrap_skirts_overlap_lies_over_its_underlap_and_its_edge_is_the_opening(sewn, body):
+    _, wrap = sewn["wrap skirt"]
+    assert {"skirt_overlap", "skirt_underlap", "skirt_back"} <= {p.name for p in wrap.pattern.panels}
+    assert sorted(o.label for o in wrap.openings) == ["hem", "waist"]
+    v, h = wrap.vertices, body.measurements.heights_m
+    over, under = _panel_exact(wrap, "skirt_overlap"), _panel_exact(wrap, "skirt_underlap")
+    # two layers at the centre front, from the hips down: the overlap outside the underlap
+    centre = (np.abs(v[:, 0]) < 0.04) & (v[:, 1] < h["hip"] + 0.03) & (v[:, 1] > h["hip"] - 0.15) & (v[:, 2] > 0)
+    assert (centre & over).sum() >= 3 and (centre & under).sum() >= 3, "both fronts cross the centre front"
+    assert np.median(v[centre & over, 2]) > np.median(v[centre & under, 2]) + 0.002
+    # the overlap's front edge is open from the hem to just under the band: the hem loop climbs it
+    hem = next(o for o in wrap.openings if o.label == "hem")
+    waist = next(o for o in wrap.openings if o.label == "waist")
+    climbed = v[hem.loop][over[hem.loop]]
+    cut = wrap.pattern.panel("skirt_overlap").corners_m[:, 1]
+    assert np.ptp(climbed[:, 1]) > 0.8 * np.ptp(cut), "the overlap's front edge is open from the hem up"
+    assert climbed[:, 1].max() > v[waist.loop, 1].min() - 0.08, "... to just under the band"
+    # held at the waist by its closed band: it hangs where it was cut, not slid down over the hips
+    assert waist.center_m[1] > wrap.pattern.panel("band_front").corners_m[:, 1].max() - 0.06
 
 
 def _girth_at(t, y: float, band: float = 0.015) -> float:

@@ -105,3 +105,19 @@ def test_the_pattern_is_cut_to_the_body_measurements(body):
     assert waist(large) - waist(small) == pytest.approx(
         bigger.measurements.waist_girth_m - body.measurements.waist_girth_m, abs=0.005)
     assert large.measurements["waist_girth_m"] == pytest.approx(bigger.measurements.waist_girth_m, abs=1e-3)
+
+
+def test_a_leg_that_ends_on_the_thigh_is_cut_no_tighter_than_the_thigh_there(body):
+    """Shorts' legs taper as a full-length leg's did (to 0.62 of the thigh at the crotch): a 0.34 m hem on a
+    ~0.5 m mid-thigh pinched the cloth between the thighs (seeds 2 and 4 crossed them). The hem now clears the
+    thigh it ends on, measured here on the body's own vertices (the convex girth of the left leg's slab)."""
+    from scipy.spatial import ConvexHull
+
+    for seed in range(5):
+        _, shorts = _pattern("denim shorts", body, seed)
+        front, back = shorts.panel("front_l"), shorts.panel("back_l")
+        hem = sum(p.edge_length_m([e.label for e in p.edges].index("leg_l")) for p in (front, back))
+        hem_y = front.corners_m[0, 1]
+        v = body.vertices
+        slab = v[(np.abs(v[:, 1] - hem_y) < 0.005) & (v[:, 0] > 0.02) & (v[:, 0] < 0.25)][:, [0, 2]]  # not the hand
+        assert hem > ConvexHull(slab).area + 0.04, f"seed {seed}: a {hem:.3f} m hem at {hem_y:.2f} m"

@@ -78,7 +78,16 @@ def cargo_pocket(host: PatternPanel, name: str, centre_u_m: float, top_v_m: floa
 
 BACK_POCKET_M = {"patch": (0.14, 0.15, 0.0), "jeans": (0.135, 0.15, 0.02), "cargo": (0.14, 0.15, 0.0)}
 """Back pocket width, height and the point of its bottom (jeans' pentagon), metres."""
-CARGO_POCKET_M = (0.17, 0.19)
+CARGO_POCKET_M = (0.16, 0.18)
+CARGO_BELOW_CROTCH_M = 0.09
+"""A cargo pocket's mouth sits about a hand's width below the body's crotch (its flap's line 4 cm above it)."""
+CARGO_OUTSEAM_SHIFT_M = 0.07
+"""Cargo trousers' outseam is cut this far towards the back of the leg below the crotch line
+(``TrouserCut.outseam_shift_m``), so the pocket sewn onto the front panel lies over the side of the thigh and
+reaches round to just behind the body's side line, where a real cargo pocket is sewn across the outseam."""
+CARGO_OUTSEAM_MARGIN_M = 0.02
+"""The cargo pocket's back edge stays this far in front of the (shifted) outseam (its flap, 1 cm wider, then ends
+1.5 cm inside the panel's edge: a stitch line may not touch its host's outline)."""
 POCKET_BELOW_TOP_M = 0.065
 """A back pocket's mouth below the panel's top (the waistband seam)."""
 
@@ -105,10 +114,11 @@ def trouser_pockets(panels: Sequence[PatternPanel], stitches: Sequence[PatternSt
             continue
         host = by_name[f"front_{side}"]
         w, h = CARGO_POCKET_M[0] * cargo_scale, CARGO_POCKET_M[1] * cargo_scale
-        top = crotch_y_m - 0.05
-        # the outseam is the panel's edge furthest from U = 0 on the leg rows; keep the pocket 2 cm inside it
-        out_u = _outseam_u(host, top - h, top)
-        centre = float(np.sign(out_u)) * (abs(out_u) - 0.5 * w - 0.02)
+        top = crotch_y_m - CARGO_BELOW_CROTCH_M
+        # the outseam is the panel's edge furthest from U = 0 on the leg rows (the flap's too); keep the pocket
+        # just inside it
+        out_u = _outseam_u(host, top - h, top + FLAP_GAP_M)
+        centre = float(np.sign(out_u)) * (abs(out_u) - 0.5 * w - CARGO_OUTSEAM_MARGIN_M)
         host, parts, sts = cargo_pocket(host, f"cargo_{side}", centre, top, w, h)
         by_name[host.name] = host
         extra += parts
