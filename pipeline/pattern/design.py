@@ -146,7 +146,8 @@ class GarmentDesign:
     """Hem girth over hip girth minus one (skirts), or hem over thigh (trousers)."""
     pockets: str = "none"
     """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
-    ``jeans`` (pointed patch back pockets) or ``cargo`` (back pockets and a flapped cargo pocket on each thigh)."""
+    ``jeans`` (pointed patch back pockets, scoop front pockets over a facing panel, and a back yoke) or ``cargo``
+    (back pockets and a flapped cargo pocket on the side of each thigh)."""
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's

@@ -44,20 +44,60 @@ def final_clearance_m(edge_len_m: float, least_m: float) -> float:
 
 LIFT_STEPS = (1.0, 2.0, 3.0)
 """Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
+EDGE_SAMPLES = 9
+"""Points per garment edge at which the lift looks for the edges that pass through the body."""
+
+
+def edges_through_body(body, vertices_m: np.ndarray, faces: np.ndarray, reach_m: float) -> np.ndarray:
+    """[k, 2] the garment edges (with an end within ``reach_m`` of the body) that pass through it: a point along
+    the edge is inside the body although both ends are outside (a coarse triangle over a heel or a finger)."""
+    query = body.distance_query()
+    edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1), axis=0)
+    d = query.signed_distance(vertices_m)
+    edges = edges[np.minimum(d[edges[:, 0]], d[edges[:, 1]]) < reach_m]
+    if len(edges) == 0:
+        return edges
+    t = np.linspace(0.0, 1.0, EDGE_SAMPLES + 2)[1:-1]
+    a, b = vertices_m[edges[:, 0]], vertices_m[edges[:, 1]]
+    points = a[:, None] + t[None, :, None] * (b - a)[:, None]
+    inside = query.signed_distance(points.reshape(-1, 3)).reshape(len(edges), -1).min(axis=1) < 0.0
+    return edges[inside]
 
 
 def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: float) -> np.ndarray:
-    """The settled garment with every vertex nearer the full body than the clearance moved out to it; where a
-    thin limb under a coarse triangle still pierces the cloth, a larger clearance (a few millimetres more, only
-    near the skin) is tried. Raises SewingFailed if none clears."""
+    """The settled garment with every vertex nearer the full body than the clearance moved out to it. Where a
+    coarse triangle still passes through a thin or sharp part of the body (a heel under a trouser hem), the
+    larger clearances are tried first only on the faces round the edges that cross it, then on the whole
+    garment: a whole-garment lift moves the inner of two layers (a pocket's host, a wrap's underlap) out through
+    the outer one. Raises SewingFailed if none clears."""
     from pipeline.template.fitting import push_outside
 
-    for step in LIFT_STEPS:
+    lifted = push_outside(body, vertices_m, clearance_m, rounds=8)
+    if not cloth_crosses(lifted, faces, body.vertices, body.faces):
+        return lifted
+    local = lifted.copy()
+    for step in LIFT_STEPS[1:]:
+        crossing = edges_through_body(body, local, faces, step * clearance_m + edge_length_reach(local, faces))
+        if len(crossing) == 0:
+            break
+        # the crossing edges' faces and their neighbours, so the bump is lifted with its slope
+        near = np.unique(faces[np.isin(faces, crossing).any(axis=1)])
+        near = np.unique(faces[np.isin(faces, near).any(axis=1)])
+        local[near] = push_outside(body, local[near], step * clearance_m, rounds=8)
+        if not cloth_crosses(local, faces, body.vertices, body.faces):
+            return local
+    for step in LIFT_STEPS[1:]:
         lifted = push_outside(body, vertices_m, step * clearance_m, rounds=8)
         if not cloth_crosses(lifted, faces, body.vertices, body.faces):
             return lifted
     raise SewingFailed(f"sewing: the settled garment crosses the body even {LIFT_STEPS[-1] * clearance_m * 1000:.0f} mm"
                        " off it")
+
+
+def edge_length_reach(vertices_m: np.ndarray, faces: np.ndarray) -> float:
+    """The longest edge: an edge can only pass through the body if one of its ends is within this of it."""
+    e = vertices_m[faces] - vertices_m[np.roll(faces, -1, axis=1)]
+    return float(np.linalg.norm(e, axis=2).max())
 
 
 def collision_body(body, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
