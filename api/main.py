@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import logging
-from collections.abc import AsyncIterator
 from pathlib import Path
 
 from fastapi import FastAPI, HTTPException, Request
@@ -101,22 +99,10 @@ def _mount_static(app: FastAPI, settings: Settings) -> None:
     app.mount("/", OptionalStaticFiles(directory=Path(settings.web_dir), html=True, check_dir=False), name="web")
 
 
-@contextlib.asynccontextmanager
-async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
-    # On SQLite, no request's commit copies the write-ahead log back: a thread does (worker.wal_checkpoint)
-    checkpointer = WalCheckpointer(app.state.settings.resolved_database_url())
-    checkpointer.start()
-    try:
-        yield
-    finally:
-        checkpointer.stop()
-
-
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The API with its stores, broker connection and limits built from ``settings``."""
     settings = settings or get_settings()
     app = FastAPI(
-        lifespan=_lifespan,
         title="GarmentDreamer",
         version="1",
         description="Text prompt -> wearable, simulation-ready, textured 3D garment, as queued jobs.",
@@ -130,6 +116,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.metrics_registry = health.metrics_registry(settings)
     app.state.job_cache = JobBodyCache(settings.resolved_database_url())
+    # On SQLite no request's commit copies the write-ahead log back: a thread does (worker.wal_checkpoint). Event
+    # handlers, not a lifespan: with a lifespan Starlette drops every other startup/shutdown handler, and
+    # `garmentdreamer serve` adds its own (the URL it prints, the worker it stops).
+    checkpointer = WalCheckpointer(settings.resolved_database_url())
+    app.router.add_event_handler("startup", checkpointer.start)
+    app.router.add_event_handler("shutdown", checkpointer.stop)
 
     def enqueue(job_id: str, stage: str) -> None:
         try:

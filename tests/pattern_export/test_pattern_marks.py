@@ -156,7 +156,10 @@ def test_every_kinds_sheet_cuts_outside_its_stitch_lines_and_marks_its_design(ki
     assert len(root.findall(".//svg:circle[@class='button']", NS)) == buttons
     assert len(root.findall(".//svg:polyline[@class='buttonhole']", NS)) == buttons
     pockets = {"none": 0, "patch": 2, "jeans": 2, "cargo": 6}[design.pockets]  # cargo: back, thigh and flap, x 2
-    assert len(root.findall(".//svg:polyline[@class='pocket']", NS)) == pockets
+    # other layers sewn on along a line get the same placement line (a wrap skirt's underlap on the overlap)
+    layers = sum(1 for p in pattern.panels for site in p.sites if not site.name.startswith("pocket"))
+    assert layers == (1 if kind == "wrap skirt" else 0)
+    assert len(root.findall(".//svg:polyline[@class='pocket']", NS)) == pockets + layers
     folds = 2 * design.pleats * (2 if design.pleat_kind == "box" else 1)  # front and back panel
     if design.skirt == "gathered" and design.category == "skirt":
         # a gathered skirt's fullness is taken up at the band in knife tucks, which its panels carry as folds
