@@ -45,7 +45,7 @@ def check_heavy(session: Session, owner: str, params: JobParams, settings: Setti
     if not schedule.is_heavy(params.preset, stages):
         return
     active = session.execute(select(Job.preset, Job.drapes).where(Job.owner == owner, Job.state.in_(ACTIVE_STATES)))
-    heavy = sum(1 for preset, drapes in active if schedule.base_lane(preset, drapes) >= schedule.HEAVY_LANE)
+    heavy = sum(1 for preset, drapes in active if schedule.drapes_or_high(preset, drapes))
     if heavy < settings.max_heavy_jobs_per_key:
         return
     # what makes it heavy: the high preset itself, else its drape (asked for, or the preset's default)

@@ -49,7 +49,12 @@ def base_lane(preset: str, drapes: bool) -> int:
 
 def is_heavy(preset: str, plan_names: list[str]) -> bool:
     """A job the per-key cap on heavy work counts: ``high``, or any job that drapes."""
-    return lane_of(preset, plan_names) >= HEAVY_LANE
+    return drapes_or_high(preset, "drape" in plan_names)
+
+
+def drapes_or_high(preset: str, drapes: bool) -> bool:
+    """``is_heavy`` from a job's recorded columns (``Job.preset``, ``Job.drapes``)."""
+    return base_lane(preset, drapes) >= HEAVY_LANE
 
 
 class Queued(NamedTuple):
