@@ -169,7 +169,10 @@ class Artifact:
 
 @dataclass(frozen=True)
 class Event:
-    """One Server-Sent Event of a job: ``type`` (state, stage_started, progress, preview, stage_finished)."""
+    """One Server-Sent Event of a job: ``type`` (state, stage_started, progress, preview, stage_finished, waiting).
+
+    ``id`` increases through the job's stored events; a ``waiting`` event is not stored and has id 0.
+    """
 
     id: int
     type: str

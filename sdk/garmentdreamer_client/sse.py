@@ -7,9 +7,13 @@ from dataclasses import dataclass, field
 
 @dataclass
 class SseMessage:
+    """``id``: the message's own ``id:`` field, None when it has none; ``last_event_id``: the stream's last event id
+    as WHATWG defines it (carried over from earlier messages), what a reconnect sends back."""
+
     id: str | None
     event: str | None
     data: str
+    last_event_id: str | None = None
 
 
 @dataclass
@@ -26,9 +30,9 @@ class SseParser:
         if not line:
             if not self._data and self._event is None:
                 return None
-            message = SseMessage(self._id if self._id is not None else self.last_id, self._event, "\n".join(self._data))
             if self._id is not None:
                 self.last_id = self._id
+            message = SseMessage(self._id, self._event, "\n".join(self._data), self.last_id)
             self._id, self._event, self._data = None, None, []
             return message
         if line.startswith(":"):

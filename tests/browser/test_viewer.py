@@ -227,9 +227,18 @@ def test_motion_plays_the_drape_animation_and_scrubs(viewer_page, static_files_d
     )
     assert duration == pytest.approx(1.0)
     first = toggle(viewer_page, "motion", True)
-    viewer_page.wait_for_timeout(400)
-    later = canvas_rgb(viewer_page)
-    assert np.abs(later - first).sum(axis=-1).mean() > 1.0, "the motion does not play"
+    # The clip loops every second and a screenshot can take that long on a loaded machine, so one later frame may
+    # land on the same pose: the mixer's clock must run, and one of a few frames must differ from the first.
+    clock_s = "() => window.viewer.motion.mixer.time"
+    started_s = viewer_page.evaluate(clock_s)
+    moved = []
+    for _ in range(6):
+        viewer_page.wait_for_timeout(150)
+        moved.append(float(np.abs(canvas_rgb(viewer_page) - first).sum(axis=-1).mean()))
+        if moved[-1] > 1.0:
+            break
+    assert viewer_page.evaluate(clock_s) > started_s, "the motion's clock does not run"
+    assert max(moved) > 1.0, ("the motion does not play", moved)
     # Stopped and scrubbed: the garment is 4 x 5 cm further along +X at the end than at the start.
     viewer_page.evaluate("() => { window.viewer.playMotion(false); window.viewer.setMotionTime(0); }")
     start_x = foreground_centre_x(canvas_rgb(viewer_page))

@@ -19,7 +19,9 @@ def test_sse_parser_handles_multiline_data_comments_and_ids():
     parser = SseParser()
     lines = [": ping", "id: 7", "event: progress", "data: {\"a\":", "data: 1}", "", "data: x", ""]
     messages = [m for m in (parser.feed(line) for line in lines) if m is not None]
-    assert [(m.id, m.event, m.data) for m in messages] == [("7", "progress", '{"a":\n1}'), ("7", None, "x")]
+    # the second message has no id of its own (a waiting event): the stream's last id carries over, its own stays None
+    assert [(m.id, m.last_event_id, m.event, m.data) for m in messages] == [
+        ("7", "7", "progress", '{"a":\n1}'), (None, "7", None, "x")]
 
 
 def test_sdk_follows_a_job_to_its_end_and_replays_after_last_event_id(embedded_settings, live_server):
