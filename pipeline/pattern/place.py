@@ -22,6 +22,10 @@ CLEARANCE_M = 0.012
 ARC_SAMPLES = 721
 PLEAT_DEPTH_FRACTION = 0.45
 """A fold's zig-zag reaches out this fraction of the folded width."""
+FOLD_LAYER_HALF_GAP_M = 0.0015
+"""How far a fold's two layers are laid apart along the row, each way, midway up the zig-zag: laid on top of each
+other, a pair of mesh points mirrored about the fold's centre lands on one point, and a triangle across the crest
+has no area (the cloth engine drops it and then miscounts the bending edges)."""
 
 
 def row_extent(panel: PatternPanel, v_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,6 +81,16 @@ def fold_offset_m(panel: PatternPanel, u_m: np.ndarray) -> np.ndarray:
         width = fold.u_to_m - fold.u_from_m
         t = np.clip((u_m - fold.u_from_m) / width, 0.0, 1.0)
         out += PLEAT_DEPTH_FRACTION * width * (1.0 - np.abs(2.0 * t - 1.0))
+    return out
+
+
+def fold_side_offset_m(panel: PatternPanel, u_m: np.ndarray) -> np.ndarray:
+    """Offset along the row that parts a fold's two layers: zero at the fold's base and crest, so the zig-zag's
+    ends stay where ``fold_offset_m`` puts them; opposite signs on the way out and on the way back."""
+    out = np.zeros(len(u_m))
+    for fold in panel.folds:
+        t = np.clip((u_m - fold.u_from_m) / (fold.u_to_m - fold.u_from_m), 0.0, 1.0)
+        out += FOLD_LAYER_HALF_GAP_M * np.sin(np.pi * (2.0 * t - 1.0))
     return out
 
 
@@ -177,8 +191,9 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
         if full:
             offset = offset + full.waves(ellipse, theta0, theta1, hi_eff[sel][0] - lo_eff[sel][0], fraction[sel])
             out[sel, 1] = y_world
-        out[sel, 0] = xz[:, 0] + offset * normal[:, 0]
-        out[sel, 2] = xz[:, 1] + offset * normal[:, 1]
+        side = fold_side_offset_m(panel, u[sel])  # along the row: the normal turned a quarter in XZ
+        out[sel, 0] = xz[:, 0] + offset * normal[:, 0] - side * normal[:, 1]
+        out[sel, 2] = xz[:, 1] + offset * normal[:, 1] + side * normal[:, 0]
     above = v > top
     if np.any(above):
         out[above] = _draw_in(body, out[above])

@@ -10,6 +10,7 @@ from pipeline.pattern.design import KIND_EXAMPLES as PROMPTS, KINDS, design_from
 from pipeline.pattern.mesh import mesh_pattern
 from pipeline.pattern.place import place_panels
 from pipeline.pattern.sewing import expected_openings, pattern_stitches
+from pipeline.cloth.sew import Panel, _stack, stitch_pairs, weld
 
 
 
@@ -53,6 +54,28 @@ def test_stitches_pair_edges_of_matching_length_and_placement_starts_them_close(
     assert opened & {"hem", "waist", "front", "neck", "hood"}
     assert all(label.startswith("pocket_") or label in {"hem", "waist", "front", "neck", "hood", "arm_l", "arm_r",
                                                         "leg_l", "leg_r"} for label in opened), opened
+
+
+def _placed_face_areas_m2(pattern, body, vertex_budget: int) -> np.ndarray:
+    """Area of each welded triangle where the panels are placed, before any simulation."""
+    meshes, _ = mesh_pattern(pattern, vertex_budget)
+    placed = place_panels(pattern, meshes, body)
+    panels = [Panel(p.name, m.uv_m, m.faces, x) for p, m, x in zip(pattern.panels, meshes, placed)]
+    start, uv, faces, panel_id, offsets = _stack(panels)
+    welded = weld(start, faces, uv, panel_id, stitch_pairs(pattern_stitches(pattern, meshes), offsets))
+    tri = welded.vertices_m[welded.faces]
+    return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+
+
+@pytest.mark.parametrize(("kind", "seed", "vertex_budget"), [
+    ("gathered skirt", 4, 1200), ("gathered skirt", 1, 1200), ("pleated skirt", 1, 1500)])
+def test_a_folds_two_layers_are_placed_apart_so_no_triangle_starts_flat(kind, seed, vertex_budget, body):
+    """A fold laid with both layers on one another put mesh points mirrored about its centre on one point: the
+    engine dropped the triangles across the crest (a hole in the cloth) or refused the mesh outright ("Expected
+    7104 edge parameter values, got 7106": gathered skirt seed 4 at the draft budget). 2-12 such triangles in
+    each of these before."""
+    _, pattern = _pattern(PROMPTS[kind], body, seed)
+    assert _placed_face_areas_m2(pattern, body, vertex_budget).min() > 1e-9
 
 
 def test_pleats_are_fabric_folded_into_the_panel_not_paint(body):
