@@ -41,26 +41,43 @@ def _without_timings(value: Any) -> Any:
     return value
 
 
-def _generate(out: Path) -> None:
+def _start_generate(out: Path, log: Path) -> subprocess.Popen:
     exe = Path(sys.executable).with_name("garmentdreamer")
     command = [str(exe)] if exe.exists() else [sys.executable, "-m", "pipeline"]
-    done = subprocess.run([*command, "generate", PROMPT, "--seed", str(SEED), "--out", str(out)], cwd=REPO,
-                          env=os.environ.copy(), capture_output=True, text=True, timeout=JOB_TIMEOUT_S)
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    return subprocess.Popen([*command, "generate", PROMPT, "--seed", str(SEED), "--out", str(out)], cwd=REPO,
+                            env=os.environ.copy(), stdout=log.open("w"), stderr=subprocess.STDOUT, text=True)
+
+
+def _finished(process: subprocess.Popen, log: Path) -> None:
+    try:
+        process.wait(timeout=JOB_TIMEOUT_S)
+    finally:
+        process.kill()  # no-op when it ended; a hung one must not outlive the test
+    assert process.returncode == 0, log.read_text()[-4000:]
 
 
 @pytest.mark.slow
 def test_service_job_gives_the_files_generate_writes(tmp_path):
     cli_dir, service_dir = tmp_path / "cli", tmp_path / "service"
-    _generate(cli_dir)
+    # both doors at once (each is mostly one core's work): the bytes may not depend on what else the machine runs
+    generate_log = tmp_path / "generate.log"
+    generating = _start_generate(cli_dir, generate_log)
 
     data_dir = tmp_path / "serve-data"
     data_dir.mkdir()
-    with running_server(data_dir) as url, Client(url) as client:
-        job = client.submit(PROMPT, seed=SEED, preset="draft")
-        finished = client.wait(job.id, timeout_s=JOB_TIMEOUT_S)
-        assert finished.state == "succeeded", finished
-        downloaded = {path.name for path in client.download_all(job.id, service_dir)}
+    try:
+        with running_server(data_dir) as url, Client(url) as client:
+            job = client.submit(PROMPT, seed=SEED, preset="draft")
+            finished = client.wait(job.id, timeout_s=JOB_TIMEOUT_S)
+            assert finished.state == "succeeded", finished
+            # `serve`'s one embedded worker takes both queues: the GPU stages go to its gpu queue, none is re-sent
+            queues = {s.name: s.queue for s in finished.stages}
+            assert queues["splats"] == queues["deform"] == queues["texture"] == "gpu", queues
+            assert queues["parse"] == queues["template"] == queues["export"] == "cpu", queues
+            assert all(s.attempts == 1 for s in finished.stages), finished.stages
+            downloaded = {path.name for path in client.download_all(job.id, service_dir)}
+    finally:
+        _finished(generating, generate_log)
 
     missing = GARMENT_FILES - downloaded
     assert not missing, f"the service job has no {sorted(missing)}"

@@ -2,7 +2,8 @@
 a live worker has its model.
 
 Routing runs on real worker processes (Redis + PostgreSQL + S3, as docker-compose runs them): one serving ``cpu``
-only, one ``gpu`` only (a CPU machine here; the queue is what is tested, not the device).
+only, one ``gpu`` only (a CPU machine here; the queue is what is tested, not the device). That ``serve``'s one
+embedded worker takes both queues is asserted on the job tests/service/test_cli_service_parity.py runs.
 """
 
 from __future__ import annotations
@@ -71,14 +72,3 @@ def test_plugin_folder_variables_are_the_pipelines():
     from pipeline.guidance.diffusion.loading import MODEL_DIR_ENV, NORMALS_MODEL_DIR_ENV
 
     assert plugins.MODEL_PLUGINS == {"guidance:diffusion": MODEL_DIR_ENV, "normals:marigold": NORMALS_MODEL_DIR_ENV}
-
-
-def test_the_embedded_worker_serves_both_queues_and_runs_a_gpu_stage(embedded_config, start_worker, live_server):
-    settings = make_settings(embedded_config)
-    start_worker(embedded_config, name="embedded@test")  # -Q cpu,gpu, as `garmentdreamer serve` starts it
-    with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit("a red t-shirt", seed=6, until="splats")
-        final = client.wait(job.id, timeout_s=400)
-    assert final.state == "succeeded", final.error
-    assert {s.name: s.queue for s in final.stages}["splats"] == "gpu"
-    assert all(s.attempts == 1 for s in final.stages)  # no stage waited for a re-send

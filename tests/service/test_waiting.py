@@ -85,7 +85,7 @@ def test_the_estimate_comes_from_recorded_stage_times_and_reaches_sse_sdk_and_cl
                 break
     waiting = seen[-1]
     assert [e.type for e in seen] == ["state", "waiting"]  # the stored history, then the live position
-    assert waiting.id == seen[0].id  # no id of its own: a reconnect resumes after the last stored event
+    assert seen[0].id > 0 and waiting.id == 0  # not stored, no id of its own: a reconnect resumes after seen[0]
     assert waiting.data["ahead"] == 1 and waiting.data["eta_s"] == 42.0 and waiting.data["position"] == 2
     assert waiting.describe() == "parse: waiting (1 ahead, ~42 s)"
     assert bar_out.getvalue().splitlines()[-1].endswith("  0% parse: waiting (1 ahead, ~42 s)")
