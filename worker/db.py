@@ -238,6 +238,13 @@ def get_engine(url: str) -> Engine:
     return engine
 
 
+def dispose_engine(url: str) -> None:
+    """Close this process's pooled connections to ``url`` and forget its engine (before the database is dropped)."""
+    engine = _engines.pop(url, None)
+    if engine is not None:
+        engine.dispose()
+
+
 def _forget_parent_connections() -> None:
     """In a forked child (Celery's pool, a replacement child after a hard time limit): never use the parent's
     pooled connections, whose sockets the parent still uses; ``close=False`` leaves them open for the parent."""

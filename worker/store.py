@@ -142,6 +142,10 @@ class LocalStore:
             raise StoreUnavailable(f"{self.root} is not writable")
 
 
+def _http_status(error) -> int:
+    return int(error.response.get("ResponseMetadata", {}).get("HTTPStatusCode") or 0)
+
+
 class S3Store:
     """Objects in one S3 bucket (AWS or any S3-compatible server); downloads are presigned redirects."""
 
@@ -169,7 +173,12 @@ class S3Store:
             return fn(Bucket=self.bucket, **kwargs)
         except (EndpointConnectionError, ConnectionError) as exc:
             raise StoreUnavailable(str(exc)) from exc
-        except ClientError:
+        except ClientError as exc:
+            # botocore has already retried a 5xx (standard mode); one still failing is the store's outage, which a
+            # stage waits out like a refused connection: seaweedfs, restarted, answers InternalError until its
+            # volume server has registered again with its master
+            if _http_status(exc) >= 500:
+                raise StoreUnavailable(str(exc)) from exc
             raise
         except BotoCoreError as exc:
             raise StoreUnavailable(str(exc)) from exc

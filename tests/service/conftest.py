@@ -1,6 +1,7 @@
 """Fixtures of the service tests: settings on a fresh SQLite folder, PostgreSQL, Redis, S3, workers, live APIs.
 
-Each test session gets its own PostgreSQL database, Redis DB index + key prefix and S3 server, and removes them.
+Each test session gets its own PostgreSQL database, Redis DB index + key prefix and S3 server, and removes them;
+each distributed test gets a PostgreSQL database of its own.
 """
 
 from __future__ import annotations
@@ -8,14 +9,16 @@ from __future__ import annotations
 import os
 import random
 import uuid
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import pytest
 from fastapi.testclient import TestClient
 
 from api.main import create_app
 from tests.service.servers import LiveServer, SeaweedS3, WorkerProcess, settings_env
+from worker.db import dispose_engine
 from worker.migrate import upgrade_database
 from worker.settings import Settings
 
@@ -63,18 +66,38 @@ def _pg_admin():
     pytest.fail(f"PostgreSQL not reachable at {PG_ADMIN_URL} (start it, or set GARMENTDREAMER_TEST_PG)")
 
 
-@pytest.fixture(scope="session")
-def pg_url():
-    """A fresh PostgreSQL database for this test session, dropped at the end."""
+@contextmanager
+def _fresh_database() -> Iterator[str]:
+    """A new PostgreSQL database's URL, dropped on exit."""
     conn, admin_url = _pg_admin()
     name = f"gd_test_{uuid.uuid4().hex[:12]}"
     with conn.cursor() as cur:
         cur.execute(f'CREATE DATABASE "{name}"')
     base = admin_url.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg2://")
-    yield f"{base}/{name}"
-    with conn.cursor() as cur:  # FORCE ends this process's pooled connections too
-        cur.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-    conn.close()
+    url = f"{base}/{name}"
+    try:
+        yield url
+    finally:
+        dispose_engine(url)
+        with conn.cursor() as cur:  # FORCE ends the connections still open (a killed worker's, say)
+            cur.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        conn.close()
+
+
+@pytest.fixture(scope="session")
+def pg_url():
+    """A fresh PostgreSQL database for this test session, dropped at the end."""
+    with _fresh_database() as url:
+        yield url
+
+
+@pytest.fixture
+def job_pg_url():
+    """A PostgreSQL database of this test alone. A worker sweeps every orphaned or unsent stage in its database,
+    so in a shared one it would run what earlier tests left queued (seen: a routing test's workers spent minutes on
+    other tests' splats, deform and texture stages, and a metrics count took in their template runs)."""
+    with _fresh_database() as url:
+        yield url
 
 
 @pytest.fixture(scope="session")
@@ -105,13 +128,13 @@ def s3_server(tmp_path_factory):
 
 
 @pytest.fixture
-def distributed_config(tmp_path, pg_url, redis_url, s3_server) -> dict[str, Any]:
-    """Settings of the distributed mode: PostgreSQL + Redis broker and fan-out + S3."""
+def distributed_config(tmp_path, job_pg_url, redis_url, s3_server) -> dict[str, Any]:
+    """Settings of the distributed mode: PostgreSQL (a database of the test's own) + Redis broker and fan-out + S3."""
     url, prefix = redis_url
     test_prefix = f"{prefix}{uuid.uuid4().hex[:6]}:"
     return {
         "data_dir": str(tmp_path / "data"),
-        "database_url": pg_url,
+        "database_url": job_pg_url,
         "broker_url": url,
         "redis_url": url,
         "redis_key_prefix": test_prefix,

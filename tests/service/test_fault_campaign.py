@@ -204,7 +204,10 @@ def private_postgres(tmp_path_factory):
 
 @pytest.mark.slow
 def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgres, start_worker, live_server):
-    config = _distributed_private(tmp_path, distributed_config, database_url=private_postgres.url)
+    # the attempt the restart cuts off cannot release its claim (the database is what went away), so the stage is
+    # taken back when its lease runs out: a short one, or the test waits out the default's minutes
+    config = _distributed_private(tmp_path, distributed_config, database_url=private_postgres.url,
+                                  stage_lease_s=LEASE_S)
     settings = make_settings(config)
     start_worker(config, name="pg-faults@test")
     with live_server(settings) as server, Client(server.url) as client:

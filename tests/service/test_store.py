@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import hashlib
+import threading
 import uuid
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import httpx
 import pytest
 
 from pipeline.errors import InvalidInput
 from worker.settings import Settings
-from worker.store import ArtifactExists, LocalStore, S3Store, artifact_key
+from botocore.exceptions import ClientError
+
+from worker.store import ArtifactExists, LocalStore, S3Store, StoreUnavailable, artifact_key
 
 
 @pytest.fixture(params=["local", "s3"])
@@ -112,3 +116,43 @@ def test_prepare_store_keeps_a_buckets_own_cors_rules(s3_server, tmp_path):
     prepare_store(settings)
     rules = store.client.get_bucket_cors(Bucket=settings.s3_bucket)["CORSRules"]
     assert [r["AllowedOrigins"] for r in rules] == [["https://shop.example"]]
+
+
+class _FailingS3(BaseHTTPRequestHandler):
+    """An S3 endpoint in an outage: every request gets S3's 500 InternalError (what seaweedfs answers while its
+    volume server has not yet re-registered after a restart)."""
+
+    requests = 0
+
+    def do_GET(self):
+        type(self).requests += 1
+        body = (b'<?xml version="1.0" encoding="UTF-8"?><Error><Code>InternalError</Code>'
+                b"<Message>We encountered an internal error, please try again.</Message></Error>")
+        self.send_response(500)
+        self.send_header("Content-Type", "application/xml")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+def test_a_server_error_that_outlasts_the_retries_is_an_outage_and_a_missing_key_is_not(s3_server, tmp_path):
+    server = ThreadingHTTPServer(("127.0.0.1", 0), _FailingS3)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        failing = S3Store(Settings(store="s3", s3_bucket="garmentdreamer-test",
+                                   s3_endpoint_url=f"http://127.0.0.1:{server.server_port}",
+                                   s3_access_key_id="test", s3_secret_access_key="test"))
+        with pytest.raises(StoreUnavailable, match="InternalError"):
+            failing.download("jobs/x/parse/spec.json", tmp_path / "spec.json")
+        assert _FailingS3.requests == 4  # the request and botocore's three retries (max_attempts=3) first
+    finally:
+        server.shutdown()
+        server.server_close()
+    live = S3Store(Settings(store="s3", s3_bucket="garmentdreamer-test", s3_endpoint_url=s3_server.endpoint,
+                            s3_access_key_id="test", s3_secret_access_key="test"))
+    with pytest.raises(ClientError) as missing:  # a 404 is an answer, not an outage: no retry would change it
+        live.download(f"jobs/{uuid.uuid4().hex}/parse/spec.json", tmp_path / "spec.json")
+    assert not isinstance(missing.value, StoreUnavailable)
