@@ -37,8 +37,13 @@ install-test: install
 run: install
 	$(VENV)/bin/garmentdreamer serve --host 127.0.0.1 --port $(PORT)
 
+# Two test processes (pytest-xdist), each taking whole files so a module's fixture (a file's sewn garments) is
+# built once: most tests hold one core (the cloth engine and the numba kernels are single-threaded), so on 2 cores
+# the suite takes ~14 min instead of ~24. TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 2
+
 test: install-test
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 # The SIGKILL fault campaign (tests/service/test_fault_campaign.py, marked campaign): about 7 minutes on 2 cores,
 # kept out of `make test` so the whole suite stays within CI's time.
