@@ -41,6 +41,8 @@ PROGRESS_EVENT_INTERVAL_S = 0.5
 PROGRESS_EVENT_STEP = 0.05
 CANCEL_POLL_S = 0.5
 CANCEL_GRACE_S = 2.0
+RELEASE_PAUSES_S = (0.0, 0.5, 1.0, 2.0, 4.0)
+"""Waits before each try to give a claim back after a transient error (7.5 s in all)."""
 
 
 class TransientError(Exception):
@@ -292,11 +294,17 @@ class StageExecution:
         _commit_and_notify(self.settings, self.job_id)
 
     def _release(self) -> None:
-        try:
-            with session_scope(self.db_url) as session:
-                jobs.release_claim(session, self.claim)
-        except OperationalError:
-            pass  # the lease runs out and the stage is re-queued anyway
+        # Given back, the stage is the task's retry's to take at once. When the database itself went away (a
+        # restart takes seconds) the first tries fail; past the last one the lease runs out and the sweeper
+        # re-queues the stage, which costs the job the lease's length (a minute by default).
+        for pause_s in RELEASE_PAUSES_S:
+            time.sleep(pause_s)
+            try:
+                with session_scope(self.db_url) as session:
+                    jobs.release_claim(session, self.claim)
+                return
+            except OperationalError:
+                continue
 
     # ---- live channels ---------------------------------------------------------------------------------------
 

@@ -204,10 +204,9 @@ def private_postgres(tmp_path_factory):
 
 @pytest.mark.slow
 def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgres, start_worker, live_server):
-    # the attempt the restart cuts off cannot release its claim (the database is what went away), so the stage is
-    # taken back when its lease runs out: a short one, or the test waits out the default's minutes
-    config = _distributed_private(tmp_path, distributed_config, database_url=private_postgres.url,
-                                  stage_lease_s=LEASE_S)
+    # the default lease (a minute): the attempt the restart cuts off gives its claim back once the database is up
+    # again, so the stage runs again at once rather than when the lease would have run out
+    config = _distributed_private(tmp_path, distributed_config, database_url=private_postgres.url)
     settings = make_settings(config)
     start_worker(config, name="pg-faults@test")
     with live_server(settings) as server, Client(server.url) as client:
@@ -217,6 +216,8 @@ def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgr
         private_postgres.restart()  # every connection of the API and the worker is cut
         final = client.wait(job.id, timeout_s=300)
         _ended_cleanly(final)
+        # given back, the cut-off attempt is not counted (one the lease had to run out on would be)
+        assert settings.stage_lease_s >= 60.0 and _attempts(settings, job.id)["template"] == 1
         assert faults.stored_mismatches(settings, job.id) == {}
         assert set(parse_objects) <= set(faults.recorded_artifacts(settings, job.id))
         _resubmit_succeeds(client, settings, seed=15)
