@@ -26,6 +26,8 @@ class ClothPiece:
     """[K, 2] flat rest coordinates; U along the weft, V along the warp."""
     rest_faces: np.ndarray
     """[T, 3] the same triangles over ``rest_uv_m``, counter-clockwise in UV."""
+    stretch_scale: np.ndarray | None = None
+    """[T] multiple of the fabric's stretch stiffness per triangle (an interfaced waistband's), or None: 1."""
 
 
 def _frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

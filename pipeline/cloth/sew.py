@@ -11,7 +11,7 @@ side), so the garment's UVs are the pattern's own charts.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -193,9 +193,13 @@ def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray,
     return Welded(merged, welded_faces[whole], panel_id[keep], uv[faces][whole], new_index, panel_id[faces[whole, 0]])
 
 
-def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True) -> np.ndarray:
-    """Run the welded garment ``frames`` frames on the body (weightless without ``gravity``)."""
-    sim = ClothSim(piece_from_corners(welded.vertices_m, welded.faces, welded.face_uv_m), fabric, body_m, body_faces, schedule)
+def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True,
+           face_stretch_scale: np.ndarray | None = None) -> np.ndarray:
+    """Run the welded garment ``frames`` frames on the body (weightless without ``gravity``); a face's stretch
+    stiffness is the fabric's times ``face_stretch_scale`` (default 1)."""
+    piece = replace(piece_from_corners(welded.vertices_m, welded.faces, welded.face_uv_m),
+                    stretch_scale=face_stretch_scale)
+    sim = ClothSim(piece, fabric, body_m, body_faces, schedule)
     sim.set_gravity(gravity)
     for k in range(frames):
         sim.advance()

@@ -69,6 +69,9 @@ class ClothSim:
         builder = newton.ModelBuilder(up_axis=newton.Axis.Y, gravity=(0.0, -GRAVITY_M_S2, 0.0))
         SolverStyle3D.register_custom_attributes(builder)
         bend_warp, bend_weft = fabric.bending_n_m()
+        stretch = wp.vec3(fabric.stretch_weft_n_m, fabric.stretch_warp_n_m, fabric.shear_n_m)
+        if piece.stretch_scale is not None:
+            stretch = [wp.vec3(*(float(k) * np.array(stretch))) for k in piece.stretch_scale]
         style3d.add_cloth_mesh(
             builder,
             pos=wp.vec3(0.0, 0.0, 0.0),
@@ -80,7 +83,7 @@ class ClothSim:
             panel_verts=np.asarray(piece.rest_uv_m, dtype=np.float64).tolist(),
             panel_indices=np.asarray(piece.rest_faces).ravel().tolist(),
             # (U = weft, V = warp, shear); a fold line along U bends the warp (see add_cloth_mesh's angle weights)
-            tri_aniso_ke=wp.vec3(fabric.stretch_weft_n_m, fabric.stretch_warp_n_m, fabric.shear_n_m),
+            tri_aniso_ke=stretch,
             edge_aniso_ke=wp.vec3(bend_weft, bend_warp, 0.5 * (bend_warp + bend_weft)),
             particle_radius=schedule.contact_radius_m,
         )

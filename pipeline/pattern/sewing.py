@@ -42,6 +42,18 @@ def final_clearance_m(edge_len_m: float, least_m: float) -> float:
     return max(least_m, edge_len_m**2 / (8.0 * BODY_MIN_RADIUS_M) + 1.0e-3)
 
 
+INTERFACED_STRETCH_SCALE = 10.0
+"""A waistband's stretch stiffness over its fabric's: bands are interfaced so they hold their girth. With the
+fabric's own, the band of a full maxi skirt stretched over the hips (28% past its cut) under the skirt's weight
+and the skirt slid to the floor."""
+
+
+def interfacing_scale(pattern: Pattern) -> np.ndarray:
+    """[panels] stretch stiffness multiple per panel: ``INTERFACED_STRETCH_SCALE`` for waistbands, else 1."""
+    return np.array([INTERFACED_STRETCH_SCALE if p.placement.params.get("ring") == "band" else 1.0
+                     for p in pattern.panels])
+
+
 LIFT_STEPS = (1.0, 2.0, 3.0)
 """Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
 EDGE_SAMPLES = 9
@@ -177,11 +189,12 @@ def sew_pattern(
     welded.vertices_m = push_outside(body, welded.vertices_m, CLEARANCE_M)
     report(0.1, "sewing")
     collider_m, collider_faces = collision_body(body, config.body_faces)
+    stiffness = interfacing_scale(pattern)[welded.face_panel]
     relaxed = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.relax_frames,
-                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False)
+                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False, face_stretch_scale=stiffness)
     welded.vertices_m = relaxed
     settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
-                     lambda f, m: report(0.4 + 0.5 * f, "settling"))
+                     lambda f, m: report(0.4 + 0.5 * f, "settling"), face_stretch_scale=stiffness)
     # a hood is held off the head before the thin triangles that move leaves are relaxed
     # (pipeline.pattern.library.hoods)
     from pipeline.pattern.library.closures import raise_closures
