@@ -20,6 +20,7 @@ from pathlib import Path
 
 import psutil
 from sqlalchemy import create_engine, text
+from sqlalchemy.exc import DBAPIError
 
 from tests.service.servers import free_port, wait_for
 from worker import jobs
@@ -41,9 +42,12 @@ class StageGate:
         """What the row said once locked: the gate is useful only on a running stage."""
 
     def release(self) -> None:
-        if self.tx.is_active:
-            self.tx.rollback()
-        self.conn.close()
+        try:
+            if self.tx.is_active:
+                self.tx.rollback()
+            self.conn.close()
+        except DBAPIError:
+            pass  # the server was restarted under the gate: its connection, and the lock with it, are gone
         self.engine.dispose()
 
 

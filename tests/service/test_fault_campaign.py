@@ -16,6 +16,7 @@ resubmissions. Measured at a load average of 5-6 on 2 cores: 443 s for the kill 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import time
 import uuid
@@ -147,9 +148,17 @@ def _distributed_private(tmp_path, distributed_config, **overrides):
     return {**distributed_config, "redis_key_prefix": prefix, "broker_key_prefix": prefix, **overrides}
 
 
-def _template_running(settings, job_id) -> bool:
-    job = _job_row(settings, job_id)
-    return job.stage == "template" and job.state == "running" and job.stage_progress > 0
+@contextlib.contextmanager
+def _template_held_at_its_uploads(settings, job_id):
+    """The job's template stage computed and held short of its uploads (the gate) while the body runs.
+
+    The fault must land while the stage is running, however fast it is: CI's machine ran the field template
+    between two of the throttled progress writes, so a wait for its progress never saw it running (300 s lost)."""
+    faults.wait_event(settings, job_id, "stage_started", 300, stage="template", attempt=1)
+    with faults.gated(settings.resolved_database_url(), job_id, "template") as gate:
+        assert (gate.state, gate.attempts) == ("running", 1), "the gate came too late"
+        wait_for(lambda: _job_row(settings, job_id).stage_progress >= 1.0, 120, 0.05, "template computed")
+        yield
 
 
 def _resubmit_succeeds(client: Client, settings, seed: int) -> None:
@@ -179,9 +188,9 @@ def test_redis_restarted_mid_job(tmp_path, distributed_config, start_worker, liv
         start_worker(config, name="redis-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
             job = client.submit(PROMPT, seed=12, until="template")
-            wait_for(lambda: _template_running(settings, job.id), 300, 0.05, "template running")
-            parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
-            redis.restart()  # the broker loses every message it held, the unacknowledged template one included
+            with _template_held_at_its_uploads(settings, job.id):
+                parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
+                redis.restart()  # the broker loses every message it held, the unacknowledged template one included
             final = client.wait(job.id, timeout_s=300)
             _ended_cleanly(final)
             assert faults.stored_mismatches(settings, job.id) == {}
@@ -211,9 +220,9 @@ def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgr
     start_worker(config, name="pg-faults@test")
     with live_server(settings) as server, Client(server.url) as client:
         job = client.submit(PROMPT, seed=14, until="template")
-        wait_for(lambda: _template_running(settings, job.id), 300, 0.05, "template running")
-        parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
-        private_postgres.restart()  # every connection of the API and the worker is cut
+        with _template_held_at_its_uploads(settings, job.id):
+            parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
+            private_postgres.restart()  # every connection is cut, the gate's and the held stage's included
         final = client.wait(job.id, timeout_s=300)
         _ended_cleanly(final)
         # given back, the cut-off attempt is not counted (one the lease had to run out on would be)
@@ -233,12 +242,9 @@ def test_s3_restarted_during_an_upload(tmp_path, distributed_config, start_worke
         start_worker(config, name="s3-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
             job = client.submit(PROMPT, seed=16, until="template")
-            faults.wait_event(settings, job.id, "stage_started", 300, stage="template", attempt=1)
-            parse_objects = faults.recorded_artifacts(settings, job.id)
-            with faults.gated(settings.resolved_database_url(), job.id, "template"):
-                # the stage runs to its end and waits at its uploads: S3 goes down before the first one starts
-                wait_for(lambda: _job_row(settings, job.id).stage_progress >= 1.0, 120, 0.05, "template computed")
-                s3.stop()
+            with _template_held_at_its_uploads(settings, job.id):
+                parse_objects = faults.recorded_artifacts(settings, job.id)
+                s3.stop()  # before the stage's first upload starts
             time.sleep(2.0)  # the uploads meet a dead S3 server (the task retries after 1 s, 2 s, ...)
             s3.start(ports=s3.ports)
             final = client.wait(job.id, timeout_s=300)
