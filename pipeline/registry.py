@@ -22,7 +22,8 @@ STAGES: tuple[Stage, ...] = (
         "template.openings.json", "template.panels.npz", "gaussians.ply")),
     # drape: optional (see OPTIONAL_STAGES), the last stage before the final ones
     Stage("drape", "pipeline.drape.stage:run_drape",
-          optional_inputs=("spec.json", "template.ply", "template.body.json", "coarse.ply", "fine.ply")),
+          optional_inputs=("spec.json", "template.ply", "template.body.json", "template.panels.npz", "coarse.ply",
+                           "fine.ply")),
     Stage(
         "export",
         "pipeline.export.stage:run_export",

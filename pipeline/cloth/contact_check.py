@@ -6,6 +6,13 @@ import ipctk
 import numpy as np
 
 
+def bump_clearance_m(edge_len_m: float, body_radius_m: float) -> float:
+    """How far cloth vertices must stay from a body so no convex bump of radius R rises between them through a
+    triangle of edge L: the bump is L^2 / 8R high (plus a millimetre). The engine's contact is cloth vertex against
+    body triangle, and the judges' checks test edges too."""
+    return edge_len_m**2 / (8.0 * body_radius_m) + 1.0e-3
+
+
 def stacked(cloth_m: np.ndarray, solid_m: np.ndarray) -> np.ndarray:
     """Cloth vertices then solid vertices, as ipctk takes them."""
     return np.asfortranarray(np.concatenate([cloth_m, solid_m]), dtype=np.float64)

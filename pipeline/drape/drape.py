@@ -19,6 +19,7 @@ from pipeline.body.shape import BodyShape
 from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
 from pipeline.geometry.normals import outward_faces
 from pipeline.cloth.fabrics import fabric_for
+from pipeline.cloth.contact_check import bump_clearance_m
 from pipeline.cloth.piece import piece_from_surface
 from pipeline.cloth.simulate import ClothSim, Schedule
 from pipeline.drape.checks import mesh_edges
@@ -29,6 +30,10 @@ from pipeline.errors import InvalidInput, PipelineError
 
 ProgressFn = Callable[[float, str], None]
 COLLIDER_BOUNDS_PAD_M = 0.05
+CONTACT_BODY_RADIUS_M = 0.012
+"""Tightest convex radius of the body a draped garment rests on: the instep under a trouser hem, the ankle bones,
+the fold of the armpit. With the engine's 3 mm everywhere, sewn trousers, jeans, a dress and a tiered maxi (draft,
+edges ~2.5 cm) all failed their first settle frames with the body's edges through their triangles there."""
 
 
 class DrapeFailed(PipelineError):
@@ -64,10 +69,22 @@ class DrapeConfig:
     fit: FitConfig = field(default_factory=FitConfig)
     distance_report_m: float = 0.005
     """Radius within which the minimum garment distance is reported."""
+    contact_radius_m: float | None = None
+    """How far the cloth is kept from the body; None: from the garment's edge lengths (``contact_radius_m``)."""
 
-    def schedule(self) -> Schedule:
+    def schedule(self, contact_radius_m: float) -> Schedule:
         return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations,
-                        linear_iterations=self.linear_iterations)
+                        linear_iterations=self.linear_iterations, contact_radius_m=contact_radius_m)
+
+
+def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: DrapeConfig) -> float:
+    """The config's radius, or one that keeps the body's tightest bumps out of the garment's longer edges (90th
+    percentile; the engine's default where the mesh is fine enough)."""
+    if config.contact_radius_m is not None:
+        return config.contact_radius_m
+    edges = mesh_edges(garment_faces)
+    edge_len_m = float(np.percentile(np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1), 90))
+    return max(Schedule().contact_radius_m, bump_clearance_m(edge_len_m, CONTACT_BODY_RADIUS_M))
 
 
 @dataclass(frozen=True)
@@ -142,8 +159,12 @@ def drape_garment(
     request: DrapeRequest,
     config: DrapeConfig = DrapeConfig(),
     progress: ProgressFn | None = None,
+    face_stretch_scale: np.ndarray | None = None,
 ) -> DrapeResult:
-    """Fit ``garment_m`` [N, 3] (made for ``request.made_for``) on the target body, settle it, run the motion."""
+    """Fit ``garment_m`` [N, 3] (made for ``request.made_for``) on the target body, settle it, run the motion.
+
+    ``face_stretch_scale`` [T]: each face's multiple of the fabric's stretch stiffness (an interfaced waistband's),
+    or None: the fabric's own everywhere."""
     from pipeline.body.pose import bone_labels, make_proxy, pose_body
 
     report = progress or (lambda fraction, message: None)
@@ -151,6 +172,11 @@ def drape_garment(
     garment_m = np.asarray(garment_m, dtype=np.float64)
     garment_faces = np.asarray(garment_faces, dtype=np.int64)
     _check_garment(garment_m, garment_faces)
+    if face_stretch_scale is not None:
+        face_stretch_scale = np.asarray(face_stretch_scale, dtype=np.float64)
+        if face_stretch_scale.shape != (len(garment_faces),) or not np.all(face_stretch_scale > 0):
+            raise InvalidInput(f"garment: expected one positive stretch multiple per face ({len(garment_faces)}), "
+                               f"got shape {face_stretch_scale.shape}", field="garment")
     fabric = fabric_for(config.material)
     labels = bone_labels()
     target_shape = request.shape or request.made_for
@@ -165,6 +191,9 @@ def drape_garment(
     if request.shape is not None and request.shape != request.made_for:
         source = proxy.apply(pose_body(np.zeros((1, len(labels), 3)), request.made_for).vertices_m)[0]
         placed = transfer_to_body(garment_m, source, body_frames[0], body_faces)
+    # fitted to the fit's own clearance: pushed out to a wider contact radius at once, a garment's tight places (the
+    # crotch, the armpits) could not be fitted at all; the engine moves them out in the first substeps
+    radius_m = contact_radius_m(garment_m, garment_faces, config)
     fitted, unresolved = pbd_fit(placed, garment_faces, body_frames[0], body_faces, config.fit)
     edges = mesh_edges(garment_faces)
     rest_edges = np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1) * config.tightness
@@ -177,8 +206,9 @@ def drape_garment(
     report(0.1, "fitted")
 
     announce_cold_start(lambda message: report(0.1, message))
-    piece = replace(piece_from_surface(garment_m, garment_faces, config.tightness), vertices_m=fitted)
-    sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(), _bounds(body_frames))
+    piece = replace(piece_from_surface(garment_m, garment_faces, config.tightness), vertices_m=fitted,
+                    stretch_scale=face_stretch_scale)
+    sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(radius_m), _bounds(body_frames))
     run = _CheckedRun(sim, judge, config)
     settle_frames = max(1, int(round(config.settle_s * config.fps)))
     for k in range(settle_frames):
@@ -206,6 +236,8 @@ def drape_garment(
         "max_garment_self_intersections": max(m["garment_self_intersections"] for m in metrics),
         "min_distance_m": min(m["min_distance_m"] for m in metrics),
         "max_stretch": max(m["max_stretch"] for m in metrics),
+        "interfaced_faces": 0 if face_stretch_scale is None else int(np.count_nonzero(face_stretch_scale != 1.0)),
+        "contact_radius_m": round(radius_m, 5),
         "substeps": config.substeps,
         "refined_frames": run.refined_frames,
         "max_substeps": run.max_substeps,

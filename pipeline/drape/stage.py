@@ -20,6 +20,7 @@ from pipeline.cloth.fabrics import FABRICS
 from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
+from pipeline.drape.interfacing import face_stretch_scale
 from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
@@ -96,7 +97,8 @@ def run_drape(ctx: StageContext) -> StageResult:
         request = dataclasses.replace(request, made_for=made_for)
     garment = load_garment(ctx.workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
-    result = drape_garment(vertices, faces, request, config, progress=ctx.progress)
+    result = drape_garment(vertices, faces, request, config, progress=ctx.progress,
+                           face_stretch_scale=face_stretch_scale(ctx.workdir, vertices, faces))
     files = write_outputs(result, ctx.workdir)
     ctx.preview(DRAPED_FILE)
     return StageResult(files=files, metrics=drape_metrics(result))

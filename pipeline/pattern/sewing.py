@@ -39,7 +39,9 @@ BODY_MIN_RADIUS_M = 0.025
 def final_clearance_m(edge_len_m: float, least_m: float) -> float:
     """How far every garment vertex must end from the full body so no body bump rises through a triangle: the
     bump under an edge of length L on a radius-R body is L^2 / 8R high (plus a millimetre)."""
-    return max(least_m, edge_len_m**2 / (8.0 * BODY_MIN_RADIUS_M) + 1.0e-3)
+    from pipeline.cloth.contact_check import bump_clearance_m
+
+    return max(least_m, bump_clearance_m(edge_len_m, BODY_MIN_RADIUS_M))
 
 
 INTERFACED_STRETCH_SCALE = 10.0

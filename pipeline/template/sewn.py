@@ -89,13 +89,16 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
 def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
     """template.panels.npz and the pattern files (json, svg, dxf, pdf); returns the names written."""
     from pipeline.body.cache import save_npz_atomic
+    from pipeline.drape.interfacing import PANEL_STRETCH_KEY
     from pipeline.pattern.export import write_pattern_files
+    from pipeline.pattern.sewing import interfacing_scale
 
     g = template.sewn.garment
     # template.ply's faces may be the sewn faces wound the other way (orient_outwards): the corners' pattern
     # coordinates follow their corners
     face_uv_m = g.face_uv_m if np.array_equal(template.faces, g.faces) else g.face_uv_m[:, ::-1]
     save_npz_atomic(folder / PANELS_NAME, panel_id=g.panel_id.astype(np.int32), face_uv_m=face_uv_m.astype(np.float32),
-                    face_panel=g.face_panel.astype(np.int32), panel_names=np.array([p.name for p in template.pattern.panels]))
+                    face_panel=g.face_panel.astype(np.int32), panel_names=np.array([p.name for p in template.pattern.panels]),
+                    **{PANEL_STRETCH_KEY: interfacing_scale(template.pattern).astype(np.float32)})
     placements = {p.name: (m.uv_m, x) for p, m, x in zip(template.pattern.panels, template.sewn.meshes, template.sewn.placed_m)}
     return [PANELS_NAME, *write_pattern_files(template.pattern, folder, placements)]

@@ -1,0 +1,105 @@
+"""Sewn garments drape: trousers cut and sewn by the template stage walk without crossing the body (their hems
+rest on the instep, where the engine's 3 mm contact let the body's edges through the cloth), and the drape keeps
+their interfaced waistband stiffer than the fabric, on the mesh it is given as on another mesh of the same garment."""
+
+import numpy as np
+import pytest
+
+from pipeline.body import load_body
+from pipeline.drape.checks import mesh_edges
+from pipeline.drape.drape import DrapeConfig, DrapeRequest, contact_radius_m, drape_garment
+from pipeline.drape.interfacing import face_stretch_scale
+from pipeline.parse.parser import parse_prompt
+from pipeline.pattern.design import KIND_EXAMPLES
+from pipeline.pattern.sewing import INTERFACED_STRETCH_SCALE, interfacing_scale
+from pipeline.presets import get_preset
+from pipeline.template.io import write_template_ply
+from pipeline.template.sewn import sew_template, write_sewn_extras
+
+
+@pytest.fixture(scope="module")
+def trousers():
+    return sew_template(parse_prompt(KIND_EXAMPLES["trousers"]), 1, get_preset("draft").template, load_body())
+
+
+def _band_faces(t) -> np.ndarray:
+    bands = [t.pattern.panel_index("band_front"), t.pattern.panel_index("band_back")]
+    return np.isin(t.sewn.garment.face_panel, bands)
+
+
+def _band_vertices(t) -> np.ndarray:
+    return np.unique(t.faces[_band_faces(t)])
+
+
+@pytest.mark.slow
+def test_sewn_trousers_walk_without_crossing_the_body(trousers):
+    t = trousers
+    result = drape_garment(t.vertices, t.faces, DrapeRequest(motion="walk", seconds=0.5), DrapeConfig())
+    assert result.summary["max_garment_body_intersections"] == 0
+    assert result.summary["max_garment_self_intersections"] == 0
+    assert result.summary["contact_radius_m"] > 0.003  # the draft's 2.5 cm edges need more than the engine's 3 mm
+    # the band stays near the waist it was sewn at
+    band = _band_vertices(t)
+    assert abs(result.rest_garment_m[band, 1].max() - t.vertices[band, 1].max()) < 0.03
+
+
+def test_a_finer_mesh_gets_the_engines_own_contact_radius(trousers):
+    import trimesh
+
+    t = trousers
+    fine_vertices, fine_faces = trimesh.remesh.subdivide(t.vertices, t.faces)
+    coarse, fine = contact_radius_m(t.vertices, t.faces, DrapeConfig()), contact_radius_m(fine_vertices, fine_faces,
+                                                                                          DrapeConfig())
+    assert fine == 0.003 < coarse
+    assert contact_radius_m(t.vertices, t.faces, DrapeConfig(contact_radius_m=0.004)) == 0.004
+
+
+def _subdivided(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each face split in four at its edges' midpoints, and each new face's parent: another mesh of the same
+    surface, as the deformer's remesh hands the drape."""
+    import trimesh
+
+    fine_vertices, fine_faces, index = trimesh.remesh.subdivide(vertices, faces, return_index=True)
+    parent = np.empty(len(fine_faces), dtype=np.int64)
+    for face, children in index.items():
+        parent[children] = face
+    return fine_vertices, fine_faces, parent
+
+
+def test_the_drape_finds_the_bands_faces_on_another_mesh_of_the_garment(trousers, tmp_path):
+    t = trousers
+    write_template_ply(tmp_path / "template.ply", t.vertices, t.faces)
+    write_sewn_extras(tmp_path, t)
+    expected = interfacing_scale(t.pattern)[t.sewn.garment.face_panel]
+    assert np.count_nonzero(expected == INTERFACED_STRETCH_SCALE) == np.count_nonzero(_band_faces(t)) > 0
+    assert np.array_equal(face_stretch_scale(tmp_path, t.vertices, t.faces), expected)
+    vertices, faces, parent = _subdivided(t.vertices, t.faces)
+    found = face_stretch_scale(tmp_path, vertices, faces)
+    assert np.mean(found == expected[parent]) > 0.99  # a child's centroid lies inside its parent
+
+
+def test_a_field_template_has_no_stiffer_faces(tmp_path):
+    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    write_template_ply(tmp_path / "template.ply", vertices, np.array([[0, 1, 2]]))
+    assert face_stretch_scale(tmp_path, vertices, np.array([[0, 1, 2]])) is None
+
+
+def _band_stretch(t, draped_m: np.ndarray) -> float:
+    """The band's 95th-percentile edge length over its length as sewn."""
+    edges = mesh_edges(t.faces[_band_faces(t)])
+    rest = np.linalg.norm(t.vertices[edges[:, 1]] - t.vertices[edges[:, 0]], axis=1)
+    now = np.linalg.norm(draped_m[edges[:, 1]] - draped_m[edges[:, 0]], axis=1)
+    return float(np.percentile(now / rest, 95))
+
+
+@pytest.mark.slow
+def test_the_interfaced_band_stretches_less_in_the_drape(trousers):
+    t = trousers
+    scale = interfacing_scale(t.pattern)[t.sewn.garment.face_panel]
+    request, config = DrapeRequest(motion="rest", seconds=0.25), DrapeConfig(fps=12.0)
+    plain = drape_garment(t.vertices, t.faces, request, config)
+    interfaced = drape_garment(t.vertices, t.faces, request, config, face_stretch_scale=scale)
+    assert interfaced.summary["interfaced_faces"] == np.count_nonzero(_band_faces(t))
+    plain_stretch, band_stretch = _band_stretch(t, plain.rest_garment_m), _band_stretch(t, interfaced.rest_garment_m)
+    print(f"band 95th-percentile stretch: plain {plain_stretch:.4f}, interfaced {band_stretch:.4f}")
+    assert band_stretch - 1.0 < 0.5 * (plain_stretch - 1.0)
