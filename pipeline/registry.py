@@ -16,7 +16,7 @@ STAGES: tuple[Stage, ...] = (
           optional_inputs=("template.openings.json", "template.panels.npz", "capture.ply", "capture.spz")),
     # spec.json and the panels: the guidance's truth is rebuilt from them to score the stage (metrics only)
     Stage("deform", "pipeline.deform.stage:run_deform", inputs=("template.ply", "template.openings.json", "views.npz"),
-          optional_inputs=("spec.json", "template.panels.npz")),
+          optional_inputs=("spec.json", "template.panels.npz", "template.body.json")),
     Stage("texture", "pipeline.texture.stage:run_texture", inputs=("views.npz",), optional_inputs=(
         "spec.json", "fine.ply", "fine.openings.json", "coarse.ply", "coarse.openings.json", "template.ply",
         "template.openings.json", "template.panels.npz", "gaussians.ply")),

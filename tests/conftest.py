@@ -14,7 +14,7 @@ os.environ.setdefault("GARMENTDREAMER_TEMPLATE_DEFAULT", "field")
 
 LONGEST_FILES = ("tests/sewing/test_tops.py", "tests/cloth/test_cloth_physics.py",
                  "tests/service/test_cli_service_parity.py", "tests/service/test_fault_campaign.py",
-                 "tests/sewing/test_bottoms.py", "tests/sewing/test_sewn.py")
+                 "tests/sewing/test_bottoms.py", "tests/sewing/test_sewn.py", "tests/drape/test_sewn_drape.py")
 """Files of 1.5-4 minutes each (the durations `make test` prints)."""
 
 

@@ -6,7 +6,7 @@ import ipctk
 import numpy as np
 
 
-def bump_clearance_m(edge_len_m: float, body_radius_m: float) -> float:
+def bump_clearance_m(edge_len_m: float | np.ndarray, body_radius_m: float) -> float | np.ndarray:
     """How far cloth vertices must stay from a body so no convex bump of radius R rises between them through a
     triangle of edge L: the bump is L^2 / 8R high (plus a millimetre). The engine's contact is cloth vertex against
     body triangle, and the judges' checks test edges too."""

@@ -28,6 +28,8 @@ class ClothPiece:
     """[T, 3] the same triangles over ``rest_uv_m``, counter-clockwise in UV."""
     stretch_scale: np.ndarray | None = None
     """[T] multiple of the fabric's stretch stiffness per triangle (an interfaced waistband's), or None: 1."""
+    contact_radius_m: np.ndarray | None = None
+    """[N] how far each vertex is kept from the collider, or None: the schedule's one radius."""
 
 
 def _frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

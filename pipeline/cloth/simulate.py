@@ -96,6 +96,8 @@ class ClothSim:
             builder.add_shape_mesh(body=-1, mesh=self._collider,
                                    cfg=newton.ModelBuilder.ShapeConfig(mu=fabric.friction, has_shape_collision=False))
         self.model = builder.finalize(device=self.device)
+        if piece.contact_radius_m is not None:  # the particle-shape contact reads each particle's own radius
+            self.model.particle_radius.assign(np.asarray(piece.contact_radius_m, dtype=np.float32))
         self.model.soft_contact_ke = schedule.contact_stiffness_n_m
         self.model.soft_contact_kd = schedule.contact_damping
         self.model.soft_contact_mu = fabric.friction

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from pipeline.deform.body_clearance import clear_of_body, made_for_body
 from pipeline.deform.coarse import run_coarse
 from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
@@ -90,6 +91,27 @@ def teacher_scores(ctx: StageContext, meshes: dict[str, tuple[np.ndarray, np.nda
     return {name: mesh_scores(v, f, truth) for name, (v, f) in meshes.items()}
 
 
+CLEARANCE_ROUNDS = 3
+"""Lift-then-repair rounds: the lift can leave slivers, and the angle repair can move a vertex back near the body."""
+
+
+def cleared_of_body(body, mesh: DeformMesh, frame: UnitFrame, min_angle_deg: float) -> tuple[DeformMesh, dict]:
+    """``mesh`` lifted off the body it was made for and repaired to the angle bound, in turns until both hold."""
+    from pipeline.cloth.contact_check import cloth_crosses
+    from pipeline.geometry.quality import min_angle_deg as smallest_angle_deg
+
+    first = None
+    for _ in range(CLEARANCE_ROUNDS):
+        lifted_m, report = clear_of_body(body, frame.to_world(mesh.verts), mesh.faces)
+        first = first or report
+        mesh = ensure_min_angle(mesh.with_verts(frame.to_unit(lifted_m)), min_angle_deg)
+        world = frame.to_world(mesh.verts)
+        crosses = cloth_crosses(world, mesh.faces, body.vertices, body.faces)
+        if not crosses and smallest_angle_deg(world, mesh.faces) >= min_angle_deg:
+            break
+    return mesh, {**first, "crosses_body": bool(crosses)}
+
+
 def run_deform(ctx: StageContext) -> StageResult:
     """Coarse then fine deformation of ``template.ply`` against ``views.npz``; see the module doc for outputs."""
     config = deform_config(ctx)
@@ -107,6 +129,8 @@ def run_deform(ctx: StageContext) -> StageResult:
     started = time.perf_counter()
     coarse, coarse_log = run_coarse(template, frame, guidance, config, generator, lambda p: ctx.progress(0.5 * p))
     coarse_s = time.perf_counter() - started
+    body = made_for_body(ctx.workdir)
+    coarse, coarse_clearance = cleared_of_body(body, coarse, frame, config.min_angle_deg)
     coarse_m = frame.to_world(coarse.verts)
     write_garment(
         coarse_m, coarse.faces, coarse.openings, ctx.path("coarse.ply"), ctx.path("coarse.openings.json"), header
@@ -120,6 +144,7 @@ def run_deform(ctx: StageContext) -> StageResult:
                                          config.taubin_lambda, config.taubin_mu))
     fine = ensure_min_angle(fine, config.min_angle_deg)
     fine_s = time.perf_counter() - started
+    fine, fine_clearance = cleared_of_body(body, fine, frame, config.min_angle_deg)
     fine_m = frame.to_world(fine.verts)
     check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, all_views.select(held_index))
     fitted = (fine_m, fine.faces)
@@ -147,6 +172,7 @@ def run_deform(ctx: StageContext) -> StageResult:
         "coarse": mesh_report(coarse_m, coarse.faces),
         "fine": mesh_report(fine_m, fine.faces),
         "held_out_views": int(len(held_index)),
+        "body_clearance": {"coarse": coarse_clearance, "fine": fine_clearance},
         **check,
     }
     teacher = teacher_scores(ctx, {"template": (verts_m, faces), "coarse": (coarse_m, coarse.faces),

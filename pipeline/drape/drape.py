@@ -70,21 +70,28 @@ class DrapeConfig:
     distance_report_m: float = 0.005
     """Radius within which the minimum garment distance is reported."""
     contact_radius_m: float | None = None
-    """How far the cloth is kept from the body; None: from the garment's edge lengths (``contact_radius_m``)."""
+    """How far the cloth is kept from the body, one radius for every vertex; None: each vertex's own, from its
+    longest edge (``contact_radius_m``)."""
 
-    def schedule(self, contact_radius_m: float) -> Schedule:
+    def schedule(self) -> Schedule:
         return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations,
-                        linear_iterations=self.linear_iterations, contact_radius_m=contact_radius_m)
+                        linear_iterations=self.linear_iterations)
 
 
-def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: DrapeConfig) -> float:
-    """The config's radius, or one that keeps the body's tightest bumps out of the garment's longer edges (90th
-    percentile; the engine's default where the mesh is fine enough)."""
+def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: DrapeConfig) -> np.ndarray:
+    """[N] each vertex's distance kept from the body: the config's one radius, or the height the body's tightest
+    bump rises into the garment's longer edges (90th percentile), raised where the vertex's own longest edge needs
+    more, and at least the engine's 3 mm. Both: a remeshed garment keeps a few long edges (2.7 cm at a trouser hem
+    among 1 cm ones, where the instep came through), and the per-vertex figure alone let sewn trousers' walk cross
+    the body where the 90th percentile alone had not."""
     if config.contact_radius_m is not None:
-        return config.contact_radius_m
+        return np.full(len(garment_m), config.contact_radius_m)
     edges = mesh_edges(garment_faces)
-    edge_len_m = float(np.percentile(np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1), 90))
-    return max(Schedule().contact_radius_m, bump_clearance_m(edge_len_m, CONTACT_BODY_RADIUS_M))
+    edge_len_m = np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1)
+    longest_m = np.full(len(garment_m), np.percentile(edge_len_m, 90))
+    np.maximum.at(longest_m, edges[:, 0], edge_len_m)
+    np.maximum.at(longest_m, edges[:, 1], edge_len_m)
+    return np.maximum(Schedule().contact_radius_m, bump_clearance_m(longest_m, CONTACT_BODY_RADIUS_M))
 
 
 @dataclass(frozen=True)
@@ -207,8 +214,8 @@ def drape_garment(
 
     announce_cold_start(lambda message: report(0.1, message))
     piece = replace(piece_from_surface(garment_m, garment_faces, config.tightness), vertices_m=fitted,
-                    stretch_scale=face_stretch_scale)
-    sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(radius_m), _bounds(body_frames))
+                    stretch_scale=face_stretch_scale, contact_radius_m=radius_m)
+    sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(), _bounds(body_frames))
     run = _CheckedRun(sim, judge, config)
     settle_frames = max(1, int(round(config.settle_s * config.fps)))
     for k in range(settle_frames):
@@ -237,7 +244,7 @@ def drape_garment(
         "min_distance_m": min(m["min_distance_m"] for m in metrics),
         "max_stretch": max(m["max_stretch"] for m in metrics),
         "interfaced_faces": 0 if face_stretch_scale is None else int(np.count_nonzero(face_stretch_scale != 1.0)),
-        "contact_radius_m": round(radius_m, 5),
+        "contact_radius_m": {"median": round(float(np.median(radius_m)), 5), "max": round(float(radius_m.max()), 5)},
         "substeps": config.substeps,
         "refined_frames": run.refined_frames,
         "max_substeps": run.max_substeps,

@@ -37,7 +37,8 @@ def test_sewn_trousers_walk_without_crossing_the_body(trousers):
     result = drape_garment(t.vertices, t.faces, DrapeRequest(motion="walk", seconds=0.5), DrapeConfig())
     assert result.summary["max_garment_body_intersections"] == 0
     assert result.summary["max_garment_self_intersections"] == 0
-    assert result.summary["contact_radius_m"] > 0.003  # the draft's 2.5 cm edges need more than the engine's 3 mm
+    # the draft's 2.5 cm edges need more than the engine's 3 mm
+    assert result.summary["contact_radius_m"]["median"] > 0.003
     # the band stays near the waist it was sewn at
     band = _band_vertices(t)
     assert abs(result.rest_garment_m[band, 1].max() - t.vertices[band, 1].max()) < 0.03
@@ -50,8 +51,9 @@ def test_a_finer_mesh_gets_the_engines_own_contact_radius(trousers):
     fine_vertices, fine_faces = trimesh.remesh.subdivide(t.vertices, t.faces)
     coarse, fine = contact_radius_m(t.vertices, t.faces, DrapeConfig()), contact_radius_m(fine_vertices, fine_faces,
                                                                                           DrapeConfig())
-    assert fine == 0.003 < coarse
-    assert contact_radius_m(t.vertices, t.faces, DrapeConfig(contact_radius_m=0.004)) == 0.004
+    assert np.median(fine) == 0.003 < np.median(coarse)
+    assert fine.max() < coarse.max()
+    assert np.all(contact_radius_m(t.vertices, t.faces, DrapeConfig(contact_radius_m=0.004)) == 0.004)
 
 
 def _subdivided(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
