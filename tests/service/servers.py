@@ -46,6 +46,12 @@ def wait_for(predicate, timeout_s: float, interval_s: float = 0.05, what: str = 
     raise TimeoutError(f"{what} not reached within {timeout_s} s")
 
 
+SEAWEED_VOLUMES = 16
+"""Volume slots of the test S3 server. Each collection grows 7 volumes at its first write, and the filer's own
+data (collection "") is one: with 4 slots, a run whose first bucket write came a minute after the server started
+found every slot taken by the filer's collection and every upload failed ("No writable volumes")."""
+
+
 class SeaweedS3:
     """``weed server -s3`` on loopback with free ports; ``endpoint`` once started."""
 
@@ -61,7 +67,7 @@ class SeaweedS3:
         ports = ports or {name: (free_port(), free_port()) for name in ("master", "volume", "filer", "s3")}
         self.ports = ports
         args = [weed, "server", "-ip=127.0.0.1", "-ip.bind=127.0.0.1", f"-dir={self.folder}", "-s3",
-                "-volume.max=4", "-master.telemetry=false", "-s3.port.iceberg=0", "-s3.port.lance=0"]
+                f"-volume.max={SEAWEED_VOLUMES}", "-master.telemetry=false", "-s3.port.iceberg=0", "-s3.port.lance=0"]
         for name, (http_port, grpc_port) in ports.items():
             args += [f"-{name}.port={http_port}", f"-{name}.port.grpc={grpc_port}"]
         self.folder.mkdir(parents=True, exist_ok=True)
