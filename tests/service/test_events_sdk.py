@@ -47,10 +47,13 @@ def test_sdk_follows_a_job_to_its_end_and_replays_after_last_event_id(embedded_s
         finished = next(e for e in seen if e.type == "stage_finished")
         assert finished.data["stage"] == "parse" and "spec.json" in finished.data["files"]
         assert seen[-1].ends_job and seen[-1].data["state"] == "canceled"
-        assert [e.id for e in seen] == sorted({e.id for e in seen})  # increasing, no repeats
+        # a waiting event is not stored (id 0) and comes whenever the queue is asked between stored ones
+        assert all(e.id == 0 for e in seen if e.type == "waiting")
+        stored = [e for e in seen if e.type != "waiting"]
+        assert [e.id for e in stored] == sorted({e.id for e in stored})  # increasing, no repeats
 
-        replay = list(client.events(job.id, last_event_id=seen[2].id))
-        assert [e.id for e in replay] == [e.id for e in seen[3:]]
+        replay = [e for e in client.events(job.id, last_event_id=stored[2].id) if e.type != "waiting"]
+        assert [e.id for e in replay] == [e.id for e in stored[3:]]
         assert list(client.events(job.id, last_event_id=seen[-1].id)) == []
         raw = httpx.get(f"{server.url}/v1/jobs/{job.id}/events", headers={"Last-Event-ID": str(seen[-1].id)})
         assert raw.status_code == 204
