@@ -11,14 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-PANEL_STRETCH_KEY = "panel_stretch_scale"
-"""``template.panels.npz``'s [panels] stretch stiffness multiples (``pipeline.pattern.sewing.interfacing_scale``)."""
-
-
 def face_stretch_scale(workdir: Path, vertices_m: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
     """[T] stretch stiffness multiple of each face of the garment to drape, or None where the template was not sewn
     (or its panels file predates the multiples): the fabric's own everywhere."""
-    from pipeline.template.sewn import PANELS_NAME
+    from pipeline.template.sewn import PANEL_STRETCH_KEY, PANELS_NAME
     from pipeline.texture.panel_uv import panel_of_faces, sewn_pattern_chart
 
     panels_path = Path(workdir) / PANELS_NAME

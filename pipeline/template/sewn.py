@@ -15,6 +15,8 @@ from pipeline.template.openings import Opening, TemplateError
 
 PANELS_NAME = "template.panels.npz"
 """Per-vertex panel index and per-face-corner pattern coordinates (metres) of a sewn template."""
+PANEL_STRETCH_KEY = "panel_stretch_scale"
+"""``template.panels.npz``'s [panels] stretch stiffness multiples (``pipeline.pattern.sewing.interfacing_scale``)."""
 
 
 @dataclass
@@ -89,7 +91,6 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
 def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
     """template.panels.npz and the pattern files (json, svg, dxf, pdf); returns the names written."""
     from pipeline.body.cache import save_npz_atomic
-    from pipeline.drape.interfacing import PANEL_STRETCH_KEY
     from pipeline.pattern.export import write_pattern_files
     from pipeline.pattern.sewing import interfacing_scale
 
