@@ -6,7 +6,7 @@ product's default, sewn from its pattern by the template stage: 15-60 s; ``--tem
 template at the preset's budget, seconds), the embedded guide built on it, and then either the splats stage
 (``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what perfect Gaussians would
 give: isolates the deformer), then the deform and texture stages of the preset (the texture once per
-``--delight`` mode, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
+``--delight`` mode, or per ``--texture-variants`` entry, on the same deformed mesh, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
 fine to the teacher; the texture's PSNR against the teacher's albedo in the garment's UVs (and a flat colour's);
 each stage's seconds; what each stage handed on.
 """
@@ -87,8 +87,26 @@ def teacher_views(folder: Path, seed: int, preset: str) -> float:
     return round(time.perf_counter() - started, 2)
 
 
-def run_texture(folder: Path, params, delight: str) -> tuple[dict, float]:
-    """The texture stage with ``TextureConfig.delight = delight``: its metrics and seconds."""
+def texture_variant(text: str) -> dict:
+    """``TextureConfig`` overrides from ``"name=value,name=value"`` (``"delight=off"``, ``"view_weight_power=0"``),
+    each value read as its field's type."""
+    import dataclasses
+
+    from pipeline.presets import TextureConfig
+
+    types = {f.name: type(f.default) for f in dataclasses.fields(TextureConfig)}
+    overrides = {}
+    for pair in filter(None, (p.strip() for p in text.split(","))):
+        name, _, value = pair.partition("=")
+        if name not in types:
+            raise SystemExit(f"--texture-variants: unknown TextureConfig field {name!r}")
+        kind = types[name]
+        overrides[name] = value.lower() in ("1", "true", "yes") if kind is bool else kind(value)
+    return overrides
+
+
+def run_texture(folder: Path, params, variant: dict) -> tuple[dict, float]:
+    """The texture stage with the ``TextureConfig`` overrides ``variant``: its metrics and seconds."""
     import dataclasses
 
     from pipeline import presets
@@ -96,7 +114,7 @@ def run_texture(folder: Path, params, delight: str) -> tuple[dict, float]:
     from pipeline.runner import run_one_stage
 
     preset = presets.PRESETS[params.preset]
-    patched = dataclasses.replace(preset, texture=dataclasses.replace(preset.texture, delight=delight))
+    patched = dataclasses.replace(preset, texture=dataclasses.replace(preset.texture, **variant))
     presets.PRESETS[params.preset] = patched
     try:
         started = time.perf_counter()
@@ -112,8 +130,12 @@ def texture_figures(t: dict, seconds: float) -> dict:
             "self_check": t.get("self_check"), "lighting": t.get("lighting"), "texture_s": seconds}
 
 
+def variant_label(variant: dict) -> str:
+    return ",".join(f"{k}={v}" for k, v in variant.items()) or "preset"
+
+
 def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
-             template: str = "pattern", delight: tuple[str, ...] = ("views",)) -> dict:
+             template: str = "pattern", variants: tuple[dict, ...] = ({},)) -> dict:
     """One kind (or ``prompt``) and seed through the chain; its figures."""
     from pipeline.pattern.design import KIND_EXAMPLES
     from pipeline.registry import get_stage
@@ -133,10 +155,10 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
     started = time.perf_counter()
     run_one_stage(get_stage("deform"), folder, params)
     row["deform_s"] = round(time.perf_counter() - started, 2)
-    row["texture_by_delight"] = {}
-    for mode in delight:
-        t, seconds = run_texture(folder, params, mode)
-        row["texture_by_delight"][mode] = texture_figures(t, seconds)
+    row["texture_by_variant"] = {}
+    for variant in variants:
+        t, seconds = run_texture(folder, params, variant)
+        row["texture_by_variant"][variant_label(variant)] = texture_figures(t, seconds)
     metrics = json.loads((folder / "metrics.json").read_text())
     if splats:
         s = metrics["splats"]
@@ -146,27 +168,28 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
     row["deform_handed_on"] = d.get("handed_on")
     row["deform_kept_input"] = d.get("kept_input")
     row["self_check"] = d.get("self_check", {})
-    row["texture"] = row["texture_by_delight"][delight[-1]]
+    row["texture"] = row["texture_by_variant"][variant_label(variants[-1])]
     row["texture_s"] = row["texture"]["texture_s"]
     return row
 
 
 def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, prompts: list[str] | None = None,
-              template: str = "pattern", delight: tuple[str, ...] = ("views",)) -> dict:
+              template: str = "pattern", variants: tuple[dict, ...] = ({},)) -> dict:
     """Every kind x seed (``prompts[i]`` replacing kind i's example prompt); prints one line per case and texture
     mode, and returns the figures."""
     figures: dict = {"preset": preset, "template": template, "views": "splats stage" if splats else "teacher renders",
-                     "seeds": seeds, "delight": list(delight), "load_average": list(os.getloadavg()), "cases": []}
+                     "seeds": seeds,
+                     "texture_variants": [variant_label(v) for v in variants], "load_average": list(os.getloadavg()), "cases": []}
     print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'fine':>6} {'out':>8} "
-          f"{'delight':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} {'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
+          f"{'texture':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} {'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
     with tempfile.TemporaryDirectory() as root:
         for i, kind in enumerate(kinds):
             prompt = (prompts[i] if i < len(prompts) else "") or None
             for seed in seeds:
-                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, delight)
+                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants)
                 figures["cases"].append(row)
                 t = row["teacher"]
-                for mode, x in row["texture_by_delight"].items():
+                for mode, x in row["texture_by_variant"].items():
                     print(f"{kind:<18} {seed:>4} {t['template']['chamfer_mm']:7.2f} {t['coarse']['chamfer_mm']:7.2f} "
                           f"{t['fine']['chamfer_mm']:7.2f} {t['template']['normal_angle_deg']:7.2f} "
                           f"{t['fine']['normal_angle_deg']:6.2f} {str(row['deform_handed_on']):>8} {mode:>7} "
@@ -190,6 +213,9 @@ def add_arguments(parser) -> None:
                         "in order, in place of the kinds' example prompts (an empty one keeps the example)")
     parser.add_argument("--delight", default="views", help="with --teacher: comma-separated texture.delight modes "
                         "(views, mesh, off), each a run of the texture stage on the same deformed mesh")
+    parser.add_argument("--texture-variants", default="", help="with --teacher: ';'-separated TextureConfig "
+                        "overrides, each a run of the texture stage on the same deformed mesh (e.g. "
+                        "'view_weight_power=0;view_weight_power=8'); replaces --delight")
 
 
 def main_teacher(args) -> None:
@@ -200,6 +226,9 @@ def main_teacher(args) -> None:
         raise SystemExit(f"--kinds: unknown {sorted(unknown)}; expected some of {', '.join(KINDS)}")
     seeds = [int(s) for s in args.teacher_seeds.split(",") if s.strip()]
     prompts = [p.strip() for p in args.prompts.split(";")] if args.prompts.strip() else []  # "" keeps the kind's
-    delight = tuple(m.strip() for m in args.delight.split(",") if m.strip())
+    if args.texture_variants.strip():
+        variants = tuple(texture_variant(v) for v in args.texture_variants.split(";"))
+    else:
+        variants = tuple({"delight": m.strip()} for m in args.delight.split(",") if m.strip())
     print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
-                               delight), default=float))
+                               variants), default=float))

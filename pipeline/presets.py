@@ -289,6 +289,13 @@ class TextureConfig:
     turntable_size_px: int = 256
     normal_map: bool = True
     """Bake a tangent-space normal map from views.npz's normals into the same UVs (texture_normal.png)."""
+    view_weight_power: float = 8.0
+    """Each training pixel is drawn in proportion to ``(cos / best cos) ** view_weight_power``: its view's angle to
+    the mesh normal against the most head-on view of the same face (``pipeline.texture.fit``). The views show a
+    surface a few millimetres off the mesh (relief, the Gaussians' own depth), and a pixel lands on the mesh that
+    far times tan(angle) from where it belongs, so oblique views smear a print. 0: every pixel alike. On the draft
+    striped tee's texture against the teacher's albedo: 0 -> 21.5 dB, 2 -> 23.2, 4 -> 23.7, 8 -> 24.2 (BENCHMARKS.md,
+    Texture)."""
     delight: str = "views"
     """Divide the views' lighting out of the texture (``pipeline.texture.lighting``): ``views`` fits the shading
     at the views' own normals (relief finer than the mesh included, as texture_normal.png carries it), ``mesh`` at

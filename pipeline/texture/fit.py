@@ -4,6 +4,11 @@ The mesh does not move in this stage, so every training view is rasterized once:
 (surface point, normal, target colour) triple and the fit draws batches of them, an MSE on colour per step. Where
 the samples carry the views' shading (``pipeline.texture.lighting``) the field is albedo and is lit by it before
 the comparison, so the lit views' shading stays out of the texture.
+
+Pixels are drawn by how squarely their view sees the face under them, against the most head-on view of that face
+(``view_weights``): the views show a surface millimetres off the mesh (the relief the mesh lacks, the Gaussians'
+own depth), and a pixel cast onto the mesh lands that distance times tan(angle) from its true place, so the
+oblique views of a print would smear it over the head-on ones.
 """
 
 from __future__ import annotations
@@ -33,6 +38,9 @@ class PixelSamples:
             the mesh's.
         shade: ``[P]`` float32 grey shading the pixel was lit with, or None (the field is fitted to the colours
             as they are).
+        view_cos: ``[P]`` float32 |cos| of the angle between the mesh normal and the direction to the camera, or
+            None (every pixel counts alike).
+        face: ``[P]`` int64 mesh face under the pixel (with ``view_cos``).
     """
 
     points_m: torch.Tensor
@@ -40,6 +48,8 @@ class PixelSamples:
     view: torch.Tensor
     normals: torch.Tensor
     shade: torch.Tensor | None = None
+    view_cos: torch.Tensor | None = None
+    face: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return int(self.points_m.shape[0])
@@ -56,7 +66,7 @@ def surface_samples(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras
     if rgb.shape[:3] != mask.shape or rgb.shape[0] != len(cameras):
         raise InvalidInput(f"views: rgb {list(rgb.shape)} and mask {list(mask.shape)} do not match "
                            f"{len(cameras)} cameras", field="views.npz")
-    points, colours, views, normals = [], [], [], []
+    points, colours, views, normals, cosines, under = [], [], [], [], [], []
     vertex_normals = mesh_vertex_normals(verts_m, faces)
     for start in range(0, len(cameras), chunk):
         index = list(range(start, min(start + chunk, len(cameras))))
@@ -74,7 +84,37 @@ def surface_samples(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras
         colours.append(flat_rgb[view_local, pixel][keep].float())
         views.append(view_local[keep] + start)
         normals.append(facing[keep])
-    return PixelSamples(torch.cat(points), torch.cat(colours), torch.cat(views), torch.cat(normals))
+        cosines.append(_view_cos(verts_m, vertex_normals, raster, cameras[index], surface)[keep])
+        under.append(raster.fg_face[keep].long())
+    return PixelSamples(torch.cat(points), torch.cat(colours), torch.cat(views), torch.cat(normals),
+                        view_cos=torch.cat(cosines), face=torch.cat(under))
+
+
+def _view_cos(verts_m: torch.Tensor, vertex_normals: torch.Tensor, raster, cameras: Cameras,
+              surface_m: torch.Tensor) -> torch.Tensor:
+    """``[F]`` |cos| between the mesh's interpolated normal and the direction to the camera at ``raster``'s
+    covered pixels (the mesh's own normal: the views' carry relief, and the parallax is the mesh's)."""
+    from pipeline.render.mesh_raster import interpolate
+
+    n = interpolate(vertex_normals, raster).reshape(-1, 3)[raster.fg_index]
+    to_camera = cameras.centers[raster.fg_view] - surface_m
+    return torch.nn.functional.cosine_similarity(n, to_camera, dim=-1, eps=1e-8).abs().float()
+
+
+MIN_VIEW_COS = 1e-3
+"""Floor of a pixel's cos (a view along the surface still counts a little where no other sees that face)."""
+
+
+def view_weights(samples: PixelSamples, power: float) -> torch.Tensor | None:
+    """``[P]`` float64 draw weights ``(cos / best cos of the same face) ** power``, or None (every pixel alike)
+    where ``power`` is 0 or the samples carry no angles. Relative to the face's best view, so a face that only
+    oblique views see is still fitted to them as fully as any other face to its head-on views."""
+    if power <= 0 or samples.view_cos is None or samples.face is None or len(samples) == 0:
+        return None
+    cos = samples.view_cos.double().clamp_min(MIN_VIEW_COS)
+    best = torch.zeros(int(samples.face.max()) + 1, dtype=torch.float64).scatter_reduce(
+        0, samples.face, cos, "amax", include_self=False)
+    return (cos / best[samples.face]) ** power
 
 
 def predicted_rgb(field: TextureField, samples: PixelSamples, pick: torch.Tensor) -> torch.Tensor:
@@ -105,10 +145,18 @@ def fit_field(field: TextureField, samples: PixelSamples, config: TextureConfig,
     ], betas=(0.9, 0.99), eps=1e-15, fused=True)
     gen = torch.Generator().manual_seed(int(seed))
     batch = min(config.pixels_per_step, len(samples))
+    weights = view_weights(samples, config.view_weight_power)
+    # drawn by inverting the weights' running sum: torch.multinomial caps categories at 2^24 and redoes its setup
+    # every call; this is one searchsorted a step
+    cdf = None if weights is None else torch.cumsum(weights, 0) / weights.sum()
     losses: list[float] = []
     started = time.perf_counter()
     for step in range(config.iterations):
-        pick = torch.randint(0, len(samples), (batch,), generator=gen)
+        if cdf is None:
+            pick = torch.randint(0, len(samples), (batch,), generator=gen)
+        else:
+            draws = torch.rand(batch, generator=gen, dtype=torch.float64)
+            pick = torch.searchsorted(cdf, draws).clamp_max(len(samples) - 1)
         loss = torch.nn.functional.mse_loss(predicted_rgb(field, samples, pick), samples.rgb[pick])
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
