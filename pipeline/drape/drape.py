@@ -19,7 +19,7 @@ from pipeline.body.shape import BodyShape
 from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
 from pipeline.geometry.normals import outward_faces
 from pipeline.cloth.fabrics import fabric_for
-from pipeline.cloth.contact_check import bump_clearance_m
+from pipeline.cloth.contact_check import bump_clearance_m, ridge_clearance_m, ridge_turn_near
 from pipeline.cloth.piece import piece_from_surface
 from pipeline.cloth.simulate import ClothSim, Schedule
 from pipeline.drape.checks import mesh_edges
@@ -34,6 +34,9 @@ CONTACT_BODY_RADIUS_M = 0.012
 """Tightest convex radius of the body a draped garment rests on: the instep under a trouser hem, the ankle bones,
 the fold of the armpit. With the engine's 3 mm everywhere, sewn trousers, jeans, a dress and a tiered maxi (draft,
 edges ~2.5 cm) all failed their first settle frames with the body's edges through their triangles there."""
+RIDGE_REACH_EDGES = 2.0
+"""How far from a vertex (in its longest edges, plus its radius) a sharp edge of the body raises its contact radius:
+one edge for the triangles around it, one more for the cloth sliding over the body through the motion."""
 
 
 class DrapeFailed(PipelineError):
@@ -49,7 +52,12 @@ class DrapeConfig:
     fps: float = 24.0
     """Frames per second of animation.glb."""
     substeps: int = 4
-    """Solver steps per frame (4 at 24 fps: 10.4 ms); a frame the judge fails is re-run with 8, then 16."""
+    """Solver steps per frame (4 at 24 fps: 10.4 ms), the least a frame gets: where the body moves faster than
+    ``body_step_m`` a substep, a frame gets as many more as keep it under (``motion_substeps``); a frame the judge
+    fails is re-run with twice its substeps, then four times."""
+    body_step_m: float | None = None
+    """The most the body near the garment may move in one substep; None: the engine's contact band, its 3 mm
+    contact radius plus its 5 mm detection gap (``motion_substeps``)."""
     iterations: int = 12
     """Style3D non-linear iterations per substep. Drape fidelity follows the iterations per simulated second more
     than the step size: 4 x 12 drapes silk at a Cusick 51% for 0.98 s a 5k frame, 6 x 4 at 68% for 0.71 s, 12 x 2
@@ -78,12 +86,20 @@ class DrapeConfig:
                         linear_iterations=self.linear_iterations)
 
 
-def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: DrapeConfig) -> np.ndarray:
+def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: DrapeConfig,
+                     on_body: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """[N] each vertex's distance kept from the body: the config's one radius, or the height the body's tightest
     bump rises into the garment's longer edges (90th percentile), raised where the vertex's own longest edge needs
     more, and at least the engine's 3 mm. Both: a remeshed garment keeps a few long edges (2.7 cm at a trouser hem
     among 1 cm ones, where the instep came through), and the per-vertex figure alone let sewn trousers' walk cross
-    the body where the 90th percentile alone had not."""
+    the body where the 90th percentile alone had not.
+
+    ``on_body`` (the garment's [N, 3] vertices where it rests, the body's [M, 3] vertices and [K, 3] faces): raised
+    again where a sharper edge of the body than that bump lies within reach (``RIDGE_REACH_EDGES`` of the vertex's
+    own longest edges) of the vertex, by ``ridge_clearance_m``. The collider is the decimated body, whose feet and
+    hands are nearly boxes: a job's remeshed trousers rested their hem on the side of the foot, where the proxy's
+    edge turns by 80 degrees, and at walk frame 4 that edge rose through a hem triangle of 2.6 cm (its vertices
+    each at their 6.6 and 3.4 mm), at 4, 8 and 16 substeps alike."""
     if config.contact_radius_m is not None:
         return np.full(len(garment_m), config.contact_radius_m)
     edges = mesh_edges(garment_faces)
@@ -91,7 +107,32 @@ def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: D
     longest_m = np.full(len(garment_m), np.percentile(edge_len_m, 90))
     np.maximum.at(longest_m, edges[:, 0], edge_len_m)
     np.maximum.at(longest_m, edges[:, 1], edge_len_m)
-    return np.maximum(Schedule().contact_radius_m, bump_clearance_m(longest_m, CONTACT_BODY_RADIUS_M))
+    radius_m = np.maximum(Schedule().contact_radius_m, bump_clearance_m(longest_m, CONTACT_BODY_RADIUS_M))
+    if on_body is not None:
+        resting_m, body_m, body_faces = on_body
+        turn = ridge_turn_near(resting_m, RIDGE_REACH_EDGES * longest_m + radius_m, body_m, body_faces)
+        radius_m = np.maximum(radius_m, ridge_clearance_m(longest_m, turn))
+    return radius_m
+
+
+def motion_substeps(body_frames_m: np.ndarray, near: np.ndarray, config: DrapeConfig) -> np.ndarray:
+    """[F] solver steps for each frame of the motion (frame 0, the rest: ``config.substeps``): enough that no body
+    vertex of ``near`` [M] (a mask) moves more than ``config.body_step_m`` in one substep between frames
+    ``body_frames_m`` [F, M, 3], at least ``config.substeps``.
+
+    The engine sees a contact only where a particle lies within its radius plus the detection gap of the collider
+    at the start of a substep, and the collider moves linearly through the substeps of a frame: a body surface that
+    moves more than that band in one substep can pass a particle it had not seen and carry it inside. A job's
+    trousers at 4 substeps: every walk frame whose shins and feet moved more than 55 mm (14 mm a substep) crossed
+    the cloth, 29-178 edges, a hem of 3 mm particles left inside the leg; 8 substeps (7-10 mm) kept nearly all of
+    them clear. Choosing the steps from the motion beforehand costs fewer steps than failing and re-running such
+    frames (whose failed try also pays the judge's exact crossing count, several seconds)."""
+    step_m = config.body_step_m
+    if step_m is None:
+        schedule = config.schedule()
+        step_m = schedule.contact_radius_m + schedule.contact_gap_m
+    moved_m = np.linalg.norm(np.diff(body_frames_m[:, near], axis=0), axis=2).max(axis=1, initial=0.0)
+    return np.concatenate([[config.substeps], np.maximum(config.substeps, np.ceil(moved_m / step_m))]).astype(int)
 
 
 @dataclass(frozen=True)
@@ -139,17 +180,18 @@ class _CheckedRun:
         self.refined_frames = 0
         self.max_substeps = config.substeps
 
-    def frame(self, index: int, body_target_m: np.ndarray | None, body_now_m: np.ndarray) -> dict[str, Any]:
+    def frame(self, index: int, body_target_m: np.ndarray | None, body_now_m: np.ndarray,
+              substeps: int | None = None) -> dict[str, Any]:
         snapshot = self.sim.snapshot()
-        substeps = self.config.substeps
+        substeps = substeps or self.config.substeps
         for attempt in range(self.config.max_refinements + 1):
             self.sim.advance(body_target_m, substeps)
             check = self.judge.frame(self.sim.positions(), body_now_m)
             if frame_passes(check):
                 if attempt:
                     self.refined_frames += 1
-                    self.max_substeps = max(self.max_substeps, substeps)
-                return check
+                self.max_substeps = max(self.max_substeps, substeps)
+                return {**check, "substeps": substeps}
             self.sim.restore(snapshot)
             substeps *= 2
         raise DrapeFailed(
@@ -200,8 +242,8 @@ def drape_garment(
         placed = transfer_to_body(garment_m, source, body_frames[0], body_faces)
     # fitted to the fit's own clearance: pushed out to a wider contact radius at once, a garment's tight places (the
     # crotch, the armpits) could not be fitted at all; the engine moves them out in the first substeps
-    radius_m = contact_radius_m(garment_m, garment_faces, config)
     fitted, unresolved = pbd_fit(placed, garment_faces, body_frames[0], body_faces, config.fit)
+    radius_m = contact_radius_m(garment_m, garment_faces, config, (fitted, body_frames[0], body_faces))
     edges = mesh_edges(garment_faces)
     rest_edges = np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1) * config.tightness
     judge = FrameJudge.build(fitted, garment_faces, rest_edges, body_frames[0], body_faces, config.distance_report_m)
@@ -228,8 +270,11 @@ def drape_garment(
     times = frame_times(config.fps, request.seconds if request.seconds is not None else DEFAULT_SECONDS[request.motion])
     garment_frames = [rest_garment]
     metrics = [check]
+    lower, upper = _bounds(fitted[None])
+    near = np.all((body_frames[0] >= lower) & (body_frames[0] <= upper), axis=1)  # the body the garment can meet
+    substeps = motion_substeps(body_frames[: len(times)], near, config)
     for f in range(1, len(times)):
-        metrics.append(run.frame(f, body_frames[f], body_frames[f]))
+        metrics.append(run.frame(f, body_frames[f], body_frames[f], int(substeps[f])))
         garment_frames.append(sim.positions())
         report(0.3 + 0.7 * f / (len(times) - 1), f"frame {f}/{len(times) - 1}")
 
@@ -246,6 +291,7 @@ def drape_garment(
         "interfaced_faces": 0 if face_stretch_scale is None else int(np.count_nonzero(face_stretch_scale != 1.0)),
         "contact_radius_m": {"median": round(float(np.median(radius_m)), 5), "max": round(float(radius_m.max()), 5)},
         "substeps": config.substeps,
+        "motion_substeps_max": int(substeps.max()),
         "refined_frames": run.refined_frames,
         "max_substeps": run.max_substeps,
         "engine": f"newton Style3D ({sim.device})",
