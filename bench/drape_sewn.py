@@ -3,17 +3,23 @@ setting.
 
 For each kind and seed, the template stage's sewn garment (draft preset, reference body) is draped with a walk of
 ``--seconds`` at 24 fps (0.5 s settle first), every frame judged by ipctk. New: the contact radius from the
-garment's edge lengths (``pipeline.drape.drape.contact_radius_m``) and the interfaced waistband kept stiffer
-(``pipeline.drape.interfacing``). Previous, same run, same sewn garment: the engine's 3 mm contact radius and one
-stiffness everywhere. ``band stretch``: the waistband's 95th-percentile edge length at rest on the body over its
-length as sewn. Warm kernel cache assumed. Last line: one JSON object.
+garment's edge lengths, raised near the body's sharp edges (``pipeline.drape.drape.contact_radius_m``), each walk
+frame's substeps from the body's speed (``motion_substeps``), and the interfaced waistband kept stiffer
+(``pipeline.drape.interfacing``). Previous, same run, same sewn garment: the drape before session 11 (the radius
+from the edges alone, 4 substeps a frame and re-runs of failing ones). ``band stretch``: the waistband's
+95th-percentile edge length at rest on the body over its length as sewn. ``--job DIR``: a job folder's garment
+instead (its most refined mesh, welded, with its interfacing, as the drape stage reads it); no band stretch. Warm
+kernel cache assumed. Last line: one JSON object.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +34,7 @@ from pipeline.presets import get_preset
 from pipeline.template.sewn import sew_template
 
 KINDS = ("trousers", "jeans", "shorts", "dress", "tiered skirt", "pleated skirt", "t-shirt", "shirt", "hoodie", "coat")
-PREVIOUS_CONTACT_RADIUS_M = 0.003
+PREVIOUS = DrapeConfig(sharp_body_edges=False, body_step_m=math.inf)
 
 
 def band_stretch(template, draped_m: np.ndarray) -> float | None:
@@ -41,39 +47,78 @@ def band_stretch(template, draped_m: np.ndarray) -> float | None:
 
 
 def drape_once(template, seconds: float, new: bool) -> dict:
-    scale = interfacing_scale(template.pattern)[template.sewn.garment.face_panel] if new else None
-    config = DrapeConfig() if new else DrapeConfig(contact_radius_m=PREVIOUS_CONTACT_RADIUS_M)
+    scale = interfacing_scale(template.pattern)[template.sewn.garment.face_panel]
+    row = drape_mesh(template.vertices, template.faces, DrapeRequest(motion="walk", seconds=seconds),
+                     DrapeConfig() if new else PREVIOUS, scale)
+    if "result" in row:
+        stretch = band_stretch(template, row.pop("result").rest_garment_m)
+        row["band_stretch"] = None if stretch is None else round(stretch, 4)
+    return row
+
+
+def drape_mesh(vertices, faces, request: DrapeRequest, config: DrapeConfig, scale) -> dict:
     started = time.perf_counter()
     try:
-        result = drape_garment(template.vertices, template.faces, DrapeRequest(motion="walk", seconds=seconds),
-                               config, face_stretch_scale=scale)
+        result = drape_garment(vertices, faces, request, config, face_stretch_scale=scale)
     except PipelineError as exc:
         return {"ok": False, "seconds": round(time.perf_counter() - started, 1), "error": str(exc)[:90]}
     s = result.summary
-    stretch = band_stretch(template, result.rest_garment_m)
     return {"ok": True, "seconds": round(time.perf_counter() - started, 1), "contact_radius_m": s["contact_radius_m"],
-            "refined_frames": s["refined_frames"], "min_distance_mm": round(1000 * s["min_distance_m"], 2),
-            "band_stretch": None if stretch is None else round(stretch, 4)}
+            "refined_frames": s["refined_frames"], "max_substeps": s["max_substeps"],
+            "min_distance_mm": round(1000 * s["min_distance_m"], 2), "result": result}
+
+
+def drape_job(workdir: Path, seconds: float | None) -> None:
+    """The drape stage's drape of a job folder's garment, new against previous (same mesh, same run)."""
+    from pipeline.drape.interfacing import face_stretch_scale
+    from pipeline.drape.stage import request_from_options, spec_material
+    from pipeline.export.mesh_source import load_garment
+    from pipeline.geometry.weld import weld
+    from pipeline.template.io import BODY_NAME, read_made_for
+
+    request, config = request_from_options({"drape": True, **({} if seconds is None else {"seconds": seconds})})
+    config = dataclasses.replace(config, material=spec_material(workdir))
+    made_for = read_made_for(workdir / BODY_NAME)
+    if made_for is not None:
+        request = dataclasses.replace(request, made_for=made_for)
+    garment = load_garment(workdir)
+    vertices, faces = weld(garment.vertices, garment.faces)
+    scale = face_stretch_scale(workdir, vertices, faces)
+    rows = {}
+    for name, variant in (("new", config), ("previous", dataclasses.replace(
+            PREVIOUS, material=config.material, fps=config.fps, tightness=config.tightness))):
+        row = drape_mesh(vertices, faces, request, variant, scale)
+        row.pop("result", None)
+        rows[name] = row
+        print(f"{workdir} ({garment.source}, {len(vertices)} vertices), {name}: {row}", flush=True)
+    print(json.dumps({"job": str(workdir), "vertices": len(vertices), **rows}))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--kinds", nargs="+", default=list(KINDS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[1])
-    parser.add_argument("--seconds", type=float, default=1.0, help="walk length (a job's default walk: 2 s)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="walk length (default 1 s; with --job, the job's default walk, 2 s)")
+    parser.add_argument("--job", type=Path, help="drape this job folder's garment instead of the sewn kinds")
     args = parser.parse_args()
+    if args.job is not None:
+        drape_job(args.job, args.seconds)
+        return
+    args.seconds = 1.0 if args.seconds is None else args.seconds
     body = load_body()
     rows = []
-    print("| kind | seed | vertices | new: walked | contact radius | refined frames | band stretch | s "
-          "| previous: walked | band stretch | s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| kind | seed | vertices | new: walked | contact radius | refined frames new / previous | max substeps "
+          "| band stretch | s | previous: walked | band stretch | s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in args.kinds:
         for seed in args.seeds:
             template = sew_template(parse_prompt(KIND_EXAMPLES[kind]), seed, get_preset("draft").template, body)
             new, old = drape_once(template, args.seconds, True), drape_once(template, args.seconds, False)
             rows.append({"kind": kind, "seed": seed, "vertices": len(template.vertices), "new": new, "previous": old})
             print(f"| {kind} | {seed} | {len(template.vertices)} | {'yes' if new['ok'] else 'no: ' + new['error']} "
-                  f"| {new.get('contact_radius_m', '-')} | {new.get('refined_frames', '-')} "
+                  f"| {new.get('contact_radius_m', '-')} | {new.get('refined_frames', '-')} / {old.get('refined_frames', '-')} "
+                  f"| {new.get('max_substeps', '-')} "
                   f"| {new.get('band_stretch', '-')} | {new['seconds']} "
                   f"| {'yes' if old['ok'] else 'no: ' + old['error']} | {old.get('band_stretch', '-')} "
                   f"| {old['seconds']} |", flush=True)

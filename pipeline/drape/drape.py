@@ -80,6 +80,9 @@ class DrapeConfig:
     contact_radius_m: float | None = None
     """How far the cloth is kept from the body, one radius for every vertex; None: each vertex's own, from its
     longest edge (``contact_radius_m``)."""
+    sharp_body_edges: bool = True
+    """Raise each vertex's radius near the body's sharp edges (``contact_radius_m``); False: from its edges alone
+    (the drape before session 11, which ``bench.drape_sewn`` compares against)."""
 
     def schedule(self) -> Schedule:
         return Schedule(fps=self.fps, substeps=self.substeps, iterations=self.iterations,
@@ -108,7 +111,7 @@ def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: D
     np.maximum.at(longest_m, edges[:, 0], edge_len_m)
     np.maximum.at(longest_m, edges[:, 1], edge_len_m)
     radius_m = np.maximum(Schedule().contact_radius_m, bump_clearance_m(longest_m, CONTACT_BODY_RADIUS_M))
-    if on_body is not None:
+    if on_body is not None and config.sharp_body_edges:
         resting_m, body_m, body_faces = on_body
         turn = ridge_turn_near(resting_m, RIDGE_REACH_EDGES * longest_m + radius_m, body_m, body_faces)
         radius_m = np.maximum(radius_m, ridge_clearance_m(longest_m, turn))
