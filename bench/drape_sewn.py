@@ -113,7 +113,12 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in args.kinds:
         for seed in args.seeds:
-            template = sew_template(parse_prompt(KIND_EXAMPLES[kind]), seed, get_preset("draft").template, body)
+            try:
+                template = sew_template(parse_prompt(KIND_EXAMPLES[kind]), seed, get_preset("draft").template, body)
+            except PipelineError as exc:  # the template stage's failure, not the drape's: said, and the next kind
+                rows.append({"kind": kind, "seed": seed, "template_error": str(exc)[:90]})
+                print(f"| {kind} | {seed} | - | no template: {str(exc)[:90]} | | | | | | | | |", flush=True)
+                continue
             new, old = drape_once(template, args.seconds, True), drape_once(template, args.seconds, False)
             rows.append({"kind": kind, "seed": seed, "vertices": len(template.vertices), "new": new, "previous": old})
             print(f"| {kind} | {seed} | {len(template.vertices)} | {'yes' if new['ok'] else 'no: ' + new['error']} "
@@ -122,8 +127,10 @@ def main() -> None:
                   f"| {new.get('band_stretch', '-')} | {new['seconds']} "
                   f"| {'yes' if old['ok'] else 'no: ' + old['error']} | {old.get('band_stretch', '-')} "
                   f"| {old['seconds']} |", flush=True)
-    print(json.dumps({"walked_new": sum(r["new"]["ok"] for r in rows),
-                      "walked_previous": sum(r["previous"]["ok"] for r in rows), "garments": len(rows),
+    draped = [r for r in rows if "new" in r]
+    print(json.dumps({"walked_new": sum(r["new"]["ok"] for r in draped),
+                      "walked_previous": sum(r["previous"]["ok"] for r in draped), "garments": len(draped),
+                      "no_template": [r["kind"] for r in rows if "template_error" in r],
                       "rows": rows}))
 
 
