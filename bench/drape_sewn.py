@@ -122,7 +122,8 @@ def main() -> None:
             new, old = drape_once(template, args.seconds, True), drape_once(template, args.seconds, False)
             rows.append({"kind": kind, "seed": seed, "vertices": len(template.vertices), "new": new, "previous": old})
             print(f"| {kind} | {seed} | {len(template.vertices)} | {'yes' if new['ok'] else 'no: ' + new['error']} "
-                  f"| {new.get('contact_radius_m', '-')} | {new.get('refined_frames', '-')} / {old.get('refined_frames', '-')} "
+                  f"| {new.get('contact_radius_m', '-')} "
+                  f"| {new.get('refined_frames', '-')} / {old.get('refined_frames', '-')} "
                   f"| {new.get('max_substeps', '-')} "
                   f"| {new.get('band_stretch', '-')} | {new['seconds']} "
                   f"| {'yes' if old['ok'] else 'no: ' + old['error']} | {old.get('band_stretch', '-')} "

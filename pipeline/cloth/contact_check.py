@@ -19,8 +19,8 @@ def ridge_clearance_m(edge_len_m: float | np.ndarray, turn_rad: float | np.ndarr
     (plus a millimetre). Two vertices each at clearance r from one face, symmetric about the ridge, pass over its
     apex at r / cos(turn / 2) - (L / 2) tan(turn / 2) (the chord's height), which is positive iff r > (L / 2)
     sin(turn / 2). The body the engine and the judges see is a triangle mesh, so its sharpest places are such edges
-    (a decimated foot's sides turn by 80-110 degrees), where a smooth bump of a given radius (``bump_clearance_m``)
-    says too little."""
+    (a decimated foot's heel and sides turn by 80-110 degrees), where a smooth bump of a given radius
+    (``bump_clearance_m``) says too little."""
     return 0.5 * edge_len_m * np.sin(0.5 * np.asarray(turn_rad)) + 1.0e-3
 
 

@@ -4,7 +4,9 @@ The garment is carried to the target body and pushed out of it (PBD, ``fit``), t
 solver (``pipeline.cloth``) against the posed body as a moving triangle collider: a settle on the still body gives
 the draped rest state, then the motion plays. Every frame is checked by ``judge`` (exact crossings, ipctk
 distances); a frame that fails is simulated again from the previous one with twice the substeps, and the drape
-fails with a clear error when it still fails after ``max_refinements`` such tries.
+fails with a clear error when it still fails after ``max_refinements`` such tries. A frame's substeps come from the
+motion (``motion_substeps``) and each vertex's contact radius from its edges and the body under it
+(``contact_radius_m``), so that the engine can keep the cloth out of the body in the first try.
 """
 
 from __future__ import annotations
@@ -100,9 +102,11 @@ def contact_radius_m(garment_m: np.ndarray, garment_faces: np.ndarray, config: D
     ``on_body`` (the garment's [N, 3] vertices where it rests, the body's [M, 3] vertices and [K, 3] faces): raised
     again where a sharper edge of the body than that bump lies within reach (``RIDGE_REACH_EDGES`` of the vertex's
     own longest edges) of the vertex, by ``ridge_clearance_m``. The collider is the decimated body, whose feet and
-    hands are nearly boxes: a job's remeshed trousers rested their hem on the side of the foot, where the proxy's
-    edge turns by 80 degrees, and at walk frame 4 that edge rose through a hem triangle of 2.6 cm (its vertices
-    each at their 6.6 and 3.4 mm), at 4, 8 and 16 substeps alike."""
+    hands are nearly boxes: a job's remeshed trousers settled their hem onto the back of the heel, where the proxy's
+    vertical edge turns its faces by 80 degrees, and at walk frame 4 that edge rose through a hem triangle with a
+    2.6 cm edge, its vertices each at their radius (6.6, 6.2 and 3.4 mm), at 4, 8 and 16 substeps alike; it rises
+    8.4 mm into such an edge. Only the body within reach of where the vertex rests counts: the sharp hands and face
+    do not raise a skirt's radius."""
     if config.contact_radius_m is not None:
         return np.full(len(garment_m), config.contact_radius_m)
     edges = mesh_edges(garment_faces)
@@ -274,7 +278,9 @@ def drape_garment(
     garment_frames = [rest_garment]
     metrics = [check]
     lower, upper = _bounds(fitted[None])
-    near = np.all((body_frames[0] >= lower) & (body_frames[0] <= upper), axis=1)  # the body the garment can meet
+    # the body the garment can meet: inside its box (with the collider's margin) at rest; a hand far from trousers
+    # may move fast without costing them substeps
+    near = np.all((body_frames[0] >= lower) & (body_frames[0] <= upper), axis=1)
     substeps = motion_substeps(body_frames[: len(times)], near, config)
     for f in range(1, len(times)):
         metrics.append(run.frame(f, body_frames[f], body_frames[f], int(substeps[f])))

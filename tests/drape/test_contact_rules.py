@@ -19,7 +19,8 @@ def _wedge(turn_deg: float) -> tuple[np.ndarray, np.ndarray]:
     its other edges are 10 cm and more away."""
     half = np.radians(turn_deg) / 2
     width, length = 0.12, 0.3
-    section = [(0.0, 0.0), (width * np.cos(half), -width * np.sin(half)), (-width * np.cos(half), -width * np.sin(half))]
+    down = width * np.sin(half)
+    section = [(0.0, 0.0), (width * np.cos(half), -down), (-width * np.cos(half), -down)]
     points = [(x, y, z) for x, y in section for z in (-length / 2, length / 2)]
     hull = trimesh.convex.convex_hull(np.array(points))
     return np.asarray(hull.vertices), np.asarray(hull.faces)
