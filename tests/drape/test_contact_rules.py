@@ -89,3 +89,50 @@ def test_the_substeps_keep_the_body_near_the_garment_within_the_contact_band():
     near[0] = False
     assert motion_substeps(frames, near, config).tolist() == [4, 4, 6, 11]
     assert motion_substeps(frames, near, DrapeConfig(body_step_m=np.inf)).tolist() == [4, 4, 4, 4]
+
+
+@pytest.fixture(scope="module")
+def proxy_body():
+    """The drape's contact body at rest: anny's mesh decimated to 6000 triangles, as ``drape_garment`` makes it."""
+    from pipeline.body.pose import bone_labels, make_proxy, pose_body
+    from pipeline.geometry.normals import outward_faces
+
+    full = pose_body(np.zeros((1, len(bone_labels()), 3)))
+    proxy = make_proxy(full.vertices_m[0], full.faces, DrapeConfig().body_faces)
+    body_m = proxy.apply(full.vertices_m)[0]
+    return body_m, outward_faces(body_m, proxy.faces)
+
+
+def _straddling(body: trimesh.Trimesh, k: int, edge_m: float, radius_m: np.ndarray) -> np.ndarray:
+    """A cloth triangle A, B, C on the body's convex edge ``k`` (of ``face_adjacency``): A and B ``edge_m`` apart
+    across its middle, each on one of its faces at its radius; C above the edge, further along it."""
+    a, b = body.vertices[body.face_adjacency_edges[k]]
+    along, middle, half = (b - a) / np.linalg.norm(b - a), 0.5 * (a + b), body.face_adjacency_angles[k] / 2
+    placed = []
+    for face, r in zip(body.face_adjacency[k], radius_m[:2]):
+        normal = body.face_normals[face]
+        away = np.cross(along, normal)
+        away *= np.sign(away @ (body.triangles_center[face] - middle))
+        placed.append(middle + (edge_m / 2 - r * np.sin(half)) / np.cos(half) * away + r * normal)
+    up = body.face_normals[body.face_adjacency[k]].sum(0)
+    placed.append(middle + 0.6 * edge_m * along + radius_m[2] * up / np.linalg.norm(up))
+    return np.array(placed)
+
+
+def test_the_hem_on_the_proxy_bodys_heel_clears_it_at_its_radius(proxy_body):
+    """The job's failing frame, without the simulation: the proxy's sharpest edge at the back of the left heel (80
+    degrees), a 2.6 cm hem edge across it, each vertex exactly at its radius from the body (as the engine holds it)."""
+    body_m, body_faces = proxy_body
+    body = trimesh.Trimesh(body_m, body_faces, process=False)
+    middle = body_m[body.face_adjacency_edges].mean(1)
+    heel = body.face_adjacency_convex & (middle[:, 0] < 0) & (middle[:, 1] > 0.05) & (middle[:, 1] < 0.12) & (
+        middle[:, 2] < -0.03)
+    k = np.flatnonzero(heel)[np.argmax(body.face_adjacency_angles[heel])]
+    assert np.degrees(body.face_adjacency_angles[k]) > 60.0
+    placed = _straddling(body, k, 0.026, np.full(3, 0.003))
+    new = contact_radius_m(placed, FACES, DrapeConfig(), (placed, body_m, body_faces))
+    old = contact_radius_m(placed, FACES, DrapeConfig(sharp_body_edges=False), (placed, body_m, body_faces))
+    for radius_m, crosses in ((old, True), (new, False), (new - 1.5e-3, True)):
+        cloth = _straddling(body, k, 0.026, radius_m)
+        assert np.allclose(trimesh.proximity.closest_point(body, cloth)[1], radius_m, atol=2e-4)
+        assert cloth_crosses(cloth, FACES, body_m, body_faces) == crosses
