@@ -22,13 +22,15 @@ from pipeline.registry import plan
 from worker.db import Job, StageRun
 
 # Draft and standard: bench.e2e per stage (BENCHMARKS.md, End to end); high: not measured end to end, scaled from
-# standard by the vertex and iteration budgets (about 3x), rounded up.
+# standard by the vertex and iteration budgets (about 3x), rounded up. The template is sewn from its pattern by the
+# cloth engine (BENCHMARKS.md, Sewn templates: draft 12-45 s a garment, standard 120-265 s on a loaded machine); the
+# distance-field template it replaced took 1-6 s, the figure this table held until session 11.
 DEFAULT_STAGE_S: dict[str, dict[str, float]] = {
-    "draft": {"parse": 0.2, "template": 1.0, "splats": 15.0, "deform": 23.0, "texture": 18.0, "drape": 30.0,
+    "draft": {"parse": 0.2, "template": 20.0, "splats": 15.0, "deform": 23.0, "texture": 18.0, "drape": 30.0,
               "export": 1.0},
-    "standard": {"parse": 0.2, "template": 2.5, "splats": 30.0, "deform": 45.0, "texture": 35.0, "drape": 60.0,
+    "standard": {"parse": 0.2, "template": 120.0, "splats": 30.0, "deform": 45.0, "texture": 35.0, "drape": 60.0,
                  "export": 2.5},
-    "high": {"parse": 0.2, "template": 6.0, "splats": 120.0, "deform": 180.0, "texture": 150.0, "drape": 120.0,
+    "high": {"parse": 0.2, "template": 360.0, "splats": 120.0, "deform": 180.0, "texture": 150.0, "drape": 120.0,
              "export": 7.0},
 }
 """The drape entry is its fixed part (placing, settling, exports); its frames are counted on top."""
