@@ -86,21 +86,25 @@ def luminance(linear_rgb: torch.Tensor) -> torch.Tensor:
     return linear_rgb.double() @ torch.tensor(LUMA, dtype=torch.float64)
 
 
-def fit_shading(normals: torch.Tensor, srgb: torch.Tensor, surface_normals: torch.Tensor) -> Shading:
+def fit_shading(normals: torch.Tensor, srgb: torch.Tensor, surface_normals: torch.Tensor,
+                weights: torch.Tensor | None = None) -> Shading:
     """The shading of lit pixels: unit ``normals [P, 3]`` (facing the camera) and their colours ``srgb [P, 3]``;
-    scaled so its median over ``surface_normals [V, 3]`` (the garment's own, one per vertex) is 1."""
+    scaled so its median over ``surface_normals [V, 3]`` (the garment's own, one per vertex) is 1. ``weights [P]``:
+    each pixel's share in the least squares (the texture fit's draw weights, so the light is fitted on the pixels
+    that set the albedo), or None: all alike."""
     basis = normal_basis(normals)
     target = luminance(srgb_to_linear(srgb.float()))
     clipped = (srgb >= WHITE_CLIP).any(dim=-1)
-    gram = basis.T @ basis
+    weighted = basis if weights is None else basis * (weights.double() / weights.double().mean())[:, None]
+    gram = weighted.T @ basis
     size = len(EXPONENTS)
     gram = gram + RIDGE * torch.trace(gram) / size * torch.eye(size, dtype=torch.float64)
     observed = target.clone()
-    coefficients = torch.linalg.solve(gram, basis.T @ observed)
+    coefficients = torch.linalg.solve(gram, weighted.T @ observed)
     for _ in range(CENSORED_ROUNDS if bool(clipped.any()) else 0):
         # A clipped pixel was at least as bright as it reads: take the fit's value where that is brighter.
         observed = torch.where(clipped, torch.maximum(target, basis @ coefficients), target)
-        coefficients = torch.linalg.solve(gram, basis.T @ observed)
+        coefficients = torch.linalg.solve(gram, weighted.T @ observed)
     median = float(torch.median((normal_basis(surface_normals) @ coefficients).clamp_min(1e-9)))
     if not np.isfinite(median) or median <= 1e-6:  # views darker than any light explains: leave them as they are
         return Shading.unlit()

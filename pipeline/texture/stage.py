@@ -29,7 +29,7 @@ from pipeline.render.mesh_raster import rasterize
 from pipeline.stage import StageContext, StageResult
 from pipeline.texture.bake import bake_texture
 from pipeline.texture.field import TextureField, save_field
-from pipeline.texture.fit import PixelSamples, fit_field, render_field, surface_samples
+from pipeline.texture.fit import PixelSamples, fit_field, render_field, surface_samples, view_weights
 from pipeline.texture.lighting import LIGHT_DEGREE, Shading, fit_shading, mesh_vertex_normals, relit_srgb, shade_images
 from pipeline.texture.seams import seam_report
 from pipeline.texture.textured_render import render_textured, write_turntable
@@ -93,7 +93,8 @@ def views_shading(config: TextureConfig, samples: PixelSamples, verts: torch.Ten
                            field="texture.delight")
     if config.delight == "off":
         return None
-    return fit_shading(samples.normals, samples.rgb, mesh_vertex_normals(verts, faces))
+    return fit_shading(samples.normals, samples.rgb, mesh_vertex_normals(verts, faces),
+                       view_weights(samples, config.view_weight_power))
 
 
 def lit_like_views(image: torch.Tensor, shade: torch.Tensor | None) -> torch.Tensor:
