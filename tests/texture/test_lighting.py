@@ -86,3 +86,21 @@ def test_unlit_views_give_unit_shading_and_relighting_inverts_delighting():
     shade = 0.6 + 0.8 * torch.rand(len(normals), generator=torch.Generator().manual_seed(11))
     dark = colours * 0.7  # nothing clips
     assert torch.allclose(delit_srgb(relit_srgb(dark, shade), shade), dark, atol=2e-4)
+
+
+def test_weighted_pixels_set_the_light():
+    """Two sets of pixels of one surface under two lights (as head-on and slanted views disagree): the fit follows
+    the set its weights favour, and with equal weights lands between them."""
+    normals, surface = _sphere(40_000, 5), _sphere(10_000, 6)
+    albedo = torch.tensor([[0.5, 0.5, 0.5]]).expand(len(normals), 3)
+    upper = 1.0 + 0.4 * normals[:, 1]
+    lower = 1.0 - 0.4 * normals[:, 1]
+    half = torch.arange(len(normals)) % 2 == 0
+    shade = torch.where(half, upper, lower)
+    lit = linear_to_srgb(srgb_to_linear(albedo) * shade[:, None])
+    favour_upper = torch.where(half, 1.0, 1e-3)
+    fitted = fit_shading(normals, lit, surface, favour_upper).of(surface)
+    even = fit_shading(normals, lit, surface).of(surface)
+    upper_surface = (1.0 + 0.4 * surface[:, 1]) / (1.0 + 0.4 * surface[:, 1]).median()
+    assert (fitted - upper_surface).abs().mean() < 0.01, float((fitted - upper_surface).abs().mean())
+    assert (even - 1.0).abs().mean() < 0.02  # the two lights average to none
