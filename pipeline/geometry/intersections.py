@@ -1,4 +1,5 @@
-"""Self-intersections: triangle pairs that share no vertex and cross each other.
+"""Self-intersections: triangle pairs that share no vertex and cross each other; and the triangle pairs of two
+meshes that cross each other (cloth through a body).
 
 Broad phase: candidate pairs whose bounding spheres overlap (a KD-tree over face centroids). Narrow phase: two
 triangles in general position intersect exactly when an edge of one crosses the other, tested with a
@@ -60,6 +61,39 @@ def _flag_crossing_pairs(vertices, faces, pairs) -> np.ndarray:
             continue
         hit[i] = _triangles_cross(vertices[faces[f]], vertices[faces[g]])
     return hit
+
+
+@numba.njit(cache=True)
+def _flag_crossing_between(vertices_a, faces_a, vertices_b, faces_b, pairs) -> np.ndarray:
+    hit = np.zeros(len(pairs), dtype=np.bool_)
+    for i in range(len(pairs)):
+        hit[i] = _triangles_cross(vertices_a[faces_a[pairs[i, 0]]], vertices_b[faces_b[pairs[i, 1]]])
+    return hit
+
+
+def crossing_pairs_between(vertices_a: np.ndarray, faces_a: np.ndarray, vertices_b: np.ndarray,
+                           faces_b: np.ndarray) -> np.ndarray:
+    """[K, 2] (face of mesh a, face of mesh b) pairs that cross: an edge of either passes through the other, as
+    ipctk's intersection test sees them, however shallow (a body bump grazing a cloth triangle)."""
+    vertices_a = np.ascontiguousarray(vertices_a, dtype=np.float64)
+    vertices_b = np.ascontiguousarray(vertices_b, dtype=np.float64)
+    faces_a = np.ascontiguousarray(faces_a, dtype=np.int64)
+    faces_b = np.ascontiguousarray(faces_b, dtype=np.int64)
+    if len(faces_a) == 0 or len(faces_b) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    tri_a, tri_b = vertices_a[faces_a], vertices_b[faces_b]
+    centroid_a, centroid_b = tri_a.mean(axis=1), tri_b.mean(axis=1)
+    radius_a = np.linalg.norm(tri_a - centroid_a[:, None], axis=2).max(axis=1)
+    radius_b = np.linalg.norm(tri_b - centroid_b[:, None], axis=2).max(axis=1)
+    near = cKDTree(centroid_b).query_ball_point(centroid_a, r=radius_a + float(radius_b.max()))
+    a = np.repeat(np.arange(len(faces_a)), [len(n) for n in near])
+    if len(a) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    b = np.concatenate([np.asarray(n, dtype=np.int64) for n in near])
+    gap = np.linalg.norm(centroid_a[a] - centroid_b[b], axis=1)
+    pairs = np.stack([a, b], 1)[gap <= radius_a[a] + radius_b[b]]
+    hit = _flag_crossing_between(vertices_a, faces_a, vertices_b, faces_b, np.ascontiguousarray(pairs))
+    return pairs[hit]
 
 
 def self_intersecting_pairs(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

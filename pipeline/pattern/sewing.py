@@ -58,30 +58,26 @@ def interfacing_scale(pattern: Pattern) -> np.ndarray:
 
 LIFT_STEPS = (1.0, 2.0, 3.0)
 """Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
-EDGE_SAMPLES = 9
-"""Points per garment edge at which the lift looks for the edges that pass through the body."""
 
 
-def edges_through_body(body, vertices_m: np.ndarray, faces: np.ndarray, reach_m: float) -> np.ndarray:
-    """[k, 2] the garment edges (with an end within ``reach_m`` of the body) that pass through it: a point along
-    the edge is inside the body although both ends are outside (a coarse triangle over a heel or a finger)."""
-    query = body.distance_query()
-    edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1), axis=0)
-    d = query.signed_distance(vertices_m)
-    edges = edges[np.minimum(d[edges[:, 0]], d[edges[:, 1]]) < reach_m]
-    if len(edges) == 0:
-        return edges
-    t = np.linspace(0.0, 1.0, EDGE_SAMPLES + 2)[1:-1]
-    a, b = vertices_m[edges[:, 0]], vertices_m[edges[:, 1]]
-    points = a[:, None] + t[None, :, None] * (b - a)[:, None]
-    inside = query.signed_distance(points.reshape(-1, 3)).reshape(len(edges), -1).min(axis=1) < 0.0
-    return edges[inside]
+def faces_through_body(body, vertices_m: np.ndarray, faces: np.ndarray, reach_m: float) -> np.ndarray:
+    """The garment faces (with a corner within ``reach_m`` of the body) that cross the body: one of their edges
+    passes through a body triangle or a body edge through them, as ipctk's test (``cloth_crosses``) finds them.
+    Exact, not sampled: a 3 cm edge over a wrist, its ends 5 mm off the skin, dipped 0.02 mm into it between
+    samples a tenth of the edge apart (hoodie seed 1), as did a strap's triangle over the shoulder (overalls seed
+    2), and a sampled search then found nothing to lift locally."""
+    from pipeline.geometry.intersections import crossing_pairs_between
+
+    d = body.distance_query().signed_distance(vertices_m)
+    candidates = np.flatnonzero(d[faces].min(axis=1) < reach_m)
+    pairs = crossing_pairs_between(vertices_m, faces[candidates], body.vertices, body.faces)
+    return np.unique(candidates[pairs[:, 0]])
 
 
 def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: float) -> np.ndarray:
     """The settled garment with every vertex nearer the full body than the clearance moved out to it. Where a
     coarse triangle still passes through a thin or sharp part of the body (a heel under a trouser hem), the
-    larger clearances are tried first only on the faces round the edges that cross it, then on the whole
+    larger clearances are tried first only round the faces that cross it, then on the whole
     garment: a whole-garment lift moves the inner of two layers (a pocket's host, a wrap's underlap) out through
     the outer one. Raises SewingFailed if none clears."""
     from pipeline.template.fitting import push_outside
@@ -91,12 +87,13 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
         return lifted
     local = lifted.copy()
     for step in LIFT_STEPS[1:]:
-        crossing = edges_through_body(body, local, faces, step * clearance_m + edge_length_reach(local, faces))
+        crossing = faces_through_body(body, local, faces, step * clearance_m + edge_length_reach(local, faces))
         if len(crossing) == 0:
             break
-        # the crossing edges' faces and their neighbours, so the bump is lifted with its slope
-        near = np.unique(faces[np.isin(faces, crossing).any(axis=1)])
-        near = np.unique(faces[np.isin(faces, near).any(axis=1)])
+        # the crossing faces' corners and two rings round them, so the bump is lifted with its slope
+        near = np.unique(faces[crossing])
+        for _ in range(2):
+            near = np.unique(faces[np.isin(faces, near).any(axis=1)])
         local[near] = push_outside(body, local[near], step * clearance_m, rounds=8)
         if not cloth_crosses(local, faces, body.vertices, body.faces):
             return local
