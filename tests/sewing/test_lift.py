@@ -6,7 +6,7 @@ import trimesh
 
 from pipeline.body.distance import BodyDistanceQuery
 from pipeline.cloth.contact_check import cloth_crosses
-from pipeline.pattern.sewing import edges_through_body, lift_off_body
+from pipeline.pattern.sewing import faces_through_body, lift_off_body
 
 
 class _Solid:
@@ -37,17 +37,40 @@ def _scene():
     return solid, vertices, faces
 
 
-def test_the_edges_through_a_thin_part_are_found_and_lifted_there_only():
+def test_the_faces_through_a_thin_part_are_found_and_lifted_there_only():
     solid, vertices, faces = _scene()
     clearance_m = 0.004
     # at the first clearance the band's chords cut the rod (the patch is already clear)
     from pipeline.template.fitting import push_outside
 
     first = push_outside(solid, vertices, clearance_m, rounds=8)
-    crossing = edges_through_body(solid, first, faces, 0.05)
-    assert len(crossing) >= 3 and np.all(crossing < 6), "the band's chords, not the patch's edges"
+    crossing = faces_through_body(solid, first, faces, 0.05)
+    assert len(crossing) >= 3 and np.all(crossing < 6), "the band's faces, not the patch's"
     lifted = lift_off_body(solid, vertices, faces, clearance_m)
     assert not cloth_crosses(lifted, faces, solid.vertices, solid.faces)
     # the band stands off the rod by the larger clearance; the patch, a layer that needed no lift, did not move
     assert np.all(solid.distance_query().signed_distance(lifted[:6]) > 1.5 * clearance_m)
     assert np.array_equal(lifted[6:], vertices[6:])
+
+
+def test_a_crossing_between_an_edges_samples_is_found_and_lifted_there_only():
+    """A 3 cm edge over a box's top edge, its ends 6 and 13.5 mm off the box, dips 0.16 mm into it only between
+    a tenth and a tenth of the way along (t in 0.53-0.55): what a sleeve-hem edge over the wrist (hoodie seed 1)
+    and a strap triangle over the shoulder (overalls seed 2) did. A search sampling each edge missed it, no local
+    lift was tried, and the whole garment lifted twice as far crossed its own layers. A patch 6 mm over the top
+    stands for a layer that needs no lift."""
+    solid = _Solid(trimesh.creation.box(extents=(0.1, 0.1, 0.1)))
+    length, off = 0.03, 0.006
+    a = np.array([0.05 - 0.55 * length, 0.0, 0.05 + off])
+    b = np.array([0.05 + 0.45 * length, 0.0, 0.05 + off - off / 0.53])
+    patch = [(-0.03, -0.03, 0.056), (0.0, -0.03, 0.056), (0.0, 0.0, 0.056), (-0.03, 0.0, 0.056)]
+    vertices = np.array([a, b, a + (0.0, 0.02, 0.0), *patch])
+    faces = np.array([[0, 1, 2], [3, 4, 5], [3, 5, 6]])
+    query = solid.distance_query()
+    samples = a + np.linspace(0.0, 1.0, 11)[1:-1, None] * (b - a)
+    assert query.signed_distance(samples).min() > 0.0 and query.signed_distance(vertices).min() >= 0.004
+    assert cloth_crosses(vertices, faces, solid.vertices, solid.faces)
+    assert faces_through_body(solid, vertices, faces, 0.05).tolist() == [0]
+    lifted = lift_off_body(solid, vertices, faces, 0.004)
+    assert not cloth_crosses(lifted, faces, solid.vertices, solid.faces)
+    assert np.array_equal(lifted[3:], vertices[3:]), "the patch needed no lift and was not moved"
