@@ -101,8 +101,19 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
         lifted = push_outside(body, vertices_m, step * clearance_m, rounds=8)
         if not cloth_crosses(lifted, faces, body.vertices, body.faces):
             return lifted
-    raise SewingFailed(f"sewing: the settled garment crosses the body even {LIFT_STEPS[-1] * clearance_m * 1000:.0f} mm"
-                       " off it")
+    off_mm = LIFT_STEPS[-1] * clearance_m * 1000
+    raise SewingFailed(f"sewing: the settled garment crosses the body or itself even {off_mm:.0f} mm off the body "
+                       f"({_what_crosses(body, lifted, faces)})")
+
+
+def _what_crosses(body, vertices_m: np.ndarray, faces: np.ndarray) -> str:
+    """What the last lift still crosses: the body, or the garment's own layers (ipctk's test sees both, and a
+    whole-garment lift can push an inner layer out through an outer one)."""
+    from pipeline.geometry.intersections import self_intersection_count
+
+    through_body = len(faces_through_body(body, vertices_m, faces, edge_length_reach(vertices_m, faces)))
+    own = self_intersection_count(vertices_m, faces)
+    return f"{through_body} faces through the body, {own} own face pairs crossing"
 
 
 def edge_length_reach(vertices_m: np.ndarray, faces: np.ndarray) -> float:

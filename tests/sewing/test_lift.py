@@ -2,10 +2,12 @@
 the larger clearance is applied round the crossing only, so a second layer elsewhere stays where it settled."""
 
 import numpy as np
+import pytest
 import trimesh
 
 from pipeline.body.distance import BodyDistanceQuery
 from pipeline.cloth.contact_check import cloth_crosses
+from pipeline.cloth.sew import SewingFailed
 from pipeline.pattern.sewing import faces_through_body, lift_off_body
 
 
@@ -74,3 +76,14 @@ def test_a_crossing_between_an_edges_samples_is_found_and_lifted_there_only():
     lifted = lift_off_body(solid, vertices, faces, 0.004)
     assert not cloth_crosses(lifted, faces, solid.vertices, solid.faces)
     assert np.array_equal(lifted[3:], vertices[3:]), "the patch needed no lift and was not moved"
+
+
+def test_a_lift_that_cannot_clear_says_whether_the_body_or_the_garments_own_layers_are_crossed():
+    """Two triangles through each other far from the body: no lift clears them, and the failure says it is the
+    garment's own layers (ipctk's test sees both; main's message named only the body)."""
+    solid = _Solid(trimesh.creation.box(extents=(0.1, 0.1, 0.1)))
+    vertices = np.array([(0.3, 0.0, 0.0), (0.34, 0.0, 0.0), (0.32, 0.04, 0.0),
+                         (0.32, 0.02, -0.02), (0.32, 0.02, 0.02), (0.32, 0.06, 0.0)])
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    with pytest.raises(SewingFailed, match=r"0 faces through the body, 1 own face pairs crossing"):
+        lift_off_body(solid, vertices, faces, 0.004)
