@@ -254,7 +254,10 @@ def drape_garment(
     edges = mesh_edges(garment_faces)
     rest_edges = np.linalg.norm(garment_m[edges[:, 1]] - garment_m[edges[:, 0]], axis=1) * config.tightness
     judge = FrameJudge.build(fitted, garment_faces, rest_edges, body_frames[0], body_faces, config.distance_report_m)
-    if unresolved or not frame_passes(judge.frame(fitted, body_frames[0])):
+    # Judged, not required to converge: the fit ends on a push-out, and a vertex in a crease of the body (a sewn
+    # coat's, seed 1) can go on being pulled back by its edges for every round; the coat then passed the judge and
+    # walked. What must hold before the engine starts is what every frame must: no crossing.
+    if not frame_passes(judge.frame(fitted, body_frames[0])):
         raise InvalidInput(
             "garment: could not be fitted on the body without intersections (is it made for this body?)",
             field="garment",
@@ -301,6 +304,7 @@ def drape_garment(
         "contact_radius_m": {"median": round(float(np.median(radius_m)), 5), "max": round(float(radius_m.max()), 5)},
         "substeps": config.substeps,
         "motion_substeps_max": int(substeps.max()),
+        "fit_unconverged_vertices": int(unresolved),
         "refined_frames": run.refined_frames,
         "max_substeps": run.max_substeps,
         "engine": f"newton Style3D ({sim.device})",

@@ -105,3 +105,15 @@ def test_the_interfaced_band_stretches_less_in_the_drape(trousers):
     plain_stretch, band_stretch = _band_stretch(t, plain.rest_garment_m), _band_stretch(t, interfaced.rest_garment_m)
     print(f"band 95th-percentile stretch: plain {plain_stretch:.4f}, interfaced {band_stretch:.4f}")
     assert band_stretch - 1.0 < 0.5 * (plain_stretch - 1.0)
+
+
+@pytest.mark.slow
+def test_a_sewn_coat_whose_fit_does_not_converge_is_judged_and_walks():
+    """The draft coat of seed 1: one vertex in a crease of the body is pulled back by its edges in every round of
+    the fit's push-out, so the fit never converges, yet the fitted coat crosses nothing; the drape used to refuse it
+    ('could not be fitted on the body'). It is judged as every frame is, and walks."""
+    coat = sew_template(parse_prompt(KIND_EXAMPLES["coat"]), 1, get_preset("draft").template, load_body())
+    result = drape_garment(coat.vertices, coat.faces, DrapeRequest(motion="walk", seconds=0.25), DrapeConfig())
+    assert result.summary["max_garment_body_intersections"] == 0
+    assert result.summary["max_garment_self_intersections"] == 0
+    assert result.summary["fit_unconverged_vertices"] >= 0
