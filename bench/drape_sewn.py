@@ -70,27 +70,18 @@ def drape_mesh(vertices, faces, request: DrapeRequest, config: DrapeConfig, scal
 
 def drape_job(workdir: Path, seconds: float | None) -> None:
     """The drape stage's drape of a job folder's garment, new against previous (same mesh, same run)."""
-    from pipeline.drape.interfacing import face_stretch_scale
-    from pipeline.drape.stage import request_from_options, spec_material
-    from pipeline.export.mesh_source import load_garment
-    from pipeline.geometry.weld import weld
-    from pipeline.template.io import BODY_NAME, read_made_for
+    from pipeline.drape.stage import job_drape
 
-    request, config = request_from_options({"drape": True, **({} if seconds is None else {"seconds": seconds})})
-    config = dataclasses.replace(config, material=spec_material(workdir))
-    made_for = read_made_for(workdir / BODY_NAME)
-    if made_for is not None:
-        request = dataclasses.replace(request, made_for=made_for)
-    garment = load_garment(workdir)
-    vertices, faces = weld(garment.vertices, garment.faces)
-    scale = face_stretch_scale(workdir, vertices, faces)
+    job = job_drape(workdir, {"drape": True, **({} if seconds is None else {"seconds": seconds})})
+    request, config, vertices, faces = job.request, job.config, job.vertices_m, job.faces
+    scale = job.face_stretch_scale
     rows = {}
     for name, variant in (("new", config), ("previous", dataclasses.replace(
             PREVIOUS, material=config.material, fps=config.fps, tightness=config.tightness))):
         row = drape_mesh(vertices, faces, request, variant, scale)
         row.pop("result", None)
         rows[name] = row
-        print(f"{workdir} ({garment.source}, {len(vertices)} vertices), {name}: {row}", flush=True)
+        print(f"{workdir} ({job.source}, {len(vertices)} vertices), {name}: {row}", flush=True)
     print(json.dumps({"job": str(workdir), "vertices": len(vertices), **rows}))
 
 

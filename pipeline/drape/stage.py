@@ -84,21 +84,40 @@ def load_garment_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return weld(np.asarray(mesh.vertices, dtype=np.float64), faces)
 
 
-def run_drape(ctx: StageContext) -> StageResult:
-    """Drape the job's most refined garment mesh on the body and play the requested motion."""
+@dataclasses.dataclass(frozen=True)
+class JobDrape:
+    """What a job folder's drape is made of: its most refined garment mesh (welded), the request and config its
+    options and files describe, and each face's stretch multiple (interfacing)."""
+
+    source: str
+    vertices_m: np.ndarray
+    faces: np.ndarray
+    request: DrapeRequest
+    config: DrapeConfig
+    face_stretch_scale: np.ndarray | None
+
+
+def job_drape(workdir: Path, options: Mapping[str, Any]) -> JobDrape:
+    """The drape of the job in ``workdir`` with ``options``, as the stage runs it (``bench.drape_sewn --job`` too)."""
     from pipeline.export.mesh_source import load_garment
     from pipeline.template.io import BODY_NAME, read_made_for
 
-    request, config = request_from_options(ctx.params.options)
+    request, config = request_from_options(options)
     if config.material is None:
-        config = dataclasses.replace(config, material=spec_material(ctx.workdir))
-    made_for = read_made_for(ctx.workdir / BODY_NAME)
+        config = dataclasses.replace(config, material=spec_material(workdir))
+    made_for = read_made_for(workdir / BODY_NAME)
     if made_for is not None:
         request = dataclasses.replace(request, made_for=made_for)
-    garment = load_garment(ctx.workdir)
+    garment = load_garment(workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
-    result = drape_garment(vertices, faces, request, config, progress=ctx.progress,
-                           face_stretch_scale=face_stretch_scale(ctx.workdir, vertices, faces))
+    return JobDrape(garment.source, vertices, faces, request, config, face_stretch_scale(workdir, vertices, faces))
+
+
+def run_drape(ctx: StageContext) -> StageResult:
+    """Drape the job's most refined garment mesh on the body and play the requested motion."""
+    job = job_drape(ctx.workdir, ctx.params.options)
+    result = drape_garment(job.vertices_m, job.faces, job.request, job.config, progress=ctx.progress,
+                           face_stretch_scale=job.face_stretch_scale)
     files = write_outputs(result, ctx.workdir)
     ctx.preview(DRAPED_FILE)
     return StageResult(files=files, metrics=drape_metrics(result))
