@@ -8,7 +8,7 @@ from sqlalchemy.orm import Session
 
 from api.schemas import (ArtifactPublic, JobError, JobPublic, OutputPublic, StagePublic, WaitingPublic,
                          WebhookDeliveryPublic)
-from worker import jobs, outputs, schedule, webhooks
+from worker import jobs, outputs, queue_rank, webhooks
 from worker.db import ENDED_STATES, Artifact, Job, StageRun, as_utc, utcnow
 from worker.settings import Settings, get_settings
 from worker.store import ArtifactStore
@@ -24,7 +24,7 @@ def job_public(session: Session, job: Job, *, store: ArtifactStore | None = None
     aging = settings.lane_aging_s
     if runs is None:
         runs = jobs.stage_runs(session, job.id)
-    waiting = schedule.waiting_of(session, job, lane_aging_s=aging, runs=runs)
+    waiting = queue_rank.waiting_of(session, job, lane_aging_s=aging, runs=runs)
     return JobPublic(
         id=job.id,
         state=job.state,

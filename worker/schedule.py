@@ -24,13 +24,11 @@ from __future__ import annotations
 
 import datetime as dt
 from collections import defaultdict
-from dataclasses import dataclass
 from typing import NamedTuple
 
 from sqlalchemy import bindparam, func, select
 from sqlalchemy.orm import Session
 
-from worker import estimates
 from worker.db import ACTIVE_STATES, Job, StageRun, as_utc, utcnow
 
 LANES = {"draft": 0, "standard": 1, "high": 2}
@@ -45,6 +43,18 @@ def lane_of(preset: str, plan_names: list[str] | None) -> int:
 
 def base_lane(preset: str, drapes: bool) -> int:
     return HEAVY_LANE if drapes else LANES.get(preset, HEAVY_LANE)
+
+
+def aged_lane(lane: int, queued_at: dt.datetime | None, now_naive: dt.datetime, lane_aging_s: float) -> int:
+    """``lane`` one lighter per ``lane_aging_s`` its run has waited. ``now_naive``: naive UTC (this runs once per
+    queued run on every submit: naive arithmetic, not a zone attached to each row)."""
+    if not lane or queued_at is None:
+        return lane
+    queued_naive = queued_at if queued_at.tzinfo is None else queued_at.astimezone(dt.timezone.utc).replace(tzinfo=None)
+    waited_s = (now_naive - queued_naive).total_seconds()
+    if waited_s < lane_aging_s:
+        return lane
+    return max(0, lane - int(waited_s // lane_aging_s))
 
 
 def is_heavy(preset: str, plan_names: list[str]) -> bool:
@@ -91,17 +101,11 @@ _QUEUED_RUNS = (
     .join(Job, Job.id == StageRun.job_id)
     .where(StageRun.queue == bindparam("queue"), StageRun.state == "queued", Job.state.in_(ACTIVE_STATES))
 )
-_LAST_SERVED = (
+LAST_SERVED = (  # owner -> its latest stage start on a queue since a time; the rank reads it too
     select(Job.owner, func.max(StageRun.started_at)).join(StageRun, StageRun.job_id == Job.id)
     .where(Job.owner.in_(bindparam("owners", expanding=True)), StageRun.queue == bindparam("queue"),
            StageRun.started_at > bindparam("since", type_=StageRun.started_at.type))
     .group_by(Job.owner)
-)
-
-_RUNNING_RUNS = (
-    select(StageRun.stage, StageRun.started_at, Job.stage, Job.stage_progress, Job.params)
-    .join(Job, Job.id == StageRun.job_id)
-    .where(StageRun.queue == bindparam("queue"), StageRun.state == "running", Job.state.in_(ACTIVE_STATES))
 )
 
 
@@ -113,20 +117,13 @@ def queue_order(session: Session, queue: str, *, lane_aging_s: float,
     rows = connection.execute(_QUEUED_RUNS, {"queue": queue}).all()
     if not rows:
         return []
-    # This loop runs once per queued run on every submit: naive UTC arithmetic, not a zone attached to each row
     now_naive = now.astimezone(dt.timezone.utc).replace(tzinfo=None)
     queued = []
     for run_id, job_id, stage, position, queued_at, seq, owner, state, preset, drapes in rows:
-        lane = base_lane(preset, bool(drapes))
-        if lane and queued_at is not None:
-            queued_naive = (queued_at if queued_at.tzinfo is None
-                            else queued_at.astimezone(dt.timezone.utc).replace(tzinfo=None))
-            waited_s = (now_naive - queued_naive).total_seconds()
-            if waited_s >= lane_aging_s:
-                lane = max(0, lane - int(waited_s // lane_aging_s))
+        lane = aged_lane(base_lane(preset, bool(drapes)), queued_at, now_naive, lane_aging_s)
         queued.append(Queued(run_id, job_id, stage, position, queued_at, seq, owner, state == "running",
                              preset, lane))
-    served = dict(connection.execute(_LAST_SERVED, {"owners": sorted({q.owner for q in queued}), "queue": queue,
+    served = dict(connection.execute(LAST_SERVED, {"owners": sorted({q.owner for q in queued}), "queue": queue,
                                                      "since": now - SERVED_WINDOW}).all())
 
     def within_key(q: Queued) -> tuple:
@@ -154,50 +151,3 @@ def next_run(session: Session, queue: str, *, lane_aging_s: float,
         if (q.job_id, q.stage) not in skip:
             return q.job_id, q.stage
     return None
-
-
-@dataclass(frozen=True)
-class Waiting:
-    """A job whose next stage is queued: how many tasks go before it on its queue, and for about how long."""
-
-    stage: str
-    queue: str
-    position: int
-    """1 = the next to start on its queue."""
-    ahead: int
-    """Tasks that start or finish before it: the stages running on its queue plus the queued ones ordered first."""
-    eta_s: float
-    """Estimated seconds until it starts, from the recorded stage times of those tasks' presets."""
-
-
-def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
-               runs: list[StageRun] | None = None) -> Waiting | None:
-    """Where the job's queued stage stands, or None when the job has no queued stage (running, ended).
-
-    ``runs``: the job's stage runs when the caller has them already (no query then).
-    """
-    if job.state not in ACTIVE_STATES:
-        return None
-    if runs is None:
-        runs = list(session.scalars(select(StageRun).where(StageRun.job_id == job.id)))
-    run = min((r for r in runs if r.state == "queued"), key=lambda r: r.position, default=None)
-    if run is None:
-        return None
-    now = utcnow()
-    order = queue_order(session, run.queue, lane_aging_s=lane_aging_s, now=now)
-    # by (job, stage), unique, not by run id: the runs of a job just created are what was inserted, without ids
-    index = next((i for i, q in enumerate(order) if q.job_id == job.id and q.stage == run.stage), len(order))
-    running = session.connection().execute(_RUNNING_RUNS, {"queue": run.queue}).all()
-    recorded = estimates.recorded_stage_s(session)
-
-    left_running = 0.0
-    for stage, started_at, job_stage, stage_progress, params in running:
-        full = estimates.stage_estimate_s(recorded, stage, str((params or {}).get("preset")))
-        done = stage_progress if job_stage == stage else 0.0
-        elapsed = (now - as_utc(started_at)).total_seconds() if started_at else 0.0
-        # a stage's own progress says how far it is; before its first report, the time it has run does
-        left_running += full * (1.0 - done) if done > 0 else max(full - elapsed, 0.0)
-    queued_ahead = sum(estimates.stage_estimate_s(recorded, q.stage, q.preset) for q in order[:index])
-    slots = max(1, len(running))  # the slots known busy on this queue; an idle one would have taken it already
-    return Waiting(stage=run.stage, queue=run.queue, position=index + 1, ahead=index + len(running),
-                   eta_s=round((left_running + queued_ahead) / slots, 1))

@@ -31,7 +31,7 @@ from starlette.concurrency import run_in_threadpool
 from api.deps import OwnerDep, SettingsDep
 from api.openapi import CALLER_ERRORS, EVENT_STREAM_RESPONSE, error_responses
 from api.routes.jobs import owned_job_or_404
-from worker import jobs, schedule
+from worker import jobs, queue_rank
 from worker.db import TERMINAL_STATES, session_scope
 from worker.notify import job_channel
 from worker.settings import Settings
@@ -58,7 +58,7 @@ def _waiting(settings: Settings, job_id: str) -> dict | None:
     """The job's waiting payload, or None while its stage runs (or it ended)."""
     with session_scope(settings.resolved_database_url()) as session:
         job = jobs.job_by_id(session, job_id)
-        waiting = schedule.waiting_of(session, job, lane_aging_s=settings.lane_aging_s) if job else None
+        waiting = queue_rank.waiting_of(session, job, lane_aging_s=settings.lane_aging_s) if job else None
         if waiting is None:
             return None
         return {"type": "waiting", "job_id": job_id, **waiting.__dict__, "progress": round(job.progress, 4)}
