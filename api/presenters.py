@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Sequence
 
 from sqlalchemy.orm import Session
 
@@ -10,12 +11,14 @@ from api.schemas import (ArtifactPublic, JobError, JobPublic, OutputPublic, Stag
                          WebhookDeliveryPublic)
 from worker import jobs, outputs, queue_rank, webhooks
 from worker.db import ENDED_STATES, Artifact, Job, StageRun, as_utc, utcnow
+from worker.jobs import InsertedRun
 from worker.settings import Settings, get_settings
 from worker.store import ArtifactStore
 
 
 def job_public(session: Session, job: Job, *, store: ArtifactStore | None = None,
-               settings: Settings | None = None, runs: list[StageRun] | None = None) -> JobPublic:
+               settings: Settings | None = None,
+               runs: Sequence[StageRun | InsertedRun] | None = None) -> JobPublic:
     """The public body. ``store``: where output URLs point (None: the API's own download paths); ``settings``
     default to this process's (the workers read the same variables); ``runs``: the job's stage runs in order when
     the caller has them (a submit: the rows it inserted)."""

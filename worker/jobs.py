@@ -67,10 +67,25 @@ def create_job(session: Session, *, owner: str, params: JobParams, idempotency_k
                    callback_url=callback_url)[0]
 
 
+@dataclass(frozen=True)
+class InsertedRun:
+    """A stage run as a submit inserted it: what its reply shows (``job_public``, ``waiting_of``) without reading
+    it back, and without building an ORM object per stage (a tenth of a submit's time with eight stages)."""
+
+    job_id: str
+    stage: str
+    position: int
+    queue: str
+    state: str
+    queued_at: dt.datetime | None
+    attempts: int = 0
+    seconds: float | None = None
+
+
 def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key: str | None,
-            callback_url: str | None = None) -> tuple[Job, list[StageRun]]:
-    """``create_job``, and its stage runs as they were inserted (not attached to the session, no ids): what the
-    submit's reply shows without reading them back."""
+            callback_url: str | None = None) -> tuple[Job, list[InsertedRun]]:
+    """``create_job``, and its stage runs as they were inserted (no ids): what the submit's reply shows without
+    reading them back."""
     until = params.options.get("until")
     stages = plan(until, params.options, params.preset)
     job = Job(
@@ -102,7 +117,7 @@ def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key:
     ]
     session.execute(insert(StageRun.__table__), rows)
     _state_event(session, job)
-    return job, [StageRun(**row, attempts=0, seconds=None) for row in rows]
+    return job, [InsertedRun(**row) for row in rows]
 
 
 def find_idempotent(session: Session, owner: str, idempotency_key: str) -> Job | None:

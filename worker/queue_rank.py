@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import datetime as dt
 from collections import Counter, defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from sqlalchemy import and_, bindparam, case, func, not_, or_, select
@@ -27,6 +28,7 @@ from sqlalchemy.orm import Session
 
 from worker.db import ACTIVE_STATES, Job, StageRun, as_utc, utcnow
 from worker import estimates
+from worker.jobs import InsertedRun
 from worker.schedule import EPOCH, LANES, LAST_SERVED, SERVED_WINDOW, aged_lane, base_lane
 
 LIGHT_PRESET = next(preset for preset, lane in LANES.items() if lane == 0)
@@ -101,7 +103,7 @@ class Rank:
     """(stage, preset) -> how many of the runs ahead are that stage of a job of that preset."""
 
 
-def rank_of(session: Session, job: Job, run: StageRun, *, lane_aging_s: float, now: dt.datetime) -> Rank:
+def rank_of(session: Session, job: Job, run: StageRun | InsertedRun, *, lane_aging_s: float, now: dt.datetime) -> Rank:
     """How many queued runs of ``run.queue`` ``queue_order`` puts before ``run`` (a queued run of ``job``)."""
     connection = session.connection()
     now_naive = now.astimezone(dt.timezone.utc).replace(tzinfo=None)
@@ -179,7 +181,7 @@ class Waiting:
 
 
 def waiting_of(session: Session, job: Job, *, lane_aging_s: float,
-               runs: list[StageRun] | None = None) -> Waiting | None:
+               runs: Sequence[StageRun | InsertedRun] | None = None) -> Waiting | None:
     """Where the job's queued stage stands, or None when the job has no queued stage (running, ended).
 
     ``runs``: the job's stage runs when the caller has them already (no query then).
