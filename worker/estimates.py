@@ -17,7 +17,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from pipeline.presets import PRESETS
+from pipeline.presets import PRESETS, Preset
 from pipeline.registry import plan
 from worker.db import Job, StageRun
 
@@ -106,13 +106,26 @@ def drape_frames(options: dict[str, Any]) -> int:
     return int(round(seconds * fps)) + 1
 
 
+def draped_vertices(preset: Preset, deforms: bool) -> int:
+    """The most vertices the drape's garment has: the template's budget, or, when the deformer runs, its remeshed
+    mesh (edges ``remesh_edge_factor`` as long: 1 / factor^2 the vertices, up to its cap), which the drape gets
+    whenever the deformer hands on its coarse or fine mesh (a job's draft trousers: 8.8k vertices, not the
+    template's 3k: 3.5 s a frame, BENCHMARKS.md Drape). An upper bound: the submit check must not let through a job
+    whose drape it underestimates."""
+    budget = preset.template.vertex_budget
+    if not deforms:
+        return budget
+    remeshed = int(budget / preset.deform.remesh_edge_factor ** 2)
+    return max(budget, min(remeshed, preset.deform.remesh_max_vertices))
+
+
 def job_compute(preset: str, options: dict[str, Any]) -> JobCompute:
-    """The job's stages from the table plus, with drape, frames (seconds x fps) x the garment's vertex budget."""
+    """The job's stages from the table plus, with drape, frames (seconds x fps) x the draped garment's vertices."""
     stages = [s.name for s in plan(options.get("until"), options, preset if preset in PRESETS else None)]
     base = sum(default_stage_s(stage, preset) for stage in stages if stage != "drape")
     parts = {"preset": base}
     if "drape" in stages:
-        vertices = PRESETS[preset].template.vertex_budget if preset in PRESETS else PRESETS["high"].template.vertex_budget
+        vertices = draped_vertices(PRESETS[preset] if preset in PRESETS else PRESETS["high"], "deform" in stages)
         frame_s = DRAPE_FRAME_S_PER_1K_VERTICES * vertices / 1000.0
         parts["options.seconds"] = default_stage_s("drape", preset) + drape_frames(options) * frame_s
     field = max(parts, key=parts.get)

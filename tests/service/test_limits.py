@@ -8,6 +8,7 @@ from fastapi.testclient import TestClient
 
 from api.main import create_app
 from tests.service.conftest import make_settings
+from pipeline.presets import PRESETS
 from worker import estimates
 
 A = {"Authorization": "Bearer key-a"}
@@ -74,7 +75,13 @@ def test_the_estimate_scales_with_frames_and_the_garment_vertex_budget():
     assert estimates.drape_frames({"motion": "walk"}) == frames  # the defaults: a 2 s walk at 24 fps
     per_frame_draft = (draft.parts["options.seconds"] - estimates.default_stage_s("drape", "draft")) / frames
     per_frame_high = (high.parts["options.seconds"] - estimates.default_stage_s("drape", "high")) / frames
-    # BENCHMARKS (Drape): 0.21-0.37 s a frame per 1k vertices on 2 cores; the estimate takes 0.4
-    assert per_frame_draft == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 3)
-    assert per_frame_high == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 25)
+    # BENCHMARKS (Drape): 0.21-0.37 s a frame per 1k vertices on 2 cores; the estimate takes 0.4. The garment
+    # draped is the deformer's remeshed mesh (edges half as long: 4x the template's vertices, up to its cap)
+    assert per_frame_draft == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 12)
+    assert per_frame_high == pytest.approx(estimates.DRAPE_FRAME_S_PER_1K_VERTICES * 50)
+    # a job's draft trousers, 2 s walk: the drape took 166-174 s with 8.8k vertices (3.5 s a frame); the estimate
+    # must not be below it (the template's 3k vertices gave 89 s)
+    assert draft.parts["options.seconds"] >= 174.0
+    # a plan without the deformer would drape the template itself
+    assert estimates.draped_vertices(PRESETS["draft"], deforms=False) == 3000
     assert estimates.job_compute("draft", {"until": "template"}).field == "preset"
