@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy import bindparam, func, insert, select, update
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, make_transient_to_detached
 
 from pipeline.registry import plan
 from pipeline.stage import JobParams
@@ -41,17 +41,25 @@ def request_digest(params: JobParams, callback_url: str | None = None) -> str:
 
 def add_event(session: Session, job: Job, event_type: str, **data: Any) -> JobEvent:
     """Store one event of ``job``; its id (the SSE id) is added to the payload when it is read."""
-    for name in ("progress", "stage_progress"):
-        if isinstance(data.get(name), float):
-            data[name] = round(data[name], 4)
-    record = JobEvent(job_id=job.id, type=event_type, data={"type": event_type, "job_id": job.id, **data})
+    record = JobEvent(job_id=job.id, type=event_type, data=_event_data(job, event_type, data))
     session.add(record)
     return record
 
 
+def _event_data(job: Job, event_type: str, data: dict[str, Any]) -> dict[str, Any]:
+    for name in ("progress", "stage_progress"):
+        if isinstance(data.get(name), float):
+            data[name] = round(data[name], 4)
+    return {"type": event_type, "job_id": job.id, **data}
+
+
+def _state_event_data(job: Job) -> dict[str, Any]:
+    return _event_data(job, "state", {"state": job.state, "stage": job.stage, "progress": job.progress,
+                                      "error": error_of(job)})
+
+
 def _state_event(session: Session, job: Job) -> None:
-    error = error_of(job)
-    add_event(session, job, "state", state=job.state, stage=job.stage, progress=job.progress, error=error)
+    session.add(JobEvent(job_id=job.id, type="state", data=_state_event_data(job)))
 
 
 def error_of(job: Job) -> dict[str, Any] | None:
@@ -88,7 +96,8 @@ def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key:
     reading them back."""
     until = params.options.get("until")
     stages = plan(until, params.options, params.preset)
-    job = Job(
+    now = utcnow()
+    values = dict(
         id=uuid.uuid4().hex,
         owner=owner,
         idempotency_key=idempotency_key,
@@ -102,22 +111,30 @@ def new_job(session: Session, *, owner: str, params: JobParams, idempotency_key:
         plan=[s.name for s in stages],
         preset=params.preset,
         drapes=any(s.name == "drape" for s in stages),
-        # set, not left out: a column left out of the INSERT is expired and re-read by a SELECT on first access
         error_code=None, error_message=None, error_stage=None, started_at=None, finished_at=None, removed_at=None,
+        created_at=now, updated_at=now, webhook_done=False,
     )
+    # Core INSERTs, then the job attached as loaded: the ORM's unit of work for one new job and its first event
+    # cost more than the statements themselves (a third of a submit's database time). Every column is given, so
+    # nothing is expired and re-read; later changes to the job are tracked as on any loaded one.
+    seq = session.execute(_INSERT_JOB, values).scalar_one()
+    job = Job(seq=seq, **values)
+    make_transient_to_detached(job)
     session.add(job)
-    session.flush()
     # One INSERT for all the stage runs: as ORM objects each was its own statement (SQLite's RETURNING keeps no
     # row order, so the ORM inserts one row at a time to learn each id); nothing here needs their ids.
-    now = utcnow()
     rows = [
         {"job_id": job.id, "stage": stage.name, "position": position, "queue": stage.queue,
          "state": "queued" if position == 0 else "pending", "queued_at": now if position == 0 else None}
         for position, stage in enumerate(stages)
     ]
     session.execute(insert(StageRun.__table__), rows)
-    _state_event(session, job)
+    session.execute(insert(JobEvent.__table__), {"job_id": job.id, "type": "state", "data": _state_event_data(job),
+                                                 "created_at": now})
     return job, [InsertedRun(**row) for row in rows]
+
+
+_INSERT_JOB = insert(Job.__table__).returning(Job.__table__.c.seq)
 
 
 def find_idempotent(session: Session, owner: str, idempotency_key: str) -> Job | None:
