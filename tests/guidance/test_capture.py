@@ -270,3 +270,45 @@ def test_an_spz_capture_is_read_through_the_codec(tmp_path, scene):
     assert summary["format"] == "spz" and summary["gaussians"] == 6000
     back = read_capture(tmp_path / "scan.bin")
     assert float((back.means - cloud.means).abs().max()) < 1e-3 * float(cloud.means.abs().max())
+
+
+@pytest.fixture(scope="module")
+def top_scene():
+    """A field t-shirt on the reference body, and a known top 18 mm looser than it, in folds, on a finer mesh."""
+    import sys
+
+    from pipeline.body import load_body
+    from pipeline.guidance.capture.synthetic import loose_top
+    from pipeline.presets import TemplateConfig
+    from pipeline.template.build import build_template
+
+    sys.path.insert(0, str(ROOT / "tests" / "template"))
+    from template_cases import make_spec
+
+    tee = build_template(make_spec("t-shirt", sleeve_length="short"), 0, TemplateConfig(vertex_budget=3000),
+                         load_body())
+    known = loose_top(tee.vertices, tee.faces, {o.label: o.loop for o in tee.openings})
+    cloud, info = synthetic_capture(known, CaptureRecipe(gaussians=15000, seed=4))
+    return tee, known, cloud, info
+
+
+def test_a_top_with_its_scale_given_hangs_from_the_templates_shoulders(top_scene):
+    """A looser top's own size says nothing of the body's (its ease makes it wider everywhere, shoulders included:
+    left to estimate its scale it comes out ~20% small, BENCHMARKS.md Capture), so the scale is given, as from a
+    capture app that exports metres; the rotation and position are still found: up within 3 deg, the top's
+    shoulders at the template's, within 1% of the body height of the known top."""
+    tee, known, cloud, info = top_scene
+    garment, _ = cropped_capture(cloud, CropSettings())
+    true_scale = 1.0 / info["units_per_m"]
+    alignment = align_capture(garment.means.double().numpy(), template_samples(tee.vertices, tee.faces, 20000, 0),
+                              align_settings(CaptureOptions(scale=true_scale)))
+    true_up = info["rotation"] @ np.array([0.0, 1.0, 0.0])
+    assert np.degrees(np.arccos(np.clip(true_up @ alignment.up_in_capture, -1, 1))) < 3.0
+    aligned = transformed(garment, alignment.similarity).means.double().numpy()
+    assert abs(aligned[:, 1].max() - known.vertices_m[:, 1].max()) < 0.005
+    assert _chamfer_points_mesh(aligned, known.vertices_m, known.faces) <= 0.01 * BODY_HEIGHT_M
+    # the whole-shape fit, the other anchor, lets the top sink: its shoulders end up under the template's
+    whole = align_capture(garment.means.double().numpy(), template_samples(tee.vertices, tee.faces, 20000, 0),
+                          align_settings(CaptureOptions(scale=true_scale, anchor="whole")))
+    sunk = transformed(garment, whole.similarity).means.double().numpy()
+    assert known.vertices_m[:, 1].max() - sunk[:, 1].max() > 0.01

@@ -1,8 +1,9 @@
 """Known garments and synthetic captures of them: the truth the capture route is scored against.
 
-A known garment here is built on its own, not from a template's mesh: a knife-pleated skirt whose waist sits where
+A known garment here is not a template: a knife-pleated skirt whose waist sits where
 the body's waist is (the template's waist loop says where), longer than the template and flaring past its hem, with
-sharp pleat folds that deepen towards the hem. Its capture is what a splat trainer would export for it: flat
+sharp pleat folds that deepen towards the hem; a top cut looser than the template, hanging from the template's
+shoulders in folds, on a finer mesh. Its capture is what a splat trainer would export for it: flat
 Gaussians on the surface (SH degree 3, noisy positions), floaters around it, a floor under it, all moved into a
 trainer's frame (another up axis, another unit, another origin).
 """
@@ -88,6 +89,33 @@ def pleated_skirt(template_vertices: np.ndarray, waist_loop: np.ndarray, hem_loo
         faces += [np.stack([a, a + segments, b], 1), np.stack([b, a + segments, b + segments], 1)]
     openings = {"waist": np.arange(segments), "hem": (rows - 1) * segments + np.arange(segments)}
     return KnownGarment(vertices, np.concatenate(faces).astype(np.int64), openings)
+
+
+def loose_top(template_vertices: np.ndarray, template_faces: np.ndarray, openings: dict[str, np.ndarray], *,
+              ease_m: float = 0.018, folds: int = 7, fold_depth_m: float = 0.008,
+              subdivisions: int = 1) -> KnownGarment:
+    """A top cut looser than the template and hanging in folds: the template's surface moved out along its normals
+    by ``ease_m`` below the shoulders (the shoulder seams rest where the template's do, as a real top hangs from
+    them), plus vertical folds deepening towards the hem, on a finer mesh than the template's. The openings keep
+    their labels (neck, arms, hem) and loops."""
+    from pipeline.geometry.normals import vertex_normals
+
+    verts = np.asarray(template_vertices, float)
+    faces = np.asarray(template_faces, np.int64)
+    mesh = trimesh.Trimesh(verts, faces, process=False)
+    for _ in range(subdivisions):  # new vertices go after the old ones: the opening loops' ids stay valid
+        v, f = trimesh.remesh.subdivide(mesh.vertices, mesh.faces)
+        mesh = trimesh.Trimesh(v, f, process=False)
+    vertices = np.asarray(mesh.vertices, float)
+    normals = vertex_normals(vertices, np.asarray(mesh.faces))
+    top_y, bottom_y = float(vertices[:, 1].max()), float(vertices[:, 1].min())
+    down = np.clip((top_y - vertices[:, 1]) / max(top_y - bottom_y, 1e-9), 0.0, 1.0)
+    hang = np.clip(down / 0.12, 0.0, 1.0)  # nothing moves at the shoulder line; full ease a few cm below it
+    centre = vertices.mean(0)
+    theta = np.arctan2(vertices[:, 0] - centre[0], vertices[:, 2] - centre[2])
+    fold = fold_depth_m * down ** 1.5 * np.sin(folds * theta)
+    moved = vertices + normals * (ease_m * hang + fold)[:, None]
+    return KnownGarment(moved, np.asarray(mesh.faces, np.int64), {k: np.asarray(v) for k, v in openings.items()})
 
 
 @dataclass(frozen=True)
