@@ -75,6 +75,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
                             f"(> {STITCH_CLOSED_M * 1000:g} mm)")
     if len(g.vertices_m) > config.vertex_budget:
         raise TemplateError(f"template: {len(g.vertices_m)} vertices exceed the budget of {config.vertex_budget}")
+    check_one_clean_piece(pattern.kind, g.vertices_m, g.faces)
     metrics = {
         "method": "pattern",
         "kind": pattern.kind,
@@ -86,6 +87,20 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         "sew_seconds": round(sew_s, 2),
     }
     return SewnTemplate(g.vertices_m, orient_outwards(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
+
+
+def check_one_clean_piece(kind: str, vertices_m: np.ndarray, faces: np.ndarray) -> None:
+    """The garment as handed on, after the last moves the sewing makes (the lift off the body, the buttons and
+    zip teeth raised): one connected piece with its boundary, crossing itself nowhere. The sweep of every kind x
+    seed holds these (BENCHMARKS.md, Sewn templates); here a prompt outside it gets the same guarantee, or the
+    stage falls back as on any other sewing failure."""
+    from pipeline.geometry import is_connected_manifold_with_boundary, self_intersection_count
+
+    if not is_connected_manifold_with_boundary(vertices_m, faces):
+        raise TemplateError(f"template: sewn {kind} is not one connected piece with a boundary")
+    crossings = self_intersection_count(vertices_m, faces)
+    if crossings:
+        raise TemplateError(f"template: sewn {kind} crosses itself ({crossings} intersecting face pairs)")
 
 
 def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:

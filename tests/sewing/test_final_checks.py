@@ -1,0 +1,44 @@
+"""The sewn garment as handed on is checked once more after the sewing's last moves: one connected piece with its
+boundary, crossing itself nowhere (``pipeline.template.sewn.check_one_clean_piece``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from pipeline.template.openings import TemplateError
+from pipeline.template.sewn import check_one_clean_piece
+
+
+def _open_tube(radius_m: float = 0.15, height_m: float = 0.4, y0_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """An open cylinder (two boundary loops), like a skirt."""
+    tube = trimesh.creation.cylinder(radius=radius_m, height=height_m, sections=48)
+    caps = np.abs(np.abs(tube.triangles_center[:, 2]) - height_m / 2) < 1e-9
+    mesh = trimesh.Trimesh(tube.vertices, tube.faces[~caps], process=True)
+    mesh.remove_unreferenced_vertices()
+    mesh = mesh.subdivide().subdivide()
+    vertices = np.asarray(mesh.vertices)[:, [0, 2, 1]] + np.array([0.0, y0_m, 0.0])
+    return vertices, np.asarray(mesh.faces)[:, [0, 2, 1]]
+
+
+def test_a_clean_open_tube_passes():
+    vertices, faces = _open_tube()
+    check_one_clean_piece("skirt", vertices, faces)
+
+
+def test_a_garment_in_two_pieces_is_refused():
+    a_v, a_f = _open_tube()
+    b_v, b_f = _open_tube(y0_m=1.0)
+    with pytest.raises(TemplateError, match="sewn skirt is not one connected piece"):
+        check_one_clean_piece("skirt", np.vstack([a_v, b_v]), np.vstack([a_f, b_f + len(a_v)]))
+
+
+def test_a_garment_that_crosses_itself_is_refused():
+    vertices, faces = _open_tube()
+    # push one side of the tube through the other, as a button pushed through the layer over it would
+    near = vertices[:, 0] > 0.1
+    folded = vertices.copy()
+    folded[near, 0] -= 0.27
+    with pytest.raises(TemplateError, match=r"sewn skirt crosses itself \(\d+ intersecting face pairs\)"):
+        check_one_clean_piece("skirt", folded, faces)
