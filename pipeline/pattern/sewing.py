@@ -166,6 +166,10 @@ class PatternSewConfig:
     """Frames under gravity on the body."""
     body_faces: int = 6000
     """Triangles of the decimated body the cloth collides with (the drape's)."""
+    retry_body_faces: int = 24000
+    """... and, when the garment sewn against that cannot be lifted clear of the full body, the finer body it is sewn
+    against once more: where the coarse one smooths over a crease (an armpit), cloth settles a centimetre inside the
+    full body and no lift brings it out without crossing its own layers ("a blue shirt dress", seed 2)."""
     final_clearance_m: float = 0.004
     min_angle_deg: float = 20.0
     """Triangles the settle left thinner than this are smoothed out (connectivity kept)."""
@@ -214,8 +218,9 @@ def sew_pattern(
     settled = relax_thin_triangles(settled, welded.faces, config.min_angle_deg)
     # the engine's contact is cloth vertex against body triangle, on a decimated body: lift what rests closer
     # than the final clearance to the full body, then judge against the full body
-    settled = lift_off_body(body, settled, welded.faces, final_clearance_m(edge_len_m, config.final_clearance_m))
-    settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg)
+    clearance_m = final_clearance_m(edge_len_m, config.final_clearance_m)
+    settled = lift_off_body(body, settled, welded.faces, clearance_m)
+    settled = _relax_after_lift(body, settled, welded.faces, config.min_angle_deg, clearance_m)
     # buttons and zip teeth stand off the cloth last: the relax would flatten them and the lift would raise the
     # cloth round them to their height; moved away from the body, they cannot cross it
     # (pipeline.pattern.library.closures)
@@ -226,15 +231,33 @@ def sew_pattern(
     return SewnPattern(garment, meshes, placed, openings, edge_len_m)
 
 
-def _relax_after_lift(body, vertices_m: np.ndarray, faces: np.ndarray, min_angle_deg: float) -> np.ndarray:
+RELIFT_ROUNDS = 4
+RELIFT_MARGIN_DEG = 5.0
+"""Relaxed to this much above the bound before each lift, which takes some of it back."""
+
+
+def _relax_after_lift(body, vertices_m: np.ndarray, faces: np.ndarray, min_angle_deg: float,
+                      clearance_m: float) -> np.ndarray:
     """The lift moves single vertices off the skin and can leave a triangle thinner than the bound; relax those
-    once more, keeping the result only if it still clears the body."""
+    once more, keeping the result only if it still clears the body. Where the relaxed triangles sink back into the
+    body (cloth settled a centimetre inside the full body's armpit crease, which the decimated collider smooths
+    over), relax and lift in turn until both hold; else the lifted garment is kept (and the angle check fails)."""
     from pipeline.pattern.relax import face_min_angles_deg
+    from pipeline.template.fitting import push_outside
 
     if face_min_angles_deg(vertices_m, faces).min() >= min_angle_deg:
         return vertices_m
     relaxed = relax_thin_triangles(vertices_m, faces, min_angle_deg)
-    return vertices_m if cloth_crosses(relaxed, faces, body.vertices, body.faces) else relaxed
+    if not cloth_crosses(relaxed, faces, body.vertices, body.faces):
+        return relaxed
+    current = vertices_m
+    for _ in range(RELIFT_ROUNDS):
+        current = push_outside(body, relax_thin_triangles(current, faces, min_angle_deg + RELIFT_MARGIN_DEG),
+                               clearance_m, rounds=8)
+        if (face_min_angles_deg(current, faces).min() >= min_angle_deg
+                and not cloth_crosses(current, faces, body.vertices, body.faces)):
+            return current
+    return vertices_m
 
 
 def label_openings(pattern: Pattern, meshes: list[PanelMesh], garment: SewnGarment) -> list[tuple[str, np.ndarray]]:

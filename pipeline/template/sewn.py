@@ -3,6 +3,7 @@ written with the pattern's own files."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,7 +44,8 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
     from pipeline.geometry.quality import min_angle_deg
     from pipeline.pattern.cut import cut_pattern
     from pipeline.pattern.design import design_from_spec
-    from pipeline.pattern.sewing import STITCH_CLOSED_M, expected_openings, settled_stitch_gap_m, sew_pattern
+    from pipeline.pattern.sewing import (STITCH_CLOSED_M, PatternSewConfig, expected_openings, settled_stitch_gap_m,
+                                         sew_pattern)
     from pipeline.template.build import orient_outwards
 
     init_engine()
@@ -51,9 +53,15 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
     design = design_from_spec(spec, seed)
     pattern = cut_pattern(design, spec, body, seed)
     started = time.perf_counter()
+    sew_config = PatternSewConfig()
     try:
-        sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget,
-                           progress=lambda f, m: progress(0.05 + 0.8 * f, m))
+        try:
+            sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget, sew_config,
+                               progress=lambda f, m: progress(0.05 + 0.8 * f, m))
+        except SewingFailed:
+            sew_config = dataclasses.replace(sew_config, body_faces=sew_config.retry_body_faces)
+            sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget, sew_config,
+                               progress=lambda f, m: progress(0.05 + 0.8 * f, f"{m} (again, on a finer body)"))
     except SewingFailed as exc:
         raise TemplateError(f"template: {exc}") from None
     except ValueError as exc:
@@ -85,6 +93,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         "placement_max_stitch_gap_m": round(float(g.max_stitch_gap_m), 5),
         "settled_max_stitch_gap_m": round(gap_m, 6),
         "sew_seconds": round(sew_s, 2),
+        "sew_collider_faces": sew_config.body_faces,
     }
     return SewnTemplate(g.vertices_m, orient_outwards(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
 
