@@ -1,14 +1,19 @@
 """The design: what the prompt asks of the garment's construction (kind, components and their parameters), read
 from the spec and the prompt's words, with the seed's variation. The cut (metres on a body) comes from it in
-``pipeline.pattern.cut``; spec.json keeps the design as ``design``.
+``pipeline.pattern.cut``. The parse stage fills it and spec.json keeps it as ``design``
+(``pipeline.pattern.design_record``); the template stage cuts what spec.json says.
 """
 
 from __future__ import annotations
 
+import math
 import re
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
-from pipeline.parse.spec import GarmentSpec
+from pipeline.errors import InvalidInput
+from pipeline.parse.spec import CATEGORIES, FITS, GARMENT_LENGTHS, SLEEVE_LENGTHS, GarmentSpec
 from pipeline.template.params import SeedVariation
 
 KINDS: tuple[str, ...] = (
@@ -60,6 +65,13 @@ KIND_EXAMPLES: dict[str, str] = {
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
 SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered", "wrap")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
+STRAPS = ("none", "bib", "spaghetti")
+PLEAT_KINDS = ("knife", "box")
+POCKETS = ("none", "patch", "jeans", "cargo")
+CLOSURES = ("none", "buttons", "half_placket", "zip")
+COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
+"""``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
+SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
 
 _WORDS = {
     "cardigan": r"\bcardigans?\b",
@@ -174,6 +186,64 @@ class GarmentDesign:
         out = asdict(self)
         out["notes"] = list(self.notes)
         return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "design") -> "GarmentDesign":
+        """The design ``to_dict`` wrote, every field checked: a missing, unknown, ill-typed or out-of-vocabulary
+        field raises InvalidInput naming it as ``<where>.<field>`` (a design is only ever written whole, so a
+        missing field is a damaged file, not an older one)."""
+        if not isinstance(data, Mapping):
+            raise InvalidInput(f"{where}: expected a JSON object, got {type(data).__name__}", field=where)
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise InvalidInput(f"{where}: unknown field(s) {', '.join(map(str, unknown))}", field=where)
+        values = {}
+        for f in fields(cls):
+            name = f"{where}.{f.name}"
+            if f.name not in data:
+                raise InvalidInput(f"{name}: missing", field=name)
+            values[f.name] = _checked_value(name, str(f.type), data[f.name], _VOCABULARIES.get(f.name))
+        return cls(**values)
+
+
+_VOCABULARIES: dict[str, tuple[str, ...]] = {
+    "kind": KINDS, "category": CATEGORIES, "fit": FITS, "length": GARMENT_LENGTHS, "sleeve": SLEEVE_LENGTHS,
+    "neckline": NECKLINES, "skirt": SKIRT_SHAPES, "straps": STRAPS, "pleat_kind": PLEAT_KINDS, "legs": LEG_SHAPES,
+    "pockets": POCKETS, "closure": CLOSURES, "collar": COLLAR_STYLES, "sleeve_style": SLEEVE_STYLES,
+}
+"""The closed vocabularies of GarmentDesign's text fields (the pattern library branches on these values)."""
+
+
+def _checked_value(name: str, annotation: str, value: Any, vocabulary: tuple[str, ...] | None) -> Any:
+    """``value`` as the field annotated ``annotation`` holds it, or InvalidInput naming ``name``."""
+    def refuse(expected: str) -> InvalidInput:
+        return InvalidInput(f"{name}: expected {expected}, got {value!r}", field=name)
+
+    if annotation == "str":
+        if not isinstance(value, str):
+            raise refuse("text")
+        if vocabulary is not None and value not in vocabulary:
+            raise refuse(f"one of {', '.join(vocabulary)}")
+        return value
+    if annotation == "bool":
+        if not isinstance(value, bool):
+            raise refuse("true or false")
+        return value
+    # JSON has no bool/int distinction that Python keeps apart from numbers: true is refused as a number
+    if annotation == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise refuse("a whole number >= 0")
+        return value
+    if annotation == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise refuse("a finite number")
+        return float(value)
+    if annotation == "tuple[str, ...]":
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise refuse("a list of text")
+        return tuple(value)
+    raise TypeError(f"{name}: no check for a field annotated {annotation}")  # a new field needs its check here
 
 
 def has_pattern(spec: GarmentSpec) -> bool:

@@ -6,12 +6,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pipeline.parse.spec import GarmentSpec
 from pipeline.presets import TemplateConfig
 from pipeline.template.openings import Opening, TemplateError
+
+if TYPE_CHECKING:
+    from pipeline.pattern.design import GarmentDesign
 
 PANELS_NAME = "template.panels.npz"
 """Per-vertex panel index and per-face-corner pattern coordinates (metres) of a sewn template."""
@@ -35,8 +39,12 @@ def _opening(label: str, loop: np.ndarray, vertices: np.ndarray) -> Opening:
     return Opening(label=label, loop=loop, perimeter_m=perimeter, center_m=ring.mean(axis=0))
 
 
-def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress=lambda f, m: None) -> SewnTemplate:
-    """Cut, sew and settle the garment the spec asks for; raises TemplateError when the result fails a check."""
+def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress=lambda f, m: None,
+                 design: GarmentDesign | None = None) -> SewnTemplate:
+    """Cut, sew and settle the garment the spec asks for; raises TemplateError when the result fails a check.
+
+    ``design``: the one spec.json keeps (the parse stage's); None builds it from the spec and the seed, as the
+    parse stage does (a spec.json from before designs were kept, or a caller with a spec and no job)."""
     from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
     from pipeline.cloth.fabrics import fabric_for
     from pipeline.cloth.sew import SewingFailed
@@ -48,7 +56,8 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
 
     init_engine()
     announce_cold_start(lambda message: progress(0.02, message))
-    design = design_from_spec(spec, seed)
+    if design is None:
+        design = design_from_spec(spec, seed)
     pattern = cut_pattern(design, spec, body, seed)
     started = time.perf_counter()
     try:

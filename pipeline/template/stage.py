@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import os
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InvalidInput
 from pipeline.parse.spec import GarmentSpec
 from pipeline.stage import StageContext, StageResult
 from pipeline.template.io import BODY_NAME, OPENINGS_NAME, PLY_NAME, write_made_for, write_openings, write_template_ply
+
+if TYPE_CHECKING:
+    from pipeline.pattern.design import GarmentDesign
 
 
 def run_template(ctx: StageContext) -> StageResult:
@@ -19,13 +24,7 @@ def run_template(ctx: StageContext) -> StageResult:
     from pipeline.template.build import build_template
     from pipeline.template.checks import template_metrics
 
-    spec_path = ctx.path("spec.json")
-    try:
-        spec = GarmentSpec.from_json(spec_path.read_text(encoding="utf-8"))
-    except (KeyError, TypeError, ValueError) as exc:
-        if isinstance(exc, InvalidInput):
-            raise
-        raise InvalidInput(f"spec.json: not a garment spec ({exc})", field="spec") from None
+    spec, design = read_spec_and_design(ctx)
     method = template_method(ctx.params.options, spec)
     ctx.progress(0.0, "loading the body")
     reference = load_body()
@@ -38,7 +37,8 @@ def run_template(ctx: StageContext) -> StageResult:
         from pipeline.template.sewn import sew_template, write_sewn_extras
 
         try:
-            template = sew_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress)
+            template = sew_template(spec, ctx.params.seed, ctx.preset.template, body, progress=ctx.progress,
+                                    design=design)
         except TemplateError as exc:
             if ctx.params.options.get("template") == "pattern":
                 raise
@@ -65,6 +65,22 @@ def run_template(ctx: StageContext) -> StageResult:
     metrics["made_for"] = body.shape.to_dict()
     ctx.progress(1.0, "template ready")
     return StageResult(files=(PLY_NAME, OPENINGS_NAME, BODY_NAME, *extra_files), metrics=metrics)
+
+
+def read_spec_and_design(ctx: StageContext) -> tuple[GarmentSpec, "GarmentDesign | None"]:
+    """spec.json's spec and the design the parse stage filled (checked against the job's seed and body); the
+    design is None for a spec.json written before the parse stage filled one (the sewing builds it then)."""
+    from pipeline.pattern.design_record import CutFor, read_design
+
+    try:
+        data = json.loads(ctx.path("spec.json").read_text(encoding="utf-8"))
+        spec = GarmentSpec.from_dict(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, InvalidInput):
+            raise
+        raise InvalidInput(f"spec.json: not a garment spec ({exc})", field="spec") from None
+    design = read_design(data, ctx.params.seed, CutFor.of_job(made_to_measure_shape(ctx.params.options)))
+    return spec, design
 
 
 def made_to_measure_shape(options):

@@ -146,3 +146,25 @@ def test_a_sewn_garment_is_cut_for_the_body_the_job_names(tmp_path, body):
     assert waist_m / body.measurements.waist_girth_m > 1.12, waist_m
     vertices, faces = read_template_ply(tmp_path / "template.ply")
     assert not cloth_crosses(vertices, faces, heavier.vertices, heavier.faces)
+
+
+def test_the_template_stage_cuts_the_design_spec_json_keeps(tmp_path, body):
+    """The parse stage's design is what gets sewn: a pleated skirt's spec.json edited to a pencil skirt's design is
+    sewn as a pencil skirt (no pleats, its kind in the metrics and pattern.json), though the prompt says pleats."""
+    from pipeline.parse.stage import run_parse
+    from pipeline.stage import JobParams, StageContext
+    from pipeline.template.stage import run_template
+
+    params = JobParams(prompt="a red denim mini skirt with pleats", seed=0, preset="draft")
+    run_parse(StageContext(tmp_path, params, "parse"))
+    data = json.loads((tmp_path / "spec.json").read_text())
+    assert (data["design"]["kind"], data["design"]["skirt"]) == ("pleated skirt", "pleated")
+    data["design"].update(kind="pencil skirt", skirt="straight", pleats=0, flare=-0.02)
+    (tmp_path / "spec.json").write_text(json.dumps(data))
+    result = run_template(StageContext(tmp_path, params, "template"))
+    assert result.metrics["method"] == "pattern" and result.metrics["kind"] == "pencil skirt"
+    assert result.metrics["design"]["pleats"] == 0
+    doc = json.loads((tmp_path / "pattern.json").read_text())
+    assert doc["garmentdreamer"]["kind"] == "pencil skirt" and not doc["garmentdreamer"]["folds"]
+    # the pleated cut's front has an edge per pleat's fold lines; the pencil skirt's is a plain outline
+    assert len(doc["pattern"]["panels"]["skirt_front"]["edges"]) < 10
