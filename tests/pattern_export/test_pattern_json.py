@@ -219,3 +219,66 @@ def test_a_pocket_sewn_onto_a_panels_inside_reads_back_with_its_line_in_extras(t
     # the pocket's sewn edges are not openings; its top is
     assert [o["edge"] for o in extras["openings"] if o["panel"] == "pocket_back"] == [4]
     assert [o["label"] for o in extras["openings"] if o["panel"] == "pocket_back"] == ["pocket_back"]
+
+
+@pytest.fixture(scope="module")
+def reference_body():
+    from pipeline.body import load_body
+
+    return load_body()
+
+
+def _cut(kind: str, body):
+    from pipeline.parse.parser import parse_prompt
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import KIND_EXAMPLES, design_from_spec
+
+    spec = parse_prompt(KIND_EXAMPLES[kind])
+    return cut_pattern(design_from_spec(spec, 0), spec, body, 0)
+
+
+def test_pygarment_reads_back_the_pattern_of_every_garment_kind(tmp_path, reference_body):
+    """Every kind the library sews, cut for the reference body (no sewing) and written as the template stage writes
+    it, loads in pygarment: the same panels in the same order, every stitch (those GarmentCode's layout holds, and
+    the pockets sewn onto a panel's inside, kept in extras), each panel's corners in centimetres and its edges
+    between them, and no panel whose outline crosses itself."""
+    from pipeline.pattern.design import KINDS
+
+    for kind in KINDS:
+        pattern = _cut(kind, reference_body)
+        assert pattern.kind == kind
+        path = write_pattern_json(pattern, tmp_path / f"{kind.replace(' ', '_')}_specification.json")
+        loaded = load(path)
+        assert loaded.properties["units_in_meter"] == 100, kind
+        names = [p.name for p in pattern.panels]
+        assert loaded.panel_order() == names, kind
+        assert sorted(loaded.pattern["panels"]) == sorted(names), kind
+        onto_lines = [s for s in pattern.stitches if s.b.line]
+        assert len(loaded.pattern["stitches"]) == len(pattern.stitches) - len(onto_lines), kind
+        assert len(loaded.spec["garmentdreamer"]["sewn_on"]) == len(onto_lines), kind
+        for stitch, read in zip((s for s in pattern.stitches if not s.b.line), loaded.pattern["stitches"]):
+            assert [(side["panel"], side["edge"]) for side in read[:2]] == [
+                (stitch.a.panel, stitch.a.edge), (stitch.b.panel, stitch.b.edge)], kind
+        for panel in pattern.panels:
+            read = loaded.pattern["panels"][panel.name]
+            np.testing.assert_allclose(read["vertices"], np.asarray(panel.corners_m) * 100, atol=1e-9,
+                                       err_msg=f"{kind}: {panel.name}")
+            assert [tuple(e["endpoints"]) for e in read["edges"]] == [(e.start, e.end) for e in panel.edges], kind
+            assert not _crossing_edges(loaded, panel.name), (kind, panel.name, _crossing_edges(loaded, panel.name))
+
+
+def _crossing_edges(loaded: Loader, panel: str) -> list[tuple[int, int]]:
+    """Pairs of a panel's edges that cross, other than at a shared corner, as pygarment's curves draw them.
+
+    pygarment's own ``is_self_intersecting`` is not used: in 2.0.2 it mirrors each curve about its chord (the
+    control points go through the drawing class's y flip, the corners do not), and so finds the two halves of a
+    front neckline crossing on six kinds whose necklines, drawn the right way round, do not."""
+    curves = [loaded.curve(panel, i) for i in range(len(loaded.pattern["panels"][panel]["edges"]))]
+    crossing = []
+    for i in range(len(curves)):
+        for j in range(i + 1, len(curves)):
+            hits = [(t1, t2) for t1, t2 in curves[i].intersect(curves[j])
+                    if not (min(t1, t2) < 1e-6 and max(t1, t2) > 1 - 1e-6)]  # one's end is the other's start
+            if hits:
+                crossing.append((i, j))
+    return crossing
