@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 from pipeline.errors import InvalidInput
@@ -253,7 +253,16 @@ def has_pattern(spec: GarmentSpec) -> bool:
 
 
 def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
-    """The design a prompt asks for; ``seed`` varies ease, pleat count and flare within the words' meaning."""
+    """The design a prompt asks for; ``seed`` varies ease, pleat count and flare within the words' meaning. Every
+    feature the prompt names that the design does not sew is said in its notes (``pipeline.pattern.unbuilt``)."""
+    from pipeline.pattern.unbuilt import unbuilt_notes
+
+    design = _design(spec, seed)
+    extra = unbuilt_notes(spec, design)
+    return replace(design, notes=design.notes + extra) if extra else design
+
+
+def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     rng = SeedVariation(seed, "design|" + spec.category)
     prompt, notes = spec.prompt, []
     fit_ease = {"tight": (0.03, 0.06), "regular": (0.08, 0.13), "loose": (0.16, 0.24)}[spec.fit]

@@ -1,0 +1,66 @@
+"""A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
+(the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
+on a shirt, tie-front); a feature that is sewn, or refused by the prompt, makes no note."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pipeline.parse.parser import parse_prompt
+from pipeline.parse.spec import DETAILS
+from pipeline.parse.stage import run_parse
+from pipeline.pattern.design import KIND_EXAMPLES, design_from_spec
+from pipeline.pattern.unbuilt import FEATURES
+from pipeline.stage import JobParams, StageContext
+
+# prompt -> (the note's feature, words of what was made instead)
+DROPPED = {
+    "a black halter top": ("halter", "tank top is cut with a crew neckline and shoulder straps"),
+    "a red halter-neck dress": ("halter", "dress is cut with a crew neckline"),
+    "a grey hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, its front plain"),
+    "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
+    "a frilly mini skirt": ("ruffles", "the a-line skirt is plain"),
+    "a red wrap dress": ("wrap", "dress is sewn closed, with a closed pullover front"),
+    "a navy double-breasted coat": ("double-breasted", "coat is sewn with an open front"),
+    "a white shirt with a chest pocket": ("pockets", "shirt is sewn without pockets"),
+    "a tie-front blouse": ("tie-front", "blouse is sewn without the tie, with a closed pullover front"),
+    "a tie-front shirt": ("tie-front", "with a button placket with"),
+    "a belted trench coat": ("belt", "the coat has none"),
+    "jeans with cuffs": ("cuffs", "the jeans are sewn without cuffs"),
+}
+
+
+@pytest.mark.parametrize("prompt", sorted(DROPPED))
+def test_a_feature_the_sewing_does_not_build_is_noted_with_what_was_made(prompt):
+    feature, instead = DROPPED[prompt]
+    notes = [n for n in design_from_spec(parse_prompt(prompt), 0).notes if n.startswith(f"{feature}: ")]
+    assert len(notes) == 1 and instead in notes[0], design_from_spec(parse_prompt(prompt), 0).notes
+
+
+def test_the_notes_reach_spec_json(tmp_path):
+    run_parse(StageContext(tmp_path, JobParams(prompt="a grey hoodie with a kangaroo pocket and ruffles"), "parse"))
+    notes = json.loads((tmp_path / "spec.json").read_text(encoding="utf-8"))["notes"]
+    assert [n.split(":")[0] for n in notes if n.split(":")[0] in ("kangaroo pocket", "pockets", "ruffles")] == [
+        "kangaroo pocket", "ruffles"]  # the kangaroo pocket stands for its detail: no second pockets note
+
+
+@pytest.mark.parametrize("prompt", [
+    "olive cargo trousers", "a navy hoodie", "a white tiered maxi skirt with ruffles", "a navy wrap skirt",
+    "a hoodie with no hood", "a shirt without pockets", "a hoodie without a kangaroo pocket", "a zip-up hoodie",
+    "a red denim mini skirt with pleats", "a skirt with a drawstring waist", "a green sweatshirt",
+])
+def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
+    design = design_from_spec(parse_prompt(prompt), 0)
+    assert not [n for n in design.notes if n.split(":")[0] in {f.name for f in FEATURES}], design.notes
+
+
+def test_the_kinds_own_prompts_are_sewn_as_asked():
+    for kind, prompt in KIND_EXAMPLES.items():
+        assert design_from_spec(parse_prompt(prompt), 0).notes == (), kind
+
+
+def test_every_detail_of_the_spec_is_checked():
+    # seams: every sewn garment has them
+    assert {f.detail for f in FEATURES if f.detail} == set(DETAILS) - {"seams"}
