@@ -68,10 +68,12 @@ LEG_SHAPES = ("slim", "straight", "wide", "flared")
 STRAPS = ("none", "bib", "spaghetti")
 PLEAT_KINDS = ("knife", "box")
 POCKETS = ("none", "patch", "jeans", "cargo")
-CLOSURES = ("none", "buttons", "half_placket", "zip")
+CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
 COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
 """``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
 SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
+DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
+"""Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
 
 _WORDS = {
     "cardigan": r"\bcardigans?\b",
@@ -108,6 +110,7 @@ _WORDS = {
     "hood": r"\bhood(s|ed|ie|ies|y)?\b",
     "zip": r"\b(zip|zips|zipped|zipper|zip[- ]up|zip[- ]front)\b",
     "buttons": r"\bbutton(s|ed)?\b",
+    "double_breasted": r"\bdouble[- ]?breasted\b",
     "collar": r"\bcollar(s|ed)?\b",
     "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up)",
     "turtleneck": r"\b(turtle|roll|mock|funnel)[- ]?necks?\b",
@@ -166,7 +169,9 @@ class GarmentDesign:
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
-    first 14 cm) or ``zip`` (the fronts sewn at the centre, the seam standing out as teeth)."""
+    first 14 cm), ``zip`` (the fronts sewn at the centre, the seam standing out as teeth) or ``double_breasted``
+    (jackets, coats, vests: a 10 cm overlap as the placket, hem to neck, two rows of buttons from the chest
+    down)."""
     buttons: int = 0
     """Buttons on the placket (real discs in the mesh, 3 mm proud)."""
     collar: str = "none"
@@ -458,7 +463,10 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
     # the parser's details, not the bare word: it has already read "a hoodie with no hood"
     hood = "hood" in spec.details
     closure, buttons = "none", 0
-    if kind == "shirt" or (kind == "vest" and not open_front):
+    if kind in DOUBLE_BREASTED_KINDS and _said(prompt, "double_breasted"):
+        # overlapping fronts, buttoned in two rows of 2-3
+        closure, buttons = "double_breasted", 2 * int(round(rng.uniform("buttons", 2.0, 3.0)))
+    elif kind == "shirt" or (kind == "vest" and not open_front):
         closure, buttons = "buttons", int(round(rng.uniform("buttons", 6.0, 8.0) if kind == "shirt" else
                                                 rng.uniform("buttons", 4.0, 5.0)))
     elif kind == "polo":

@@ -50,6 +50,8 @@ def _front(d: GarmentDesign) -> str:
     """How the design's front is made, in words."""
     if d.closure == "buttons":
         return f"a button placket with {d.buttons} buttons"
+    if d.closure == "double_breasted":
+        return f"a double-breasted front with {d.buttons} buttons"
     if d.closure == "half_placket":
         return f"a polo placket with {d.buttons} buttons"
     if d.closure == "zip":
@@ -88,8 +90,9 @@ FEATURES: tuple[Feature, ...] = (
     Feature("wrap", lambda d: d.skirt == "wrap" and d.category == "skirt", lambda d: f"{_the(d)} sewn closed, with "
             f"{_front(d)} (crossing wrap fronts are built for skirts only)",
             words=r"\bwrap(s|ped|[- ]around|[- ]over)?\b", said_by=("wrap",)),
-    Feature("double-breasted", _never, lambda d: f"{_the(d)} sewn with {_front(d)} (overlapping fronts with two rows "
-            "of buttons are not built)", words=r"\bdouble[- ]?breasted\b"),
+    Feature("double-breasted", lambda d: d.closure == "double_breasted", lambda d: f"{_the(d)} sewn with "
+            f"{_front(d)} (overlapping fronts with two rows of buttons are cut for jackets, coats and vests)",
+            words=r"\bdouble[- ]?breasted\b"),
     Feature("tie-front", _never, lambda d: f"{_the(d)} sewn without the tie, with {_front(d)} (tie ends are not "
             "built)", words=r"\b(tie|tied)[- ]?(front|waist|neck|up)\b|\b(front|self)[- ]tie\b"),
     Feature("belt", _never, lambda d: f"not sewn (no belt panel): {_the(d, 'has')} none; the embedded guide paints "

@@ -1,6 +1,7 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
 (the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
-on a shirt, tie-front); a feature that is sewn, or refused by the prompt, makes no note."""
+on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests now are), or refused by the
+prompt, makes no note."""
 
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ DROPPED = {
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
     "a frilly mini skirt": ("ruffles", "the a-line skirt is plain"),
     "a red wrap dress": ("wrap", "dress is sewn closed, with a closed pullover front"),
-    "a navy double-breasted coat": ("double-breasted", "coat is sewn with an open front"),
+    "a double-breasted shirt": ("double-breasted", "shirt is sewn with a button placket with"),
+    "a double-breasted cardigan": ("double-breasted", "cardigan is sewn with an open front"),
     "a white shirt with a chest pocket": ("pockets", "shirt is sewn without pockets"),
     "a tie-front blouse": ("tie-front", "blouse is sewn without the tie, with a closed pullover front"),
     "a tie-front shirt": ("tie-front", "with a button placket with"),
@@ -50,6 +52,7 @@ def test_the_notes_reach_spec_json(tmp_path):
     "olive cargo trousers", "a navy hoodie", "a white tiered maxi skirt with ruffles", "a navy wrap skirt",
     "a hoodie with no hood", "a shirt without pockets", "a hoodie without a kangaroo pocket", "a zip-up hoodie",
     "a red denim mini skirt with pleats", "a skirt with a drawstring waist", "a green sweatshirt",
+    "a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)
@@ -59,6 +62,12 @@ def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
 def test_the_kinds_own_prompts_are_sewn_as_asked():
     for kind, prompt in KIND_EXAMPLES.items():
         assert design_from_spec(parse_prompt(prompt), 0).notes == (), kind
+
+
+def test_double_breasted_is_cut_with_two_rows_of_buttons_where_it_is_sewn():
+    for prompt in ("a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest"):
+        design = design_from_spec(parse_prompt(prompt), 0)
+        assert design.closure == "double_breasted" and design.buttons in (4, 6) and not design.open_front, prompt
 
 
 def test_every_detail_of_the_spec_is_checked():

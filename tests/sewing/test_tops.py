@@ -2,7 +2,8 @@
 checks on every one (one piece, its openings, angles, no self- or body intersections, stitches closed), and what
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
-tube, spaghetti straps over the shoulders, a shirt dress's placket and collar). Styles that need no sewing to show
+tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
+of buttons). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import numpy as np
@@ -27,6 +28,7 @@ PROMPTS = {
     "turtleneck": "a black turtleneck sweater",
     "camisole": "a white silk camisole",
     "shirt dress": "a blue shirt dress",
+    "double-breasted": "a navy double-breasted coat",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -34,8 +36,10 @@ OPENINGS = {
     "hoodie": ["arm_l", "arm_r", "hem", "hood"],
     "raglan": ["arm_l", "arm_r", "hem", "neck"], "turtleneck": ["arm_l", "arm_r", "hem", "neck"],
     "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
+    "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
 }
-KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress"}
+KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
+         "double-breasted": "coat"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -95,6 +99,30 @@ def test_a_sewn_top_passes_the_checks_with_its_openings(kind, sewn, body):
     for s in pattern_stitches(t.pattern, t.sewn.meshes):
         a, b = g.vertex_map[offsets[s.panel_a] + s.a], g.vertex_map[offsets[s.panel_b] + s.b]
         assert np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)) <= 1e-3
+
+
+@pytest.mark.slow
+def test_a_double_breasted_coat_is_closed_by_two_rows_of_buttons_on_its_overlap(sewn):
+    """The coat's fronts overlap by 10 cm (the placket strip, hem to neck: no ``front`` opening, as the checks
+    above say) and carry 4-6 buttons in two rows, each a disc proud of the cloth, the rows 6 cm apart across the
+    centre front of the settled coat (a single-breasted placket's one row is on its centre line)."""
+    _, t = sewn["double-breasted"]
+    assert t.metrics["design"]["closure"] == "double_breasted"
+    placket = t.pattern.panel("placket")
+    assert abs(np.ptp(placket.corners_m[:, 0]) - 0.10) < 1e-9
+    assert len(placket.buttons) == t.metrics["design"]["buttons"] in (4, 6)
+    mesh = t.sewn.meshes[t.pattern.panel_index("placket")]
+    centres = {}
+    for button, local in zip(placket.buttons, mesh.button_vertices):
+        ids = _welded(t, "placket", local)
+        off = _stand_off_m(t, ids, 0.025)
+        assert 0.6 * button.thickness_m < off < 1.6 * button.thickness_m, off
+        centres.setdefault(round(button.v_m, 4), []).append(t.sewn.garment.vertices_m[ids[0]])
+    assert len(centres) == len(placket.buttons) // 2
+    for pair in centres.values():
+        # the two buttons of a pair sit either side of the centre front, as far apart as they were cut
+        apart = np.linalg.norm(pair[0] - pair[1])
+        assert 0.045 < apart < 0.07 and pair[0][0] * pair[1][0] < 0, (apart, pair)
 
 
 @pytest.mark.slow

@@ -27,6 +27,13 @@ PLACKET_WIDTH_M = 0.032
 """A shirt's button stand (the two fronts' overlap)."""
 PLACKET_MESH_SCALE = 0.5
 """The placket is meshed at half the garment's edge length, so its buttons' rims have room."""
+DOUBLE_BREASTED_OVERLAP_M = 0.10
+"""A double-breasted front's overlap (10 cm: the placket strip on the centre front, a coat's
+is 10-15 cm; the strip stops at the neckline's point 5 cm off the centre, inside every neckline's half width)."""
+DOUBLE_BREASTED_ROW_U_M = 0.03
+"""Its two rows of buttons, this far either side of the centre front."""
+DOUBLE_BREASTED_SPAN_M = 0.3
+"""The rows run at most this far down from the top button (chest to waist, not to a coat's hem)."""
 POLO_PLACKET_M = 0.14
 """A polo's placket length below the neck."""
 ZIP_RIDGE_M = 0.003
@@ -40,10 +47,11 @@ def _neck_to(front: PatternPanel, u_cut_m: float):
 
 
 def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m: float | None = None,
-                   buttons: int = 0) -> tuple[PatternPanel, PatternPanel, PatternPanel]:
+                   buttons: int = 0, double_breasted: bool = False) -> tuple[PatternPanel, PatternPanel, PatternPanel]:
     """(front_p, placket, front_m): the fronts stop half the placket's width short of the centre front above
     ``bottom_y_m`` (the hem when None: a shirt) and are sewn to each other below it (a polo); ``buttons`` evenly
-    spaced on the placket's centre line."""
+    spaced on the placket's centre line, or, ``double_breasted``, half of them in each of two rows
+    ``DOUBLE_BREASTED_ROW_U_M`` off it, from the chest down at most ``DOUBLE_BREASTED_SPAN_M``."""
     whole = bodice_panel("front", cut, True)
     c = whole.corners_m
     w = 0.5 * width_m
@@ -78,12 +86,20 @@ def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m:
     p_corners += [(w, y_cut), (-w, y_cut)]
     p_labels += ["edge_p", "neck", "edge_m"]
     top, low = y_cut - 0.025, (y_hem + 0.09) if full else (y_pb + 0.02)
-    ys = np.linspace(top, low, buttons) if buttons > 1 else [top] * buttons
+    if double_breasted:
+        top = y_cut - 0.05
+        low = max(low, top - DOUBLE_BREASTED_SPAN_M)
+        rows = np.linspace(top, low, buttons // 2) if buttons > 2 else [top] * (buttons // 2)
+        at = [(u, float(y)) for y in rows for u in (-DOUBLE_BREASTED_ROW_U_M, DOUBLE_BREASTED_ROW_U_M)]
+    else:
+        at = [(0.0, float(y)) for y in (np.linspace(top, low, buttons) if buttons > 1 else [top] * buttons)]
     # a polo's placket starts above the armholes: its rows take their width from its own lowest row
     placket = panel("placket", p_corners, p_labels,
                     Placement("torso", dict(params, arc=(mid + half_arc, mid - half_arc),
                                             top_v_m=max(params["top_v_m"], y_pb))))
-    placket = replace(placket, buttons=tuple(Button(0.0, float(y)) for y in ys), mesh_scale=PLACKET_MESH_SCALE)
+    # a wide double-breasted strip has room for its rims at the garment's own edge length
+    placket = replace(placket, buttons=tuple(Button(u, y) for u, y in at),
+                      mesh_scale=1.0 if double_breasted else PLACKET_MESH_SCALE)
     return front_p, placket, front_m
 
 

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from pipeline.pattern.library.closures import POLO_PLACKET_M, placket_fronts, placket_stitches, zip_stitch
+from pipeline.pattern.library.closures import (
+    DOUBLE_BREASTED_OVERLAP_M, PLACKET_WIDTH_M, POLO_PLACKET_M, placket_fronts, placket_stitches, zip_stitch,
+)
 from pipeline.pattern.library.collars import COLLARS, collar_panel, collar_stitches
 from pipeline.pattern.library.common import relabel
 from pipeline.pattern.library.garments import NECK
@@ -25,7 +27,8 @@ from pipeline.pattern.model import Pattern, PatternPanel
 @dataclass(frozen=True)
 class TopComponents:
     closure: str = "none"
-    """``none`` (a pullover front), ``open``, ``buttons`` (full placket), ``half_placket`` (polo), ``zip``."""
+    """``none`` (a pullover front), ``open``, ``buttons`` (full placket), ``half_placket`` (polo), ``zip``,
+    ``double_breasted`` (a 10 cm overlap, two rows of buttons)."""
     buttons: int = 0
     collar: str = "none"
     """``none`` or a style of pipeline.pattern.library.collars.COLLARS."""
@@ -74,11 +77,13 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
     back = cut_bodice("back", bodice, False)
     stitches = []
     placket = None
-    if parts.closure in ("buttons", "half_placket"):
+    if parts.closure in ("buttons", "half_placket", "double_breasted"):
         bottom = None
         if parts.closure == "half_placket":
             bottom = bodice.neck_y_m - bodice.front_neck_drop_m - POLO_PLACKET_M
-        front_l, placket, front_r = placket_fronts(bodice, bottom_y_m=bottom, buttons=parts.buttons)
+        double = parts.closure == "double_breasted"
+        front_l, placket, front_r = placket_fronts(
+            bodice, DOUBLE_BREASTED_OVERLAP_M if double else PLACKET_WIDTH_M, bottom, parts.buttons, double)
         stitches += placket_stitches(front_l, placket, front_r)
         fronts: tuple = (front_l, front_r)
     elif parts.closure in ("open", "zip"):
