@@ -69,6 +69,11 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
             pattern = dressed_top_pattern(design.kind, bodice, sleeve, parts, body, rng)
         else:
             pattern = top_pattern(design.kind, bodice, sleeve, design.open_front)
+        if design.pockets == "chest":
+            from pipeline.pattern.library.pockets import chest_pocket
+
+            panels, stitches = chest_pocket(pattern.panels, pattern.stitches, bodice.armpit_seam_y_m)
+            pattern = replace(pattern, panels=panels, stitches=stitches)
     return replace(pattern, design=design.to_dict(), measurements=measurements_used(body))
 
 

@@ -67,12 +67,14 @@ SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathe
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
 STRAPS = ("none", "bib", "spaghetti")
 PLEAT_KINDS = ("knife", "box")
-POCKETS = ("none", "patch", "jeans", "cargo")
+POCKETS = ("none", "patch", "jeans", "cargo", "chest")
 CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
 COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
 """``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
 SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
 DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
+CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
+"""Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
 """Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
 
 _WORDS = {
@@ -93,7 +95,7 @@ _WORDS = {
     "flared": r"\b(flare|flared|bootcut|bell[- ]bottom)s?\b",
     "jeans": r"\b(jeans|five[- ]pocket)\b",
     "cargo": r"\bcargos?\b",
-    "pockets": r"\bpockets?\b",
+    "kangaroo": r"\b(kangaroo|pouch|muff)[- ]pockets?\b",
     "circle": r"\b(full[- ])?circle\b",
     "half_circle": r"\b(half|semi)[- ]circle\b",
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
@@ -165,7 +167,8 @@ class GarmentDesign:
     pockets: str = "none"
     """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
     ``jeans`` (pointed patch back pockets, scoop front pockets over a facing panel, and a back yoke) or ``cargo``
-    (back pockets and a flapped cargo pocket on the side of each thigh)."""
+    (back pockets and a flapped cargo pocket on the side of each thigh); on shirts, t-shirts, long-sleeve shirts and
+    polos ``chest`` (one 11 x 13 cm patch pocket on the left chest, its mouth 3 cm above the armhole's foot)."""
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
@@ -315,7 +318,7 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         kind = "shorts" if spec.category == "shorts" else {"wide": "wide-leg trousers", "slim": "slim trousers",
                                                             "flared": "flared trousers"}.get(legs, "trousers")
         pockets = "cargo" if _said(prompt, "cargo") else "jeans" if _said(prompt, "jeans") else (
-            "patch" if "pockets" in spec.details or _said(prompt, "pockets") else "none")
+            "patch" if "pockets" in spec.details else "none")
         if pockets == "cargo" and spec.category == "shorts":
             notes.append("cargo: shorts get patch back pockets; the leg is too short for a flapped cargo pocket")
             pockets = "patch"
@@ -355,8 +358,11 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
                          "are cut on tank tops and sleeveless dresses)")
     if parts["closure"] != "none":
         open_front = False
+    # a pouch pocket is no patch on the chest: the kangaroo pocket stays a note (pipeline.pattern.unbuilt)
+    wants_pocket = "pockets" in spec.details and not _said(prompt, "kangaroo")
+    pockets = "chest" if kind in CHEST_POCKET_KINDS and straps == "none" and wants_pocket else "none"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
-                         notes=tuple(notes), **common, **parts)
+                         pockets=pockets, notes=tuple(notes), **common, **parts)
 
 
 
@@ -401,7 +407,7 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
     legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
     flare = {"slim": rng.uniform("flare", -0.35, -0.25), "straight": rng.uniform("flare", -0.15, -0.05),
              "wide": rng.uniform("flare", 0.15, 0.35), "flared": rng.uniform("flare", 0.3, 0.5)}[legs]
-    pockets = "patch" if (overalls or "pockets" in spec.details or _said(prompt, "pockets")) else "none"
+    pockets = "patch" if (overalls or "pockets" in spec.details) else "none"
     if overalls:
         common = dict(common, neckline="square")
     return GarmentDesign(kind="overalls" if overalls else "jumpsuit", sleeve=sleeve, legs=legs, ease_m=ease,

@@ -21,6 +21,7 @@ from pipeline.parse.spec import GarmentSpec
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
 
+POCKETS_SEWN = "pockets are sewn on trousers, shorts, jumpsuits, overalls and the chests of shirts, t-shirts and polos"
 _NEGATION = re.compile(r"\b(no|without|not|minus)\s+(a\s+|an\s+|any\s+|the\s+)?$")
 
 
@@ -81,10 +82,10 @@ FEATURES: tuple[Feature, ...] = (
     Feature("halter", _never, lambda d: f"a halter neckline is not built; {_the(d)} cut with a {d.neckline} neckline "
             f"and {_shoulders(d)}", words=r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b"),
     Feature("kangaroo pocket", _never, lambda d: f"{_the(d)} sewn without it, its front plain (a pouch pocket is not "
-            "built; pockets are sewn on trousers, shorts, jumpsuits and overalls)",
+            f"built; {POCKETS_SEWN})",
             words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),
-    Feature("pockets", lambda d: d.pockets != "none", lambda d: f"{_the(d)} sewn without pockets (pockets are sewn "
-            "on trousers, shorts, jumpsuits and overalls)", detail="pockets", said_by=("cargo", "kangaroo")),
+    Feature("pockets", lambda d: d.pockets != "none", lambda d: f"{_the(d)} sewn without pockets ({POCKETS_SEWN})",
+            detail="pockets", said_by=("cargo", "kangaroo")),
     Feature("ruffles", lambda d: d.kind == "tiered skirt", lambda d: f"not sewn (no ruffle or flounce panel): "
             f"{_the(d)} plain; the embedded guide paints ruffles on it", detail="ruffles"),
     Feature("wrap", lambda d: d.skirt == "wrap" and d.category == "skirt", lambda d: f"{_the(d)} sewn closed, with "

@@ -1,7 +1,7 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
 (the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
-on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests now are), or refused by the
-prompt, makes no note."""
+on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests, and a pocket on a shirt's
+chest, now are), or refused by the prompt, makes no note."""
 
 from __future__ import annotations
 
@@ -26,7 +26,8 @@ DROPPED = {
     "a red wrap dress": ("wrap", "dress is sewn closed, with a closed pullover front"),
     "a double-breasted shirt": ("double-breasted", "shirt is sewn with a button placket with"),
     "a double-breasted cardigan": ("double-breasted", "cardigan is sewn with an open front"),
-    "a white shirt with a chest pocket": ("pockets", "shirt is sewn without pockets"),
+    "a white blouse with pockets": ("pockets", "blouse is sewn without pockets"),
+    "a floral dress with pockets": ("pockets", "dress is sewn without pockets"),
     "a tie-front blouse": ("tie-front", "blouse is sewn without the tie, with a closed pullover front"),
     "a tie-front shirt": ("tie-front", "with a button placket with"),
     "a belted trench coat": ("belt", "the coat has none"),
@@ -53,6 +54,7 @@ def test_the_notes_reach_spec_json(tmp_path):
     "a hoodie with no hood", "a shirt without pockets", "a hoodie without a kangaroo pocket", "a zip-up hoodie",
     "a red denim mini skirt with pleats", "a skirt with a drawstring waist", "a green sweatshirt",
     "a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest",
+    "a white shirt with a chest pocket", "a blue t-shirt with a pocket",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)
@@ -68,6 +70,15 @@ def test_double_breasted_is_cut_with_two_rows_of_buttons_where_it_is_sewn():
     for prompt in ("a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest"):
         design = design_from_spec(parse_prompt(prompt), 0)
         assert design.closure == "double_breasted" and design.buttons in (4, 6) and not design.open_front, prompt
+
+
+def test_a_pocket_is_sewn_on_a_shirt_s_chest_and_not_where_the_prompt_refuses_it():
+    for prompt in ("a white shirt with a chest pocket", "a blue t-shirt with a pocket", "a navy polo with a pocket"):
+        assert design_from_spec(parse_prompt(prompt), 0).pockets == "chest", prompt
+    # "without pockets" was read as asking for them (the word matched, the parser's refusal unseen)
+    for prompt in ("khaki trousers without pockets", "a shirt without pockets", "a jumpsuit with no pockets"):
+        assert design_from_spec(parse_prompt(prompt), 0).pockets == "none", prompt
+    assert design_from_spec(parse_prompt("a grey hoodie with a kangaroo pocket"), 0).pockets == "none"
 
 
 def test_every_detail_of_the_spec_is_checked():

@@ -3,7 +3,7 @@ checks on every one (one piece, its openings, angles, no self- or body intersect
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
 tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
-of buttons). Styles that need no sewing to show
+of buttons, a t-shirt's chest pocket). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import numpy as np
@@ -29,6 +29,7 @@ PROMPTS = {
     "camisole": "a white silk camisole",
     "shirt dress": "a blue shirt dress",
     "double-breasted": "a navy double-breasted coat",
+    "chest pocket": "a blue t-shirt with a pocket",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -37,9 +38,10 @@ OPENINGS = {
     "raglan": ["arm_l", "arm_r", "hem", "neck"], "turtleneck": ["arm_l", "arm_r", "hem", "neck"],
     "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
     "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
+    "chest pocket": ["arm_l", "arm_r", "hem", "neck", "pocket_chest"],
 }
 KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
-         "double-breasted": "coat"}
+         "double-breasted": "coat", "chest pocket": "t-shirt"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -123,6 +125,25 @@ def test_a_double_breasted_coat_is_closed_by_two_rows_of_buttons_on_its_overlap(
         # the two buttons of a pair sit either side of the centre front, as far apart as they were cut
         apart = np.linalg.norm(pair[0] - pair[1])
         assert 0.045 < apart < 0.07 and pair[0][0] * pair[1][0] < 0, (apart, pair)
+
+
+@pytest.mark.slow
+def test_a_chest_pocket_is_a_layer_on_the_left_chest_with_its_mouth_at_the_top(sewn, body):
+    """The t-shirt's pocket is its own meshed panel sewn onto the front: on the body's left (+X) front (+Z) at the
+    chest, a layer of cloth over the front it is sewn to, its mouth the opening ``pocket_chest`` along its top."""
+    _, t = sewn["chest pocket"]
+    v, g = t.vertices, t.sewn.garment
+    pocket = g.panel_id == t.pattern.panel_index("pocket_chest")
+    assert pocket.sum() >= 20, "a pocket is a meshed panel, not paint"
+    centre = v[pocket].mean(axis=0)
+    heights = body.measurements.heights_m
+    assert centre[0] > 0.04 and centre[2] > 0.0 and heights["armpit"] - 0.1 < centre[1] < heights["shoulder"], centre
+    d = body.distance_query().signed_distance(v)
+    under = (g.panel_id == t.pattern.panel_index("front")) & (np.linalg.norm(v - centre, axis=1) < 0.05)
+    gap = np.median(d[pocket]) - np.median(d[under])
+    assert 0.001 < gap < 0.03, f"the pocket is {gap * 1000:.1f} mm over the front"
+    mouth = next(o for o in t.openings if o.label == "pocket_chest")
+    assert v[mouth.loop, 1].mean() > centre[1] + 0.04
 
 
 @pytest.mark.slow

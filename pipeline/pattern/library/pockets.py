@@ -1,6 +1,7 @@
 """Pockets as their own panels sewn onto the inside of a host panel: the patch pocket (three sides stitched, the
-top open), the jeans back pocket (a pointed patch) and the cargo pocket (a larger patch with a flap sewn above
-its mouth). Each is drawn in its host's pattern space, so it lands on the host where its outline says (see
+top open; on trousers' backs and a shirt's chest), the jeans back pocket (a pointed patch) and the cargo pocket (a
+larger patch with a flap sewn above its mouth). Each is drawn in its host's pattern space, so it lands on the host
+where its outline says (see
 ``SewnOnSite`` and ``pipeline.pattern.place.place_on_host``); its open edge is the opening ``pocket_<name>``.
 """
 
@@ -90,6 +91,27 @@ CARGO_OUTSEAM_MARGIN_M = 0.02
 1.5 cm inside the panel's edge: a stitch line may not touch its host's outline)."""
 POCKET_BELOW_TOP_M = 0.065
 """A back pocket's mouth below the panel's top (the waistband seam)."""
+
+
+CHEST_POCKET_M = (0.11, 0.13)
+"""A shirt's chest pocket, width and height."""
+CHEST_POCKET_CENTRE_U_M = 0.095
+"""Its centre, this far from the centre front on the body's left (a placket's edge is 1.6 cm off the centre)."""
+CHEST_POCKET_ABOVE_ARMHOLE_M = 0.03
+"""Its mouth, this far above the height where the side seam meets the armhole."""
+
+
+def chest_pocket(panels: Sequence[PatternPanel], stitches: Sequence[PatternStitch], armpit_seam_y_m: float
+                 ) -> tuple[tuple[PatternPanel, ...], tuple[PatternStitch, ...]]:
+    """A top's panels with a patch pocket sewn onto the left chest of its front (``front_l`` of a top with a
+    placket or an opening, else ``front``): the opening ``pocket_chest``."""
+    by_name = {p.name: p for p in panels}
+    host = by_name["front_l"] if "front_l" in by_name else by_name["front"]
+    width, height = CHEST_POCKET_M
+    host, pocket, sts = patch_pocket(host, "chest", CHEST_POCKET_CENTRE_U_M,
+                                     armpit_seam_y_m + CHEST_POCKET_ABOVE_ARMHOLE_M, width, height)
+    by_name[host.name] = host
+    return tuple(by_name[p.name] for p in panels) + (pocket,), tuple(stitches) + sts
 
 
 def trouser_pockets(panels: Sequence[PatternPanel], stitches: Sequence[PatternStitch], style: str, crotch_y_m: float,
