@@ -142,8 +142,14 @@ def test_a_chest_pocket_is_a_layer_on_the_left_chest_with_its_mouth_at_the_top(s
     under = (g.panel_id == t.pattern.panel_index("front")) & (np.linalg.norm(v - centre, axis=1) < 0.05)
     gap = np.median(d[pocket]) - np.median(d[under])
     assert 0.001 < gap < 0.03, f"the pocket is {gap * 1000:.1f} mm over the front"
+    # the mouth's loop runs along the pocket's open top (and round it, as a patch pocket's does: tests/sewing's
+    # trousers' pockets), the top 4 cm or more above the pocket's middle
     mouth = next(o for o in t.openings if o.label == "pocket_chest")
-    assert v[mouth.loop, 1].mean() > centre[1] + 0.04
+    panel, mesh = t.pattern.panel("pocket_chest"), t.sewn.meshes[t.pattern.panel_index("pocket_chest")]
+    top = np.concatenate([_welded(t, "pocket_chest", mesh.edge_vertices[k])
+                          for k in panel.placement.params["open_edges"]])
+    assert set(top.tolist()) <= set(np.asarray(mouth.loop).tolist())
+    assert v[top, 1].min() > centre[1] + 0.04, (v[top, 1].min(), centre[1])
 
 
 @pytest.mark.slow
