@@ -1,14 +1,19 @@
 """The design: what the prompt asks of the garment's construction (kind, components and their parameters), read
 from the spec and the prompt's words, with the seed's variation. The cut (metres on a body) comes from it in
-``pipeline.pattern.cut``; spec.json keeps the design as ``design``.
+``pipeline.pattern.cut``. The parse stage fills it and spec.json keeps it as ``design``
+(``pipeline.pattern.design_record``); the template stage cuts what spec.json says.
 """
 
 from __future__ import annotations
 
+import math
 import re
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
 
-from pipeline.parse.spec import GarmentSpec
+from pipeline.errors import InvalidInput
+from pipeline.parse.spec import CATEGORIES, FITS, GARMENT_LENGTHS, SLEEVE_LENGTHS, GarmentSpec
 from pipeline.template.params import SeedVariation
 
 KINDS: tuple[str, ...] = (
@@ -60,6 +65,17 @@ KIND_EXAMPLES: dict[str, str] = {
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
 SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered", "wrap")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
+STRAPS = ("none", "bib", "spaghetti")
+PLEAT_KINDS = ("knife", "box")
+POCKETS = ("none", "patch", "jeans", "cargo", "chest")
+CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
+COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
+"""``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
+SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
+DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
+CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
+"""Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
+"""Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
 
 _WORDS = {
     "cardigan": r"\bcardigans?\b",
@@ -79,7 +95,7 @@ _WORDS = {
     "flared": r"\b(flare|flared|bootcut|bell[- ]bottom)s?\b",
     "jeans": r"\b(jeans|five[- ]pocket)\b",
     "cargo": r"\bcargos?\b",
-    "pockets": r"\bpockets?\b",
+    "kangaroo": r"\b(kangaroo|pouch|muff)[- ]pockets?\b",
     "circle": r"\b(full[- ])?circle\b",
     "half_circle": r"\b(half|semi)[- ]circle\b",
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
@@ -96,6 +112,7 @@ _WORDS = {
     "hood": r"\bhood(s|ed|ie|ies|y)?\b",
     "zip": r"\b(zip|zips|zipped|zipper|zip[- ]up|zip[- ]front)\b",
     "buttons": r"\bbutton(s|ed)?\b",
+    "double_breasted": r"\bdouble[- ]?breasted\b",
     "collar": r"\bcollar(s|ed)?\b",
     "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up)",
     "turtleneck": r"\b(turtle|roll|mock|funnel)[- ]?necks?\b",
@@ -150,11 +167,14 @@ class GarmentDesign:
     pockets: str = "none"
     """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
     ``jeans`` (pointed patch back pockets, scoop front pockets over a facing panel, and a back yoke) or ``cargo``
-    (back pockets and a flapped cargo pocket on the side of each thigh)."""
+    (back pockets and a flapped cargo pocket on the side of each thigh); on shirts, t-shirts, long-sleeve shirts and
+    polos ``chest`` (one 11 x 13 cm patch pocket on the left chest, its mouth 3 cm above the armhole's foot)."""
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
-    first 14 cm) or ``zip`` (the fronts sewn at the centre, the seam standing out as teeth)."""
+    first 14 cm), ``zip`` (the fronts sewn at the centre, the seam standing out as teeth) or ``double_breasted``
+    (jackets, coats, vests: a 10 cm overlap as the placket, hem to neck, two rows of buttons from the chest
+    down)."""
     buttons: int = 0
     """Buttons on the placket (real discs in the mesh, 3 mm proud)."""
     collar: str = "none"
@@ -175,6 +195,64 @@ class GarmentDesign:
         out["notes"] = list(self.notes)
         return out
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "design") -> "GarmentDesign":
+        """The design ``to_dict`` wrote, every field checked: a missing, unknown, ill-typed or out-of-vocabulary
+        field raises InvalidInput naming it as ``<where>.<field>`` (a design is only ever written whole, so a
+        missing field is a damaged file, not an older one)."""
+        if not isinstance(data, Mapping):
+            raise InvalidInput(f"{where}: expected a JSON object, got {type(data).__name__}", field=where)
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise InvalidInput(f"{where}: unknown field(s) {', '.join(map(str, unknown))}", field=where)
+        values = {}
+        for f in fields(cls):
+            name = f"{where}.{f.name}"
+            if f.name not in data:
+                raise InvalidInput(f"{name}: missing", field=name)
+            values[f.name] = _checked_value(name, str(f.type), data[f.name], _VOCABULARIES.get(f.name))
+        return cls(**values)
+
+
+_VOCABULARIES: dict[str, tuple[str, ...]] = {
+    "kind": KINDS, "category": CATEGORIES, "fit": FITS, "length": GARMENT_LENGTHS, "sleeve": SLEEVE_LENGTHS,
+    "neckline": NECKLINES, "skirt": SKIRT_SHAPES, "straps": STRAPS, "pleat_kind": PLEAT_KINDS, "legs": LEG_SHAPES,
+    "pockets": POCKETS, "closure": CLOSURES, "collar": COLLAR_STYLES, "sleeve_style": SLEEVE_STYLES,
+}
+"""The closed vocabularies of GarmentDesign's text fields (the pattern library branches on these values)."""
+
+
+def _checked_value(name: str, annotation: str, value: Any, vocabulary: tuple[str, ...] | None) -> Any:
+    """``value`` as the field annotated ``annotation`` holds it, or InvalidInput naming ``name``."""
+    def refuse(expected: str) -> InvalidInput:
+        return InvalidInput(f"{name}: expected {expected}, got {value!r}", field=name)
+
+    if annotation == "str":
+        if not isinstance(value, str):
+            raise refuse("text")
+        if vocabulary is not None and value not in vocabulary:
+            raise refuse(f"one of {', '.join(vocabulary)}")
+        return value
+    if annotation == "bool":
+        if not isinstance(value, bool):
+            raise refuse("true or false")
+        return value
+    # JSON has no bool/int distinction that Python keeps apart from numbers: true is refused as a number
+    if annotation == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise refuse("a whole number >= 0")
+        return value
+    if annotation == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise refuse("a finite number")
+        return float(value)
+    if annotation == "tuple[str, ...]":
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise refuse("a list of text")
+        return tuple(value)
+    raise TypeError(f"{name}: no check for a field annotated {annotation}")  # a new field needs its check here
+
 
 def has_pattern(spec: GarmentSpec) -> bool:
     """Whether the pattern library sews this spec's category (every category the parser gives, since
@@ -183,7 +261,16 @@ def has_pattern(spec: GarmentSpec) -> bool:
 
 
 def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
-    """The design a prompt asks for; ``seed`` varies ease, pleat count and flare within the words' meaning."""
+    """The design a prompt asks for; ``seed`` varies ease, pleat count and flare within the words' meaning. Every
+    feature the prompt names that the design does not sew is said in its notes (``pipeline.pattern.unbuilt``)."""
+    from pipeline.pattern.unbuilt import unbuilt_notes
+
+    design = _design(spec, seed)
+    extra = unbuilt_notes(spec, design)
+    return replace(design, notes=design.notes + extra) if extra else design
+
+
+def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     rng = SeedVariation(seed, "design|" + spec.category)
     prompt, notes = spec.prompt, []
     fit_ease = {"tight": (0.03, 0.06), "regular": (0.08, 0.13), "loose": (0.16, 0.24)}[spec.fit]
@@ -231,7 +318,7 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
         kind = "shorts" if spec.category == "shorts" else {"wide": "wide-leg trousers", "slim": "slim trousers",
                                                             "flared": "flared trousers"}.get(legs, "trousers")
         pockets = "cargo" if _said(prompt, "cargo") else "jeans" if _said(prompt, "jeans") else (
-            "patch" if "pockets" in spec.details or _said(prompt, "pockets") else "none")
+            "patch" if "pockets" in spec.details else "none")
         if pockets == "cargo" and spec.category == "shorts":
             notes.append("cargo: shorts get patch back pockets; the leg is too short for a flapped cargo pocket")
             pockets = "patch"
@@ -271,8 +358,11 @@ def design_from_spec(spec: GarmentSpec, seed: int) -> GarmentDesign:
                          "are cut on tank tops and sleeveless dresses)")
     if parts["closure"] != "none":
         open_front = False
+    # a pouch pocket is no patch on the chest: the kangaroo pocket stays a note (pipeline.pattern.unbuilt)
+    wants_pocket = "pockets" in spec.details and not _said(prompt, "kangaroo")
+    pockets = "chest" if kind in CHEST_POCKET_KINDS and straps == "none" and wants_pocket else "none"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
-                         notes=tuple(notes), **common, **parts)
+                         pockets=pockets, notes=tuple(notes), **common, **parts)
 
 
 
@@ -317,7 +407,7 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
     legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
     flare = {"slim": rng.uniform("flare", -0.35, -0.25), "straight": rng.uniform("flare", -0.15, -0.05),
              "wide": rng.uniform("flare", 0.15, 0.35), "flared": rng.uniform("flare", 0.3, 0.5)}[legs]
-    pockets = "patch" if (overalls or "pockets" in spec.details or _said(prompt, "pockets")) else "none"
+    pockets = "patch" if (overalls or "pockets" in spec.details) else "none"
     if overalls:
         common = dict(common, neckline="square")
     return GarmentDesign(kind="overalls" if overalls else "jumpsuit", sleeve=sleeve, legs=legs, ease_m=ease,
@@ -379,7 +469,10 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
     # the parser's details, not the bare word: it has already read "a hoodie with no hood"
     hood = "hood" in spec.details
     closure, buttons = "none", 0
-    if kind == "shirt" or (kind == "vest" and not open_front):
+    if kind in DOUBLE_BREASTED_KINDS and _said(prompt, "double_breasted"):
+        # overlapping fronts, buttoned in two rows of 2-3
+        closure, buttons = "double_breasted", 2 * int(round(rng.uniform("buttons", 2.0, 3.0)))
+    elif kind == "shirt" or (kind == "vest" and not open_front):
         closure, buttons = "buttons", int(round(rng.uniform("buttons", 6.0, 8.0) if kind == "shirt" else
                                                 rng.uniform("buttons", 4.0, 5.0)))
     elif kind == "polo":

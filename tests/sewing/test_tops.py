@@ -2,7 +2,8 @@
 checks on every one (one piece, its openings, angles, no self- or body intersections, stitches closed), and what
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
-tube, spaghetti straps over the shoulders, a shirt dress's placket and collar). Styles that need no sewing to show
+tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
+of buttons, a t-shirt's chest pocket). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import numpy as np
@@ -27,6 +28,8 @@ PROMPTS = {
     "turtleneck": "a black turtleneck sweater",
     "camisole": "a white silk camisole",
     "shirt dress": "a blue shirt dress",
+    "double-breasted": "a navy double-breasted coat",
+    "chest pocket": "a blue t-shirt with a pocket",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -34,8 +37,11 @@ OPENINGS = {
     "hoodie": ["arm_l", "arm_r", "hem", "hood"],
     "raglan": ["arm_l", "arm_r", "hem", "neck"], "turtleneck": ["arm_l", "arm_r", "hem", "neck"],
     "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
+    "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
+    "chest pocket": ["arm_l", "arm_r", "hem", "neck", "pocket_chest"],
 }
-KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress"}
+KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
+         "double-breasted": "coat", "chest pocket": "t-shirt"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -95,6 +101,55 @@ def test_a_sewn_top_passes_the_checks_with_its_openings(kind, sewn, body):
     for s in pattern_stitches(t.pattern, t.sewn.meshes):
         a, b = g.vertex_map[offsets[s.panel_a] + s.a], g.vertex_map[offsets[s.panel_b] + s.b]
         assert np.max(np.linalg.norm(g.vertices_m[a] - g.vertices_m[b], axis=1)) <= 1e-3
+
+
+@pytest.mark.slow
+def test_a_double_breasted_coat_is_closed_by_two_rows_of_buttons_on_its_overlap(sewn):
+    """The coat's fronts overlap by 10 cm (the placket strip, hem to neck: no ``front`` opening, as the checks
+    above say) and carry 4-6 buttons in two rows, each a disc proud of the cloth, the rows 6 cm apart across the
+    centre front of the settled coat (a single-breasted placket's one row is on its centre line)."""
+    _, t = sewn["double-breasted"]
+    assert t.metrics["design"]["closure"] == "double_breasted"
+    placket = t.pattern.panel("placket")
+    assert abs(np.ptp(placket.corners_m[:, 0]) - 0.10) < 1e-9
+    assert len(placket.buttons) == t.metrics["design"]["buttons"] in (4, 6)
+    mesh = t.sewn.meshes[t.pattern.panel_index("placket")]
+    centres = {}
+    for button, local in zip(placket.buttons, mesh.button_vertices):
+        ids = _welded(t, "placket", local)
+        off = _stand_off_m(t, ids, 0.025)
+        assert 0.6 * button.thickness_m < off < 1.6 * button.thickness_m, off
+        centres.setdefault(round(button.v_m, 4), []).append(t.sewn.garment.vertices_m[ids[0]])
+    assert len(centres) == len(placket.buttons) // 2
+    for pair in centres.values():
+        # the two buttons of a pair sit either side of the centre front, as far apart as they were cut
+        apart = np.linalg.norm(pair[0] - pair[1])
+        assert 0.045 < apart < 0.07 and pair[0][0] * pair[1][0] < 0, (apart, pair)
+
+
+@pytest.mark.slow
+def test_a_chest_pocket_is_a_layer_on_the_left_chest_with_its_mouth_at_the_top(sewn, body):
+    """The t-shirt's pocket is its own meshed panel sewn onto the front: on the body's left (+X) front (+Z) at the
+    chest, a layer of cloth over the front it is sewn to, its mouth the opening ``pocket_chest`` along its top."""
+    _, t = sewn["chest pocket"]
+    v, g = t.vertices, t.sewn.garment
+    pocket = g.panel_id == t.pattern.panel_index("pocket_chest")
+    assert pocket.sum() >= 20, "a pocket is a meshed panel, not paint"
+    centre = v[pocket].mean(axis=0)
+    heights = body.measurements.heights_m
+    assert centre[0] > 0.04 and centre[2] > 0.0 and heights["armpit"] - 0.1 < centre[1] < heights["shoulder"], centre
+    d = body.distance_query().signed_distance(v)
+    under = (g.panel_id == t.pattern.panel_index("front")) & (np.linalg.norm(v - centre, axis=1) < 0.05)
+    gap = np.median(d[pocket]) - np.median(d[under])
+    assert 0.001 < gap < 0.03, f"the pocket is {gap * 1000:.1f} mm over the front"
+    # the mouth's loop runs along the pocket's open top (and round it, as a patch pocket's does: tests/sewing's
+    # trousers' pockets), the top 4 cm or more above the pocket's middle
+    mouth = next(o for o in t.openings if o.label == "pocket_chest")
+    panel, mesh = t.pattern.panel("pocket_chest"), t.sewn.meshes[t.pattern.panel_index("pocket_chest")]
+    top = np.concatenate([_welded(t, "pocket_chest", mesh.edge_vertices[k])
+                          for k in panel.placement.params["open_edges"]])
+    assert set(top.tolist()) <= set(np.asarray(mouth.loop).tolist())
+    assert v[top, 1].min() > centre[1] + 0.04, (v[top, 1].min(), centre[1])
 
 
 @pytest.mark.slow
