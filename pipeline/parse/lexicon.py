@@ -71,6 +71,11 @@ GARMENT_WORDS: dict[str, GarmentWord] = {
     "tank": GarmentWord("tank top", sleeve_length="none"),
     "tank top": GarmentWord("tank top", sleeve_length="none"),
     "vest top": GarmentWord("tank top", sleeve_length="none"),
+    # a waistcoat is sewn as the tank top's bodice made a vest (pipeline.pattern.design); without these words the
+    # sentence model read "a double-breasted waistcoat" as a skirt and "a black waistcoat" as a long-sleeve shirt
+    "vest": GarmentWord("tank top", sleeve_length="none"),
+    "waistcoat": GarmentWord("tank top", sleeve_length="none"),
+    "gilet": GarmentWord("tank top", sleeve_length="none"),
     "singlet": GarmentWord("tank top", sleeve_length="none"),
     "muscle tee": GarmentWord("tank top", sleeve_length="none"),
     "camisole": GarmentWord("tank top", material="silk", sleeve_length="none", details=("straps",)),

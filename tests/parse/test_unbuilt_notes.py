@@ -84,3 +84,15 @@ def test_a_pocket_is_sewn_on_a_shirt_s_chest_and_not_where_the_prompt_refuses_it
 def test_every_detail_of_the_spec_is_checked():
     # seams: every sewn garment has them
     assert {f.detail for f in FEATURES if f.detail} == set(DETAILS) - {"seams"}
+
+
+@pytest.mark.parametrize("prompt, closure", [("a double-breasted waistcoat", "double_breasted"),
+                                             ("a black waistcoat", "buttons"), ("a denim gilet", "buttons")])
+def test_a_waistcoat_or_gilet_is_sewn_as_a_vest(prompt, closure):
+    from pipeline.parse.parser import read_prompt
+    from pipeline.pattern.design import design_from_spec
+
+    reading = read_prompt(prompt)
+    assert reading.category_source == "lexicon"  # the sentence model read the first as a skirt
+    design = design_from_spec(reading.spec, 0)
+    assert (design.kind, design.closure) == ("vest", closure)
