@@ -25,6 +25,15 @@ NO_WRAP_M = 1.0e3
 
 
 @dataclass(frozen=True)
+class SewnButtons:
+    """The pattern's buttons: ``panel [B]`` (index), ``uv_m [B, 2]`` (centre, pattern metres), ``radius_m [B]``."""
+
+    panel: np.ndarray
+    uv_m: np.ndarray
+    radius_m: np.ndarray
+
+
+@dataclass(frozen=True)
 class PanelChart:
     """``uv(points)``: pattern metres at surface points, by projection onto the nearest template triangle."""
 
@@ -32,6 +41,10 @@ class PanelChart:
     faces: np.ndarray
     face_uv_m: np.ndarray
     """``[F, 3, 2]`` pattern coordinates of each face corner."""
+    face_panel: np.ndarray | None = None
+    """``[F]`` the panel each face was cut from (with ``buttons``: which panel's buttons a point may be on)."""
+    buttons: SewnButtons | None = None
+    """Where the pattern sews its buttons, or None."""
     _tree: cKDTree = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -45,6 +58,21 @@ class PanelChart:
 
     def snap_period(self, period_m: float) -> float:
         return period_m
+
+    def button_rim_distance_m(self, points: np.ndarray) -> np.ndarray:
+        """``[N]`` distance (pattern metres) from each point to the rim of the nearest button sewn on its own panel:
+        negative on the button, +inf where the point's panel has none (or the chart knows no buttons)."""
+        out = np.full(len(points), np.inf)
+        if self.buttons is None or self.face_panel is None or len(self.buttons.panel) == 0:
+            return out
+        face, uv = self.project(points)
+        panel = self.face_panel[face]
+        for b in range(len(self.buttons.panel)):
+            on = panel == self.buttons.panel[b]
+            if on.any():
+                rim = np.linalg.norm(uv[on] - self.buttons.uv_m[b], axis=1) - self.buttons.radius_m[b]
+                out[on] = np.minimum(out[on], rim)
+        return out
 
     def uv(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``u`` across the grain and ``v`` along it, metres, for ``points [N, 3]``."""
@@ -110,7 +138,11 @@ def load_panel_chart(path, vertices_m: np.ndarray, faces: np.ndarray) -> PanelCh
     path = Path(path)
     if not path.is_file():
         return None
-    face_uv_m = np.load(path)["face_uv_m"].astype(np.float64)
-    if face_uv_m.shape != (len(faces), 3, 2):
-        return None
-    return PanelChart(np.asarray(vertices_m, np.float64), np.asarray(faces, np.int64), face_uv_m)
+    with np.load(path) as data:
+        face_uv_m = data["face_uv_m"].astype(np.float64)
+        if face_uv_m.shape != (len(faces), 3, 2):
+            return None
+        face_panel = data["face_panel"].astype(np.int64) if "face_panel" in data else None
+        buttons = (SewnButtons(data["button_panel"].astype(np.int64), data["button_uv_m"].astype(np.float64),
+                               data["button_radius_m"].astype(np.float64)) if "button_panel" in data else None)
+    return PanelChart(np.asarray(vertices_m, np.float64), np.asarray(faces, np.int64), face_uv_m, face_panel, buttons)

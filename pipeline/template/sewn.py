@@ -131,8 +131,13 @@ def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
     # template.ply's faces may be the sewn faces wound the other way (orient_outwards): the corners' pattern
     # coordinates follow their corners
     face_uv_m = g.face_uv_m if np.array_equal(template.faces, g.faces) else g.face_uv_m[:, ::-1]
+    buttons = [(i, b) for i, p in enumerate(template.pattern.panels) for b in p.buttons]
     save_npz_atomic(folder / PANELS_NAME, panel_id=g.panel_id.astype(np.int32), face_uv_m=face_uv_m.astype(np.float32),
                     face_panel=g.face_panel.astype(np.int32), panel_names=np.array([p.name for p in template.pattern.panels]),
-                    **{PANEL_STRETCH_KEY: interfacing_scale(template.pattern).astype(np.float32)})
+                    **{PANEL_STRETCH_KEY: interfacing_scale(template.pattern).astype(np.float32)},
+                    # where the guide paints the buttons the sewing raised (pipeline.guidance.embedded.details)
+                    button_panel=np.array([i for i, _ in buttons], np.int32),
+                    button_uv_m=np.array([(b.u_m, b.v_m) for _, b in buttons], np.float32).reshape(-1, 2),
+                    button_radius_m=np.array([b.radius_m for _, b in buttons], np.float32))
     placements = {p.name: (m.uv_m, x) for p, m, x in zip(template.pattern.panels, template.sewn.meshes, template.sewn.placed_m)}
     return [PANELS_NAME, *write_pattern_files(template.pattern, folder, placements)]

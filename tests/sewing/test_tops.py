@@ -372,3 +372,32 @@ def test_the_words_pick_raglan_turtleneck_and_straps(body):
     assert {"strap_l", "strap_r"} <= {p.name for p in strapless_pattern.panels}
     tee, _ = _cut("a white t-shirt with spaghetti straps", body)
     assert tee.straps == "none" and any(n.startswith("straps") for n in tee.notes)
+
+
+def test_the_guide_paints_the_coats_buttons_where_its_pattern_sews_them(sewn, tmp_path):
+    """The embedded guide colours the discs the sewing raised (their pattern positions, through
+    template.panels.npz), light on the navy coat, though the prompt never says "buttons"; the cloth 2 cm beside
+    each button keeps the coat's colour."""
+    from pipeline.geometry.normals import vertex_normals
+    from pipeline.geometry.panel_chart import load_panel_chart
+    from pipeline.guidance.base import GuidanceScene
+    from pipeline.guidance.embedded.guide import EmbeddedGuidance
+    from pipeline.template.sewn import PANELS_NAME, write_sewn_extras
+
+    spec, t = sewn["double-breasted"]
+    assert "buttons" not in spec.details
+    write_sewn_extras(tmp_path, t)
+    chart = load_panel_chart(tmp_path / PANELS_NAME, t.vertices, t.faces)
+    assert len(chart.buttons.panel) == t.metrics["design"]["buttons"]
+    openings = {o.label: np.asarray(o.loop) for o in t.openings}
+    guide = EmbeddedGuidance(GuidanceScene(spec=spec, vertices_m=t.vertices, faces=t.faces, openings=openings,
+                                           print_chart=chart))
+    normals = vertex_normals(t.vertices, t.faces)
+    placket = t.pattern.panel("placket")
+    mesh = t.sewn.meshes[t.pattern.panel_index("placket")]
+    for local in mesh.button_vertices:
+        centre = _welded(t, "placket", local)[:1]
+        beside = t.vertices[centre] + np.array([[0.0, 0.02, 0.0]])  # 2 cm up: between two rows' buttons
+        on, off = guide.surface_rgb(np.vstack([t.vertices[centre], beside]), np.vstack([normals[centre]] * 2))
+        assert on.mean() > 0.6 and off.mean() < 0.3, (on, off)
+    assert len(placket.buttons) >= 4

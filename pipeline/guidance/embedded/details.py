@@ -189,7 +189,7 @@ def buttons(frame, probe, spec, p, layers):
     dist = np.min(np.hypot(u[:, None], v[:, None] - ys[None, :]), axis=1) if len(ys) else np.full(len(u), np.inf)
     disc = _ramp(dist - 0.007, 0.0015) * front
     layers.height_m += 0.003 * disc * np.sqrt(np.clip(1.0 - (dist / 0.009) ** 2, 0.0, 1.0))
-    layers.paint(disc, [0.02, 0.02, 0.02] if np.mean(spec.primary_srgb) > 0.3 else [0.8, 0.78, 0.72])
+    layers.paint(disc, _button_colour(spec))
 
 
 def zipper(frame, probe, spec, p, layers):
@@ -243,11 +243,29 @@ DETAILS = {
 """Spec detail name -> its layer function. Folds and hems are always applied."""
 
 
-def detail_layers(frame: GarmentFrame, probe: Probe, spec, params: DetailParams) -> DetailLayers:
-    """Relief and paint of every detail at the probe's points: folds, hems, then the spec's details in order."""
+def detail_layers(frame: GarmentFrame, probe: Probe, spec, params: DetailParams, chart=None) -> DetailLayers:
+    """Relief and paint of every detail at the probe's points: folds, hems, then the spec's details in order.
+
+    ``chart``: a sewn garment's panel chart. Where its pattern sews buttons, those are painted where they are
+    (the template already stands them off the cloth) instead of the ``buttons`` word's column down the front."""
     layers = DetailLayers.empty(len(probe.points))
     folds(frame, probe, spec, params, layers)
     hems(frame, probe, spec, params, layers)
+    sewn = chart is not None and getattr(chart, "buttons", None) is not None and len(chart.buttons.panel) > 0
     for name in spec.details:
-        DETAILS[name](frame, probe, spec, params, layers)
+        if not (sewn and name == "buttons"):
+            DETAILS[name](frame, probe, spec, params, layers)
+    if sewn:
+        sewn_buttons(chart, probe, spec, layers)
     return layers
+
+
+def sewn_buttons(chart, probe: Probe, spec, layers: DetailLayers) -> None:
+    """The pattern's own buttons painted on the discs the sewing raised: dark on a light garment, light on a dark
+    one, as the ``buttons`` word paints its column."""
+    disc = _ramp(chart.button_rim_distance_m(probe.points), 0.0015)
+    layers.paint(disc, _button_colour(spec))
+
+
+def _button_colour(spec) -> list[float]:
+    return [0.02, 0.02, 0.02] if np.mean(spec.primary_srgb) > 0.3 else [0.8, 0.78, 0.72]

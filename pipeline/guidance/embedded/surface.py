@@ -57,7 +57,7 @@ def albedo_linear(
     base = np.einsum("nk,kc->nc", weights, palette_linear(look.spec))
     gain = fabric_albedo_gain(look.spec.material, look.frame, points, footprint_m, look.seed)
     if layers is None:
-        layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details)
+        layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details, look.print_chart)
     albedo = base * gain[:, None]
     w = layers.paint_weight[:, None]
     return albedo * (1.0 - w) + layers.paint_linear * w
@@ -65,7 +65,7 @@ def albedo_linear(
 
 def surface_height(look: SurfaceLook, probe: Probe, footprint_m: np.ndarray) -> np.ndarray:
     """``[N]`` relief in metres along the normal: the details plus the fabric's weave."""
-    layers = detail_layers(look.frame, probe, look.spec, look.details)
+    layers = detail_layers(look.frame, probe, look.spec, look.details, look.print_chart)
     return layers.height_m + fabric_height(look.spec.material, look.frame, probe.points, footprint_m, look.seed)
 
 
@@ -103,7 +103,7 @@ def calibrated(look: SurfaceLook, template_normals: np.ndarray) -> SurfaceLook:
 def lit_srgb(look: SurfaceLook, points: np.ndarray, normals: np.ndarray, footprint_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lit colour ``[N, 3]`` (sRGB, [0, 1]) and detail normals ``[N, 3]`` at surface points."""
     probe = Probe(look.frame, points)
-    layers = detail_layers(look.frame, probe, look.spec, look.details)
+    layers = detail_layers(look.frame, probe, look.spec, look.details, look.print_chart)
     height = layers.height_m + fabric_height(look.spec.material, look.frame, points, footprint_m, look.seed)
     bent = detail_normals(look, probe, normals, footprint_m, height)
     colour = albedo_linear(look, points, footprint_m, layers) * shading(look, bent)[:, None]
