@@ -229,6 +229,11 @@ class DeformConfig:
     """Positional-encoding octaves of the position (ref: encoding scale 4)."""
     shader_lr: float = 1e-3
     """ref: 1e-3."""
+    self_check_views: str = "guide"
+    """What the self-check judges the held-out cameras against: ``guide``, the guidance's own renders of them where
+    it can make them (the embedded teacher's, as the splats stage's self-check scores), else the Gaussians' views;
+    ``gaussians``, always the Gaussians' views (what the stage did before session 12: their depth is 3-5 mm off the
+    teacher, median, and leans to the template they started on, so it refused every real-chain gain)."""
     min_angle_deg: float = 15.0
     """Below this smallest triangle angle the fine mesh is remeshed (openings kept) before it is written."""
     hole_edge_gradients: bool = True

@@ -14,7 +14,7 @@ from pipeline.deform.coarse import run_coarse
 from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
 from pipeline.deform.frame import UnitFrame
-from pipeline.deform.guidance import read_views, resize_guidance
+from pipeline.deform.guidance import Guidance, read_views, resize_guidance
 from pipeline.deform.io import read_garment, read_openings_header, write_garment, write_normal_preview
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.metrics import loop_perimeter
@@ -91,6 +91,38 @@ def teacher_scores(ctx: StageContext, meshes: dict[str, tuple[np.ndarray, np.nda
     return {name: mesh_scores(v, f, truth) for name, (v, f) in meshes.items()}
 
 
+SELF_CHECK_VIEWS = ("guide", "gaussians")
+
+
+def judging_views(ctx: StageContext, held_out: Guidance, source: str) -> tuple[Guidance, str]:
+    """The held-out views the self-check judges on, and what made them.
+
+    ``source`` ``guide``: the job's guidance's own renders of the held-out cameras where it can make them
+    (``reference_views``: the embedded guide's teacher renders, what the splats stage's self-check scores against),
+    else the Gaussians' (views.npz). The Gaussians start on the template and move a fraction of the relief in a
+    draft's steps, so their depth leans to the template: measured on the real chain (pleated skirt, shirt) they
+    ranked the template nearer than a coarse mesh that was 10-14% nearer the teacher, and the stage handed the
+    template on every time. The deformer never sees these views; only the choice of what to hand on does.
+    """
+    if source not in SELF_CHECK_VIEWS:
+        raise InvalidInput(f"deform.self_check_views: expected one of {', '.join(SELF_CHECK_VIEWS)}, got {source!r}",
+                           field="deform.self_check_views")
+    if source == "gaussians" or len(held_out) == 0:
+        return held_out, "gaussians"
+    from pipeline.guidance.scoring import job_guidance
+
+    guide = job_guidance(ctx.workdir, ctx.params.seed, dict(ctx.params.options), ctx.preset)
+    reference = None if guide is None else guide.reference_views(held_out.cameras)
+    if reference is None:
+        return held_out, "gaussians"
+    alpha = reference.alpha.float()
+    normals = reference.normals.float()
+    length = normals.norm(dim=-1, keepdim=True)
+    normals = torch.where(length > 1e-6, normals / length.clamp_min(1e-6), torch.zeros_like(normals))
+    depth = None if reference.depth is None else reference.depth.float()
+    return Guidance(held_out.cameras, reference.rgb.float(), alpha, normals, depth), "guide"
+
+
 CLEARANCE_ROUNDS = 3
 """Lift-then-repair rounds: the lift can leave slivers, and the angle repair can move a vertex back near the body."""
 
@@ -146,7 +178,8 @@ def run_deform(ctx: StageContext) -> StageResult:
     fine_s = time.perf_counter() - started
     fine, fine_clearance = cleared_of_body(body, fine, frame, config.min_angle_deg)
     fine_m = frame.to_world(fine.verts)
-    check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, all_views.select(held_index))
+    judge, judged_by = judging_views(ctx, all_views.select(held_index), config.self_check_views)
+    check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, judge)
     fitted = (fine_m, fine.faces)
     # A sub-stage that made the garment worse on views it did not see hands on its input instead.
     if check.get("handed_on") == "template":
@@ -172,6 +205,7 @@ def run_deform(ctx: StageContext) -> StageResult:
         "coarse": mesh_report(coarse_m, coarse.faces),
         "fine": mesh_report(fine_m, fine.faces),
         "held_out_views": int(len(held_index)),
+        "self_check_views": judged_by,
         "body_clearance": {"coarse": coarse_clearance, "fine": fine_clearance},
         **check,
     }

@@ -53,6 +53,9 @@ class RenderedViews:
     """``[B, H, W]`` accumulated opacity in [0, 1]."""
     normals: torch.Tensor | None = None
     """``[B, H, W, 3]`` world-space normals composited by opacity (not unit length at soft edges), if rendered."""
+    depth: torch.Tensor | None = None
+    """``[B, H, W]`` camera depth (metres, opacity-weighted mean of the visible Gaussians; 0 where nothing is), if
+    rendered. A guide that knows the garment's depth (the embedded teacher) fits it; an image guide ignores it."""
 
 
 @dataclass

@@ -15,15 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.guidance.base import GuidanceTruth
+from pipeline.guidance.base import Guidance, GuidanceTruth
 from pipeline.guidance.plugins import options_under
 
 SCORED_GUIDANCE = ("embedded",)
 """Guidance plug-ins whose truth the stages score against (rebuilding one costs under a second on 2 cores)."""
 
 
-def job_truth(workdir: Path, seed: int, job_options: Mapping[str, Any], preset: Any) -> GuidanceTruth | None:
-    """The truth behind the job's guidance views, or None where the guidance has none (or its inputs are gone)."""
+def job_guidance(workdir: Path, seed: int, job_options: Mapping[str, Any], preset: Any) -> Guidance | None:
+    """The job's guidance rebuilt from the splats stage's inputs, where it is one of ``SCORED_GUIDANCE`` (cheap
+    and deterministic in them) and those inputs are still there; else None."""
     from pipeline.guidance.registry import DEFAULT_GUIDANCE, guidance_from_job
 
     name, _ = options_under(job_options, "guidance")
@@ -33,7 +34,13 @@ def job_truth(workdir: Path, seed: int, job_options: Mapping[str, Any], preset: 
         return None
     from pipeline.splats.stage import load_scene
 
-    return guidance_from_job(job_options, load_scene(workdir, seed), preset).truth()
+    return guidance_from_job(job_options, load_scene(workdir, seed), preset)
+
+
+def job_truth(workdir: Path, seed: int, job_options: Mapping[str, Any], preset: Any) -> GuidanceTruth | None:
+    """The truth behind the job's guidance views, or None where the guidance has none (or its inputs are gone)."""
+    guidance = job_guidance(workdir, seed, job_options, preset)
+    return None if guidance is None else guidance.truth()
 
 
 def mesh_scores(verts_m: np.ndarray, faces: np.ndarray, truth: GuidanceTruth, count: int = 20000) -> dict[str, float]:

@@ -132,7 +132,7 @@ def optimise(
         cameras = pools[resolution_at(config, fraction)]
         batch = cameras[rng.choice(len(cameras), size=config.views_per_step, replace=False).tolist()]
         out = render(gaussians, batch, guidance.background_rgb)
-        result = guidance.loss(RenderedViews(batch, out["rgb"], out["alpha"], out["normal"]), fraction)
+        result = guidance.loss(RenderedViews(batch, out["rgb"], out["alpha"], out["normal"], out["depth"]), fraction)
         optimizer.zero_grad()
         result.total.backward()
         guidance.after_backward()

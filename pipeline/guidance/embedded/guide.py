@@ -22,6 +22,9 @@ from pipeline.render._threads import parallel_kernels_allowed
 from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import interpolate, rasterize
 
+DEPTH_SCALE_M = 0.005
+"""Depth differences are measured in units of this (about the relief's largest step): the depth term is then of
+the order of the RGB and mask terms while the Gaussians sit a relief's height off the teacher."""
 INIT_FOOTPRINT_M = 0.004
 """Footprint used for colours sampled at Gaussian centres (about the initial Gaussian spacing)."""
 
@@ -43,6 +46,9 @@ class EmbeddedOptions:
     0.962; 3 gives 0.972 there for 0.1-0.5 dB of held-out PSNR on the prints)."""
     normal_weight: float = 0.05
     """Weight of the (1 - cos) normal term in the loss."""
+    depth_weight: float = 0.0
+    """Weight of the depth term: mean |rendered depth - teacher depth| / ``DEPTH_SCALE_M`` on the pixels the teacher
+    covers fully (0: RGB, coverage and normals only, as before)."""
     background: float = 1.0
     """Grey level of the background the views are composited over (white, as SDS models expect)."""
     teacher_edge_m: float = TARGET_EDGE_M
@@ -153,7 +159,7 @@ class EmbeddedGuidance(Guidance):
 
     def reference_views(self, cameras: Cameras) -> RenderedViews:
         target = self.render_targets(cameras)
-        return RenderedViews(cameras, target.rgb, target.alpha, target.normals)
+        return RenderedViews(cameras, target.rgb, target.alpha, target.normals, target.depth)
 
     def loss(self, views: RenderedViews, step_fraction: float) -> GuidanceLoss:
         target = self.render_targets(views.cameras, self.options.train_supersample)
@@ -174,6 +180,12 @@ class EmbeddedGuidance(Guidance):
             normal = ((1.0 - cos) * target.alpha).sum() / target.alpha.sum().clamp_min(1.0)
             total = total + self.options.normal_weight * normal
             terms["normal"] = float(normal.detach())
+        if views.depth is not None and self.options.depth_weight > 0 and target.depth is not None:
+            # Only where the teacher covers the pixel whole: a silhouette pixel's depth mixes garment and nothing.
+            full = (target.alpha >= 0.99) & (views.alpha > 0.5)
+            depth = ((views.depth - target.depth).abs() * full).sum() / full.sum().clamp_min(1) / DEPTH_SCALE_M
+            total = total + self.options.depth_weight * depth
+            terms["depth"] = float(depth.detach())
         return GuidanceLoss(total=total, terms=terms)
 
     def surface_rgb(self, points_m: np.ndarray, normals: np.ndarray, footprint_m: float = INIT_FOOTPRINT_M) -> np.ndarray:
