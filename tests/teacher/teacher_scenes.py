@@ -20,10 +20,10 @@ FOV_DEG = 40.0
 
 
 def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200, view_px: int = VIEW_PX,
-              sewn: bool = False) -> GuidanceScene:
+              sewn: bool = False, teacher_views: bool = True) -> GuidanceScene:
     """spec.json, a template (template.ply + openings; ``sewn``: sewn from its pattern, as the product's default,
     with template.panels.npz, else the distance-field template) and teacher views.npz for ``prompt`` in
-    ``folder``."""
+    ``folder`` (``teacher_views`` False: no views.npz, for the splats stage to write)."""
     from pipeline.body import load_body
     from pipeline.geometry.panel_chart import load_panel_chart
     from pipeline.parse.parser import parse_prompt
@@ -44,6 +44,9 @@ def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 120
     scene = GuidanceScene(spec=spec, vertices_m=template.vertices, faces=template.faces, openings=openings,
                           seed=seed, workdir=folder,
                           print_chart=load_panel_chart(folder / PANELS_NAME, template.vertices, template.faces))
+    (folder / "metrics.json").write_text(json.dumps({}))
+    if not teacher_views:
+        return scene
     guide = EmbeddedGuidance(scene)
     framing = Framing.of(np.asarray(template.vertices), FOV_DEG)
     cameras = paper_views(framing.distance_m, FOV_DEG, view_px, target=framing.center_m)

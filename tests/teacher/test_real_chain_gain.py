@@ -1,0 +1,80 @@
+"""No stage makes it worse, in the real chain: the splats stage fits Gaussians to the embedded guide's views and the
+deformer fits the Gaussians' renders; on a pleated skirt, a shirt with a collar and placket and cargo trousers with
+pockets, the mesh the deform stage hands on is nearer the guide's teacher surface than the template, by a margin,
+and the stage does not keep its input.
+
+Before session 12 the stage's self-check judged its meshes on held-out Gaussian renders, whose depth leans to the
+template the Gaussians started on, and it handed the template on (the shirt and the skirt here, at this budget as
+on the draft's); it now judges them on the guide's own renders of the held-out cameras.
+
+Reduced budget, to stay within about a minute: field templates (1200 vertices; the sewn ones cost 20-40 s each),
+the splats stage at TEST_SPLATS (80 steps, 128 px views) and the deformer at TEST_DEFORM; BENCHMARKS.md (Deformer,
+the real chain) has the draft preset's figures on the sewn templates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+import pipeline.deform.stage as deform_stage
+from pipeline import presets
+from pipeline.pattern.design import KIND_EXAMPLES
+from pipeline.registry import get_stage
+from pipeline.runner import run_one_stage
+from pipeline.stage import JobParams
+
+from .teacher_scenes import write_job
+
+PROMPTS = {
+    "pleated skirt": KIND_EXAMPLES["pleated skirt"],
+    "shirt": "a white shirt with a collar and button placket",
+    "cargo trousers": "khaki cargo trousers with pockets",
+}
+DRAFT = presets.get_preset("draft")
+TEST_SPLATS = replace(DRAFT.splats, iterations=80, init_points=12000, max_gaussians=14000, train_view_pool=24,
+                      resolution_schedule_px=(128,), resolution_steps_at=(0.0,), output_size_px=128)
+TEST_DEFORM = replace(DRAFT.deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
+GAIN = 0.05
+"""The handed-on mesh must be at least this share nearer the teacher (Chamfer) than the template; measured at this
+budget: 8-45% (the module's figures in BENCHMARKS.md)."""
+
+
+def chain(folder, prompt: str, deform: presets.DeformConfig) -> dict:
+    """The splats and deform stages of ``folder``'s job at the test budget; the deform stage's metrics."""
+    patched = replace(DRAFT, splats=TEST_SPLATS, deform=deform)
+    saved, presets.PRESETS["draft"] = presets.PRESETS["draft"], patched
+    original = deform_stage.deform_config
+    deform_stage.deform_config = lambda ctx: deform
+    try:
+        params = JobParams(prompt=prompt, seed=0, preset="draft")
+        run_one_stage(get_stage("splats"), folder, params)
+        return dict(run_one_stage(get_stage("deform"), folder, params).metrics)
+    finally:
+        deform_stage.deform_config = original
+        presets.PRESETS["draft"] = saved
+
+
+@pytest.fixture(scope="module", params=sorted(PROMPTS))
+def deformed(request, tmp_path_factory):
+    folder = tmp_path_factory.mktemp(request.param.replace(" ", "_"))
+    write_job(folder, PROMPTS[request.param], teacher_views=False)
+    return request.param, chain(folder, PROMPTS[request.param], TEST_DEFORM)
+
+
+def test_the_handed_on_mesh_is_nearer_the_teacher_than_the_template(deformed):
+    kind, metrics = deformed
+    teacher, handed = metrics["teacher"], metrics["handed_on"]
+    assert metrics["self_check_views"] == "guide" and metrics["held_out_views"] == 4
+    assert not metrics["kept_input"] and handed in ("coarse", "fine"), (kind, handed, teacher)
+    assert teacher["fine"] == teacher[handed]  # fine.ply is what was handed on
+    assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
+
+
+def test_the_self_check_agrees_with_the_teacher_on_what_it_refused(deformed):
+    """Whatever the self-check refused was no nearer the teacher than what it handed on."""
+    kind, metrics = deformed
+    teacher, handed = metrics["teacher"], metrics["handed_on"]
+    refused = teacher.get("fine_fitted", teacher["fine"]) if handed != "fine" else teacher["coarse"]
+    assert refused["chamfer_mm"] >= teacher[handed]["chamfer_mm"] - 0.05, (kind, handed, teacher)
