@@ -5,10 +5,12 @@ Each case: the prompt of ``pipeline.pattern.design.KIND_EXAMPLES[kind]`` (or ``-
 product's default, sewn from its pattern by the template stage: 15-60 s; ``--template field``: the distance-field
 template at the preset's budget, seconds), the embedded guide built on it, and then either the splats stage
 (``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what perfect Gaussians would
-give: isolates the deformer), then the deform and texture stages of the preset (the texture once per
+give: isolates the deformer), then the deform stage of the preset (once per ``--judges`` entry, the self-check's
+views: the guide's renders of the held-out cameras or the Gaussians', on the same views) and the texture stage (the texture once per
 ``--delight`` mode, or per ``--texture-variants`` entry, on the same deformed mesh, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
 fine to the teacher; the texture's PSNR against the teacher's albedo in the garment's UVs (and a flat colour's);
-each stage's seconds; what each stage handed on.
+each stage's seconds; what each stage handed on; views.npz and the template against the teacher's renders per
+view (``bench.teacher_views``: mask IoU, normal angle, depth error).
 """
 
 from __future__ import annotations
@@ -134,9 +136,37 @@ def variant_label(variant: dict) -> str:
     return ",".join(f"{k}={v}" for k, v in variant.items()) or "preset"
 
 
+def run_deform(folder: Path, params, judge: str) -> tuple[dict, float]:
+    """The deform stage with ``DeformConfig.self_check_views = judge``: its metrics and seconds."""
+    import dataclasses
+
+    from pipeline import presets
+    from pipeline.registry import get_stage
+    from pipeline.runner import run_one_stage
+
+    preset = presets.PRESETS[params.preset]
+    presets.PRESETS[params.preset] = dataclasses.replace(
+        preset, deform=dataclasses.replace(preset.deform, self_check_views=judge))
+    try:
+        started = time.perf_counter()
+        result = run_one_stage(get_stage("deform"), folder, params)
+        return dict(result.metrics), round(time.perf_counter() - started, 2)
+    finally:
+        presets.PRESETS[params.preset] = preset
+
+
+def deform_figures(d: dict, seconds: float) -> dict:
+    """The deform stage's figures the table reports."""
+    return {"teacher": d.get("teacher", {}), "handed_on": d.get("handed_on"), "kept_input": d.get("kept_input"),
+            "self_check_views": d.get("self_check_views"), "self_check": d.get("self_check", {}),
+            "deform_s": seconds}
+
+
 def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
-             template: str = "pattern", variants: tuple[dict, ...] = ({},)) -> dict:
-    """One kind (or ``prompt``) and seed through the chain; its figures."""
+             template: str = "pattern", variants: tuple[dict, ...] = ({},), judges: tuple[str, ...] = ("guide",)) -> dict:
+    """One kind (or ``prompt``) and seed through the chain; its figures. The deform stage runs once per ``judges``
+    entry (``DeformConfig.self_check_views``) on the same views, the last run's files kept for the texture stage
+    (none when ``variants`` is empty)."""
     from pipeline.pattern.design import KIND_EXAMPLES
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
@@ -152,9 +182,14 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
         row["splats_s"] = round(time.perf_counter() - started, 2)
     else:
         row["teacher_views_s"] = teacher_views(folder, seed, preset)
-    started = time.perf_counter()
-    run_one_stage(get_stage("deform"), folder, params)
-    row["deform_s"] = round(time.perf_counter() - started, 2)
+    from bench.teacher_views import measure
+
+    row["views_vs_teacher"] = measure(folder, seed, preset)["mean"]  # before deform: the template's and the views'
+    row["deform_by_judge"] = {}
+    for judge in judges:
+        d, seconds = run_deform(folder, params, judge)
+        row["deform_by_judge"][judge] = deform_figures(d, seconds)
+    row["deform_s"] = row["deform_by_judge"][judges[-1]]["deform_s"]
     row["texture_by_variant"] = {}
     for variant in variants:
         t, seconds = run_texture(folder, params, variant)
@@ -168,34 +203,39 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
     row["deform_handed_on"] = d.get("handed_on")
     row["deform_kept_input"] = d.get("kept_input")
     row["self_check"] = d.get("self_check", {})
-    row["texture"] = row["texture_by_variant"][variant_label(variants[-1])]
-    row["texture_s"] = row["texture"]["texture_s"]
+    row["texture"] = row["texture_by_variant"][variant_label(variants[-1])] if variants else {}
+    row["texture_s"] = row["texture"].get("texture_s", 0.0)
     return row
 
 
 def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, prompts: list[str] | None = None,
-              template: str = "pattern", variants: tuple[dict, ...] = ({},)) -> dict:
+              template: str = "pattern", variants: tuple[dict, ...] = ({},),
+              judges: tuple[str, ...] = ("guide",)) -> dict:
     """Every kind x seed (``prompts[i]`` replacing kind i's example prompt); prints one line per case and texture
     mode, and returns the figures."""
     figures: dict = {"preset": preset, "template": template, "views": "splats stage" if splats else "teacher renders",
                      "seeds": seeds,
                      "texture_variants": [variant_label(v) for v in variants], "load_average": list(os.getloadavg()), "cases": []}
-    print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'fine':>6} {'out':>8} "
-          f"{'texture':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} {'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
+    print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'out NA':>6} "
+          f"{'judge':>9} {'out':>8} {'out CD':>7} {'texture':>7} {'tex dB':>6} {'flat dB':>7} {'tex out':>7} "
+          f"{'tmpl s':>6} {'deform s':>8} {'texture s':>9}")
     with tempfile.TemporaryDirectory() as root:
         for i, kind in enumerate(kinds):
             prompt = (prompts[i] if i < len(prompts) else "") or None
             for seed in seeds:
-                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants)
+                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants, judges)
                 figures["cases"].append(row)
-                t = row["teacher"]
-                for mode, x in row["texture_by_variant"].items():
-                    print(f"{kind:<18} {seed:>4} {t['template']['chamfer_mm']:7.2f} {t['coarse']['chamfer_mm']:7.2f} "
-                          f"{t['fine']['chamfer_mm']:7.2f} {t['template']['normal_angle_deg']:7.2f} "
-                          f"{t['fine']['normal_angle_deg']:6.2f} {str(row['deform_handed_on']):>8} {mode:>7} "
-                          f"{x.get('psnr_vs_albedo_db', float('nan')):6.2f} "
-                          f"{x.get('flat_colour_psnr_vs_albedo_db', float('nan')):7.2f} {str(x['handed_on']):>7} "
-                          f"{row['template_s']:6.1f} {row['deform_s']:8.1f} {x['texture_s']:9.1f}", flush=True)
+                for judge, d in row["deform_by_judge"].items():
+                    t = d["teacher"]
+                    for mode, x in (row["texture_by_variant"] or {"-": {}}).items():
+                        print(f"{kind:<18} {seed:>4} {t['template']['chamfer_mm']:7.2f} "
+                              f"{t['coarse']['chamfer_mm']:7.2f} {t.get('fine_fitted', t['fine'])['chamfer_mm']:7.2f} "
+                              f"{t['template']['normal_angle_deg']:7.2f} {t['fine']['normal_angle_deg']:6.2f} "
+                              f"{judge:>9} {str(d['handed_on']):>8} {t['fine']['chamfer_mm']:7.2f} {mode:>7} "
+                              f"{x.get('psnr_vs_albedo_db', float('nan')):6.2f} "
+                              f"{x.get('flat_colour_psnr_vs_albedo_db', float('nan')):7.2f} "
+                              f"{str(x.get('handed_on')):>7} {row['template_s']:6.1f} {d['deform_s']:8.1f} "
+                              f"{x.get('texture_s', 0.0):9.1f}", flush=True)
     figures["load_average_end"] = list(os.getloadavg())
     return figures
 
@@ -213,6 +253,10 @@ def add_arguments(parser) -> None:
                         "in order, in place of the kinds' example prompts (an empty one keeps the example)")
     parser.add_argument("--delight", default="views", help="with --teacher: comma-separated texture.delight modes "
                         "(views, mesh, off), each a run of the texture stage on the same deformed mesh")
+    parser.add_argument("--judges", default="guide", help="with --teacher: comma-separated "
+                        "DeformConfig.self_check_views values (guide, gaussians), each a run of the deform stage on "
+                        "the same views (the last one's files go on to the texture stage)")
+    parser.add_argument("--no-texture", action="store_true", help="with --teacher: stop after the deform stage")
     parser.add_argument("--texture-variants", default="", help="with --teacher: ';'-separated TextureConfig "
                         "overrides, each a run of the texture stage on the same deformed mesh (e.g. "
                         "'view_weight_power=0;view_weight_power=8'); replaces --delight")
@@ -230,5 +274,8 @@ def main_teacher(args) -> None:
         variants = tuple(texture_variant(v) for v in args.texture_variants.split(";"))
     else:
         variants = tuple({"delight": m.strip()} for m in args.delight.split(",") if m.strip())
+    if getattr(args, "no_texture", False):
+        variants = ()
+    judges = tuple(j.strip() for j in getattr(args, "judges", "guide").split(",") if j.strip())
     print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
-                               variants), default=float))
+                               variants, judges), default=float))

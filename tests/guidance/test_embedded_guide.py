@@ -189,6 +189,25 @@ def test_loss_is_zero_on_the_targets_and_grows_with_error():
     assert float(worse.total) > 0.01 and float(rgb.grad.abs().sum()) > 0
 
 
+def test_the_depth_term_charges_depth_off_the_teacher_only_when_weighted():
+    from pipeline.guidance.embedded.guide import DEPTH_SCALE_M, EmbeddedOptions
+
+    scene = skirt_scene()
+    cams = _front(64)
+    plain = EmbeddedGuidance(scene)
+    target = plain.render_targets(cams, plain.options.train_supersample)
+    depth = (target.depth + 0.005).requires_grad_(True)  # 5 mm behind the teacher everywhere
+    off = RenderedViews(cams, target.rgb, target.alpha, target.normals, depth)
+    assert "depth" not in plain.loss(off, 0.5).terms  # the default guide fits RGB, coverage and normals only
+    weighted = EmbeddedGuidance(scene, EmbeddedOptions(depth_weight=0.05))
+    exact = weighted.loss(RenderedViews(cams, target.rgb, target.alpha, target.normals, target.depth), 0.5)
+    assert exact.terms["depth"] < 1e-6
+    loss = weighted.loss(off, 0.5)
+    loss.total.backward()
+    assert loss.terms["depth"] == pytest.approx(0.005 / DEPTH_SCALE_M, rel=1e-3)
+    assert float(depth.grad.sum()) > 0  # descending moves the depth toward the camera, onto the teacher
+
+
 def test_surface_colours_match_the_rendered_views():
     """A surface point's colour from the field equals the target pixel that sees it (views agree with the field)."""
     guide = EmbeddedGuidance(skirt_scene(pattern="stripes", material="cotton"))
