@@ -23,8 +23,8 @@ from pipeline.render.cameras import Cameras
 from pipeline.render.mesh_raster import interpolate, rasterize
 
 DEPTH_SCALE_M = 0.005
-"""Depth differences are measured in units of this (about the relief's largest step): the depth term is then of
-the order of the RGB and mask terms while the Gaussians sit a relief's height off the teacher."""
+"""Depth differences are measured in units of this (about the relief's largest step, the collar's): a depth term
+of 1 is a mean error of one such step."""
 INIT_FOOTPRINT_M = 0.004
 """Footprint used for colours sampled at Gaussian centres (about the initial Gaussian spacing)."""
 
@@ -48,7 +48,10 @@ class EmbeddedOptions:
     """Weight of the (1 - cos) normal term in the loss."""
     depth_weight: float = 0.0
     """Weight of the depth term: mean |rendered depth - teacher depth| / ``DEPTH_SCALE_M`` on the pixels the teacher
-    covers fully (0: RGB, coverage and normals only, as before)."""
+    covers fully. Off by default: at 0.05 the draft Gaussians' depth came nearer the teacher than the template's
+    (median 2.1-2.2 mm vs 3.0-3.4 on the pleated skirt and the shirt), but their masks spilled past the teacher's and
+    the deformer's mask-driven coarse mesh followed them out (shirt 2.09 -> 2.40 mm; BENCHMARKS.md, Deformer, the
+    real chain)."""
     background: float = 1.0
     """Grey level of the background the views are composited over (white, as SDS models expect)."""
     teacher_edge_m: float = TARGET_EDGE_M
