@@ -1,6 +1,8 @@
 """No stage makes it worse, scored against the teacher: on a pleated skirt, a shirt with a collar and placket and
-cargo trousers with pockets, the deformer's fine mesh is nearer the embedded guide's teacher surface than the
-template it started from, or the stage kept the template and says so with the figures.
+cargo trousers with pockets, the mesh the deformer hands on is nearer the embedded guide's teacher surface than the
+template it started from, by a margin, and the stage does not keep the template (on GAINS; elsewhere it may keep
+it, where what it refused was worse in Chamfer or normal angle; the real chain, Gaussians between guide and
+deformer, strict on all three: test_real_chain_gain.py).
 
 The views are the teacher's own renders (perfect Gaussians); the template is the product's sewn one for the kinds
 in SEWN (a sew costs 15-30 s), else the field template (fast); the deformer runs at TEST_DEFORM, a reduced draft
@@ -32,6 +34,11 @@ SEWN = ("pleated skirt",)
 draft preset's vertex budget (at 1200 vertices the cloth engine refuses the sewn pleated skirt)."""
 SEWN_VERTEX_BUDGET = get_preset("draft").template.vertex_budget
 TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
+GAIN = 0.05
+"""The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template..."""
+GAINS = ("shirt",)
+"""...on these kinds, where the stage must not keep its input (measured at this budget: shirt handed on its fine
+mesh; on the skirt and the trousers the coarse meshes it refused traded normal angle for Chamfer)."""
 
 
 @pytest.fixture(scope="module", params=sorted(PROMPTS))
@@ -67,8 +74,17 @@ def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deforme
     assert checked[handed]["depth_error_mm"] <= checked["template"]["depth_error_mm"]  # the views carry depth
     if handed != "fine":  # what the fit made is still scored, beside what was handed on
         assert teacher["fine"] == teacher[handed] and "fine_fitted" in teacher
-    if not metrics["kept_input"]:
-        assert teacher["fine"]["chamfer_mm"] < teacher["template"]["chamfer_mm"], (kind, handed, teacher)
+    if kind in GAINS or not metrics["kept_input"]:
+        assert not metrics["kept_input"], (kind, handed, teacher)
+        assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
+        return
+    # Kept: each mesh it refused was farther from the teacher or had its normals further off than the template's
+    # (at this budget the skirt's and the trousers' coarse meshes are 6-8% nearer with normals 1.5-2.4 deg worse).
+    start = teacher["template"]
+    for name in ("coarse", "fine_fitted"):
+        refused = teacher[name]
+        assert (refused["chamfer_mm"] >= start["chamfer_mm"]
+                or refused["normal_angle_deg"] > start["normal_angle_deg"]), (kind, name, teacher)
 
 
 def test_the_template_is_millimetres_off_the_teacher(deformed):
