@@ -8,7 +8,8 @@ One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pi
 about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
 depth difference on pixels both cover (``depth_error_mm``) is the geometry itself: a mesh that moved a few
 millimetres off the garment keeps its silhouette and normals within a pixel's worth, and only depth shows it. An
-output replaces its input only when its error is lower and its depth error no higher (``improves``).
+output replaces its input only when its error is lower and neither its normal error nor its depth error is higher
+(``improves``).
 """
 
 from __future__ import annotations
@@ -60,9 +61,14 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
 
 
 def improves(output: dict[str, float], start: dict[str, float]) -> bool:
-    """Whether ``output``'s held-out figures beat ``start``'s: a lower error and, where both have one, a depth error
-    no higher."""
-    if output["error"] >= start["error"]:
+    """Whether ``output``'s held-out figures beat ``start``'s: a lower error, a normal error no higher and, where both
+    have one, a depth error no higher.
+
+    The normal error on its own: in the combined error a silhouette that follows the envelope of pleats and folds
+    buys its normals' loss back in mask IoU. On the real chain's pleated skirt (seed 1) the coarse mesh did just that
+    (IoU 0.981 -> 0.990, normals 10.0 -> 10.7 deg, combined 11.74 -> 11.59) while it moved 9% farther from the
+    teacher (1.80 -> 1.96 mm) and its normals 3 deg further off."""
+    if output["error"] >= start["error"] or output["normal_error_deg"] > start["normal_error_deg"]:
         return False
     return not ("depth_error_mm" in output and "depth_error_mm" in start
                 and output["depth_error_mm"] > start["depth_error_mm"])

@@ -38,7 +38,7 @@ TEST_SPLATS = replace(DRAFT.splats, iterations=80, init_points=12000, max_gaussi
 TEST_DEFORM = replace(DRAFT.deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
 GAIN = 0.05
 """The handed-on mesh must be at least this share nearer the teacher (Chamfer) than the template; measured at this
-budget: 8-45% (the module's figures in BENCHMARKS.md)."""
+budget: skirt 8.6%, shirt 12.8%, trousers 12.0% (BENCHMARKS.md, Deformer, the real chain)."""
 
 
 def chain(folder, prompt: str, deform: presets.DeformConfig) -> dict:
@@ -72,9 +72,10 @@ def test_the_handed_on_mesh_is_nearer_the_teacher_than_the_template(deformed):
     assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
 
 
-def test_the_self_check_agrees_with_the_teacher_on_what_it_refused(deformed):
-    """Whatever the self-check refused was no nearer the teacher than what it handed on."""
+def test_the_self_check_picks_between_coarse_and_fine_as_the_teacher_would(deformed):
+    """The one of coarse and fine the self-check did not hand on is no nearer the teacher (to 0.05 mm) than the one
+    it did."""
     kind, metrics = deformed
     teacher, handed = metrics["teacher"], metrics["handed_on"]
-    refused = teacher.get("fine_fitted", teacher["fine"]) if handed != "fine" else teacher["coarse"]
-    assert refused["chamfer_mm"] >= teacher[handed]["chamfer_mm"] - 0.05, (kind, handed, teacher)
+    other = teacher["fine_fitted"] if handed == "coarse" else teacher["coarse"]
+    assert other["chamfer_mm"] >= teacher[handed]["chamfer_mm"] - 0.05, (kind, handed, teacher)
