@@ -6,8 +6,8 @@ product's default, sewn from its pattern by the template stage: 15-60 s; ``--tem
 template at the preset's budget, seconds), the embedded guide built on it, and then either the splats stage
 (``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what perfect Gaussians would
 give: isolates the deformer), then the deform stage of the preset (once per ``--judges`` entry, the self-check's
-views: the guide's renders of the held-out cameras or the Gaussians', on the same views) and the texture stage (the texture once per
-``--delight`` mode, or per ``--texture-variants`` entry, on the same deformed mesh, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
+views: the guide's renders of the held-out cameras or the Gaussians', on the same views) and the texture stage (the
+texture once per ``--delight`` mode, or per ``--texture-variants`` entry, on the same deformed mesh, the last one's files kept). Scored: Chamfer (mm) and normal angle (deg) of template, coarse and
 fine to the teacher; the texture's PSNR against the teacher's albedo in the garment's UVs (and a flat colour's);
 each stage's seconds; what each stage handed on; views.npz and the template against the teacher's renders per
 view (``bench.teacher_views``: mask IoU, normal angle, depth error).
@@ -163,7 +163,8 @@ def deform_figures(d: dict, seconds: float) -> dict:
 
 
 def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
-             template: str = "pattern", variants: tuple[dict, ...] = ({},), judges: tuple[str, ...] = ("guide",)) -> dict:
+             template: str = "pattern", variants: tuple[dict, ...] = ({},),
+             judges: tuple[str, ...] = ("guide",)) -> dict:
     """One kind (or ``prompt``) and seed through the chain; its figures. The deform stage runs once per ``judges``
     entry (``DeformConfig.self_check_views``) on the same views, the last run's files kept for the texture stage
     (none when ``variants`` is empty)."""

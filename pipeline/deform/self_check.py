@@ -2,8 +2,8 @@
 
 Every ``HELD_OUT_EVERY``-th guidance view is kept out of both optimisation stages. On those cameras the template and
 the fine mesh are each rendered and compared with the views the stage judges by (``stage.judging_views``: the
-guidance's own renders of those cameras where it can make them, else the Gaussians'): mask IoU (coverage vs the guidance mask, both
-thresholded at 0.5) and the mean angle between the mesh's and the guidance's normals where both cover the pixel.
+guidance's own renders of those cameras where it can make them, else the Gaussians'): mask IoU (coverage vs the
+guidance mask, both thresholded at 0.5) and the mean angle between the mesh's and the guidance's normals where both cover the pixel.
 One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pixel only one of them covers counts
 about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
 depth difference on pixels both cover (``depth_error_mm``) is the geometry itself: a mesh that moved a few
