@@ -4,8 +4,9 @@ pockets, the mesh the deform stage hands on is nearer the guide's teacher surfac
 and the stage does not keep its input.
 
 Before session 12 the stage's self-check judged its meshes on held-out Gaussian renders, whose depth leans to the
-template the Gaussians started on, and it handed the template on (the shirt and the skirt here, at this budget as
-on the draft's); it now judges them on the guide's own renders of the held-out cameras.
+template the Gaussians started on, and it handed the template on (all three kinds here, at this budget; with the
+draft's on the sewn templates, the skirt and the shirt at seed 0 and all three at seed 1); it now judges them on the
+guide's own renders of the held-out cameras, and refuses an output whose held-out normal error rose.
 
 Reduced budget, to stay within about a minute: field templates (1200 vertices; the sewn ones cost 20-40 s each),
 the splats stage at TEST_SPLATS (80 steps, 128 px views) and the deformer at TEST_DEFORM; BENCHMARKS.md (Deformer,
