@@ -3,7 +3,8 @@ worker computes, against a bare FastAPI endpoint served the same way in the same
 
 Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the service runs its embedded mode
 (SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
-Bounded: ``--submits`` requests for latency (sequential, httpx), ``--seconds`` per throughput window (``wrk`` when
+Bounded: ``--submits`` requests for latency to each server (sequential, httpx, the two servers taking turns request by
+request so both are measured in the same seconds), ``--seconds`` per throughput window (``wrk`` when
 installed, else httpx; ``--client``). Last line: one JSON object.
 
 ``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, then key B at
@@ -84,6 +85,26 @@ def _serve(factory: str, env: dict[str, str]) -> tuple[subprocess.Popen, str]:
 def _percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]
+
+
+def interleaved_submit_latency_ms(urls: list[str], count: int) -> list[list[float]]:
+    """``count`` sequential submits to each server, taking turns request by request (each on its own keep-alive
+    connection), so every server's latencies come from the same seconds of the machine: the p99 of a few hundred
+    requests is the machine's worst moments, and a baseline measured in other minutes meets other moments."""
+    times: list[list[float]] = [[] for _ in urls]
+    clients = [httpx.Client(base_url=url, timeout=30) for url in urls]
+    try:
+        for i in range(count):
+            for client, out in zip(clients, times):
+                started = time.perf_counter()
+                response = client.post("/v1/jobs", json={"prompt": PROMPTS[i % len(PROMPTS)], "seed": i})
+                out.append((time.perf_counter() - started) * 1000)
+                if response.status_code != 202:
+                    raise RuntimeError(f"submit answered {response.status_code}: {response.text[:300]}")
+    finally:
+        for client in clients:
+            client.close()
+    return times
 
 
 def submit_latency_ms(url: str, count: int) -> list[float]:
@@ -192,10 +213,8 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with httpx.Client(base_url=api_url) as client:
             warm = client.post("/v1/jobs", json={"prompt": "a red t-shirt"}).json()["id"]
-        with _cpu_spent(bare) as bare_submit_cpu:
-            bare_submit = submit_latency_ms(bare_url, args.submits)
-        with _cpu_spent(api) as api_submit_cpu:
-            api_submit = submit_latency_ms(api_url, args.submits)
+        with _cpu_spent(bare) as bare_submit_cpu, _cpu_spent(api) as api_submit_cpu:
+            api_submit, bare_submit = interleaved_submit_latency_ms([api_url, bare_url], args.submits)
         with httpx.Client(base_url=api_url) as client:
             running = client.get(f"/v1/jobs/{warm}").json()
             finished_before = _finished_stages(client, api_url)
@@ -230,7 +249,7 @@ def main(argv: list[str] | None = None) -> None:
         "seconds": args.seconds,
         "concurrency": args.concurrency,
         "read_client": reads_by,
-        "submit_client": "httpx",
+        "submit_client": "httpx, interleaved with the bare app's",
         "http_parser": _http_parser(),
         "load_average": [round(x, 2) for x in os.getloadavg()],
     }
@@ -244,7 +263,7 @@ def main(argv: list[str] | None = None) -> None:
               f"{figures['bare_post_cpu_ms']:13.2f}")
         print(f"{'server CPU per status read (ms)':32s} {figures['status_read_cpu_ms']:10.3f} "
               f"{figures['bare_read_cpu_ms']:13.3f}")
-    print(f"submits: sequential httpx on one connection; HTTP parser: {figures['http_parser']}; load average at the "
+    print(f"submits: sequential httpx, one connection per server, the two servers taking turns; HTTP parser: {figures['http_parser']}; load average at the "
           f"end: {figures['load_average']}")
     print(f"stage runs the worker finished during the read windows: {stages_during}")
     print(json.dumps(figures))
