@@ -109,6 +109,12 @@ def texture_variant(text: str) -> dict:
 
 def run_texture(folder: Path, params, variant: dict) -> tuple[dict, float]:
     """The texture stage with the ``TextureConfig`` overrides ``variant``: its metrics and seconds."""
+    return run_stage_with(folder, params, "texture", variant)
+
+
+def run_stage_with(folder: Path, params, stage: str, overrides: dict) -> tuple[dict, float]:
+    """One stage on ``folder`` with its preset's config (the preset field named as the stage) changed by
+    ``overrides`` for this run only: its metrics and seconds."""
     import dataclasses
 
     from pipeline import presets
@@ -116,11 +122,11 @@ def run_texture(folder: Path, params, variant: dict) -> tuple[dict, float]:
     from pipeline.runner import run_one_stage
 
     preset = presets.PRESETS[params.preset]
-    patched = dataclasses.replace(preset, texture=dataclasses.replace(preset.texture, **variant))
-    presets.PRESETS[params.preset] = patched
+    changed = dataclasses.replace(getattr(preset, stage), **overrides)
+    presets.PRESETS[params.preset] = dataclasses.replace(preset, **{stage: changed})
     try:
         started = time.perf_counter()
-        result = run_one_stage(get_stage("texture"), folder, params)
+        result = run_one_stage(get_stage(stage), folder, params)
         return dict(result.metrics), round(time.perf_counter() - started, 2)
     finally:
         presets.PRESETS[params.preset] = preset
@@ -138,21 +144,7 @@ def variant_label(variant: dict) -> str:
 
 def run_deform(folder: Path, params, judge: str) -> tuple[dict, float]:
     """The deform stage with ``DeformConfig.self_check_views = judge``: its metrics and seconds."""
-    import dataclasses
-
-    from pipeline import presets
-    from pipeline.registry import get_stage
-    from pipeline.runner import run_one_stage
-
-    preset = presets.PRESETS[params.preset]
-    presets.PRESETS[params.preset] = dataclasses.replace(
-        preset, deform=dataclasses.replace(preset.deform, self_check_views=judge))
-    try:
-        started = time.perf_counter()
-        result = run_one_stage(get_stage("deform"), folder, params)
-        return dict(result.metrics), round(time.perf_counter() - started, 2)
-    finally:
-        presets.PRESETS[params.preset] = preset
+    return run_stage_with(folder, params, "deform", {"self_check_views": judge})
 
 
 def deform_figures(d: dict, seconds: float) -> dict:
