@@ -60,15 +60,23 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
     return figures
 
 
+NORMAL_SLACK_OF_MASK_GAIN = 0.1
+"""The normal error may rise by at most this share of what the silhouette gained (in the combined error's degrees)."""
+
+
 def improves(output: dict[str, float], start: dict[str, float]) -> bool:
-    """Whether ``output``'s held-out figures beat ``start``'s: a lower error, a normal error no higher and, where both
-    have one, a depth error no higher.
+    """Whether ``output``'s held-out figures beat ``start``'s: a lower error, a normal error no higher than a tenth of
+    the silhouette's gain allows and, where both have one, a depth error no higher.
 
     The normal error on its own: in the combined error a silhouette that follows the envelope of pleats and folds
     buys its normals' loss back in mask IoU. On the real chain's pleated skirt (seed 1) the coarse mesh did just that
     (IoU 0.981 -> 0.990, normals 10.0 -> 10.7 deg, combined 11.74 -> 11.59) while it moved 9% farther from the
-    teacher (1.80 -> 1.96 mm) and its normals 3 deg further off."""
-    if output["error"] >= start["error"] or output["normal_error_deg"] > start["normal_error_deg"]:
+    teacher (1.80 -> 1.96 mm) and its normals 3 deg further off: its silhouette bought 0.8 deg, a tenth of it allows
+    0.08 deg. A garment whose shape really changes gains far more: a capture 12 cm longer than its template
+    (IoU 0.68 -> 0.77, 8.2 deg, a tenth 0.8) with normals 11.53 -> 11.88 deg is handed on."""
+    mask_gain_deg = MISMATCH_DEG * max(0.0, output["mask_iou"] - start["mask_iou"])
+    normal_rise_deg = output["normal_error_deg"] - start["normal_error_deg"]
+    if output["error"] >= start["error"] or normal_rise_deg > NORMAL_SLACK_OF_MASK_GAIN * mask_gain_deg:
         return False
     return not ("depth_error_mm" in output and "depth_error_mm" in start
                 and output["depth_error_mm"] > start["depth_error_mm"])

@@ -36,3 +36,18 @@ def test_the_embedded_guide_without_its_inputs_leaves_the_gaussians_as_the_judge
 def test_an_unknown_judge_is_refused_by_name(tmp_path):
     with pytest.raises(InvalidInput, match="deform.self_check_views"):
         judging_views(StageContext(workdir=tmp_path, params=JobParams(prompt="a skirt")), _views(), "teacher")
+
+
+def _figures(iou: float, normal_deg: float) -> dict[str, float]:
+    return {"mask_iou": iou, "normal_error_deg": normal_deg, "error": normal_deg + 90.0 * (1.0 - iou)}
+
+
+def test_worse_normals_are_forgiven_only_for_a_silhouette_gain_ten_times_larger():
+    from pipeline.deform.self_check import improves
+
+    # the real chain's pleated skirt (seed 1): a silhouette tracing the pleats' envelope, 9% farther from the truth
+    assert not improves(_figures(0.990, 10.7), _figures(0.981, 10.0))
+    # the capture 12 cm longer than its template (the held-out figures of tests/guidance/test_capture.py)
+    assert improves(_figures(0.7718, 11.876), _figures(0.6812, 11.528))
+    assert improves(_figures(0.990, 9.9), _figures(0.981, 10.0))  # better everywhere
+    assert not improves(_figures(0.60, 11.0), _figures(0.70, 10.0))  # worse everywhere
