@@ -243,28 +243,32 @@ DETAILS = {
 """Spec detail name -> its layer function. Folds and hems are always applied."""
 
 
-def detail_layers(frame: GarmentFrame, probe: Probe, spec, params: DetailParams, chart=None) -> DetailLayers:
+def detail_layers(frame: GarmentFrame, probe: Probe, spec, params: DetailParams,
+                  buttons_sewn: bool = False) -> DetailLayers:
     """Relief and paint of every detail at the probe's points: folds, hems, then the spec's details in order.
 
-    ``chart``: a sewn garment's panel chart. Where its pattern sews buttons, those are painted where they are
-    (the template already stands them off the cloth) instead of the ``buttons`` word's column down the front."""
+    ``buttons_sewn``: the pattern sews buttons (the template already stands them off the cloth; the albedo paints
+    them, ``sewn_button_paint``), so the ``buttons`` word's own column down the front is left out."""
     layers = DetailLayers.empty(len(probe.points))
     folds(frame, probe, spec, params, layers)
     hems(frame, probe, spec, params, layers)
-    sewn = chart is not None and getattr(chart, "buttons", None) is not None and len(chart.buttons.panel) > 0
     for name in spec.details:
-        if not (sewn and name == "buttons"):
+        if not (buttons_sewn and name == "buttons"):
             DETAILS[name](frame, probe, spec, params, layers)
-    if sewn:
-        sewn_buttons(chart, probe, spec, layers)
     return layers
 
 
-def sewn_buttons(chart, probe: Probe, spec, layers: DetailLayers) -> None:
-    """The pattern's own buttons painted on the discs the sewing raised: dark on a light garment, light on a dark
-    one, as the ``buttons`` word paints its column."""
-    disc = _ramp(chart.button_rim_distance_m(probe.points), 0.0015)
-    layers.paint(disc, _button_colour(spec))
+def has_sewn_buttons(chart) -> bool:
+    """Whether a print chart (a sewn garment's panel chart, or None) knows buttons the pattern sews."""
+    return chart is not None and chart.buttons is not None and len(chart.buttons.panel) > 0
+
+
+def sewn_button_paint(chart, points: np.ndarray, spec) -> tuple[np.ndarray, list[float]]:
+    """Weight ``[N]`` and linear colour of the pattern's own buttons at ``points``, painted on the discs the sewing
+    raised: dark on a light garment, light on a dark one, as the ``buttons`` word paints its column. Paint only (no
+    relief), so only the albedo asks for it: the relief's many calls (each bent normal's two shifted probes) would
+    project every point onto the pattern again for nothing."""
+    return _ramp(chart.button_rim_distance_m(points), 0.0015), _button_colour(spec)
 
 
 def _button_colour(spec) -> list[float]:

@@ -14,7 +14,8 @@ import numpy as np
 
 from pipeline.geometry.normals import tangent_frame
 from pipeline.guidance.embedded.chart import GarmentFrame, Probe
-from pipeline.guidance.embedded.details import DetailLayers, DetailParams, detail_layers
+from pipeline.guidance.embedded.details import (DetailLayers, DetailParams, detail_layers, has_sewn_buttons,
+                                               sewn_button_paint)
 from pipeline.guidance.embedded.materials import FABRICS, fabric_albedo_gain, fabric_height
 from pipeline.guidance.embedded.palette import palette_linear
 from pipeline.guidance.embedded.patterns import PATTERNS, PatternParams, pattern_weights
@@ -57,15 +58,20 @@ def albedo_linear(
     base = np.einsum("nk,kc->nc", weights, palette_linear(look.spec))
     gain = fabric_albedo_gain(look.spec.material, look.frame, points, footprint_m, look.seed)
     if layers is None:
-        layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details, look.print_chart)
+        layers = detail_layers(look.frame, Probe(look.frame, points), look.spec, look.details,
+                               has_sewn_buttons(look.print_chart))
     albedo = base * gain[:, None]
     w = layers.paint_weight[:, None]
-    return albedo * (1.0 - w) + layers.paint_linear * w
+    albedo = albedo * (1.0 - w) + layers.paint_linear * w
+    if has_sewn_buttons(look.print_chart):  # over everything else, as the last detail's paint would be
+        disc, colour = sewn_button_paint(look.print_chart, points, look.spec)
+        albedo = albedo * (1.0 - disc[:, None]) + np.asarray(colour) * disc[:, None]
+    return albedo
 
 
 def surface_height(look: SurfaceLook, probe: Probe, footprint_m: np.ndarray) -> np.ndarray:
     """``[N]`` relief in metres along the normal: the details plus the fabric's weave."""
-    layers = detail_layers(look.frame, probe, look.spec, look.details, look.print_chart)
+    layers = detail_layers(look.frame, probe, look.spec, look.details, has_sewn_buttons(look.print_chart))
     return layers.height_m + fabric_height(look.spec.material, look.frame, probe.points, footprint_m, look.seed)
 
 
@@ -103,7 +109,7 @@ def calibrated(look: SurfaceLook, template_normals: np.ndarray) -> SurfaceLook:
 def lit_srgb(look: SurfaceLook, points: np.ndarray, normals: np.ndarray, footprint_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lit colour ``[N, 3]`` (sRGB, [0, 1]) and detail normals ``[N, 3]`` at surface points."""
     probe = Probe(look.frame, points)
-    layers = detail_layers(look.frame, probe, look.spec, look.details, look.print_chart)
+    layers = detail_layers(look.frame, probe, look.spec, look.details, has_sewn_buttons(look.print_chart))
     height = layers.height_m + fabric_height(look.spec.material, look.frame, points, footprint_m, look.seed)
     bent = detail_normals(look, probe, normals, footprint_m, height)
     colour = albedo_linear(look, points, footprint_m, layers) * shading(look, bent)[:, None]
