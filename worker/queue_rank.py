@@ -142,27 +142,35 @@ def rank_of(session: Session, job: Job, run: StageRun | InsertedRun, *, lane_agi
     served = dict(connection.execute(LAST_SERVED, {"owners": sorted([job.owner, *rivals]), "queue": run.queue,
                                                      "since": now - SERVED_WINDOW}).all())
     own_turn_key = (as_utc(served.get(job.owner)) or EPOCH, own.oldest_seq if own.count else job.seq)
+    taken: dict[str, int] = {}
     for owner, group in rivals.items():
-        taken = min(group.count, turn)
+        taken[owner] = min(group.count, turn)
         if group.count > turn and (as_utc(served.get(owner)) or EPOCH, group.oldest_seq) < own_turn_key:
-            taken += 1
-        ahead += taken
-        stages_ahead.update(_first_runs(session, run.queue, target_lane, owner, group, taken))
+            taken[owner] += 1
+        ahead += taken[owner]
+    partly = sorted(owner for owner, n in taken.items() if 0 < n < rivals[owner].count)
+    light_runs = _light_runs_by_owner(connection, run.queue, partly) if partly and target_lane == 0 else {}
+    for owner, n in taken.items():
+        stages_ahead.update(_first_runs(rivals[owner], n, light_runs.get(owner, [])))
     return Rank(ahead, stages_ahead)
 
 
-def _first_runs(session: Session, queue: str, lane: int, owner: str, group: _Group, taken: int) -> Counter:
-    """(stage, preset) counts of the first ``taken`` runs of one key's group in its within-key order."""
+def _light_runs_by_owner(connection, queue: str, owners: list[str]) -> dict[str, list]:
+    """The light queued runs of these keys, one read for all of them: (within-key order, stage, preset) each."""
+    out: dict[str, list] = defaultdict(list)
+    for stage, position, seq, owner, state in connection.execute(_LIGHT_RUNS_OF, {"queue": queue, "owners": owners}):
+        out[owner].append(((0 if state == "running" else 1, seq, position), stage, LIGHT_PRESET))
+    return out
+
+
+def _first_runs(group: _Group, taken: int, light_runs: list) -> Counter:
+    """(stage, preset) counts of the first ``taken`` runs of one key's group in its within-key order
+    (``light_runs``: the key's light runs, read only when its group is partly ahead in the lightest lane)."""
     if taken >= group.count:
         return group.stages
     if taken == 0:
         return Counter()
-    runs = list(group.heavy)
-    if lane == 0:
-        rows = session.connection().execute(_LIGHT_RUNS_OF, {"queue": queue, "owners": [owner]})
-        runs += [((0 if state == "running" else 1, seq, position), stage, LIGHT_PRESET)
-                 for stage, position, seq, _owner, state in rows]
-    runs.sort(key=lambda item: item[0])
+    runs = sorted([*group.heavy, *light_runs], key=lambda item: item[0])
     return Counter((stage, preset) for _within, stage, preset in runs[:taken])
 
 
