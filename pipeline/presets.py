@@ -201,6 +201,13 @@ class DeformConfig:
     """Fine steps (ref: 1000 on the 24 views). Ours was 120; at 128 px 200 steps gave the striped tee's texture
     +0.45 dB and 300 steps +0.1 more (BENCHMARKS.md, Texture)."""
     fine_views_per_step: int = 4
+    fine_check_every: int = 25
+    """Every this many fine steps the mesh is judged on the held-out views (pipeline.deform.early_stop; ~0.1 s a
+    check at 128 px); 0 judges only the start and the end. The stage hands on the best state judged."""
+    fine_patience: int = 2
+    """The fine stage stops after this many checks in a row that did not improve on the best one (ref: no early
+    stop, 1000 steps). At 2 x 25 steps: the real chain's skirt and trousers, whose held-out error rose from the
+    first check on, stop after 50 of 200 steps; the shirt, best after 25, after 75."""
     fine_lr: float = 1e-3
     """Adam on vertex offsets in the fine stage (ref: 1e-3)."""
     fine_step_smoothing: float = 0.0

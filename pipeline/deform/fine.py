@@ -8,6 +8,7 @@ import torch
 
 from pipeline.deform.coarse import regulariser_loss
 from pipeline.presets import DeformConfig
+from pipeline.deform.early_stop import HeldOutCheckpoints
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.hole import facing_away_score, hole_loss, hole_mask
@@ -111,6 +112,7 @@ def run_fine(
     generator: torch.Generator,
     progress: ProgressFn = lambda _: None,
     reference_holes: torch.Tensor | None = None,
+    checkpoints: HeldOutCheckpoints | None = None,
 ) -> tuple[DeformMesh, list[dict[str, float]]]:
     """Jointly fit vertex offsets and a neural shader; only vertices visible in a step's views move.
 
@@ -119,7 +121,10 @@ def run_fine(
     random-walks the rest into a crumpled, self-intersecting surface.
 
     The hole reference ``[B, H, W]`` defaults to the coarse mesh's facing-away masks in every guidance view, frozen
-    at the start. Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
+    at the start. With ``checkpoints`` the mesh is judged on held-out views every ``fine_check_every``
+    steps and at the end; the stage stops once it has not improved for ``checkpoints.patience`` checks and returns
+    the best state judged: ``coarse`` itself when none beat the checkpoints' reference (pipeline.deform.early_stop).
+    Returns the fine mesh (same connectivity as ``coarse``) and a per-step loss log.
     """
     if reference_holes is None and config.fine_weights.hole:
         reference_holes = facing_away_masks(coarse, frame, guidance)
@@ -143,4 +148,16 @@ def run_fine(
         shader_opt.zero_grad(set_to_none=True)
         history.append({name: float(value.detach()) for name, value in terms.items()})
         progress((step + 1) / config.fine_iterations)
-    return coarse.with_verts(params.current_verts()), history
+        if _checkpoint_due(checkpoints, step + 1, config) and checkpoints.observe(step + 1, params.current_verts()):
+            break
+    if checkpoints is None:
+        return coarse.with_verts(params.current_verts()), history
+    if not checkpoints.log or checkpoints.log[-1]["step"] != len(history):
+        checkpoints.observe(len(history), params.current_verts())
+    if checkpoints.best_step == 0:
+        return coarse, history
+    return coarse.with_verts(checkpoints.best_verts_unit), history
+
+
+def _checkpoint_due(checkpoints: HeldOutCheckpoints | None, steps_done: int, config: DeformConfig) -> bool:
+    return checkpoints is not None and config.fine_check_every > 0 and steps_done % config.fine_check_every == 0

@@ -8,8 +8,8 @@ One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pi
 about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
 depth difference on pixels both cover (``depth_error_mm``) is the geometry itself: a mesh that moved a few
 millimetres off the garment keeps its silhouette and normals within a pixel's worth, and only depth shows it. An
-output replaces its input only when its error is lower and neither its normal error nor its depth error is higher
-(``improves``).
+output replaces its input only when its error is lower, neither its normal error nor its depth error is higher
+and it does not cross itself or the body where its input did not (``improves``).
 """
 
 from __future__ import annotations
@@ -73,7 +73,14 @@ def improves(output: dict[str, float], start: dict[str, float]) -> bool:
     (IoU 0.981 -> 0.990, normals 10.0 -> 10.7 deg, combined 11.74 -> 11.59) while it moved 9% farther from the
     teacher (1.80 -> 1.96 mm) and its normals 3 deg further off: its silhouette bought 0.8 deg, a tenth of it allows
     0.08 deg. A garment whose shape really changes gains far more: a capture 12 cm longer than its template
-    (IoU 0.68 -> 0.77, 8.2 deg, a tenth 0.8) with normals 11.53 -> 11.88 deg is handed on."""
+    (IoU 0.68 -> 0.77, 8.2 deg, a tenth 0.8) with normals 11.53 -> 11.88 deg is handed on.
+
+    Where the figures carry ``crosses`` (the mesh, cleared of the body, still passes through the body or itself:
+    ``cloth_crosses``), an output that crosses never beats a start that does not, whatever its views say: the real
+    chain's cargo trousers (seed 0) came out of the coarse stage 40% nearer the teacher with 28 face pairs of a
+    pocket and its leg through each other, which no cloth engine can simulate."""
+    if output.get("crosses", False) and not start.get("crosses", False):
+        return False
     mask_gain_deg = MISMATCH_DEG * max(0.0, output["mask_iou"] - start["mask_iou"])
     normal_rise_deg = output["normal_error_deg"] - start["normal_error_deg"]
     if output["error"] >= start["error"] or normal_rise_deg > NORMAL_SLACK_OF_MASK_GAIN * mask_gain_deg:

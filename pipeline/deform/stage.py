@@ -11,6 +11,7 @@ import torch
 
 from pipeline.deform.body_clearance import clear_of_body, made_for_body
 from pipeline.deform.coarse import run_coarse
+from pipeline.deform.early_stop import HeldOutCheckpoints
 from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
 from pipeline.deform.frame import UnitFrame
@@ -62,19 +63,27 @@ def _perimeters(verts_m: np.ndarray, openings: dict[str, np.ndarray]) -> dict[st
     return {label: round(loop_perimeter(verts_m, loop), 5) for label, loop in openings.items()}
 
 
-def self_check(template_m, template_f, coarse_m, coarse_f, fine_m, fine_f, held_out) -> dict[str, Any]:
-    """Each sub-stage against its input on the held-out views (pipeline.deform.self_check): the coarse mesh is
-    kept only if it beats the template, the fine mesh only if it beats what it would replace. Returns
-    ``handed_on`` (``template``, ``coarse`` or ``fine``), ``kept_input`` (the template handed on) and every mesh's
-    figures; nothing when no view was held out."""
+def input_figures(template_m, template_f, coarse_m, coarse_f, held_out: Guidance,
+                  crosses: dict[str, bool]) -> dict[str, Any]:
+    """Held-out figures of the template and the coarse mesh (pipeline.deform.self_check), with ``crosses`` (name ->
+    whether that mesh passes through the body or itself), and ``handed_on``: the coarse mesh if it beats the
+    template, else the template; nothing when no view was held out."""
     if len(held_out) == 0:
         return {}
-    figures = {"template": view_agreement(template_m, template_f, held_out),
-               "coarse": view_agreement(coarse_m, coarse_f, held_out),
-               "fine": view_agreement(fine_m, fine_f, held_out)}
-    handed = "template"
-    if improves(figures["coarse"], figures["template"]):
-        handed = "coarse"
+    figures = {"template": {**view_agreement(template_m, template_f, held_out), "crosses": crosses["template"]},
+               "coarse": {**view_agreement(coarse_m, coarse_f, held_out), "crosses": crosses["coarse"]}}
+    return {"handed_on": "coarse" if improves(figures["coarse"], figures["template"]) else "template",
+            "self_check": figures}
+
+
+def self_check(before: dict[str, Any], fine_m, fine_f, held_out: Guidance, fine_crosses: bool) -> dict[str, Any]:
+    """``before`` (``input_figures``) with the fine mesh judged too: kept only if it beats what it would replace.
+    Returns ``handed_on`` (``template``, ``coarse`` or ``fine``), ``kept_input`` (the template handed on) and every
+    mesh's figures; nothing when no view was held out."""
+    if not before:
+        return {}
+    figures = {**before["self_check"], "fine": {**view_agreement(fine_m, fine_f, held_out), "crosses": fine_crosses}}
+    handed = before["handed_on"]
     if improves(figures["fine"], figures[handed]):
         handed = "fine"
     return {"handed_on": handed, "kept_input": handed == "template", "self_check": figures}
@@ -123,16 +132,25 @@ def judging_views(ctx: StageContext, held_out: Guidance, source: str) -> tuple[G
     return Guidance(held_out.cameras, reference.rgb.float(), alpha, normals, depth), "guide"
 
 
+def output_smoothing(verts_unit: np.ndarray, faces: np.ndarray, config: DeformConfig) -> np.ndarray:
+    """The fine mesh's Taubin passes before it is written (``DeformConfig.output_taubin_iterations``)."""
+    return taubin_smooth(verts_unit, faces, config.output_taubin_iterations, config.taubin_lambda, config.taubin_mu)
+
+
 CLEARANCE_ROUNDS = 3
 """Lift-then-repair rounds: the lift can leave slivers, and the angle repair can move a vertex back near the body."""
 
 
 def cleared_of_body(body, mesh: DeformMesh, frame: UnitFrame, min_angle_deg: float) -> tuple[DeformMesh, dict]:
-    """``mesh`` lifted off the body it was made for and repaired to the angle bound, in turns until both hold."""
+    """``mesh`` lifted off the body it was made for and repaired to the angle bound, in turns until both hold or
+    the mesh is found crossing itself (``crosses_itself``: no lift off the body untangles that, and the self-check
+    then refuses it; a tangled mesh took two more rounds of 3-5 s each for nothing)."""
     from pipeline.cloth.contact_check import cloth_crosses
+    from pipeline.geometry.intersections import self_intersection_count
     from pipeline.geometry.quality import min_angle_deg as smallest_angle_deg
 
     first = None
+    tangled = False
     for _ in range(CLEARANCE_ROUNDS):
         lifted_m, report = clear_of_body(body, frame.to_world(mesh.verts), mesh.faces)
         first = first or report
@@ -141,7 +159,10 @@ def cleared_of_body(body, mesh: DeformMesh, frame: UnitFrame, min_angle_deg: flo
         crosses = cloth_crosses(world, mesh.faces, body.vertices, body.faces)
         if not crosses and smallest_angle_deg(world, mesh.faces) >= min_angle_deg:
             break
-    return mesh, {**first, "crosses_body": bool(crosses)}
+        tangled = crosses and self_intersection_count(world, mesh.faces) > 0
+        if tangled:
+            break
+    return mesh, {**first, "crosses_body": bool(crosses), "crosses_itself": bool(tangled)}
 
 
 def run_deform(ctx: StageContext) -> StageResult:
@@ -152,6 +173,8 @@ def run_deform(ctx: StageContext) -> StageResult:
     all_views = resize_guidance(read_views(ctx.path("views.npz")), config.render_size_px)
     train_index, held_index = split_views(len(all_views))
     guidance = all_views.select(train_index)  # the held-out views judge the output (self_check)
+    # before the seeds are set: what the judge renders must not shift the fit's random stream
+    judge, judged_by = judging_views(ctx, all_views.select(held_index), config.self_check_views)
     frame = UnitFrame.fit(verts_m)
     generator = torch.Generator().manual_seed(ctx.params.seed)
     torch.manual_seed(ctx.params.seed)
@@ -170,16 +193,29 @@ def run_deform(ctx: StageContext) -> StageResult:
     write_normal_preview(coarse_m, coarse.faces, ctx.path("coarse_normals.png"))
     ctx.preview("coarse_normals.png")
 
+    from pipeline.cloth.contact_check import cloth_crosses  # ipctk loads only where a stage runs
+
+    crosses = {"template": cloth_crosses(verts_m, faces, body.vertices, body.faces),
+               "coarse": coarse_clearance["crosses_body"]}
+    before = input_figures(verts_m, faces, coarse_m, coarse.faces, judge, crosses)
+    checkpoints = (HeldOutCheckpoints(judge, frame, coarse.faces, config.fine_patience,
+                                      before["self_check"][before["handed_on"]],
+                                      lambda v: output_smoothing(v, coarse.faces, config)) if before else None)
     started = time.perf_counter()
-    fine, fine_log = run_fine(coarse, frame, guidance, config, generator, lambda p: ctx.progress(0.5 + 0.45 * p))
-    fine = fine.with_verts(taubin_smooth(fine.verts, fine.faces, config.output_taubin_iterations,
-                                         config.taubin_lambda, config.taubin_mu))
-    fine = ensure_min_angle(fine, config.min_angle_deg)
-    fine_s = time.perf_counter() - started
-    fine, fine_clearance = cleared_of_body(body, fine, frame, config.min_angle_deg)
+    fine, fine_log = run_fine(coarse, frame, guidance, config, generator, lambda p: ctx.progress(0.5 + 0.45 * p),
+                              checkpoints=checkpoints)
+    if checkpoints is not None and checkpoints.best_step == 0:
+        # no step beat what the fine mesh would replace on the held-out views: the coarse mesh, already cleared of
+        # the body, is the fine stage's output, and the self-check hands it or the template on
+        fine, fine_clearance = coarse, {"skipped": "the fine stage handed on its input"}
+        fine_s = time.perf_counter() - started
+    else:
+        fine = fine.with_verts(output_smoothing(fine.verts, fine.faces, config))
+        fine = ensure_min_angle(fine, config.min_angle_deg)
+        fine_s = time.perf_counter() - started
+        fine, fine_clearance = cleared_of_body(body, fine, frame, config.min_angle_deg)
     fine_m = frame.to_world(fine.verts)
-    judge, judged_by = judging_views(ctx, all_views.select(held_index), config.self_check_views)
-    check = self_check(verts_m, faces, coarse_m, coarse.faces, fine_m, fine.faces, judge)
+    check = self_check(before, fine_m, fine.faces, judge, fine_clearance.get("crosses_body", crosses["coarse"]))
     fitted = (fine_m, fine.faces)
     # A sub-stage that made the garment worse on views it did not see hands on its input instead.
     if check.get("handed_on") == "template":
@@ -197,6 +233,7 @@ def run_deform(ctx: StageContext) -> StageResult:
         "fine_seconds": round(fine_s, 3),
         "coarse_final_losses": {k: round(v, 6) for k, v in coarse_log[-1].items()} if coarse_log else {},
         "fine_final_losses": {k: round(v, 6) for k, v in fine_log[-1].items()} if fine_log else {},
+        "fine_steps": checkpoints.report(len(fine_log)) if checkpoints is not None else {"steps_run": len(fine_log)},
         "opening_perimeter_m": {
             "template": _perimeters(verts_m, openings),
             "coarse": _perimeters(coarse_m, coarse.openings),

@@ -51,3 +51,13 @@ def test_worse_normals_are_forgiven_only_for_a_silhouette_gain_ten_times_larger(
     assert improves(_figures(0.7718, 11.876), _figures(0.6812, 11.528))
     assert improves(_figures(0.990, 9.9), _figures(0.981, 10.0))  # better everywhere
     assert not improves(_figures(0.60, 11.0), _figures(0.70, 10.0))  # worse everywhere
+
+
+def test_a_mesh_that_crosses_itself_or_the_body_never_beats_one_that_does_not():
+    from pipeline.deform.self_check import improves
+
+    clean, better = _figures(0.981, 10.0), _figures(0.995, 8.0)
+    assert improves(better, clean)
+    assert not improves({**better, "crosses": True}, {**clean, "crosses": False})
+    assert improves({**better, "crosses": True}, {**clean, "crosses": True})  # no worse than its input
+    assert improves({**better, "crosses": False}, {**clean, "crosses": True})
