@@ -187,6 +187,9 @@ class DeformConfig:
     pleated skirt, and ended farther from the embedded teacher than the template (Chamfer 2.89 -> 3.46 mm); at 0.5
     it takes the hem and waistband thickness and stays on the folds' mean, 2.89 -> 2.71 mm, held-out error
     12.76 -> 11.37 (BENCHMARKS.md, Deformer against the teacher)."""
+    coarse_tangle_laplacian_factor: float = 4.0
+    """A coarse mesh that crosses itself where the template did not is fitted again with the Laplacian weight x this
+    (0: never; pipeline.deform.coarse.run_coarse_untangled). Only the tangled pay for it: one more coarse stage."""
     remesh_at_fraction: float = 0.5
     """Where in the coarse stage the one isotropic remesh happens (ref: part-way)."""
     remesh_edge_factor: float = 0.5

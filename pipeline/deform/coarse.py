@@ -87,3 +87,40 @@ def run_coarse(
         history.append({name: float(value.detach()) for name, value in terms.items()})
         progress((step + 1) / config.coarse_iterations)
     return mesh.with_verts(params.current_verts()), history
+
+
+def run_coarse_untangled(
+    mesh: DeformMesh,
+    frame: UnitFrame,
+    guidance: Guidance,
+    config: DeformConfig,
+    generator: torch.Generator,
+    progress: ProgressFn = lambda _: None,
+) -> tuple[DeformMesh, list[dict[str, float]], dict[str, int | float]]:
+    """``run_coarse``, fitted once more from ``mesh`` with the Laplacian weight x ``coarse_tangle_laplacian_factor``
+    when its result crosses itself more than ``mesh`` does; the result with fewer crossings is kept.
+
+    Layered panels (a pocket sewn on a leg, 2-3 mm apart) are what the mask loss pulls through each other: on the
+    real chain's cargo trousers (seed 0) 28 face pairs of the back pockets and the seat crossed, which the
+    self-check must refuse (a cloth engine cannot simulate it); with the Laplacian x4 none did, the Chamfer to the
+    teacher 1.02 -> 1.22 mm (the template's 1.91). Returns the mesh, its loss log and what was done.
+    """
+    from pipeline.geometry.intersections import self_intersection_count
+
+    def crossings(m: DeformMesh) -> int:
+        return self_intersection_count(frame.to_world(m.verts), m.faces)
+
+    start = crossings(mesh)
+    coarse, history = run_coarse(mesh, frame, guidance, config, generator, progress)
+    report: dict[str, int | float] = {"self_intersections": crossings(coarse)}
+    factor = config.coarse_tangle_laplacian_factor
+    if report["self_intersections"] <= start or not factor:
+        return coarse, history, report
+    stiffer = replace(config, coarse_weights=replace(config.coarse_weights,
+                                                      laplacian=config.coarse_weights.laplacian * factor))
+    # progress stays where the first fit ended (never backwards), still giving a cancel its chance each step
+    again, again_history = run_coarse(mesh, frame, guidance, stiffer, generator, lambda _: progress(1.0))
+    report.update(refit_laplacian_factor=factor, refit_self_intersections=crossings(again))
+    if report["refit_self_intersections"] < report["self_intersections"]:
+        return again, again_history, report
+    return coarse, history, report

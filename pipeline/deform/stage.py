@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from pipeline.deform.body_clearance import clear_of_body, made_for_body
-from pipeline.deform.coarse import run_coarse
+from pipeline.deform.coarse import run_coarse_untangled
 from pipeline.deform.early_stop import HeldOutCheckpoints
 from pipeline.presets import DeformConfig, DeformLossWeights
 from pipeline.deform.fine import run_fine
@@ -182,7 +182,8 @@ def run_deform(ctx: StageContext) -> StageResult:
     ctx.progress(0.0, "coarse")
 
     started = time.perf_counter()
-    coarse, coarse_log = run_coarse(template, frame, guidance, config, generator, lambda p: ctx.progress(0.5 * p))
+    coarse, coarse_log, coarse_tangles = run_coarse_untangled(template, frame, guidance, config, generator,
+                                                              lambda p: ctx.progress(0.5 * p))
     coarse_s = time.perf_counter() - started
     body = made_for_body(ctx.workdir)
     coarse, coarse_clearance = cleared_of_body(body, coarse, frame, config.min_angle_deg)
@@ -231,6 +232,7 @@ def run_deform(ctx: StageContext) -> StageResult:
         "losses_off": sorted(losses_switched_off(dict(ctx.params.options))),
         "coarse_seconds": round(coarse_s, 3),
         "fine_seconds": round(fine_s, 3),
+        "coarse_tangles": coarse_tangles,
         "coarse_final_losses": {k: round(v, 6) for k, v in coarse_log[-1].items()} if coarse_log else {},
         "fine_final_losses": {k: round(v, 6) for k, v in fine_log[-1].items()} if fine_log else {},
         "fine_steps": checkpoints.report(len(fine_log)) if checkpoints is not None else {"steps_run": len(fine_log)},
