@@ -23,6 +23,7 @@ import numpy as np
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.self_check import improves, view_agreement
+from pipeline.geometry.intersections import self_intersection_count
 
 
 @dataclass
@@ -53,7 +54,12 @@ class HeldOutCheckpoints:
 
     def observe(self, step: int, verts_unit: np.ndarray) -> bool:
         """Judge the mesh at ``verts_unit`` ``[V, 3]`` after ``step`` steps; True when the stage should stop."""
-        figures = view_agreement(self.frame.to_world(self.as_output(verts_unit)), self.faces, self.views)
+        world = self.frame.to_world(self.as_output(verts_unit))
+        figures = view_agreement(world, self.faces, self.views)
+        # a tangled state is never the best (self_check.improves): the fine stage's steps pushed the cargo
+        # trousers' back pockets through the seat within 25 steps (92 face pairs), where the coarse mesh had none
+        pairs = self_intersection_count(world, self.faces)
+        figures.update(self_intersections=pairs, crosses=pairs > 0)
         self.log.append({"step": step, **figures})
         if improves(figures, self.best_figures):
             self.best_verts_unit, self.best_figures, self.best_step, self.misses = verts_unit.copy(), figures, step, 0

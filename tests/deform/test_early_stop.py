@@ -10,7 +10,7 @@ from pipeline.deform.fine import run_fine
 from pipeline.deform.frame import UnitFrame
 from pipeline.deform.known_garment import detailed_garment, render_guidance
 from pipeline.deform.mesh_state import DeformMesh
-from pipeline.deform.self_check import view_agreement
+from pipeline.deform.self_check import improves, view_agreement
 from pipeline.geometry import boundary_loops
 from pipeline.presets import DeformConfig
 from pipeline.render.cameras import paper_views
@@ -84,3 +84,22 @@ def test_fine_stage_that_keeps_improving_runs_every_step():
     assert checks.best_step == 30
     np.testing.assert_allclose(out.verts, checks.best_verts_unit)
     assert checks.log[-1]["error"] < checks.log[0]["error"] < reference["error"]
+
+
+def test_a_tangled_state_is_never_the_best_however_well_it_matches_the_views():
+    from pipeline.geometry.intersections import self_intersection_count
+
+    verts, faces, frame, _ = _tube_case()
+    views = render_guidance(verts, faces, paper_views(2.0, 30.0, 32)[:4], lidded_openings=False)
+    twisted = verts.copy()
+    a, b = 2 * 16 + 3, 2 * 16 + 4  # two neighbours of the third row swapped: their faces fold through each other
+    twisted[[a, b]] = twisted[[b, a]]
+    assert self_intersection_count(twisted, faces) > 0
+    reference = view_agreement(verts * np.array([1.1, 1.0, 1.1]), faces, views)
+    checks = HeldOutCheckpoints(views, frame, faces, patience=2, reference=reference)
+    checks.observe(10, frame.to_unit(twisted))
+    # its silhouette and nearly all its normals are the tube's: better than the reference in every figure
+    assert improves({k: v for k, v in checks.log[0].items() if k != "crosses"}, reference)
+    assert checks.log[0]["crosses"] and checks.best_step == 0
+    checks.observe(20, frame.to_unit(verts))
+    assert checks.best_step == 20 and not checks.log[1]["crosses"]
