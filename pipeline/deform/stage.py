@@ -165,6 +165,16 @@ def cleared_of_body(body, mesh: DeformMesh, frame: UnitFrame, min_angle_deg: flo
     return mesh, {**first, "crosses_body": bool(crosses), "crosses_itself": bool(tangled)}
 
 
+def finished_fine(fine: DeformMesh, coarse: DeformMesh, checkpoints: HeldOutCheckpoints | None, body,
+                  frame: UnitFrame, config: DeformConfig) -> tuple[DeformMesh, dict]:
+    """The fine stage's mesh as it is written: smoothed, repaired to the angle bound and cleared of the body, with
+    the clearance report; ``coarse`` as it stands (already cleared) where no checkpoint beat what it would replace."""
+    if checkpoints is not None and checkpoints.best_step == 0:
+        return coarse, {"skipped": "the fine stage handed on its input"}
+    fine = ensure_min_angle(fine.with_verts(output_smoothing(fine.verts, fine.faces, config)), config.min_angle_deg)
+    return cleared_of_body(body, fine, frame, config.min_angle_deg)
+
+
 def run_deform(ctx: StageContext) -> StageResult:
     """Coarse then fine deformation of ``template.ply`` against ``views.npz``; see the module doc for outputs."""
     config = deform_config(ctx)
@@ -205,16 +215,8 @@ def run_deform(ctx: StageContext) -> StageResult:
     started = time.perf_counter()
     fine, fine_log = run_fine(coarse, frame, guidance, config, generator, lambda p: ctx.progress(0.5 + 0.45 * p),
                               checkpoints=checkpoints)
-    if checkpoints is not None and checkpoints.best_step == 0:
-        # no step beat what the fine mesh would replace on the held-out views: the coarse mesh, already cleared of
-        # the body, is the fine stage's output, and the self-check hands it or the template on
-        fine, fine_clearance = coarse, {"skipped": "the fine stage handed on its input"}
-        fine_s = time.perf_counter() - started
-    else:
-        fine = fine.with_verts(output_smoothing(fine.verts, fine.faces, config))
-        fine = ensure_min_angle(fine, config.min_angle_deg)
-        fine_s = time.perf_counter() - started
-        fine, fine_clearance = cleared_of_body(body, fine, frame, config.min_angle_deg)
+    fine, fine_clearance = finished_fine(fine, coarse, checkpoints, body, frame, config)
+    fine_s = time.perf_counter() - started
     fine_m = frame.to_world(fine.verts)
     check = self_check(before, fine_m, fine.faces, judge, fine_clearance.get("crosses_body", crosses["coarse"]))
     fitted = (fine_m, fine.faces)
