@@ -59,12 +59,12 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=25, help="steps between checks")
     args = parser.parse_args()
     out = {}
-    print(f"{'job':<24} {'step':>5} {'held-out error':>15} {'Chamfer mm':>11} {'normal deg':>11}")
+    print(f"{'job':<24} {'step':>5} {'held-out error':>15} {'Chamfer mm':>11} {'normal deg':>11} {'crossing':>9}")
     for folder in args.folders:
         rows = trace_job(folder, args.preset, args.every)
         for r in rows:
             print(f"{folder.name:<24} {r['step']:>5} {r['error']:>15.3f} {r.get('chamfer_mm', float('nan')):>11.3f} "
-                  f"{r.get('normal_angle_deg', float('nan')):>11.2f}")
+                  f"{r.get('normal_angle_deg', float('nan')):>11.2f} {r.get('self_intersections', ''):>9}")
         out[folder.name] = rows
     print(json.dumps(out))
 
