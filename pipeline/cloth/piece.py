@@ -30,6 +30,10 @@ class ClothPiece:
     """[T] multiple of the fabric's stretch stiffness per triangle (an interfaced waistband's), or None: 1."""
     contact_radius_m: np.ndarray | None = None
     """[N] how far each vertex is kept from the collider, or None: the schedule's one radius."""
+    bend_scale: np.ndarray | None = None
+    """[T] multiple of the fabric's bending stiffness per triangle, or None: 1. A bending edge takes the smaller of
+    its two triangles' multiples: a pressed crease (a lapel's roll line, a collar's fold) holds the angle it was
+    pressed to, where the solver's flat rest shape would spring it open."""
 
 
 def _frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -194,11 +194,11 @@ def weld(x: np.ndarray, faces: np.ndarray, uv: np.ndarray, panel_id: np.ndarray,
 
 
 def settle(welded: Welded, fabric, body_m, body_faces, schedule, frames: int, report, gravity: bool = True,
-           face_stretch_scale: np.ndarray | None = None) -> np.ndarray:
+           face_stretch_scale: np.ndarray | None = None, face_bend_scale: np.ndarray | None = None) -> np.ndarray:
     """Run the welded garment ``frames`` frames on the body (weightless without ``gravity``); a face's stretch
-    stiffness is the fabric's times ``face_stretch_scale`` (default 1)."""
+    and bending stiffness are the fabric's times ``face_stretch_scale`` and ``face_bend_scale`` (default 1)."""
     piece = replace(piece_from_corners(welded.vertices_m, welded.faces, welded.face_uv_m),
-                    stretch_scale=face_stretch_scale)
+                    stretch_scale=face_stretch_scale, bend_scale=face_bend_scale)
     sim = ClothSim(piece, fabric, body_m, body_faces, schedule)
     sim.set_gravity(gravity)
     for k in range(frames):

@@ -19,6 +19,20 @@ from pipeline.cloth.piece import ClothPiece
 GRAVITY_M_S2 = 9.81
 
 
+def edge_bend_scale(piece: ClothPiece) -> np.ndarray:
+    """Per bending edge, in the order the engine builds them (newton's MeshAdjacency over the triangles it keeps:
+    those with a positive rest area), the smaller ``piece.bend_scale`` of the edge's two triangles."""
+    from newton.utils import MeshAdjacency
+
+    rest = np.asarray(piece.rest_uv_m, dtype=np.float64)[np.asarray(piece.rest_faces)]
+    e1, e2 = rest[:, 1] - rest[:, 0], rest[:, 2] - rest[:, 0]
+    kept = np.flatnonzero(0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) > 0.0)
+    scale = np.asarray(piece.bend_scale, dtype=np.float64)[kept]
+    tris = np.asarray(MeshAdjacency(np.asarray(piece.faces)[kept]).edge_tri_indices, dtype=np.int64)
+    other = np.where(tris[:, 1] >= 0, scale[np.maximum(tris[:, 1], 0)], np.inf)
+    return np.minimum(scale[tris[:, 0]], other)
+
+
 @dataclass(frozen=True)
 class Schedule:
     """How finely time is cut. Defaults: 24 fps animation, 8 substeps of 5.2 ms, 4 solver iterations each."""
@@ -69,6 +83,9 @@ class ClothSim:
         builder = newton.ModelBuilder(up_axis=newton.Axis.Y, gravity=(0.0, -GRAVITY_M_S2, 0.0))
         SolverStyle3D.register_custom_attributes(builder)
         bend_warp, bend_weft = fabric.bending_n_m()
+        bending = wp.vec3(bend_weft, bend_warp, 0.5 * (bend_warp + bend_weft))
+        if piece.bend_scale is not None:
+            bending = [wp.vec3(*(float(k) * np.array(bending))) for k in edge_bend_scale(piece)]
         stretch = wp.vec3(fabric.stretch_weft_n_m, fabric.stretch_warp_n_m, fabric.shear_n_m)
         if piece.stretch_scale is not None:
             stretch = [wp.vec3(*(float(k) * np.array(stretch))) for k in piece.stretch_scale]
@@ -84,7 +101,7 @@ class ClothSim:
             panel_indices=np.asarray(piece.rest_faces).ravel().tolist(),
             # (U = weft, V = warp, shear); a fold line along U bends the warp (see add_cloth_mesh's angle weights)
             tri_aniso_ke=stretch,
-            edge_aniso_ke=wp.vec3(bend_weft, bend_warp, 0.5 * (bend_warp + bend_weft)),
+            edge_aniso_ke=bending,
             particle_radius=schedule.contact_radius_m,
         )
         if builder.particle_count != len(piece.vertices_m):

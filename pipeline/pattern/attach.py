@@ -13,7 +13,7 @@ import numpy as np
 
 from pipeline.pattern.model import Pattern
 
-ATTACHED = ("collar", "cuff", "hood", "strap")
+ATTACHED = ("collar", "cuff", "hood", "strap", "lapel", "fall")
 """Placement kinds laid from their partners (pipeline.pattern.place places them after every other panel)."""
 
 HOOD_EASE_M = 0.03
@@ -64,6 +64,11 @@ def place_attached(pattern: Pattern, index: int, meshes, placed, body) -> np.nda
 
     panel, mesh = pattern.panels[index], meshes[index]
     params = panel.placement.params
+    if panel.placement.kind in ("lapel", "fall"):
+        from pipeline.pattern.turn import place_fall_collar, place_lapel
+
+        place = place_lapel if panel.placement.kind == "lapel" else place_fall_collar
+        return place(pattern, index, meshes, placed, body)
     base_uv, base_xyz = base_pairs(pattern, index, meshes, placed)
     curve, (u_lo, u_hi) = _base_curve(base_uv, base_xyz)
     u, v = mesh.uv_m[:, 0], mesh.uv_m[:, 1]

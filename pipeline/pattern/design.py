@@ -71,6 +71,10 @@ POCKETS = ("none", "patch", "jeans", "cargo", "chest")
 CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
 COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
 """``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
+LAPEL_STYLES = ("none", "notched", "peak")
+"""``none`` and the styles of pipeline.pattern.library.lapels.LAPEL_STYLES (a test keeps the two equal)."""
+LAPEL_KINDS = ("jacket", "coat", "cardigan", "vest")
+"""Kinds cut with lapels when the words ask (jackets and coats have them unless the words say otherwise)."""
 SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
 DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
 CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
@@ -114,13 +118,21 @@ _WORDS = {
     "buttons": r"\bbutton(s|ed)?\b",
     "double_breasted": r"\bdouble[- ]?breasted\b",
     "collar": r"\bcollar(s|ed)?\b",
-    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up)",
+    "mandarin": r"\b(mandarin|band|nehru|grandad|stand[- ]up|stand[- ]collar)",
     "turtleneck": r"\b(turtle|roll|mock|funnel)[- ]?necks?\b",
     "peter_pan": r"\bpeter[- ]pan\b",
     "puff": r"\bpuff(ed|y)?\b",
     "bell": r"\bbell[- ]sleeve",
     "raglan": r"\braglan\b",
     "cuffs": r"\bcuff(s|ed)?\b",
+    "lapels": r"\blapels?\b|\bshawl[- ]?collar",
+    "peak": r"\bpeak(ed)?[- ]lapels?\b",
+    "shawl": r"\bshawl[- ]?(collar|lapel)",
+    # a collarless jacket, or one whose words refuse its collar or lapels (the parser's refusals drop details, not
+    # a kind's own make)
+    "collarless": r"\bcollarless\b|\blapel-?less\b|\b(no|without)\s+(a\s+|any\s+)?(collar|lapel)s?\b",
+    # jackets whose make has no lapels: a bomber's rib band, a parka's or anorak's hooded funnel
+    "unlapelled": r"\b(bomber|parka|anorak|puffer|windbreaker)s?\b",
 }
 
 
@@ -188,6 +200,13 @@ class GarmentDesign:
     ``raglan`` (the cap runs up to the neckline in diagonal seams; pullovers without a hood)."""
     cuffs: bool = False
     """Long sleeves end in a cuff band sewn on."""
+    lapels: str = "none"
+    """Tops with an open, buttoned or double-breasted front: ``none``, ``notched`` or ``peak``: the fronts turned
+    back over the chest above the break point (just above the top button) as lapel panels, and a fall collar
+    turned down over the shoulders from gorge point to gorge point, the two meeting at the notch
+    (pipeline.pattern.library.lapels); ``collar`` is then ``none``. Jackets and coats have notched lapels unless
+    the words ask for another neckline (zip, mandarin or stand collar, hood, collarless, a bomber or parka);
+    cardigans and vests when the words say lapels."""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -219,6 +238,7 @@ _VOCABULARIES: dict[str, tuple[str, ...]] = {
     "kind": KINDS, "category": CATEGORIES, "fit": FITS, "length": GARMENT_LENGTHS, "sleeve": SLEEVE_LENGTHS,
     "neckline": NECKLINES, "skirt": SKIRT_SHAPES, "straps": STRAPS, "pleat_kind": PLEAT_KINDS, "legs": LEG_SHAPES,
     "pockets": POCKETS, "closure": CLOSURES, "collar": COLLAR_STYLES, "sleeve_style": SLEEVE_STYLES,
+    "lapels": LAPEL_STYLES,
 }
 """The closed vocabularies of GarmentDesign's text fields (the pattern library branches on these values)."""
 
@@ -505,6 +525,9 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
         if asked:
             notes.append("collar: a hooded top is sewn with its hood, not a collar")
         collar = "none"
+    lapels = _lapels(prompt, kind, closure, open_front, hood, collar, notes)
+    if lapels != "none":
+        collar = "none"  # the lapels come with their own fall collar
     if kind == "vest" and collar != "none":
         notes.append("collar: a vest is sewn collarless")
         collar = "none"
@@ -518,4 +541,28 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
     if _said(prompt, "cuffs") and sleeve != "long":
         notes.append("cuffs: only long sleeves get a cuff band")
     return dict(closure=closure, buttons=buttons, collar=collar, hood=hood, sleeve_style=style, cuffs=cuffs,
-                neckline_v=kind == "vest")
+                lapels=lapels, neckline_v=kind == "vest")
+
+
+def _lapels(prompt: str, kind: str, closure: str, open_front: bool, hood: bool, collar: str, notes: list[str]) -> str:
+    """``notched``, ``peak`` or ``none``: jackets and coats have lapels unless the words ask for another neckline or
+    refuse a collar; cardigans and vests when the words say lapels (or a shawl collar, sewn as notched lapels, said
+    in ``notes``). Lapels asked of a garment that cannot take them are noted by pipeline.pattern.unbuilt."""
+    asked = _said(prompt, "lapels")
+    if kind not in LAPEL_KINDS or _said(prompt, "collarless"):
+        return "none"
+    if not asked and (kind not in ("jacket", "coat") or _said(prompt, "unlapelled")):
+        return "none"
+    other = "a hood" if hood else f"a {collar.replace('_', ' ')} collar" if collar in (
+        "mandarin", "peter_pan", "turtleneck") else "a zip front" if closure == "zip" else ""
+    if not other and closure == "none" and not open_front:
+        other = "a closed front"
+    if other:
+        if asked:
+            notes.append(f"lapels: the {kind} is sewn with {other}, without lapels (lapels turn back an open, "
+                         "buttoned or double-breasted front)")
+        return "none"
+    if _said(prompt, "shawl"):
+        notes.append(f"shawl collar: the {kind} is sewn with notched lapels and a fall collar (a shawl collar's "
+                     "one-piece lapel is not built)")
+    return "peak" if _said(prompt, "peak") else "notched"

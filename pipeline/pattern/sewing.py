@@ -56,6 +56,32 @@ def interfacing_scale(pattern: Pattern) -> np.ndarray:
                      for p in pattern.panels])
 
 
+CREASE_BEND_SCALE = 0.02
+"""Bending stiffness of a turned-back panel's crease (its triangles along the seam it turns over) over the
+fabric's: pressed, a lapel's roll line and a fall collar's fold hold the angle they were laid at. With the
+fabric's own, the solver's flat rest shape sprang the lapels open over the chest and stood the collar up round
+the neck in the weightless relax."""
+
+
+def turned_panels(pattern: Pattern) -> list[int]:
+    """Indices of the panels laid turned back over the panel they are sewn to (pipeline.pattern.turn)."""
+    return [i for i, p in enumerate(pattern.panels) if p.placement.kind in ("lapel", "fall")]
+
+
+def crease_scale(pattern: Pattern, meshes: list[PanelMesh], vertex_map: np.ndarray, faces: np.ndarray,
+                 face_panel: np.ndarray) -> np.ndarray | None:
+    """[T] bending multiple per welded face: ``CREASE_BEND_SCALE`` on a turned-back panel's faces that touch its
+    seam (``join`` edges), else 1; None when the pattern turns nothing back."""
+    turned = turned_panels(pattern)
+    if not turned:
+        return None
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    seam = [vertex_map[offsets[i] + meshes[i].edge_vertices[k]] for i in turned
+            for k, e in enumerate(pattern.panels[i].edges) if e.label.startswith("join")]
+    crease = np.isin(faces, np.concatenate(seam)).any(axis=1) & np.isin(face_panel, turned)
+    return np.where(crease, CREASE_BEND_SCALE, 1.0)
+
+
 LIFT_STEPS = (1.0, 2.0, 3.0)
 """Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
 
@@ -204,11 +230,14 @@ def sew_pattern(
     report(0.1, "sewing")
     collider_m, collider_faces = collision_body(body, config.body_faces)
     stiffness = interfacing_scale(pattern)[welded.face_panel]
+    creases = crease_scale(pattern, meshes, welded.vertex_map, welded.faces, welded.face_panel)
     relaxed = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.relax_frames,
-                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False, face_stretch_scale=stiffness)
+                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False, face_stretch_scale=stiffness,
+                     face_bend_scale=creases)
     welded.vertices_m = relaxed
     settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
-                     lambda f, m: report(0.4 + 0.5 * f, "settling"), face_stretch_scale=stiffness)
+                     lambda f, m: report(0.4 + 0.5 * f, "settling"), face_stretch_scale=stiffness,
+                     face_bend_scale=creases)
     # a hood is held off the head before the thin triangles that move leaves are relaxed
     # (pipeline.pattern.library.hoods)
     from pipeline.pattern.library.closures import raise_closures

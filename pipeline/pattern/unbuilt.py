@@ -74,6 +74,20 @@ def _shoulders(d: GarmentDesign) -> str:
     return f"{d.sleeve.replace('_', '-')} sleeves"
 
 
+LAPELS_SEWN = "lapels are cut on jackets, coats, cardigans and vests with an open, buttoned or double-breasted front"
+
+
+def _neck(d: GarmentDesign) -> str:
+    """How the design's neckline is made, in words."""
+    if d.lapels != "none":
+        return f"with {d.lapels} lapels and a fall collar"
+    if d.hood:
+        return "with a hood"
+    if d.collar != "none":
+        return f"with a {d.collar.replace('_', ' ')} collar, without lapels"
+    return f"with a {d.neckline} neckline, without lapels"
+
+
 def _never(d: GarmentDesign) -> bool:
     return False
 
@@ -108,8 +122,14 @@ FEATURES: tuple[Feature, ...] = (
             detail="zipper", said_by=("zip", "collar, hood, closure", "closure")),
     Feature("hood", lambda d: d.hood, lambda d: f"{_the(d)} sewn without a hood", detail="hood",
             said_by=("hood", "collar, hood")),
-    Feature("collar", lambda d: d.collar != "none", lambda d: f"{_the(d)} sewn collarless", detail="collar",
-            said_by=("collar",)),
+    Feature("collar", lambda d: d.collar != "none" or d.lapels != "none", lambda d: f"{_the(d)} sewn collarless",
+            detail="collar", said_by=("collar", "lapels", "peak lapels", "shawl collar")),
+    Feature("shawl collar", _never, lambda d: f"{_the(d)} sewn {_neck(d)} (a shawl collar's one-piece lapel is not "
+            "built)", words=r"\bshawl[- ]?(collar|lapel)s?\b", said_by=("lapels",)),
+    Feature("peak lapels", lambda d: d.lapels == "peak", lambda d: f"{_the(d)} sewn {_neck(d)} ({LAPELS_SEWN})",
+            words=r"\bpeak(ed)?[- ]lapels?\b", said_by=("lapels",)),
+    Feature("lapels", lambda d: d.lapels != "none", lambda d: f"{_the(d)} sewn {_neck(d)} ({LAPELS_SEWN})",
+            words=r"\blapels?\b", said_by=("peak lapels", "shawl collar")),
     Feature("straps", lambda d: d.straps != "none" or d.sleeve == "none", lambda d: f"{_the(d)} sewn with "
             f"{_shoulders(d)}", detail="straps", said_by=("straps", "strapless", "spaghetti", "halter")),
     Feature("cuffs", lambda d: d.cuffs, lambda d: f"{_the(d)} sewn without cuffs", detail="cuffs",

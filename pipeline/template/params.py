@@ -110,6 +110,11 @@ VARIATION_PRIMES = {
     "buttons": 47,
     "hood_height": 53,
     "hood_depth": 59,
+    # lapels and their fall collar (pipeline.pattern.library.lapels)
+    "lapel_break": 67,
+    "gorge": 71,
+    "lapel_width": 73,
+    "collar_height": 79,
 }
 
 

@@ -86,13 +86,7 @@ def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m:
     p_corners += [(w, y_cut), (-w, y_cut)]
     p_labels += ["edge_p", "neck", "edge_m"]
     top, low = y_cut - 0.025, (y_hem + 0.09) if full else (y_pb + 0.02)
-    if double_breasted:
-        top = y_cut - 0.05
-        low = max(low, top - DOUBLE_BREASTED_SPAN_M)
-        rows = np.linspace(top, low, buttons // 2) if buttons > 2 else [top] * (buttons // 2)
-        at = [(u, float(y)) for y in rows for u in (-DOUBLE_BREASTED_ROW_U_M, DOUBLE_BREASTED_ROW_U_M)]
-    else:
-        at = [(0.0, float(y)) for y in (np.linspace(top, low, buttons) if buttons > 1 else [top] * buttons)]
+    at = button_positions(y_cut - 0.05 if double_breasted else top, low, buttons, double_breasted)
     # a polo's placket starts above the armholes: its rows take their width from its own lowest row
     placket = panel("placket", p_corners, p_labels,
                     Placement("torso", dict(params, arc=(mid + half_arc, mid - half_arc),
@@ -101,6 +95,17 @@ def placket_fronts(cut: BodiceCut, width_m: float = PLACKET_WIDTH_M, bottom_y_m:
     placket = replace(placket, buttons=tuple(Button(u, y) for u, y in at),
                       mesh_scale=1.0 if double_breasted else PLACKET_MESH_SCALE)
     return front_p, placket, front_m
+
+
+def button_positions(top_m: float, low_m: float, buttons: int, double_breasted: bool) -> list[tuple[float, float]]:
+    """Pattern (U, V) of ``buttons`` on a placket centred on U = 0: evenly spaced from ``top_m`` down to ``low_m`` on
+    the centre line, or, ``double_breasted``, in pairs ``DOUBLE_BREASTED_ROW_U_M`` either side of it, the rows from
+    ``top_m`` down at most ``DOUBLE_BREASTED_SPAN_M``."""
+    if double_breasted:
+        low_m = max(low_m, top_m - DOUBLE_BREASTED_SPAN_M)
+        rows = np.linspace(top_m, low_m, buttons // 2) if buttons > 2 else [top_m] * (buttons // 2)
+        return [(u, float(y)) for y in rows for u in (-DOUBLE_BREASTED_ROW_U_M, DOUBLE_BREASTED_ROW_U_M)]
+    return [(0.0, float(y)) for y in (np.linspace(top_m, low_m, buttons) if buttons > 1 else [top_m] * buttons)]
 
 
 def placket_stitches(front_p: PatternPanel, placket: PatternPanel, front_m: PatternPanel) -> tuple[PatternStitch, ...]:

@@ -93,7 +93,7 @@ def collar_stitches(collar: PatternPanel, neck_loop: Sequence[tuple[PatternPanel
 OUTER_ARC_PIECES = 6
 
 
-def _arc_edge(r: float, a: float, b: float) -> tuple[tuple[float, float], tuple[float, float]]:
+def arc_edge(r: float, a: float, b: float) -> tuple[tuple[float, float], tuple[float, float]]:
     """Cubic controls of the circle arc of radius ``r`` round the origin from angle ``a`` to ``b``."""
     h = 4.0 / 3.0 * np.tan(abs(b - a) / 4.0) * r * np.sign(b - a)
     p = lambda t: np.array([r * np.cos(t), r * np.sin(t)])
@@ -116,8 +116,8 @@ def _flat_collar(style: CollarStyle, segment_lengths_m: Sequence[float]) -> Patt
     corners += [(r_out * np.cos(a), r_out * np.sin(a)) for a in outer]
     n = len(segment_lengths_m)
     labels = [f"join_{k}" for k in range(n)] + ["neck"] * (OUTER_ARC_PIECES + 2)
-    controls = {k: _arc_edge(r_in, angles[k], angles[k + 1]) for k in range(n)}
-    controls.update({n + 1 + k: _arc_edge(r_out, outer[k], outer[k + 1]) for k in range(OUTER_ARC_PIECES)})
+    controls = {k: arc_edge(r_in, angles[k], angles[k + 1]) for k in range(n)}
+    controls.update({n + 1 + k: arc_edge(r_out, outer[k], outer[k + 1]) for k in range(OUTER_ARC_PIECES)})
     placement = Placement("collar", {"base_v_m": 0.0, "rise": style.rise, "spread": style.spread,
                                      "front_spread": style.front_spread,
                                      "polar": (float(r_in), float(angles[0]), float(angles[-1]))})

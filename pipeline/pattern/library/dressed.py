@@ -15,6 +15,7 @@ from pipeline.pattern.library.collars import COLLARS, collar_panel, collar_stitc
 from pipeline.pattern.library.common import relabel
 from pipeline.pattern.library.garments import NECK
 from pipeline.pattern.library.hoods import hood_cut, hood_panels, hood_stitches
+from pipeline.pattern.library.lapels import fall_collar, lapel_cut, lapel_fronts, lapel_panels, lapel_stitches
 from pipeline.pattern.library.raglan import raglan_bodice_panel, raglan_sleeves, raglan_stitches
 from pipeline.pattern.library.sleeves import CUFF_HEIGHT_M, cuff_panel, cuff_stitches, styled_sleeve
 from pipeline.pattern.library.straps import strap_cut, strap_top_pattern
@@ -38,6 +39,9 @@ class TopComponents:
     straps: str = "none"
     """``none`` (the bodice's own shoulders) or ``spaghetti`` (pipeline.pattern.library.straps; sleeveless, no
     closure, collar or hood)."""
+    lapels: str = "none"
+    """``none`` or a style of pipeline.pattern.library.lapels.LAPEL_STYLES: the fronts turned back above the break
+    point, with a fall collar (``collar`` is then ``none``); on an open, buttoned or double-breasted front."""
 
     def dressed(self) -> bool:
         """Whether anything here differs from the plain top."""
@@ -49,7 +53,7 @@ def components_of(design) -> TopComponents:
     closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
     straps = design.straps if design.straps == "spaghetti" else "none"
     return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
-                         sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps)
+                         sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps, lapels=design.lapels)
 
 
 def _sleeves_with_cuffs(sleeve_l: PatternPanel, sleeve_r: PatternPanel, sleeve: SleeveCut, cuffs: bool,
@@ -77,7 +81,16 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
     back = cut_bodice("back", bodice, False)
     stitches = []
     placket = None
-    if parts.closure in ("buttons", "half_placket", "double_breasted"):
+    lapel = None
+    if parts.lapels != "none":
+        if parts.closure not in ("open", "buttons", "double_breasted"):
+            raise ValueError(f"lapels: cut on an open, buttoned or double-breasted front, not {parts.closure!r}")
+        lapel = lapel_cut(body, bodice, parts.lapels, kind == "coat" or parts.closure == "double_breasted", rng)
+        front_l, placket, front_r = lapel_fronts(bodice, lapel, parts.closure, parts.buttons)
+        if placket is not None:
+            stitches += placket_stitches(front_l, placket, front_r)
+        fronts = (front_l, front_r)
+    elif parts.closure in ("buttons", "half_placket", "double_breasted"):
         bottom = None
         if parts.closure == "half_placket":
             bottom = bodice.neck_y_m - bodice.front_neck_drop_m - POLO_PLACKET_M
@@ -109,9 +122,14 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
                      (raglan_l, "neck"), (front_l, "neck_p")]
     else:
         stitches += bodice_stitches(pair, back)
-    if placket is not None:
+    if placket is not None and lapel is None:
         neck_loop.insert(0, (placket, "neck"))
-    if parts.hood:
+    if lapel is not None:
+        lapels = lapel_panels(front_l, front_r, lapel)
+        collar = fall_collar(lapel, neck_loop)
+        stitches += lapel_stitches(front_l, front_r, lapels, collar, neck_loop)
+        panels += [*lapels, collar]
+    elif parts.hood:
         neck_p = front_l.edges[[e.label for e in front_l.edges].index("neck_p")]
         cut = hood_cut(body, _length(front_l, "neck_p"), _length(back, "neck_m"),
                        float(front_l.corners_m[neck_p.end, 1]), rng)
