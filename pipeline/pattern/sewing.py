@@ -120,9 +120,16 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
         near = np.unique(faces[crossing])
         for _ in range(2):
             near = np.unique(faces[np.isin(faces, near).any(axis=1)])
-        local[near] = push_outside(body, local[near], step * clearance_m, rounds=8)
+        moved = push_outside(body, local[near], step * clearance_m, rounds=8)
+        before = local.copy()
+        local[near] = moved
         if not cloth_crosses(local, faces, body.vertices, body.faces):
             return local
+        # lifted alone, an inner layer can pass out through the cloth lying on it (a bodice's shoulder under a
+        # fall collar): carry the layers over the lifted cloth out with it
+        carried = carry_outer_layers(body, before, near, moved)
+        if not cloth_crosses(carried, faces, body.vertices, body.faces):
+            return carried
     for step in LIFT_STEPS[1:]:
         lifted = push_outside(body, vertices_m, step * clearance_m, rounds=8)
         if not cloth_crosses(lifted, faces, body.vertices, body.faces):
@@ -130,6 +137,29 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
     off_mm = LIFT_STEPS[-1] * clearance_m * 1000
     raise SewingFailed(f"sewing: the settled garment crosses the body or itself even {off_mm:.0f} mm off the body "
                        f"({_what_crosses(body, lifted, faces)})")
+
+
+LAYER_REACH_M = 0.02
+"""Cloth within this of a lifted vertex and farther from the body than it is a layer over it (carry_outer_layers)."""
+
+
+def carry_outer_layers(body, vertices_m: np.ndarray, lifted: np.ndarray, lifted_to_m: np.ndarray) -> np.ndarray:
+    """``vertices_m`` with the vertices ``lifted`` moved to ``lifted_to_m``, and every other vertex within
+    ``LAYER_REACH_M`` of a lifted one and farther from the body than it moved by the same amount: the layers lying on
+    the lifted cloth stay on top of it."""
+    from scipy.spatial import cKDTree
+
+    out = np.array(vertices_m, dtype=np.float64)
+    out[lifted] = lifted_to_m
+    delta = lifted_to_m - vertices_m[lifted]
+    others = np.setdiff1d(np.arange(len(vertices_m)), lifted)
+    dist, k = cKDTree(vertices_m[lifted]).query(vertices_m[others], distance_upper_bound=LAYER_REACH_M)
+    hit = np.isfinite(dist)
+    d = body.distance_query().signed_distance(vertices_m)
+    others, k = others[hit], k[hit]
+    above = d[others] > d[lifted[k]]
+    out[others[above]] += delta[k[above]]
+    return out
 
 
 def _what_crosses(body, vertices_m: np.ndarray, faces: np.ndarray) -> str:

@@ -3,8 +3,11 @@ checks on every one (one piece, its openings, angles, no self- or body intersect
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
 tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
-of buttons, a t-shirt's chest pocket). Styles that need no sewing to show
+of buttons, a t-shirt's chest pocket, the lapels of a blazer and of the double-breasted coat turned back over the
+chest with a fall collar lying over the shoulders, meeting at the notch). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
+
+import json
 
 import numpy as np
 import pytest
@@ -30,6 +33,7 @@ PROMPTS = {
     "shirt dress": "a blue shirt dress",
     "double-breasted": "a navy double-breasted coat",
     "chest pocket": "a blue t-shirt with a pocket",
+    "blazer": "a black blazer",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -39,9 +43,10 @@ OPENINGS = {
     "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
     "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
     "chest pocket": ["arm_l", "arm_r", "hem", "neck", "pocket_chest"],
+    "blazer": ["arm_l", "arm_r", "front"],
 }
 KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
-         "double-breasted": "coat", "chest pocket": "t-shirt"}
+         "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -401,3 +406,128 @@ def test_the_guide_paints_the_coats_buttons_where_its_pattern_sews_them(sewn, tm
         on, off = guide.surface_rgb(np.vstack([t.vertices[centre], beside]), np.vstack([normals[centre]] * 2))
         assert on.mean() > 0.6 and off.mean() < 0.3, (on, off)
     assert len(placket.buttons) >= 4
+
+
+def _corner(t, panel: str, a: str, b: str) -> int:
+    """Garment vertex id of the corner where the panel's edges labelled ``a`` and ``b`` meet."""
+    i = t.pattern.panel_index(panel)
+    ends = lambda label: [set(_welded(t, panel, t.sewn.meshes[i].edge_vertices[k][[0, -1]]).tolist())
+                          for k, e in enumerate(t.pattern.panels[i].edges) if e.label == label]
+    shared = set.union(*ends(a)) & set.union(*ends(b))
+    assert len(shared) == 1, (panel, a, b, shared)
+    return shared.pop()
+
+
+def _lapel_point(t, lapel: str) -> int:
+    """The lapel's point: the corner of its two open edges (its top edge and its outer edge)."""
+    i = t.pattern.panel_index(lapel)
+    open_edges = [k for k, e in enumerate(t.pattern.panels[i].edges) if e.label != "join"]
+    a, b = (set(_welded(t, lapel, t.sewn.meshes[i].edge_vertices[k][[0, -1]]).tolist()) for k in open_edges)
+    (point,) = a & b
+    return point
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["blazer", "double-breasted"])
+def test_lapels_lie_turned_back_over_the_chest_above_the_top_button(kind, sewn, body):
+    """Each lapel is its own panel sewn along its front's roll line: a layer of cloth lying over the front on the
+    chest (1-25 mm over the cloth beneath, within 5 cm of the body), on its own side, above the break point (the
+    double-breasted coat: above its top row of buttons), its point turned back out towards the shoulder (3 cm or
+    more further from the centre than the gorge point, where the roll line ends), not standing off the chest."""
+    _, t = sewn[kind]
+    assert t.metrics["design"]["lapels"] == "notched" and t.metrics["design"]["collar"] == "none"
+    g, v = t.sewn.garment, t.sewn.garment.vertices_m
+    d = body.distance_query().signed_distance(v)
+    heights = body.measurements.heights_m
+    for lapel, front, side in (("lapel_l", "front_l", 1.0), ("lapel_r", "front_r", -1.0)):
+        ids = np.array(sorted(_welded_ids(t, lapel)))
+        assert len(ids) >= 20, "a lapel is a meshed panel"
+        seam = _edge_ids(t, lapel, "join")
+        free = np.setdiff1d(ids, seam)
+        centre = v[free].mean(axis=0)
+        assert side * centre[0] > 0.03 and centre[2] > 0.0, (lapel, centre)
+        assert heights["waist"] < centre[1] < heights["shoulder"], (lapel, centre)
+        assert d[free].max() < 0.05, f"{lapel} stands {d[free].max() * 1000:.0f} mm off the body"
+        under = np.isin(g.panel_id, [t.pattern.panel_index(front)]) & (
+            np.linalg.norm(v - centre, axis=1) < 0.05)
+        gap = np.median(d[free]) - np.median(d[under])
+        assert 0.001 < gap < 0.025, f"{lapel} lies {gap * 1000:.1f} mm over its front"
+        suffix = "_p" if side > 0 else "_m"
+        foot = _corner(t, front, "roll" + suffix, "front" if kind == "blazer" else "placket" + suffix)
+        bottom = v[foot, 1]
+        if kind == "double-breasted":
+            mesh = t.sewn.meshes[t.pattern.panel_index("placket")]
+            bottom = max(v[_welded(t, "placket", local)[0], 1] for local in mesh.button_vertices)
+        assert v[ids, 1].min() > bottom - 0.005, (lapel, v[ids, 1].min(), bottom)
+        gorge = _corner(t, front, "neck", "roll" + suffix)
+        point = _lapel_point(t, lapel)
+        assert side * (v[point, 0] - v[gorge, 0]) > 0.03, (lapel, v[point], v[gorge])
+        assert d[point] < 0.04
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["blazer", "double-breasted"])
+def test_the_fall_collar_lies_over_the_shoulders_and_meets_each_lapel_at_a_notch(kind, sewn, body):
+    """The collar is sewn to the back neckline and the fronts' necklines down to the gorge points. At the back its
+    outer edge lies 2 cm or more below its seam and within 4 cm of the body (turned down, not standing); at each
+    gorge point it meets the lapel in one vertex, and the two open edges leave it apart: the lapel's point and the
+    collar's nearest outer corner 2 cm or more apart at 20 deg or more, both on the garment's neck (or front)
+    opening."""
+    _, t = sewn[kind]
+    g, v = t.sewn.garment, t.sewn.garment.vertices_m
+    d = body.distance_query().signed_distance(v)
+    seam, outer = _edge_ids(t, "collar", "join"), _edge_ids(t, "collar", "neck")
+    outer = np.setdiff1d(outer, seam)
+    back_z = body.landmarks["neck_base"][2] - 0.03
+    assert v[outer[v[outer, 2] < back_z], 1].mean() < v[seam[v[seam, 2] < back_z], 1].mean() - 0.02
+    assert d[outer].max() < 0.04, f"the collar stands {d[outer].max() * 1000:.0f} mm off the body"
+    loop = next(o for o in t.openings if o.label == ("front" if kind == "blazer" else "neck")).loop
+    collar = _welded_ids(t, "collar")
+    for lapel in ("lapel_l", "lapel_r"):
+        shared = collar & _welded_ids(t, lapel)
+        assert len(shared) == 1, f"{lapel} and the collar meet in {len(shared)} vertices"
+        notch = shared.pop()
+        point = _lapel_point(t, lapel)
+        corner = outer[np.argmin(np.linalg.norm(v[outer] - v[point], axis=1))]
+        a, b = v[point] - v[notch], v[corner] - v[notch]
+        angle = np.degrees(np.arccos(a @ b / (np.linalg.norm(a) * np.linalg.norm(b))))
+        assert np.linalg.norm(v[point] - v[corner]) > 0.02 and angle > 20.0, (lapel, angle)
+        assert {notch, point, int(corner)} <= set(np.asarray(loop).tolist())
+
+
+@pytest.mark.parametrize("prompt", ["a black blazer", "a navy double-breasted wool coat",
+                                    "a grey buttoned blazer with peak lapels"])
+def test_lapels_and_their_collar_are_pattern_panels_with_stitches(prompt, body, tmp_path):
+    """Cut (not sewn): the lapels and the collar are panels of pattern.json with their stitches (each lapel to
+    its front's roll line, the collar to the fronts' and the back's neck edges), drawn in pattern.svg and
+    pattern.dxf; every seam's two edges are one length; sewn-on placement starts each seam within 15 cm."""
+    import ezdxf
+
+    from pipeline.pattern.export import write_pattern_files
+    from pipeline.pattern.mesh import mesh_pattern
+    from pipeline.pattern.place import place_panels
+
+    design, pattern = _cut(prompt, body)
+    assert design.lapels == ("peak" if "peak" in prompt else "notched")
+    write_pattern_files(pattern, tmp_path)
+    spec = json.loads((tmp_path / "pattern.json").read_text(encoding="utf-8"))
+    panels = spec["pattern"]["panels"]
+    assert {"lapel_l", "lapel_r", "collar"} <= set(panels)
+    sewn_to = {}
+    for a, b, *_ in spec["pattern"]["stitches"]:
+        sewn_to.setdefault(a["panel"], set()).add(b["panel"])
+        sewn_to.setdefault(b["panel"], set()).add(a["panel"])
+    assert sewn_to["lapel_l"] == {"front_l"} and sewn_to["lapel_r"] == {"front_r"}
+    assert sewn_to["collar"] == {"front_l", "front_r", "back"}
+    svg = (tmp_path / "pattern.svg").read_text(encoding="utf-8")
+    assert all(name in svg for name in ("lapel_l", "lapel_r", "collar"))
+    assert {"lapel_l", "lapel_r", "collar"} <= {b.name for b in ezdxf.readfile(tmp_path / "pattern.dxf").blocks}
+    for s in pattern.stitches:
+        if {"lapel_l", "lapel_r", "collar"} & {s.a.panel, s.b.panel}:
+            la, lb = pattern.panel(s.a.panel).ref_length_m(s.a), pattern.panel(s.b.panel).ref_length_m(s.b)
+            assert abs(la - lb) < 0.002, (s, la, lb)
+    meshes, _ = mesh_pattern(pattern, 3000)
+    placed = place_panels(pattern, meshes, body)
+    for s in pattern_stitches(pattern, meshes):
+        if {"lapel_l", "lapel_r", "collar"} & {pattern.panels[s.panel_a].name, pattern.panels[s.panel_b].name}:
+            assert np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max() < 0.15
