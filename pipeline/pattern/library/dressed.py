@@ -1,6 +1,7 @@
 """Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
-(button placket, polo placket, zip, or open), a collar or a hood on the neckline, styled sleeves (puff, bell,
-raglan) and cuffs, or a strap neckline (spaghetti straps). pipeline.pattern.library.garments.top_pattern
+(button placket, polo placket, zip, or open), a collar or a hood on the neckline or lapels with a fall collar
+(pipeline.pattern.library.lapels), styled sleeves (puff, bell, raglan) and cuffs, or a strap neckline (spaghetti
+straps). pipeline.pattern.library.garments.top_pattern
 stays the plain top; this is the top the design dresses (a dress's bodice too).
 """
 

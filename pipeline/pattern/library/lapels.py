@@ -56,8 +56,8 @@ BREAK_LEAVE_DEG = 38.0
 """The lapel's outer edge leaves the break point at this angle to the roll line: the lapel's corner there (a
 narrower one is a sliver the mesher cannot keep above the 20 deg the checks ask)."""
 LAPEL_MESH_SCALE = 0.7
-"""The lapels are meshed at this fraction of the garment's edge length: a draft coat's 3 cm edges would leave two
-rows across a 7 cm lapel."""
+"""The lapels are meshed at this fraction of the garment's edge length: a draft coat's 2.4 cm edges leave only three
+rows across a 7 cm lapel, whose crease row (pipeline.pattern.sewing.CREASE_BEND_SCALE) would then be a third of it."""
 FALL_COLLAR_BACK_TURN = 0.4
 """The fall collar's seam turns this fraction of a full circle along the back neckline when laid flat (its front
 stretches, along the fronts' straight cut, are straight): its outer edge is then long enough for the collar to
