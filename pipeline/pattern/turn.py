@@ -119,10 +119,10 @@ def _into_panel(faces: np.ndarray, xyz: np.ndarray, seam: np.ndarray) -> np.ndar
 
 
 def fall_directions(fraction: np.ndarray, base_fraction: np.ndarray, base_xyz: np.ndarray, base_away: np.ndarray,
-                    base_normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(point on the seam, direction away from it along the surface, outward normal) at each ``fraction`` along a
-    collar's seam, from its base samples (``base_fraction`` of each): directions smoothed over ``FRAME_SMOOTH``
-    samples each side and made square to the seam and to the normal."""
+                    base_normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(point on the seam, direction away from it along the surface, outward normal, the seam's direction) at each
+    ``fraction`` along a collar's seam, from its base samples (``base_fraction`` of each): directions smoothed over
+    ``FRAME_SMOOTH`` samples each side and made square to the seam and to the normal."""
     order = np.argsort(base_fraction, kind="stable")
     f, xyz, away, normal = base_fraction[order], base_xyz[order], base_away[order], base_normal[order]
     keep = np.concatenate([[True], np.diff(f) > 1e-9])
@@ -137,7 +137,7 @@ def fall_directions(fraction: np.ndarray, base_fraction: np.ndarray, base_xyz: n
     side *= np.sign((side * away).sum(1, keepdims=True) + 1e-12)
     at = lambda values: np.stack([np.interp(fraction, f, values[:, k]) for k in range(3)], 1)
     unit = lambda v: v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
-    return at(xyz), unit(at(side)), unit(at(normal))
+    return at(xyz), unit(at(side)), unit(at(normal)), unit(at(tangent))
 
 
 def _merged(keep: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -172,8 +172,10 @@ def seam_polyline(panel) -> np.ndarray:
     return np.concatenate([parts[0]] + [q[1:] for q in parts[1:]])
 
 
-def along_polyline(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(arc length along ``line`` of each point's nearest point on it, the distance to it)."""
+def along_polyline(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(arc length along ``line`` of each point's nearest point on it, the distance to it, the angle (radians) from
+    the line's left normal there to the point, towards the line's direction: 0 straight out from a smooth stretch,
+    up to half the turn either side round a corner of the line, whose normal is its two segments' mean)."""
     a, b = line[:-1], line[1:]
     seg = b - a
     length = np.linalg.norm(seg, axis=1)
@@ -182,7 +184,17 @@ def along_polyline(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np
     gap = np.linalg.norm(points[:, None] - (a[None] + t[..., None] * seg[None]), axis=2)
     k = np.argmin(gap, axis=1)
     rows = np.arange(len(points))
-    return start[k] + t[rows, k] * length[k], gap[rows, k]
+    along = seg / np.maximum(length, 1e-18)[:, None]
+    left = np.stack([-along[:, 1], along[:, 0]], 1)
+    corner = np.concatenate([left[:1], left[:-1] + left[1:], left[-1:]])
+    corner /= np.maximum(np.linalg.norm(corner, axis=1, keepdims=True), 1e-12)
+    tk = t[rows, k][:, None]
+    normal = (1.0 - tk) * corner[k] + tk * corner[k + 1]
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    forward = np.stack([normal[:, 1], -normal[:, 0]], 1)
+    out = points - (a[k] + tk * seg[k])
+    angle = np.arctan2((out * forward).sum(1), (out * normal).sum(1))
+    return start[k] + t[rows, k] * length[k], gap[rows, k], np.where(gap[rows, k] > 1e-9, angle, 0.0)
 
 
 def place_fall_collar(pattern: Pattern, index: int, meshes, placed, body) -> np.ndarray:
@@ -191,11 +203,16 @@ def place_fall_collar(pattern: Pattern, index: int, meshes, placed, body) -> np.
     panel, mesh = pattern.panels[index], meshes[index]
     line = seam_polyline(panel)
     total = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
-    s, d = along_polyline(mesh.uv_m, line)
+    s, d, fan = along_polyline(mesh.uv_m, line)
     uv, xyz, away, normal = seam_frames(pattern, index, meshes, placed, body)
-    base_s, _ = along_polyline(uv, line)
-    on_seam, along, out = fall_directions(s / total, base_s / total, xyz, away, normal)
-    return place_fall(on_seam, along, out, d)
+    base_s = along_polyline(uv, line)[0]
+    on_seam, along, out, forward = fall_directions(s / total, base_s / total, xyz, away, normal)
+    # round a corner of the seam (a fall collar's at each side neck point) the cloth fans out over the shoulder:
+    # each point leaves the corner at its own angle, as in the pattern
+    direction = np.cos(fan)[:, None] * along + np.sin(fan)[:, None] * forward
+    direction -= (direction * out).sum(1, keepdims=True) * out
+    direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
+    return place_fall(on_seam, direction, out, d)
 
 
 def place_fall(on_seam: np.ndarray, away: np.ndarray, normal: np.ndarray, distance_m: np.ndarray) -> np.ndarray:

@@ -469,18 +469,28 @@ def test_lapels_lie_turned_back_over_the_chest_above_the_top_button(kind, sewn, 
 @pytest.mark.parametrize("kind", ["blazer", "double-breasted"])
 def test_the_fall_collar_lies_over_the_shoulders_and_meets_each_lapel_at_a_notch(kind, sewn, body):
     """The collar is sewn to the back neckline and the fronts' necklines down to the gorge points. At the back its
-    outer edge lies 2 cm or more below its seam and within 4 cm of the body (turned down, not standing); at each
+    outer edge lies 2 cm or more below its seam; all of it within 5 cm of the body and 4.5 cm of the bodice's cloth
+    (turned down over it, not standing); at each
     gorge point it meets the lapel in one vertex, and the two open edges leave it apart: the lapel's point and the
     collar's nearest outer corner 2 cm or more apart at 20 deg or more, both on the garment's neck (or front)
     opening."""
+    from scipy.spatial import cKDTree
+
     _, t = sewn[kind]
     g, v = t.sewn.garment, t.sewn.garment.vertices_m
     d = body.distance_query().signed_distance(v)
     seam, outer = _edge_ids(t, "collar", "join"), _edge_ids(t, "collar", "neck")
     outer = np.setdiff1d(outer, seam)
-    back_z = body.landmarks["neck_base"][2] - 0.03
-    assert v[outer[v[outer, 2] < back_z], 1].mean() < v[seam[v[seam, 2] < back_z], 1].mean() - 0.02
-    assert d[outer].max() < 0.04, f"the collar stands {d[outer].max() * 1000:.0f} mm off the body"
+    # at the centre back (behind the neck's axis, within 5 cm of the mid-plane)
+    back = lambda ids: ids[(v[ids, 2] < body.landmarks["neck_base"][2]) & (np.abs(v[ids, 0]) < 0.05)]
+    assert len(back(outer)) >= 2 and len(back(seam)) >= 2
+    assert v[back(outer), 1].mean() < v[back(seam), 1].mean() - 0.02, (v[back(outer), 1], v[back(seam), 1])
+    assert d[outer].max() < 0.05 and np.median(d[outer]) < 0.03, f"the collar stands {d[outer].max() * 1000:.0f} mm off"
+    # over the bodice: its outer edge within 4.5 cm of the fronts' and the back's cloth (an end standing up over the
+    # shoulder, as one did before the seam turned at the side neck points, was 4.7-6 cm off it)
+    bodice = np.isin(g.panel_id, [t.pattern.panel_index(n) for n in ("front_l", "front_r", "back")])
+    bodice[seam] = False
+    assert cKDTree(v[bodice]).query(v[outer])[0].max() < 0.045
     loop = next(o for o in t.openings if o.label == ("front" if kind == "blazer" else "neck")).loop
     collar = _welded_ids(t, "collar")
     for lapel in ("lapel_l", "lapel_r"):
@@ -504,6 +514,7 @@ def test_lapels_and_their_collar_are_pattern_panels_with_stitches(prompt, body, 
     import ezdxf
 
     from pipeline.pattern.export import write_pattern_files
+    from pipeline.pattern.export.dxf import block_name
     from pipeline.pattern.mesh import mesh_pattern
     from pipeline.pattern.place import place_panels
 
@@ -521,7 +532,8 @@ def test_lapels_and_their_collar_are_pattern_panels_with_stitches(prompt, body, 
     assert sewn_to["collar"] == {"front_l", "front_r", "back"}
     svg = (tmp_path / "pattern.svg").read_text(encoding="utf-8")
     assert all(name in svg for name in ("lapel_l", "lapel_r", "collar"))
-    assert {"lapel_l", "lapel_r", "collar"} <= {b.name for b in ezdxf.readfile(tmp_path / "pattern.dxf").blocks}
+    blocks = {b.name for b in ezdxf.readfile(tmp_path / "pattern.dxf").blocks}
+    assert {block_name(name) for name in ("lapel_l", "lapel_r", "collar")} <= blocks
     for s in pattern.stitches:
         if {"lapel_l", "lapel_r", "collar"} & {s.a.panel, s.b.panel}:
             la, lb = pattern.panel(s.a.panel).ref_length_m(s.a), pattern.panel(s.b.panel).ref_length_m(s.b)

@@ -58,13 +58,19 @@ narrower one is a sliver the mesher cannot keep above the 20 deg the checks ask)
 LAPEL_MESH_SCALE = 0.7
 """The lapels are meshed at this fraction of the garment's edge length: a draft coat's 2.4 cm edges leave only three
 rows across a 7 cm lapel, whose crease row (pipeline.pattern.sewing.CREASE_BEND_SCALE) would then be a third of it."""
-FALL_COLLAR_BACK_TURN = 0.4
+FALL_COLLAR_BACK_TURN = 0.3
 """The fall collar's seam turns this fraction of a full circle along the back neckline when laid flat (its front
 stretches, along the fronts' straight cut, are straight): its outer edge is then long enough for the collar to
 lie down over the shoulders and the back. A ring sector turning all along its seam (a peter pan's) stood its front
 up off the chest, where the seam it is sewn to is straight."""
 BACK_ARC_PIECES = 4
 """Cubic pieces of the collar's outer edge round the back."""
+SHOULDER_TURN_DEG = 45.0
+"""How far the collar's seam turns at each side neck point, where the fronts' straight cut meets the back neckline
+and the collar fans out over the shoulder: its outer edge there is an arc of the collar's depth round the corner.
+Without it (the fronts' stretches tangent to the back's arc) the outer edge was too short to lie over the shoulder
+and one end stood up there, 5 cm off the body."""
+SHOULDER_FAN_PIECES = 2
 FALL_COLLAR_HEIGHT_M = (0.05, 0.06)
 """Range of the collar's depth from its seam to its outer edge."""
 GORGE_M = (0.07, 0.09)
@@ -189,31 +195,42 @@ def fall_collar(lapel: LapelCut, neck_loop: list[tuple[PatternPanel, str]]) -> P
     """The collar sewn to ``neck_loop`` (gorge point to gorge point round the back: a front's neck edge, the back's
     two, the other front's), laid turned down (pipeline.pattern.turn).
 
-    Its seam (``join_0`` .. ``join_3``, left to right over the top) is a straight stretch for each front, tangent
-    to an arc of ``FALL_COLLAR_BACK_TURN`` round the back (centred on the pattern origin); its outer edge runs the
-    collar's depth outside the seam, its ends from the seam's ends out to the outer edge, slanted back by the
-    style's cut-back (the collar's side of the notch)."""
+    Its seam (``join_0`` .. ``join_3``, left to right over the top) is a straight stretch along each front, an arc of
+    ``FALL_COLLAR_BACK_TURN`` round the back neck (centred on the pattern origin), and turns ``SHOULDER_TURN_DEG``
+    more at each side neck point, where the outer edge fans round the corner; the outer edge runs the collar's depth
+    outside the seam, the ends from the seam's ends out to it, slanted back by the style's cut-back (the collar's
+    side of the notch)."""
     lengths = [_length(p, label) for p, label in reversed(neck_loop)]
     if len(lengths) != 4:
         raise ValueError(f"fall collar: expected a neckline of 4 edges (front, back, back, front), got {len(lengths)}")
     depth, cutback = lapel.collar_height_m, LAPEL_STYLES[lapel.style].collar_cutback_m
-    turn = 2.0 * np.pi * FALL_COLLAR_BACK_TURN
+    turn, corner = 2.0 * np.pi * FALL_COLLAR_BACK_TURN, np.radians(SHOULDER_TURN_DEG)
     r = (lengths[1] + lengths[2]) / turn
     a_left = np.pi / 2 + turn / 2
     a_mid, a_right = a_left - lengths[1] / r, a_left - turn
     at = lambda radius, a: radius * np.array([np.cos(a), np.sin(a)])
-    clockwise = lambda a: np.array([np.sin(a), -np.cos(a)])  # the seam's direction of travel at angle a
-    start = at(r, a_left) - lengths[0] * clockwise(a_left)
-    end = at(r, a_right) + lengths[3] * clockwise(a_right)
-    out_l, out_r = at(1.0, a_left), at(1.0, a_right)
-    outer = np.linspace(a_right, a_left, BACK_ARC_PIECES + 1)
-    corners = [start, at(r, a_left), at(r, a_mid), at(r, a_right), end,
-               end + depth * out_r - cutback * clockwise(a_right), at(r + depth, a_right)]
-    corners += [at(r + depth, a) for a in outer[1:]]
-    corners += [start + depth * out_l + cutback * clockwise(a_left)]
+    # the seam runs clockwise round the origin; at angle a its direction is (sin a, -cos a), its outside at(1, a)
+    heading = lambda a: np.array([np.sin(a), -np.cos(a)])
+    knee_l, knee_r = at(r, a_left), at(r, a_right)
+    leg_l, leg_r = a_left + corner, a_right - corner  # the fronts' stretches, as angles of their outside normals
+    start = knee_l - lengths[0] * heading(leg_l)
+    end = knee_r + lengths[3] * heading(leg_r)
+    fan_r = np.linspace(leg_r, a_right, SHOULDER_FAN_PIECES + 1)
+    fan_l = np.linspace(a_left, leg_l, SHOULDER_FAN_PIECES + 1)
+    back = np.linspace(a_right, a_left, BACK_ARC_PIECES + 1)
+    corners = [start, knee_l, at(r, a_mid), knee_r, end, end + depth * at(1.0, leg_r) - cutback * heading(leg_r)]
+    outer = [knee_r + at(depth, a) for a in fan_r] + [at(r + depth, a) for a in back[1:]]
+    outer += [knee_l + at(depth, a) for a in fan_l[1:]]
+    corners += outer + [start + depth * at(1.0, leg_l) + cutback * heading(leg_l)]
     labels = [f"join_{k}" for k in range(4)] + [LAPEL_OPENING] * (len(corners) - 4)
     controls = {1: arc_edge(r, a_left, a_mid), 2: arc_edge(r, a_mid, a_right)}
-    controls.update({6 + k: arc_edge(r + depth, outer[k], outer[k + 1]) for k in range(BACK_ARC_PIECES)})
+    first = 6  # the outer edge's first arc piece (round the right side neck point) leaves corner 6
+    arcs = [(knee_r, depth, fan_r), (np.zeros(2), r + depth, back), (knee_l, depth, fan_l)]
+    k = first
+    for centre, radius, angles in arcs:
+        for a, b in zip(angles[:-1], angles[1:]):
+            controls[k] = tuple(tuple(np.asarray(c) + centre) for c in arc_edge(radius, a, b))
+            k += 1
     return panel("collar", [tuple(c) for c in corners], labels, Placement("fall", {}), controls)
 
 
