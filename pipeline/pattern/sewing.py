@@ -56,6 +56,32 @@ def interfacing_scale(pattern: Pattern) -> np.ndarray:
                      for p in pattern.panels])
 
 
+CREASE_BEND_SCALE = 0.02
+"""Bending stiffness of a turned-back panel's crease (its triangles along the seam it turns over) over the
+fabric's: pressed, a lapel's roll line and a fall collar's fold hold the angle they were laid at. With the
+fabric's own, the solver's flat rest shape sprang the lapels open over the chest and stood the collar up round
+the neck in the weightless relax."""
+
+
+def turned_panels(pattern: Pattern) -> list[int]:
+    """Indices of the panels laid turned back over the panel they are sewn to (pipeline.pattern.turn)."""
+    return [i for i, p in enumerate(pattern.panels) if p.placement.kind in ("lapel", "fall")]
+
+
+def crease_scale(pattern: Pattern, meshes: list[PanelMesh], vertex_map: np.ndarray, faces: np.ndarray,
+                 face_panel: np.ndarray) -> np.ndarray | None:
+    """[T] bending multiple per welded face: ``CREASE_BEND_SCALE`` on a turned-back panel's faces that touch its
+    seam (``join`` edges), else 1; None when the pattern turns nothing back."""
+    turned = turned_panels(pattern)
+    if not turned:
+        return None
+    offsets = np.cumsum([0] + [len(m.uv_m) for m in meshes])
+    seam = [vertex_map[offsets[i] + meshes[i].edge_vertices[k]] for i in turned
+            for k, e in enumerate(pattern.panels[i].edges) if e.label.startswith("join")]
+    crease = np.isin(faces, np.concatenate(seam)).any(axis=1) & np.isin(face_panel, turned)
+    return np.where(crease, CREASE_BEND_SCALE, 1.0)
+
+
 LIFT_STEPS = (1.0, 2.0, 3.0)
 """Multiples of the final clearance tried in turn until the garment no longer crosses the full body."""
 
@@ -94,9 +120,16 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
         near = np.unique(faces[crossing])
         for _ in range(2):
             near = np.unique(faces[np.isin(faces, near).any(axis=1)])
-        local[near] = push_outside(body, local[near], step * clearance_m, rounds=8)
+        moved = push_outside(body, local[near], step * clearance_m, rounds=8)
+        before = local.copy()
+        local[near] = moved
         if not cloth_crosses(local, faces, body.vertices, body.faces):
             return local
+        # lifted alone, an inner layer can pass out through the cloth lying on it (a bodice's shoulder under a
+        # fall collar): carry the layers over the lifted cloth out with it
+        carried = carry_outer_layers(body, before, near, moved)
+        if not cloth_crosses(carried, faces, body.vertices, body.faces):
+            return carried
     for step in LIFT_STEPS[1:]:
         lifted = push_outside(body, vertices_m, step * clearance_m, rounds=8)
         if not cloth_crosses(lifted, faces, body.vertices, body.faces):
@@ -104,6 +137,29 @@ def lift_off_body(body, vertices_m: np.ndarray, faces: np.ndarray, clearance_m: 
     off_mm = LIFT_STEPS[-1] * clearance_m * 1000
     raise SewingFailed(f"sewing: the settled garment crosses the body or itself even {off_mm:.0f} mm off the body "
                        f"({_what_crosses(body, lifted, faces)})")
+
+
+LAYER_REACH_M = 0.02
+"""Cloth within this of a lifted vertex and farther from the body than it is a layer over it (carry_outer_layers)."""
+
+
+def carry_outer_layers(body, vertices_m: np.ndarray, lifted: np.ndarray, lifted_to_m: np.ndarray) -> np.ndarray:
+    """``vertices_m`` with the vertices ``lifted`` moved to ``lifted_to_m``, and every other vertex within
+    ``LAYER_REACH_M`` of a lifted one and farther from the body than it moved by the same amount: the layers lying on
+    the lifted cloth stay on top of it."""
+    from scipy.spatial import cKDTree
+
+    out = np.array(vertices_m, dtype=np.float64)
+    out[lifted] = lifted_to_m
+    delta = lifted_to_m - vertices_m[lifted]
+    others = np.setdiff1d(np.arange(len(vertices_m)), lifted)
+    dist, k = cKDTree(vertices_m[lifted]).query(vertices_m[others], distance_upper_bound=LAYER_REACH_M)
+    hit = np.isfinite(dist)
+    d = body.distance_query().signed_distance(vertices_m)
+    others, k = others[hit], k[hit]
+    above = d[others] > d[lifted[k]]
+    out[others[above]] += delta[k[above]]
+    return out
 
 
 def _what_crosses(body, vertices_m: np.ndarray, faces: np.ndarray) -> str:
@@ -204,11 +260,14 @@ def sew_pattern(
     report(0.1, "sewing")
     collider_m, collider_faces = collision_body(body, config.body_faces)
     stiffness = interfacing_scale(pattern)[welded.face_panel]
+    creases = crease_scale(pattern, meshes, welded.vertex_map, welded.faces, welded.face_panel)
     relaxed = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.relax_frames,
-                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False, face_stretch_scale=stiffness)
+                     lambda f, m: report(0.1 + 0.3 * f, "sewing"), gravity=False, face_stretch_scale=stiffness,
+                     face_bend_scale=creases)
     welded.vertices_m = relaxed
     settled = settle(welded, fabric, collider_m, collider_faces, SEW_SCHEDULE, config.settle_frames,
-                     lambda f, m: report(0.4 + 0.5 * f, "settling"), face_stretch_scale=stiffness)
+                     lambda f, m: report(0.4 + 0.5 * f, "settling"), face_stretch_scale=stiffness,
+                     face_bend_scale=creases)
     # a hood is held off the head before the thin triangles that move leaves are relaxed
     # (pipeline.pattern.library.hoods)
     from pipeline.pattern.library.closures import raise_closures
