@@ -131,8 +131,11 @@ _WORDS = {
     # a collarless jacket, or one whose words refuse its collar or lapels (the parser's refusals drop details, not
     # a kind's own make)
     "collarless": r"\bcollarless\b|\blapel-?less\b|\b(no|without)\s+(a\s+|any\s+)?(collar|lapel)s?\b",
-    # jackets whose make has no lapels: a bomber's rib band, a parka's or anorak's hooded funnel
-    "unlapelled": r"\b(bomber|parka|anorak|puffer|windbreaker)s?\b",
+    # jackets whose make has no lapels: a bomber's rib band, a parka's or anorak's hooded funnel, a trucker's shirt
+    # collar
+    "unlapelled": r"\b(bomber|parka|anorak|puffer|windbreaker)s?\b|\b(denim|jean|trucker|western)[- ]jackets?\b",
+    # a denim (trucker) jacket: a pointed shirt collar on a buttoned front
+    "trucker": r"\b(denim|jean|trucker|western)[- ]jackets?\b",
 }
 
 
@@ -499,7 +502,8 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
         closure, buttons = "half_placket", int(round(rng.uniform("buttons", 2.0, 3.0)))
     elif _said(prompt, "zip") and kind in ("hoodie", "jacket", "sweatshirt", "coat", "cardigan", "long-sleeve shirt"):
         closure = "zip"
-    elif kind in ("jacket", "coat", "cardigan") and _said(prompt, "buttons"):
+    elif (kind in ("jacket", "coat", "cardigan") and _said(prompt, "buttons")
+          or kind == "jacket" and _said(prompt, "trucker")):
         closure, buttons = "buttons", int(round(rng.uniform("buttons", 4.0, 6.0)))
     elif kind in ("dress", "sleeveless dress") and ("buttons" in spec.details or _said(prompt, "buttons")):
         # a shirt dress: the placket runs from the neck to the waist seam
@@ -519,6 +523,8 @@ def _top_parts(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_fron
         collar = "mandarin"
     elif kind in ("polo", "shirt"):
         collar = kind
+    elif kind == "jacket" and _said(prompt, "trucker") and closure == "buttons":
+        collar = "shirt"
     elif asked:
         collar = "shirt"
     if hood and collar != "none":

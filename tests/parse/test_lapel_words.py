@@ -25,7 +25,8 @@ def _design(prompt: str, seed: int = 0) -> GarmentDesign:
     ("a navy double-breasted wool coat", "coat", "double_breasted", "notched"),
     ("a tan trench coat", "coat", "none", "notched"),
     ("a long wool coat", "coat", "none", "notched"),
-    ("a denim jacket", "jacket", "none", "notched"),
+    ("a navy wool jacket", "jacket", "none", "notched"),
+    ("a trucker jacket with lapels", "jacket", "buttons", "notched"),  # the words win over the make
     ("a black vest with lapels", "vest", "buttons", "notched"),
 ])
 def test_tailored_garments_get_lapels(prompt, kind, closure, lapels):
@@ -50,6 +51,18 @@ def test_tailored_garments_get_lapels(prompt, kind, closure, lapels):
 def test_other_necklines_keep_today_s_make(prompt, collar):
     design = _design(prompt)
     assert design.lapels == "none" and design.collar == collar, design
+
+
+@pytest.mark.parametrize("prompt", ["a denim jacket", "a light blue jean jacket", "a western jacket"])
+def test_a_denim_jacket_is_a_trucker_with_a_shirt_collar_on_a_buttoned_front(prompt):
+    design = _design(prompt)
+    assert (design.kind, design.closure, design.collar, design.lapels) == ("jacket", "buttons", "shirt", "none")
+    assert 4 <= design.buttons <= 6
+
+
+def test_a_zipped_denim_jacket_keeps_its_zip_and_no_collar():
+    design = _design("a blue denim jacket with a zip")
+    assert (design.closure, design.collar, design.lapels) == ("zip", "none", "none")
 
 
 def test_a_shawl_collar_is_sewn_as_notched_lapels_and_said_in_notes():
