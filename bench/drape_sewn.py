@@ -4,11 +4,11 @@ setting.
 For each kind and seed, the template stage's sewn garment (draft preset, reference body) is draped with a walk of
 ``--seconds`` at 24 fps (0.5 s settle first), every frame judged by ipctk. New: the contact radius from the
 garment's edge lengths, raised near the body's sharp edges (``pipeline.drape.drape.contact_radius_m``), each walk
-frame's substeps from the body's speed (``motion_substeps``), and the interfaced waistband kept stiffer
-(``pipeline.drape.interfacing``). Previous, same run, same sewn garment: the drape before session 11 (the radius
+frame's substeps from the body's speed (``motion_substeps``), the interfaced waistband kept stiffer and the lapels'
+and collar's pressed creases softer (``pipeline.drape.interfacing``; both settings have the creases). Previous, same run, same sewn garment: the drape before session 11 (the radius
 from the edges alone, 4 substeps a frame and re-runs of failing ones). ``band stretch``: the waistband's
 95th-percentile edge length at rest on the body over its length as sewn. ``--job DIR``: a job folder's garment
-instead (its most refined mesh, welded, with its interfacing, as the drape stage reads it); no band stretch. Warm
+instead (its most refined mesh, welded, with its interfacing and creases, as the drape stage reads it); no band stretch. Warm
 kernel cache assumed. Last line: one JSON object.
 """
 
@@ -31,7 +31,7 @@ from pipeline.parse.parser import parse_prompt
 from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.pattern.sewing import interfacing_scale
 from pipeline.presets import get_preset
-from pipeline.template.sewn import sew_template
+from pipeline.template.sewn import sew_template, template_bend_scale
 
 KINDS = ("trousers", "jeans", "shorts", "dress", "tiered skirt", "pleated skirt", "t-shirt", "shirt", "hoodie", "coat")
 PREVIOUS = DrapeConfig(sharp_body_edges=False, body_step_m=math.inf)
@@ -49,17 +49,17 @@ def band_stretch(template, draped_m: np.ndarray) -> float | None:
 def drape_once(template, seconds: float, new: bool) -> dict:
     scale = interfacing_scale(template.pattern)[template.sewn.garment.face_panel]
     row = drape_mesh(template.vertices, template.faces, DrapeRequest(motion="walk", seconds=seconds),
-                     DrapeConfig() if new else PREVIOUS, scale)
+                     DrapeConfig() if new else PREVIOUS, scale, template_bend_scale(template))
     if "result" in row:
         stretch = band_stretch(template, row.pop("result").rest_garment_m)
         row["band_stretch"] = None if stretch is None else round(stretch, 4)
     return row
 
 
-def drape_mesh(vertices, faces, request: DrapeRequest, config: DrapeConfig, scale) -> dict:
+def drape_mesh(vertices, faces, request: DrapeRequest, config: DrapeConfig, scale, bend) -> dict:
     started = time.perf_counter()
     try:
-        result = drape_garment(vertices, faces, request, config, face_stretch_scale=scale)
+        result = drape_garment(vertices, faces, request, config, face_stretch_scale=scale, face_bend_scale=bend)
     except PipelineError as exc:
         return {"ok": False, "seconds": round(time.perf_counter() - started, 1), "error": str(exc)[:90]}
     s = result.summary
@@ -74,11 +74,11 @@ def drape_job(workdir: Path, seconds: float | None) -> None:
 
     job = job_drape(workdir, {"drape": True, **({} if seconds is None else {"seconds": seconds})})
     request, config, vertices, faces = job.request, job.config, job.vertices_m, job.faces
-    scale = job.face_stretch_scale
+    scale, bend = job.face_stretch_scale, job.face_bend_scale
     rows = {}
     for name, variant in (("new", config), ("previous", dataclasses.replace(
             PREVIOUS, material=config.material, fps=config.fps, tightness=config.tightness))):
-        row = drape_mesh(vertices, faces, request, variant, scale)
+        row = drape_mesh(vertices, faces, request, variant, scale, bend)
         row.pop("result", None)
         rows[name] = row
         print(f"{workdir} ({job.source}, {len(vertices)} vertices), {name}: {row}", flush=True)

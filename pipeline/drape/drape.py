@@ -174,6 +174,17 @@ def _check_garment(vertices: np.ndarray, faces: np.ndarray) -> None:
         raise InvalidInput("garment: expected [T, 3] triangle indices into its vertices", field="garment")
 
 
+def _face_multiple(scale: np.ndarray | None, n_faces: int, what: str) -> np.ndarray | None:
+    """``scale`` as [T] float64 multiples of the fabric's ``what`` stiffness, checked: one positive per face."""
+    if scale is None:
+        return None
+    scale = np.asarray(scale, dtype=np.float64)
+    if scale.shape != (n_faces,) or not np.all(scale > 0):
+        raise InvalidInput(f"garment: expected one positive {what} multiple per face ({n_faces}), "
+                           f"got shape {scale.shape}", field="garment")
+    return scale
+
+
 def _bounds(frames_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     flat = frames_m.reshape(-1, 3)
     return flat.min(0) - COLLIDER_BOUNDS_PAD_M, flat.max(0) + COLLIDER_BOUNDS_PAD_M
@@ -216,11 +227,13 @@ def drape_garment(
     config: DrapeConfig = DrapeConfig(),
     progress: ProgressFn | None = None,
     face_stretch_scale: np.ndarray | None = None,
+    face_bend_scale: np.ndarray | None = None,
 ) -> DrapeResult:
     """Fit ``garment_m`` [N, 3] (made for ``request.made_for``) on the target body, settle it, run the motion.
 
     ``face_stretch_scale`` [T]: each face's multiple of the fabric's stretch stiffness (an interfaced waistband's),
-    or None: the fabric's own everywhere."""
+    or None: the fabric's own everywhere. ``face_bend_scale`` [T]: each face's multiple of its bending stiffness (a
+    lapel's or fall collar's pressed crease, ``pipeline.pattern.sewing.CREASE_BEND_SCALE``), or None: 1."""
     from pipeline.body.pose import bone_labels, make_proxy, pose_body
 
     report = progress or (lambda fraction, message: None)
@@ -228,11 +241,8 @@ def drape_garment(
     garment_m = np.asarray(garment_m, dtype=np.float64)
     garment_faces = np.asarray(garment_faces, dtype=np.int64)
     _check_garment(garment_m, garment_faces)
-    if face_stretch_scale is not None:
-        face_stretch_scale = np.asarray(face_stretch_scale, dtype=np.float64)
-        if face_stretch_scale.shape != (len(garment_faces),) or not np.all(face_stretch_scale > 0):
-            raise InvalidInput(f"garment: expected one positive stretch multiple per face ({len(garment_faces)}), "
-                               f"got shape {face_stretch_scale.shape}", field="garment")
+    face_stretch_scale = _face_multiple(face_stretch_scale, len(garment_faces), "stretch")
+    face_bend_scale = _face_multiple(face_bend_scale, len(garment_faces), "bending")
     fabric = fabric_for(config.material)
     labels = bone_labels()
     target_shape = request.shape or request.made_for
@@ -266,7 +276,7 @@ def drape_garment(
 
     announce_cold_start(lambda message: report(0.1, message))
     piece = replace(piece_from_surface(garment_m, garment_faces, config.tightness), vertices_m=fitted,
-                    stretch_scale=face_stretch_scale, contact_radius_m=radius_m)
+                    stretch_scale=face_stretch_scale, bend_scale=face_bend_scale, contact_radius_m=radius_m)
     sim = ClothSim(piece, fabric, body_frames[0], body_faces, config.schedule(), _bounds(body_frames))
     run = _CheckedRun(sim, judge, config)
     settle_frames = max(1, int(round(config.settle_s * config.fps)))
@@ -301,6 +311,7 @@ def drape_garment(
         "min_distance_m": min(m["min_distance_m"] for m in metrics),
         "max_stretch": max(m["max_stretch"] for m in metrics),
         "interfaced_faces": 0 if face_stretch_scale is None else int(np.count_nonzero(face_stretch_scale != 1.0)),
+        "creased_faces": 0 if face_bend_scale is None else int(np.count_nonzero(face_bend_scale != 1.0)),
         "contact_radius_m": {"median": round(float(np.median(radius_m)), 5), "max": round(float(radius_m.max()), 5)},
         "substeps": config.substeps,
         "motion_substeps_max": int(substeps.max()),

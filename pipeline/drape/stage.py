@@ -20,7 +20,7 @@ from pipeline.cloth.fabrics import FABRICS
 from pipeline.geometry.weld import weld
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, DrapeResult, drape_garment
 from pipeline.drape.gltf import MeshPart, write_animation, write_still
-from pipeline.drape.interfacing import face_stretch_scale
+from pipeline.drape.interfacing import face_bend_scale, face_stretch_scale
 from pipeline.drape.options import parse_drape_options
 from pipeline.errors import InvalidInput
 from pipeline.stage import StageContext, StageResult
@@ -87,7 +87,8 @@ def load_garment_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
 @dataclasses.dataclass(frozen=True)
 class JobDrape:
     """What a job folder's drape is made of: its most refined garment mesh (welded), the request and config its
-    options and files describe, and each face's stretch multiple (interfacing)."""
+    options and files describe, and each face's stretch multiple (interfacing) and bending multiple (the lapels' and
+    collar's pressed creases)."""
 
     source: str
     vertices_m: np.ndarray
@@ -95,6 +96,7 @@ class JobDrape:
     request: DrapeRequest
     config: DrapeConfig
     face_stretch_scale: np.ndarray | None
+    face_bend_scale: np.ndarray | None
 
 
 def job_drape(workdir: Path, options: Mapping[str, Any]) -> JobDrape:
@@ -110,14 +112,15 @@ def job_drape(workdir: Path, options: Mapping[str, Any]) -> JobDrape:
         request = dataclasses.replace(request, made_for=made_for)
     garment = load_garment(workdir)
     vertices, faces = weld(garment.vertices, garment.faces)  # a textured mesh is split along its UV seams
-    return JobDrape(garment.source, vertices, faces, request, config, face_stretch_scale(workdir, vertices, faces))
+    return JobDrape(garment.source, vertices, faces, request, config, face_stretch_scale(workdir, vertices, faces),
+                    face_bend_scale(workdir, vertices, faces))
 
 
 def run_drape(ctx: StageContext) -> StageResult:
     """Drape the job's most refined garment mesh on the body and play the requested motion."""
     job = job_drape(ctx.workdir, ctx.params.options)
     result = drape_garment(job.vertices_m, job.faces, job.request, job.config, progress=ctx.progress,
-                           face_stretch_scale=job.face_stretch_scale)
+                           face_stretch_scale=job.face_stretch_scale, face_bend_scale=job.face_bend_scale)
     files = write_outputs(result, ctx.workdir)
     ctx.preview(DRAPED_FILE)
     return StageResult(files=files, metrics=drape_metrics(result))

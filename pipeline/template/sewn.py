@@ -22,6 +22,9 @@ PANELS_NAME = "template.panels.npz"
 """Per-vertex panel index and per-face-corner pattern coordinates (metres) of a sewn template."""
 PANEL_STRETCH_KEY = "panel_stretch_scale"
 """``template.panels.npz``'s [panels] stretch stiffness multiples (``pipeline.pattern.sewing.interfacing_scale``)."""
+FACE_BEND_KEY = "face_bend_scale"
+"""``template.panels.npz``'s [faces] bending stiffness multiples: ``pipeline.pattern.sewing.CREASE_BEND_SCALE`` on the
+lapels' and fall collar's pressed creases (``crease_scale``), else 1. A file from before it has none: 1 everywhere."""
 
 
 @dataclass
@@ -121,6 +124,17 @@ def check_one_clean_piece(kind: str, vertices_m: np.ndarray, faces: np.ndarray) 
         raise TemplateError(f"template: sewn {kind} crosses itself ({crossings} intersecting face pairs)")
 
 
+def template_bend_scale(template: SewnTemplate) -> np.ndarray:
+    """[T] bending multiple of each template face, as the sewing's settle used it: the drape re-simulates the garment
+    and, without the creases, springs the lapels open off the fronts (a notched blazer, draft, seed 0: lapel
+    vertices 15-23 mm off the fronts at the median, 34-39 mm at most, after a 0.5 s walk; 7 and 16-17 mm with them)."""
+    from pipeline.pattern.sewing import crease_scale
+
+    g = template.sewn.garment
+    creases = crease_scale(template.pattern, template.sewn.meshes, g.vertex_map, g.faces, g.face_panel)
+    return np.ones(len(g.faces)) if creases is None else creases
+
+
 def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
     """template.panels.npz and the pattern files (json, svg, dxf, pdf); returns the names written."""
     from pipeline.body.cache import save_npz_atomic
@@ -128,13 +142,15 @@ def write_sewn_extras(folder: Path, template: SewnTemplate) -> list[str]:
     from pipeline.pattern.sewing import interfacing_scale
 
     g = template.sewn.garment
+    bend = template_bend_scale(template)
     # template.ply's faces may be the sewn faces wound the other way (orient_outwards): the corners' pattern
     # coordinates follow their corners
     face_uv_m = g.face_uv_m if np.array_equal(template.faces, g.faces) else g.face_uv_m[:, ::-1]
     buttons = [(i, b) for i, p in enumerate(template.pattern.panels) for b in p.buttons]
     save_npz_atomic(folder / PANELS_NAME, panel_id=g.panel_id.astype(np.int32), face_uv_m=face_uv_m.astype(np.float32),
                     face_panel=g.face_panel.astype(np.int32), panel_names=np.array([p.name for p in template.pattern.panels]),
-                    **{PANEL_STRETCH_KEY: interfacing_scale(template.pattern).astype(np.float32)},
+                    **{PANEL_STRETCH_KEY: interfacing_scale(template.pattern).astype(np.float32),
+                       FACE_BEND_KEY: bend.astype(np.float32)},
                     # where the guide paints the buttons the sewing raised (pipeline.guidance.embedded.details)
                     button_panel=np.array([i for i, _ in buttons], np.int32),
                     button_uv_m=np.array([(b.u_m, b.v_m) for _, b in buttons], np.float32).reshape(-1, 2),

@@ -1,6 +1,7 @@
 """Sewn garments drape: trousers cut and sewn by the template stage walk without crossing the body (their hems
 rest on the instep, where the engine's 3 mm contact let the body's edges through the cloth), and the drape keeps
-their interfaced waistband stiffer than the fabric, on the mesh it is given as on another mesh of the same garment."""
+their interfaced waistband stiffer than the fabric, and a blazer's pressed lapel creases softer, on the mesh it is
+given as on another mesh of the same garment."""
 
 import numpy as np
 import pytest
@@ -8,13 +9,14 @@ import pytest
 from pipeline.body import load_body
 from pipeline.drape.checks import mesh_edges
 from pipeline.drape.drape import DrapeConfig, DrapeRequest, contact_radius_m, drape_garment
-from pipeline.drape.interfacing import face_stretch_scale
+from pipeline.drape.interfacing import face_bend_scale, face_stretch_scale
 from pipeline.parse.parser import parse_prompt
 from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.pattern.sewing import INTERFACED_STRETCH_SCALE, interfacing_scale
 from pipeline.presets import get_preset
 from pipeline.template.io import write_template_ply
-from pipeline.template.sewn import sew_template, write_sewn_extras
+from pipeline.template.sewn import (FACE_BEND_KEY, PANELS_NAME, sew_template, template_bend_scale,
+                                    write_sewn_extras)
 
 
 @pytest.fixture(scope="module")
@@ -117,3 +119,70 @@ def test_a_sewn_coat_whose_fit_does_not_converge_is_judged_and_walks():
     assert result.summary["max_garment_body_intersections"] == 0
     assert result.summary["max_garment_self_intersections"] == 0
     assert result.summary["fit_unconverged_vertices"] >= 0
+
+
+BLAZER = "a black blazer with notched lapels"
+
+
+@pytest.fixture(scope="module")
+def blazer():
+    return sew_template(parse_prompt(BLAZER), 0, get_preset("draft").template, load_body())
+
+
+def _panel_faces(t, names: tuple[str, ...]) -> np.ndarray:
+    return np.isin(t.sewn.garment.face_panel, [t.pattern.panel_index(n) for n in names])
+
+
+def _lapel_lift_m(t, draped_m: np.ndarray) -> np.ndarray:
+    """[lapel vertices] each lapel vertex's distance to the surface of the fronts it is turned back over."""
+    import trimesh
+
+    lapels = np.unique(t.faces[_panel_faces(t, ("lapel_l", "lapel_r"))])
+    fronts = trimesh.Trimesh(draped_m, t.faces[_panel_faces(t, ("front_l", "front_r"))], process=False)
+    return trimesh.proximity.closest_point(fronts, draped_m[lapels])[1]
+
+
+def test_the_drape_finds_the_lapels_creases_on_another_mesh_of_the_garment(blazer, tmp_path):
+    """template.panels.npz carries each face's bending multiple; the drape's mesh takes the smallest of the
+    template faces under its centroid and corners: every creased template face stays creased on the template's own
+    mesh and on a finer one, and only near the turned-back panels' seams. A file from before the key creases
+    nothing."""
+    t = blazer
+    write_template_ply(tmp_path / "template.ply", t.vertices, t.faces)
+    write_sewn_extras(tmp_path, t)
+    own = template_bend_scale(t)
+    creased = own < 1.0
+    assert creased.any() and np.all(creased <= _panel_faces(t, ("lapel_l", "lapel_r", "collar")))
+    found = face_bend_scale(tmp_path, t.vertices, t.faces)
+    assert np.allclose(found[creased], own[creased])  # stored as float32
+    # the faces gained lie on the other side of the fold (the fronts', the back's under the collar) or beside it
+    near = np.isin(t.faces, t.faces[creased]).any(axis=1)
+    assert np.all(near[found < 1.0]) and np.count_nonzero(found < 1.0) < 4 * np.count_nonzero(creased)
+    vertices, faces, parent = _subdivided(t.vertices, t.faces)
+    assert np.all(face_bend_scale(tmp_path, vertices, faces)[creased[parent]] < 1.0)
+    with np.load(tmp_path / PANELS_NAME) as panels:
+        older = {key: panels[key] for key in panels.files if key != FACE_BEND_KEY}
+    np.savez(tmp_path / PANELS_NAME, **older)
+    assert face_bend_scale(tmp_path, t.vertices, t.faces) is None
+    assert face_stretch_scale(tmp_path, t.vertices, t.faces) is None  # a blazer has no interfaced panel
+
+
+@pytest.mark.slow
+def test_the_creased_lapels_stay_on_the_fronts_in_the_drape(blazer, tmp_path):
+    """Without the creases the drape's flat rest bending springs the lapels open off the fronts (draft, seed 0, a
+    0.25 s rest: lapel vertices 15.8-16.8 mm off at the median, 28-31 mm at most, against 4.5-5.2 and 11-13 mm as
+    sewn); with the creases carried through template.panels.npz they stay at 7-8 and 17-19 mm."""
+    t = blazer
+    write_template_ply(tmp_path / "template.ply", t.vertices, t.faces)
+    write_sewn_extras(tmp_path, t)
+    request, config = DrapeRequest(motion="rest", seconds=0.25), DrapeConfig(fps=12.0)
+    bend = face_bend_scale(tmp_path, t.vertices, t.faces)
+    creased = drape_garment(t.vertices, t.faces, request, config, face_bend_scale=bend)
+    plain = drape_garment(t.vertices, t.faces, request, config)
+    assert creased.summary["creased_faces"] == np.count_nonzero(bend < 1.0) and plain.summary["creased_faces"] == 0
+    assert creased.summary["max_garment_self_intersections"] == 0
+    lift, plain_lift = _lapel_lift_m(t, creased.rest_garment_m), _lapel_lift_m(t, plain.rest_garment_m)
+    print(f"lapel lift median / max: creased {np.median(lift) * 1000:.1f} / {lift.max() * 1000:.1f} mm, "
+          f"plain {np.median(plain_lift) * 1000:.1f} / {plain_lift.max() * 1000:.1f} mm")
+    assert np.median(lift) < 0.010 and lift.max() < 0.024
+    assert np.median(plain_lift) > 0.012  # the check sees the lapels open without the creases

@@ -67,7 +67,7 @@ def test_stage_drapes_a_made_to_measure_garment_on_the_body_it_was_cut_for(tmp_p
     (tmp_path / BODY_NAME).write_text(json.dumps({"shape": cut_for}))
     seen = []
 
-    def capture(vertices, faces, request, config, progress=None, face_stretch_scale=None):
+    def capture(vertices, faces, request, config, progress=None, face_stretch_scale=None, face_bend_scale=None):
         seen.append(request)
         raise RuntimeError("captured")
 
