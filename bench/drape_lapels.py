@@ -34,6 +34,7 @@ def lapel_lift_mm(template, vertices_m: np.ndarray) -> dict[str, float]:
     import trimesh
 
     face_panel = template.sewn.garment.face_panel
+
     def faces_of(names: tuple[str, ...]) -> np.ndarray:
         return template.faces[np.isin(face_panel, [template.pattern.panel_index(n) for n in names])]
 
