@@ -9,6 +9,8 @@ direction the placement names, by its pattern distance from the base.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 from pipeline.pattern.model import Pattern
@@ -25,27 +27,36 @@ HOOD_SEAM_SPREAD = 0.5
 the two halves never start on top of each other."""
 
 
-def base_pairs(pattern: Pattern, index: int, meshes, placed) -> tuple[np.ndarray, np.ndarray]:
-    """Pattern UV of this panel's base vertices and the placed 3D points of the vertices they are sewn to."""
+def join_partners(pattern: Pattern, index: int, meshes, placed,
+                  with_lines: bool = True) -> Iterator[tuple[np.ndarray, int, np.ndarray]]:
+    """For each stitch that sews one of panel ``index``'s ``join`` edges to another panel already placed: (this
+    panel's vertices along the edge, the partner panel's index, the partner's vertices paired with them in order).
+    ``with_lines=False`` skips stitches onto or from a line inside a panel (a pocket's placement line)."""
     panel = pattern.panels[index]
-    uv, xyz = [], []
     for s in pattern.stitches:
         for mine, other in ((s.a, s.b), (s.b, s.a)):
             if mine.panel != panel.name or other.panel == panel.name:
+                continue
+            if not with_lines and (mine.line or other.line):
                 continue
             if not panel.edges[mine.edge].label.startswith("join"):
                 continue
             j = pattern.panel_index(other.panel)
             if placed[j] is None:
                 continue
-            a = meshes[index].edge_vertices[mine.edge]
             b = meshes[j].edge_vertices[other.edge]
             # a stitch pairs a[k] with b reversed (the face-to-face convention); the pairing is symmetric
-            b = b[::-1] if s.reverse else b
-            uv.append(meshes[index].uv_m[a])
-            xyz.append(placed[j][b])
+            yield meshes[index].edge_vertices[mine.edge], j, (b[::-1] if s.reverse else b)
+
+
+def base_pairs(pattern: Pattern, index: int, meshes, placed) -> tuple[np.ndarray, np.ndarray]:
+    """Pattern UV of this panel's base vertices and the placed 3D points of the vertices they are sewn to."""
+    uv, xyz = [], []
+    for a, j, b in join_partners(pattern, index, meshes, placed):
+        uv.append(meshes[index].uv_m[a])
+        xyz.append(placed[j][b])
     if not uv:
-        raise ValueError(f"panel {panel.name}: no placed partner for its base edges")
+        raise ValueError(f"panel {pattern.panels[index].name}: no placed partner for its base edges")
     return np.concatenate(uv), np.concatenate(xyz)
 
 

@@ -131,9 +131,9 @@ _WORDS = {
     # a collarless jacket, or one whose words refuse its collar or lapels (the parser's refusals drop details, not
     # a kind's own make)
     "collarless": r"\bcollarless\b|\blapel-?less\b|\b(no|without)\s+(a\s+|any\s+)?(collar|lapel)s?\b",
-    # jackets whose make has no lapels: a bomber's rib band, a parka's or anorak's hooded funnel, a trucker's shirt
-    # collar
-    "unlapelled": r"\b(bomber|parka|anorak|puffer|windbreaker)s?\b|\b(denim|jean|trucker|western)[- ]jackets?\b",
+    # jackets whose make has no lapels: a bomber's rib band, a parka's or anorak's hooded funnel (and a trucker's
+    # shirt collar, below)
+    "unlapelled": r"\b(bomber|parka|anorak|puffer|windbreaker)s?\b",
     # a denim (trucker) jacket: a pointed shirt collar on a buttoned front
     "trucker": r"\b(denim|jean|trucker|western)[- ]jackets?\b",
 }
@@ -557,7 +557,7 @@ def _lapels(prompt: str, kind: str, closure: str, open_front: bool, hood: bool, 
     asked = _said(prompt, "lapels")
     if kind not in LAPEL_KINDS or _said(prompt, "collarless"):
         return "none"
-    if not asked and (kind not in ("jacket", "coat") or _said(prompt, "unlapelled")):
+    if not asked and (kind not in ("jacket", "coat") or _said(prompt, "unlapelled") or _said(prompt, "trucker")):
         return "none"
     other = "a hood" if hood else f"a {collar.replace('_', ' ')} collar" if collar in (
         "mandarin", "peter_pan", "turtleneck") else "a zip front" if closure == "zip" else ""

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.pattern.attach import join_partners
 from pipeline.pattern.model import Pattern
 
 TURN_LIFT_M = 0.008
@@ -76,28 +77,14 @@ def seam_frames(pattern: Pattern, index: int, meshes, placed, body) -> tuple[np.
     point, unit direction along the partner's surface away from the seam, unit outward normal there)."""
     from pipeline.geometry.normals import vertex_normals
 
-    panel = pattern.panels[index]
     uv, xyz, away, normal = [], [], [], []
-    for s in pattern.stitches:
-        for mine, other in ((s.a, s.b), (s.b, s.a)):
-            if mine.panel != panel.name or other.panel == panel.name or mine.line or other.line:
-                continue
-            if not panel.edges[mine.edge].label.startswith("join"):
-                continue
-            j = pattern.panel_index(other.panel)
-            if placed[j] is None:
-                continue
-            a = meshes[index].edge_vertices[mine.edge]
-            b = meshes[j].edge_vertices[other.edge]
-            b = b[::-1] if s.reverse else b
-            inward = _into_panel(meshes[j].faces, placed[j], b)
-            n = outward_normals(body, placed[j][b], vertex_normals(placed[j], meshes[j].faces)[b])
-            uv.append(meshes[index].uv_m[a])
-            xyz.append(placed[j][b])
-            away.append(inward)
-            normal.append(n)
+    for a, j, b in join_partners(pattern, index, meshes, placed, with_lines=False):
+        uv.append(meshes[index].uv_m[a])
+        xyz.append(placed[j][b])
+        away.append(_into_panel(meshes[j].faces, placed[j], b))
+        normal.append(outward_normals(body, placed[j][b], vertex_normals(placed[j], meshes[j].faces)[b]))
     if not uv:
-        raise ValueError(f"panel {panel.name}: no placed partner for its base edges")
+        raise ValueError(f"panel {pattern.panels[index].name}: no placed partner for its base edges")
     return np.concatenate(uv), np.concatenate(xyz), np.concatenate(away), np.concatenate(normal)
 
 
