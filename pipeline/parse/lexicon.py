@@ -81,6 +81,8 @@ GARMENT_WORDS: dict[str, GarmentWord] = {
     "camisole": GarmentWord("tank top", material="silk", sleeve_length="none", details=("straps",)),
     "cami": GarmentWord("tank top", material="silk", sleeve_length="none", details=("straps",)),
     "halter top": GarmentWord("tank top", sleeve_length="none", details=("straps",)),
+    "halterneck top": GarmentWord("tank top", sleeve_length="none", details=("straps",)),
+    "halter neck top": GarmentWord("tank top", sleeve_length="none", details=("straps",)),
     "tube top": GarmentWord("tank top", sleeve_length="none", length="cropped"),
     # hoodie
     "hoodie": GarmentWord("hoodie", material="knit", sleeve_length="long", details=("hood",)),

@@ -15,7 +15,7 @@ import numpy as np
 
 from pipeline.pattern.model import Pattern
 
-ATTACHED = ("collar", "cuff", "hood", "strap", "lapel", "fall")
+ATTACHED = ("collar", "cuff", "hood", "strap", "halter", "lapel", "fall")
 """Placement kinds laid from their partners (pipeline.pattern.place places them after every other panel)."""
 
 HOOD_EASE_M = 0.03
@@ -104,6 +104,10 @@ def place_attached(pattern: Pattern, index: int, meshes, placed, body) -> np.nda
         return _hood(panel, mesh.uv_m, on_base, base_v, body, params)
     if panel.placement.kind == "strap":
         return _strap(panel, mesh.uv_m, base_uv, base_xyz, body)
+    if panel.placement.kind == "halter":
+        from pipeline.pattern.library.halter import place_halter_strap
+
+        return place_halter_strap(panel, mesh.uv_m, base_uv, base_xyz, body)
     distance = np.abs(v - base_v)[:, None]
     if panel.placement.kind == "cuff":
         from pipeline.pattern.place import limb_axis

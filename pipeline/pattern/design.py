@@ -65,7 +65,7 @@ KIND_EXAMPLES: dict[str, str] = {
 NECKLINES = ("crew", "v", "scoop", "square", "boat")
 SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered", "wrap")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
-STRAPS = ("none", "bib", "spaghetti")
+STRAPS = ("none", "bib", "spaghetti", "halter")
 PLEAT_KINDS = ("knife", "box")
 POCKETS = ("none", "patch", "jeans", "cargo", "chest")
 CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
@@ -108,6 +108,9 @@ _WORDS = {
     "overalls": r"\b(overalls|dungarees|bib)\b",
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
     "strapless": r"\b(strapless|tube[- ]tops?|bandeau)\b",
+    "halter": r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b",
+    # sleeves the words ask for (not "sleeveless")
+    "sleeves": r"\b(sleeves?|sleeved)\b",
     # tops' kinds and components (pipeline.pattern.library.dressed)
     "shirt": r"\b(button[- ]?(down|up)s?|oxfords?|flannels?|dress shirts?)\b|(?<![\w-])(?<!\bt )(?<!sleeve )(?<!sleeved )shirts?\b",
     "polo": r"\bpolos?\b",
@@ -170,7 +173,11 @@ class GarmentDesign:
     """Jumpsuits: ``none`` (sleeves as the spec says; without them, 9 cm straps) or ``bib`` (overalls: 11 cm
     straps over a square bib cut 5 cm deeper at the front). Tank tops and sleeveless dresses: ``spaghetti``
     (1.5-2.2 cm straps sewn on over a bodice cut straight across the bust; "strapless" is sewn so, with a
-    note)."""
+    note) or ``halter`` (a front cut up to the base of the neck, a back cut low and straight across, and a
+    2.8-3.6 cm strap from the front's top ends round the back of the neck, sewn closed at the centre back:
+    pipeline.pattern.library.halter; a halter dress is sleeveless). A halter is a strap construction, not only a
+    neckline's shape: what carries the bodice (its shoulders, spaghetti straps, the neck) is what this field says,
+    and like spaghetti straps it takes no sleeves, collar, hood or front closure."""
     pleats: int = 0
     """Pleats per skirt panel (front and back each)."""
     pleat_kind: str = "knife"
@@ -323,6 +330,10 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
                                  ease_m=min(ease, 0.08), flare=flare, notes=tuple(notes), **common)
         straps = _straps(prompt, notes)
         sleeve = "none" if straps != "none" else spec.sleeve_length
+        if straps == "halter" and _said(prompt, "sleeves") and spec.sleeve_length != "none":
+            notes.append(f"halter: the dress is sewn sleeveless, without the {spec.sleeve_length.replace('_', '-')} "
+                         "sleeves asked for (a halter's armholes run up to the neck: there is no shoulder to set a "
+                         "sleeve into)")
         kind = "sleeveless dress" if sleeve == "none" else "dress"
         # the bodice takes the tops' components (a shirt dress's collar and placket, a hood, styled sleeves)
         parts = _top_parts(spec, prompt, "dress", sleeve, False, rng, notes)
@@ -372,7 +383,10 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     if parts.pop("neckline_v", False) and neckline == "crew":
         common["neckline"] = "v"
     straps = "none"
-    if _said(prompt, "spaghetti") or _said(prompt, "strapless"):
+    if _said(prompt, "halter") and not (sleeve == "none" and kind == "tank top" and not open_front):
+        notes.append(f"halter: a {kind} keeps its own shoulders (a halter is cut on tank tops, "
+                     "sleeveless dresses and dresses)")
+    elif _said(prompt, "spaghetti") or _said(prompt, "strapless") or _said(prompt, "halter"):
         if sleeve == "none" and kind == "tank top" and not open_front:
             straps = _straps(prompt, notes)
             _no_components_on_straps(straps, parts, notes)
@@ -438,8 +452,13 @@ def _jumpsuit(spec: GarmentSpec, prompt: str, rng: SeedVariation, ease: float, c
 
 
 def _straps(prompt: str, notes: list[str]) -> str:
-    """``spaghetti`` or ``none``, from the words (a camisole or a slip dress has spaghetti straps; strapless is
-    sewn with them, said in ``notes``)."""
+    """``halter``, ``spaghetti`` or ``none``, from the words (a camisole or a slip dress has spaghetti straps;
+    strapless is sewn with them, said in ``notes``; a halter wins over both, said in ``notes``)."""
+    if _said(prompt, "halter"):
+        for word, what in (("spaghetti", "spaghetti straps"), ("strapless", "strapless")):
+            if _said(prompt, word):
+                notes.append(f"{what}: sewn as a halter (the halter's strap round the neck carries the bodice)")
+        return "halter"
     if _said(prompt, "strapless"):
         notes.append("strapless: sewn with spaghetti straps (the straps option): a strapless bodice slid down to the "
                      "hips on the cloth engine (tried on a top cut 12 cm under the chest girth; no boning holds it)")

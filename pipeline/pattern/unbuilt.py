@@ -4,8 +4,8 @@ made instead (the project's rule: what cannot be honoured goes into ``notes``, n
 Two kinds of words are checked. The spec's details (pockets, ruffles, belt, ...) count only when the prompt says
 one of the lexicon's own words for them: a detail that comes with a garment word (a sweatshirt's cuffs, a
 cardigan's buttons) is the garment's usual make, not something the user asked for, and a detail the prompt
-refuses ("without pockets") is already gone from the spec. Then words the spec has no detail for (halter,
-kangaroo pocket, wrap, double-breasted, tie-front), matched here, unless negated just before.
+refuses ("without pockets") is already gone from the spec. Then words the spec has no detail for (halter where
+it is not cut, kangaroo pocket, wrap, double-breasted, tie-front), matched here, unless negated just before.
 """
 
 from __future__ import annotations
@@ -67,6 +67,8 @@ def _front(d: GarmentDesign) -> str:
 def _shoulders(d: GarmentDesign) -> str:
     if d.straps == "spaghetti":
         return "spaghetti straps over the shoulders"
+    if d.straps == "halter":
+        return "a halter strap round the back of the neck"
     if d.straps == "bib":
         return "a bib on straps over the shoulders"
     if d.sleeve == "none":
@@ -93,8 +95,9 @@ def _never(d: GarmentDesign) -> bool:
 
 
 FEATURES: tuple[Feature, ...] = (
-    Feature("halter", _never, lambda d: f"a halter neckline is not built; {_the(d)} cut with a {d.neckline} neckline "
-            f"and {_shoulders(d)}", words=r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b"),
+    Feature("halter", lambda d: d.straps == "halter", lambda d: f"{_the(d)} cut with a {d.neckline} neckline and "
+            f"{_shoulders(d)} (a halter is cut on tank tops, sleeveless dresses and dresses)",
+            words=r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b"),
     Feature("kangaroo pocket", _never, lambda d: f"{_the(d)} sewn without it, its front plain (a pouch pocket is not "
             f"built; {POCKETS_SEWN})",
             words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),

@@ -1,7 +1,7 @@
 """Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
 (button placket, polo placket, zip, or open), a collar or a hood on the neckline or lapels with a fall collar
 (pipeline.pattern.library.lapels), styled sleeves (puff, bell, raglan) and cuffs, or a strap neckline (spaghetti
-straps). pipeline.pattern.library.garments.top_pattern
+straps, or a halter strap round the neck). pipeline.pattern.library.garments.top_pattern
 stays the plain top; this is the top the design dresses (a dress's bodice too).
 """
 
@@ -15,6 +15,7 @@ from pipeline.pattern.library.closures import (
 from pipeline.pattern.library.collars import COLLARS, collar_panel, collar_stitches
 from pipeline.pattern.library.common import relabel
 from pipeline.pattern.library.garments import NECK
+from pipeline.pattern.library.halter import halter_cut, halter_top_pattern
 from pipeline.pattern.library.hoods import hood_cut, hood_panels, hood_stitches
 from pipeline.pattern.library.lapels import fall_collar, lapel_cut, lapel_fronts, lapel_panels, lapel_stitches
 from pipeline.pattern.library.raglan import raglan_bodice_panel, raglan_sleeves, raglan_stitches
@@ -38,8 +39,8 @@ class TopComponents:
     sleeve_style: str = "set_in"
     cuffs: bool = False
     straps: str = "none"
-    """``none`` (the bodice's own shoulders) or ``spaghetti`` (pipeline.pattern.library.straps; sleeveless, no
-    closure, collar or hood)."""
+    """``none`` (the bodice's own shoulders), ``spaghetti`` (pipeline.pattern.library.straps) or ``halter``
+    (pipeline.pattern.library.halter); both sleeveless, without closure, collar or hood."""
     lapels: str = "none"
     """``none`` or a style of pipeline.pattern.library.lapels.LAPEL_STYLES: the fronts turned back above the break
     point, with a fall collar (``collar`` is then ``none``); on an open, buttoned or double-breasted front."""
@@ -52,7 +53,7 @@ class TopComponents:
 def components_of(design) -> TopComponents:
     """The components a GarmentDesign asks of a top."""
     closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
-    straps = design.straps if design.straps == "spaghetti" else "none"
+    straps = design.straps if design.straps in ("spaghetti", "halter") else "none"
     return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
                          sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps, lapels=design.lapels)
 
@@ -73,6 +74,8 @@ def _length(p: PatternPanel, label: str) -> float:
 
 def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
                         design: dict | None = None) -> Pattern:
+    if parts.straps == "halter" and sleeve is None:
+        return halter_top_pattern(kind, bodice, halter_cut(body, rng), design)
     if parts.straps != "none" and sleeve is None:
         return strap_top_pattern(kind, bodice, strap_cut(body, bodice, rng), design)
     # raglan sleeves come on a pullover front (the design says so in notes otherwise): the bodice is cut away
