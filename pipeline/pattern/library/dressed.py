@@ -75,7 +75,7 @@ def _length(p: PatternPanel, label: str) -> float:
 def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
                         design: dict | None = None) -> Pattern:
     if parts.straps == "halter" and sleeve is None:
-        return halter_top_pattern(kind, bodice, halter_cut(body, rng), design)
+        return halter_top_pattern(kind, bodice, halter_cut(body, bodice, rng), design)
     if parts.straps != "none" and sleeve is None:
         return strap_top_pattern(kind, bodice, strap_cut(body, bodice, rng), design)
     # raglan sleeves come on a pullover front (the design says so in notes otherwise): the bodice is cut away
