@@ -1,7 +1,7 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
-(the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
+(the words an audit found dropped silently: halter where it is not cut, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
 on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests, and a pocket on a shirt's
-chest, now are), or refused by the prompt, makes no note."""
+chest, now are, as is a halter on tank tops and dresses), or refused by the prompt, makes no note."""
 
 from __future__ import annotations
 
@@ -18,8 +18,9 @@ from pipeline.stage import JobParams, StageContext
 
 # prompt -> (the note's feature, words of what was made instead)
 DROPPED = {
-    "a black halter top": ("halter", "tank top is cut with a crew neckline and shoulder straps"),
-    "a red halter-neck dress": ("halter", "dress is cut with a crew neckline"),
+    "a white t-shirt with a halter neck": ("halter", "a t-shirt keeps its own shoulders"),
+    "a black halter jumpsuit": ("halter", "jumpsuit is cut with a crew neckline and shoulder straps"),
+    "a blue halter dress with long sleeves": ("halter", "dress is sewn sleeveless, without the long sleeves"),
     "a grey hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, its front plain"),
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
     "a frilly mini skirt": ("ruffles", "the a-line skirt is plain"),
@@ -55,6 +56,7 @@ def test_the_notes_reach_spec_json(tmp_path):
     "a red denim mini skirt with pleats", "a skirt with a drawstring waist", "a green sweatshirt",
     "a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest",
     "a white shirt with a chest pocket", "a blue t-shirt with a pocket",
+    "a black halter top", "a red halter-neck dress", "a white halter-neck sundress", "a green halterneck top",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)

@@ -247,24 +247,44 @@ def test_pygarment_reads_back_the_pattern_of_every_garment_kind(tmp_path, refere
     for kind in KINDS:
         pattern = _cut(kind, reference_body)
         assert pattern.kind == kind
-        path = write_pattern_json(pattern, tmp_path / f"{kind.replace(' ', '_')}_specification.json")
-        loaded = load(path)
-        assert loaded.properties["units_in_meter"] == 100, kind
-        names = [p.name for p in pattern.panels]
-        assert loaded.panel_order() == names, kind
-        assert sorted(loaded.pattern["panels"]) == sorted(names), kind
-        onto_lines = [s for s in pattern.stitches if s.b.line]
-        assert len(loaded.pattern["stitches"]) == len(pattern.stitches) - len(onto_lines), kind
-        assert len(loaded.spec["garmentdreamer"]["sewn_on"]) == len(onto_lines), kind
-        for stitch, read in zip((s for s in pattern.stitches if not s.b.line), loaded.pattern["stitches"]):
-            assert [(side["panel"], side["edge"]) for side in read[:2]] == [
-                (stitch.a.panel, stitch.a.edge), (stitch.b.panel, stitch.b.edge)], kind
-        for panel in pattern.panels:
-            read = loaded.pattern["panels"][panel.name]
-            np.testing.assert_allclose(read["vertices"], np.asarray(panel.corners_m) * 100, atol=1e-9,
-                                       err_msg=f"{kind}: {panel.name}")
-            assert [tuple(e["endpoints"]) for e in read["edges"]] == [(e.start, e.end) for e in panel.edges], kind
-            assert not _crossing_edges(loaded, panel.name), (kind, panel.name, _crossing_edges(loaded, panel.name))
+        _reads_back(pattern, tmp_path / f"{kind.replace(' ', '_')}_specification.json", kind)
+
+
+def test_pygarment_reads_back_a_halter(tmp_path, reference_body):
+    """A halter top's and a halter dress's patterns (the straps sewn to each other at the centre back, no shoulder
+    seams) load in pygarment as the kinds' do."""
+    from pipeline.parse.parser import parse_prompt
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import design_from_spec
+
+    for i, prompt in enumerate(("a red halter top", "a black halter dress")):
+        spec = parse_prompt(prompt)
+        pattern = cut_pattern(design_from_spec(spec, 0), spec, reference_body, 0)
+        assert {"strap_l", "strap_r"} <= {p.name for p in pattern.panels}, prompt
+        _reads_back(pattern, tmp_path / f"halter_{i}_specification.json", prompt)
+
+
+def _reads_back(pattern, path, kind: str) -> None:
+    """``pattern`` written as the template stage writes it loads in pygarment with its panels, stitches, corners
+    and edges, no panel's outline crossing itself."""
+    path = write_pattern_json(pattern, path)
+    loaded = load(path)
+    assert loaded.properties["units_in_meter"] == 100, kind
+    names = [p.name for p in pattern.panels]
+    assert loaded.panel_order() == names, kind
+    assert sorted(loaded.pattern["panels"]) == sorted(names), kind
+    onto_lines = [s for s in pattern.stitches if s.b.line]
+    assert len(loaded.pattern["stitches"]) == len(pattern.stitches) - len(onto_lines), kind
+    assert len(loaded.spec["garmentdreamer"]["sewn_on"]) == len(onto_lines), kind
+    for stitch, read in zip((s for s in pattern.stitches if not s.b.line), loaded.pattern["stitches"]):
+        assert [(side["panel"], side["edge"]) for side in read[:2]] == [
+            (stitch.a.panel, stitch.a.edge), (stitch.b.panel, stitch.b.edge)], kind
+    for panel in pattern.panels:
+        read = loaded.pattern["panels"][panel.name]
+        np.testing.assert_allclose(read["vertices"], np.asarray(panel.corners_m) * 100, atol=1e-9,
+                                   err_msg=f"{kind}: {panel.name}")
+        assert [tuple(e["endpoints"]) for e in read["edges"]] == [(e.start, e.end) for e in panel.edges], kind
+        assert not _crossing_edges(loaded, panel.name), (kind, panel.name, _crossing_edges(loaded, panel.name))
 
 
 def _crossing_edges(loaded: Loader, panel: str) -> list[tuple[int, int]]:

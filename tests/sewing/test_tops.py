@@ -4,7 +4,8 @@ the words put in the mesh (a hood over the head, a collar standing up off the ne
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
 tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
 of buttons, a t-shirt's chest pocket, the lapels of a blazer and of the double-breasted coat turned back over the
-chest with a fall collar lying over the shoulders, meeting at the notch). Styles that need no sewing to show
+chest with a fall collar lying over the shoulders, meeting at the notch, a halter top's and a halter dress's strap round
+the back of the neck carrying the front, shoulders bare and the back cut low). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import json
@@ -34,6 +35,8 @@ PROMPTS = {
     "double-breasted": "a navy double-breasted coat",
     "chest pocket": "a blue t-shirt with a pocket",
     "blazer": "a black blazer",
+    "halter top": "a red halter top",
+    "halter dress": "a black halter dress",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -44,9 +47,12 @@ OPENINGS = {
     "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
     "chest pocket": ["arm_l", "arm_r", "hem", "neck", "pocket_chest"],
     "blazer": ["arm_l", "arm_r", "front"],
+    # a halter's strap is sewn to the front's top edge at both ends: the armholes and the low back's top are one loop
+    "halter top": ["armholes", "hem", "neck"], "halter dress": ["armholes", "hem", "neck"],
 }
 KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
-         "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket"}
+         "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket", "halter top": "tank top",
+         "halter dress": "sleeveless dress"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -313,6 +319,37 @@ def test_spaghetti_straps_hold_the_camisole_over_the_shoulders(sewn, body):
         assert 0.6 * width < np.linalg.norm(sides[0] - sides[1]) < 1.6 * width
 
 
+HALTER_FRONT_SAG_M = 0.035
+"""How far the halter front's top ends may settle below their cut height (the strap stretched 18% and they fell
+85 mm before it was interfaced; a tank top's front neck points settle 15 mm, seed 0)."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["halter top", "halter dress"])
+def test_a_halter_hangs_from_the_neck_on_its_strap(kind, sewn, body):
+    """The strap runs round the back of the neck and is sewn closed at the centre back; it carries the garment (the
+    front's top ends stay near their cut height); the shoulders are bare and the back is cut low."""
+    _, t = sewn[kind]
+    assert t.metrics["design"]["straps"] == "halter"
+    g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
+    v, neck = g.vertices_m, body.landmarks["neck_base"]
+    left, right = _welded_ids(t, "strap_l"), _welded_ids(t, "strap_r")
+    straps = np.array(sorted(left | right))
+    behind = straps[(v[straps, 2] < neck[2] - 0.02) & (np.abs(v[straps, 1] - neck[1]) < 0.05)]
+    assert len(behind) and np.ptp(v[behind, 0]) > 0.06, "the strap wraps the back of the neck"
+    cb = v[sorted(left & right)]
+    assert len(cb) >= 2 and np.abs(cb[:, 0]).max() < 0.01 and cb[:, 2].max() < neck[2], "the straps meet at the CB"
+    bases = _edge_ids(t, "front", "strap_")
+    cut_y = float(t.pattern.panel("front").corners_m[:, 1].max())
+    assert np.all(v[bases, 1] > cut_y - HALTER_FRONT_SAG_M), (cut_y, v[bases, 1])
+    h = body.measurements.heights_m
+    assert not np.any((np.abs(v[:, 0]) > 0.12) & (v[:, 1] > h["armpit"])), "nothing over the shoulders"
+    assert v[sorted(_welded_ids(t, "back")), 1].max() < h["armpit"] - 0.05, "the back is cut low"
+    panels_of = {o.label: {names[i] for i in g.panel_id[o.loop]} for o in t.openings}
+    assert {"front", "strap_l", "strap_r"} <= panels_of["neck"] and "back" not in panels_of["neck"]
+    assert {"front", "back", "strap_l", "strap_r"} <= panels_of["armholes"]
+
+
 @pytest.mark.slow
 def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
     _, t = sewn["shirt dress"]
@@ -329,6 +366,7 @@ def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
     "a grey raglan sweatshirt", "a black turtleneck sweater", "a white silk camisole", "a blue shirt dress",
     "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",
     "a grey hooded dress", "a white dress with puff sleeves and a peter pan collar", "a red shirt dress with pleats",
+    "a red halter top", "a black halter dress",
 ])
 def test_the_new_components_cut_seams_of_matching_length(prompt, body):
     from pipeline.pattern.mesh import mesh_pattern
@@ -377,6 +415,28 @@ def test_the_words_pick_raglan_turtleneck_and_straps(body):
     assert {"strap_l", "strap_r"} <= {p.name for p in strapless_pattern.panels}
     tee, _ = _cut("a white t-shirt with spaghetti straps", body)
     assert tee.straps == "none" and any(n.startswith("straps") for n in tee.notes)
+
+
+def test_the_words_cut_a_halter_on_tank_tops_and_dresses(body):
+    for prompt, kind in (("a red halter top", "tank top"), ("a green halterneck top", "tank top"),
+                         ("a black halter dress", "sleeveless dress"), ("a white halter-neck sundress", "sleeveless dress")):
+        design, pattern = _cut(prompt, body)
+        assert (design.kind, design.straps, design.sleeve) == (kind, "halter", "none"), prompt
+        assert not [n for n in design.notes if n.startswith("halter")], design.notes
+        front, back = pattern.panel("front"), pattern.panel("back")
+        labels = {e.label for e in front.edges}
+        assert {"strap_p", "strap_m"} <= labels and not labels & {"shoulder_p", "shoulder_m"}, prompt
+        # the front reaches up to the base of the neck; the back is cut straight across at the underarm, far lower
+        assert front.corners_m[:, 1].max() > body.measurements.heights_m["neck_base"] - 0.09
+        top = back.corners_m[np.argsort(back.corners_m[:, 1])[-2:]]
+        assert top[0, 1] == top[1, 1] < front.corners_m[:, 1].max() - 0.12
+        assert any({s.a.panel, s.b.panel} == {"strap_l", "strap_r"} for s in pattern.stitches), "sewn at the CB"
+    sleeved, _ = _cut("a blue halter dress with long sleeves", body)
+    assert sleeved.straps == "halter" and sleeved.sleeve == "none"
+    assert any(n.startswith("halter: the dress is sewn sleeveless") for n in sleeved.notes)
+    tee, tee_pattern = _cut("a white t-shirt with a halter neck", body)
+    assert tee.straps == "none" and any(n.startswith("halter: a t-shirt keeps") for n in tee.notes)
+    assert "strap_l" not in {p.name for p in tee_pattern.panels}
 
 
 def test_the_guide_paints_the_coats_buttons_where_its_pattern_sews_them(sewn, tmp_path):
