@@ -40,6 +40,9 @@ FRONT_NECK_DROP_M = 0.035
 """The front's top edge between the straps dips this much at the centre front (a shallow scoop under the
 throat)."""
 
+FRONT_LINED_SCALE = 2.0
+"""The front's stretch stiffness over its fabric's: a halter's front is lined (two layers)."""
+
 
 @dataclass(frozen=True)
 class HalterCut:
@@ -61,9 +64,10 @@ def halter_front_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
     w_hem, w_c, y_hem, y_as = cut.hem_half_m, cut.chest_half_m, cut.hem_y_m, cut.armpit_seam_y_m
     x_i, x_o, y_t = halter.strap.inner_x_m, halter.strap.inner_x_m + halter.strap.width_m, halter.base_y_m
     y_cf = y_t - FRONT_NECK_DROP_M
-    # the armhole leaves the underarm level (a smooth turn into the low back's straight top), sweeps in under the
-    # bust's side and rises almost straight up to the strap
-    arm_ctrl = ((x_o + 0.45 * (w_c - x_o), y_as), (x_o + 0.08 * (w_c - x_o), y_as + 0.45 * (y_t - y_as)))
+    # the armhole runs from the underarm diagonally up to the strap, bowed in a little: the edge carries the
+    # side seams' and the back's weight from the strap, and a deeper scoop straightens under it (dropping the
+    # underarm and the back)
+    arm_ctrl = ((x_o + 0.6 * (w_c - x_o), y_as + 0.25 * (y_t - y_as)),)
     neck_ctrl = ((x_i, y_t - 0.55 * FRONT_NECK_DROP_M), (0.55 * x_i, y_cf))
     right = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (x_o, y_t), (x_i, y_t), (0.0, y_cf)]
     left = [(-u, v) for u, v in reversed(right[2:-1])]
@@ -72,7 +76,8 @@ def halter_front_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
     n = len(corners)
     mirror = lambda ctrl: tuple((-u, v) for u, v in reversed(ctrl))  # noqa: E731
     controls = {2: arm_ctrl, 4: neck_ctrl, 5: mirror(neck_ctrl), n - 2: mirror(arm_ctrl)}
-    placement = {"arc": FRONT_ARC, "top_v_m": y_as, "max_abs_x_m": cut.max_abs_x_m, "ring": "torso"}
+    placement = {"arc": FRONT_ARC, "top_v_m": y_as, "max_abs_x_m": cut.max_abs_x_m, "ring": "torso",
+                 "lined": FRONT_LINED_SCALE}
     return panel("front", corners, labels, Placement("torso", placement), controls)
 
 
@@ -151,7 +156,7 @@ def halter_cut(body, cut: BodiceCut, rng) -> HalterCut:
     length = path_length_m(body, strap_path(body, start, ring_y)) + HALTER_EASE_M
     strap = StrapCut(inner_x_m=float(x_mid - 0.5 * width), width_m=width, length_m=float(length))
     return HalterCut(strap=strap, base_y_m=float(base_y), ring_y_m=float(ring_y),
-                     back_top_half_m=0.25 * torso_girth_m(body, cut.armpit_seam_y_m))
+                     back_top_half_m=0.25 * (torso_girth_m(body, cut.armpit_seam_y_m) - 0.04))
 
 
 def torso_girth_m(body, y_m: float) -> float:
