@@ -85,8 +85,11 @@ def halter_back_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
     """The back: cut straight across at the underarm's height (below the shoulder blades), nothing above it, its
     top as wide as the body there (``HalterCut.back_top_half_m``): nothing holds a loose top edge to the back."""
     w_hem, y_hem, y_as = cut.hem_half_m, cut.hem_y_m, cut.armpit_seam_y_m
-    w_c = min(halter.back_top_half_m, cut.chest_half_m)
-    corners = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (-w_c, y_as)]
+    w_top = min(halter.back_top_half_m, cut.chest_half_m)
+    # narrower at the top than the front, the back's side is as long as the front's: its top a little lower
+    side_m = float(np.hypot(cut.chest_half_m - w_hem, y_as - y_hem))
+    y_top = y_hem + float(np.sqrt(side_m**2 - (w_top - w_hem) ** 2))
+    corners = [(-w_hem, y_hem), (w_hem, y_hem), (w_top, y_top), (-w_top, y_top)]
     placement = {"arc": BACK_ARC, "top_v_m": y_as, "max_abs_x_m": cut.max_abs_x_m, "ring": "torso"}
     return panel("back", corners, ["hem", "side_p", "top", "side_m"], Placement("torso", placement))
 
