@@ -52,7 +52,8 @@ and the skirt slid to the floor."""
 
 def interfacing_scale(pattern: Pattern) -> np.ndarray:
     """[panels] stretch stiffness multiple per panel: ``INTERFACED_STRETCH_SCALE`` for waistbands and panels
-    placed ``interfaced`` (a halter's strap, pipeline.pattern.library.halter), else 1."""
+    placed ``interfaced`` (a halter's strap, pipeline.pattern.library.halter), a ``lined`` panel's own multiple
+    (a halter's front: two layers), else 1."""
     return np.array([INTERFACED_STRETCH_SCALE if p.placement.params.get("ring") == "band"
                      or p.placement.params.get("interfaced") else p.placement.params.get("lined", 1.0)
                      for p in pattern.panels])

@@ -30,7 +30,9 @@ garment from the neck."""
 HALTER_MESH_SCALE = 0.5
 """The strap is meshed at this fraction of the garment's edge length (three or four triangles across)."""
 HALTER_EASE_M = -0.02
-"""The strap is cut this much longer than its path (it rests on the neck, not taut)."""
+"""The strap is cut this much longer than its path, i.e. 2 cm shorter: the path is laid out at the clearance and
+round the neck's section, and the settled strap rides up the back of the neck 1-2 cm and pulls in to it (cut 1 cm
+longer, the front's top ends settled 49 mm under their cut; 2 cm shorter, 23 mm: a red halter top, seed 0)."""
 BASE_BELOW_NECK_M = 0.075
 """The front's top ends (the straps' bases) sit this far below the body's neck base: beside the throat, over the
 collarbones."""
@@ -41,7 +43,10 @@ FRONT_NECK_DROP_M = 0.035
 throat)."""
 
 FRONT_LINED_SCALE = 2.0
-"""The front's stretch stiffness over its fabric's: a halter's front is lined (two layers)."""
+"""The front's stretch stiffness over its fabric's: a halter's front is lined (two layers). The front alone carries
+the garment up to the straps' 3 cm bases: unlined, a halter dress's front stretched 19% above the underarm (up to
+69% at the bases) and its underarm corners, with the back's top, settled 110 mm under their cut; lined, 11% and 81
+mm (seed 0)."""
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,9 @@ class HalterCut:
     ring_y_m: float
     """Height the strap runs round the back of the neck at."""
     back_top_half_m: float
-    """Half the back's top edge: a quarter of the body's girth at the underarm seam's height, no ease (a loose
-    back's top, 12 cm of ease, hung in a U to the waist)."""
+    """Half the back's top edge: a quarter of the body's girth at the underarm seam's height less 1 cm (the back
+    cut with the bodice's chest ease, its top edge, held only at the side seams, hung in a U to the waist: 18 cm
+    under its cut at the centre back; cut to the body, 8 cm, with the strap interfaced)."""
 
 
 def halter_front_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
@@ -64,9 +70,8 @@ def halter_front_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
     w_hem, w_c, y_hem, y_as = cut.hem_half_m, cut.chest_half_m, cut.hem_y_m, cut.armpit_seam_y_m
     x_i, x_o, y_t = halter.strap.inner_x_m, halter.strap.inner_x_m + halter.strap.width_m, halter.base_y_m
     y_cf = y_t - FRONT_NECK_DROP_M
-    # the armhole runs from the underarm diagonally up to the strap, bowed in a little: the edge carries the
-    # side seams' and the back's weight from the strap, and a deeper scoop straightens under it (dropping the
-    # underarm and the back)
+    # the armhole runs from the underarm diagonally up to the strap, bowed in a little (a deeper scoop, leaving the
+    # underarm level, settled the same: the underarm's drop is the front's stretch, not the edge straightening)
     arm_ctrl = ((x_o + 0.6 * (w_c - x_o), y_as + 0.25 * (y_t - y_as)),)
     neck_ctrl = ((x_i, y_t - 0.55 * FRONT_NECK_DROP_M), (0.55 * x_i, y_cf))
     right = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (x_o, y_t), (x_i, y_t), (0.0, y_cf)]
@@ -83,7 +88,7 @@ def halter_front_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
 
 def halter_back_panel(cut: BodiceCut, halter: HalterCut) -> PatternPanel:
     """The back: cut straight across at the underarm's height (below the shoulder blades), nothing above it, its
-    top as wide as the body there (``HalterCut.back_top_half_m``): nothing holds a loose top edge to the back."""
+    top cut to the body's girth there (``HalterCut.back_top_half_m``): nothing holds a loose top edge to the back."""
     w_hem, y_hem, y_as = cut.hem_half_m, cut.hem_y_m, cut.armpit_seam_y_m
     w_top = min(halter.back_top_half_m, cut.chest_half_m)
     # narrower at the top than the front, the back's side is as long as the front's: its top a little lower
