@@ -343,7 +343,8 @@ def test_a_halter_hangs_from_the_neck_on_its_strap(kind, sewn, body):
     cut_y = float(t.pattern.panel("front").corners_m[:, 1].max())
     assert np.all(v[bases, 1] > cut_y - HALTER_FRONT_SAG_M), (cut_y, v[bases, 1])
     h = body.measurements.heights_m
-    assert not np.any((np.abs(v[:, 0]) > 0.12) & (v[:, 1] > h["armpit"])), "nothing over the shoulders"
+    # a tank top's shoulder straps lie 13.5-16 cm out from the centre up to the side neck point
+    assert not np.any((np.abs(v[:, 0]) > 0.11) & (v[:, 1] > h["shoulder"] - 0.02)), "nothing over the shoulders"
     assert v[sorted(_welded_ids(t, "back")), 1].max() < h["armpit"] - 0.05, "the back is cut low"
     panels_of = {o.label: {names[i] for i in g.panel_id[o.loop]} for o in t.openings}
     assert {"front", "strap_l", "strap_r"} <= panels_of["neck"] and "back" not in panels_of["neck"]
