@@ -343,9 +343,13 @@ def test_a_halter_hangs_from_the_neck_on_its_strap(kind, sewn, body):
     cut_y = float(t.pattern.panel("front").corners_m[:, 1].max())
     assert np.all(v[bases, 1] > cut_y - HALTER_FRONT_SAG_M), (cut_y, v[bases, 1])
     h = body.measurements.heights_m
-    # a tank top's shoulder straps lie 13.5-16 cm out from the centre up to the side neck point
+    # a tank top's shoulder straps lie 13.5-16 cm out from the centre up to the side neck point (86 vertices there)
     assert not np.any((np.abs(v[:, 0]) > 0.11) & (v[:, 1] > h["shoulder"] - 0.02)), "nothing over the shoulders"
-    assert v[sorted(_welded_ids(t, "back")), 1].max() < h["armpit"] - 0.05, "the back is cut low"
+    # the back is bare from the underarm up to the strap (a black tank top has 166 vertices there, seed 0)
+    upper_back = (v[:, 1] > h["armpit"] - 0.03) & (v[:, 1] < neck[1] - 0.03) & (np.abs(v[:, 0]) < 0.1) & (
+        v[:, 2] < neck[2] - 0.03)
+    assert not np.any(upper_back), "the back is cut low"
+    assert v[sorted(_welded_ids(t, "back")), 1].max() < h["armpit"] - 0.05
     panels_of = {o.label: {names[i] for i in g.panel_id[o.loop]} for o in t.openings}
     assert {"front", "strap_l", "strap_r"} <= panels_of["neck"] and "back" not in panels_of["neck"]
     assert {"front", "back", "strap_l", "strap_r"} <= panels_of["armholes"]
