@@ -44,3 +44,41 @@ def tangent_frame(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t1 = np.cross(helper, normals)
     t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-12)
     return t1, np.cross(normals, t1)
+
+
+def corner_normals(vertices: np.ndarray, faces: np.ndarray, crease_deg: float) -> np.ndarray:
+    """Unit normals ``[F, 3, 3]`` at each face's corners, smooth except across creases.
+
+    A corner's normal is the area-weighted mean of the normals of the faces round its vertex that turn less than
+    ``crease_deg`` from its own face (a renderer's auto-smooth): a sleeve's facets share one normal at a vertex,
+    while the two sides of a pressed pleat, a button's rim or a hem's turn keep their own. Copies of a vertex split
+    along a UV seam count as one vertex.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    tri = v[f]
+    weighted = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    unit = weighted / np.maximum(np.linalg.norm(weighted, axis=1, keepdims=True), 1e-20)
+    _, inverse = weld_index(v)
+    corner_vertex = inverse[f.reshape(-1)]
+    a, b = _corner_pairs_at_vertices(corner_vertex)
+    same_side = (unit[a // 3] * unit[b // 3]).sum(1) >= np.cos(np.radians(crease_deg))
+    a, b = a[same_side], b[same_side]
+    summed = np.stack([np.bincount(a, weights=weighted[b // 3, k], minlength=len(corner_vertex)) for k in range(3)],
+                      axis=1)
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    per_corner = np.where(length > 1e-20, summed / np.maximum(length, 1e-20), np.repeat(unit, 3, axis=0))
+    return per_corner.reshape(-1, 3, 3)
+
+
+def _corner_pairs_at_vertices(corner_vertex: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every ordered pair (a, b) of corners (flat indices, ``face * 3 + k``) at the same vertex, each corner with
+    itself included."""
+    order = np.argsort(corner_vertex, kind="stable")
+    counts = np.bincount(corner_vertex)
+    starts = np.cumsum(counts) - counts
+    degree = counts[corner_vertex[order]]
+    rows = np.repeat(np.arange(len(order)), degree)
+    within = np.arange(len(rows)) - np.repeat(np.cumsum(degree) - degree, degree)
+    partner = starts[corner_vertex[order][rows]] + within
+    return order[rows], order[partner]

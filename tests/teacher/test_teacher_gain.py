@@ -33,12 +33,15 @@ SEWN = ("pleated skirt",)
 """Kinds whose template is sewn from its pattern (the product's default) rather than the distance-field one; at the
 draft preset's vertex budget (at 1200 vertices the cloth engine refuses the sewn pleated skirt)."""
 SEWN_VERTEX_BUDGET = get_preset("draft").template.vertex_budget
-TEST_DEFORM = replace(get_preset("draft").deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
+TEST_DEFORM = replace(get_preset("draft").deform, coarse_iterations=60, fine_iterations=60)
 GAIN = 0.05
 """The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template..."""
-GAINS = ("shirt",)
-"""...on these kinds, where the stage must not keep its input (measured at this budget: shirt handed on its fine
-mesh; on the skirt and the trousers the coarse meshes it refused traded normal angle for Chamfer)."""
+GAINS = ("shirt", "trousers")
+"""...on these kinds, where the stage must not keep its input (measured at this budget against the smooth teacher:
+the shirt hands on its fine mesh, the trousers their coarse mesh, 2.55 -> 1.79 mm and 6.54 -> 5.32 deg; the skirt's
+coarse mesh, which it refuses, is 8% nearer with its normals 1.0 deg further off). At 96 px the trousers' coarse
+mesh lost 1.8 points of held-out mask IoU and was refused, though nearer (1.99 mm) and better in normals: the
+views' own resolution is kept (128 px), the iterations cut."""
 
 
 @pytest.fixture(scope="module", params=sorted(PROMPTS))
@@ -79,7 +82,7 @@ def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deforme
         assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
         return
     # Kept: each mesh it refused was farther from the teacher or had its normals further off than the template's
-    # (at this budget the skirt's and the trousers' coarse meshes are 6-8% nearer with normals 1.5-2.4 deg worse).
+    # (at this budget the skirt's coarse mesh is 8% nearer with normals 1.0 deg worse).
     start = teacher["template"]
     for name in ("coarse", "fine_fitted"):
         refused = teacher[name]

@@ -1,7 +1,10 @@
 """The embedded guide's teacher: a surface the template lacks, which the target views are renders of.
 
-The template is refined (midpoint subdivision, so every new vertex still lies on the template) and each vertex is
-displaced along the template's normal by the dressed surface's relief (``surface_height``: folds, pleats, hems'
+The template is refined (midpoint subdivision), each new vertex is lifted off the template's flat facets onto the
+smooth surface they sample (Phong tessellation with crease-aware normals, pipeline.geometry.phong: a garment is not
+faceted at the template's edges; a teacher that kept the facets scored every stage by how well it kept the
+template's own triangles, and the template's normals always won), and each vertex is displaced along the
+template's normal by the dressed surface's relief (``surface_height``: folds, pleats, hems'
 turned-back thickness, seam ridges, pocket and placket edges, buttons, collar volume ...). The masks, depths and
 occlusions of the target views are then the teacher's, not the template's: a stage that fits the views can gain
 geometry the template does not have, and a stage can be scored against the teacher (``truth``), which no optimiser
@@ -22,6 +25,7 @@ from scipy.spatial import cKDTree
 from trimesh.remesh import subdivide
 
 from pipeline.geometry.normals import vertex_normals
+from pipeline.geometry.phong import lifted_onto_smooth_surface
 from pipeline.guidance.base import GuidanceTruth
 from pipeline.guidance.embedded.chart import Probe
 from pipeline.guidance.embedded.surface import SurfaceLook, albedo_linear, surface_height
@@ -43,7 +47,7 @@ class TeacherSurface:
     faces: np.ndarray
     """``[G, 3]`` triangles."""
     rest_m: np.ndarray
-    """``[T, 3]`` the template point each vertex was displaced from."""
+    """``[T, 3]`` the point of the template's smooth surface each vertex was displaced from."""
     rest_normals: np.ndarray
     """``[T, 3]`` unit template normals at the rest points."""
     height_m: np.ndarray
@@ -73,7 +77,8 @@ def build_teacher(look: SurfaceLook, vertices: np.ndarray, faces: np.ndarray, no
                   target_edge_m: float = TARGET_EDGE_M, max_faces: int = MAX_FACES) -> TeacherSurface:
     """The teacher surface of the dressed template ``look`` describes (see the module doc)."""
     normals = vertex_normals(vertices, faces) if normals is None else normals
-    rest, tris, rest_normals = refined(vertices, faces, normals, target_edge_m, max_faces)
+    on_facets, tris, rest_normals = refined(vertices, faces, normals, target_edge_m, max_faces)
+    rest = lifted_onto_smooth_surface(on_facets, vertices, faces)
     # Relief finer than the teacher's edges cannot be geometry: the weave is averaged over one edge.
     footprint = np.full(len(rest), mean_edge_m(rest, tris))
     height = surface_height(look, Probe(look.frame, rest), footprint)
