@@ -19,6 +19,7 @@ import json
 import os
 import tempfile
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -107,6 +108,31 @@ def texture_variant(text: str) -> dict:
     return overrides
 
 
+def deform_variant(text: str) -> dict:
+    """``DeformConfig`` overrides from ``"name=value,name=value"``: a DeformConfig field (``self_check_views=guide``)
+    or a ``DeformLossWeights`` field, set in both stages' weights (``normal_consistency_from_start=false``)."""
+    import dataclasses
+
+    from pipeline.presets import DeformConfig, DeformLossWeights, get_preset
+
+    config = get_preset("draft").deform
+    top = {f.name: type(f.default) for f in dataclasses.fields(DeformConfig) if f.default is not dataclasses.MISSING}
+    weights = {f.name: type(f.default) for f in dataclasses.fields(DeformLossWeights)}
+    overrides: dict = {}
+    for pair in filter(None, (p.strip() for p in text.split(","))):
+        name, _, value = pair.partition("=")
+        kind = top.get(name) or weights.get(name)
+        if kind is None:
+            raise SystemExit(f"--deform-variants: unknown DeformConfig or DeformLossWeights field {name!r}")
+        parsed = value.lower() in ("1", "true", "yes") if kind is bool else kind(value)
+        if name in top:
+            overrides[name] = parsed
+            continue
+        for stage in ("coarse_weights", "fine_weights"):
+            overrides[stage] = dataclasses.replace(overrides.get(stage, getattr(config, stage)), **{name: parsed})
+    return overrides
+
+
 def run_texture(folder: Path, params, variant: dict) -> tuple[dict, float]:
     """The texture stage with the ``TextureConfig`` overrides ``variant``: its metrics and seconds."""
     return run_stage_with(folder, params, "texture", variant)
@@ -142,9 +168,9 @@ def variant_label(variant: dict) -> str:
     return ",".join(f"{k}={v}" for k, v in variant.items()) or "preset"
 
 
-def run_deform(folder: Path, params, judge: str) -> tuple[dict, float]:
-    """The deform stage with ``DeformConfig.self_check_views = judge``: its metrics and seconds."""
-    return run_stage_with(folder, params, "deform", {"self_check_views": judge})
+def run_deform(folder: Path, params, overrides: dict) -> tuple[dict, float]:
+    """The deform stage with the ``DeformConfig`` ``overrides``: its metrics and seconds."""
+    return run_stage_with(folder, params, "deform", overrides)
 
 
 def deform_figures(d: dict, seconds: float) -> dict:
@@ -156,10 +182,10 @@ def deform_figures(d: dict, seconds: float) -> dict:
 
 def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
              template: str = "pattern", variants: tuple[dict, ...] = ({},),
-             judges: tuple[str, ...] = ("guide",)) -> dict:
-    """One kind (or ``prompt``) and seed through the chain; its figures. The deform stage runs once per ``judges``
-    entry (``DeformConfig.self_check_views``) on the same views, the last run's files kept for the texture stage
-    (none when ``variants`` is empty)."""
+             deform_variants: Mapping[str, dict] | None = None) -> dict:
+    """One kind (or ``prompt``) and seed through the chain; its figures. The deform stage runs once per
+    ``deform_variants`` entry (label -> DeformConfig overrides; default: the preset's own, labelled ``guide``) on the
+    same views, the last run's files kept for the texture stage (none when ``variants`` is empty)."""
     from pipeline.pattern.design import KIND_EXAMPLES
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
@@ -179,10 +205,10 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
 
     row["views_vs_teacher"] = measure(folder, seed, preset)["mean"]  # before deform: the template's and the views'
     row["deform_by_judge"] = {}
-    for judge in judges:
-        d, seconds = run_deform(folder, params, judge)
-        row["deform_by_judge"][judge] = deform_figures(d, seconds)
-    row["deform_s"] = row["deform_by_judge"][judges[-1]]["deform_s"]
+    for label, overrides in (deform_variants or {"guide": {}}).items():
+        d, seconds = run_deform(folder, params, overrides)
+        row["deform_by_judge"][label] = deform_figures(d, seconds)
+    row["deform_s"] = list(row["deform_by_judge"].values())[-1]["deform_s"]
     row["texture_by_variant"] = {}
     for variant in variants:
         t, seconds = run_texture(folder, params, variant)
@@ -203,7 +229,7 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
 
 def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, prompts: list[str] | None = None,
               template: str = "pattern", variants: tuple[dict, ...] = ({},),
-              judges: tuple[str, ...] = ("guide",)) -> dict:
+              deform_variants: Mapping[str, dict] | None = None) -> dict:
     """Every kind x seed (``prompts[i]`` replacing kind i's example prompt); prints one line per case and texture
     mode, and returns the figures."""
     figures: dict = {"preset": preset, "template": template, "views": "splats stage" if splats else "teacher renders",
@@ -216,7 +242,7 @@ def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, pro
         for i, kind in enumerate(kinds):
             prompt = (prompts[i] if i < len(prompts) else "") or None
             for seed in seeds:
-                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants, judges)
+                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants, deform_variants)
                 figures["cases"].append(row)
                 for judge, d in row["deform_by_judge"].items():
                     t = d["teacher"]
@@ -249,6 +275,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--judges", default="guide", help="with --teacher: comma-separated "
                         "DeformConfig.self_check_views values (guide, gaussians), each a run of the deform stage on "
                         "the same views (the last one's files go on to the texture stage)")
+    parser.add_argument("--deform-variants", default="", help="with --teacher: ';'-separated DeformConfig or "
+                        "DeformLossWeights overrides (the latter set in both stages), each a run of the deform stage "
+                        "on the same views (e.g. 'normal_consistency_from_start=false;normal_consistency_from_start"
+                        "=true'); replaces --judges")
     parser.add_argument("--no-texture", action="store_true", help="with --teacher: stop after the deform stage")
     parser.add_argument("--texture-variants", default="", help="with --teacher: ';'-separated TextureConfig "
                         "overrides, each a run of the texture stage on the same deformed mesh (e.g. "
@@ -269,6 +299,10 @@ def main_teacher(args) -> None:
         variants = tuple({"delight": m.strip()} for m in args.delight.split(",") if m.strip())
     if getattr(args, "no_texture", False):
         variants = ()
-    judges = tuple(j.strip() for j in getattr(args, "judges", "guide").split(",") if j.strip())
+    if getattr(args, "deform_variants", "").strip():
+        deform_variants = {v.strip(): deform_variant(v) for v in args.deform_variants.split(";") if v.strip()}
+    else:
+        judges = (j.strip() for j in getattr(args, "judges", "guide").split(",") if j.strip())
+        deform_variants = {judge: {"self_check_views": judge} for judge in judges}
     print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
-                               variants, judges), default=float))
+                               variants, deform_variants), default=float))

@@ -161,6 +161,12 @@ class DeformLossWeights:
 
     mask: float = 2.0
     normal_consistency: float = 0.1
+    normal_consistency_from_start: bool = True
+    """Normal consistency measures each face pair's bend from its bend on the stage's starting mesh (the
+    template, or the remeshed or coarse mesh), not from flat as in the paper (pipeline.deform.regularizers): a sewn
+    template's pleats, hems and collar folds are the garment's. Draft, seed 0, against the teacher: the pleated
+    skirt's coarse mesh 2.16 -> 1.90 mm and handed on (the flat form's was refused), trousers 1.13 -> 1.07 mm, the
+    shirt's fine mesh 1.68 -> 1.74 mm (BENCHMARKS.md, Deformer)."""
     laplacian: float = 800.0
     shading: float = 0.0
     normal: float = 0.0

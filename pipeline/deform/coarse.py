@@ -34,7 +34,7 @@ def regulariser_loss(
     displacement = params.displacement() if displacement is None else displacement
     if weights.normal_consistency:
         terms["normal_consistency"] = weights.normal_consistency * normal_consistency_loss(
-            params.base + displacement, mesh.topology
+            params.base + displacement, mesh.topology, params.base if weights.normal_consistency_from_start else None
         )
     if weights.laplacian:
         terms["laplacian"] = weights.laplacian * laplacian_loss(displacement, mesh.laplacian)

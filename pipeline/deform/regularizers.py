@@ -1,7 +1,8 @@
 """Surface regularisers of the deformer (paper §3.3, Eq. 2, after Worchel et al. 2022).
 
 Both keep the template's smoothness while the image losses pull at it: normal consistency penalises bends between
-neighbouring faces, the Laplacian penalises each vertex's offset from its neighbours' average.
+neighbouring faces (by default, bends away from those the stage's starting mesh has), the Laplacian penalises each
+vertex's offset from its neighbours' average.
 """
 
 from __future__ import annotations
@@ -26,11 +27,20 @@ def face_normals(verts: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
     return n / n.norm(dim=-1, keepdim=True).clamp_min(1e-12)
 
 
-def normal_consistency_loss(verts: torch.Tensor, topo: MeshTopology) -> torch.Tensor:
-    """Mean over adjacent face pairs of ``(1 - n_j · n_k)^2`` (paper Eq. 2, left)."""
+def normal_consistency_loss(verts: torch.Tensor, topo: MeshTopology, rest: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean over adjacent face pairs of ``(1 - n_j · n_k)^2`` (paper Eq. 2, left); with ``rest`` (positions of the
+    same mesh), of ``(c_rest - n_j · n_k)^2``: each pair's bend measured from the bend it has at rest.
+
+    The paper's form flattens every bend, which suits a smooth template; a sewn one has bends that are the
+    garment (pressed pleats, a hem's turn, a collar's fold), and the flat form irons them out."""
+    cos = _pair_cosines(verts, topo)
+    target = 1.0 if rest is None else _pair_cosines(rest, topo).detach()
+    return ((target - cos) ** 2).mean()
+
+
+def _pair_cosines(verts: torch.Tensor, topo: MeshTopology) -> torch.Tensor:
     n = face_normals(verts, topo.faces)
-    cos = (n[topo.face_pairs[:, 0]] * n[topo.face_pairs[:, 1]]).sum(-1)
-    return ((1.0 - cos) ** 2).mean()
+    return (n[topo.face_pairs[:, 0]] * n[topo.face_pairs[:, 1]]).sum(-1)
 
 
 def _neighbour_weights(

@@ -40,6 +40,35 @@ def test_normal_consistency_is_zero_on_a_plane_and_positive_when_bent():
     assert float(normal_consistency_loss(bent, topo)) > 1e-4
 
 
+def test_normal_consistency_from_the_start_keeps_the_starts_bends():
+    """Measured from a folded start, the fold costs nothing and pulls nowhere; flattening it costs, as a new bend
+    does (the flat form pulls the fold open)."""
+    verts, faces = grid()
+    topo = build_topology(faces, len(verts))
+    folded = torch.tensor(verts)
+    folded[:, 2] = 0.3 * torch.sin(4.0 * folded[:, 0])
+    start = folded.clone()
+    at_start = folded.clone().requires_grad_(True)
+    loss = normal_consistency_loss(at_start, topo, start)
+    loss.backward()
+    assert float(loss) == pytest.approx(0.0, abs=1e-12)
+    assert float(at_start.grad.abs().max()) < 1e-9
+    flat_form = folded.clone().requires_grad_(True)
+    normal_consistency_loss(flat_form, topo).backward()
+    assert float(flat_form.grad.abs().max()) > 1e-4
+    flattened = torch.tensor(verts)
+    assert float(normal_consistency_loss(flattened, topo, start)) == pytest.approx(
+        float(normal_consistency_loss(start, topo)), rel=1e-9)  # flattening costs what the fold costs from flat
+
+
+def test_normal_consistency_from_the_start_gradient_matches_finite_differences():
+    verts, faces = tube(n_around=8, n_rows=4)
+    topo = build_topology(faces, len(verts))
+    start = torch.tensor(verts, dtype=torch.float64)
+    x = _perturbed(verts, seed=2)
+    assert torch.autograd.gradcheck(lambda v: normal_consistency_loss(v, topo, start), (x,), eps=1e-6, atol=1e-6)
+
+
 def test_normal_consistency_gradient_matches_finite_differences():
     verts, faces = tube(n_around=8, n_rows=4)
     topo = build_topology(faces, len(verts))
