@@ -74,6 +74,11 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
 
             panels, stitches = chest_pocket(pattern.panels, pattern.stitches, bodice.armpit_seam_y_m)
             pattern = replace(pattern, panels=panels, stitches=stitches)
+        elif design.pockets == "pouch":
+            from pipeline.pattern.library.pockets import pouch_front
+
+            panels, stitches = pouch_front(pattern.panels, pattern.stitches, bodice.hem_y_m)
+            pattern = replace(pattern, panels=panels, stitches=stitches)
     return replace(pattern, design=design.to_dict(), measurements=measurements_used(body))
 
 

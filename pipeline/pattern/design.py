@@ -67,7 +67,7 @@ SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathe
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
 STRAPS = ("none", "bib", "spaghetti")
 PLEAT_KINDS = ("knife", "box")
-POCKETS = ("none", "patch", "jeans", "cargo", "chest")
+POCKETS = ("none", "patch", "jeans", "cargo", "chest", "pouch")
 CLOSURES = ("none", "buttons", "half_placket", "zip", "double_breasted")
 COLLAR_STYLES = ("none", "shirt", "polo", "mandarin", "peter_pan", "turtleneck")
 """``none`` and the styles of pipeline.pattern.library.collars.COLLARS (a test keeps the two equal)."""
@@ -79,7 +79,9 @@ SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
 DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
 CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
 """Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
-"""Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
+POUCH_KINDS = ("hoodie", "sweatshirt")
+"""Kinds that take a pouch (kangaroo) pocket: when the words ask for a kangaroo, pouch or muff pocket or for
+pockets, and a pullover hoodie unless the words refuse pockets (most hoodies have one)."""
 
 _WORDS = {
     "cardigan": r"\bcardigans?\b",
@@ -183,7 +185,10 @@ class GarmentDesign:
     """Pockets sewn on as their own panels (trousers and shorts): ``none``, ``patch`` (two patch back pockets),
     ``jeans`` (pointed patch back pockets, scoop front pockets over a facing panel, and a back yoke) or ``cargo``
     (back pockets and a flapped cargo pocket on the side of each thigh); on shirts, t-shirts, long-sleeve shirts and
-    polos ``chest`` (one 11 x 13 cm patch pocket on the left chest, its mouth 3 cm above the armhole's foot)."""
+    polos ``chest`` (one 11 x 13 cm patch pocket on the left chest, its mouth 3 cm above the armhole's foot); on
+    pullover hoodies (by default) and sweatshirts ``pouch`` (a kangaroo pocket: a trapezoid across the belly from 4 to
+    22 cm above the hem, its bottom 60% of the front's width, sewn along its top and bottom with its back, its
+    slanted sides the hand openings ``pocket_pouch_l`` and ``pocket_pouch_r``)."""
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
@@ -381,12 +386,29 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
                          "are cut on tank tops and sleeveless dresses)")
     if parts["closure"] != "none":
         open_front = False
-    # a pouch pocket is no patch on the chest: the kangaroo pocket stays a note (pipeline.pattern.unbuilt)
+    # a pouch pocket is no patch on the chest: where a pouch is not sewn it stays a note (pipeline.pattern.unbuilt)
     wants_pocket = "pockets" in spec.details and not _said(prompt, "kangaroo")
     pockets = "chest" if kind in CHEST_POCKET_KINDS and straps == "none" and wants_pocket else "none"
+    if _pouch(spec, prompt, kind, parts["closure"], open_front, parts["hood"]):
+        pockets = "pouch"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
                          pockets=pockets, notes=tuple(notes), **common, **parts)
 
+
+
+def _pouch(spec: GarmentSpec, prompt: str, kind: str, closure: str, open_front: bool, hood: bool) -> bool:
+    """Whether a top gets a pouch pocket: a pullover hoodie or sweatshirt, not cropped (the pouch needs 26 cm of
+    front above the hem), whose words ask for a kangaroo, pouch or muff pocket or for pockets, or a hooded one
+    whose words do not refuse pockets. A zip or open front would cut the pouch in two: it is sewn without one (a
+    note says so where the words ask, pipeline.pattern.unbuilt)."""
+    from pipeline.pattern.unbuilt import negated_match, plain_match
+
+    if kind not in POUCH_KINDS or closure != "none" or open_front or spec.length == "cropped":
+        return False
+    words = prompt.lower()
+    refused = negated_match(words, _WORDS["kangaroo"]) or negated_match(words, r"\b(pockets?|pouch(es)?)\b")
+    asked = plain_match(words, _WORDS["kangaroo"]) or "pockets" in spec.details
+    return asked or (hood and not refused)
 
 
 def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:

@@ -23,7 +23,7 @@ class PanelMesh:
     uv_m: np.ndarray
     """[n, 2] vertices in pattern space."""
     faces: np.ndarray
-    """[t, 3] counter-clockwise in pattern space."""
+    """[t, 3] counter-clockwise in pattern space (clockwise on a panel placed ``inside_out``)."""
     edge_vertices: tuple[np.ndarray, ...]
     """Per outline edge, its vertex indices from the edge's start corner to its end corner."""
     line_vertices: dict[str, np.ndarray] = field(default_factory=dict)
@@ -32,9 +32,14 @@ class PanelMesh:
     """Per site, the copies of its line vertices that the faces cut loose under the sewn-on panel use."""
     button_vertices: tuple[np.ndarray, ...] = ()
     """Per button of the panel, its vertex indices: the centre, then the rim ring."""
+    under_line_vertices: dict[str, np.ndarray] = field(default_factory=dict)
+    """Per interior stitch line, its vertex indices on the loose side: the copies, and the chain's own ends where
+    the line has one (where a sewn-on panel's lining is sewn, ``EdgeRef.under``)."""
 
     def ref_vertices(self, ref: EdgeRef) -> np.ndarray:
-        return self.line_vertices[ref.line] if ref.line else self.edge_vertices[ref.edge]
+        if ref.line:
+            return (self.under_line_vertices if ref.under else self.line_vertices)[ref.line]
+        return self.edge_vertices[ref.edge]
 
 
 def ref_key(ref: EdgeRef) -> tuple[str, int | str]:
@@ -114,7 +119,8 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
     for site in panel.sites:
         # consecutive lines share their corner: one point each
         corner_index: dict[int, int] = {}
-        for k, (name, a, b) in enumerate(site.lines()):
+        for k in site.line_indices():
+            name, a, b = site.line_name(k), site.corners_m[k], site.corners_m[k + 1]
             pts = np.linspace(a, b, counts[(panel.name, name)])
             idx = []
             for j, pt in enumerate(pts):
@@ -153,28 +159,38 @@ def mesh_panel(panel: PatternPanel, counts: dict[tuple[str, int], int], edge_len
     e1, e2 = uv[faces[:, 1]] - uv[faces[:, 0]], uv[faces[:, 2]] - uv[faces[:, 0]]
     flip = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
     faces[flip] = faces[flip][:, ::-1]
-    uv, faces, loose = _cut_loose(panel, uv, faces, line_vertices)
-    return PanelMesh(uv, faces, edge_vertices, line_vertices, loose, tuple(button_vertices))
+    if panel.placement.params.get("inside_out"):
+        # a lining that closes a tube with its host's loose layer (a pouch pocket's back) faces the other way
+        faces = faces[:, ::-1].copy()
+    uv, faces, loose, under = _cut_loose(panel, uv, faces, line_vertices)
+    return PanelMesh(uv, faces, edge_vertices, line_vertices, loose, button_vertices=tuple(button_vertices),
+                     under_line_vertices=under)
 
 
 def _cut_loose(panel: PatternPanel, uv: np.ndarray, faces: np.ndarray, line_vertices: dict[str, np.ndarray]
-               ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-    """Each site's covered faces get their own copies of the site's line vertices (not of the chain's two ends):
-    three sheets (host outside, host under, sewn-on panel) would otherwise meet at every seam edge."""
+               ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Each site's covered faces get their own copies of the site's line vertices (not of each chain's two ends):
+    three sheets (host outside, host under, sewn-on panel) would otherwise meet at every seam edge. Returns the
+    grown vertices and faces, each site's copies, and each line's vertices on the loose side."""
     loose: dict[str, np.ndarray] = {}
+    under: dict[str, np.ndarray] = {}
     faces = faces.copy()
     for site in panel.sites:
-        chain = np.concatenate([line_vertices[name][:-1] for name, _, _ in site.lines()] +
-                               [line_vertices[site.lines()[-1][0]][-1:]])
-        inner = chain[1:-1]
         covered = points_in_polygon(uv[faces].mean(axis=1), np.asarray(site.region_m, dtype=np.float64))
-        copies = np.arange(len(uv), len(uv) + len(inner))
-        remap = dict(zip(inner.tolist(), copies.tolist()))
+        remap: dict[int, int] = {}
+        for chain in site.chains():
+            names = [site.line_name(k) for k in chain]
+            ids = np.concatenate([line_vertices[n][:-1] for n in names] + [line_vertices[names[-1]][-1:]])
+            inner = ids[1:-1]
+            remap.update(zip(inner.tolist(), range(len(uv) + len(remap), len(uv) + len(remap) + len(inner))))
+        inner_all = np.fromiter(remap.keys(), dtype=np.int64, count=len(remap))
         sub = faces[covered]
         faces[covered] = np.vectorize(lambda v: remap.get(int(v), int(v)))(sub) if len(sub) else sub
-        uv = np.concatenate([uv, uv[inner]])
-        loose[site.name] = copies
-    return uv, faces, loose
+        for name, _, _ in site.lines():
+            under[name] = np.array([remap.get(int(v), int(v)) for v in line_vertices[name]], dtype=np.int64)
+        uv = np.concatenate([uv, uv[inner_all]])
+        loose[site.name] = np.fromiter(remap.values(), dtype=np.int64, count=len(remap))
+    return uv, faces, loose, under
 
 
 def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

@@ -75,14 +75,32 @@ class SewnOnSite:
     """[k, 2] the stitch chain's corners in this panel's pattern space (k - 1 lines)."""
     region_m: np.ndarray
     """[m, 2] counter-clockwise polygon of the covered region (its faces are the ones cut loose)."""
+    open_lines: tuple[int, ...] = ()
+    """Lines of the chain that are not sewn (line k from corner k to k + 1): the chain breaks there into separate
+    chains, each cut loose between its own two ends (a pouch pocket's top and bottom seams, its hand openings
+    between them)."""
 
     def line_name(self, k: int) -> str:
         return f"{self.name}:{k}"
 
+    def line_indices(self) -> list[int]:
+        """Indices k of the sewn lines (corner k to corner k + 1)."""
+        return [k for k in range(len(self.corners_m) - 1) if k not in self.open_lines]
+
     def lines(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """(name, start, end) of every stitch line."""
         c = np.asarray(self.corners_m, dtype=np.float64)
-        return [(self.line_name(k), c[k], c[k + 1]) for k in range(len(c) - 1)]
+        return [(self.line_name(k), c[k], c[k + 1]) for k in self.line_indices()]
+
+    def chains(self) -> list[list[int]]:
+        """The sewn lines' indices, grouped into chains of consecutive lines (one chain unless ``open_lines``)."""
+        out: list[list[int]] = []
+        for k in self.line_indices():
+            if out and out[-1][-1] == k - 1:
+                out[-1].append(k)
+            else:
+                out.append([k])
+        return out
 
 
 @dataclass(frozen=True)
@@ -155,6 +173,9 @@ class EdgeRef:
     line: str = ""
     """An interior stitch line of the panel (``SewnOnSite.line_name``): the other end is sewn onto the panel's
     inside, not onto its outline."""
+    under: bool = False
+    """With ``line``: the line's loose side (the copies of its vertices that the host's faces cut loose under the
+    sewn-on panel use), where a sewn-on panel's lining is sewn (a pouch pocket's back, closing the slit)."""
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,9 @@ from pipeline.parse.spec import GarmentSpec
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
 
-POCKETS_SEWN = "pockets are sewn on trousers, shorts, jumpsuits, overalls and the chests of shirts, t-shirts and polos"
+POUCH_SEWN = "a pouch pocket is sewn across the belly of pullover hoodies and sweatshirts that are not cropped"
+POCKETS_SEWN = ("pockets are sewn on trousers, shorts, jumpsuits, overalls and the chests of shirts, t-shirts and polos; "
+                + POUCH_SEWN)
 _NEGATION = re.compile(r"\b(no|without|not|minus)\s+(a\s+|an\s+|any\s+|the\s+)?$")
 
 
@@ -95,9 +97,8 @@ def _never(d: GarmentDesign) -> bool:
 FEATURES: tuple[Feature, ...] = (
     Feature("halter", _never, lambda d: f"a halter neckline is not built; {_the(d)} cut with a {d.neckline} neckline "
             f"and {_shoulders(d)}", words=r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b"),
-    Feature("kangaroo pocket", _never, lambda d: f"{_the(d)} sewn without it, its front plain (a pouch pocket is not "
-            f"built; {POCKETS_SEWN})",
-            words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),
+    Feature("kangaroo pocket", lambda d: d.pockets == "pouch", lambda d: f"{_the(d)} sewn without it, with "
+            f"{_front(d)} ({POUCH_SEWN})", words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),
     Feature("pockets", lambda d: d.pockets != "none", lambda d: f"{_the(d)} sewn without pockets ({POCKETS_SEWN})",
             detail="pockets", said_by=("cargo", "kangaroo")),
     Feature("ruffles", lambda d: d.kind == "tiered skirt", lambda d: f"not sewn (no ruffle or flounce panel): "
@@ -149,6 +150,16 @@ def _detail_regex(detail: str) -> str:
 def _said(prompt: str, regex: str) -> bool:
     """Whether ``regex`` matches the prompt somewhere not just after a negation ("no", "without a")."""
     return any(not _NEGATION.search(prompt[:m.start()]) for m in re.finditer(regex, prompt))
+
+
+def negated_match(prompt: str, regex: str) -> bool:
+    """Whether ``regex`` matches the (lower-cased) prompt somewhere just after a negation ("without pockets")."""
+    return any(_NEGATION.search(prompt[:m.start()]) for m in re.finditer(regex, prompt))
+
+
+def plain_match(prompt: str, regex: str) -> bool:
+    """Whether ``regex`` matches the (lower-cased) prompt somewhere not just after a negation."""
+    return _said(prompt, regex)
 
 
 def asked(feature: Feature, spec: GarmentSpec) -> bool:

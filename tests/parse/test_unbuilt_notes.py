@@ -1,7 +1,8 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
 (the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
-on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests, and a pocket on a shirt's
-chest, now are), or refused by the prompt, makes no note."""
+on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests, a pocket on a shirt's
+chest and a kangaroo pocket on a pullover hoodie or sweatshirt, now are), or refused by the prompt, makes no
+note."""
 
 from __future__ import annotations
 
@@ -20,7 +21,9 @@ from pipeline.stage import JobParams, StageContext
 DROPPED = {
     "a black halter top": ("halter", "tank top is cut with a crew neckline and shoulder straps"),
     "a red halter-neck dress": ("halter", "dress is cut with a crew neckline"),
-    "a grey hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, its front plain"),
+    "a grey zip-up hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, with a zip front"),
+    "a cropped hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, with a closed pullover"),
+    "a red dress with a pouch pocket": ("kangaroo pocket", "dress is sewn without it"),
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
     "a frilly mini skirt": ("ruffles", "the a-line skirt is plain"),
     "a red wrap dress": ("wrap", "dress is sewn closed, with a closed pullover front"),
@@ -43,7 +46,8 @@ def test_a_feature_the_sewing_does_not_build_is_noted_with_what_was_made(prompt)
 
 
 def test_the_notes_reach_spec_json(tmp_path):
-    run_parse(StageContext(tmp_path, JobParams(prompt="a grey hoodie with a kangaroo pocket and ruffles"), "parse"))
+    run_parse(StageContext(tmp_path, JobParams(prompt="a grey zip-up hoodie with a kangaroo pocket and ruffles"),
+                           "parse"))
     notes = json.loads((tmp_path / "spec.json").read_text(encoding="utf-8"))["notes"]
     assert [n.split(":")[0] for n in notes if n.split(":")[0] in ("kangaroo pocket", "pockets", "ruffles")] == [
         "kangaroo pocket", "ruffles"]  # the kangaroo pocket stands for its detail: no second pockets note
@@ -54,7 +58,8 @@ def test_the_notes_reach_spec_json(tmp_path):
     "a hoodie with no hood", "a shirt without pockets", "a hoodie without a kangaroo pocket", "a zip-up hoodie",
     "a red denim mini skirt with pleats", "a skirt with a drawstring waist", "a green sweatshirt",
     "a navy double-breasted coat", "a grey double-breasted blazer", "a black double-breasted vest",
-    "a white shirt with a chest pocket", "a blue t-shirt with a pocket",
+    "a white shirt with a chest pocket", "a blue t-shirt with a pocket", "a grey hoodie with a kangaroo pocket",
+    "a black sweatshirt with a pouch pocket", "a hoodie with pockets",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)
@@ -78,7 +83,22 @@ def test_a_pocket_is_sewn_on_a_shirt_s_chest_and_not_where_the_prompt_refuses_it
     # "without pockets" was read as asking for them (the word matched, the parser's refusal unseen)
     for prompt in ("khaki trousers without pockets", "a shirt without pockets", "a jumpsuit with no pockets"):
         assert design_from_spec(parse_prompt(prompt), 0).pockets == "none", prompt
-    assert design_from_spec(parse_prompt("a grey hoodie with a kangaroo pocket"), 0).pockets == "none"
+    assert design_from_spec(parse_prompt("a grey hoodie with a kangaroo pocket"), 0).pockets == "pouch"
+
+
+@pytest.mark.parametrize("prompt, pockets", [
+    ("a grey hoodie with a kangaroo pocket", "pouch"), ("a black sweatshirt with a pouch pocket", "pouch"),
+    ("a hoodie with a muff pocket", "pouch"), ("a sweatshirt with pockets", "pouch"),
+    # most hoodies have one: a plain hoodie (or a hooded sweatshirt) gets it unless the words refuse pockets
+    ("a navy hoodie", "pouch"), ("a hooded sweatshirt", "pouch"), ("a navy hoodie without pockets", "none"),
+    ("a hoodie without a kangaroo pocket", "none"), ("a navy hoodie without a pouch", "none"),
+    ("a navy hoodie with no pocket", "none"), ("a green sweatshirt", "none"),
+    # a zip front would cut the pouch in two; a cropped top is too short for it
+    ("a grey zip-up hoodie", "none"), ("a grey zip-up hoodie with a kangaroo pocket", "none"),
+    ("a cropped hoodie with a kangaroo pocket", "none"),
+])
+def test_a_pouch_pocket_is_sewn_on_pullover_hoodies_and_sweatshirts_that_ask_or_do_not_refuse(prompt, pockets):
+    assert design_from_spec(parse_prompt(prompt), 0).pockets == pockets, prompt
 
 
 def test_every_detail_of_the_spec_is_checked():

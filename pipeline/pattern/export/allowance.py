@@ -29,7 +29,9 @@ MITRE_LIMIT = 4.0
 
 def is_hem(panel: PatternPanel, edge: int, sewn: set[tuple[str, int]]) -> bool:
     """Whether outline edge ``edge`` of ``panel`` is turned up as a hem: an opening (no stitch closes it) that is the
-    garment's hem, a trouser leg's end, a sleeve's end, or the single open edge (the mouth) of a sewn-on pocket."""
+    garment's hem, a trouser leg's end, a sleeve's end, or a sewn-on pocket's mouth: the single open edge of its
+    label (a patch pocket's top, each of a pouch pocket's two hand openings; a flap's open sides and bottom are
+    not turned up)."""
     if (panel.name, edge) in sewn:
         return False
     label = panel.edges[edge].label
@@ -37,8 +39,8 @@ def is_hem(panel: PatternPanel, edge: int, sewn: set[tuple[str, int]]) -> bool:
         return True
     if label.startswith("arm_") and panel.placement.kind == "limb":
         return True
-    open_edges = [i for i in range(len(panel.edges)) if (panel.name, i) not in sewn]
-    return label.startswith("pocket_") and panel.placement.kind == "on" and open_edges == [edge]
+    same_label = [i for i in range(len(panel.edges)) if (panel.name, i) not in sewn and panel.edges[i].label == label]
+    return label.startswith("pocket_") and panel.placement.kind == "on" and same_label == [edge]
 
 
 def seam_allowances_mm(pattern: Pattern) -> dict[str, tuple[float, ...]]:

@@ -202,7 +202,8 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
             # its line in the host panel's own centimetres
             start, end = pattern.panel(stitch.b.panel).line(stitch.b.line)
             sewn_on.append({"panel": stitch.a.panel, "edge": int(stitch.a.edge), "onto": stitch.b.panel,
-                            "line": stitch.b.line, "line_cm": [(start * CM_PER_M).tolist(), (end * CM_PER_M).tolist()]})
+                            "line": stitch.b.line, "line_cm": [(start * CM_PER_M).tolist(), (end * CM_PER_M).tolist()],
+                            "side": "under" if stitch.b.under else "outside"})
             continue
         pair: list[Any] = [{"panel": stitch.a.panel, "edge": int(stitch.a.edge)},
                            {"panel": stitch.b.panel, "edge": int(stitch.b.edge)}]
@@ -217,7 +218,8 @@ def garmentcode_spec(pattern: Pattern, placements: Mapping[str, PanelPoints] | N
         "folds": {p.name: [fold_spec(f) for f in p.folds] for p in pattern.panels if p.folds},
         "buttons": {p.name: [button_spec(b) for b in p.buttons] for p in pattern.panels if p.buttons},
         "pocket_sites": {p.name: [{"name": site.name, "line_cm": (np.asarray(site.corners_m) * CM_PER_M).tolist(),
-                                   "region_cm": (np.asarray(site.region_m) * CM_PER_M).tolist()}
+                                   "region_cm": (np.asarray(site.region_m) * CM_PER_M).tolist(),
+                                   "open_lines": list(site.open_lines)}
                                   for site in p.sites] for p in pattern.panels if p.sites},
         "seam_allowance_mm": {name: list(mm) for name, mm in seam_allowances_mm(pattern).items()},
         "placements": {p.name: {"kind": p.placement.kind, "params": p.placement.params} for p in pattern.panels},

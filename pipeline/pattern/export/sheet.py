@@ -325,11 +325,13 @@ def _button_marks(panel: PatternPanel) -> tuple[list[ButtonMark], list[Label]]:
 
 
 def _pocket_marks(panel: PatternPanel) -> tuple[list[PocketMark], list[Label]]:
-    """Each sewn-on site's stitch chain, named at the middle of the region it covers."""
+    """Each sewn-on site's stitch chains (one placement line each: a pouch pocket's top and bottom seams are two),
+    named at the middle of the region it covers."""
     marks, labels = [], []
     for site in panel.sites:
-        line = np.asarray(site.corners_m, dtype=np.float64) * MM_PER_M
-        marks.append(PocketMark(site.name, line))
+        corners = np.asarray(site.corners_m, dtype=np.float64) * MM_PER_M
+        for chain in site.chains():
+            marks.append(PocketMark(site.name, corners[chain[0]:chain[-1] + 2]))
         region = np.asarray(site.region_m, dtype=np.float64) * MM_PER_M
         labels.append(Label(site.name, _centroid(region), MARK_TEXT_MM, "pocket"))
     return marks, labels

@@ -28,16 +28,42 @@ def sew_on(host: PatternPanel, name: str, chain_m: Sequence[Sequence[float]], fr
     remaining corners after the chain's end, back towards the chain's start (the edges through them are the
     opening). The outline chain + free corners must run counter-clockwise. Returns the host with the site, the
     sewn-on panel, and one stitch per chain line."""
-    chain = np.asarray(chain_m, dtype=np.float64)
-    corners = np.concatenate([chain, np.asarray(free_m, dtype=np.float64).reshape(-1, 2)])
-    n_sewn = len(chain) - 1
-    labels = [f"sewn_{k}" for k in range(n_sewn)] + [opening] * (len(corners) - n_sewn)
-    sewn_on = panel(name, corners, labels, Placement("on", {"host": host.name, "layer": float(layer),
-                                                           "open_edges": list(range(n_sewn, len(corners)))}))
-    site = SewnOnSite(name, chain, corners)
+    return sew_on_chains(host, name, [chain_m], [free_m], [opening], layer)
+
+
+def sew_on_chains(host: PatternPanel, name: str, chains_m: Sequence[Sequence[Sequence[float]]],
+                  free_m: Sequence[Sequence[Sequence[float]]], openings: Sequence[str], layer: float = 1.0,
+                  region_m: np.ndarray | None = None) -> tuple[PatternPanel, PatternPanel, tuple[PatternStitch, ...]]:
+    """A panel sewn onto ``host`` along several stitch chains (host pattern metres), its outline running
+    counter-clockwise through chain 0, the free corners ``free_m[0]``, chain 1, ``free_m[1]``...: the edges from
+    chain i's end through ``free_m[i]`` to the next chain's start (the first's, after the last chain) are the
+    opening ``openings[i]``. ``region_m`` is the host's region cut loose under it (default: the outline). Returns
+    the host with one site holding every chain, the sewn-on panel, and one stitch per chain line."""
+    corners: list[np.ndarray] = []
+    labels: list[str] = []
+    site_corners: list[np.ndarray] = []
+    open_lines: list[int] = []
+    edge_of_line: dict[int, int] = {}
+    for i, (chain, free) in enumerate(zip(chains_m, free_m)):
+        chain = np.asarray(chain, dtype=np.float64)
+        free = np.asarray(free, dtype=np.float64).reshape(-1, 2)
+        if site_corners:
+            open_lines.append(len(site_corners) - 1)  # the site's line from the last chain's end to this start
+        for k in range(len(chain) - 1):
+            edge_of_line[len(site_corners) + k] = len(corners) + k
+            labels.append(f"sewn_{len(corners) + k}")
+        site_corners += list(chain)
+        corners += list(chain) + list(free)
+        labels += [openings[i]] * (len(free) + 1)
+    corners_m = np.asarray(corners)
+    open_edges = [k for k, label in enumerate(labels) if not label.startswith("sewn_")]
+    sewn_on = panel(name, corners_m, labels, Placement("on", {"host": host.name, "layer": float(layer),
+                                                             "open_edges": open_edges}))
+    region = corners_m if region_m is None else np.asarray(region_m, dtype=np.float64)
+    site = SewnOnSite(name, np.asarray(site_corners), region, tuple(open_lines))
     host = replace(host, sites=host.sites + (site,))
-    stitches = tuple(PatternStitch(EdgeRef(name, k), EdgeRef(host.name, -1, site.line_name(k)), reverse=False)
-                     for k in range(n_sewn))
+    stitches = tuple(PatternStitch(EdgeRef(name, edge), EdgeRef(host.name, -1, site.line_name(k)), reverse=False)
+                     for k, edge in edge_of_line.items())
     return host, sewn_on, stitches
 
 
@@ -157,3 +183,64 @@ def _outseam_u(host: PatternPanel, v_lo_m: float, v_hi_m: float) -> float:
     lo, hi = row_extent(host, v)
     sign = 1.0 if abs(hi).min() > abs(lo).min() else -1.0
     return float(hi.min()) if sign > 0 else float(lo.max())
+
+
+POUCH_BOTTOM_ABOVE_HEM_M = 0.04
+"""A pouch (kangaroo) pocket's bottom seam sits this far above the front's hem."""
+POUCH_HEIGHT_M = 0.18
+"""... and its top seam this far above the bottom (hem + 22 cm)."""
+POUCH_WIDTH_FRACTION = 0.6
+"""Its bottom's width over the front's width on that row."""
+POUCH_TOP_FRACTION = 0.7
+"""Its top's width over its bottom's: the two sides slant in to the top, the hand openings."""
+POUCH_REGION_MARGIN_M = 0.05
+"""The front's region cut loose under the pouch reaches this far past the pouch's sides: it need only hold every
+face below the top seam and above the bottom one that touches them, and a face past the slanted side's end is then
+never left on the outside sheet."""
+
+
+def pouch_pocket(host: PatternPanel, name: str, centre_u_m: float, bottom_v_m: float, height_m: float,
+                 bottom_width_m: float, top_width_m: float
+                 ) -> tuple[PatternPanel, list[PatternPanel], tuple[PatternStitch, ...]]:
+    """A pouch pocket: a trapezoid sewn on along its bottom and its top (two chains), its slanted sides open as the
+    hand openings ``pocket_<name>_l`` (pattern +U: the body's left on a front) and ``pocket_<name>_r``; and its
+    back, the same outline, sewn to the loose side of the same two seams (``EdgeRef.under``).
+
+    Why the back: a 2-manifold seam joins two sheets, so under each seam the front's fabric is cut loose (a slit,
+    as under a patch pocket). Without the back, the two slits would run from one hand opening's corners to the
+    other's and make both openings one boundary loop; the back closes both slits, so each hand opening is its own
+    loop (the pouch's side and the back's), and the hand goes between the pouch and its back."""
+    bottom, top = bottom_v_m, bottom_v_m + height_m
+    bl, br = (centre_u_m - 0.5 * bottom_width_m, bottom), (centre_u_m + 0.5 * bottom_width_m, bottom)
+    tl, tr = (centre_u_m - 0.5 * top_width_m, top), (centre_u_m + 0.5 * top_width_m, top)
+    reach = 0.5 * bottom_width_m + POUCH_REGION_MARGIN_M
+    region = np.array([(centre_u_m - reach, bottom), (centre_u_m + reach, bottom), (centre_u_m + reach, top),
+                       (centre_u_m - reach, top)])
+    openings = [f"pocket_{name}_l", f"pocket_{name}_r"]
+    pocket_name = f"pocket_{name}"
+    host, pouch, stitches = sew_on_chains(host, pocket_name, [[bl, br], [tr, tl]], [[], []], openings, layer=2.0,
+                                          region_m=region)
+    # the back and the front's loose layer make a tube round the hand's way (closed at both seams): the back is
+    # meshed inside out, so the tube, and the whole garment, stay consistently oriented
+    back = replace(pouch, name=f"{pocket_name}_back",
+                   placement=replace(pouch.placement, params=dict(pouch.placement.params, layer=1.0, inside_out=True)))
+    back_stitches = tuple(replace(s, a=replace(s.a, panel=back.name), b=replace(s.b, under=True)) for s in stitches)
+    return host, [pouch, back], stitches + back_stitches
+
+
+def pouch_front(panels: Sequence[PatternPanel], stitches: Sequence[PatternStitch], hem_y_m: float
+                ) -> tuple[tuple[PatternPanel, ...], tuple[PatternStitch, ...]]:
+    """A pullover's panels with a pouch pocket across the belly of its ``front``: bottom seam
+    ``POUCH_BOTTOM_ABOVE_HEM_M`` above the hem, ``POUCH_HEIGHT_M`` tall, its bottom ``POUCH_WIDTH_FRACTION`` of the
+    front's width there, centred on the centre front."""
+    from pipeline.pattern.place import row_extent
+
+    by_name = {p.name: p for p in panels}
+    host = by_name["front"]
+    bottom = hem_y_m + POUCH_BOTTOM_ABOVE_HEM_M
+    lo, hi = row_extent(host, np.array([bottom]))
+    width = POUCH_WIDTH_FRACTION * float(hi[0] - lo[0])
+    host, parts, sts = pouch_pocket(host, "pouch", 0.5 * float(hi[0] + lo[0]), bottom, POUCH_HEIGHT_M, width,
+                                    POUCH_TOP_FRACTION * width)
+    by_name[host.name] = host
+    return tuple(by_name[p.name] for p in panels) + tuple(parts), tuple(stitches) + sts
