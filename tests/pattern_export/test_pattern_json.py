@@ -221,6 +221,41 @@ def test_a_pocket_sewn_onto_a_panels_inside_reads_back_with_its_line_in_extras(t
     assert [o["label"] for o in extras["openings"] if o["panel"] == "pocket_back"] == ["pocket_back"]
 
 
+def test_a_pouch_pocket_and_its_back_read_back_with_both_seams_and_their_sides(tmp_path):
+    """A pouch is sewn along two separate chains (its bottom and top) and its back along the same two lines' loose
+    side: extras.sewn_on lists all four with the side they are sewn to, pocket_sites the site's open line (between
+    the chains), the two hand openings are openings turned like hems, and the sheet draws one placement line per
+    seam."""
+    from pipeline.pattern.export.svg import sheet_svg
+    from pipeline.pattern.library.common import panel
+    from pipeline.pattern.library.pockets import pouch_pocket
+    from pipeline.pattern.model import Placement
+
+    host = panel("front", [(-0.3, 0), (0.3, 0), (0.3, 0.6), (-0.3, 0.6)], ["hem", "side_p", "neck", "side_m"],
+                 Placement("torso", {"arc": (np.pi, 0.0)}))
+    host, parts, stitches = pouch_pocket(host, "pouch", 0.0, 0.04, 0.18, 0.36, 0.25)
+    pattern = Pattern("pouched", (host, *parts), stitches)
+    path = write_pattern_json(pattern, tmp_path / "pouched_specification.json")
+    loaded = load(path)
+    assert sorted(loaded.pattern["panels"]) == ["front", "pocket_pouch", "pocket_pouch_back"]
+    extras = json.loads(path.read_text())["garmentdreamer"]
+    assert [(s["panel"], s["edge"], s["line"], s["side"]) for s in extras["sewn_on"]] == [
+        ("pocket_pouch", 0, "pocket_pouch:0", "outside"), ("pocket_pouch", 2, "pocket_pouch:2", "outside"),
+        ("pocket_pouch_back", 0, "pocket_pouch:0", "under"), ("pocket_pouch_back", 2, "pocket_pouch:2", "under")]
+    for s in extras["sewn_on"]:  # bottom left to right, top right to left, in the front's centimetres
+        np.testing.assert_allclose(s["line_cm"], {0: [[-18, 4], [18, 4]], 2: [[12.5, 22], [-12.5, 22]]}[s["edge"]],
+                                   atol=1e-9)
+    site = extras["pocket_sites"]["front"][0]
+    assert site["name"] == "pocket_pouch" and site["open_lines"] == [1]
+    openings = {(o["panel"], o["edge"]): o["label"] for o in extras["openings"] if o["panel"] != "front"}
+    assert openings == {(p, e): label for p in ("pocket_pouch", "pocket_pouch_back")
+                        for e, label in ((1, "pocket_pouch_l"), (3, "pocket_pouch_r"))}
+    assert extras["seam_allowance_mm"]["pocket_pouch"] == [10.0, 25.0, 10.0, 25.0]
+    root = sheet_svg(layout_sheet(pattern))
+    lines = [el for el in root.iter() if el.tag.endswith("polyline") and el.get("class") == "pocket"]
+    assert len(lines) == 2 and all(len(el.get("points").split()) == 2 for el in lines)
+
+
 @pytest.fixture(scope="module")
 def reference_body():
     from pipeline.body import load_body

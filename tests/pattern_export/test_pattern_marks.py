@@ -155,7 +155,8 @@ def test_every_kinds_sheet_cuts_outside_its_stitch_lines_and_marks_its_design(ki
     buttons = design.buttons if design.closure in ("buttons", "half_placket") else 0
     assert len(root.findall(".//svg:circle[@class='button']", NS)) == buttons
     assert len(root.findall(".//svg:polyline[@class='buttonhole']", NS)) == buttons
-    pockets = {"none": 0, "patch": 2, "jeans": 2, "cargo": 6}[design.pockets]  # cargo: back, thigh and flap, x 2
+    # cargo: back, thigh and flap, x 2; a pouch: its top and bottom seams (its back is sewn along the same two)
+    pockets = {"none": 0, "patch": 2, "jeans": 2, "cargo": 6, "pouch": 2}[design.pockets]
     # other layers sewn on along a line get the same placement line (a wrap skirt's underlap on the overlap)
     layers = sum(1 for p in pattern.panels for site in p.sites if not site.name.startswith("pocket"))
     assert layers == (1 if kind == "wrap skirt" else 0)

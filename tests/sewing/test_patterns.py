@@ -144,3 +144,37 @@ def test_a_leg_that_ends_on_the_thigh_is_cut_no_tighter_than_the_thigh_there(bod
         v = body.vertices
         slab = v[(np.abs(v[:, 1] - hem_y) < 0.005) & (v[:, 0] > 0.02) & (v[:, 0] < 0.25)][:, [0, 2]]  # not the hand
         assert hem > ConvexHull(slab).area + 0.04, f"seed {seed}: a {hem:.3f} m hem at {hem_y:.2f} m"
+
+
+@pytest.mark.parametrize("prompt", ["a grey hoodie with a kangaroo pocket", "a black sweatshirt with a pouch pocket"])
+def test_a_pouch_pocket_is_cut_across_the_belly_and_welds_into_two_hand_openings(prompt, body):
+    """The pouch is cut on the front 4-22 cm above the hem, its bottom 60% of the front's width, its top narrower
+    (the sides slant: the hand openings). Welded where it is placed, the garment is one oriented 2-manifold and each
+    hand opening its own boundary loop: the pouch's back, sewn to the loose side of the two seams, closes the slits
+    that would otherwise join them into one."""
+    from pipeline.cloth.sew import SewnGarment
+    from pipeline.geometry.topology import manifold_report
+    from pipeline.pattern.place import row_extent
+    from pipeline.pattern.sewing import label_openings
+
+    design, pattern = _pattern(prompt, body)
+    assert design.pockets == "pouch"
+    front, pouch = pattern.panel("front"), pattern.panel("pocket_pouch")
+    hem = front.corners_m[:, 1].min()
+    bottom, top = pouch.corners_m[:, 1].min(), pouch.corners_m[:, 1].max()
+    assert (bottom - hem, top - hem) == pytest.approx((0.04, 0.22), abs=1e-9)
+    lo, hi = row_extent(front, np.array([bottom]))
+    widths = [np.ptp(pouch.corners_m[np.isclose(pouch.corners_m[:, 1], v), 0]) for v in (bottom, top)]
+    assert widths[0] == pytest.approx(0.6 * (hi[0] - lo[0])) and widths[1] < widths[0] - 0.05
+    meshes, _ = mesh_pattern(pattern, 3000)
+    placed = place_panels(pattern, meshes, body)
+    panels = [Panel(p.name, m.uv_m, m.faces, x) for p, m, x in zip(pattern.panels, meshes, placed)]
+    start, uv, faces, panel_id, offsets = _stack(panels)
+    welded = weld(start, faces, uv, panel_id, stitch_pairs(pattern_stitches(pattern, meshes), offsets))
+    report = manifold_report(welded.vertices_m, welded.faces)
+    assert report["components"] == 1 and report["non_manifold_edges"] == report["misoriented_edges"] == 0
+    assert report["single_fan_vertices"]
+    garment = SewnGarment(welded.vertices_m, welded.faces, welded.panel_id, welded.face_uv_m, 0.0, 0,
+                          welded.vertex_map, welded.face_panel)
+    labels = sorted(label for label, _ in label_openings(pattern, meshes, garment))
+    assert labels == expected_openings(pattern) and {"pocket_pouch_l", "pocket_pouch_r"} <= set(labels)

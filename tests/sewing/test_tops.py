@@ -3,7 +3,7 @@ checks on every one (one piece, its openings, angles, no self- or body intersect
 the words put in the mesh (a hood over the head, a collar standing up off the neckline, buttons and zip teeth
 proud of the cloth, a puff sleeve's gathered cap, raglan sleeves reaching the neckline, a turtleneck's closed
 tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a double-breasted coat's two rows
-of buttons, a t-shirt's chest pocket, the lapels of a blazer and of the double-breasted coat turned back over the
+of buttons, a t-shirt's chest pocket, a hoodie's kangaroo pocket across the belly, the lapels of a blazer and of the double-breasted coat turned back over the
 chest with a fall collar lying over the shoulders, meeting at the notch). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
@@ -34,6 +34,7 @@ PROMPTS = {
     "double-breasted": "a navy double-breasted coat",
     "chest pocket": "a blue t-shirt with a pocket",
     "blazer": "a black blazer",
+    "kangaroo": "a grey hoodie with a kangaroo pocket",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -44,8 +45,9 @@ OPENINGS = {
     "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
     "chest pocket": ["arm_l", "arm_r", "hem", "neck", "pocket_chest"],
     "blazer": ["arm_l", "arm_r", "front"],
+    "kangaroo": ["arm_l", "arm_r", "hem", "hood", "pocket_pouch_l", "pocket_pouch_r"],
 }
-KINDS = {"raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
+KINDS = {"kangaroo": "hoodie", "raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
          "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
@@ -155,6 +157,44 @@ def test_a_chest_pocket_is_a_layer_on_the_left_chest_with_its_mouth_at_the_top(s
                           for k in panel.placement.params["open_edges"]])
     assert set(top.tolist()) <= set(np.asarray(mouth.loop).tolist())
     assert v[top, 1].min() > centre[1] + 0.04, (v[top, 1].min(), centre[1])
+
+
+def _distance_to_panel_m(t, points: np.ndarray, name: str) -> np.ndarray:
+    """Distance of ``points`` to the settled surface of panel ``name`` (its own faces)."""
+    import gpytoolbox
+
+    g = t.sewn.garment
+    faces = g.faces[g.face_panel == t.pattern.panel_index(name)]
+    d2, _, _ = gpytoolbox.squared_distance(np.ascontiguousarray(points, dtype=np.float64), g.vertices_m, faces,
+                                           use_cpp=True)
+    return np.sqrt(d2)
+
+
+@pytest.mark.slow
+def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side(sewn, body):
+    """The hoodie's pouch and its back are meshed panels lying on the front's outside across the belly (cut 4-22 cm
+    above the hem, centred), the back between the front and the pouch, each a layer of cloth (a few mm) over the
+    one under it; the two slanted sides are two openings, ``pocket_pouch_l`` on the body's left (+X) and
+    ``pocket_pouch_r`` on its right, each running up the pouch's height."""
+    _, t = sewn["kangaroo"]
+    v, g = t.vertices, t.sewn.garment
+    pouch = g.panel_id == t.pattern.panel_index("pocket_pouch")
+    back = g.panel_id == t.pattern.panel_index("pocket_pouch_back")
+    assert pouch.sum() >= 40 and back.sum() >= 40, "a pouch is meshed panels, not paint"
+    hem_y = np.median(v[_edge_ids(t, "front", "hem"), 1])
+    above_hem = v[pouch, 1] - hem_y
+    assert 0.02 < above_hem.min() and above_hem.max() < 0.25, (above_hem.min(), above_hem.max())
+    assert abs(np.median(v[pouch, 0])) < 0.03 and np.median(v[pouch, 2]) > 0.05
+    # on the front: the back a layer over the front, the pouch a layer over the back
+    back_gap, pouch_gap = (np.median(_distance_to_panel_m(t, v[m], "front")) for m in (back, pouch))
+    assert 0.001 < back_gap < pouch_gap < 0.03, (back_gap, pouch_gap)
+    assert np.percentile(_distance_to_panel_m(t, v[pouch], "pocket_pouch_back"), 90) < 0.015
+    hands = {o.label: o for o in t.openings if o.label.startswith("pocket_pouch")}
+    assert sorted(hands) == ["pocket_pouch_l", "pocket_pouch_r"]
+    for label, side in (("pocket_pouch_l", 1.0), ("pocket_pouch_r", -1.0)):
+        loop = v[np.asarray(hands[label].loop)]
+        assert side * loop[:, 0].mean() > 0.08, (label, loop[:, 0].mean())
+        assert np.ptp(loop[:, 1]) > 0.12, (label, np.ptp(loop[:, 1]))  # it runs up the pouch's side
 
 
 @pytest.mark.slow
