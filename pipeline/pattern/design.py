@@ -81,7 +81,7 @@ CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
 """Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
 POUCH_KINDS = ("hoodie", "sweatshirt")
 """Kinds that take a pouch (kangaroo) pocket: when the words ask for a kangaroo, pouch or muff pocket or for
-pockets, and a pullover hoodie unless the words refuse pockets (most hoodies have one)."""
+pockets, and a hooded one unless the words refuse pockets (most hoodies have one)."""
 
 _WORDS = {
     "cardigan": r"\bcardigans?\b",
@@ -186,9 +186,10 @@ class GarmentDesign:
     ``jeans`` (pointed patch back pockets, scoop front pockets over a facing panel, and a back yoke) or ``cargo``
     (back pockets and a flapped cargo pocket on the side of each thigh); on shirts, t-shirts, long-sleeve shirts and
     polos ``chest`` (one 11 x 13 cm patch pocket on the left chest, its mouth 3 cm above the armhole's foot); on
-    pullover hoodies (by default) and sweatshirts ``pouch`` (a kangaroo pocket: a trapezoid across the belly from 4 to
-    22 cm above the hem, its bottom 60% of the front's width, sewn along its top and bottom with its back, its
-    slanted sides the hand openings ``pocket_pouch_l`` and ``pocket_pouch_r``)."""
+    hoodies (by default) and sweatshirts ``pouch`` (a kangaroo pocket: a trapezoid across the belly from 4 to 22 cm
+    above the hem, its bottom 60% of the front's width, sewn along its top and bottom with its back, its slanted
+    sides the hand openings ``pocket_pouch_l`` and ``pocket_pouch_r``; on a zipped front split in two halves, each
+    sewn along its top, its side 3 cm off the zip and its bottom)."""
     closure: str = "none"
     """Tops: ``none`` (a pullover, or an open front when ``open_front``), ``buttons`` (a button placket the
     fronts' overlap wide, hem to neck: shirt, vest, buttoned jacket), ``half_placket`` (a polo's, the neck's
@@ -397,13 +398,13 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
 
 
 def _pouch(spec: GarmentSpec, prompt: str, kind: str, closure: str, open_front: bool, hood: bool) -> bool:
-    """Whether a top gets a pouch pocket: a pullover hoodie or sweatshirt, not cropped (the pouch needs 26 cm of
-    front above the hem), whose words ask for a kangaroo, pouch or muff pocket or for pockets, or a hooded one
-    whose words do not refuse pockets. A zip or open front would cut the pouch in two: it is sewn without one (a
-    note says so where the words ask, pipeline.pattern.unbuilt)."""
+    """Whether a top gets a pouch pocket: a pullover or zipped hoodie or sweatshirt (a zip splits the pouch in two,
+    as on real zip hoodies), not cropped (the pouch needs 26 cm of front above the hem), whose words ask for a
+    kangaroo, pouch or muff pocket or for pockets, or a hooded one whose words do not refuse pockets (most hoodies
+    have one). Where the words ask and it is not sewn, a note says so (pipeline.pattern.unbuilt)."""
     from pipeline.pattern.unbuilt import negated_match, plain_match
 
-    if kind not in POUCH_KINDS or closure != "none" or open_front or spec.length == "cropped":
+    if kind not in POUCH_KINDS or closure not in ("none", "zip") or open_front or spec.length == "cropped":
         return False
     words = prompt.lower()
     refused = negated_match(words, _WORDS["kangaroo"]) or negated_match(words, r"\b(pockets?|pouch(es)?)\b")

@@ -61,8 +61,8 @@ class Placement:
 @dataclass(frozen=True)
 class SewnOnSite:
     """Where another panel (a pocket, a flap) is sewn onto the inside of this one: a chain of straight stitch lines
-    through ``corners_m`` (line k runs from corner k to corner k + 1) and the ``region_m`` polygon the sewn-on
-    panel covers.
+    through ``corners_m`` (line k runs from corner k to corner k + 1; ``open_lines`` break it into several chains)
+    and the ``region_m`` polygon the sewn-on panel covers.
 
     Meshing puts a row of vertices along each line; the host's faces inside the region are cut loose along the
     lines (their line vertices duplicated, except the chain's two ends) so the sewn-on panel's edges weld to the

@@ -290,6 +290,9 @@ def sew_pattern(
     return SewnPattern(garment, meshes, placed, openings, edge_len_m)
 
 
+RELAXED_CLEARANCE_M = 0.003
+"""The least distance from the body a relaxed garment may keep without being lifted again (the template checks'
+bound, ``TemplateConfig.min_clearance_m``)."""
 RELIFT_ROUNDS = 4
 RELIFT_MARGIN_DEG = 5.0
 """Relaxed to this much above the bound before each lift, which takes some of it back."""
@@ -307,7 +310,10 @@ def _relax_after_lift(body, vertices_m: np.ndarray, faces: np.ndarray, min_angle
     if face_min_angles_deg(vertices_m, faces).min() >= min_angle_deg:
         return vertices_m
     relaxed = relax_thin_triangles(vertices_m, faces, min_angle_deg)
-    if not cloth_crosses(relaxed, faces, body.vertices, body.faces):
+    # kept if it clears the body by the checks' bound too: relaxed in the tangent plane, a vertex in the armpit's
+    # crease came back to 1.7 mm off the skin (hoodie seed 1 with a pouch)
+    kept = body.distance_query().signed_distance(relaxed).min() >= RELAXED_CLEARANCE_M
+    if kept and not cloth_crosses(relaxed, faces, body.vertices, body.faces):
         return relaxed
     current = vertices_m
     for _ in range(RELIFT_ROUNDS):

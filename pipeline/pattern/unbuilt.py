@@ -21,7 +21,8 @@ from pipeline.parse.spec import GarmentSpec
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
 
-POUCH_SEWN = "a pouch pocket is sewn across the belly of pullover hoodies and sweatshirts that are not cropped"
+POUCH_SEWN = ("a pouch pocket is sewn across the belly of hoodies and sweatshirts that are not cropped, split in two "
+              "by a zip")
 POCKETS_SEWN = ("pockets are sewn on trousers, shorts, jumpsuits, overalls and the chests of shirts, t-shirts and polos; "
                 + POUCH_SEWN)
 _NEGATION = re.compile(r"\b(no|without|not|minus)\s+(a\s+|an\s+|any\s+|the\s+)?$")

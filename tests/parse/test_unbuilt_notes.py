@@ -1,7 +1,7 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
 (the words an audit found dropped silently: halter, kangaroo pocket, ruffles, wrap dress, double-breasted, a pocket
 on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests, a pocket on a shirt's
-chest and a kangaroo pocket on a pullover hoodie or sweatshirt, now are), or refused by the prompt, makes no
+chest and a kangaroo pocket on a hoodie or sweatshirt, now are), or refused by the prompt, makes no
 note."""
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ from pipeline.stage import JobParams, StageContext
 DROPPED = {
     "a black halter top": ("halter", "tank top is cut with a crew neckline and shoulder straps"),
     "a red halter-neck dress": ("halter", "dress is cut with a crew neckline"),
-    "a grey zip-up hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, with a zip front"),
     "a cropped hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, with a closed pullover"),
     "a red dress with a pouch pocket": ("kangaroo pocket", "dress is sewn without it"),
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
@@ -46,8 +45,7 @@ def test_a_feature_the_sewing_does_not_build_is_noted_with_what_was_made(prompt)
 
 
 def test_the_notes_reach_spec_json(tmp_path):
-    run_parse(StageContext(tmp_path, JobParams(prompt="a grey zip-up hoodie with a kangaroo pocket and ruffles"),
-                           "parse"))
+    run_parse(StageContext(tmp_path, JobParams(prompt="a cropped hoodie with a kangaroo pocket and ruffles"), "parse"))
     notes = json.loads((tmp_path / "spec.json").read_text(encoding="utf-8"))["notes"]
     assert [n.split(":")[0] for n in notes if n.split(":")[0] in ("kangaroo pocket", "pockets", "ruffles")] == [
         "kangaroo pocket", "ruffles"]  # the kangaroo pocket stands for its detail: no second pockets note
@@ -93,11 +91,11 @@ def test_a_pocket_is_sewn_on_a_shirt_s_chest_and_not_where_the_prompt_refuses_it
     ("a navy hoodie", "pouch"), ("a hooded sweatshirt", "pouch"), ("a navy hoodie without pockets", "none"),
     ("a hoodie without a kangaroo pocket", "none"), ("a navy hoodie without a pouch", "none"),
     ("a navy hoodie with no pocket", "none"), ("a green sweatshirt", "none"),
-    # a zip front would cut the pouch in two; a cropped top is too short for it
-    ("a grey zip-up hoodie", "none"), ("a grey zip-up hoodie with a kangaroo pocket", "none"),
-    ("a cropped hoodie with a kangaroo pocket", "none"),
+    # a zip splits it in two (pipeline.pattern.library.pockets.half_pouch); a cropped top is too short for it
+    ("a grey zip-up hoodie", "pouch"), ("a grey zip-up hoodie with a kangaroo pocket", "pouch"),
+    ("a grey zip-up hoodie without pockets", "none"), ("a cropped hoodie with a kangaroo pocket", "none"),
 ])
-def test_a_pouch_pocket_is_sewn_on_pullover_hoodies_and_sweatshirts_that_ask_or_do_not_refuse(prompt, pockets):
+def test_a_pouch_pocket_is_sewn_on_hoodies_and_sweatshirts_that_ask_or_do_not_refuse(prompt, pockets):
     assert design_from_spec(parse_prompt(prompt), 0).pockets == pockets, prompt
 
 

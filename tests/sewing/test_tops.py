@@ -39,7 +39,7 @@ PROMPTS = {
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
     "blouse": ["arm_l", "arm_r", "hem", "neck"], "vest": ["arm_l", "arm_r", "hem", "neck"],
-    "hoodie": ["arm_l", "arm_r", "hem", "hood"],
+    "hoodie": ["arm_l", "arm_r", "hem", "hood", "pocket_pouch_l", "pocket_pouch_r"],
     "raglan": ["arm_l", "arm_r", "hem", "neck"], "turtleneck": ["arm_l", "arm_r", "hem", "neck"],
     "camisole": ["arm_l", "arm_r", "hem", "neck"], "shirt dress": ["arm_l", "arm_r", "hem", "neck"],
     "double-breasted": ["arm_l", "arm_r", "hem", "neck"],
@@ -175,7 +175,8 @@ def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side
     """The hoodie's pouch and its back are meshed panels lying on the front's outside across the belly (cut 4-22 cm
     above the hem, centred), the back between the front and the pouch, each a layer of cloth (a few mm) over the
     one under it; the two slanted sides are two openings, ``pocket_pouch_l`` on the body's left (+X) and
-    ``pocket_pouch_r`` on its right, each running up the pouch's height."""
+    ``pocket_pouch_r`` on its right, each running up the pouch's height. A zip-up hoodie's pouch is two halves,
+    one on each front, clear of the zip."""
     _, t = sewn["kangaroo"]
     v, g = t.vertices, t.sewn.garment
     pouch = g.panel_id == t.pattern.panel_index("pocket_pouch")
@@ -195,6 +196,13 @@ def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side
         loop = v[np.asarray(hands[label].loop)]
         assert side * loop[:, 0].mean() > 0.08, (label, loop[:, 0].mean())
         assert np.ptp(loop[:, 1]) > 0.12, (label, np.ptp(loop[:, 1]))  # it runs up the pouch's side
+    # the zip-up hoodie's pouch is split by the zip: a half on each front, each a layer over its own front
+    _, zipped = sewn["hoodie"]
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        half = zipped.sewn.garment.panel_id == zipped.pattern.panel_index(f"pocket_pouch_{side}")
+        points = zipped.vertices[half]
+        assert half.sum() >= 20 and (sign * points[:, 0]).min() > 0.0 and np.median(points[:, 2]) > 0.05, side
+        assert 0.001 < np.median(_distance_to_panel_m(zipped, points, f"front_{side}")) < 0.02, side
 
 
 @pytest.mark.slow

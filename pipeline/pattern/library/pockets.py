@@ -1,8 +1,10 @@
 """Pockets as their own panels sewn onto the inside of a host panel: the patch pocket (three sides stitched, the
 top open; on trousers' backs and a shirt's chest), the jeans back pocket (a pointed patch) and the cargo pocket (a
-larger patch with a flap sewn above its mouth). Each is drawn in its host's pattern space, so it lands on the host
-where its outline says (see
-``SewnOnSite`` and ``pipeline.pattern.place.place_on_host``); its open edge is the opening ``pocket_<name>``.
+larger patch with a flap sewn above its mouth) and the pouch (kangaroo) pocket of hoodies and sweatshirts (sewn along
+its top and bottom, with a back, its two slanted sides the hand openings). Each is drawn in its host's pattern
+space, so it lands on the host where its outline says (see
+``SewnOnSite`` and ``pipeline.pattern.place.place_on_host``); its open edge is the opening ``pocket_<name>`` (a
+pouch's are ``pocket_<name>_l`` and ``_r``).
 """
 
 from __future__ import annotations
@@ -228,19 +230,53 @@ def pouch_pocket(host: PatternPanel, name: str, centre_u_m: float, bottom_v_m: f
     return host, [pouch, back], stitches + back_stitches
 
 
+POUCH_ZIP_GAP_M = 0.03
+"""A split pouch's inner seam stands this far off the zip (a stitch line kept clear of its host's outline by more
+than a draft mesh's edge)."""
+
+
+def half_pouch(host: PatternPanel, side: str, bottom_v_m: float, height_m: float, bottom_width_m: float,
+               top_width_m: float) -> tuple[PatternPanel, PatternPanel, tuple[PatternStitch, ...]]:
+    """One half of a pouch split by a zip, on a front half (``side`` ``l``: the +U half, from the centre front to
+    the side; ``r``: the -U half): its top, its inner side ``POUCH_ZIP_GAP_M`` off the zip and its bottom sewn
+    in one chain (as a patch pocket's three sides), its slanted outer side the hand opening ``pocket_pouch_<side>``.
+    The widths are the whole pouch's."""
+    sign = 1.0 if side == "l" else -1.0
+    bottom, top = bottom_v_m, bottom_v_m + height_m
+    inner, outer_bottom, outer_top = POUCH_ZIP_GAP_M, 0.5 * bottom_width_m, 0.5 * top_width_m
+    chain = [(outer_top, top), (inner, top), (inner, bottom), (outer_bottom, bottom)]
+    if side == "r":  # mirrored, and run the other way round so the outline stays counter-clockwise
+        chain = [(-u, v) for u, v in reversed(chain)]
+    name = f"pocket_pouch_{side}"
+    return sew_on(host, name, chain, [], name)
+
+
 def pouch_front(panels: Sequence[PatternPanel], stitches: Sequence[PatternStitch], hem_y_m: float
                 ) -> tuple[tuple[PatternPanel, ...], tuple[PatternStitch, ...]]:
-    """A pullover's panels with a pouch pocket across the belly of its ``front``: bottom seam
-    ``POUCH_BOTTOM_ABOVE_HEM_M`` above the hem, ``POUCH_HEIGHT_M`` tall, its bottom ``POUCH_WIDTH_FRACTION`` of the
-    front's width there, centred on the centre front."""
+    """A top's panels with a pouch pocket across the belly: bottom seam ``POUCH_BOTTOM_ABOVE_HEM_M`` above the
+    hem, ``POUCH_HEIGHT_M`` tall, its bottom ``POUCH_WIDTH_FRACTION`` of the front's width there, centred on the
+    centre front; whole on a pullover's ``front``, split in two by a zip (``front_l`` / ``front_r``)."""
     from pipeline.pattern.place import row_extent
 
     by_name = {p.name: p for p in panels}
-    host = by_name["front"]
     bottom = hem_y_m + POUCH_BOTTOM_ABOVE_HEM_M
-    lo, hi = row_extent(host, np.array([bottom]))
-    width = POUCH_WIDTH_FRACTION * float(hi[0] - lo[0])
-    host, parts, sts = pouch_pocket(host, "pouch", 0.5 * float(hi[0] + lo[0]), bottom, POUCH_HEIGHT_M, width,
-                                    POUCH_TOP_FRACTION * width)
-    by_name[host.name] = host
-    return tuple(by_name[p.name] for p in panels) + tuple(parts), tuple(stitches) + sts
+    fronts = [by_name["front"]] if "front" in by_name else [by_name["front_l"], by_name["front_r"]]
+    rows = [row_extent(p, np.array([bottom])) for p in fronts]
+    front_width = sum(float(hi[0] - lo[0]) for lo, hi in rows)
+    width = POUCH_WIDTH_FRACTION * front_width
+    extra: list[PatternPanel] = []
+    new_stitches = list(stitches)
+    if len(fronts) == 1:
+        (lo, hi), = rows
+        host, parts, sts = pouch_pocket(fronts[0], "pouch", 0.5 * float(hi[0] + lo[0]), bottom, POUCH_HEIGHT_M,
+                                        width, POUCH_TOP_FRACTION * width)
+        by_name[host.name] = host
+        extra += parts
+        new_stitches += sts
+    else:
+        for host, side in zip(fronts, "lr"):
+            host, part, sts = half_pouch(host, side, bottom, POUCH_HEIGHT_M, width, POUCH_TOP_FRACTION * width)
+            by_name[host.name] = host
+            extra.append(part)
+            new_stitches += sts
+    return tuple(by_name[p.name] for p in panels) + tuple(extra), tuple(new_stitches)
