@@ -30,3 +30,23 @@ def test_thin_triangles_are_relaxed_above_the_bound_with_small_moves():
 def test_a_mesh_already_within_the_bound_is_left_alone():
     verts, faces = _grid()
     assert np.array_equal(relax_thin_triangles(verts, faces, 20.0), verts)
+
+
+def test_a_thin_triangles_short_edge_is_stretched_open_with_the_boundary_kept():
+    """Two neighbours squeezed together along one row (the short edge of two thin triangles, as in hoodie seed 3's
+    hood at the neck): moving them apart along that edge brings both triangles above the bound; the boundary
+    stays where it was."""
+    from pipeline.pattern.relax import stretch_short_edges
+
+    verts, faces = _grid(8)
+    b, c = 3 * 8 + 3, 3 * 8 + 4  # an interior edge along a row
+    squeezed = verts.copy()
+    squeezed[b, 0] += 0.008
+    squeezed[c, 0] -= 0.008
+    assert face_min_angles_deg(squeezed, faces).min() < 15.0
+    boundary = np.zeros(len(verts), dtype=bool)
+    boundary[[k for k in range(len(verts)) if k % 8 in (0, 7) or k // 8 in (0, 7)]] = True
+    stretched = stretch_short_edges(squeezed, faces, 20.0, boundary)
+    assert face_min_angles_deg(stretched, faces).min() >= 20.0
+    assert np.array_equal(stretched[boundary], squeezed[boundary]) and np.allclose(stretched[:, 2], 0.0)
+    assert np.abs(stretched - squeezed).max() < 0.01
