@@ -39,7 +39,8 @@ TEST_SPLATS = replace(DRAFT.splats, iterations=80, init_points=12000, max_gaussi
 TEST_DEFORM = replace(DRAFT.deform, render_size_px=96, coarse_iterations=60, fine_iterations=60)
 GAIN = 0.05
 """The handed-on mesh must be at least this share nearer the teacher (Chamfer) than the template; measured at this
-budget: skirt 8.6%, shirt 12.8%, trousers 12.0% (BENCHMARKS.md, Deformer, the real chain)."""
+budget against the smooth teacher, normal consistency from the start: skirt 10.0%, shirt 16.4%, trousers 19.0%, each
+with its normal angle lower than the template's too (faceted teacher, flat form: 8.6%, 12.8%, 12.0%)."""
 
 
 def chain(folder, prompt: str, deform: presets.DeformConfig) -> dict:
