@@ -77,6 +77,7 @@ LAPEL_KINDS = ("jacket", "coat", "cardigan", "vest")
 """Kinds cut with lapels when the words ask (jackets and coats have them unless the words say otherwise)."""
 SLEEVE_STYLES = ("set_in", "puff", "bell", "raglan")
 DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
+"""Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
 CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
 """Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
 POUCH_KINDS = ("hoodie", "sweatshirt")
