@@ -14,6 +14,8 @@ from pipeline.template.checks import template_metrics
 from pipeline.template.params import OPENINGS
 from pipeline.template.sewn import sew_template
 
+from .panels import distance_to_panel_m
+
 pytestmark = pytest.mark.slow
 
 KINDS = ("jeans", "cargo trousers", "circle skirt", "gathered skirt", "tiered skirt", "wrap skirt", "jumpsuit",
@@ -98,17 +100,6 @@ def _panel_exact(t, name: str) -> np.ndarray:
     return t.sewn.garment.panel_id == t.pattern.panel_index(name)
 
 
-def _distance_to_panel_m(t, points: np.ndarray, name: str) -> np.ndarray:
-    """Distance of ``points`` to the sewn surface of panel ``name`` (its own faces)."""
-    import gpytoolbox
-
-    g = t.sewn.garment
-    faces = g.faces[g.face_panel == t.pattern.panel_index(name)]
-    d2, _, _ = gpytoolbox.squared_distance(np.ascontiguousarray(points, dtype=np.float64), g.vertices_m, faces,
-                                           use_cpp=True)
-    return np.sqrt(d2)
-
-
 def _angle_round_leg_deg(body, side: str, point: np.ndarray) -> float:
     """Angle of ``point`` round the body's own thigh at its height (about the centroid of the leg's slab of body
     vertices): 0 at the front (+Z), 90 at the leg's outside."""
@@ -136,7 +127,7 @@ def test_a_cargo_pocket_sits_round_the_thigh_a_hand_below_the_crotch_under_its_f
         flap = _panel_exact(cargo, f"pocket_cargo_{side}_flap")
         assert v[flap, 1].min() < top_y - 0.01, "the flap covers the mouth"
         over = v[flap & (v[:, 1] < top_y - 0.005)]
-        gap = _distance_to_panel_m(cargo, over, f"pocket_cargo_{side}")
+        gap = distance_to_panel_m(cargo, over, f"pocket_cargo_{side}")
         assert len(over) >= 3 and np.median(gap) < 0.012 and gap.max() < 0.02, (
             f"{side}: the flap stands {np.median(gap) * 1000:.1f} (up to {gap.max() * 1000:.1f}) mm off the pocket")
 

@@ -23,6 +23,8 @@ from pipeline.presets import get_preset
 from pipeline.template.checks import template_metrics
 from pipeline.template.sewn import sew_template
 
+from .panels import distance_to_panel_m
+
 PROMPTS = {
     "shirt": KIND_EXAMPLES["shirt"],
     "polo": KIND_EXAMPLES["polo"],
@@ -166,17 +168,6 @@ def test_a_chest_pocket_is_a_layer_on_the_left_chest_with_its_mouth_at_the_top(s
     assert v[top, 1].min() > centre[1] + 0.04, (v[top, 1].min(), centre[1])
 
 
-def _distance_to_panel_m(t, points: np.ndarray, name: str) -> np.ndarray:
-    """Distance of ``points`` to the settled surface of panel ``name`` (its own faces)."""
-    import gpytoolbox
-
-    g = t.sewn.garment
-    faces = g.faces[g.face_panel == t.pattern.panel_index(name)]
-    d2, _, _ = gpytoolbox.squared_distance(np.ascontiguousarray(points, dtype=np.float64), g.vertices_m, faces,
-                                           use_cpp=True)
-    return np.sqrt(d2)
-
-
 @pytest.mark.slow
 def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side(sewn, body):
     """The hoodie's pouch and its back are meshed panels lying on the front's outside across the belly (cut 4-22 cm
@@ -194,9 +185,9 @@ def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side
     assert 0.02 < above_hem.min() and above_hem.max() < 0.25, (above_hem.min(), above_hem.max())
     assert abs(np.median(v[pouch, 0])) < 0.03 and np.median(v[pouch, 2]) > 0.05
     # on the front: the back a layer over the front, the pouch a layer over the back
-    back_gap, pouch_gap = (np.median(_distance_to_panel_m(t, v[m], "front")) for m in (back, pouch))
+    back_gap, pouch_gap = (np.median(distance_to_panel_m(t, v[m], "front")) for m in (back, pouch))
     assert 0.001 < back_gap < pouch_gap < 0.03, (back_gap, pouch_gap)
-    assert np.percentile(_distance_to_panel_m(t, v[pouch], "pocket_pouch_back"), 90) < 0.015
+    assert np.percentile(distance_to_panel_m(t, v[pouch], "pocket_pouch_back"), 90) < 0.015
     hands = {o.label: o for o in t.openings if o.label.startswith("pocket_pouch")}
     assert sorted(hands) == ["pocket_pouch_l", "pocket_pouch_r"]
     for label, side in (("pocket_pouch_l", 1.0), ("pocket_pouch_r", -1.0)):
@@ -209,7 +200,7 @@ def test_a_kangaroo_pocket_is_a_pouch_on_the_belly_with_a_hand_opening_each_side
         half = zipped.sewn.garment.panel_id == zipped.pattern.panel_index(f"pocket_pouch_{side}")
         points = zipped.vertices[half]
         assert half.sum() >= 20 and (sign * points[:, 0]).min() > 0.0 and np.median(points[:, 2]) > 0.05, side
-        assert 0.001 < np.median(_distance_to_panel_m(zipped, points, f"front_{side}")) < 0.02, side
+        assert 0.001 < np.median(distance_to_panel_m(zipped, points, f"front_{side}")) < 0.02, side
 
 
 @pytest.mark.slow
