@@ -231,22 +231,36 @@ STRAP_M = 0.09
 
 
 def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
-    """A bodice to the waist seam (with the tops' components the design asks for) and a skirt sewn to it."""
+    """A bodice to the waist seam (with the tops' components the design asks for, darted to the waist unless it
+    is loose) and a skirt sewn to it."""
     h = body.measurements.heights_m
     waist_seam = float(h["waist"] + rng.uniform("waist", -0.02, 0.01))
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
-    top = _dress_bodice(design, bodice, body, rng)
+    top, waist_half = _darted_to_the_waist(_dress_bodice(design, bodice, body, rng), design, bodice, body)
     if design.pleats:
-        return _pleated_dress(design, spec, body, rng, top, bodice, waist_seam)
+        return _pleated_dress(design, spec, body, rng, top, waist_half, waist_seam)
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
-                    waist_girth_m=4.0 * bodice.hem_half_m)
+                    waist_girth_m=4.0 * waist_half)
     s_front, s_back = skirt_panel("skirt_front", skirt, FRONT_ARC), skirt_panel("skirt_back", skirt, BACK_ARC)
-    s_front, front_seams = _under_front_hems(top, s_front, "top_0")
-    b = top.panel("back")
-    stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + front_seams + (
-        stitch(b, "hem", s_back, "top_0"),)
+    s_front, front_seams = _under_hems(top, BODICE_FRONTS, s_front, "top_0")
+    s_back, back_seams = _under_hems(top, ("back",), s_back, "top_0")
+    stitches = top.stitches + side_seams(s_front, s_back, ("side_low", "side_high")) + front_seams + back_seams
     return Pattern(design.kind, _hems_sewn(top) + (s_front, s_back), stitches)
+
+
+def _darted_to_the_waist(top: Pattern, design: GarmentDesign, bodice: BodiceCut, body) -> tuple[Pattern, float]:
+    """The bodice with waist darts in its fronts and back (``pipeline.pattern.library.darts``) and the half width
+    of one panel's sewn waist."""
+    from pipeline.pattern.library.darts import darted_pattern, waist_darts
+
+    m = body.measurements
+    front, back, waist_half = waist_darts(bodice.chest_half_m, bodice.hem_half_m, m.waist_girth_m, design.fit,
+                                          bodice.hem_y_m, m.heights_m["chest"])
+    if not front:
+        return top, bodice.hem_half_m
+    darts = {name: front for name in BODICE_FRONTS if name != "placket"} | {"back": back}
+    return darted_pattern(top, darts, "hem"), waist_half
 
 
 def _dress_bodice(design: GarmentDesign, bodice: BodiceCut, body, rng: SeedVariation) -> Pattern:
@@ -263,43 +277,53 @@ BODICE_FRONTS = ("front", "front_l", "placket", "front_r")
 """Bodice panels whose hems make up the front waist seam (a buttoned bodice has three)."""
 
 
-def _under_front_hems(top: Pattern, skirt_front, label: str, bodice_first: bool = True):
-    """``skirt_front`` with its straight top edge ``label`` split where the bodice's front pieces meet (their hems
-    side by side across the front), and the stitches of each stretch to its piece's hem (the bodice's edge as
-    the stitch's first end unless ``bodice_first`` is False)."""
+def _under_hems(top: Pattern, names: tuple[str, ...], skirt_panel, label: str, bodice_first: bool = True):
+    """``skirt_panel`` with its straight top edge ``label`` cut where the hems of the bodice's pieces ``names`` meet
+    (side by side across it; a darted hem is several pieces), and the stitches of each stretch to its piece (the
+    bodice's edge as the stitch's first end unless ``bodice_first`` is False)."""
+    from pipeline.pattern.library.darts import darted_edge_labels
+
     pieces = []
     for p in top.panels:
-        if p.name in BODICE_FRONTS:
-            e = p.edges[[x.label for x in p.edges].index("hem")]
-            pieces.append((float(p.corners_m[e.start, 0]), p))
-    # the skirt's top runs right to left (+U to -U): the pieces in that order, cut between them
+        if p.name in names:
+            for hem in darted_edge_labels(p, "hem"):
+                i = [x.label for x in p.edges].index(hem)
+                pieces.append((float(p.corners_m[p.edges[i].start, 0]), p.edge_length_m(i), p, hem))
+    # the skirt's top runs right to left (+U to -U): the pieces in that order, cut where each one's length ends
     pieces.sort(key=lambda x: -x[0])
-    names = [f"{label}_{k}" for k in range(len(pieces))] if len(pieces) > 1 else [label]
+    names_out = [f"{label}_{k}" for k in range(len(pieces))] if len(pieces) > 1 else [label]
     if len(pieces) > 1:
-        skirt_front = split_straight_edge(skirt_front, label, [u for u, _ in pieces[:-1]], names)
-    pairs = [((p, "hem"), (skirt_front, name)) for (_, p), name in zip(pieces, names)]
-    return skirt_front, tuple(stitch(*a, *b) if bodice_first else stitch(*b, *a) for a, b in pairs)
+        e = skirt_panel.edges[[x.label for x in skirt_panel.edges].index(label)]
+        u0, u1 = float(skirt_panel.corners_m[e.start, 0]), float(skirt_panel.corners_m[e.end, 0])
+        ends = np.cumsum([length for _, length, _, _ in pieces])
+        skirt_panel = split_straight_edge(skirt_panel, label, list(u0 + (u1 - u0) * ends[:-1] / ends[-1]), names_out)
+    pairs = [((p, hem), (skirt_panel, name)) for (_, _, p, hem), name in zip(pieces, names_out)]
+    return skirt_panel, tuple(stitch(*a, *b) if bodice_first else stitch(*b, *a) for a, b in pairs)
 
 
 def _hems_sewn(top: Pattern) -> tuple:
     """The bodice's panels with their hems no longer an opening (sewn to the skirt)."""
+    from pipeline.pattern.library.darts import darted_edge_labels
+
     sewn = BODICE_FRONTS + ("back",)
-    return tuple(replace(p, edges=tuple(replace(e, label="") if e.label == "hem" else e for e in p.edges))
+    return tuple(replace(p, edges=tuple(replace(e, label="") if e.label in darted_edge_labels(p, "hem") else e
+                                        for e in p.edges))
                  if p.name in sewn else p for p in top.panels)
 
 
 def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, top: Pattern,
-                   bodice: BodiceCut, waist_seam_m: float) -> Pattern:
+                   waist_half_m: float, waist_seam_m: float) -> Pattern:
     """A bodice, a waistband under it and a pleated skirt under the band: the band's lower edge is split where
     the skirt's pleats are tucked (as a pleated skirt's own waistband), its top edge sewn to the bodice hem."""
-    skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * bodice.hem_half_m)
+    skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * waist_half_m)
     skirt = skirt_pattern(skirt_cut, design.kind)
-    b = top.panel("back")
     band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
-    split, front_seams = _under_front_hems(top, band_front, "waist", bodice_first=False)
-    panels = tuple(split if p.name == "band_front" else p for p in skirt.panels)
-    seams = front_seams + (stitch(band_back, "waist", b, "hem"),)
-    return Pattern(design.kind, top.panels + panels, top.stitches + _reindexed(skirt.stitches, band_front, split) + seams)
+    front, front_seams = _under_hems(top, BODICE_FRONTS, band_front, "waist", bodice_first=False)
+    back, back_seams = _under_hems(top, ("back",), band_back, "waist", bodice_first=False)
+    split = {"band_front": front, "band_back": back}
+    panels = tuple(split.get(p.name, p) for p in skirt.panels)
+    stitches = _reindexed(_reindexed(skirt.stitches, band_front, front), band_back, back)
+    return Pattern(design.kind, top.panels + panels, top.stitches + stitches + front_seams + back_seams)
 
 
 def _reindexed(stitches, old, new) -> tuple:

@@ -76,7 +76,7 @@ def _fold_segments(panel: PatternPanel, outline: np.ndarray, edge_len_m: float) 
     lines = []
     for fold in panel.folds:
         for u in (fold.u_from_m, fold.u_to_m):
-            v_hits = _vertical_hits(outline, u)
+            v_hits = vertical_hits(outline, u)
             if len(v_hits) < 2:
                 continue
             lo, hi = min(v_hits), max(v_hits)
@@ -87,7 +87,8 @@ def _fold_segments(panel: PatternPanel, outline: np.ndarray, edge_len_m: float) 
     return lines
 
 
-def _vertical_hits(outline: np.ndarray, u: float) -> list[float]:
+def vertical_hits(outline: np.ndarray, u: float) -> list[float]:
+    """Pattern V of every point where the closed polyline ``outline`` crosses the vertical line at pattern U ``u``."""
     a, b = outline, np.roll(outline, -1, axis=0)
     hits = []
     for (u0, v0), (u1, v1) in zip(a, b):

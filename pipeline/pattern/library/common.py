@@ -86,13 +86,20 @@ def split_straight_edge(p: PatternPanel, label: str, us_m: Sequence[float], labe
         raise ValueError(f"panel {p.name}: edge {label!r} is curved")
     a, b = p.corners_m[e.start], p.corners_m[e.end]
     cuts = [tuple(a + (u - a[0]) / (b[0] - a[0]) * (b - a)) for u in us_m]
-    n = len(p.edges)
+    return with_edge_replaced(p, i, cuts, labels)
+
+
+def with_edge_replaced(p: PatternPanel, index: int, corners_between: Sequence[Sequence[float]],
+                       labels: Sequence[str]) -> PatternPanel:
+    """The panel with outline edge ``index`` replaced by straight edges through ``corners_between`` (from its
+    start to its end), labelled ``labels`` (one more than the corners); sites, buttons and scale kept."""
+    if len(labels) != len(corners_between) + 1:
+        raise ValueError(f"panel {p.name}: {len(corners_between)} corners need {len(corners_between) + 1} labels")
     corners, names, controls = [], [], {}
-    for k in range(n):
-        old = p.edges[k]
+    for k, old in enumerate(p.edges):
         corners.append(tuple(p.corners_m[old.start]))
-        if k == i:
-            corners += cuts
+        if k == index:
+            corners += [tuple(c) for c in corners_between]
             names += list(labels)
             continue
         if old.control_m:
