@@ -105,7 +105,18 @@ def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
                                 + (TURTLENECK_DROP_M if design.collar == "turtleneck" else 0.0)),
         neckline=design.neckline,
         max_abs_x_m=float(lm["armpit_l"][0] + 0.01),
+        **_shaped_waist(design, body),
     )
+
+
+def _shaped_waist(design: GarmentDesign, body) -> dict[str, float]:
+    """A tight top's side seams curve in to the waist and its ease (a fitted top without darts: on the reference
+    body the waist is 15 cm under the chest, and a straight side seam from the hip to the chest stands that far
+    off it); other fits hang straight."""
+    if design.fit != "tight":
+        return {}
+    m = body.measurements
+    return {"waist_y_m": float(m.heights_m["waist"]), "waist_half_m": float(0.25 * (m.waist_girth_m + design.ease_m))}
 
 
 def _sleeve_cut(design: GarmentDesign, body, rng: SeedVariation) -> SleeveCut | None:

@@ -103,3 +103,26 @@ def test_a_loose_dress_hangs_undarted(body):
     design, pattern = _dress("a loose white dress", body)
     assert design.fit == "loose"
     assert not [e for p in pattern.panels for e in p.edges if e.label.startswith("dart_")]
+
+
+def _side_seam(pattern, name: str, label: str) -> np.ndarray:
+    p = pattern.panel(name)
+    return p.edge_polyline([e.label for e in p.edges].index(label), 65)
+
+
+def test_a_tight_top_has_side_seams_curved_in_to_the_waist_and_a_regular_one_straight(body):
+    m = body.measurements
+    design, fitted = _dress("a fitted white blouse", body)
+    assert design.fit == "tight"
+    seam = _side_seam(fitted, "front", "side_p")
+    # its narrowest point is at the waist and the waist's half width with ease, a quarter panel's share
+    narrow = seam[np.argmin(seam[:, 0])]
+    assert narrow[0] == pytest.approx(0.25 * (m.waist_girth_m + design.ease_m), abs=0.004)
+    assert narrow[1] == pytest.approx(m.heights_m["waist"], abs=0.04)
+    assert seam[0, 0] - narrow[0] > 0.04 and seam[-1, 0] - narrow[0] > 0.03
+    # the back's seam it is sewn to is the same curve
+    back = _side_seam(fitted, "back", "side_m")[::-1]
+    assert back[:, 0] == pytest.approx(-seam[:, 0], abs=1e-9) and back[:, 1] == pytest.approx(seam[:, 1], abs=1e-9)
+    _, regular = _dress("a white blouse", body)
+    straight = _side_seam(regular, "front", "side_p")
+    assert not regular.panel("front").edges[1].control_m and np.ptp(np.diff(straight[:, 0])) < 1e-12

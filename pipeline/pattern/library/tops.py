@@ -43,6 +43,24 @@ class BodiceCut:
     """``crew``, ``scoop`` (curved), ``v`` (straight to the centre front), ``square``, ``boat``."""
     max_abs_x_m: float = 0.2
     """Torso slabs used for placement leave out body points past this |x| (the arms)."""
+    waist_y_m: float | None = None
+    waist_half_m: float | None = None
+    """A fitted top's side seams curve in to this half width at ``waist_y_m`` between the hem and the underarm
+    (None: straight side seams)."""
+
+
+def side_seam_control(cut: BodiceCut) -> tuple[tuple[float, float], ...]:
+    """Controls of the +U side seam (hem to underarm): a cubic whose midpoint lies at the waist's half width when
+    the cut is shaped and the waist lies between the hem and the underarm, else none (straight)."""
+    if cut.waist_half_m is None or cut.waist_y_m is None:
+        return ()
+    if not cut.hem_y_m + 0.05 < cut.waist_y_m < cut.armpit_seam_y_m - 0.05:
+        return ()
+    # B(1/2) = (p0 + 3 c1 + 3 c2 + p3) / 8 with both controls at one width: that width puts the midpoint on the waist
+    x_c = (8.0 * cut.waist_half_m - cut.hem_half_m - cut.chest_half_m) / 6.0
+    reach = 0.25 * (cut.armpit_seam_y_m - cut.hem_y_m)
+    y_mid = cut.waist_y_m
+    return ((x_c, y_mid - reach), (x_c, y_mid + reach))
 
 
 def bodice_panel(name: str, cut: BodiceCut, front: bool, half: str | None = None) -> PatternPanel:
@@ -60,6 +78,10 @@ def bodice_panel(name: str, cut: BodiceCut, front: bool, half: str | None = None
     right = [(-w_hem, y_hem), (w_hem, y_hem), (w_c, y_as), (x_sp, y_sp), (x_np, y_np), (0.0, y_cf)]
     labels = ["hem", "side_p", "armhole_p", "shoulder_p", "neck_p"]
     controls = {2: arm_ctrl_p}
+    side_ctrl_p = side_seam_control(cut)
+    if side_ctrl_p:
+        controls[1] = side_ctrl_p
+        controls[8] = tuple((-u, v) for u, v in reversed(side_ctrl_p))
     if neck_ctrl_p:
         controls[4] = neck_ctrl_p
     # mirror the +U side onto -U
@@ -97,12 +119,12 @@ def _half(name, corners, labels, controls, half, placement) -> PatternPanel:
     if half == "p":
         pts = [cf_hem, corners[1], corners[2], corners[3], corners[4], cf_neck]
         lab = ["hem", "side_p", "armhole_p", "shoulder_p", "neck_p", "front"]
-        ctl = {2: controls.get(2, ()), 4: controls.get(4, ())}
+        ctl = {1: controls.get(1, ()), 2: controls.get(2, ()), 4: controls.get(4, ())}
         arc = (mid, theta1)
     else:
         pts = [corners[0], cf_hem, cf_neck, corners[6], corners[7], corners[8]]
         lab = ["hem", "front", "neck_m", "shoulder_m", "armhole_m", "side_m"]
-        ctl = {2: controls.get(5, ()), 4: controls.get(7, ())}
+        ctl = {2: controls.get(5, ()), 4: controls.get(7, ()), 5: controls.get(8, ())}
         arc = (theta0, mid)
     ctl = {k: v for k, v in ctl.items() if v}
     return panel(name, pts, lab, Placement("torso", dict(placement, arc=arc)), ctl)
