@@ -17,6 +17,7 @@ from pipeline.template.openings import Opening, TemplateError
 
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
+    from pipeline.pattern.sewing import PatternSewConfig
 
 PANELS_NAME = "template.panels.npz"
 """Per-vertex panel index and per-face-corner pattern coordinates (metres) of a sewn template."""
@@ -44,11 +45,14 @@ def _opening(label: str, loop: np.ndarray, vertices: np.ndarray) -> Opening:
 
 
 def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress=lambda f, m: None,
-                 design: GarmentDesign | None = None) -> SewnTemplate:
+                 design: GarmentDesign | None = None,
+                 sew_config: PatternSewConfig | None = None) -> SewnTemplate:
     """Cut, sew and settle the garment the spec asks for; raises TemplateError when the result fails a check.
 
     ``design``: the one spec.json keeps (the parse stage's); None builds it from the spec and the seed, as the
-    parse stage does (a spec.json from before designs were kept, or a caller with a spec and no job)."""
+    parse stage does (a spec.json from before designs were kept, or a caller with a spec and no job).
+    ``sew_config``: the cloth engine's settings (default ``PatternSewConfig()``); a garment that cannot be sewn
+    against its decimated collider is sewn once more against ``retry_body_faces``."""
     from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
     from pipeline.cloth.fabrics import fabric_for
     from pipeline.cloth.sew import SewingFailed
@@ -65,7 +69,7 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         design = design_from_spec(spec, seed)
     pattern = cut_pattern(design, spec, body, seed)
     started = time.perf_counter()
-    sew_config = PatternSewConfig()
+    sew_config = sew_config or PatternSewConfig()
     try:
         try:
             sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget, sew_config,

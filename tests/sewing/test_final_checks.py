@@ -44,22 +44,23 @@ def test_a_garment_that_crosses_itself_is_refused():
         check_one_clean_piece("skirt", folded, faces)
 
 
-@pytest.mark.parametrize("seed, collider_faces", [(2, 24000), (4, 6000)])
-def test_a_shirt_dress_whose_armpit_settles_inside_the_full_body_is_sewn(body, seed, collider_faces):
-    """The decimated collider smooths over the armpit crease, so this dress's right underarm settles about a
-    centimetre inside the full body. Seed 2: no lift brings it out without crossing the garment's own layers
-    ("7 own face pairs crossing") until it is sewn once more against the finer body. Seed 4: the lift leaves a
-    2.0 deg triangle, relaxed only by relaxing and lifting in turn. Both fell back to the field template before."""
+def test_a_garment_its_decimated_collider_cannot_hold_is_sewn_again_on_the_finer_body(body):
+    """The decimated collider smooths over the body's creases, so cloth settled against it can rest inside the full
+    body where no lift brings it out without crossing its own layers (the undarted "a blue shirt dress", seed 2,
+    on the 6000-triangle collider: "7 own face pairs crossing"; it fell back to the field template before the
+    retry). Darted, that dress settles clean on 6000 triangles at seeds 0-6, so the case is made with a collider
+    of 300 triangles: the first sew fails and the second, on ``retry_body_faces``, passes every check."""
     from pipeline.cloth.contact_check import cloth_crosses
     from pipeline.geometry import self_intersection_count
     from pipeline.geometry.quality import min_angle_deg
     from pipeline.parse.parser import read_prompt
+    from pipeline.pattern.sewing import PatternSewConfig
     from pipeline.presets import get_preset
     from pipeline.template.sewn import sew_template
 
     spec = read_prompt("a blue shirt dress").spec
-    sewn = sew_template(spec, seed, get_preset("draft").template, body)
-    assert sewn.metrics["sew_collider_faces"] == collider_faces
+    sewn = sew_template(spec, 2, get_preset("draft").template, body, sew_config=PatternSewConfig(body_faces=300))
+    assert sewn.metrics["sew_collider_faces"] == PatternSewConfig().retry_body_faces
     assert min_angle_deg(sewn.vertices, sewn.faces) >= 20.0
     assert self_intersection_count(sewn.vertices, sewn.faces) == 0
     assert not cloth_crosses(sewn.vertices, sewn.faces, body.vertices, body.faces)
