@@ -84,7 +84,10 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
 
 def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, hem_y_m: float | None) -> BodiceCut:
     m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
-    neck_x = NECK_HALF_WIDTH_M[design.neckline] + rng.uniform("neck_width", -0.008, 0.008)
+    # an off-shoulder bodice is cut by its own library (pipeline.pattern.library.offshoulder) from this cut's
+    # chest, hem and underarm; its neck numbers are a crew's (unused)
+    neckline = "crew" if design.neckline == "off_shoulder" else design.neckline
+    neck_x = NECK_HALF_WIDTH_M[neckline] + rng.uniform("neck_width", -0.008, 0.008)
     shoulder_x = 0.5 * m.shoulder_width_m + (0.01 if design.open_front else 0.0)
     if design.sleeve == "none":
         shoulder_x = neck_x + TANK_STRAP_M + rng.uniform("strap", 0.0, 0.025)
@@ -101,9 +104,9 @@ def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
         chest_half_m=float(chest_half),
         hem_half_m=float(max(0.25 * (hem_girth + design.ease_m), 0.9 * chest_half)),
         shoulder_x_m=float(shoulder_x), neck_x_m=float(neck_x),
-        front_neck_drop_m=float(NECK_DROP_M[design.neckline] + rng.uniform("neck_drop", -0.01, 0.015)
+        front_neck_drop_m=float(NECK_DROP_M[neckline] + rng.uniform("neck_drop", -0.01, 0.015)
                                 + (TURTLENECK_DROP_M if design.collar == "turtleneck" else 0.0)),
-        neckline=design.neckline,
+        neckline=neckline,
         max_abs_x_m=float(lm["armpit_l"][0] + 0.01),
     )
 

@@ -62,7 +62,11 @@ KIND_EXAMPLES: dict[str, str] = {
 }
 """One prompt per kind that the parser and the design read as that kind (tests and bench.template_sewn)."""
 
-NECKLINES = ("crew", "v", "scoop", "square", "boat")
+NECKLINES = ("crew", "v", "scoop", "square", "boat", "off_shoulder")
+OFF_SHOULDER_KINDS = ("t-shirt", "long-sleeve shirt", "sweatshirt", "blouse", "tank top", "dress", "sleeveless dress")
+"""Kinds cut off-shoulder when the words say so (a tank top and a sleeveless dress get short sleeves, said in
+notes); shirts, polos, vests, cardigans, jackets, coats and hoodies keep their own neckline (a collar, placket,
+open front or hood needs a neck to sew to), and so do jumpsuits (the elastic would carry the legs' weight)."""
 SKIRT_SHAPES = ("straight", "a_line", "pleated", "circle", "half_circle", "gathered", "tiered", "wrap")
 LEG_SHAPES = ("slim", "straight", "wide", "flared")
 STRAPS = ("none", "bib", "spaghetti", "halter")
@@ -112,6 +116,7 @@ _WORDS = {
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
     "strapless": r"\b(strapless|tube[- ]tops?|bandeau)\b",
     "halter": r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b",
+    "off_shoulder": r"\boff[- ](the[- ])?shoulders?\b|\bbardot\b",
     # sleeves the words ask for (not "sleeveless")
     "sleeves": r"\b(sleeves?|sleeved)\b",
     # tops' kinds and components (pipeline.pattern.library.dressed)
@@ -162,6 +167,10 @@ class GarmentDesign:
     sleeve: str
     """``none`` (armholes), ``cap``, ``short``, ``elbow``, ``three_quarter``, ``long``."""
     neckline: str = "crew"
+    """``crew``, ``v``, ``scoop``, ``square``, ``boat`` (the bodice's neck curve), or ``off_shoulder``: one loop
+    across the chest above the bust, round the upper arms below the shoulder points and across the back, sleeves
+    in raglan seams under an interfaced casing cut shorter than the body's girth there
+    (pipeline.pattern.library.offshoulder; on OFF_SHOULDER_KINDS, pullovers without collar or hood)."""
     open_front: bool = False
     skirt: str = "a_line"
     """``straight`` (pencil), ``a_line``, ``pleated``, ``circle`` / ``half_circle`` (gores whose hems add up
@@ -335,17 +344,25 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
             return GarmentDesign(kind=kind, sleeve="none", skirt=shape, pleats=pleats,
                                  pleat_kind="box" if _said(prompt, "box_pleats") else "knife",
                                  ease_m=min(ease, 0.08), flare=flare, notes=tuple(notes), **common)
-        straps = _straps(prompt, notes)
-        sleeve = "none" if straps != "none" else spec.sleeve_length
-        if straps == "halter" and _said(prompt, "sleeves") and spec.sleeve_length != "none":
-            notes.append(f"halter: the dress is sewn sleeveless, without the {spec.sleeve_length.replace('_', '-')} "
-                         "sleeves asked for (a halter's armholes run up to the neck: there is no shoulder to set a "
-                         "sleeve into)")
+        kind = "sleeveless dress" if spec.sleeve_length == "none" else "dress"
+        # an off-shoulder dress has sleeves hanging from its neckline; it takes no straps
+        off_shoulder = _off_shoulder(spec, prompt, kind, spec.sleeve_length, False, rng, notes)
+        straps = "none" if off_shoulder else _straps(prompt, notes)
+        if off_shoulder:
+            sleeve, parts = off_shoulder
+        else:
+            sleeve = "none" if straps != "none" else spec.sleeve_length
+            if straps == "halter" and _said(prompt, "sleeves") and spec.sleeve_length != "none":
+                notes.append(f"halter: the dress is sewn sleeveless, without the "
+                             f"{spec.sleeve_length.replace('_', '-')} sleeves asked for (a halter's armholes run up "
+                             "to the neck: there is no shoulder to set a sleeve into)")
+            # the bodice takes the tops' components (a shirt dress's collar and placket, a hood, styled sleeves)
+            parts = _top_parts(spec, prompt, "dress", sleeve, False, rng, notes)
         kind = "sleeveless dress" if sleeve == "none" else "dress"
-        # the bodice takes the tops' components (a shirt dress's collar and placket, a hood, styled sleeves)
-        parts = _top_parts(spec, prompt, "dress", sleeve, False, rng, notes)
         if parts.pop("neckline_v", False) and neckline == "crew":
             common["neckline"] = "v"
+        if off_shoulder:
+            _off_shoulder_neckline(prompt, common, notes)
         _no_components_on_straps(straps, parts, notes)
         # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
@@ -386,11 +403,19 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         sleeve = "long"
     if kind == "polo" and sleeve == "none":
         sleeve = "short"
-    parts = _top_parts(spec, prompt, kind, sleeve, open_front, rng, notes)
+    off_shoulder = _off_shoulder(spec, prompt, kind, sleeve, open_front, rng, notes)
+    if off_shoulder:
+        sleeve, parts = off_shoulder
+    else:
+        parts = _top_parts(spec, prompt, kind, sleeve, open_front, rng, notes)
+    if off_shoulder and kind == "tank top":
+        kind = "t-shirt"  # sleeved now: a short-sleeved top
     if parts.pop("neckline_v", False) and neckline == "crew":
         common["neckline"] = "v"
     straps = "none"
-    if _said(prompt, "halter") and not (sleeve == "none" and kind == "tank top" and not open_front):
+    if off_shoulder:
+        _off_shoulder_neckline(prompt, common, notes)
+    elif _said(prompt, "halter") and not (sleeve == "none" and kind == "tank top" and not open_front):
         notes.append(f"halter: a {kind} keeps its own shoulders (a halter is cut on tank tops, "
                      "sleeveless dresses and dresses)")
     elif _said(prompt, "spaghetti") or _said(prompt, "strapless") or _said(prompt, "halter"):
@@ -410,6 +435,53 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
                          pockets=pockets, notes=tuple(notes), **common, **parts)
 
+
+
+def _off_shoulder(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
+                  notes: list[str]) -> tuple[str, dict] | None:
+    """(sleeve length, parts as ``_top_parts`` gives them) of a top cut off-shoulder, or None where the words do
+    not ask it or the top cannot take it (the caller then cuts the top as usual). Cut on
+    OFF_SHOULDER_KINDS as pullovers without a hood or front closure (those need a neck edge to be sewn to), a
+    collar dropped; a sleeveless one gets short sleeves; each of those said in ``notes``. Negated words ("not
+    off-shoulder") ask nothing."""
+    from pipeline.pattern.unbuilt import plain_match
+
+    if not plain_match(prompt.lower(), _WORDS["off_shoulder"]):
+        return None
+    what = kind.replace("-", " ")
+    if kind not in OFF_SHOULDER_KINDS or open_front:
+        notes.append(f"off-shoulder: a{'n' if what[0] in 'aeiou' else ''} {what} keeps its own neckline and "
+                     "shoulders (an off-shoulder neckline is cut on t-shirts, tops, blouses, sweaters, "
+                     "sweatshirts and dresses: pullovers without a collar, placket or hood)")
+        return None
+    sleeved = "short" if sleeve == "none" else sleeve
+    # the components the words ask, looked at first without their notes (the same seed gives the same ones)
+    trial = _top_parts(spec, prompt, kind, sleeved, open_front, rng, [])
+    if trial["closure"] != "none" or trial["hood"]:
+        taken = "a hood" if trial["hood"] else "a zip" if trial["closure"] == "zip" else "a button placket"
+        notes.append(f"off-shoulder: the {what} keeps its own neckline and shoulders ({taken} needs a neck edge "
+                     "to be sewn to)")
+        return None
+    if sleeve == "none":
+        notes.append(f"off-shoulder: the {what} is sewn with short sleeves (an off-shoulder neckline runs round "
+                     "the upper arms: the sleeves hang from it)")
+    parts = _top_parts(spec, prompt, kind, sleeved, open_front, rng, notes)
+    if parts["collar"] != "none":
+        notes.append(f"collar: an off-shoulder neckline is sewn without the {parts['collar'].replace('_', ' ')} "
+                     "collar (it has no neck edge to sew one to)")
+        parts["collar"] = "none"
+    return sleeved, parts
+
+
+def _off_shoulder_neckline(prompt: str, common: dict, notes: list[str]) -> None:
+    """The design's neckline made ``off_shoulder``; another neckline or a strap the words ask is said in
+    ``notes`` (the off-shoulder loop replaces them)."""
+    if common["neckline"] != "crew":
+        notes.append(f"{common['neckline']}: the neckline is cut off-shoulder")
+    common["neckline"] = "off_shoulder"
+    for word, what in (("halter", "halter"), ("spaghetti", "spaghetti straps"), ("strapless", "strapless")):
+        if _said(prompt, word):
+            notes.append(f"{what}: sewn off-shoulder (the sleeves' neckline round the upper arms holds it up)")
 
 
 def _pouch(spec: GarmentSpec, prompt: str, kind: str, closure: str, open_front: bool, hood: bool) -> bool:

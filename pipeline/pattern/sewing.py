@@ -53,10 +53,14 @@ and the skirt slid to the floor."""
 def interfacing_scale(pattern: Pattern) -> np.ndarray:
     """[panels] stretch stiffness multiple per panel: ``INTERFACED_STRETCH_SCALE`` for waistbands and panels
     placed ``interfaced`` (a halter's strap, pipeline.pattern.library.halter), a ``lined`` panel's own multiple
-    (a halter's front: two layers), else 1."""
-    return np.array([INTERFACED_STRETCH_SCALE if p.placement.params.get("ring") == "band"
-                     or p.placement.params.get("interfaced") else p.placement.params.get("lined", 1.0)
-                     for p in pattern.panels])
+    (a halter's front: two layers) or a ``stretch_scale`` panel's (an off-shoulder neckline's elastic casing,
+    pipeline.pattern.library.offshoulder), else 1."""
+    def scale(params: dict) -> float:
+        if params.get("ring") == "band" or params.get("interfaced"):
+            return INTERFACED_STRETCH_SCALE
+        return params.get("lined", params.get("stretch_scale", 1.0))
+
+    return np.array([scale(p.placement.params) for p in pattern.panels])
 
 
 CREASE_BEND_SCALE = 0.02

@@ -4,8 +4,9 @@ made instead (the project's rule: what cannot be honoured goes into ``notes``, n
 Two kinds of words are checked. The spec's details (pockets, ruffles, belt, ...) count only when the prompt says
 one of the lexicon's own words for them: a detail that comes with a garment word (a sweatshirt's cuffs, a
 cardigan's buttons) is the garment's usual make, not something the user asked for, and a detail the prompt
-refuses ("without pockets") is already gone from the spec. Then words the spec has no detail for (halter where
-it is not cut, kangaroo pocket, wrap, double-breasted, tie-front), matched here, unless negated just before.
+refuses ("without pockets") is already gone from the spec. Then words the spec has no detail for (halter or
+off-shoulder where it is not cut, cold-shoulder, kangaroo pocket, wrap, double-breasted, tie-front), matched here,
+unless negated just before.
 """
 
 from __future__ import annotations
@@ -90,7 +91,20 @@ def _neck(d: GarmentDesign) -> str:
         return "with a hood"
     if d.collar != "none":
         return f"with a {d.collar.replace('_', ' ')} collar, without lapels"
+    if d.neckline == "off_shoulder":
+        return "with an off-shoulder neckline, without lapels"
     return f"with a {d.neckline} neckline, without lapels"
+
+
+OFF_SHOULDER_SEWN = ("an off-shoulder neckline is cut on t-shirts, tops, blouses, sweaters, sweatshirts and dresses: "
+                     "pullovers without a collar, placket or hood")
+
+
+def _off_shoulder_instead(d: GarmentDesign) -> str:
+    """What a garment asked off-shoulder that its design does not cut is sewn with, in words."""
+    if d.category in ("skirt", "trousers", "shorts"):
+        return f"not cut: {_the(d)} sewn from the waist down, with no neckline ({OFF_SHOULDER_SEWN})"
+    return f"{_the(d)} sewn {_neck(d)} and {_shoulders(d)} ({OFF_SHOULDER_SEWN})"
 
 
 def _never(d: GarmentDesign) -> bool:
@@ -101,6 +115,9 @@ FEATURES: tuple[Feature, ...] = (
     Feature("halter", lambda d: d.straps == "halter", lambda d: f"{_the(d)} cut with a {d.neckline} neckline and "
             f"{_shoulders(d)} (a halter is cut on tank tops, sleeveless dresses and dresses)",
             words=r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b"),
+    Feature("off-shoulder", lambda d: d.neckline == "off_shoulder", lambda d: _off_shoulder_instead(d), words=r"\boff[- ](the[- ])?shoulders?\b|\bbardot\b"),
+    Feature("cold-shoulder", _never, lambda d: f"{_the(d)} sewn {_neck(d)}, its shoulders covered (cold-shoulder "
+            "cut-outs are not built; an off-shoulder neckline is)", words=r"\bcold[- ]shoulders?\b"),
     Feature("kangaroo pocket", lambda d: d.pockets == "pouch", lambda d: f"{_the(d)} sewn without it, with "
             f"{_front(d)} ({POUCH_SEWN})", words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),
     Feature("pockets", lambda d: d.pockets != "none", lambda d: f"{_the(d)} sewn without pockets ({POCKETS_SEWN})",

@@ -1,7 +1,7 @@
 """Tops with their components: the bodice and sleeves of pipeline.pattern.library.tops, with a front closure
 (button placket, polo placket, zip, or open), a collar or a hood on the neckline or lapels with a fall collar
 (pipeline.pattern.library.lapels), styled sleeves (puff, bell, raglan) and cuffs, or a strap neckline (spaghetti
-straps, or a halter strap round the neck). pipeline.pattern.library.garments.top_pattern
+straps, or a halter strap round the neck), or the off-shoulder neckline (pipeline.pattern.library.offshoulder). pipeline.pattern.library.garments.top_pattern
 stays the plain top; this is the top the design dresses (a dress's bodice too).
 """
 
@@ -18,6 +18,7 @@ from pipeline.pattern.library.garments import NECK
 from pipeline.pattern.library.halter import halter_cut, halter_top_pattern
 from pipeline.pattern.library.hoods import hood_cut, hood_panels, hood_stitches
 from pipeline.pattern.library.lapels import fall_collar, lapel_cut, lapel_fronts, lapel_panels, lapel_stitches
+from pipeline.pattern.library.offshoulder import off_shoulder_top_pattern, styled_off_shoulder_sleeve
 from pipeline.pattern.library.raglan import raglan_bodice_panel, raglan_sleeves, raglan_stitches
 from pipeline.pattern.library.sleeves import CUFF_HEIGHT_M, cuff_panel, cuff_stitches, styled_sleeve
 from pipeline.pattern.library.straps import strap_cut, strap_top_pattern
@@ -44,6 +45,9 @@ class TopComponents:
     lapels: str = "none"
     """``none`` or a style of pipeline.pattern.library.lapels.LAPEL_STYLES: the fronts turned back above the break
     point, with a fall collar (``collar`` is then ``none``); on an open, buttoned or double-breasted front."""
+    off_shoulder: bool = False
+    """The off-shoulder neckline (pipeline.pattern.library.offshoulder): sleeves in raglan seams under a casing
+    round the chest and upper arms; a pullover front without collar or hood."""
 
     def dressed(self) -> bool:
         """Whether anything here differs from the plain top."""
@@ -55,7 +59,8 @@ def components_of(design) -> TopComponents:
     closure = design.closure if design.closure != "none" else ("open" if design.open_front else "none")
     straps = design.straps if design.straps in ("spaghetti", "halter") else "none"
     return TopComponents(closure=closure, buttons=design.buttons, collar=design.collar, hood=design.hood,
-                         sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps, lapels=design.lapels)
+                         sleeve_style=design.sleeve_style, cuffs=design.cuffs, straps=straps, lapels=design.lapels,
+                         off_shoulder=design.neckline == "off_shoulder")
 
 
 def _sleeves_with_cuffs(sleeve_l: PatternPanel, sleeve_r: PatternPanel, sleeve: SleeveCut, cuffs: bool,
@@ -74,6 +79,11 @@ def _length(p: PatternPanel, label: str) -> float:
 
 def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, parts: TopComponents, body, rng,
                         design: dict | None = None) -> Pattern:
+    if parts.off_shoulder:
+        if sleeve is None or parts.closure != "none" or parts.hood or parts.collar != "none":
+            raise ValueError("off-shoulder: cut on a sleeved pullover front without collar or hood")
+        sleeve = styled_off_shoulder_sleeve(sleeve, parts.sleeve_style, parts.cuffs)
+        return off_shoulder_top_pattern(kind, bodice, sleeve, body, parts.cuffs, design)
     if parts.straps == "halter" and sleeve is None:
         return halter_top_pattern(kind, bodice, halter_cut(body, bodice, rng), design)
     if parts.straps != "none" and sleeve is None:

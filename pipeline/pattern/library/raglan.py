@@ -48,11 +48,11 @@ def raglan_bodice_panel(name: str, cut: BodiceCut, front: bool) -> PatternPanel:
     return panel(name, corners, labels, whole.placement, controls)
 
 
-def _edge_length(p: PatternPanel, label: str) -> float:
+def edge_length_m(p: PatternPanel, label: str) -> float:
     return p.edge_length_m([e.label for e in p.edges].index(label))
 
 
-def _sleeve(name: str, cut: SleeveCut, neck_front_m: float, neck_back_m: float, rise_front_m: float,
+def raglan_sleeve_panel(name: str, cut: SleeveCut, neck_front_m: float, neck_back_m: float, rise_front_m: float,
             rise_back_m: float, limb: str) -> PatternPanel:
     """The left sleeve: cuff at V = 0, underarm at V = length; its -U raglan edge (``raglan_front``) meets the
     front, its +U one (``raglan_back``) the back, and the top between them is the ``neck``."""
@@ -75,14 +75,14 @@ def _sleeve(name: str, cut: SleeveCut, neck_front_m: float, neck_back_m: float, 
     return panel(name, corners, labels, placement, controls)
 
 
-def _rise_for(cut: SleeveCut, target_m: float, front: bool, neck_front_m: float, neck_back_m: float) -> float:
+def rise_for(cut: SleeveCut, target_m: float, front: bool, neck_front_m: float, neck_back_m: float) -> float:
     """The height above the underarm of one raglan edge's top corner that makes that edge ``target_m`` long (each
     edge's shape depends on its own two corners only)."""
     lo, hi = 0.02, 0.6
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        trial = _sleeve("trial", cut, neck_front_m, neck_back_m, mid, mid, "arm_l")
-        if _edge_length(trial, "raglan_front" if front else "raglan_back") < target_m:
+        trial = raglan_sleeve_panel("trial", cut, neck_front_m, neck_back_m, mid, mid, "arm_l")
+        if edge_length_m(trial, "raglan_front" if front else "raglan_back") < target_m:
             lo = mid
         else:
             hi = mid
@@ -93,11 +93,11 @@ def raglan_sleeves(cut: SleeveCut, bodice: BodiceCut, front: PatternPanel,
                    back: PatternPanel) -> tuple[PatternPanel, PatternPanel]:
     """(left, right) sleeves fitted to the raglan bodice's seams: each raglan edge the length of the seam it is
     sewn to, the top as wide as the neckline the bodice gave up to it (so the neck opening keeps its length)."""
-    neck_front = _edge_length(bodice_panel("f", bodice, True), "neck_p") - _edge_length(front, "neck_p")
-    neck_back = _edge_length(bodice_panel("b", bodice, False), "neck_p") - _edge_length(back, "neck_p")
-    rise_f = _rise_for(cut, _edge_length(front, "raglan_p"), True, neck_front, neck_back)
-    rise_b = _rise_for(cut, _edge_length(back, "raglan_m"), False, neck_front, neck_back)
-    left = _sleeve("sleeve_l", cut, neck_front, neck_back, rise_f, rise_b, "arm_l")
+    neck_front = edge_length_m(bodice_panel("f", bodice, True), "neck_p") - edge_length_m(front, "neck_p")
+    neck_back = edge_length_m(bodice_panel("b", bodice, False), "neck_p") - edge_length_m(back, "neck_p")
+    rise_f = rise_for(cut, edge_length_m(front, "raglan_p"), True, neck_front, neck_back)
+    rise_b = rise_for(cut, edge_length_m(back, "raglan_m"), False, neck_front, neck_back)
+    left = raglan_sleeve_panel("sleeve_l", cut, neck_front, neck_back, rise_f, rise_b, "arm_l")
     right = mirrored(left, "sleeve_r")
     right = replace(right, placement=Placement("limb", dict(left.placement.params, limb="arm_r")))
     return left, right
