@@ -1,8 +1,9 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
-(the words an audit found dropped silently: halter where it is not cut, kangaroo pocket, ruffles, wrap dress,
-double-breasted, a pocket on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests,
-a pocket on a shirt's chest, a kangaroo pocket on a hoodie or sweatshirt and a halter on tank tops and dresses, now
-are), or refused by the prompt, makes no note."""
+(the words an audit found dropped silently: halter or off-shoulder where it is not cut, cold-shoulder, kangaroo
+pocket, ruffles, wrap dress, double-breasted, a pocket on a shirt, tie-front); a feature that is sewn
+(double-breasted jackets, coats and vests, a pocket on a shirt's chest, a kangaroo pocket on a hoodie or sweatshirt,
+a halter on tank tops and dresses and an off-shoulder neckline on pullover tops and dresses, now are), or refused
+by the prompt ("not off-shoulder"), makes no note."""
 
 from __future__ import annotations
 
@@ -22,6 +23,13 @@ DROPPED = {
     "a white t-shirt with a halter neck": ("halter", "a t-shirt keeps its own shoulders"),
     "a black halter jumpsuit": ("halter", "jumpsuit is cut with a crew neckline and shoulder straps"),
     "a blue halter dress with long sleeves": ("halter", "dress is sewn sleeveless, without the long sleeves"),
+    "an off-shoulder white shirt": ("off-shoulder", "a shirt keeps its own neckline and shoulders"),
+    "a navy off-the-shoulder hoodie": ("off-shoulder", "a hoodie keeps its own neckline"),
+    "a long off-shoulder wool coat": ("off-shoulder", "a coat keeps its own neckline"),
+    "a black off-shoulder jumpsuit": ("off-shoulder", "jumpsuit is sewn with a crew neckline"),
+    "a denim off-shoulder skirt": ("off-shoulder", "not cut: the a-line skirt is sewn from the waist down"),
+    "an off-shoulder tank top": ("off-shoulder", "tank top is sewn with short sleeves"),
+    "a white cold-shoulder t-shirt": ("cold-shoulder", "t-shirt is sewn with a crew neckline"),
     "a cropped hoodie with a kangaroo pocket": ("kangaroo pocket", "hoodie is sewn without it, with a closed pullover"),
     "a red dress with a pouch pocket": ("kangaroo pocket", "dress is sewn without it"),
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
@@ -60,6 +68,8 @@ def test_the_notes_reach_spec_json(tmp_path):
     "a white shirt with a chest pocket", "a blue t-shirt with a pocket", "a grey hoodie with a kangaroo pocket",
     "a black sweatshirt with a pouch pocket", "a hoodie with pockets",
     "a black halter top", "a red halter-neck dress", "a white halter-neck sundress", "a green halterneck top",
+    "a white off-shoulder blouse", "a black off-the-shoulder dress", "a grey off shoulder sweater",
+    "a red bardot top", "a white blouse, not off-shoulder",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)

@@ -299,6 +299,27 @@ def test_pygarment_reads_back_a_halter(tmp_path, reference_body):
         _reads_back(pattern, tmp_path / f"halter_{i}_specification.json", prompt)
 
 
+def test_pygarment_reads_back_an_off_shoulder_neckline(tmp_path, reference_body):
+    """An off-shoulder blouse's and dress's patterns (raglan seams, no shoulder seam, the casing a closed band
+    round the neckline with the panels' edges gathered onto it) load in pygarment as the kinds' do; the casing's
+    placement (its stretch stiffness) and its stitches' gathers come back in the GarmentDreamer extension."""
+    from pipeline.parse.parser import parse_prompt
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import design_from_spec
+
+    for i, prompt in enumerate(("a white off-shoulder blouse", "a black off-the-shoulder dress")):
+        spec = parse_prompt(prompt)
+        pattern = cut_pattern(design_from_spec(spec, 0), spec, reference_body, 0)
+        assert pattern.design["neckline"] == "off_shoulder" and "casing" in {p.name for p in pattern.panels}
+        path = tmp_path / f"off_shoulder_{i}_specification.json"
+        _reads_back(pattern, path, prompt)
+        extension = json.loads(path.read_text(encoding="utf-8"))["garmentdreamer"]
+        assert extension["placements"]["casing"]["params"]["stretch_scale"] > 10.0, prompt
+        gathers = [g for s, g in zip(pattern.stitches, extension["stitch_gather"]) if s.a.panel == "casing"
+                   and s.b.panel != "casing"]
+        assert len(gathers) == 6 and all(1.05 < g < 1.3 for g in gathers), (prompt, gathers)
+
+
 def _reads_back(pattern, path, kind: str) -> None:
     """``pattern`` written as the template stage writes it loads in pygarment with its panels, stitches, corners
     and edges, no panel's outline crossing itself."""

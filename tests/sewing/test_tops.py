@@ -6,7 +6,8 @@ tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a
 of buttons, a t-shirt's chest pocket, a hoodie's kangaroo pocket across the belly, the lapels of a blazer and of
 the double-breasted coat turned back over the chest with a fall collar lying over the shoulders, meeting at the
 notch, a halter top's and a halter dress's strap round the back of the neck carrying the front, shoulders bare and
-the back cut low). Styles that need no sewing to show
+the back cut low, an off-shoulder blouse's and dress's neckline round the upper arms under bare shoulders, held up by
+its casing). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import json
@@ -41,6 +42,8 @@ PROMPTS = {
     "kangaroo": "a grey hoodie with a kangaroo pocket",
     "halter top": "a red halter top",
     "halter dress": "a black halter dress",
+    "off-shoulder blouse": "a white off-shoulder blouse",
+    "off-shoulder dress": "a black off-the-shoulder dress",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -54,10 +57,12 @@ OPENINGS = {
     "kangaroo": ["arm_l", "arm_r", "hem", "hood", "pocket_pouch_l", "pocket_pouch_r"],
     # a halter's strap is sewn to the front's top edge at both ends: the armholes and the low back's top are one loop
     "halter top": ["armholes", "hem", "neck"], "halter dress": ["armholes", "hem", "neck"],
+    # the casing's top is the neck; the panels' top edges are sewn to it
+    "off-shoulder blouse": ["arm_l", "arm_r", "hem", "neck"], "off-shoulder dress": ["arm_l", "arm_r", "hem", "neck"],
 }
 KINDS = {"kangaroo": "hoodie", "raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
          "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket", "halter top": "tank top",
-         "halter dress": "sleeveless dress"}
+         "halter dress": "sleeveless dress", "off-shoulder blouse": "blouse", "off-shoulder dress": "dress"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -395,6 +400,68 @@ def test_a_halter_hangs_from_the_neck_on_its_strap(kind, sewn, body):
     assert {"front", "back", "strap_l", "strap_r"} <= panels_of["armholes"]
 
 
+def _over_the_shoulders(body, v: np.ndarray, below_m: float = 0.03) -> int:
+    """How many of the points ``v`` lie over the top of the shoulder line, from beside the neck to 3.5 cm inside
+    the shoulder point (|x| 0.08-0.20 m on the reference body), less than ``below_m`` under its height there."""
+    from pipeline.pattern.fit import shoulder_top_profile
+
+    ax = np.abs(v[:, 0])
+    near = (ax > 0.08) & (ax < 0.5 * body.measurements.shoulder_width_m - 0.035)
+    return int(np.sum(v[near, 1] > shoulder_top_profile(body, ax[near]) - below_m))
+
+
+OFF_SHOULDER_SAG_M = 0.065
+"""How far the front's and the back's top edges may settle under their cut at the centre (seed 0: blouse 31/47 mm,
+dress 39/57 mm; the casing at the waistband's x10 instead of x40: dress 62/74 mm, and of the fabric's own stiffness
+further still; the plain raglan sweatshirt's neckline: 26/20 mm)."""
+
+
+def _neck_edge_sag_m(t, panel: str) -> float:
+    """Cut height minus settled height of a torso panel's neck edges, averaged within 4 cm of the centre (pattern V
+    is world height on a torso panel)."""
+    i = t.pattern.panel_index(panel)
+    mesh = t.sewn.meshes[i]
+    local = np.unique(np.concatenate([mesh.edge_vertices[k] for k, e in enumerate(t.pattern.panels[i].edges)
+                                      if e.label.startswith("neck")]))
+    uv = mesh.uv_m[local]
+    centre = np.abs(uv[:, 0]) < 0.04
+    return float(uv[centre, 1].mean() - t.sewn.garment.vertices_m[_welded(t, panel, local[centre]), 1].mean())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["off-shoulder blouse", "off-shoulder dress"])
+def test_an_off_shoulder_neckline_runs_round_the_upper_arms_under_bare_shoulders(kind, sewn, body):
+    """The shoulders are bare (the plain blouse covers them), the neckline (the casing's loop) runs across the
+    front above the bust, round each upper arm under the shoulder point and across the back, and it is held
+    there: the panels' top edges settle within OFF_SHOULDER_SAG_M of their cut and the stiff casing keeps its
+    length."""
+    _, t = sewn[kind]
+    assert t.metrics["design"]["neckline"] == "off_shoulder"
+    g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
+    v, h = g.vertices_m, body.measurements.heights_m
+    # seed 0: none of the off-shoulder garments' vertices, 156 of the plain blouse's (2 cm: 128)
+    assert _over_the_shoulders(body, v) == 0
+    assert _over_the_shoulders(body, sewn["blouse"][1].sewn.garment.vertices_m) > 50
+    neck = next(o for o in t.openings if o.label == "neck")
+    assert {names[i] for i in g.panel_id[neck.loop]} == {"casing"}, "the casing's top is the neckline"
+    base = v[_edge_ids(t, "casing", "join")]
+    for side in (1.0, -1.0):
+        over_arm = base[side * base[:, 0] > 0.2]
+        # round the upper arm, out past the armpit, under the shoulder point's height (1.29 m; seed 0 up to 1.28 m)
+        assert len(over_arm) >= 5 and side * over_arm[:, 0].max() > body.landmarks["armpit_l"][0] + 0.06, side
+        assert over_arm[:, 1].max() < h["shoulder"] - 0.005, (side, over_arm[:, 1].max())
+    front_top = base[(np.abs(base[:, 0]) < 0.04) & (base[:, 2] > body.landmarks["chest"][2])]
+    assert len(front_top) and front_top[:, 1].min() > h["chest"], "the front's top stays above the bust"
+    for panel in ("front", "back"):
+        assert _neck_edge_sag_m(t, panel) < OFF_SHOULDER_SAG_M, (panel, _neck_edge_sag_m(t, panel))
+    casing = t.pattern.panel("casing")
+    cut_m = casing.edge_length_m([e.label for e in casing.edges].index("neck"))
+    assert cut_m < neck.perimeter_m < 1.03 * cut_m, (cut_m, neck.perimeter_m)
+    # no shoulder seam: the front and the back share only their side seams, below the armpits
+    shared = np.array(sorted(_welded_ids(t, "front") & _welded_ids(t, "back")))
+    assert len(shared) and v[shared, 1].max() < h["armpit"]
+
+
 @pytest.mark.slow
 def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
     _, t = sewn["shirt dress"]
@@ -411,7 +478,8 @@ def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
     "a grey raglan sweatshirt", "a black turtleneck sweater", "a white silk camisole", "a blue shirt dress",
     "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",
     "a grey hooded dress", "a white dress with puff sleeves and a peter pan collar", "a red shirt dress with pleats",
-    "a red halter top", "a black halter dress",
+    "a red halter top", "a black halter dress", "a white off-shoulder blouse", "a black off-the-shoulder dress",
+    "a grey off-shoulder sweater with puff sleeves",
 ])
 def test_the_new_components_cut_seams_of_matching_length(prompt, body):
     from pipeline.pattern.mesh import mesh_pattern
@@ -482,6 +550,56 @@ def test_the_words_cut_a_halter_on_tank_tops_and_dresses(body):
     tee, tee_pattern = _cut("a white t-shirt with a halter neck", body)
     assert tee.straps == "none" and any(n.startswith("halter: a t-shirt keeps") for n in tee.notes)
     assert "strap_l" not in {p.name for p in tee_pattern.panels}
+
+
+def test_the_words_cut_an_off_shoulder_neckline_on_pullover_tops_and_dresses(body):
+    for prompt, kind, sleeve in (("a white off-shoulder blouse", "blouse", "short"),
+                                 ("a black off-the-shoulder dress", "dress", "short"),
+                                 ("a grey off shoulder sweater", "sweatshirt", "long"),
+                                 ("a red bardot top", "t-shirt", "short")):
+        design, pattern = _cut(prompt, body)
+        assert (design.kind, design.neckline, design.sleeve) == (kind, "off_shoulder", sleeve), prompt
+        assert not [n for n in design.notes if n.startswith("off-shoulder")], design.notes
+        front, sleeve_l = pattern.panel("front"), pattern.panel("sleeve_l")
+        labels = {e.label for e in front.edges}
+        assert {"raglan_p", "raglan_m"} <= labels and not labels & {"shoulder_p", "shoulder_m"}, prompt
+        # cut straight across 3.5 cm above the armpit, below the shoulder points
+        top = front.corners_m[:, 1].max()
+        assert body.measurements.heights_m["armpit"] < top < body.measurements.heights_m["shoulder"] - 0.02
+        assert sleeve_l.corners_m[:, 1].max() < sleeve_l.placement.params["axis_v_m"] - 0.05, "cut below the joint"
+        # the casing: a closed band shorter than the path it is laid on, the panels' edges gathered onto it
+        casing = pattern.panel("casing")
+        joins = [s for s in pattern.stitches if s.a.panel == "casing" and s.b.panel != "casing"]
+        assert {s.b.panel for s in joins} == {"front", "back", "sleeve_l", "sleeve_r"} and len(joins) == 6
+        assert all(s.gather > 1.05 for s in joins), prompt
+        assert any(s.a.panel == s.b.panel == "casing" for s in pattern.stitches), "its ends are sewn"
+        from pipeline.body.sections import section_components, tape_length_m
+        from pipeline.pattern.library.offshoulder import neckline_path_m
+
+        # one section round the chest and both upper arms at the edge's height (1.106 m on the reference body)
+        (section,) = section_components(body.vertices, body.faces, float(top))
+        girth = tape_length_m(section)
+        top_m = casing.edge_length_m([e.label for e in casing.edges].index("neck"))
+        assert girth < top_m < 0.97 * neckline_path_m(girth), (prompt, girth, top_m)
+    puffed, puffed_pattern = _cut("a white off-shoulder blouse with puff sleeves", body)
+    _, plain_pattern = _cut("a white off-shoulder blouse", body)
+    width = lambda p: float(np.ptp(p.panel("sleeve_l").corners_m[:, 0]))  # noqa: E731
+    assert puffed.sleeve_style == "puff" and width(puffed_pattern) > 1.2 * width(plain_pattern)
+    tank, _ = _cut("an off-shoulder tank top", body)
+    assert (tank.kind, tank.sleeve, tank.neckline) == ("t-shirt", "short", "off_shoulder")
+    assert any(n.startswith("off-shoulder: the tank top is sewn with short sleeves") for n in tank.notes)
+    collared, collared_pattern = _cut("an off-shoulder blouse with a peter pan collar", body)
+    assert collared.neckline == "off_shoulder" and collared.collar == "none"
+    assert any(n.startswith("collar: an off-shoulder neckline") for n in collared.notes)
+    assert "collar" not in {p.name for p in collared_pattern.panels}
+    for prompt, kind in (("an off-shoulder white shirt", "shirt"), ("a navy off-shoulder hoodie", "hoodie"),
+                         ("a long off-shoulder wool coat", "coat"), ("an off-shoulder shirt dress", "dress")):
+        design, pattern = _cut(prompt, body)
+        assert design.kind == kind and design.neckline != "off_shoulder", prompt
+        assert any(n.startswith("off-shoulder:") for n in design.notes), (prompt, design.notes)
+        assert "casing" not in {p.name for p in pattern.panels}
+    refused, _ = _cut("a white blouse, not off-shoulder", body)
+    assert refused.neckline == "crew" and not [n for n in refused.notes if "off-shoulder" in n]
 
 
 def test_the_guide_paints_the_coats_buttons_where_its_pattern_sews_them(sewn, tmp_path):
