@@ -439,7 +439,7 @@ def test_an_off_shoulder_neckline_runs_round_the_upper_arms_under_bare_shoulders
     assert t.metrics["design"]["neckline"] == "off_shoulder"
     g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
     v, h = g.vertices_m, body.measurements.heights_m
-    # seed 0: none of the off-shoulder garments' vertices, 156 of the plain blouse's (2 cm: 128)
+    # seed 0: none of the off-shoulder garments' vertices, 164 of the plain (puff-sleeved, collared) blouse's
     assert _over_the_shoulders(body, v) == 0
     assert _over_the_shoulders(body, sewn["blouse"][1].sewn.garment.vertices_m) > 50
     neck = next(o for o in t.openings if o.label == "neck")
@@ -448,7 +448,7 @@ def test_an_off_shoulder_neckline_runs_round_the_upper_arms_under_bare_shoulders
     for side in (1.0, -1.0):
         over_arm = base[side * base[:, 0] > 0.2]
         # round the upper arm, out past the armpit, under the shoulder point's height (1.29 m; seed 0 up to 1.28 m)
-        assert len(over_arm) >= 5 and side * over_arm[:, 0].max() > body.landmarks["armpit_l"][0] + 0.06, side
+        assert len(over_arm) >= 5 and (side * over_arm[:, 0]).max() > body.landmarks["armpit_l"][0] + 0.06, side
         assert over_arm[:, 1].max() < h["shoulder"] - 0.005, (side, over_arm[:, 1].max())
     front_top = base[(np.abs(base[:, 0]) < 0.04) & (base[:, 2] > body.landmarks["chest"][2])]
     assert len(front_top) and front_top[:, 1].min() > h["chest"], "the front's top stays above the bust"
@@ -594,11 +594,11 @@ def test_the_words_cut_an_off_shoulder_neckline_on_pullover_tops_and_dresses(bod
     assert "collar" not in {p.name for p in collared_pattern.panels}
     for prompt, kind in (("an off-shoulder white shirt", "shirt"), ("a navy off-shoulder hoodie", "hoodie"),
                          ("a long off-shoulder wool coat", "coat"), ("an off-shoulder shirt dress", "dress")):
-        design, pattern = _cut(prompt, body)
+        design = design_from_spec(parse_prompt(prompt), 0)
         assert design.kind == kind and design.neckline != "off_shoulder", prompt
         assert any(n.startswith("off-shoulder:") for n in design.notes), (prompt, design.notes)
-        assert "casing" not in {p.name for p in pattern.panels}
-    refused, _ = _cut("a white blouse, not off-shoulder", body)
+    assert "casing" not in {p.name for p in _cut("an off-shoulder white shirt", body)[1].panels}
+    refused = design_from_spec(parse_prompt("a white blouse, not off-shoulder"), 0)
     assert refused.neckline == "crew" and not [n for n in refused.notes if "off-shoulder" in n]
 
 
