@@ -169,7 +169,7 @@ class GarmentDesign:
     neckline: str = "crew"
     """``crew``, ``v``, ``scoop``, ``square``, ``boat`` (the bodice's neck curve), or ``off_shoulder``: one loop
     across the chest above the bust, round the upper arms below the shoulder points and across the back, sleeves
-    in raglan seams under an interfaced casing cut shorter than the body's girth there
+    in raglan seams under a stiffened casing cut shorter than the path round the chest and arms
     (pipeline.pattern.library.offshoulder; on OFF_SHOULDER_KINDS, pullovers without collar or hood)."""
     open_front: bool = False
     skirt: str = "a_line"

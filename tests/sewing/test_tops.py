@@ -24,7 +24,7 @@ from pipeline.presets import get_preset
 from pipeline.template.checks import template_metrics
 from pipeline.template.sewn import sew_template
 
-from .panels import distance_to_panel_m
+from .panels import distance_to_panel_m, neck_edge_sag_m, over_the_shoulders
 
 PROMPTS = {
     "shirt": KIND_EXAMPLES["shirt"],
@@ -400,32 +400,10 @@ def test_a_halter_hangs_from_the_neck_on_its_strap(kind, sewn, body):
     assert {"front", "back", "strap_l", "strap_r"} <= panels_of["armholes"]
 
 
-def _over_the_shoulders(body, v: np.ndarray, below_m: float = 0.03) -> int:
-    """How many of the points ``v`` lie over the top of the shoulder line, from beside the neck to 3.5 cm inside
-    the shoulder point (|x| 0.08-0.20 m on the reference body), less than ``below_m`` under its height there."""
-    from pipeline.pattern.fit import shoulder_top_profile
-
-    ax = np.abs(v[:, 0])
-    near = (ax > 0.08) & (ax < 0.5 * body.measurements.shoulder_width_m - 0.035)
-    return int(np.sum(v[near, 1] > shoulder_top_profile(body, ax[near]) - below_m))
-
-
 OFF_SHOULDER_SAG_M = 0.065
 """How far the front's and the back's top edges may settle under their cut at the centre (seed 0: blouse 31/47 mm,
 dress 39/57 mm; the casing at the waistband's x10 instead of x40: dress 62/74 mm, and of the fabric's own stiffness
 further still; the plain raglan sweatshirt's neckline: 26/20 mm)."""
-
-
-def _neck_edge_sag_m(t, panel: str) -> float:
-    """Cut height minus settled height of a torso panel's neck edges, averaged within 4 cm of the centre (pattern V
-    is world height on a torso panel)."""
-    i = t.pattern.panel_index(panel)
-    mesh = t.sewn.meshes[i]
-    local = np.unique(np.concatenate([mesh.edge_vertices[k] for k, e in enumerate(t.pattern.panels[i].edges)
-                                      if e.label.startswith("neck")]))
-    uv = mesh.uv_m[local]
-    centre = np.abs(uv[:, 0]) < 0.04
-    return float(uv[centre, 1].mean() - t.sewn.garment.vertices_m[_welded(t, panel, local[centre]), 1].mean())
 
 
 @pytest.mark.slow
@@ -440,8 +418,8 @@ def test_an_off_shoulder_neckline_runs_round_the_upper_arms_under_bare_shoulders
     g, names = t.sewn.garment, [p.name for p in t.pattern.panels]
     v, h = g.vertices_m, body.measurements.heights_m
     # seed 0: none of the off-shoulder garments' vertices, 164 of the plain (puff-sleeved, collared) blouse's
-    assert _over_the_shoulders(body, v) == 0
-    assert _over_the_shoulders(body, sewn["blouse"][1].sewn.garment.vertices_m) > 50
+    assert over_the_shoulders(body, v) == 0
+    assert over_the_shoulders(body, sewn["blouse"][1].sewn.garment.vertices_m) > 50
     neck = next(o for o in t.openings if o.label == "neck")
     assert {names[i] for i in g.panel_id[neck.loop]} == {"casing"}, "the casing's top is the neckline"
     base = v[_edge_ids(t, "casing", "join")]
@@ -453,7 +431,7 @@ def test_an_off_shoulder_neckline_runs_round_the_upper_arms_under_bare_shoulders
     front_top = base[(np.abs(base[:, 0]) < 0.04) & (base[:, 2] > body.landmarks["chest"][2])]
     assert len(front_top) and front_top[:, 1].min() > h["chest"], "the front's top stays above the bust"
     for panel in ("front", "back"):
-        assert _neck_edge_sag_m(t, panel) < OFF_SHOULDER_SAG_M, (panel, _neck_edge_sag_m(t, panel))
+        assert neck_edge_sag_m(t, panel) < OFF_SHOULDER_SAG_M, (panel, neck_edge_sag_m(t, panel))
     casing = t.pattern.panel("casing")
     cut_m = casing.edge_length_m([e.label for e in casing.edges].index("neck"))
     assert cut_m < neck.perimeter_m < 1.03 * cut_m, (cut_m, neck.perimeter_m)
@@ -479,7 +457,7 @@ def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
     "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",
     "a grey hooded dress", "a white dress with puff sleeves and a peter pan collar", "a red shirt dress with pleats",
     "a red halter top", "a black halter dress", "a white off-shoulder blouse", "a black off-the-shoulder dress",
-    "a grey off-shoulder sweater with puff sleeves",
+    "a grey off-shoulder sweater with puff sleeves", "a grey off-shoulder sweater with cuffs",
 ])
 def test_the_new_components_cut_seams_of_matching_length(prompt, body):
     from pipeline.pattern.mesh import mesh_pattern
