@@ -562,7 +562,10 @@ def test_the_words_cut_an_off_shoulder_neckline_on_pullover_tops_and_dresses(bod
     puffed, puffed_pattern = _cut("a white off-shoulder blouse with puff sleeves", body)
     _, plain_pattern = _cut("a white off-shoulder blouse", body)
     width = lambda p: float(np.ptp(p.panel("sleeve_l").corners_m[:, 0]))  # noqa: E731
+    top = lambda p: p.panel("sleeve_l").edge_length_m([e.label for e in p.panel("sleeve_l").edges].index("neck"))  # noqa: E731
+    # wider at the underarm and at the top, the fullness gathered into the casing (seed 0: top 0.349 vs 0.268 m)
     assert puffed.sleeve_style == "puff" and width(puffed_pattern) > 1.2 * width(plain_pattern)
+    assert top(puffed_pattern) > 1.2 * top(plain_pattern)
     tank, _ = _cut("an off-shoulder tank top", body)
     assert (tank.kind, tank.sleeve, tank.neckline) == ("t-shirt", "short", "off_shoulder")
     assert any(n.startswith("off-shoulder: the tank top is sewn with short sleeves") for n in tank.notes)

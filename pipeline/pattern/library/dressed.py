@@ -82,8 +82,8 @@ def dressed_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut | None, 
     if parts.off_shoulder:
         if sleeve is None or parts.closure != "none" or parts.hood or parts.collar != "none":
             raise ValueError("off-shoulder: cut on a sleeved pullover front without collar or hood")
-        sleeve = styled_off_shoulder_sleeve(sleeve, parts.sleeve_style, parts.cuffs)
-        return off_shoulder_top_pattern(kind, bodice, sleeve, body, parts.cuffs, design)
+        sleeve, top_scale = styled_off_shoulder_sleeve(sleeve, parts.sleeve_style, parts.cuffs)
+        return off_shoulder_top_pattern(kind, bodice, sleeve, body, parts.cuffs, top_scale, design)
     if parts.straps == "halter" and sleeve is None:
         return halter_top_pattern(kind, bodice, halter_cut(body, bodice, rng), design)
     if parts.straps != "none" and sleeve is None:

@@ -175,11 +175,13 @@ def casing_stitches(casing: PatternPanel, neck_loop: list[tuple[PatternPanel, st
 
 
 def off_shoulder_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut, body, cuffs: bool = False,
-                             design: dict | None = None) -> Pattern:
+                             sleeve_top_scale: float = 1.0, design: dict | None = None) -> Pattern:
     """An off-shoulder top (or a dress's bodice): front, back, two sleeves in raglan seams, and the casing round
-    the neckline they make, and cuff bands when ``cuffs``. Openings: the casing's top (``neck``), the sleeves'
-    (or cuffs') ends, the hem."""
+    the neckline they make, and cuff bands when ``cuffs``; the sleeves' tops ``sleeve_top_scale`` x what the
+    neckline's length gives them (a puff sleeve's fullness, gathered into the casing). Openings: the casing's top
+    (``neck``), the sleeves' (or cuffs') ends, the hem."""
     cut = off_shoulder_cut(body, bodice, sleeve)
+    cut = replace(cut, sleeve_top_m=cut.sleeve_top_m * sleeve_top_scale)
     front = off_shoulder_bodice_panel("front", bodice, cut, True)
     back = off_shoulder_bodice_panel("back", bodice, cut, False)
     sleeve_l, sleeve_r = off_shoulder_sleeves(sleeve, cut, front, back)
@@ -199,16 +201,17 @@ def off_shoulder_top_pattern(kind: str, bodice: BodiceCut, sleeve: SleeveCut, bo
     return Pattern(kind, (*panels, casing), tuple(stitches), dict(design or {}))
 
 
-def styled_off_shoulder_sleeve(sleeve: SleeveCut, style: str, cuffs: bool) -> SleeveCut:
-    """The sleeve cut for ``style`` (``puff``: wider by the set-in puff's factor, its top gathered into the
-    casing with the rest of the neckline; ``bell``: the hem flared as a set-in bell's; ``set_in`` and
-    ``raglan`` as cut), shortened by the cuff band when it has one."""
+def styled_off_shoulder_sleeve(sleeve: SleeveCut, style: str, cuffs: bool) -> tuple[SleeveCut, float]:
+    """The sleeve cut for ``style`` and the scale of its top (``puff``: wider at the underarm and the top by the
+    set-in puff's factor, the top gathered into the casing with the rest of the neckline; ``bell``: the hem flared
+    as a set-in bell's; ``set_in`` and ``raglan`` as cut), shortened by the cuff band when it has one."""
     from pipeline.pattern.library.sleeves import BELL_FLARE, CUFF_HEIGHT_M, PUFF_BICEP
 
+    top_scale = 1.0
     if style == "puff":
-        sleeve = replace(sleeve, bicep_m=sleeve.bicep_m * PUFF_BICEP)
+        sleeve, top_scale = replace(sleeve, bicep_m=sleeve.bicep_m * PUFF_BICEP), PUFF_BICEP
     elif style == "bell":
         sleeve = replace(sleeve, cuff_m=max(sleeve.cuff_m, sleeve.bicep_m) * BELL_FLARE)
     if cuffs:
         sleeve = replace(sleeve, length_m=max(sleeve.length_m - CUFF_HEIGHT_M, 0.04))
-    return sleeve
+    return sleeve, top_scale
