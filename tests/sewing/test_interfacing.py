@@ -38,6 +38,18 @@ def test_only_the_waistbands_are_interfaced(body):
     assert all(v == 1.0 for name, v in scale.items() if not name.startswith("band_")), scale
 
 
+def test_an_off_shoulder_casing_is_stiffened_alone(body):
+    """The off-shoulder neckline's casing (an elastic in a turned band) takes its own stretch multiple; the
+    bodice and sleeves keep the fabric's."""
+    from pipeline.pattern.library.offshoulder import CASING_STRETCH_SCALE
+
+    spec = parse_prompt("a white off-shoulder blouse")
+    pattern = cut_pattern(design_from_spec(spec, 0), spec, body, 0)
+    scale = dict(zip((p.name for p in pattern.panels), interfacing_scale(pattern)))
+    assert scale.pop("casing") == CASING_STRETCH_SCALE > INTERFACED_STRETCH_SCALE
+    assert set(scale) == {"front", "back", "sleeve_l", "sleeve_r"} and set(scale.values()) == {1.0}, scale
+
+
 @pytest.mark.slow
 def test_a_tiered_maxi_stays_on_the_waist(body):
     # seed 1: the fullest tiers (gather 1.46) and the lowest hem; with the fabric's own stretch in the band the
