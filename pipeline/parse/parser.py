@@ -79,7 +79,7 @@ def read_prompt(prompt: str) -> Reading:
     material = _material(category, garment_word, explicit["material"], found)
     details = tuple(d for d in dict.fromkeys((*garment_word.details, *explicit["detail"])) if d not in refused_details)
     colors, color_given = _colors(found, garment_word, material, pattern, notes)
-    ignored = [w for w in leftover if w not in lx.STOPWORDS]
+    ignored = [w for w in _without_phrases(leftover, lx.DESIGN_PHRASES) if w not in lx.STOPWORDS]
     if ignored and source == "lexicon":
         notes.append(f"ignored: {' '.join(ignored)}")
 
@@ -97,6 +97,20 @@ def read_prompt(prompt: str) -> Reading:
         notes=tuple(notes),
     )
     return Reading(spec=spec, category_source=source, similarity=similarity)
+
+
+def _without_phrases(words: list[str], phrases: Sequence[str]) -> list[str]:
+    """``words`` with every run of consecutive words that spells one of ``phrases`` taken out."""
+    split = [p.split() for p in phrases]
+    out, i = [], 0
+    while i < len(words):
+        hit = next((len(p) for p in split if words[i : i + len(p)] == p), 0)
+        if hit:
+            i += hit
+            continue
+        out.append(words[i])
+        i += 1
+    return out
 
 
 def scan(tokens: Sequence[str]) -> tuple[list[Found], list[str]]:

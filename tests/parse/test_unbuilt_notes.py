@@ -53,6 +53,17 @@ def test_a_feature_the_sewing_does_not_build_is_noted_with_what_was_made(prompt)
     assert len(notes) == 1 and instead in notes[0], design_from_spec(parse_prompt(prompt), 0).notes
 
 
+def test_the_off_shoulder_words_are_read_not_ignored():
+    """The parser leaves the off-shoulder words to the design (no spec field takes them): they are not reported as
+    ignored where the design cuts the neckline; a word beside them still is."""
+    for prompt in ("a white off-shoulder blouse", "a black off-the-shoulder dress", "a red bardot top",
+                   "a grey off shoulders sweater"):
+        spec = parse_prompt(prompt)
+        assert not [n for n in spec.notes if n.startswith("ignored")], (prompt, spec.notes)
+        assert design_from_spec(spec, 0).neckline == "off_shoulder", prompt
+    assert "ignored: shimmery" in parse_prompt("a shimmery off-shoulder blouse").notes
+
+
 def test_the_notes_reach_spec_json(tmp_path):
     run_parse(StageContext(tmp_path, JobParams(prompt="a cropped hoodie with a kangaroo pocket and ruffles"), "parse"))
     notes = json.loads((tmp_path / "spec.json").read_text(encoding="utf-8"))["notes"]
