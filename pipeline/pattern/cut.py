@@ -79,7 +79,17 @@ def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pa
 
             panels, stitches = pouch_front(pattern.panels, pattern.stitches, bodice.hem_y_m)
             pattern = replace(pattern, panels=panels, stitches=stitches)
+    if design.belt:
+        pattern = _belted(pattern, body, rng)
     return replace(pattern, design=design.to_dict(), measurements=measurements_used(body))
+
+
+def _belted(pattern: Pattern, body, rng: SeedVariation) -> Pattern:
+    """The garment with its belt at the body's natural waist (pipeline.pattern.library.belt)."""
+    from pipeline.pattern.library.belt import BELT_WIDTH_M, belted
+
+    width = rng.uniform("belt_width", *BELT_WIDTH_M)
+    return belted(pattern, body, float(body.measurements.heights_m["waist"]), float(width))
 
 
 def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, hem_y_m: float | None) -> BodiceCut:

@@ -80,6 +80,10 @@ DOUBLE_BREASTED_KINDS = ("jacket", "coat", "vest")
 """Kinds sewn double-breasted when the words say so (others say in notes that they are not)."""
 CHEST_POCKET_KINDS = ("shirt", "t-shirt", "long-sleeve shirt", "polo")
 """Kinds that take a chest pocket when the words ask for pockets (others say in notes that they are sewn without)."""
+BELT_KINDS = ("coat", "jacket", "cardigan", "dress", "sleeveless dress")
+"""Kinds that take a belt when the words ask for one (belt, belted, sash): worn over the garment at the natural waist,
+they cinch it there. Not cropped (the belt needs the garment to reach below the waist); others say in notes that
+they are sewn without (pipeline.pattern.unbuilt)."""
 POUCH_KINDS = ("hoodie", "sweatshirt")
 """Kinds that take a pouch (kangaroo) pocket: when the words ask for a kangaroo, pouch or muff pocket or for
 pockets, and a hooded one unless the words refuse pockets (most hoodies have one)."""
@@ -224,6 +228,12 @@ class GarmentDesign:
     (pipeline.pattern.library.lapels); ``collar`` is then ``none``. Jackets and coats have notched lapels unless
     the words ask for another neckline (zip, mandarin or stand collar, hood, collarless, a bomber or parka);
     cardigans and vests when the words say lapels."""
+    belt: bool = False
+    """Coats, jackets, cardigans and dresses (BELT_KINDS, not cropped): a 3.5-4.5 cm interfaced belt round the
+    natural waist (on a dress just above its waist seam), in a front and a back half each sewn at its ends to belt
+    carriers 3.5 cm either side of the side seams, closed at the centre front with a round buckle; cut 12% shorter
+    than the garment's girth there (no tighter than the body's plus 8 cm), so it cinches the garment in. Its halves
+    are the openings ``belt_front`` and ``belt_back`` (pipeline.pattern.library.belt)."""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -350,7 +360,7 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
                              pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease, flare=flare,
-                             straps=straps, notes=tuple(notes), **common, **parts)
+                             straps=straps, belt=_belt(spec, kind), notes=tuple(notes), **common, **parts)
     if spec.category in ("trousers", "shorts"):
         legs = next((w for w in ("wide", "slim", "flared") if _said(prompt, w)), None)
         legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
@@ -408,7 +418,13 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     if _pouch(spec, prompt, kind, parts["closure"], open_front, parts["hood"]):
         pockets = "pouch"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
-                         pockets=pockets, notes=tuple(notes), **common, **parts)
+                         pockets=pockets, belt=_belt(spec, kind), notes=tuple(notes), **common, **parts)
+
+
+def _belt(spec: GarmentSpec, kind: str) -> bool:
+    """Whether the garment is belted: the words ask for a belt (the parser's detail, which "without a belt" drops)
+    and the kind takes one (BELT_KINDS, not cropped). Where it is not sewn, pipeline.pattern.unbuilt says so."""
+    return "belt" in spec.details and kind in BELT_KINDS and spec.length != "cropped"
 
 
 

@@ -377,9 +377,11 @@ contact radius, so it starts as a second layer."""
 def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, body) -> np.ndarray:
     """A panel drawn in its host's pattern space (a pocket), lifted through the host's own placement: each vertex
     lands where the host's point of the same pattern coordinates went, pushed off the host's surface by
-    ``layer`` x the standoff away from the body, less near its sewn edges (they lie on the host's line)."""
+    ``layer`` x the standoff away from the body, less near its sewn edges (they lie on the host's line). A panel
+    cut shorter than the stretch of host it covers (a belt: pipeline.pattern.library.belt) names ``u_map``, its own
+    U knots and the host's they land on, and starts stretched over it."""
     uv = mesh.uv_m
-    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, uv)
+    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, on_host_uv(panel, uv))
     tri = host_xyz[host_mesh.faces[face]]
     xyz = np.einsum("nk,nkd->nd", bary, tri)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -395,6 +397,16 @@ def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, bo
         dist = np.minimum(dist, _segment_distance(uv, panel.edge_polyline(i, 2)))
     lift = panel.placement.params.get("layer", 1.0) * SEWN_ON_STANDOFF_M * np.clip(dist / edge_len, 0.0, 1.0)
     return xyz + lift[:, None] * normal
+
+
+def on_host_uv(panel: PatternPanel, uv_m: np.ndarray) -> np.ndarray:
+    """[n, 2] the host's pattern coordinates a sewn-on panel's points ``uv_m`` are placed at: the same, or U through
+    the panel's ``u_map`` (piecewise linear, its own knots to the host's)."""
+    u_map = panel.placement.params.get("u_map")
+    if u_map is None:
+        return uv_m
+    own, host = (np.asarray(k, dtype=np.float64) for k in u_map)
+    return np.stack([np.interp(uv_m[:, 0], own, host), uv_m[:, 1]], 1)
 
 
 def _segment_distance(points: np.ndarray, segment: np.ndarray) -> np.ndarray:

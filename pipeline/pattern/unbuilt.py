@@ -25,6 +25,8 @@ POUCH_SEWN = ("a pouch pocket is sewn across the belly of hoodies and sweatshirt
               "by a zip")
 POCKETS_SEWN = ("pockets are sewn on trousers, shorts, jumpsuits, overalls and the chests of shirts, t-shirts and polos; "
                 + POUCH_SEWN)
+BELT_SEWN = ("a belt is sewn round the waist of coats, jackets, cardigans and dresses that reach below it; trousers', "
+             "skirts' and jumpsuits' belt loops and a belt through them are not built")
 _NEGATION = re.compile(r"\b(no|without|not|minus)\s+(a\s+|an\s+|any\s+|the\s+)?$")
 
 
@@ -115,8 +117,7 @@ FEATURES: tuple[Feature, ...] = (
             words=r"\bdouble[- ]?breasted\b"),
     Feature("tie-front", _never, lambda d: f"{_the(d)} sewn without the tie, with {_front(d)} (tie ends are not "
             "built)", words=r"\b(tie|tied)[- ]?(front|waist|neck|up)\b|\b(front|self)[- ]tie\b"),
-    Feature("belt", _never, lambda d: f"not sewn (no belt panel): {_the(d, 'has')} none; the embedded guide paints "
-            "one at the waist", detail="belt"),
+    Feature("belt", lambda d: d.belt, lambda d: f"{_the(d)} sewn without it ({BELT_SEWN})", detail="belt"),
     Feature("lace trim", _never, lambda d: f"not sewn (lace is not a panel here): the embedded guide paints it on the "
             f"{d.kind}'s edges", detail="lace trim"),
     Feature("pleats", lambda d: d.pleats > 0, lambda d: f"{_the(d)} sewn without pleats (pleats are folded in "

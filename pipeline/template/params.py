@@ -115,6 +115,8 @@ VARIATION_PRIMES = {
     "gorge": 71,
     "lapel_width": 73,
     "collar_height": 79,
+    # a belt (pipeline.pattern.library.belt)
+    "belt_width": 83,
 }
 
 
