@@ -6,7 +6,7 @@ tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a
 of buttons, a t-shirt's chest pocket, a hoodie's kangaroo pocket across the belly, the lapels of a blazer and of
 the double-breasted coat turned back over the chest with a fall collar lying over the shoulders, meeting at the
 notch, a halter top's and a halter dress's strap round the back of the neck carrying the front, shoulders bare and
-the back cut low). Styles that need no sewing to show
+the back cut low, a trench coat's and a dress's belt round the waist, cinching it in). Styles that need no sewing to show
 (mandarin, bell) are checked on the cut."""
 
 import json
@@ -41,6 +41,8 @@ PROMPTS = {
     "kangaroo": "a grey hoodie with a kangaroo pocket",
     "halter top": "a red halter top",
     "halter dress": "a black halter dress",
+    "trench coat": "a beige trench coat with a belt",
+    "belted dress": "a red belted dress",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -54,10 +56,13 @@ OPENINGS = {
     "kangaroo": ["arm_l", "arm_r", "hem", "hood", "pocket_pouch_l", "pocket_pouch_r"],
     # a halter's strap is sewn to the front's top edge at both ends: the armholes and the low back's top are one loop
     "halter top": ["armholes", "hem", "neck"], "halter dress": ["armholes", "hem", "neck"],
+    # each half of a belt is sewn on at its two carriers: its edges and the carriers' loose sides are one loop
+    "trench coat": ["arm_l", "arm_r", "belt_back", "belt_front", "front"],
+    "belted dress": ["arm_l", "arm_r", "belt_back", "belt_front", "hem", "neck"],
 }
 KINDS = {"kangaroo": "hoodie", "raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
          "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket", "halter top": "tank top",
-         "halter dress": "sleeveless dress"}
+         "halter dress": "sleeveless dress", "trench coat": "coat", "belted dress": "dress"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -648,3 +653,102 @@ def test_lapels_and_their_collar_are_pattern_panels_with_stitches(prompt, body, 
     for s in pattern_stitches(pattern, meshes):
         if {"lapel_l", "lapel_r", "collar"} & {pattern.panels[s.panel_a].name, pattern.panels[s.panel_b].name}:
             assert np.linalg.norm(placed[s.panel_a][s.a] - placed[s.panel_b][s.b], axis=1).max() < 0.15
+
+
+BELT_CINCHED = 0.93
+"""A belted garment's girth under its belt, over its cut girth there, at most: seed 0 settles at 0.87 (the trench
+coat: 0.943 m of a 1.080 m cut) and 0.89 (the dress: 0.806 of 0.906); the same prompts without the belt, same seed,
+settle at 1.04 (1.127 m) and 1.01 (0.903 m) of theirs at the same height."""
+
+
+def _belt_band(t) -> tuple[list[int], float, float]:
+    """The belt's panel indices and the height of its bottom and top edges as cut."""
+    belt = [i for i, p in enumerate(t.pattern.panels) if p.name.startswith("belt_")]
+    v = np.concatenate([t.pattern.panels[i].corners_m[:, 1] for i in belt])
+    return belt, float(v.min()), float(v.max())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["trench coat", "belted dress"])
+def test_a_belt_lies_round_the_waist_and_cinches_the_garment_in(kind, sewn, body):
+    """The belt's vertices settle within 1.5 cm of its cut band, at the body's natural waist (a dress's just above
+    its waist seam, within 6 cm of it), all round the body but for the carriers' stretch at each side seam; its
+    halves keep their width (interfaced: it does not roll); the garment's cloth under it is gathered in to less than
+    ``BELT_CINCHED`` of its cut girth there."""
+    from pipeline.body.sections import tape_length_m
+    from pipeline.pattern.library.belt import garment_girth_m
+    from pipeline.pattern.sewing import INTERFACED_STRETCH_SCALE, interfacing_scale
+
+    _, t = sewn[kind]
+    g, v = t.sewn.garment, t.sewn.garment.vertices_m
+    belt, y0, y1 = _belt_band(t)
+    waist = body.measurements.heights_m["waist"]
+    assert abs(0.5 * (y0 + y1) - waist) < (0.01 if kind == "trench coat" else 0.06), (y0, y1, waist)
+    on_belt = v[np.isin(g.panel_id, belt)]
+    assert on_belt[:, 1].min() > y0 - 0.015 and on_belt[:, 1].max() < y1 + 0.015, (on_belt[:, 1].min(), y0)
+    slab = body.vertices[np.abs(body.vertices[:, 1] - 0.5 * (y0 + y1)) < 0.01]
+    slab = slab[np.abs(slab[:, 0]) < 0.2]
+    cx, cz = slab[:, 0].mean(), slab[:, 2].mean()
+    angle = np.sort(np.arctan2(on_belt[:, 0] - cx, on_belt[:, 2] - cz))
+    widest = np.degrees(np.diff(np.concatenate([angle, angle[:1] + 2.0 * np.pi])).max())
+    assert widest < 40.0, f"the belt leaves {widest:.0f} deg of the waist bare"
+    assert np.all(interfacing_scale(t.pattern)[belt] == INTERFACED_STRETCH_SCALE)
+    for i in belt:
+        piece = t.pattern.panels[i]
+        edges = [k for k, e in enumerate(piece.edges) if e.label.startswith("belt")]
+        high, low = sorted(edges, key=lambda k: -piece.corners_m[piece.edges[k].start, 1])
+        rise = v[_welded(t, piece.name, t.sewn.meshes[i].edge_vertices[high])][:, 1].mean() - v[
+            _welded(t, piece.name, t.sewn.meshes[i].edge_vertices[low])][:, 1].mean()
+        assert rise > 0.75 * (y1 - y0), f"{piece.name} stands {rise * 1000:.0f} mm of its {(y1 - y0) * 1000:.0f}"
+    hosts = [t.pattern.panel_index(n) for n in ("front", "front_l", "front_r", "back", "placket")
+             if n in {p.name for p in t.pattern.panels}]
+    under = v[np.isin(g.panel_id, hosts) & (v[:, 1] > y0) & (v[:, 1] < y1)]
+    girth, cut = tape_length_m(under[:, [0, 2]]), garment_girth_m(t.pattern, 0.5 * (y0 + y1))
+    assert girth < BELT_CINCHED * cut, f"{kind}: {girth:.3f} m under the belt of a {cut:.3f} m cut"
+
+
+def test_the_words_put_a_belt_on_coats_jackets_cardigans_and_dresses(body):
+    """Cut (not sewn): belt, belted, sash, self-belt on the kinds that take one give a front and a back half, each
+    sewn to two carrier lines as long as the belt is wide (a front in two: one carrier a quarter, the quarters
+    sewn to each other); the ring it makes is at least the body's girth there plus the ease and short of the
+    garment's by the cinch; "without a belt" cuts none and says nothing; a kind that takes none says so."""
+    from pipeline.pattern.library.belt import BELT_CINCH, BELT_EASE_M, BELT_WIDTH_M, body_girth_m, garment_girth_m
+    from pipeline.pattern.place import row_extent
+
+    for prompt, fronts in (("a beige trench coat with a belt", ("front_l", "front_r")),
+                           ("a red belted dress", ("front",)), ("a blue dress with a sash", ("front",)),
+                           ("a black jacket with a self-belt", ("front_l", "front_r")),
+                           ("a grey cardigan with a belt", ("front_l", "front_r")),
+                           ("a blue shirt dress with a belt", ("front_l", "front_r"))):
+        design, pattern = _cut(prompt, body)
+        assert design.belt and not [n for n in design.notes if n.startswith("belt")], (prompt, design.notes)
+        pieces = [p for p in pattern.panels if p.name.startswith("belt_")]
+        assert sorted(p.name for p in pieces) == sorted(["belt_back"] + [f"belt_{f}" for f in fronts]), prompt
+        y0, y1 = pieces[0].corners_m[:, 1].min(), pieces[0].corners_m[:, 1].max()
+        assert BELT_WIDTH_M[0] - 1e-9 <= y1 - y0 <= BELT_WIDTH_M[1] + 1e-9
+        carriers = [s for s in pattern.stitches if s.a.panel.startswith("belt_") and s.b.line]
+        assert sorted(s.b.panel for s in carriers) == sorted(["back", "back"] + list(fronts) * (2 // len(fronts)))
+        for s in carriers:
+            assert abs(pattern.panel(s.b.panel).ref_length_m(s.b) - (y1 - y0)) < 1e-9, prompt
+        joins = [s for s in pattern.stitches if s.a.panel.startswith("belt_") and s.b.panel.startswith("belt_")]
+        assert len(joins) == (len(fronts) == 2), prompt
+        # the ring: the pieces' own lengths and the cloth at the sides between one half's carrier and the next's
+        yc = 0.5 * (y0 + y1)
+        sides = 0.0
+        for host in ("back",) + fronts:
+            lo, hi = row_extent(pattern.panel(host), np.array([yc]))
+            lines = [pattern.panel(host).line(s.b.line) for s in carriers if s.b.panel == host]
+            us = [float(a[0]) for a, _ in lines]
+            span = (max(us) - min(us)) if len(us) == 2 else (hi[0] - us[0] if us[0] < 0 else us[0] - lo[0])
+            sides += float(hi[0] - lo[0]) - span
+        ring = sum(float(np.ptp(p.corners_m[:, 0])) for p in pieces) + sides
+        garment = garment_girth_m(pattern, yc)
+        rule = max((1.0 - BELT_CINCH) * garment, body_girth_m(body, yc) + BELT_EASE_M)
+        assert abs(ring - rule) < 1e-6 and ring < 0.95 * garment, (prompt, ring, rule, garment)
+    plain, plain_pattern = _cut("a beige trench coat without a belt", body)
+    assert not plain.belt and not plain.notes and not any(p.name.startswith("belt") for p in plain_pattern.panels)
+    for prompt, kind in (("blue jeans with a belt", "jeans"), ("a cropped jacket with a belt", "jacket"),
+                         ("a white t-shirt with a belt", "t-shirt")):
+        design, pattern = _cut(prompt, body)
+        assert not design.belt and not any(p.name.startswith("belt") for p in pattern.panels), prompt
+        assert [n for n in design.notes if n.startswith(f"belt: the {kind} ")], design.notes
