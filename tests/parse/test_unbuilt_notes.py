@@ -1,8 +1,9 @@
 """A garment feature the prompt names and the sewing does not build is said in notes, with what was made instead
 (the words an audit found dropped silently: halter where it is not cut, kangaroo pocket, ruffles, wrap dress,
-double-breasted, a pocket on a shirt, tie-front); a feature that is sewn (double-breasted jackets, coats and vests,
-a pocket on a shirt's chest, a kangaroo pocket on a hoodie or sweatshirt and a halter on tank tops and dresses, now
-are), or refused by the prompt, makes no note."""
+double-breasted, a pocket on a shirt, tie-front, a belt on trousers, a cropped jacket or a jumpsuit); a feature
+that is sewn (double-breasted jackets, coats and vests, a pocket on a shirt's chest, a kangaroo pocket on a hoodie or
+sweatshirt, a halter on tank tops and dresses and a belt on coats, jackets, cardigans and dresses, now are), or
+refused by the prompt, makes no note."""
 
 from __future__ import annotations
 
@@ -33,7 +34,9 @@ DROPPED = {
     "a floral dress with pockets": ("pockets", "dress is sewn without pockets"),
     "a tie-front blouse": ("tie-front", "blouse is sewn without the tie, with a closed pullover front"),
     "a tie-front shirt": ("tie-front", "with a button placket with"),
-    "a belted trench coat": ("belt", "the coat has none"),
+    "blue jeans with a belt": ("belt", "the jeans are sewn without it (a belt is sewn round the waist of coats"),
+    "a cropped jacket with a belt": ("belt", "the jacket is sewn without it"),
+    "a black belted jumpsuit": ("belt", "the jumpsuit is sewn without it"),
     "jeans with cuffs": ("cuffs", "the jeans are sewn without cuffs"),
 }
 
@@ -60,6 +63,8 @@ def test_the_notes_reach_spec_json(tmp_path):
     "a white shirt with a chest pocket", "a blue t-shirt with a pocket", "a grey hoodie with a kangaroo pocket",
     "a black sweatshirt with a pouch pocket", "a hoodie with pockets",
     "a black halter top", "a red halter-neck dress", "a white halter-neck sundress", "a green halterneck top",
+    "a belted trench coat", "a red dress with a sash", "a camel coat with a self-belt", "a coat without a belt",
+    "a denim jacket with a belt", "a grey cardigan with a belt", "a blue shirt dress with a belt",
 ])
 def test_a_feature_that_is_sewn_or_refused_makes_no_note(prompt):
     design = design_from_spec(parse_prompt(prompt), 0)

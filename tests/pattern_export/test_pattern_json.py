@@ -299,6 +299,34 @@ def test_pygarment_reads_back_a_halter(tmp_path, reference_body):
         _reads_back(pattern, tmp_path / f"halter_{i}_specification.json", prompt)
 
 
+def test_pygarment_reads_back_a_belt(tmp_path, reference_body):
+    """A belted trench coat's and a belted dress's patterns load in pygarment: the belt's pieces are panels, the
+    quarters' join at the centre front is one of GarmentCode's stitches, and each carrier (a belt end sewn onto a
+    line inside the front or the back) is listed under extras.sewn_on with its line, as long as the belt is wide."""
+    from pipeline.parse.parser import parse_prompt
+    from pipeline.pattern.cut import cut_pattern
+    from pipeline.pattern.design import design_from_spec
+
+    for i, (prompt, pieces) in enumerate((("a beige trench coat with a belt", {"belt_back", "belt_front_l",
+                                                                               "belt_front_r"}),
+                                          ("a red belted dress", {"belt_back", "belt_front"}))):
+        spec = parse_prompt(prompt)
+        pattern = cut_pattern(design_from_spec(spec, 0), spec, reference_body, 0)
+        assert pieces <= {p.name for p in pattern.panels}, prompt
+        path = tmp_path / f"belt_{i}_specification.json"
+        _reads_back(pattern, path, prompt)
+        loaded = load(path)
+        joins = [s for s in loaded.pattern["stitches"] if {s[0]["panel"], s[1]["panel"]} == {"belt_front_l",
+                                                                                              "belt_front_r"}]
+        assert len(joins) == (len(pieces) == 3), prompt
+        carriers = [s for s in loaded.spec["garmentdreamer"]["sewn_on"] if s["panel"] in pieces]
+        assert len(carriers) == 4, prompt
+        width_cm = 100 * float(np.ptp(pattern.panel("belt_back").corners_m[:, 1]))
+        for s in carriers:
+            line = np.asarray(s["line_cm"])
+            assert line[0, 0] == line[1, 0] and abs(abs(line[1, 1] - line[0, 1]) - width_cm) < 1e-6, s
+
+
 def _reads_back(pattern, path, kind: str) -> None:
     """``pattern`` written as the template stage writes it loads in pygarment with its panels, stitches, corners
     and edges, no panel's outline crossing itself."""
