@@ -116,6 +116,8 @@ _WORDS = {
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
     "strapless": r"\b(strapless|tube[- ]tops?|bandeau)\b",
     "halter": r"\bhalter(s|[- ]?necks?|[- ]?necked)?\b",
+    # a belt tied rather than buckled (the belt is sewn closed with a buckle: pipeline.pattern.library.belt)
+    "tied_belt": r"\bsash(es)?\b|\b(tie|tied)[- ]?belt(ed|s)?\b",
     # sleeves the words ask for (not "sleeveless")
     "sleeves": r"\b(sleeves?|sleeved)\b",
     # tops' kinds and components (pipeline.pattern.library.dressed)
@@ -360,7 +362,8 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
         return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
                              pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease, flare=flare,
-                             straps=straps, belt=_belt(spec, kind), notes=tuple(notes), **common, **parts)
+                             straps=straps, belt=_belt(spec, prompt, kind, notes), notes=tuple(notes), **common,
+                             **parts)
     if spec.category in ("trousers", "shorts"):
         legs = next((w for w in ("wide", "slim", "flared") if _said(prompt, w)), None)
         legs = legs or {"tight": "slim", "regular": "straight", "loose": "wide"}[spec.fit]
@@ -418,13 +421,18 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
     if _pouch(spec, prompt, kind, parts["closure"], open_front, parts["hood"]):
         pockets = "pouch"
     return GarmentDesign(kind=kind, sleeve=sleeve, open_front=open_front, ease_m=ease, straps=straps,
-                         pockets=pockets, belt=_belt(spec, kind), notes=tuple(notes), **common, **parts)
+                         pockets=pockets, belt=_belt(spec, prompt, kind, notes), notes=tuple(notes), **common, **parts)
 
 
-def _belt(spec: GarmentSpec, kind: str) -> bool:
+def _belt(spec: GarmentSpec, prompt: str, kind: str, notes: list[str]) -> bool:
     """Whether the garment is belted: the words ask for a belt (the parser's detail, which "without a belt" drops)
-    and the kind takes one (BELT_KINDS, not cropped). Where it is not sewn, pipeline.pattern.unbuilt says so."""
-    return "belt" in spec.details and kind in BELT_KINDS and spec.length != "cropped"
+    and the kind takes one (BELT_KINDS, not cropped); a sash or tie belt is sewn buckled, said in ``notes``. Where
+    it is not sewn, pipeline.pattern.unbuilt says so."""
+    belted = "belt" in spec.details and kind in BELT_KINDS and spec.length != "cropped"
+    if belted and _said(prompt, "tied_belt"):
+        notes.append("sash: sewn as a belt closed at the front with a round buckle (a tied knot and its hanging ends "
+                     "are not built)")
+    return belted
 
 
 

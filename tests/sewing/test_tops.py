@@ -711,7 +711,8 @@ def test_the_words_put_a_belt_on_coats_jackets_cardigans_and_dresses(body):
     """Cut (not sewn): belt, belted, sash, self-belt on the kinds that take one give a front and a back half, each
     sewn to two carrier lines as long as the belt is wide (a front in two: one carrier a quarter, the quarters
     sewn to each other); the ring it makes is at least the body's girth there plus the ease and short of the
-    garment's by the cinch; "without a belt" cuts none and says nothing; a kind that takes none says so."""
+    garment's by the cinch; a sash says it is sewn buckled; "without a belt" cuts none and says nothing; a kind
+    that takes none says so."""
     from pipeline.pattern.library.belt import BELT_CINCH, BELT_EASE_M, BELT_WIDTH_M, body_girth_m, garment_girth_m
     from pipeline.pattern.place import row_extent
 
@@ -745,6 +746,8 @@ def test_the_words_put_a_belt_on_coats_jackets_cardigans_and_dresses(body):
         garment = garment_girth_m(pattern, yc)
         rule = max((1.0 - BELT_CINCH) * garment, body_girth_m(body, yc) + BELT_EASE_M)
         assert abs(ring - rule) < 1e-6 and ring < 0.95 * garment, (prompt, ring, rule, garment)
+    sash, _ = _cut("a blue dress with a sash", body)
+    assert [n for n in sash.notes if n.startswith("sash: sewn as a belt closed at the front with a round buckle")]
     plain, plain_pattern = _cut("a beige trench coat without a belt", body)
     assert not plain.belt and not plain.notes and not any(p.name.startswith("belt") for p in plain_pattern.panels)
     for prompt, kind in (("blue jeans with a belt", "jeans"), ("a cropped jacket with a belt", "jacket"),

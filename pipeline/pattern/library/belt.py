@@ -19,6 +19,10 @@ width and does not roll.
 
 Openings. A half sewn on at its two ends is one boundary loop (its top edge, the carrier's loose side, its bottom
 edge, the other carrier's loose side): ``belt_front`` and ``belt_back``.
+
+Not built: a belt that slides through its carriers (ours is sewn at them), a carrier at the centre back (the back
+half is held at its two side carriers), the overlapping end that passes through a real buckle (the quarters are
+butted and sewn at the centre front, the buckle a disc on them), and a tied sash's knot (said in the design's notes).
 """
 
 from __future__ import annotations
@@ -79,24 +83,12 @@ def belt_cut(pattern: Pattern, body, waist_y_m: float, width_m: float) -> BeltCu
     return BeltCut(bottom_y_m=float(bottom), width_m=float(width_m), ring_m=float(min(ring, garment)))
 
 
-def can_take_belt(pattern: Pattern, waist_y_m: float, width_m: float) -> bool:
-    """Whether the garment's front and back reach over the belt's height (a cropped top ends above the waist)."""
-    names = _host_names(pattern, strict=False)
-    if not names:
-        return False
-    hosts = [pattern.panel(n) for n in names]
-    hem = max(float(p.corners_m[:, 1].min()) for p in hosts)
-    bottom = max(waist_y_m - 0.5 * width_m, hem + BELT_ABOVE_HEM_M)
-    return all(float(p.corners_m[:, 1].max()) > bottom + width_m + 0.1 for p in hosts)
-
-
-def _host_names(pattern: Pattern, strict: bool = True) -> tuple[str, ...]:
+def _host_names(pattern: Pattern) -> tuple[str, ...]:
+    """The panels the belt is sewn onto: the front (or the two fronts), then the back."""
     names = {p.name for p in pattern.panels}
     fronts = next((f for f in FRONT_HOSTS if set(f) <= names), None)
     if fronts is None or "back" not in names:
-        if strict:
-            raise ValueError(f"pattern {pattern.kind}: no front and back for a belt")
-        return ()
+        raise ValueError(f"pattern {pattern.kind}: no front and back to sew a belt onto")
     return fronts + ("back",)
 
 
@@ -195,24 +187,20 @@ def _half(name: str, host: PatternPanel, span_m: tuple[float, float], carried: t
     corners = [(ua, y0), (ub, y0), (ub, y1), (ua, y1)]
     ends = {"m": "carrier_m" if carried[0] else "join", "p": "carrier_p" if carried[1] else "join"}
     labels = [opening, ends["p"], opening, ends["m"]]
-    lines = []
-    if carried[1]:
-        lines.append([(b, y0), (b, y1)])
-    if carried[0]:
-        lines.append([(a, y1), (a, y0)])
+    # each carrier line runs as its belt end does (sewn start to start): up at the +U end, down at the -U end
+    carriers = [(label, line) for label, line, sewn in (("carrier_p", [(b, y0), (b, y1)], carried[1]),
+                                                        ("carrier_m", [(a, y1), (a, y0)], carried[0])) if sewn]
     region = np.array([(a, y0 - LOOSE_REACH_M), (b, y0 - LOOSE_REACH_M), (b, y1 + LOOSE_REACH_M),
                        (a, y1 + LOOSE_REACH_M)])
     open_edges = [i for i, label in enumerate(labels) if not label.startswith("carrier")]
     params = {"host": host.name, "layer": 1.0, "open_edges": open_edges, "interfaced": True,
               "u_map": ((ua, ub), (a, b))}
     piece = replace(panel(name, corners, labels, Placement("on", params)), mesh_scale=BELT_MESH_SCALE)
-    site = _site(name, lines, region)
+    site = _site(name, [line for _, line in carriers], region)
     host = replace(host, sites=host.sites + (site,))
-    stitches = []
-    line_names = [site.line_name(k) for k in site.line_indices()]
-    for line_name, label in zip(line_names, [lab for lab, c in (("carrier_p", carried[1]), ("carrier_m", carried[0])) if c]):
-        stitches.append(PatternStitch(edge(piece, label), EdgeRef(host.name, -1, line_name), reverse=False))
-    return host, piece, tuple(stitches)
+    stitches = tuple(PatternStitch(edge(piece, label), EdgeRef(host.name, -1, site.line_name(k)), reverse=False)
+                     for (label, _), k in zip(carriers, site.line_indices()))
+    return host, piece, stitches
 
 
 def _site(name: str, lines: Sequence[Sequence[tuple[float, float]]], region: np.ndarray) -> SewnOnSite:
