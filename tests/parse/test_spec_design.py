@@ -15,9 +15,9 @@ from pipeline.pattern.design import COLLAR_STYLES, GarmentDesign, design_from_sp
 from pipeline.stage import JobParams, StageContext
 from pipeline.template.stage import read_spec_and_design
 
-# a top, a skirt whose design notes what it leaves out, trousers, and a jumpsuit whose straps are noted
+# a top, a skirt whose design notes what it leaves out, trousers, a jumpsuit whose straps are noted and a belted coat
 PROMPTS = ("a white button-down oxford shirt", "a red circle mini skirt with pleats", "olive cargo shorts",
-           "a strapless black jumpsuit")
+           "a strapless black jumpsuit", "a beige trench coat with a belt")
 
 
 def _parse(tmp_path, prompt: str, seed: int = 0, options: dict | None = None) -> tuple[StageContext, dict]:
@@ -78,6 +78,7 @@ def test_an_older_spec_json_without_a_design_gets_one_built(tmp_path):
     (lambda d: d.update(collar="cape"), "spec.design.collar"),
     (lambda d: d.update(pleats=-2), "spec.design.pleats"),
     (lambda d: d.update(hood="yes"), "spec.design.hood"),
+    (lambda d: d.update(belt=1), "spec.design.belt"),
     (lambda d: d.update(ease_m=True), "spec.design.ease_m"),
     (lambda d: d.update(notes="none"), "spec.design.notes"),
     (lambda d: d.pop("sleeve"), "spec.design.sleeve"),

@@ -316,6 +316,7 @@ def test_pygarment_reads_back_a_belt(tmp_path, reference_body):
         path = tmp_path / f"belt_{i}_specification.json"
         _reads_back(pattern, path, prompt)
         loaded = load(path)
+        assert loaded.spec["garmentdreamer"]["design"]["belt"] is True, prompt
         joins = [s for s in loaded.pattern["stitches"] if {s[0]["panel"], s[1]["panel"]} == {"belt_front_l",
                                                                                               "belt_front_r"}]
         assert len(joins) == (len(pieces) == 3), prompt
