@@ -43,9 +43,12 @@ CARRIER_INSET_M = 0.035
 """Each carrier's stitch line sits this far inside its panel from the side seam (a stitch line kept off its host's
 outline by about a draft mesh's edge)."""
 BELT_CINCH = 0.12
-"""The belt's ring is this much shorter than the garment's girth at its height."""
+"""The belt's ring is this much shorter than the garment's girth at its height. On the cloth engine (draft, seeds
+0-4) the trench coat's cloth under it settles at 0.87 of its cut girth (0.82-0.84 of the unbelted coat's, which hangs
+at 1.04-1.06 of its cut), the dress's at 0.89-0.91 (0.88-0.91 of the unbelted dress's): BENCHMARKS.md, "The belt"."""
 BELT_EASE_M = 0.08
-"""... and at least the body's girth there plus this (the garment's cloth gathered under it)."""
+"""... and at least the body's girth there plus this: the garment's cloth gathered under the belt is several layers
+thick (the dress's ring is this bound on seeds 1, 3 and 4: its cut 0.87-0.89 m round, the body 0.71 m at the belt)."""
 BELT_ABOVE_HEM_M = 0.02
 """A belt on a bodice that ends at a waist seam (a dress) sits this far above it: its carriers' ends stay inside the
 bodice."""
@@ -56,6 +59,7 @@ BUCKLE_RADIUS_M = 0.0065
 """The buckle's radius: a button's (pipeline.pattern.model.Button), whose rim ring the mesher fits inside a 3.2 cm
 placket; a belt is at least 3.5 cm wide."""
 BUCKLE_THICKNESS_M = 0.004
+"""How far the buckle stands off the belt (a button's is 3 mm)."""
 BUCKLE_FROM_JOIN_M = 0.03
 """The buckle's centre sits this far from the centre-front join, on the left quarter."""
 
@@ -66,6 +70,7 @@ FRONT_HOSTS = (("front",), ("front_l", "front_r"))
 @dataclass(frozen=True)
 class BeltCut:
     bottom_y_m: float
+    """Height of the belt's bottom edge (it is cut straight: its top is ``width_m`` above)."""
     width_m: float
     ring_m: float
     """The belt's own length round the body: the halves plus the garment's cloth between their carriers."""
