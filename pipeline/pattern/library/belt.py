@@ -4,10 +4,10 @@ with a buckle, cut shorter than the garment's girth there so it cinches the garm
 Construction. A belt passes through its carriers; a mesh cannot thread one band through another and stay one piece,
 so each carrier is a stitch: the belt is cut in two, a front half and a back half, and each half's two ends are sewn
 across the belt's width onto a short vertical stitch line of the garment (``SewnOnSite``, as a pocket's sides are),
-``CARRIER_INSET_M`` either side of each side seam. A whole front carries one front half; a front in two (an open
-coat, a buttoned or double-breasted front) carries a quarter on each, the two sewn to each other at the centre front,
-where a round buckle (a stand-off disc, as the buttons are: pipeline.pattern.library.closures) sits on the left
-quarter. Between the two halves' ends the belt goes under the carriers at the side seams: 2 x the inset of the
+``CARRIER_INSET_M`` either side of each side seam. A whole front carries one front half, a round buckle (a stand-off
+disc, as the buttons are: pipeline.pattern.library.closures) on it at the centre front; a front in two (an open
+coat, a buttoned or double-breasted front) carries a quarter on each, the two sewn to each other at the centre
+front, the buckle on the left quarter beside the join. Between the two halves' ends the belt goes under the carriers at the side seams: 2 x the inset of the
 garment's own cloth shows there.
 
 Cinch. Each half is cut ``k`` x the garment's width between its carriers, ``k`` < 1, so that the whole ring (the
@@ -145,6 +145,9 @@ def belted(pattern: Pattern, body, waist_y_m: float, width_m: float) -> Pattern:
     if len(fronts) == 1:
         host, half, sts = _half("belt_front", by_name[fronts[0]], spans[fronts[0]], (True, True), y0, y1, k,
                                 "belt_front")
+        # a whole front's half runs on across the centre front: the buckle sits there
+        centre_u = 0.5 * float(half.corners_m[:, 0].min() + half.corners_m[:, 0].max())
+        half = replace(half, buttons=(Button(centre_u, 0.5 * (y0 + y1), BUCKLE_RADIUS_M, BUCKLE_THICKNESS_M),))
         by_name[host.name], extra, stitches = host, extra + [half], stitches + list(sts)
     else:
         # the body's left front (+U) is carried at its outer (+U) end, the right one at its -U end
