@@ -657,8 +657,9 @@ def test_lapels_and_their_collar_are_pattern_panels_with_stitches(prompt, body, 
 
 BELT_CINCHED = 0.93
 """A belted garment's girth under its belt, over its cut girth there, at most: seed 0 settles at 0.87 (the trench
-coat: 0.943 m of a 1.080 m cut) and 0.89 (the dress: 0.806 of 0.906); the same prompts without the belt, same seed,
-settle at 1.04 (1.127 m) and 1.01 (0.903 m) of theirs at the same height."""
+coat: 0.943 m of a 1.080 m cut) and 0.89 (the dress: 0.808 of 0.906); the same prompts without the belt, same seed,
+settle at 1.04 (1.127 m) and 1.005 (0.911 m) of theirs at the same height. With the belt cut to the garment's own
+width between its carriers (no cinch), the dress settled at 0.99 and the coat's belt slid 2 cm down its band."""
 
 
 def _belt_band(t) -> tuple[list[int], float, float]:

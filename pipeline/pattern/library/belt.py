@@ -45,7 +45,7 @@ outline by about a draft mesh's edge)."""
 BELT_CINCH = 0.12
 """The belt's ring is this much shorter than the garment's girth at its height. On the cloth engine (draft, seeds
 0-4) the trench coat's cloth under it settles at 0.87 of its cut girth (0.82-0.84 of the unbelted coat's, which hangs
-at 1.04-1.06 of its cut), the dress's at 0.89-0.91 (0.88-0.91 of the unbelted dress's): BENCHMARKS.md, "The belt"."""
+at 1.04-1.06 of its cut), the dress's at 0.89-0.91 (0.88-0.90 of the unbelted dress's): BENCHMARKS.md, "The belt"."""
 BELT_EASE_M = 0.08
 """... and at least the body's girth there plus this: the garment's cloth gathered under the belt is several layers
 thick (the dress's ring is this bound on seeds 1, 3 and 4: its cut 0.87-0.89 m round, the body 0.71 m at the belt)."""
