@@ -6,8 +6,8 @@ tube, spaghetti straps over the shoulders, a shirt dress's placket and collar, a
 of buttons, a t-shirt's chest pocket, a hoodie's kangaroo pocket across the belly, the lapels of a blazer and of
 the double-breasted coat turned back over the chest with a fall collar lying over the shoulders, meeting at the
 notch, a halter top's and a halter dress's strap round the back of the neck carrying the front, shoulders bare and
-the back cut low, a trench coat's and a dress's belt round the waist, cinching it in). Styles that need no sewing to show
-(mandarin, bell) are checked on the cut."""
+the back cut low, a trench coat's and a dress's belt round the waist, cinching it in). Styles that need no sewing
+to show (mandarin, bell) are checked on the cut."""
 
 import json
 

@@ -7,8 +7,8 @@ across the belt's width onto a short vertical stitch line of the garment (``Sewn
 ``CARRIER_INSET_M`` either side of each side seam. A whole front carries one front half, a round buckle (a stand-off
 disc, as the buttons are: pipeline.pattern.library.closures) on it at the centre front; a front in two (an open
 coat, a buttoned or double-breasted front) carries a quarter on each, the two sewn to each other at the centre
-front, the buckle on the left quarter beside the join. Between the two halves' ends the belt goes under the carriers at the side seams: 2 x the inset of the
-garment's own cloth shows there.
+front, the buckle on the left quarter beside the join. Between the two halves' ends the belt goes under the carriers
+at the side seams: 2 x the inset of the garment's own cloth shows there.
 
 Cinch. Each half is cut ``k`` x the garment's width between its carriers, ``k`` < 1, so that the whole ring (the
 halves and the cloth between them at the sides) is ``BELT_CINCH`` shorter than the garment's girth at the belt's
@@ -21,8 +21,8 @@ Openings. A half sewn on at its two ends is one boundary loop (its top edge, the
 edge, the other carrier's loose side): ``belt_front`` and ``belt_back``.
 
 Not built: a belt that slides through its carriers (ours is sewn at them), a carrier at the centre back (the back
-half is held at its two side carriers), the overlapping end that passes through a real buckle (the quarters are
-butted and sewn at the centre front, the buckle a disc on them), and a tied sash's knot (said in the design's notes).
+half is held at its two side carriers), the overlapping end that passes through a real buckle (the buckle is a disc
+on the belt; a front in two has its quarters butted and sewn), and a tied sash's knot (said in the design's notes).
 """
 
 from __future__ import annotations
