@@ -99,9 +99,12 @@ def test_a_fitted_dress_bodice_is_darted_to_the_waist_and_its_skirt_to_the_darte
     assert seam[:, 0] == pytest.approx(seam[:, 1], abs=1e-4)
 
 
-def test_a_loose_dress_hangs_undarted(body):
-    design, pattern = _dress("a loose white dress", body)
-    assert design.fit == "loose"
+@pytest.mark.parametrize("prompt", ["a loose white dress", "a red belted dress"])
+def test_a_loose_or_belted_dress_is_undarted(prompt, body):
+    """Loose hangs; a belt's carriers cut the bodice loose across where the darts' legs are sewn (the cloth engine
+    refused that mesh), so a belted dress is cinched by its belt alone."""
+    design, pattern = _dress(prompt, body)
+    assert design.fit == "loose" or design.belt
     assert not [e for p in pattern.panels for e in p.edges if e.label.startswith("dart_")]
 
 
