@@ -67,6 +67,17 @@ def test_the_off_shoulder_words_are_read_not_ignored():
     assert "ignored: shimmery" in parse_prompt("a shimmery off-shoulder blouse").notes
 
 
+@pytest.mark.parametrize("prompt, field, value", [
+    ("a grey raglan sweatshirt", "sleeve_style", "raglan"), ("a white blouse with puff sleeves", "sleeve_style", "puff"),
+    ("a blue dress with bell sleeves", "sleeve_style", "bell"), ("a red wrap skirt", "skirt", "wrap"),
+])
+def test_the_sleeve_styles_and_the_wrap_are_read_not_ignored(prompt, field, value):
+    """Words the design sews (a raglan, puff or bell sleeve, a wrap skirt) are not reported as ignored."""
+    spec = parse_prompt(prompt)
+    assert not [n for n in spec.notes if n.startswith("ignored")], spec.notes
+    assert getattr(design_from_spec(spec, 0), field) == value
+
+
 def test_the_notes_reach_spec_json(tmp_path):
     run_parse(StageContext(tmp_path, JobParams(prompt="a cropped hoodie with a kangaroo pocket and ruffles"), "parse"))
     notes = json.loads((tmp_path / "spec.json").read_text(encoding="utf-8"))["notes"]
