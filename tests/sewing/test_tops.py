@@ -458,27 +458,16 @@ def test_a_shirt_dress_has_the_shirts_placket_and_collar(sewn):
         assert skirt & _welded_ids(t, piece), piece
 
 
-def _girth_m(vertices: np.ndarray, faces: np.ndarray, y_m: float, max_abs_x_m: float = 1.0) -> float:
-    """Convex-hull perimeter of the mesh's cross-section at height ``y_m`` (points beyond ``max_abs_x_m`` left
-    out: the body's hanging arms)."""
-    import trimesh
-    from scipy.spatial import ConvexHull
-
-    section = trimesh.Trimesh(vertices, faces, process=False).section(plane_origin=[0.0, y_m, 0.0],
-                                                                     plane_normal=[0.0, 1.0, 0.0])
-    points = np.asarray(section.vertices)
-    points = points[np.abs(points[:, 0]) < max_abs_x_m][:, [0, 2]]
-    return float(ConvexHull(points).area)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["shirt dress", "halter dress"])
 def test_a_dress_bodice_darted_to_the_waist_is_sewn_close_round_it(kind, sewn, body):
     _, t = sewn[kind]
     waist_y = body.measurements.heights_m["waist"]
     heights = np.linspace(waist_y - 0.02, waist_y + 0.02, 5)
-    garment = min(_girth_m(t.vertices, t.faces, y) for y in heights)
-    torso = min(_girth_m(np.asarray(body.vertices), np.asarray(body.faces), y, 0.19) for y in heights)
+    from pipeline.body.sections import torso_girth_m
+
+    garment = min(torso_girth_m(t.vertices, t.faces, y) for y in heights)
+    torso = min(torso_girth_m(body.vertices, body.faces, y) for y in heights)
     # "a blue dress", seed 0: its box bodice was 21 cm round the waist over the body's 69 cm, darted 8.4 cm (cut
     # with 4 cm of ease; the cloth's clearance and thickness add the rest)
     assert garment - torso < 0.12, (garment, torso)

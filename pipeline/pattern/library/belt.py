@@ -113,12 +113,10 @@ def garment_girth_m(pattern: Pattern, y_m: float) -> float:
 
 
 def body_girth_m(body, y_m: float) -> float:
-    """Tape girth of the body's torso at height ``y_m`` (the section's piece nearest the centre line: not an arm)."""
-    from pipeline.body.sections import section_components, tape_length_m
+    """Tape girth of the body's torso at height ``y_m`` (the section's piece round the centre line: not an arm)."""
+    from pipeline.pattern.library.halter import torso_girth_m
 
-    pieces = section_components(body.vertices, body.faces, float(y_m))
-    torso = min(pieces, key=lambda p: abs(float(p[:, 0].mean())))
-    return float(tape_length_m(torso))
+    return torso_girth_m(body, y_m)
 
 
 def belted(pattern: Pattern, body, waist_y_m: float, width_m: float) -> Pattern:

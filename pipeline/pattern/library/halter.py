@@ -169,10 +169,9 @@ def halter_cut(body, cut: BodiceCut, rng) -> HalterCut:
 
 def torso_girth_m(body, y_m: float) -> float:
     """Tape girth of the body's torso (the section's piece round X = 0, the arms left out) at height ``y_m``."""
-    from pipeline.body.sections import section_components, tape_length_m
+    from pipeline.body.sections import torso_girth_m as section_torso_girth_m
 
-    pieces = section_components(body.vertices, body.faces, float(y_m))
-    return float(tape_length_m(min(pieces, key=lambda p: abs(float(p[:, 0].mean())))))
+    return section_torso_girth_m(body.vertices, body.faces, float(y_m))
 
 
 def halter_strap_panels(halter: HalterCut) -> tuple[PatternPanel, PatternPanel]:
