@@ -460,7 +460,6 @@ def _belt(spec: GarmentSpec, prompt: str, kind: str, notes: list[str]) -> bool:
     return belted
 
 
-
 def _off_shoulder(spec: GarmentSpec, prompt: str, kind: str, sleeve: str, open_front: bool, rng: SeedVariation,
                   notes: list[str]) -> tuple[str, dict] | None:
     """(sleeve length, parts as ``_top_parts`` gives them) of a top cut off-shoulder, or None where the words do
