@@ -49,7 +49,7 @@ def job_public(session: Session, job: Job, *, store: ArtifactStore | None = None
         callback_url=job.callback_url,
         webhook_deliveries=[
             WebhookDeliveryPublic(event=d.event, attempt=d.attempt, status_code=d.status_code, error=d.error,
-                                  delivered=d.delivered, at=as_utc(d.created_at))
+                                  delivered=d.delivered, sent=d.seconds is not None, at=as_utc(d.created_at))
             for d in webhooks.deliveries_of(session, job.id)
         ] if job.callback_url else [],
         retained_until=retained_until(job, settings),

@@ -187,9 +187,12 @@ class WebhookDeliveryPublic(BaseModel):
 
     event: str = Field(description="job.succeeded, job.failed or job.canceled")
     attempt: int
-    status_code: int | None = Field(description="the receiver's answer; null: none (refused, unreachable, timeout)")
+    status_code: int | None = Field(description="the receiver's answer; null: none (refused, unreachable, timeout) "
+                                                "or the POST is still in flight (sent false)")
     error: str | None
     delivered: bool = Field(description="a 2xx answer: no further attempt")
+    sent: bool = Field(True, description="the POST has ended and its outcome is recorded; false while it is in "
+                                         "flight (its row is written before the POST, so two senders never race)")
     at: dt.datetime
 
 

@@ -77,7 +77,8 @@ class Output:
 
 @dataclass(frozen=True)
 class WebhookDelivery:
-    """One POST of the job's webhook: ``event`` (job.succeeded / job.failed / job.canceled), ``status_code``."""
+    """One POST of the job's webhook: ``event`` (job.succeeded / job.failed / job.canceled), ``status_code``;
+    ``sent`` is False while the POST is in flight (then ``status_code`` and ``error`` are still None)."""
 
     event: str
     attempt: int
@@ -85,11 +86,12 @@ class WebhookDelivery:
     error: str | None
     delivered: bool
     at: str
+    sent: bool = True
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "WebhookDelivery":
         return cls(str(data["event"]), int(data["attempt"]), data.get("status_code"), data.get("error"),
-                   bool(data["delivered"]), str(data["at"]))
+                   bool(data["delivered"]), str(data["at"]), bool(data.get("sent", True)))
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,8 @@ class Receiver:
 
     def __init__(self, answers: list[int] | None = None) -> None:
         self.answers = list(answers or [])
+        self.release = threading.Event()  # the answer waits for it: a POST held in flight
+        self.release.set()
         self.received: list[tuple[dict[str, str], bytes]] = []
         receiver = self
 
@@ -37,6 +39,7 @@ class Receiver:
             def do_POST(self) -> None:  # noqa: N802 - the http.server name
                 body = self.rfile.read(int(self.headers["Content-Length"]))
                 receiver.received.append(({k.lower(): v for k, v in self.headers.items()}, body))
+                receiver.release.wait(30)
                 status = receiver.answers.pop(0) if receiver.answers else 200
                 self.send_response(status)
                 self.send_header("Content-Length", "0")
@@ -172,6 +175,26 @@ def test_a_failed_job_posts_job_failed_and_a_dead_receiver_is_given_up(hook_sett
     assert [json.loads(b)["job"]["error"]["code"] for _, b in hook.received] == ["no_worker"] * 4
 
 
+def test_a_post_in_flight_is_shown_unsent_until_its_answer_is_recorded(hook_settings, receiver):
+    hook = receiver()
+    hook.release.clear()
+    with TestClient(create_app(hook_settings), client=LOCAL_CLIENT) as client:
+        job_id = _submit(client, hook.url).json()["id"]
+        with session_scope(hook_settings.resolved_database_url()) as session:
+            jobs.cancel_job(session, jobs.job_by_id(session, job_id))
+        sender = threading.Thread(target=webhooks.deliver, args=(hook_settings, job_id))
+        sender.start()
+        try:
+            wait_for(lambda: hook.received, 10, 0.02, "POST received")
+            (held,) = client.get(f"/v1/jobs/{job_id}").json()["webhook_deliveries"]
+            assert (held["sent"], held["status_code"], held["delivered"], held["error"]) == (False, None, False, None)
+        finally:
+            hook.release.set()
+            sender.join(30)
+        (done,) = client.get(f"/v1/jobs/{job_id}").json()["webhook_deliveries"]
+        assert (done["sent"], done["status_code"], done["delivered"]) == (True, 200, True)
+
+
 def test_an_idempotent_replay_must_name_the_same_callback(hook_settings, receiver):
     hook = receiver()
     with TestClient(create_app(hook_settings), client=LOCAL_CLIENT) as client:
@@ -199,7 +222,9 @@ def test_the_worker_posts_the_webhook_as_soon_as_the_job_ends(embedded_config, s
         job = client.wait(submitted.id, timeout_s=240)
         assert job.state == "succeeded"
         wait_for(lambda: hook.received, 5, 0.05, "webhook received")
-        delivered = wait_for(lambda: client.get(job.id).webhook_deliveries, 5, 0.05, "delivery logged")
+        # the row is written before the POST: the receiver can have the body before the answer is recorded
+        delivered = wait_for(lambda: [d for d in client.get(job.id).webhook_deliveries if d.sent], 5, 0.05,
+                             "delivery logged")
         assert delivered[0].event == "job.succeeded" and delivered[0].status_code == 200
     headers, body = hook.received[0]
     _verify(headers, body)

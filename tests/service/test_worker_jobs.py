@@ -112,14 +112,17 @@ def test_cancel_stops_a_running_stage_within_seconds(embedded_config, start_work
 
 
 def test_a_stage_past_its_time_limit_fails_the_job(embedded_config, start_worker, live_server):
-    config = {**embedded_config, "stage_time_limits_s": {"template": 1}}
+    # the splats stage, not the template: a field template can finish inside 1 s on a quiet machine (it did in a
+    # CI run, and the job rightly succeeded); the Gaussians' optimisation takes many seconds on any machine
+    config = {**embedded_config, "stage_time_limits_s": {"splats": 1}}
     settings = make_settings(config)
     start_worker(config, name="limits@test")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit(PROMPT, seed=3, until="template")
+        job = client.submit(PROMPT, seed=3, until="splats")
         final = client.wait(job.id, timeout_s=120)
-        assert final.state == "failed" and final.error.code == "time_limit" and final.error.stage == "template"
+        assert final.state == "failed" and final.error.code == "time_limit" and final.error.stage == "splats"
         assert "1 s" in final.error.message
+        assert {s.name: s.state for s in final.stages}["template"] == "succeeded"
 
 
 def test_embedded_serve_runs_a_job_for_the_command_line_client(tmp_path):
