@@ -5,7 +5,9 @@ Pattern V is world height for torso panels and distance along the limb for limb 
 laid along an arc: torso panels on an ellipse around the body's section at that height (grown to the garment's
 girth there), limb panels on a circle around the arm's or leg's axis. A panel names the arc it covers (the
 angles its row ends map to), so the two edges of a side seam land on the same point. Above ``top_v_m`` the rows
-keep the scale of that row and are drawn in towards the body (a bodice's shoulders go over the shoulders).
+keep the scale of that row and are drawn in towards the body (a bodice's shoulders go over the shoulders); below
+``bottom_v_m`` they are laid as that row, at their own height (a flared skirt's curved hem dips below its side
+corners: its middle rows, laid on their own narrow extent, would be stretched round the whole arc).
 Folds are laid as a radial zig-zag: the pleat's fabric goes out and back, a real fold in the start shape.
 """
 
@@ -144,18 +146,23 @@ def torso_params(panel: PatternPanel) -> dict | None:
     return None
 
 
+def layout_rows(params: dict, v_m: np.ndarray) -> np.ndarray:
+    """The row each point of a torso panel is laid as: its own, clipped to ``bottom_v_m`` .. ``top_v_m``."""
+    return np.clip(v_m, params.get("bottom_v_m", -np.inf), params.get("top_v_m", np.inf))
+
+
 def _torso_girth(pattern: Pattern, ring: str, v_m: np.ndarray) -> np.ndarray:
     total = np.zeros(len(v_m))
     for panel in pattern.panels:
         params = torso_params(panel)
         if params is not None and params.get("ring", "torso") == ring:
-            top = params.get("top_v_m", np.inf)
+            rows = layout_rows(params, v_m)
             if params.get("span") == "mirrored":
                 # two layered panels share one span: each counts half of it
-                lo, hi = torso_row_span(pattern, panel, np.minimum(v_m, top))
+                lo, hi = torso_row_span(pattern, panel, rows)
                 lo, hi = 0.5 * lo, 0.5 * hi
             else:
-                lo, hi = row_extent(panel, np.minimum(v_m, top))
+                lo, hi = row_extent(panel, rows)
             width = folded_width(panel, hi) - folded_width(panel, lo)
             total += np.where(np.isfinite(width), width, 0.0)
     return total
@@ -168,7 +175,7 @@ def place_torso(pattern: Pattern, panel: PatternPanel, uv_m: np.ndarray, body) -
     max_abs_x = params.get("max_abs_x_m", 0.35)
     ring = params.get("ring", "torso")
     u, v = uv_m[:, 0], uv_m[:, 1]
-    v_row = np.minimum(v, top)
+    v_row = layout_rows(params, v)
     # a curved hem's lowest mesh points can sit a hair below the sampled outline: read their row just inside
     outline_v = panel.outline()[:, 1]
     lo, hi = torso_row_span(pattern, panel, np.clip(v_row, outline_v.min() + 1e-6, outline_v.max() - 1e-6))

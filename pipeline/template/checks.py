@@ -51,3 +51,26 @@ def template_metrics(body: Body, vertices: np.ndarray, faces: np.ndarray, labels
         "vertex_count": int(len(vertices)),
         "face_count": int(len(faces)),
     }
+
+
+HEM_BAND_M = 0.25
+"""A hem's points lie this close above its lowest point (its sides hang a few centimetres off level at most)."""
+HEM_SIDE_HALF_ANGLE_DEG = 30.0
+"""The hem's sides and centres are its points within this angle of the side seams and of the centre lines."""
+
+
+def hem_side_rise_m(loop_points: np.ndarray) -> tuple[float, float]:
+    """(mean height of the hem near the side seams minus near the centre lines, max - min height), metres, over
+    the loop's points whose neighbours run more across than down and that lie within ``HEM_BAND_M`` of its lowest
+    point (a wrap skirt's hem loop also climbs its front edge to the waist and runs along the overlap's free top
+    corner there); the body faces +Z, so the sides are at +-90 deg from +Z."""
+    step = np.roll(loop_points, -1, axis=0) - np.roll(loop_points, 1, axis=0)
+    across = np.abs(step[:, 1]) < np.hypot(step[:, 0], step[:, 2])
+    low = loop_points[:, 1] < loop_points[:, 1].min() + HEM_BAND_M
+    hem_points = loop_points[across & low]
+    angle = np.degrees(np.arctan2(hem_points[:, 0], hem_points[:, 2]))
+    off_side = np.minimum(np.abs(angle - 90.0), np.abs(angle + 90.0))
+    off_centre = np.minimum(np.abs(angle), 180.0 - np.abs(angle))
+    y = hem_points[:, 1]
+    return (float(y[off_side < HEM_SIDE_HALF_ANGLE_DEG].mean() - y[off_centre < HEM_SIDE_HALF_ANGLE_DEG].mean()),
+            float(y.max() - y.min()))

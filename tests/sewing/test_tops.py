@@ -476,6 +476,26 @@ def test_a_dress_bodice_darted_to_the_waist_is_sewn_close_round_it(kind, sewn, b
     assert len(darts) == 4, darts
 
 
+HEM_LEVEL_LIMITS_M = {"shirt dress": (-0.02, 0.03), "halter dress": (-0.03, 0.055),
+                      "off-shoulder dress": (-0.015, 0.025), "belted dress": (-0.01, 0.02)}
+"""(lowest sides-minus-centre, highest spread) of each dress's hem, seed 0. Cut with a straight hem (bench.hem_level,
+the same seed) they were -29.8 / 58.7 mm, -36.6 / 71.9, -22.5 / 46.8 and -16.2 / 41.4 mm; cut level -13.8 / 20.0,
+-22.1 / 48.0, -7.4 / 11.5 and -0.4 / 9.4 mm (what is left is mostly the bodice's waist seam, 16 mm lower at the
+sides on "a blue dress")."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", sorted(HEM_LEVEL_LIMITS_M))
+def test_a_flared_dress_s_hem_hangs_level(kind, sewn):
+    _, t = sewn[kind]
+    from pipeline.template.checks import hem_side_rise_m
+
+    (hem,) = [o for o in t.openings if o.label == "hem"]
+    rise_m, spread_m = hem_side_rise_m(t.vertices[np.asarray(hem.loop)])
+    lowest_rise_m, highest_spread_m = HEM_LEVEL_LIMITS_M[kind]
+    assert rise_m > lowest_rise_m and spread_m < highest_spread_m, (rise_m, spread_m)
+
+
 @pytest.mark.parametrize("prompt", [
     "a grey raglan sweatshirt", "a black turtleneck sweater", "a white silk camisole", "a blue shirt dress",
     "a red strapless dress", "a black silk slip dress", "a green raglan t-shirt with a mandarin collar",

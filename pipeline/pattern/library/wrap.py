@@ -16,7 +16,9 @@ from dataclasses import replace
 import numpy as np
 
 from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, panel, stitch
-from pipeline.pattern.library.skirt import WAISTBAND_HEIGHT_M, SkirtCut, band_panel, side_seams, skirt_panel
+from pipeline.pattern.library.skirt import (
+    WAISTBAND_HEIGHT_M, CurvedHem, SkirtCut, StraightHem, band_panel, level_hem, side_seams, skirt_panel,
+)
 from pipeline.pattern.model import EdgeRef, Pattern, PatternPanel, PatternStitch, Placement, SewnOnSite
 
 OVERLAP_FRACTION = 0.6
@@ -31,37 +33,46 @@ OVERLAP_STANDOFF_M = 0.008
 """The overlap is laid this far outside the underlap (two of the cloth's contact thicknesses)."""
 
 
-def _half_widths(cut: SkirtCut) -> tuple[float, float, float, float]:
-    """(top, hip, hem) half-widths of the front (a plain skirt front's) and the height of its hip corner."""
+def _half_widths(cut: SkirtCut) -> tuple[float, float, float, CurvedHem | StraightHem]:
+    """(top, hip) half-widths of the front (a plain skirt front's), the height of its hip corner, and its hem."""
     plain = skirt_panel("front", replace(cut, pleats=0, pleat_intake_m=0.0), FRONT_ARC)
     c = plain.corners_m
-    return float(c[3, 0]), float(c[2, 0]), float(c[1, 0]), float(c[2, 1])
+    w_hip, hip = float(c[2, 0]), float(c[2, 1])
+    return float(c[3, 0]), w_hip, hip, level_hem(w_hip, hip, 0.25 * cut.hem_girth_m, cut.hem_y_m)
 
 
-def _front_placement(standoff_m: float) -> Placement:
+def _front_placement(standoff_m: float, hem: CurvedHem | StraightHem) -> Placement:
     # both fronts lay U on the whole front arc by the front's own half-width at the row (``span: mirrored``), so a
     # point of the underlap and the overlap with the same U starts at the same angle, and each counts half the
     # front's width towards the ring's girth
-    return Placement("torso", {"arc": FRONT_ARC, "max_abs_x_m": 0.3, "span": "mirrored", "standoff_m": standoff_m})
+    params = {"arc": FRONT_ARC, "max_abs_x_m": 0.3, "span": "mirrored", "standoff_m": standoff_m}
+    if hem.controls(-1.0, 1.0):
+        params["bottom_v_m"] = hem.point(1.0)[1]  # as the plain front's: the arc's middle is laid as its corners' row
+    return Placement("torso", params)
+
+
+def _curved(edge: int, controls: tuple[tuple[float, float], ...]) -> dict[int, tuple[tuple[float, float], ...]]:
+    return {edge: controls} if controls else {}
 
 
 def wrap_fronts(cut: SkirtCut) -> tuple[PatternPanel, PatternPanel, tuple[PatternStitch, ...]]:
     """The overlap (with the underlap's line as a site on its inside), the underlap, and the stitch between them."""
-    w_top, w_hip, w_hem, hip = _half_widths(cut)
+    w_top, w_hip, hip, hem = _half_widths(cut)
     top = cut.waist_y_m - WAISTBAND_HEIGHT_M
-    a_top, a_hem = OVERLAP_FRACTION * w_top, OVERLAP_FRACTION * w_hem
+    a_top = OVERLAP_FRACTION * w_top
     split = -a_top + FREE_CORNER_M
     line_v = top - UNDERLAP_LINE_DROP_M
     bow = (0.15 * (w_hip - w_top), 0.6 * (top - hip))
+    # each front's hem is the plain front's (level) hem from its side seam to OVERLAP_FRACTION past the centre
     overlap = panel("skirt_overlap", [
-        (-a_hem, cut.hem_y_m), (w_hem, cut.hem_y_m), (w_hip, hip), (w_top, top), (split, top), (-a_top, top),
-    ], ["hem", "side_low_l", "side_high_l", "top", "hem", "hem"], _front_placement(OVERLAP_STANDOFF_M),
-        {2: ((w_hip + bow[0], hip + bow[1]),)})
+        hem.point(-OVERLAP_FRACTION), hem.point(1.0), (w_hip, hip), (w_top, top), (split, top), (-a_top, top),
+    ], ["hem", "side_low_l", "side_high_l", "top", "hem", "hem"], _front_placement(OVERLAP_STANDOFF_M, hem),
+        {2: ((w_hip + bow[0], hip + bow[1]),), **_curved(0, hem.controls(-OVERLAP_FRACTION, 1.0))})
     underlap = panel("skirt_underlap", [
-        (-w_hem, cut.hem_y_m), (a_hem, cut.hem_y_m), (a_top, line_v), (split, line_v), (split, top), (-w_top, top),
+        hem.point(-1.0), hem.point(OVERLAP_FRACTION), (a_top, line_v), (split, line_v), (split, top), (-w_top, top),
         (-w_hip, hip),
-    ], ["hem", "hem", "under_line", "hem", "top", "side_high_r", "side_low_r"], _front_placement(0.0),
-        {5: ((-w_hip - bow[0], hip + bow[1]),)})
+    ], ["hem", "hem", "under_line", "hem", "top", "side_high_r", "side_low_r"], _front_placement(0.0, hem),
+        {5: ((-w_hip - bow[0], hip + bow[1]),), **_curved(0, hem.controls(-1.0, OVERLAP_FRACTION))})
     chain = np.array([(a_top, line_v), (split, line_v)])
     # the overlap's faces below the line are cut loose from it (a slit): the underlap is sewn to the line's vertices
     # the faces above keep, and the overlap's lower part hangs from the slit's ends and its uncut sides, outside the
