@@ -278,11 +278,6 @@ def _darted_to_the_waist(top: Pattern, design: GarmentDesign, bodice: BodiceCut,
     of one panel's sewn waist."""
     from pipeline.pattern.library.darts import darted_pattern, waist_darts
 
-    if design.belt:
-        # the belt's carriers cut the bodice's cloth loose under it from side to side (pipeline.pattern.library.belt),
-        # across the darts' sewn legs, and the cloth engine refuses the mesh that makes ("a red belted dress":
-        # "expected 7088 edge parameter values, got 7090"): a belted dress is cinched by its belt alone
-        return top, bodice.hem_half_m
     m = body.measurements
     front, back, waist_half = waist_darts(bodice.chest_half_m, bodice.hem_half_m, m.waist_girth_m, design.fit,
                                           bodice.hem_y_m, m.heights_m["chest"])

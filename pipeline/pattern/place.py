@@ -355,7 +355,7 @@ def place_panels(pattern: Pattern, meshes: Sequence, body) -> list[np.ndarray]:
     for i, (panel, mesh) in enumerate(zip(pattern.panels, meshes)):
         if panel.placement.kind == "on":
             host = pattern.panel_index(panel.placement.params["host"])
-            placed[i] = place_on_host(panel, mesh, meshes[host], placed[host], body)
+            placed[i] = place_on_host(panel, mesh, meshes[host], placed[host], body, pattern.panels[host])
     return placed
 
 
@@ -381,16 +381,20 @@ SEWN_ON_STANDOFF_M = 0.004
 contact radius, so it starts as a second layer."""
 
 
-def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, body) -> np.ndarray:
+def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, body,
+                  host: PatternPanel) -> np.ndarray:
     """A panel drawn in its host's pattern space (a pocket), lifted through the host's own placement: each vertex
     lands where the host's point of the same pattern coordinates went, pushed off the host's surface by
     ``layer`` x the standoff away from the body, less near its sewn edges (they lie on the host's line). A panel
     cut shorter than the stretch of host it covers (a belt: pipeline.pattern.library.belt) names ``u_map``, its own
-    U knots and the host's they land on, and starts stretched over it."""
+    U knots and the host's they land on, and starts stretched over it. A point over a notch in the ``host``'s
+    outline (a belt over a dart's wedge) lands between the notch's two sides on its row, by its fraction across."""
     uv = mesh.uv_m
-    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, on_host_uv(panel, uv))
+    on_host = on_host_uv(panel, uv)
+    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, on_host)
     tri = host_xyz[host_mesh.faces[face]]
     xyz = np.einsum("nk,nkd->nd", bary, tri)
+    _bridge_notches(host, host_mesh, host_xyz, on_host, xyz)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
     query = body.distance_query()
@@ -404,6 +408,34 @@ def place_on_host(panel: PatternPanel, mesh, host_mesh, host_xyz: np.ndarray, bo
         dist = np.minimum(dist, _segment_distance(uv, panel.edge_polyline(i, 2)))
     lift = panel.placement.params.get("layer", 1.0) * SEWN_ON_STANDOFF_M * np.clip(dist / edge_len, 0.0, 1.0)
     return xyz + lift[:, None] * normal
+
+
+def _bridge_notches(host: PatternPanel, host_mesh, host_xyz: np.ndarray, points_uv: np.ndarray,
+                    xyz: np.ndarray) -> None:
+    """Points outside the host's outline but between two of its crossings on their row: the nearest face would put
+    every one of them on the notch's nearer side, several on one point (a triangle with no area, which the cloth
+    engine drops while counting its bending edges without it); instead each lands on the straight line between
+    the two sides' placed points, at its fraction across."""
+    from pipeline.pattern.mesh import points_in_polygon
+
+    outline = host.outline()
+    outside = np.flatnonzero(~points_in_polygon(points_uv, outline))
+    if len(outside) == 0:
+        return
+    a, b = outline, np.roll(outline, -1, axis=0)
+    for i in outside:
+        u, v = points_uv[i]
+        crossing = (a[:, 1] - v) * (b[:, 1] - v) < 0
+        t = (v - a[crossing, 1]) / (b[crossing, 1] - a[crossing, 1])
+        us = a[crossing, 0] + t * (b[crossing, 0] - a[crossing, 0])
+        left, right = us[us < u], us[us > u]
+        if len(left) == 0 or len(right) == 0:
+            continue  # beyond the panel's side: the nearest face holds it
+        sides = np.array([(left.max(), v), (right.min(), v)])
+        face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, sides)
+        ends = np.einsum("nk,nkd->nd", bary, host_xyz[host_mesh.faces[face]])
+        s = (u - sides[0, 0]) / (sides[1, 0] - sides[0, 0])
+        xyz[i] = (1.0 - s) * ends[0] + s * ends[1]
 
 
 def on_host_uv(panel: PatternPanel, uv_m: np.ndarray) -> np.ndarray:

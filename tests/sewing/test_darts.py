@@ -99,13 +99,33 @@ def test_a_fitted_dress_bodice_is_darted_to_the_waist_and_its_skirt_to_the_darte
     assert seam[:, 0] == pytest.approx(seam[:, 1], abs=1e-4)
 
 
-@pytest.mark.parametrize("prompt", ["a loose white dress", "a red belted dress"])
-def test_a_loose_or_belted_dress_is_undarted(prompt, body):
-    """Loose hangs; a belt's carriers cut the bodice loose across where the darts' legs are sewn (the cloth engine
-    refused that mesh), so a belted dress is cinched by its belt alone."""
-    design, pattern = _dress(prompt, body)
-    assert design.fit == "loose" or design.belt
+def test_a_loose_dress_is_undarted(body):
+    design, pattern = _dress("a loose white dress", body)
+    assert design.fit == "loose"
     assert not [e for p in pattern.panels for e in p.edges if e.label.startswith("dart_")]
+
+
+def test_a_belted_dress_is_darted_and_its_belt_starts_across_the_darts_wedges(body):
+    """The belt is placed through its host's pattern coordinates; over a dart's wedge (no host cloth there) the
+    nearest face put several belt vertices on one point of the wedge's side, and the cloth engine refused the
+    mesh ("expected 7052 edge parameter values, got 7054": it drops a triangle with no area and counts its bending
+    edges without it). Each starts between the wedge's two sides instead."""
+    from pipeline.pattern.mesh import mesh_pattern
+    from pipeline.pattern.place import place_panels
+
+    design, pattern = _dress("a red belted dress", body)
+    assert design.belt
+    darts = [e.label for p in pattern.panels for e in p.edges if e.label.startswith("dart_") and e.label.endswith("_in")]
+    assert len(darts) == 4, darts
+    from pipeline.presets import get_preset
+
+    meshes, _ = mesh_pattern(pattern, get_preset("draft").template.vertex_budget)
+    placed = place_panels(pattern, meshes, body)
+    for k, p in enumerate(pattern.panels):
+        if p.name.startswith("belt"):
+            corners = placed[k][meshes[k].faces]
+            area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+            assert area.min() > 1e-6, p.name
 
 
 def _side_seam(pattern, name: str, label: str) -> np.ndarray:

@@ -477,10 +477,10 @@ def test_a_dress_bodice_darted_to_the_waist_is_sewn_close_round_it(kind, sewn, b
 
 
 HEM_LEVEL_LIMITS_M = {"shirt dress": (-0.02, 0.03), "halter dress": (-0.03, 0.055),
-                      "off-shoulder dress": (-0.015, 0.025), "belted dress": (-0.01, 0.02)}
+                      "off-shoulder dress": (-0.015, 0.025), "belted dress": (-0.022, 0.032)}
 """(lowest sides-minus-centre, highest spread) of each dress's hem, seed 0. Cut with a straight hem (bench.hem_level,
-the same seed) they were -29.8 / 58.7 mm, -36.6 / 71.9, -22.5 / 46.8 and -16.2 / 41.4 mm; cut level -13.8 / 20.0,
--22.1 / 48.0, -7.4 / 11.5 and -0.4 / 9.4 mm (what is left is mostly the bodice's waist seam, 16 mm lower at the
+the same seed) they were -29.8 / 58.7 mm, -36.6 / 71.9, -22.5 / 46.8 and -33.1 / 61.9 mm; cut level -13.8 / 20.0,
+-22.1 / 48.0, -7.4 / 11.5 and -15.3 / 22.8 mm (what is left is mostly the bodice's waist seam, 16 mm lower at the
 sides on "a blue dress")."""
 
 
