@@ -33,6 +33,19 @@ def edge_bend_scale(piece: ClothPiece) -> np.ndarray:
     return np.minimum(scale[tris[:, 0]], other)
 
 
+def _refuse_flat_start(piece: ClothPiece) -> None:
+    """The engine keeps a triangle by its panel area, then drops one that starts with no area in 3D and counts its
+    bending edges without it ("Expected N edge parameter values, got N + 2"): name the cause instead."""
+    x = np.asarray(piece.vertices_m, dtype=np.float64)[np.asarray(piece.faces)]
+    rest = np.asarray(piece.rest_uv_m, dtype=np.float64)[np.asarray(piece.rest_faces)]
+    e1, e2 = rest[:, 1] - rest[:, 0], rest[:, 2] - rest[:, 0]
+    in_panel = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) > 0.0
+    flat = in_panel & ~np.any(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]) != 0.0, axis=1)
+    if flat.any():
+        raise ValueError(f"cloth: {int(flat.sum())} triangles start with no area (their vertices placed on one "
+                         f"point or line), e.g. face {int(np.flatnonzero(flat)[0])}")
+
+
 @dataclass(frozen=True)
 class Schedule:
     """How finely time is cut. Defaults: 24 fps animation, 8 substeps of 5.2 ms, 4 solver iterations each."""
@@ -80,6 +93,7 @@ class ClothSim:
 
         self.schedule = schedule
         self._wp = wp
+        _refuse_flat_start(piece)
         builder = newton.ModelBuilder(up_axis=newton.Axis.Y, gravity=(0.0, -GRAVITY_M_S2, 0.0))
         SolverStyle3D.register_custom_attributes(builder)
         bend_warp, bend_weft = fabric.bending_n_m()

@@ -22,3 +22,19 @@ def test_every_fabric_has_physical_values_and_says_where_they_come_from():
         assert 0.1 <= fabric.bending_warp_unm <= 1000 and 0.1 <= fabric.friction <= 0.8
         low, high = fabric.cusick_range_pct
         assert 0 < low < high <= 100
+
+
+def test_a_piece_whose_triangle_starts_with_no_area_is_refused_by_name():
+    """The engine would drop that triangle and then count its bending edges one triangle short ("Expected 7052
+    edge parameter values, got 7054": a belt over a dart's wedge, two vertices placed on one point)."""
+    import numpy as np
+    import pytest
+
+    from pipeline.cloth.piece import ClothPiece
+    from pipeline.cloth.simulate import ClothSim
+
+    uv = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]])
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    xyz = np.array([[0.0, 1.0, 0.0], [0.1, 1.0, 0.0], [0.1, 1.0, 0.0], [0.0, 1.1, 0.0]])  # 1 and 2 on one point
+    with pytest.raises(ValueError, match="1 triangles start with no area"):
+        ClothSim(ClothPiece(xyz, faces, uv, faces), FABRICS["cotton"], None, None)
