@@ -562,10 +562,13 @@ LENGTH_TRANSLATION: dict[str, dict[str, str]] = {
 """Length words that mean another hem for this category ("cropped trousers" end at mid-calf)."""
 
 DESIGN_PHRASES: tuple[str, ...] = ("off the shoulders", "off the shoulder", "off shoulders", "off shoulder", "bardot",
-                                   "puff sleeves", "puff sleeve", "bell sleeves", "bell sleeve", "raglan", "wrap")
+                                   "puff sleeves", "puff sleeve", "bell sleeves", "bell sleeve", "raglan", "wrap",
+                                   "full circle", "half circle", "semi circle", "circle", "tiered", "tiers", "tier",
+                                   "gathered", "gathers", "dirndl", "skater")
 """Phrases no spec field takes that the pattern design reads from the prompt itself (pipeline.pattern.design: the
-off-shoulder neckline, the sleeve styles, the wrap skirt; a wrap it does not sew gets its own note from
-pipeline.pattern.unbuilt); they are not reported as ignored. Longest first: the parser drops the first that fits."""
+off-shoulder neckline, the sleeve styles, the wrap skirt, a skirt's or dress's full skirt; one it does not sew on
+the garment asked for gets its own note from pipeline.pattern.unbuilt); they are not reported as ignored. Longest
+first: the parser drops the first that fits."""
 
 STOPWORDS: frozenset[str] = frozenset(
     "a an the and or with without of in on for to by from that this some my me i want make please "

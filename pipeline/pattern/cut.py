@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 
 from pipeline.parse.spec import GarmentSpec
-from pipeline.pattern.design import GarmentDesign
+from pipeline.pattern.design import FULL_SKIRTS, GarmentDesign
 from pipeline.pattern.fit import arm_girth_m, shoulder_line
 from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, split_straight_edge, stitch
 from pipeline.pattern.library.garments import top_pattern
@@ -41,7 +41,7 @@ def measurements_used(body) -> dict[str, float]:
 def cut_pattern(design: GarmentDesign, spec: GarmentSpec, body, seed: int) -> Pattern:
     """The design's pattern, cut for ``body``."""
     rng = SeedVariation(seed, "cut|" + design.kind)
-    if design.category == "skirt" and design.skirt in ("circle", "half_circle", "gathered", "tiered"):
+    if design.category == "skirt" and design.skirt in FULL_SKIRTS:
         pattern = _full_skirt(design, spec, body, rng)
     elif design.category == "skirt" and design.skirt == "wrap":
         from pipeline.pattern.library.wrap import wrap_skirt_pattern
@@ -157,14 +157,18 @@ def _skirt_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariatio
     )
 
 
-def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> Pattern:
+def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, waist_y_m: float | None = None,
+                waist_girth_m: float | None = None) -> Pattern:
+    """A circle, half-circle, gathered or tiered skirt with its waistband: a skirt's at the body's waist, a
+    dress's band at its waist seam (``waist_y_m``) as wide as the bodice's sewn hem (``waist_girth_m``)."""
     from pipeline.pattern.library.skirts_full import FullSkirtCut, circle_skirt_pattern, gathered_skirt_pattern
 
     m, h = body.measurements, body.measurements.heights_m
     cut = FullSkirtCut(
-        waist_y_m=float(h["waist"] + rng.uniform("waist", -0.04, 0.0)), hem_y_m=float(_skirt_hem_y(spec, body, rng)),
-        waist_girth_m=float(m.waist_girth_m + 0.02), sweep=0.5 if design.skirt == "half_circle" else 1.0,
-        gather=design.gather, tiers=design.tiers)
+        waist_y_m=float(waist_y_m if waist_y_m is not None else h["waist"] + rng.uniform("waist", -0.04, 0.0)),
+        hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        waist_girth_m=float(waist_girth_m if waist_girth_m is not None else m.waist_girth_m + 0.02),
+        sweep=0.5 if design.skirt == "half_circle" else 1.0, gather=design.gather, tiers=design.tiers)
     if design.skirt in ("circle", "half_circle"):
         return circle_skirt_pattern(cut, design.kind)
     if design.skirt == "gathered":
@@ -262,7 +266,10 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
     bodice = _bodice_cut(design, spec, body, rng, waist_seam)
     top, waist_half = _darted_to_the_waist(_dress_bodice(design, bodice, body, rng), design, bodice, body)
     if design.pleats:
-        return _pleated_dress(design, spec, body, rng, top, waist_half, waist_seam)
+        skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam), waist_girth_m=4.0 * waist_half)
+        return _banded_dress(design, top, skirt_pattern(skirt_cut, design.kind))
+    if design.skirt in FULL_SKIRTS:
+        return _banded_dress(design, top, _full_skirt(design, spec, body, rng, waist_seam, 4.0 * waist_half))
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * waist_half)
@@ -335,12 +342,10 @@ def _hems_sewn(top: Pattern) -> tuple:
                  if p.name in sewn else p for p in top.panels)
 
 
-def _pleated_dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation, top: Pattern,
-                   waist_half_m: float, waist_seam_m: float) -> Pattern:
-    """A bodice, a waistband under it and a pleated skirt under the band: the band's lower edge is split where
-    the skirt's pleats are tucked (as a pleated skirt's own waistband), its top edge sewn to the bodice hem."""
-    skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam_m), waist_girth_m=4.0 * waist_half_m)
-    skirt = skirt_pattern(skirt_cut, design.kind)
+def _banded_dress(design: GarmentDesign, top: Pattern, skirt: Pattern) -> Pattern:
+    """A bodice, a waistband under it and a skirt pattern hung from the band (a pleated skirt, its band's lower
+    edge split where the pleats are tucked; a circle skirt's gores; a gathered or tiered skirt), the band's top
+    edge sewn to the bodice hem."""
     band_front, band_back = skirt.panel("band_front"), skirt.panel("band_back")
     front, front_seams = _under_hems(top, BODICE_FRONTS, band_front, "waist", bodice_first=False)
     back, back_seams = _under_hems(top, ("back",), band_back, "waist", bodice_first=False)

@@ -114,7 +114,7 @@ _WORDS = {
     "circle": r"\b(full[- ])?circle\b",
     "half_circle": r"\b(half|semi)[- ]circle\b",
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
-    "tiered": r"\b(tiered|tiers|ruffle[ds]? tiers)\b",
+    "tiered": r"\b(tiered|tiers?|ruffle[ds]? tiers)\b",
     "wrap": r"\b(wrap|wrap[- ]around|wrapped)[- ]skirts?\b",
     "overalls": r"\b(overalls|dungarees|bib)\b",
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
@@ -343,13 +343,16 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
             return _wrap_skirt(prompt, rng, ease, common)
         if _said(prompt, "wrap"):
             notes.append("wrap: a dress's skirt is sewn closed (the wrap is built for skirts only)")
-        full = next((w for w in ("half_circle", "circle", "tiered", "gathered") if _said(prompt, w)), None)
+        full = next((w for w in FULL_SKIRTS if _said(prompt, w)), None)
         if full and spec.category == "skirt":
             return _full_skirt(full, prompt, rng, ease, common)
-        if full:
-            notes.append(f"{full.replace('_', '-')}: a dress's skirt is sewn as an A-line for now")
+        if full and pleated:
+            notes.append(f"pleats: a {full.replace('_', '-')} skirt is sewn without pleats")
+            pleated = False
+        shape = full or shape
+        gather, tiers = _fullness(full, prompt, rng) if full else (1.0, 1)
         flare = {"straight": rng.uniform("flare", -0.04, 0.02), "a_line": rng.uniform("flare", 0.25, 0.6),
-                 "pleated": rng.uniform("flare", 0.0, 0.1)}[shape]
+                 "pleated": rng.uniform("flare", 0.0, 0.1)}.get(shape, 0.0)
         pleats = int(round(rng.uniform("pleats", 4.0, 8.0))) if pleated else 0
         if spec.category == "skirt":
             kind = {"pleated": "pleated skirt", "a_line": "a-line skirt", "straight": "pencil skirt"}[shape]
@@ -376,9 +379,11 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         if off_shoulder:
             _off_shoulder_neckline(prompt, common, notes)
         _no_components_on_straps(straps, parts, notes)
-        # a pleated dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks)
-        return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats,
-                             pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease, flare=flare,
+        # a pleated or full dress's skirt hangs from a waistband sewn to the bodice (the band takes the tucks, the
+        # gores' tops, a gathered tier's top)
+        return GarmentDesign(kind=kind, sleeve=sleeve, skirt=shape, pleats=pleats, gather=round(gather, 3),
+                             tiers=tiers, pleat_kind="box" if _said(prompt, "box_pleats") else "knife", ease_m=ease,
+                             flare=flare,
                              straps=straps, belt=_belt(spec, prompt, kind, notes), notes=tuple(notes), **common,
                              **parts)
     if spec.category in ("trousers", "shorts"):
@@ -522,6 +527,19 @@ def _pouch(spec: GarmentSpec, prompt: str, kind: str, closure: str, open_front: 
     return asked or (hood and not refused)
 
 
+FULL_SKIRTS = ("half_circle", "circle", "tiered", "gathered")
+"""Skirt shapes cut from their own panels (pipeline.pattern.library.skirts_full) and hung from a waistband, on
+skirts and dresses; the first the prompt says wins (a half circle before a circle)."""
+
+
+def _fullness(shape: str, prompt: str, rng: SeedVariation) -> tuple[float, int]:
+    """A full skirt's gathering (its top over the seam it is gathered onto) and tier count, from the seed."""
+    gather = rng.uniform("gather", 1.4, 1.6) if shape == "gathered" else rng.uniform("gather", 1.3, 1.5) \
+        if shape == "tiered" else 1.0
+    tiers = (3 if re.search(r"\b(three|3)[- ]tier", prompt.lower()) else 2) if shape == "tiered" else 1
+    return gather, tiers
+
+
 def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common: dict) -> GarmentDesign:
     """Circle, half-circle, gathered and tiered skirts (their fullness from the words, the amount from the seed)."""
     notes = []
@@ -529,9 +547,7 @@ def _full_skirt(shape: str, prompt: str, rng: SeedVariation, ease: float, common
         notes.append(f"pleats: a {shape.replace('_', '-')} skirt is sewn without pleats")
     kind = {"circle": "circle skirt", "half_circle": "half-circle skirt", "gathered": "gathered skirt",
             "tiered": "tiered skirt"}[shape]
-    gather = rng.uniform("gather", 1.4, 1.6) if shape == "gathered" else rng.uniform("gather", 1.3, 1.5) \
-        if shape == "tiered" else 1.0
-    tiers = (3 if re.search(r"\b(three|3)[- ]tier", prompt.lower()) else 2) if shape == "tiered" else 1
+    gather, tiers = _fullness(shape, prompt, rng)
     return GarmentDesign(kind=kind, sleeve="none", skirt=shape, gather=round(gather, 3), tiers=tiers,
                          ease_m=min(ease, 0.08), flare=0.0, notes=tuple(notes), **common)
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from pipeline.parse.lexicon import DETAIL_WORDS
 from pipeline.parse.spec import GarmentSpec
+from pipeline.pattern.design import FULL_SKIRTS
 
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
@@ -124,7 +125,10 @@ FEATURES: tuple[Feature, ...] = (
             f"{_front(d)} ({POUCH_SEWN})", words=r"\b(kangaroo|pouch|muff)[- ]pockets?\b"),
     Feature("pockets", lambda d: d.pockets != "none", lambda d: f"{_the(d)} sewn without pockets ({POCKETS_SEWN})",
             detail="pockets", said_by=("cargo", "kangaroo")),
-    Feature("ruffles", lambda d: d.kind == "tiered skirt", lambda d: f"not sewn (no ruffle or flounce panel): "
+    Feature("full skirt", lambda d: d.skirt in FULL_SKIRTS, lambda d: f"{_the(d)} sewn without it (circle, "
+            "half-circle, gathered and tiered skirts are cut on skirts and dresses)",
+            words=r"\b((full|half|semi)[- ])?circle\b|\btier(s|ed)?\b|\bgather(s|ed)\b|\bdirndl\b"),
+    Feature("ruffles", lambda d: d.skirt == "tiered", lambda d: f"not sewn (no ruffle or flounce panel): "
             f"{_the(d)} plain; the embedded guide paints ruffles on it", detail="ruffles"),
     Feature("wrap", lambda d: d.skirt == "wrap" and d.category == "skirt", lambda d: f"{_the(d)} sewn closed, with "
             f"{_front(d)} (crossing wrap fronts are built for skirts only)",
@@ -158,7 +162,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("cuffs", lambda d: d.cuffs, lambda d: f"{_the(d)} sewn without cuffs", detail="cuffs",
             said_by=("cuffs",)),
     Feature("waistband", lambda d: d.category in ("skirt", "trousers", "shorts", "jumpsuit") or (
-        d.category == "dress" and d.skirt == "pleated"), lambda d: f"{_the(d)} sewn without a waistband",
+        d.category == "dress" and (d.pleats > 0 or d.skirt in FULL_SKIRTS)), lambda d: f"{_the(d)} sewn without a waistband",
         detail="waistband"),
 )
 """Every detail of the spec's vocabulary but ``seams`` (every sewn garment has them), and the words beside them."""

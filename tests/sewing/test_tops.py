@@ -46,6 +46,7 @@ PROMPTS = {
     "off-shoulder dress": "a black off-the-shoulder dress",
     "trench coat": "a beige trench coat with a belt",
     "belted dress": "a red belted dress",
+    "circle dress": "a black circle dress",
 }
 OPENINGS = {
     "shirt": ["arm_l", "arm_r", "hem", "neck"], "polo": ["arm_l", "arm_r", "hem", "neck"],
@@ -64,11 +65,12 @@ OPENINGS = {
     # each half of a belt is sewn on at its two carriers: its edges and the carriers' loose sides are one loop
     "trench coat": ["arm_l", "arm_r", "belt_back", "belt_front", "front"],
     "belted dress": ["arm_l", "arm_r", "belt_back", "belt_front", "hem", "neck"],
+    "circle dress": ["arm_l", "arm_r", "hem", "neck"],
 }
 KINDS = {"kangaroo": "hoodie", "raglan": "sweatshirt", "turtleneck": "sweatshirt", "camisole": "tank top", "shirt dress": "dress",
          "double-breasted": "coat", "chest pocket": "t-shirt", "blazer": "jacket", "halter top": "tank top",
          "halter dress": "sleeveless dress", "off-shoulder blouse": "blouse", "off-shoulder dress": "dress",
-         "trench coat": "coat", "belted dress": "dress"}
+         "trench coat": "coat", "belted dress": "dress", "circle dress": "dress"}
 """The pattern kind of the prompts that are components, not kinds of their own."""
 
 
@@ -494,6 +496,25 @@ def test_a_flared_dress_s_hem_hangs_level(kind, sewn):
     rise_m, spread_m = hem_side_rise_m(t.vertices[np.asarray(hem.loop)])
     lowest_rise_m, highest_spread_m = HEM_LEVEL_LIMITS_M[kind]
     assert rise_m > lowest_rise_m and spread_m < highest_spread_m, (rise_m, spread_m)
+
+
+@pytest.mark.slow
+def test_a_circle_dress_hangs_its_gores_in_folds_from_the_darted_bodice(sewn, body):
+    _, circle = sewn["circle dress"]
+    _, shirt_dress = sewn["shirt dress"]
+    hem = {k: next(o for o in t.openings if o.label == "hem") for k, t in (("circle", circle), ("a-line", shirt_dress))}
+    # cut, the circle's hem is 2.4x the A-line dress's; sewn, its folds keep most of that length round the legs
+    assert hem["circle"].perimeter_m > 1.8 * hem["a-line"].perimeter_m, {k: o.perimeter_m for k, o in hem.items()}
+    loop = circle.vertices[np.asarray(hem["circle"].loop)]
+    radius = np.hypot(loop[:, 0], loop[:, 2] - float(np.median(loop[:, 2])))
+    assert radius.max() - radius.min() > 0.04, "the hem waves in and out (godets), not one smooth ring"
+    waist_y = body.measurements.heights_m["waist"]
+    gores = [p.name for p in circle.pattern.panels if p.name.startswith("gore_")]
+    assert len(gores) == 8
+    for name in gores:  # every gore hangs from the band at the waist seam, none rides up the bodice
+        mesh = circle.sewn.meshes[circle.pattern.panel_index(name)]
+        y = circle.vertices[_welded(circle, name, np.arange(len(mesh.uv_m))), 1]
+        assert y.max() < waist_y + 0.01, (name, y.max(), waist_y)
 
 
 @pytest.mark.parametrize("prompt", [
