@@ -156,11 +156,10 @@ def skirt_panel(name: str, cut: SkirtCut, arc: tuple[float, float]) -> PatternPa
     bow = (0.15 * (w_hip - w_top), 0.6 * (top - hip))
     n = len(corners)
     controls = {2: ((w_hip + bow[0], hip + bow[1]),), n - 2: ((-w_hip - bow[0], hip + bow[1]),)}
-    if hem.controls(-1.0, 1.0):
-        controls[0] = hem.controls(-1.0, 1.0)
     placement = {"arc": arc, "max_abs_x_m": 0.3}
-    if controls.get(0):
-        placement["bottom_v_m"] = corners[0][1]  # the arc's middle dips below the side corners' row
+    if isinstance(hem, CurvedHem):
+        controls[0] = hem.controls(-1.0, 1.0)
+        placement["bottom_v_m"] = corners[0][1]  # the curved hem's middle dips below its corners' row
     return panel(name, corners, labels, Placement("torso", placement), controls, folds)
 
 

@@ -46,8 +46,8 @@ def _front_placement(standoff_m: float, hem: CurvedHem | StraightHem) -> Placeme
     # point of the underlap and the overlap with the same U starts at the same angle, and each counts half the
     # front's width towards the ring's girth
     params = {"arc": FRONT_ARC, "max_abs_x_m": 0.3, "span": "mirrored", "standoff_m": standoff_m}
-    if hem.controls(-1.0, 1.0):
-        params["bottom_v_m"] = hem.point(1.0)[1]  # as the plain front's: the arc's middle is laid as its corners' row
+    if isinstance(hem, CurvedHem):
+        params["bottom_v_m"] = hem.point(1.0)[1]  # as the plain front's: the curve's middle laid as its corners' row
     return Placement("torso", params)
 
 
