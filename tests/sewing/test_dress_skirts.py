@@ -34,8 +34,7 @@ def test_a_full_skirt_hangs_from_a_band_sewn_to_the_darted_bodice(prompt, shape,
     names = [p.name for p in pattern.panels]
     skirt = [n for n in names if n.startswith(("gore_", "tier", "skirt_"))]
     assert len(skirt) == skirt_panels and {"band_front", "band_back"} <= set(names)
-    assert expected_openings(pattern) == sorted(["arm_l", "arm_r", "hem", "neck"] if design.sleeve != "none"
-                                                else ["arm_l", "arm_r", "hem", "neck"])
+    assert expected_openings(pattern) == ["arm_l", "arm_r", "hem", "neck"]  # the band's top and bottom are sewn
     # the band's top is sewn piece by piece to the bodice's darted hem: equal lengths, each piece once
     bodice = {"front", "front_l", "front_r", "back"}
     joins = [s for s in pattern.stitches if {s.a.panel, s.b.panel} & bodice and {s.a.panel, s.b.panel} & {
