@@ -108,6 +108,7 @@ GARMENT_WORDS: dict[str, GarmentWord] = {
     "midi dress": GarmentWord("dress", length="midi"),
     "mini dress": GarmentWord("dress", length="mini"),
     "minidress": GarmentWord("dress", length="mini"),
+    "skater dress": GarmentWord("dress", length="above_knee"),
     "cocktail dress": GarmentWord("dress", length="above_knee", sleeve_length="none"),
     "sheath dress": GarmentWord("dress", fit="tight", length="knee"),
     "bodycon dress": GarmentWord("dress", fit="tight", length="above_knee"),

@@ -103,7 +103,7 @@ _WORDS = {
     "boat": r"\b(boat|bateau)[- ]?neck",
     "open_front": r"\bopen[- ]front\b",
     "box_pleats": r"\bbox[- ]pleat",
-    "a_line": r"\b(a[- ]line|skater|flared skirt)\b",
+    "a_line": r"\b(a[- ]line|flared skirt)\b",
     "pencil": r"\b(pencil|straight skirt|fitted skirt)\b",
     "wide": r"\b(wide[- ]leg|wide|palazzo|baggy)\b",
     "slim": r"\b(slim|skinny|tapered)\b",
@@ -111,7 +111,7 @@ _WORDS = {
     "jeans": r"\b(jeans|five[- ]pocket)\b",
     "cargo": r"\bcargos?\b",
     "kangaroo": r"\b(kangaroo|pouch|muff)[- ]pockets?\b",
-    "circle": r"\b(full[- ])?circle\b",
+    "circle": r"\b((full[- ])?circle|skater)\b",  # a skater skirt or dress: a short circle skirt
     "half_circle": r"\b(half|semi)[- ]circle\b",
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
     "tiered": r"\b(tiered|tiers?|ruffle[ds]? tiers)\b",

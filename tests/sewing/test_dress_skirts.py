@@ -72,7 +72,10 @@ def test_a_full_skirt_word_is_read_and_what_is_not_sewn_is_said(body):
     assert design.skirt == "circle" and design.pleats == 0
     assert any(n.startswith("pleats: a circle skirt is sewn without pleats") for n in design.notes)
     spec, design, _ = _cut("a red skater dress", body)
-    assert design.skirt == "a_line" and not spec.notes  # a skater dress's skirt flares: the A-line's flare
+    assert design.skirt == "circle" and not spec.notes  # a skater dress: a fitted bodice over a circle skirt
+    assert spec.length == "above_knee"
+    _, skirt, _ = _cut("a red skater skirt", body)
+    assert (skirt.kind, skirt.length) == ("circle skirt", "mini")
     spec, design, _ = _cut("a t-shirt with a tiered hem", body)
     assert design.kind == "t-shirt" and any(n.startswith("full skirt: the t-shirt is sewn without it")
                                             for n in design.notes), design.notes
