@@ -270,6 +270,11 @@ def _dress(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -
         return _banded_dress(design, top, skirt_pattern(skirt_cut, design.kind))
     if design.skirt in FULL_SKIRTS:
         return _banded_dress(design, top, _full_skirt(design, spec, body, rng, waist_seam, 4.0 * waist_half))
+    if design.skirt == "wrap":
+        from pipeline.pattern.library.wrap import wrap_skirt_pattern
+
+        skirt_cut = replace(_skirt_cut(design, spec, body, rng, waist_seam), waist_girth_m=4.0 * waist_half)
+        return _banded_dress(design, top, wrap_skirt_pattern(skirt_cut, design.kind))
     # the skirt's top (below its would-be band) meets the bodice hem: the same half width at the same height
     skirt = replace(_skirt_cut(design, spec, body, rng, waist_seam + WAISTBAND_HEIGHT_M),
                     waist_girth_m=4.0 * waist_half)

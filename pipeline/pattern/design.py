@@ -116,6 +116,7 @@ _WORDS = {
     "gathered": r"\b(gathered|gathers|dirndl|peasant skirt)\b",
     "tiered": r"\b(tiered|tiers?|ruffle[ds]? tiers)\b",
     "wrap": r"\b(wrap|wrap[- ]around|wrapped)[- ]skirts?\b",
+    "wrap_dress": r"\b(wrap|wrap[- ]around|wrapped|wrap[- ]over)[- ]dress(es)?\b",
     "overalls": r"\b(overalls|dungarees|bib)\b",
     "spaghetti": r"\b(spaghetti|thin|skinny|narrow)[- ]straps?\b|\b(camisoles?|camis?|slip[- ]dress(es)?)\b",
     "strapless": r"\b(strapless|tube[- ]tops?|bandeau)\b",
@@ -341,9 +342,14 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
             _said(prompt, "a_line") or spec.fit != "tight") else "straight"
         if _said(prompt, "wrap") and spec.category == "skirt":
             return _wrap_skirt(prompt, rng, ease, common)
-        if _said(prompt, "wrap"):
-            notes.append("wrap: a dress's skirt is sewn closed (the wrap is built for skirts only)")
         full = next((w for w in FULL_SKIRTS if _said(prompt, w)), None)
+        if not full and (_said(prompt, "wrap") or _said(prompt, "wrap_dress")):
+            # the wrap skirt's crossing fronts under a closed bodice: what a wrap dress's skirt is
+            notes.append("wrap: the dress's skirt is a wrap skirt, its bodice sewn closed (crossing wrap bodice "
+                         "fronts are not built)")
+            if pleated:
+                notes.append("pleats: a wrap skirt is sewn without pleats")
+            pleated, shape = False, "wrap"
         if full and spec.category == "skirt":
             return _full_skirt(full, prompt, rng, ease, common)
         if full and pleated:
@@ -352,7 +358,7 @@ def _design(spec: GarmentSpec, seed: int) -> GarmentDesign:
         shape = full or shape
         gather, tiers = _fullness(full, prompt, rng) if full else (1.0, 1)
         flare = {"straight": rng.uniform("flare", -0.04, 0.02), "a_line": rng.uniform("flare", 0.25, 0.6),
-                 "pleated": rng.uniform("flare", 0.0, 0.1)}.get(shape, 0.0)
+                 "pleated": rng.uniform("flare", 0.0, 0.1), "wrap": rng.uniform("flare", 0.15, 0.35)}.get(shape, 0.0)
         pleats = int(round(rng.uniform("pleats", 4.0, 8.0))) if pleated else 0
         if spec.category == "skirt":
             kind = {"pleated": "pleated skirt", "a_line": "a-line skirt", "straight": "pencil skirt"}[shape]

@@ -131,7 +131,7 @@ FEATURES: tuple[Feature, ...] = (
     Feature("ruffles", lambda d: d.skirt == "tiered", lambda d: f"not sewn (no ruffle or flounce panel): "
             f"{_the(d)} plain; the embedded guide paints ruffles on it", detail="ruffles"),
     Feature("wrap", lambda d: d.skirt == "wrap" and d.category == "skirt", lambda d: f"{_the(d)} sewn closed, with "
-            f"{_front(d)} (crossing wrap fronts are built for skirts only)",
+            f"{_front(d)} (crossing wrap fronts are built for skirts and for dresses' skirts)",
             words=r"\bwrap(s|ped|[- ]around|[- ]over)?\b", said_by=("wrap",)),
     Feature("double-breasted", lambda d: d.closure == "double_breasted", lambda d: f"{_the(d)} sewn with "
             f"{_front(d)} (overlapping fronts with two rows of buttons are cut for jackets, coats and vests)",

@@ -35,7 +35,7 @@ DROPPED = {
     "a red dress with a pouch pocket": ("kangaroo pocket", "dress is sewn without it"),
     "a white blouse with ruffles": ("ruffles", "the blouse is plain"),
     "a frilly mini skirt": ("ruffles", "the a-line skirt is plain"),
-    "a red wrap dress": ("wrap", "dress is sewn closed, with a closed pullover front"),
+    "a red wrap dress": ("wrap", "the dress's skirt is a wrap skirt, its bodice sewn closed"),
     "a double-breasted shirt": ("double-breasted", "shirt is sewn with a button placket with"),
     "a double-breasted cardigan": ("double-breasted", "cardigan is sewn with an open front"),
     "a white blouse with pockets": ("pockets", "blouse is sewn without pockets"),

@@ -82,3 +82,20 @@ def test_a_full_skirt_word_is_read_and_what_is_not_sewn_is_said(body):
     _, tiered, _ = _cut("a white tiered maxi dress", body)
     _, three, _ = _cut("a white three-tier maxi dress", body)
     assert (tiered.tiers, three.tiers) == (2, 3) and 1.3 <= tiered.gather <= 1.5
+
+
+def test_a_wrap_dress_hangs_the_wrap_skirt_s_crossing_fronts_under_a_closed_bodice(body):
+    spec, design, pattern = _cut("a navy wrap dress", body)
+    assert design.skirt == "wrap" and not [n for n in spec.notes if n.startswith("ignored")]
+    assert [n for n in design.notes if n.startswith("wrap: the dress's skirt is a wrap skirt")]
+    names = [p.name for p in pattern.panels]
+    assert {"skirt_overlap", "skirt_underlap", "skirt_back", "band_front", "band_back"} <= set(names)
+    # the overlap's open front edge joins the hem loop: a dress's openings, no more
+    assert expected_openings(pattern) == ["arm_l", "arm_r", "hem", "neck"]
+    for s in pattern.stitches:
+        la = s.gather * pattern.panel(s.a.panel).ref_length_m(s.a)
+        lb = pattern.panel(s.b.panel).ref_length_m(s.b)
+        if "sleeve" not in s.a.panel + s.b.panel:
+            assert abs(la - lb) <= max(0.002, 0.015 * max(la, lb)), s
+    _, plain, _ = _cut("a navy dress", body)
+    assert plain.skirt == "a_line" and not [n for n in plain.notes if n.startswith("wrap")]
