@@ -114,9 +114,9 @@ def garment_girth_m(pattern: Pattern, y_m: float) -> float:
 
 def body_girth_m(body, y_m: float) -> float:
     """Tape girth of the body's torso at height ``y_m`` (the section's piece round the centre line: not an arm)."""
-    from pipeline.pattern.library.halter import torso_girth_m
+    from pipeline.body.sections import torso_girth_m
 
-    return torso_girth_m(body, y_m)
+    return torso_girth_m(body.vertices, body.faces, float(y_m))
 
 
 def belted(pattern: Pattern, body, waist_y_m: float, width_m: float) -> Pattern:

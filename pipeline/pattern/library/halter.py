@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from pipeline.body.sections import torso_girth_m
 from pipeline.pattern.library.common import BACK_ARC, FRONT_ARC, panel, relabel, stitch
 from pipeline.pattern.library.straps import StrapCut, strap_panels
 from pipeline.pattern.library.tops import BodiceCut
@@ -164,14 +165,7 @@ def halter_cut(body, cut: BodiceCut, rng) -> HalterCut:
     length = path_length_m(body, strap_path(body, start, ring_y)) + HALTER_EASE_M
     strap = StrapCut(inner_x_m=float(x_mid - 0.5 * width), width_m=width, length_m=float(length))
     return HalterCut(strap=strap, base_y_m=float(base_y), ring_y_m=float(ring_y),
-                     back_top_half_m=0.25 * (torso_girth_m(body, cut.armpit_seam_y_m) - 0.04))
-
-
-def torso_girth_m(body, y_m: float) -> float:
-    """Tape girth of the body's torso (the section's piece round X = 0, the arms left out) at height ``y_m``."""
-    from pipeline.body.sections import torso_girth_m as section_torso_girth_m
-
-    return section_torso_girth_m(body.vertices, body.faces, float(y_m))
+                     back_top_half_m=0.25 * (torso_girth_m(body.vertices, body.faces, cut.armpit_seam_y_m) - 0.04))
 
 
 def halter_strap_panels(halter: HalterCut) -> tuple[PatternPanel, PatternPanel]:
