@@ -536,6 +536,8 @@ def _pouch(spec: GarmentSpec, prompt: str, kind: str, closure: str, open_front: 
 FULL_SKIRTS = ("half_circle", "circle", "tiered", "gathered")
 """Skirt shapes cut from their own panels (pipeline.pattern.library.skirts_full) and hung from a waistband, on
 skirts and dresses; the first the prompt says wins (a half circle before a circle)."""
+FULL_SKIRT_WORDS = "|".join(_WORDS[shape] for shape in FULL_SKIRTS)
+"""The words that ask for any of them (pipeline.pattern.unbuilt notes them on other kinds)."""
 
 
 def _fullness(shape: str, prompt: str, rng: SeedVariation) -> tuple[float, int]:

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 from pipeline.parse.lexicon import DETAIL_WORDS
 from pipeline.parse.spec import GarmentSpec
-from pipeline.pattern.design import FULL_SKIRTS
+from pipeline.pattern.design import FULL_SKIRT_WORDS, FULL_SKIRTS
 
 if TYPE_CHECKING:
     from pipeline.pattern.design import GarmentDesign
@@ -127,7 +127,7 @@ FEATURES: tuple[Feature, ...] = (
             detail="pockets", said_by=("cargo", "kangaroo")),
     Feature("full skirt", lambda d: d.skirt in FULL_SKIRTS, lambda d: f"{_the(d)} sewn without it (circle, "
             "half-circle, gathered and tiered skirts are cut on skirts and dresses)",
-            words=r"\b((full|half|semi)[- ])?circle\b|\btier(s|ed)?\b|\bgather(s|ed)\b|\bdirndl\b|\bskater\b"),
+            words=FULL_SKIRT_WORDS),
     Feature("ruffles", lambda d: d.skirt == "tiered", lambda d: f"not sewn (no ruffle or flounce panel): "
             f"{_the(d)} plain; the embedded guide paints ruffles on it", detail="ruffles"),
     Feature("wrap", lambda d: d.skirt == "wrap" and d.category == "skirt", lambda d: f"{_the(d)} sewn closed, with "
