@@ -423,19 +423,24 @@ def _bridge_notches(host: PatternPanel, host_mesh, host_xyz: np.ndarray, points_
     if len(outside) == 0:
         return
     a, b = outline, np.roll(outline, -1, axis=0)
+    bridged, sides = [], []
     for i in outside:
         u, v = points_uv[i]
         crossing = (a[:, 1] - v) * (b[:, 1] - v) < 0
         t = (v - a[crossing, 1]) / (b[crossing, 1] - a[crossing, 1])
         us = a[crossing, 0] + t * (b[crossing, 0] - a[crossing, 0])
         left, right = us[us < u], us[us > u]
-        if len(left) == 0 or len(right) == 0:
-            continue  # beyond the panel's side: the nearest face holds it
-        sides = np.array([(left.max(), v), (right.min(), v)])
-        face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, sides)
-        ends = np.einsum("nk,nkd->nd", bary, host_xyz[host_mesh.faces[face]])
-        s = (u - sides[0, 0]) / (sides[1, 0] - sides[0, 0])
-        xyz[i] = (1.0 - s) * ends[0] + s * ends[1]
+        if len(left) and len(right):  # else beyond the panel's side: the nearest face holds it
+            bridged.append(i)
+            sides += [(left.max(), v), (right.min(), v)]
+    if not bridged:
+        return
+    sides_uv = np.array(sides)
+    face, bary = locate_in_mesh(host_mesh.uv_m, host_mesh.faces, sides_uv)
+    ends = np.einsum("nk,nkd->nd", bary, host_xyz[host_mesh.faces[face]]).reshape(-1, 2, 3)
+    lo_u, hi_u = sides_uv[0::2, 0], sides_uv[1::2, 0]
+    s = ((points_uv[bridged, 0] - lo_u) / (hi_u - lo_u))[:, None]
+    xyz[bridged] = (1.0 - s) * ends[:, 0] + s * ends[:, 1]
 
 
 def on_host_uv(panel: PatternPanel, uv_m: np.ndarray) -> np.ndarray:
