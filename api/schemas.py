@@ -14,6 +14,7 @@ from pipeline.errors import InvalidInput
 from pipeline.presets import get_preset
 from pipeline.registry import STOPPABLE_STAGES
 from pipeline.stage import MAX_SEED
+from pipeline.template.stage import refuse_template_option
 
 JobState = Literal["queued", "running", "succeeded", "failed", "canceled", "deleted", "expired"]
 """``deleted`` (``DELETE /v1/jobs/{id}``) and ``expired`` (older than the retention): the record is kept, its
@@ -85,12 +86,20 @@ class JobOptions(BaseModel):
     seconds: float | None = Field(None, ge=SECONDS_RANGE[0], le=SECONDS_RANGE[1], description="length of the motion")
     fps: float | None = Field(None, ge=FPS_RANGE[0], le=FPS_RANGE[1],
                               description="frames per second of the animation (default 24)")
-    template: Literal["pattern", "field"] | None = Field(
-        None, description="how the template is made: pattern (cut from a sewing pattern for the body, sewn and "
-        "settled on the cloth engine; the default where the library has the garment) or field (the older smooth "
-        "distance-field template)")
+    template: StrictStr | None = Field(
+        None, description="'pattern', the only way a template is made (cut from a sewing pattern for the body, sewn "
+        "and settled on the cloth engine); 'field', the distance-field template of earlier versions, is refused")
     fabric: str | None = Field(None, description="cloth to simulate (default: the material the prompt names)",
                                json_schema_extra={"enum": [*FABRICS, None]})
+
+    @field_validator("template")
+    @classmethod
+    def _sewn_template(cls, value: str | None) -> str | None:
+        try:
+            refuse_template_option({"template": value})
+        except InvalidInput as exc:
+            raise ValueError(exc.message.removeprefix("options.template: ")) from None
+        return value
 
     @field_validator("until")
     @classmethod

@@ -1,8 +1,8 @@
 """``python -m bench.capture_align``: how well a capture's similarity is found, per known garment and anchor.
 
-Known garments (``pipeline.guidance.capture.synthetic``, not templates): the draft field t-shirt made looser by each
+Known garments (``pipeline.guidance.capture.synthetic``, not templates): the draft sewn t-shirt made looser by each
 ``--eases-mm`` (``loose_top``: nothing at the shoulder line, all of it 7 cm below, folds, a finer mesh) and a
-knife-pleated skirt 12 cm longer than its template (on the field knee skirt). Each is captured (15,000 Gaussians,
+knife-pleated skirt 12 cm longer than its template (on the sewn knee skirt). Each is captured (15,000 Gaussians,
 floaters, a floor, a trainer's frame), cropped as the stage crops it, and aligned onto its template with
 ``anchor=whole``, ``anchor=top`` (the default), and ``anchor=top`` with the true scale given. Figures: the scale
 error, and the Chamfer (mm) of the aligned Gaussians to the known garment (20k samples); the baseline, same run, is
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -44,16 +43,11 @@ def main() -> None:
     from pipeline.guidance.capture.guide import (CaptureOptions, align_settings, cropped_capture, template_samples,
                                                  transformed)
     from pipeline.guidance.capture.synthetic import CaptureRecipe, loose_top, pleated_skirt, synthetic_capture
-    from pipeline.presets import TemplateConfig
-    from pipeline.template.build import build_template
-
-    sys.path.insert(0, str(REPO / "tests" / "template"))
-    from template_cases import make_spec
+    from pipeline.template.sewn import sew_prompt
 
     body = load_body()
-    config = TemplateConfig(vertex_budget=3000)
-    tee = build_template(make_spec("t-shirt", sleeve_length="short"), 0, config, body)
-    skirt = build_template(make_spec("skirt", length="knee"), 0, config, body)
+    tee = sew_prompt("a red t-shirt", body=body)
+    skirt = sew_prompt("a red knee-length skirt", body=body)
     cases = {}
     for ease_mm in (float(x) for x in args.eases_mm.split(",")):
         cases[f"t-shirt {ease_mm:g} mm looser"] = (tee, loose_top(tee.vertices, tee.faces,

@@ -69,11 +69,11 @@ def make_case(category: str, preset: str, workdir: Path) -> dict:
     from pipeline.body import load_body
     from pipeline.parse.parser import parse_prompt
     from pipeline.render.cameras import paper_views
-    from pipeline.template.build import build_template
     from pipeline.template.io import write_openings, write_template_ply
+    from pipeline.template.sewn import sew_template
 
     spec = parse_prompt(f"a plain {category}")
-    template = build_template(spec, 0, get_preset(preset).template, load_body())
+    template = sew_template(spec, 0, get_preset(preset).template, load_body())
     write_template_ply(workdir / "template.ply", template.vertices, template.faces)
     write_openings(workdir / "template.openings.json", spec.category, template.openings)
     known_v, known_f = detailed_garment(template.vertices, template.faces)

@@ -1,6 +1,6 @@
 """``python -m bench.drape``: the drape on the cloth engine (newton Style3D) against the solver it replaced.
 
-Garment: the t-shirt template at about 5k vertices (and 20k with ``--sizes 5000 20000``) on the reference body
+Garment: the sewn t-shirt at a 5k-vertex budget (and 20k with ``--sizes 5000 20000``) on the reference body
 (6000-triangle contact proxy). New: ``drape_garment`` as a job runs it, 2 s walk at 24 fps (settle 0.5 s first),
 every frame judged by ipctk. Baseline, same run, same fitted garment and body: the previous projected-Newton + IPC
 solver (``bench/_drape_previous``) for the first ``--baseline-frames`` walk frames at 24 fps with its 2 steps per
@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -29,18 +27,12 @@ from pipeline.geometry.normals import outward_faces
 from pipeline.drape.fit import FitConfig, pbd_fit
 from pipeline.drape.motion import motion_rotations
 from pipeline.presets import TemplateConfig
-from pipeline.template.build import build_template
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "template"))
-from template_cases import make_spec  # noqa: E402
-
-BUDGET_FOR = {3000: 3000, 5000: 5800, 20000: 23000}
-"""Template vertex budget that lands the t-shirt at about the named size (3000: the draft preset's own)."""
+from pipeline.template.sewn import sew_prompt
 
 
 def tshirt(size: int) -> tuple[np.ndarray, np.ndarray]:
-    template = build_template(make_spec("t-shirt", sleeve_length="short"), 0,
-                              TemplateConfig(vertex_budget=BUDGET_FOR[size]), load_body())
+    """The sewn t-shirt at a vertex budget of ``size`` (3000: the draft preset's own; it lands a little under)."""
+    template = sew_prompt("a red t-shirt", config=TemplateConfig(vertex_budget=size))
     return template.vertices, template.faces
 
 

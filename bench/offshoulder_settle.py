@@ -48,7 +48,6 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--preset", default="draft")
     args = parser.parse_args()
-    os.environ.setdefault("GARMENTDREAMER_TEMPLATE_DEFAULT", "pattern")
 
     from pipeline.body import load_body
     from pipeline.parse.parser import parse_prompt

@@ -1,9 +1,8 @@
 """The chain scored against the embedded guide's teacher, per garment kind and seed (``bench.deform --teacher``,
 ``bench.texture --teacher``).
 
-Each case: the prompt of ``pipeline.pattern.design.KIND_EXAMPLES[kind]`` (or ``--prompts``), its template (the
-product's default, sewn from its pattern by the template stage: 15-60 s; ``--template field``: the distance-field
-template at the preset's budget, seconds), the embedded guide built on it, and then either the splats stage
+Each case: the prompt of ``pipeline.pattern.design.KIND_EXAMPLES[kind]`` (or ``--prompts``), its template (sewn
+from its pattern by the template stage: 15-60 s, or the garment the sewing cache kept), the embedded guide built on it, and then either the splats stage
 (``--splats``: the real chain) or the teacher's own renders written as ``views.npz`` (what perfect Gaussians would
 give: isolates the deformer), then the deform stage of the preset (once per ``--judges`` entry, the self-check's
 views: the guide's renders of the held-out cameras or the Gaussians', on the same views) and the texture stage (the
@@ -28,36 +27,14 @@ TEACHER_VIEW_PX = 256
 FOV_DEG = 40.0
 
 
-def make_job(folder: Path, prompt: str, seed: int, preset: str, template: str = "pattern") -> dict:
-    """spec.json and the template of ``prompt`` in ``folder`` (``template``: ``pattern``, sewn by the template
-    stage, or ``field``); returns its seconds and the template's size."""
-    if template == "pattern":
-        return sewn_job(folder, prompt, seed, preset)
-    from pipeline.body import load_body
-    from pipeline.parse.parser import parse_prompt
-    from pipeline.presets import get_preset
-    from pipeline.template.build import build_template
-    from pipeline.template.io import write_openings, write_template_ply
-
-    started = time.perf_counter()
-    spec = parse_prompt(prompt)
-    template = build_template(spec, seed, get_preset(preset).template, load_body())
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "spec.json").write_text(spec.to_json())
-    write_template_ply(folder / "template.ply", template.vertices, template.faces)
-    write_openings(folder / "template.openings.json", spec.category, template.openings)
-    return {"template_s": round(time.perf_counter() - started, 2), "template_vertices": int(len(template.vertices)),
-            "details": list(spec.details), "category": spec.category, "template_method": "field"}
-
-
 def sewn_job(folder: Path, prompt: str, seed: int, preset: str) -> dict:
-    """The parse and template stages with ``template=pattern`` in ``folder`` (the product's default template)."""
+    """The parse and template stages in ``folder``; returns their seconds and the template's size."""
     from pipeline.registry import get_stage
     from pipeline.runner import run_one_stage
     from pipeline.stage import JobParams
 
     folder.mkdir(parents=True, exist_ok=True)
-    params = JobParams(prompt=prompt, seed=seed, preset=preset, options={"template": "pattern"})
+    params = JobParams(prompt=prompt, seed=seed, preset=preset)
     started = time.perf_counter()
     for stage in ("parse", "template"):
         run_one_stage(get_stage(stage), folder, params)
@@ -66,7 +43,7 @@ def sewn_job(folder: Path, prompt: str, seed: int, preset: str) -> dict:
     spec = json.loads((folder / "spec.json").read_text())
     return {"template_s": round(seconds, 2), "template_vertices": metrics["template"].get("vertices"),
             "details": list(spec.get("details", [])), "category": spec.get("category"),
-            "template_method": metrics["template"].get("method")}
+            "template_from_cache": metrics["template"].get("sewn_from_cache")}
 
 
 def teacher_views(folder: Path, seed: int, preset: str) -> float:
@@ -181,8 +158,7 @@ def deform_figures(d: dict, seconds: float) -> dict:
 
 
 def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt: str | None = None,
-             template: str = "pattern", variants: tuple[dict, ...] = ({},),
-             deform_variants: Mapping[str, dict] | None = None) -> dict:
+             variants: tuple[dict, ...] = ({},), deform_variants: Mapping[str, dict] | None = None) -> dict:
     """One kind (or ``prompt``) and seed through the chain; its figures. The deform stage runs once per
     ``deform_variants`` entry (label -> DeformConfig overrides; default: the preset's own, labelled ``guide``) on the
     same views, the last run's files kept for the texture stage (none when ``variants`` is empty)."""
@@ -193,7 +169,7 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
 
     prompt = prompt or KIND_EXAMPLES[kind]
     folder = root / f"{kind.replace(' ', '_')}_{seed}_{abs(hash(prompt)) % 10_000}"
-    row: dict = {"kind": kind, "prompt": prompt, "seed": seed, **make_job(folder, prompt, seed, preset, template)}
+    row: dict = {"kind": kind, "prompt": prompt, "seed": seed, **sewn_job(folder, prompt, seed, preset)}
     params = JobParams(prompt=prompt, seed=seed, preset=preset)
     if splats:
         started = time.perf_counter()
@@ -228,11 +204,10 @@ def run_case(kind: str, seed: int, preset: str, splats: bool, root: Path, prompt
 
 
 def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, prompts: list[str] | None = None,
-              template: str = "pattern", variants: tuple[dict, ...] = ({},),
-              deform_variants: Mapping[str, dict] | None = None) -> dict:
+              variants: tuple[dict, ...] = ({},), deform_variants: Mapping[str, dict] | None = None) -> dict:
     """Every kind x seed (``prompts[i]`` replacing kind i's example prompt); prints one line per case and texture
     mode, and returns the figures."""
-    figures: dict = {"preset": preset, "template": template, "views": "splats stage" if splats else "teacher renders",
+    figures: dict = {"preset": preset, "views": "splats stage" if splats else "teacher renders",
                      "seeds": seeds,
                      "texture_variants": [variant_label(v) for v in variants], "load_average": list(os.getloadavg()), "cases": []}
     print(f"{'kind':<18} {'seed':>4} {'CD tmpl':>7} {'coarse':>7} {'fine':>7} {'NA tmpl':>7} {'out NA':>6} "
@@ -242,7 +217,7 @@ def run_table(kinds: list[str], seeds: list[int], preset: str, splats: bool, pro
         for i, kind in enumerate(kinds):
             prompt = (prompts[i] if i < len(prompts) else "") or None
             for seed in seeds:
-                row = run_case(kind, seed, preset, splats, Path(root), prompt, template, variants, deform_variants)
+                row = run_case(kind, seed, preset, splats, Path(root), prompt, variants, deform_variants)
                 figures["cases"].append(row)
                 for judge, d in row["deform_by_judge"].items():
                     t = d["teacher"]
@@ -266,8 +241,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--kinds", default="", help="with --teacher: comma-separated KINDS (default: all)")
     parser.add_argument("--teacher-seeds", default="0,1,2", help="with --teacher: job seeds")
     parser.add_argument("--splats", action="store_true", help="with --teacher: the real splats stage makes the views")
-    parser.add_argument("--template", choices=("pattern", "field"), default="pattern",
-                        help="with --teacher: the sewn template (the product's default) or the distance-field one")
     parser.add_argument("--prompts", default="", help="with --teacher: ';'-separated prompts, one per --kinds entry "
                         "in order, in place of the kinds' example prompts (an empty one keeps the example)")
     parser.add_argument("--delight", default="views", help="with --teacher: comma-separated texture.delight modes "
@@ -304,5 +277,5 @@ def main_teacher(args) -> None:
     else:
         judges = (j.strip() for j in getattr(args, "judges", "guide").split(",") if j.strip())
         deform_variants = {judge: {"self_check_views": judge} for judge in judges}
-    print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, args.template,
-                               variants, deform_variants), default=float))
+    print(json.dumps(run_table(kinds, seeds, getattr(args, "preset", "draft"), args.splats, prompts, variants,
+                               deform_variants), default=float))

@@ -15,24 +15,13 @@ from pipeline.errors import InvalidInput
 
 @dataclass(frozen=True)
 class TemplateConfig:
-    """Parametric template (paper §3.1; ref: a UDF latent-diffusion model, not released cleanly)."""
+    """The sewn template (paper §3.1, there a UDF latent-diffusion model; here a sewing pattern sewn on the cloth
+    engine, ``pipeline.template.sewn``)."""
 
     vertex_budget: int = 3000
-    """Target vertex count of the template mesh (about 3k draft, 10k standard, 25k high)."""
-    min_clearance_m: float = 0.003
-    """Smallest allowed gap between garment and body at rest."""
-    ease_m: tuple[float, float, float] = (0.008, 0.018, 0.032)
-    """Gap between body and garment for a tight, regular and loose fit at the fitted zones (before seed jitter)."""
-    ease_jitter: float = 0.2
-    """Seeded relative variation of the ease (+/-)."""
+    """Most vertices the sewn garment may have (about 3k draft, 10k standard, 25k high); the panels are meshed to it."""
     min_angle_deg: float = 20.0
     """Smallest corner angle every template triangle must keep (simulation-ready)."""
-    max_edge_cv: float = 0.35
-    """Largest allowed coefficient of variation of edge lengths."""
-    remesh_iterations: int = 6
-    """Botsch-Kobbelt isotropic remeshing iterations (gpytoolbox; its default is 10)."""
-    field_blur_cells: float = 1.0
-    """Gaussian blur (grid cells) of the garment field before marching cubes: rounds the body's concave creases."""
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from pipeline.drape.checks import mesh_edges
 @dataclass(frozen=True)
 class FitConfig:
     clearance_m: float = 3e-3
-    """Gap left between garment and body after the push-out (ref: the template's min_clearance_m)."""
+    """Gap left between garment and body after the push-out (as the sewing leaves a template at rest)."""
     iterations: int = 60
     stretch_stiffness: float = 0.9
     """PBD stiffness of edge lengths in (0, 1]: high, to keep the generated shape."""

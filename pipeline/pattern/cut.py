@@ -16,7 +16,7 @@ from pipeline.pattern.library.tops import BodiceCut, SleeveCut
 from pipeline.pattern.library.pockets import CARGO_OUTSEAM_SHIFT_M
 from pipeline.pattern.library.trousers import TrouserCut, trouser_pattern
 from pipeline.pattern.model import Pattern
-from pipeline.template.params import SLEEVE_FRACTION, SeedVariation, _leg_hem_y, _skirt_hem_y, _top_hem_y
+from pipeline.pattern.variation import SLEEVE_FRACTION, SeedVariation, leg_hem_y, skirt_hem_y, top_hem_y
 
 NECK_DROP_M = {"crew": 0.075, "scoop": 0.13, "v": 0.17, "square": 0.11, "boat": 0.03}
 NECK_HALF_WIDTH_M = {"crew": 0.075, "scoop": 0.09, "v": 0.08, "square": 0.085, "boat": 0.12}
@@ -102,7 +102,7 @@ def _bodice_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
     if design.sleeve == "none":
         shoulder_x = neck_x + TANK_STRAP_M + rng.uniform("strap", 0.0, 0.025)
     y_np, y_sp = shoulder_line(body, neck_x, shoulder_x)
-    hem_y = hem_y_m if hem_y_m is not None else _top_hem_y(spec, body, rng)
+    hem_y = hem_y_m if hem_y_m is not None else top_hem_y(spec, body, rng)
     if design.kind == "coat":
         hem_y = h["knee"] + 0.08
     chest_half = 0.25 * (m.chest_girth_m + design.ease_m)
@@ -149,7 +149,7 @@ def _skirt_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariatio
     waist_y = waist_y_m if waist_y_m is not None else h["waist"] + rng.uniform("waist", -0.04, 0.0)
     hip_girth = m.hip_girth_m + max(design.ease_m, 0.04)
     return SkirtCut(
-        waist_y_m=float(waist_y), hip_y_m=float(h["hip"]), hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        waist_y_m=float(waist_y), hip_y_m=float(h["hip"]), hem_y_m=float(skirt_hem_y(spec, body, rng)),
         waist_girth_m=float(m.waist_girth_m + 0.02), hip_girth_m=float(hip_girth),
         hem_girth_m=float(hip_girth * (1.0 + design.flare)), pleats=design.pleats,
         pleat_intake_m=float(rng.uniform("intake", 0.04, 0.07)) if design.pleats else 0.0,
@@ -166,7 +166,7 @@ def _full_skirt(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariati
     m, h = body.measurements, body.measurements.heights_m
     cut = FullSkirtCut(
         waist_y_m=float(waist_y_m if waist_y_m is not None else h["waist"] + rng.uniform("waist", -0.04, 0.0)),
-        hem_y_m=float(_skirt_hem_y(spec, body, rng)),
+        hem_y_m=float(skirt_hem_y(spec, body, rng)),
         waist_girth_m=float(waist_girth_m if waist_girth_m is not None else m.waist_girth_m + 0.02),
         sweep=0.5 if design.skirt == "half_circle" else 1.0, gather=design.gather, tiers=design.tiers)
     if design.skirt in ("circle", "half_circle"):
@@ -202,7 +202,7 @@ LEG_HEM_EASE_M = 0.06
 def _trouser_cut(design: GarmentDesign, spec: GarmentSpec, body, rng: SeedVariation) -> TrouserCut:
     m, h, lm = body.measurements, body.measurements.heights_m, body.landmarks
     thigh = _leg_girth_m(body, h["crotch"] - 0.05, 0.55) + 0.06 + 0.5 * design.ease_m
-    hem_y = float(_leg_hem_y(spec, body, rng))
+    hem_y = float(leg_hem_y(spec, body, rng))
     # the taper (hem over thigh) is a full-length leg's; a leg that ends on the thigh (shorts) is cut no tighter
     # than the thigh there: a 0.34 m hem on a 0.5 m mid-thigh pinched the cloth between the thighs, where it was
     # lifted through them

@@ -14,7 +14,7 @@ from typing import Any
 
 from pipeline.errors import InvalidInput
 from pipeline.parse.spec import CATEGORIES, FITS, GARMENT_LENGTHS, SLEEVE_LENGTHS, GarmentSpec
-from pipeline.template.params import SeedVariation
+from pipeline.pattern.variation import SeedVariation
 
 KINDS: tuple[str, ...] = (
     "t-shirt", "long-sleeve shirt", "tank top", "sweatshirt", "hoodie", "cardigan", "jacket", "coat",

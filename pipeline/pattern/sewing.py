@@ -298,8 +298,8 @@ def sew_pattern(
 
 
 RELAXED_CLEARANCE_M = 0.003
-"""The least distance from the body a relaxed garment may keep without being lifted again (the template checks'
-bound, ``TemplateConfig.min_clearance_m``)."""
+"""The least distance from the body a relaxed garment may keep without being lifted again (the smallest gap a
+template keeps at rest)."""
 RELIFT_ROUNDS = 4
 RELIFT_MARGIN_DEG = 5.0
 """Relaxed to this much above the bound before each lift, which takes some of it back."""

@@ -257,6 +257,12 @@ def repair_small_angles(
         vertices = relax_bad_vertices(vertices, faces, target, project)
         vertices, faces = collapse_short_edges(vertices, faces, target, project)
         vertices = optimize_bad_vertices(vertices, faces, target, project)
-    from pipeline.template.cut import remove_unreferenced
-
     return remove_unreferenced(vertices, faces)
+
+
+def remove_unreferenced(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices some face uses, and the faces renumbered onto them (a collapse leaves the others behind)."""
+    used = np.unique(faces)
+    remap = -np.ones(len(vertices), dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return vertices[used], remap[faces]

@@ -46,30 +46,56 @@ def _opening(label: str, loop: np.ndarray, vertices: np.ndarray) -> Opening:
 
 def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress=lambda f, m: None,
                  design: GarmentDesign | None = None,
-                 sew_config: PatternSewConfig | None = None) -> SewnTemplate:
+                 sew_config: PatternSewConfig | None = None, use_cache: bool = True) -> SewnTemplate:
     """Cut, sew and settle the garment the spec asks for; raises TemplateError when the result fails a check.
 
     ``design``: the one spec.json keeps (the parse stage's); None builds it from the spec and the seed, as the
     parse stage does (a spec.json from before designs were kept, or a caller with a spec and no job).
     ``sew_config``: the cloth engine's settings (default ``PatternSewConfig()``); a garment that cannot be sewn
-    against its decimated collider is sewn once more against ``retry_body_faces``."""
+    against its decimated collider is sewn once more against ``retry_body_faces``.
+    ``use_cache``: take the garment sewn before for the same inputs (``pipeline.template.sew_cache``; metrics
+    ``sewn_from_cache``) and keep a new one; benchmarks that time the sewing turn it off."""
+    from pipeline.pattern.design import design_from_spec
+    from pipeline.pattern.sewing import PatternSewConfig
+    from pipeline.template.sew_cache import load_sewn, sew_key, store_sewn
+
+    if design is None:
+        design = design_from_spec(spec, seed)
+    sew_config = sew_config or PatternSewConfig()
+    key = sew_key(design.to_dict(), spec.to_dict(), seed, config, sew_config, body.cache_key)
+    kept = load_sewn(key) if use_cache else None
+    if kept is not None:
+        progress(0.85, "sewn before: the garment from the sewing cache")
+        return dataclasses.replace(kept, metrics={**kept.metrics, "sewn_from_cache": True})
+    template = _sew_and_check(spec, seed, config, body, progress, design, sew_config)
+    if use_cache:
+        store_sewn(key, template)
+    return template
+
+
+def sew_prompt(prompt: str, seed: int = 0, config: TemplateConfig | None = None, body=None) -> SewnTemplate:
+    """The garment a job of ``prompt`` gets from its template stage (the draft preset's budget unless ``config``
+    says otherwise, on the reference body unless ``body`` is given): for scripts and benchmarks that need a real
+    garment without a job."""
+    from pipeline.body import load_body
+    from pipeline.parse.parser import parse_prompt
+
+    return sew_template(parse_prompt(prompt), seed, config or TemplateConfig(), body or load_body())
+
+
+def _sew_and_check(spec: GarmentSpec, seed: int, config: TemplateConfig, body, progress, design: GarmentDesign,
+                   sew_config: PatternSewConfig) -> SewnTemplate:
     from pipeline.cloth.engine import announce_cold_start, init_engine, mark_warm
     from pipeline.cloth.fabrics import fabric_for
     from pipeline.cloth.sew import SewingFailed
     from pipeline.geometry.quality import min_angle_deg
     from pipeline.pattern.cut import cut_pattern
-    from pipeline.pattern.design import design_from_spec
-    from pipeline.pattern.sewing import (STITCH_CLOSED_M, PatternSewConfig, expected_openings, settled_stitch_gap_m,
-                                         sew_pattern)
-    from pipeline.template.build import orient_outwards
+    from pipeline.pattern.sewing import STITCH_CLOSED_M, expected_openings, settled_stitch_gap_m, sew_pattern
 
     init_engine()
     announce_cold_start(lambda message: progress(0.02, message))
-    if design is None:
-        design = design_from_spec(spec, seed)
     pattern = cut_pattern(design, spec, body, seed)
     started = time.perf_counter()
-    sew_config = sew_config or PatternSewConfig()
     try:
         try:
             sewn = sew_pattern(pattern, body, fabric_for(spec.material), config.vertex_budget, sew_config,
@@ -110,8 +136,18 @@ def sew_template(spec: GarmentSpec, seed: int, config: TemplateConfig, body, pro
         "settled_max_stitch_gap_m": round(gap_m, 6),
         "sew_seconds": round(sew_s, 2),
         "sew_collider_faces": sew_config.body_faces,
+        "sewn_from_cache": False,
     }
     return SewnTemplate(g.vertices_m, orient_outwards(body, g.vertices_m, g.faces), openings, pattern, sewn, metrics)
+
+
+def orient_outwards(body, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces of an open garment wound so their normals point away from the body."""
+    tri = vertices[faces]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    centres = tri.mean(axis=1)
+    away = centres - body.distance_query().closest_points(centres)
+    return faces if np.sum(np.einsum("ij,ij->i", normals, away)) >= 0 else faces[:, ::-1].copy()
 
 
 def check_one_clean_piece(kind: str, vertices_m: np.ndarray, faces: np.ndarray) -> None:

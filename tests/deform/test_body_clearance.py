@@ -12,18 +12,16 @@ from pipeline.deform.frame import UnitFrame
 from pipeline.deform.mesh_state import DeformMesh
 from pipeline.deform.stage import cleared_of_body
 from pipeline.geometry.quality import min_angle_deg
-from pipeline.presets import TemplateConfig
-from pipeline.template.build import build_template
-from tests.template.template_cases import make_spec
+from tests.sewn_garments import sewn_garment
 
 SUNK_M = 0.015
 
 
 @pytest.fixture(scope="module")
 def sunk_trousers():
-    """Field trousers with the legs pulled 1.5 cm towards their own axes: they cross the thighs."""
+    """Sewn trousers with the legs pulled 1.5 cm towards their own axes: they cross the thighs."""
     body = load_body()
-    t = build_template(make_spec("trousers", length="ankle"), 0, TemplateConfig(vertex_budget=3000), body)
+    t = sewn_garment("black leather trousers", seed=3)
     vertices = t.vertices.copy()
     legs = vertices[:, 1] < body.measurements.heights_m["crotch"] - 0.03
     for side in (vertices[:, 0] > 0, vertices[:, 0] <= 0):

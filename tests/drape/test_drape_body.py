@@ -157,15 +157,9 @@ def _shoulder_line_deg(points_m: np.ndarray) -> float:
 
 def test_a_shirt_turns_with_the_body_it_is_on(body):
     """The body turns 90 degrees about its axis: skin friction (the collider's surface velocity) takes the shirt along."""
-    import sys
+    from tests.sewn_garments import sewn_garment
 
-    from pipeline.presets import TemplateConfig
-    from pipeline.template.build import build_template
-
-    sys.path.insert(0, str(REPO / "tests" / "template"))
-    from template_cases import make_spec
-
-    shirt = build_template(make_spec("t-shirt", sleeve_length="short"), 0, TemplateConfig(vertex_budget=3000), body)
+    shirt = sewn_garment("a red t-shirt")
     turned = drape_garment(shirt.vertices, shirt.faces, DrapeRequest(motion="turn", seconds=1.0), SMALL)
     start, end = (_shoulder_line_deg(turned.garment_frames_m[i]) for i in (0, -1))
     body_end = _shoulder_line_deg(turned.body_frames_m[-1])

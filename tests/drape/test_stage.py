@@ -1,23 +1,18 @@
-"""The drape stage through the runner, on a real (small) skirt template: GLBs written, metrics all-zero crossings."""
+"""The drape stage through the runner, on the sewn pleated mini skirt: GLBs written, metrics all-zero crossings."""
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
-from pipeline.body import load_body
 from pipeline.drape import stage as drape_stage
 from pipeline.drape.drape import DrapeConfig
-from pipeline.presets import TemplateConfig
 from pipeline.registry import get_stage, plan
 from pipeline.runner import run_one_stage
 from pipeline.stage import JobParams
-from pipeline.template.build import build_template
 from pipeline.template.io import write_template_ply
+from tests.sewn_garments import sewn_garment
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "template"))
-from template_cases import make_spec  # noqa: E402
+SKIRT = "a red denim mini skirt with pleats"
 
 
 def test_plan_adds_drape_when_asked_or_when_the_preset_includes_it():
@@ -31,7 +26,7 @@ def test_plan_adds_drape_when_asked_or_when_the_preset_includes_it():
 
 
 def test_stage_drapes_a_template_skirt(tmp_path, monkeypatch):
-    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=1500), load_body())
+    template = sewn_garment(SKIRT)
     write_template_ply(tmp_path / "template.ply", template.vertices, template.faces)
     (tmp_path / "spec.json").write_text(json.dumps({"material": "denim"}))
     # the stage's own defaults (24 fps, half a second of settle) are for real jobs; keep CI short
@@ -61,7 +56,7 @@ def test_stage_drapes_a_made_to_measure_garment_on_the_body_it_was_cut_for(tmp_p
     from pipeline.body.shape import BodyShape
     from pipeline.template.io import BODY_NAME
 
-    template = build_template(make_spec("skirt", length="mini"), 0, TemplateConfig(vertex_budget=600), load_body())
+    template = sewn_garment(SKIRT)
     write_template_ply(tmp_path / "template.ply", template.vertices, template.faces)
     cut_for = {"gender": 0.5, "age": 0.5, "muscle": 0.5, "weight": 0.9, "height": 0.5, "proportions": 0.5}
     (tmp_path / BODY_NAME).write_text(json.dumps({"shape": cut_for}))

@@ -274,19 +274,11 @@ def test_an_spz_capture_is_read_through_the_codec(tmp_path, scene):
 
 @pytest.fixture(scope="module")
 def top_scene():
-    """A field t-shirt on the reference body, and a known top 18 mm looser than it, in folds, on a finer mesh."""
-    import sys
-
-    from pipeline.body import load_body
+    """The sewn t-shirt on the reference body, and a known top 18 mm looser than it, in folds, on a finer mesh."""
     from pipeline.guidance.capture.synthetic import loose_top
-    from pipeline.presets import TemplateConfig
-    from pipeline.template.build import build_template
+    from tests.sewn_garments import sewn_garment
 
-    sys.path.insert(0, str(ROOT / "tests" / "template"))
-    from template_cases import make_spec
-
-    tee = build_template(make_spec("t-shirt", sleeve_length="short"), 0, TemplateConfig(vertex_budget=3000),
-                         load_body())
+    tee = sewn_garment("a red t-shirt")
     known = loose_top(tee.vertices, tee.faces, {o.label: o.loop for o in tee.openings})
     cloud, info = synthetic_capture(known, CaptureRecipe(gaussians=15000, seed=4))
     return tee, known, cloud, info

@@ -56,6 +56,7 @@ def test_nan_and_infinity_are_refused_naming_the_field(api, options, field):
         ({"drape": True, "motion": "pose"}, "options.pose", "needs a pose"),
         ({"drape": True, "fabric": "tinfoil"}, "options.fabric", "unknown fabric 'tinfoil'"),
         ({"drape": True, "fps": 61}, "options.fps", "less than or equal to 60"),
+        ({"template": "field"}, "options.template", "the distance-field template ('field') is gone"),
         ({"drape": True, "pose": {"x" * 41: [0, 0, 0]}}, "options.pose.", "at most 40 characters"),
         ({"drape": True, "pose": {f"bone{i}": [0, 0, 0] for i in range(len(ANNY_BONES) + 1)}}, "options.pose",
          f"at most {len(ANNY_BONES)}"),

@@ -11,13 +11,14 @@ from pipeline.parse.parser import parse_prompt
 from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.presets import get_preset
 from pipeline.template.checks import template_metrics
-from pipeline.template.params import OPENINGS
 from pipeline.template.sewn import sew_template
 
 from .panels import distance_to_panel_m
 
 pytestmark = pytest.mark.slow
 
+CATEGORY_OPENINGS = {"skirt": {"waist", "hem"}, "trousers": {"waist", "leg_l", "leg_r"},
+                     "shorts": {"waist", "leg_l", "leg_r"}, "jumpsuit": {"neck", "arm_l", "arm_r", "leg_l", "leg_r"}}
 KINDS = ("jeans", "cargo trousers", "circle skirt", "gathered skirt", "tiered skirt", "wrap skirt", "jumpsuit",
          "overalls")
 
@@ -51,8 +52,9 @@ def test_the_sewn_kind_passes_the_template_checks(kind, sewn, body):
     m = template_metrics(body, t.vertices, t.faces, labels, spec.category)
     assert m["manifold_with_boundary"], "one connected piece whose boundary is its openings"
     # the category's openings, and beyond them only pockets' mouths
-    assert set(OPENINGS[spec.category]) <= set(labels)
-    assert all(label.startswith("pocket_") for label in set(labels) - set(OPENINGS[spec.category])), labels
+    category_openings = CATEGORY_OPENINGS[spec.category]
+    assert category_openings <= set(labels)
+    assert all(label.startswith("pocket_") for label in set(labels) - category_openings), labels
     assert len(labels) == len(set(labels))
     assert m["min_angle_deg"] >= 20.0 and m["degenerate_faces"] == 0
     assert m["self_intersections"] == 0

@@ -108,18 +108,6 @@ def test_the_template_stage_writes_the_sewn_garment_and_its_pattern(tmp_path, bo
     assert sorted(o["label"] for o in openings["openings"]) == ["hem", "waist"]
 
 
-def test_field_is_still_there_when_asked_for(tmp_path, body):
-    from pipeline.stage import JobParams, StageContext
-    from pipeline.template.stage import run_template
-
-    spec = parse_prompt("a red denim mini skirt with pleats")
-    (tmp_path / "spec.json").write_text(spec.to_json())
-    ctx = StageContext(tmp_path, JobParams(prompt=spec.prompt, seed=0, preset="draft",
-                                           options={"template": "field"}), "template")
-    result = run_template(ctx)
-    assert result.metrics["method"] == "field" and "pattern.json" not in result.files
-
-
 def test_a_sewn_garment_is_cut_for_the_body_the_job_names(tmp_path, body):
     """Made to measure: a pencil skirt for a heavier anny shape is cut to that body's waist, sewn on it without
     crossing it, and template.body.json tells the drape and the preview which body that was."""

@@ -1,4 +1,4 @@
-"""Job folders for the teacher tests: a template of a product kind (field or sewn), and views.npz rendered straight
+"""Job folders for the teacher tests: the sewn template of a product kind, and views.npz rendered straight
 from the embedded guide's teacher (what perfect Gaussians would hand the deformer; the splats stage is tested apart)."""
 
 from __future__ import annotations
@@ -10,36 +10,40 @@ import numpy as np
 
 from pipeline.guidance.base import GuidanceScene
 from pipeline.guidance.embedded.guide import EmbeddedGuidance
-from pipeline.presets import TemplateConfig
+from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.render.cameras import paper_views
 from pipeline.splats.optimize import Framing
 from pipeline.splats.views import write_views_npz
 
+TEACHER_PROMPTS = {
+    "pleated skirt": KIND_EXAMPLES["pleated skirt"],
+    "shirt": "a white shirt with a collar and button placket",
+    "cargo trousers": "khaki cargo trousers with pockets",
+}
+"""The issue's three kinds the gain is asserted on: a pleated skirt, a shirt with a collar and placket, trousers with
+pockets."""
 VIEW_PX = 96
 FOV_DEG = 40.0
 
 
-def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 1200, view_px: int = VIEW_PX,
-              sewn: bool = False, teacher_views: bool = True) -> GuidanceScene:
-    """spec.json, a template (template.ply + openings; ``sewn``: sewn from its pattern, as the product's default,
-    with template.panels.npz, else the distance-field template) and teacher views.npz for ``prompt`` in
-    ``folder`` (``teacher_views`` False: no views.npz, for the splats stage to write)."""
-    from pipeline.body import load_body
+def write_job(folder: Path, prompt: str, seed: int = 0, vertex_budget: int = 3000, view_px: int = VIEW_PX,
+              teacher_views: bool = True) -> GuidanceScene:
+    """spec.json, the sewn template (template.ply + openings + template.panels.npz, sewn as the template stage sews
+    it, at the draft preset's budget by default) and teacher views.npz for ``prompt`` in ``folder``
+    (``teacher_views`` False: no views.npz, for the splats stage to write)."""
     from pipeline.geometry.panel_chart import load_panel_chart
     from pipeline.parse.parser import parse_prompt
-    from pipeline.template.build import build_template
     from pipeline.template.io import write_openings, write_template_ply
-    from pipeline.template.sewn import PANELS_NAME, sew_template, write_sewn_extras
+    from pipeline.template.sewn import PANELS_NAME, write_sewn_extras
+    from tests.sewn_garments import sewn_garment
 
     spec = parse_prompt(prompt)
-    config = TemplateConfig(vertex_budget=vertex_budget)
-    template = (sew_template if sewn else build_template)(spec, seed, config, load_body())
+    template = sewn_garment(prompt, seed, vertex_budget)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "spec.json").write_text(spec.to_json())
     write_template_ply(folder / "template.ply", template.vertices, template.faces)
     write_openings(folder / "template.openings.json", spec.category, template.openings)
-    if sewn:  # the print is laid in the pattern's coordinates, as the splats stage's guide lays it
-        write_sewn_extras(folder, template)
+    write_sewn_extras(folder, template)  # the print is laid in the pattern's coordinates, as the splats stage's guide lays it
     openings = {o.label: np.asarray(o.loop, dtype=np.int64) for o in template.openings}
     scene = GuidanceScene(spec=spec, vertices_m=template.vertices, faces=template.faces, openings=openings,
                           seed=seed, workdir=folder,

@@ -8,9 +8,9 @@ template the Gaussians started on, and it handed the template on (all three kind
 draft's on the sewn templates, the skirt and the shirt at seed 0 and all three at seed 1); it now judges them on the
 guide's own renders of the held-out cameras, and refuses an output whose held-out normal error rose.
 
-Reduced budget, to stay within about a minute: field templates (1200 vertices; the sewn ones cost 20-40 s each),
-the splats stage at TEST_SPLATS (80 steps, 128 px views) and the deformer at TEST_DEFORM; BENCHMARKS.md (Deformer,
-the real chain) has the draft preset's figures on the sewn templates.
+Reduced budget: the sewn templates at the draft preset's budget (shared with test_teacher_gain.py through the sewing
+cache), the splats stage at TEST_SPLATS (80 steps, 128 px views) and the deformer at TEST_DEFORM; BENCHMARKS.md
+(Deformer, the real chain) has the draft preset's figures.
 """
 
 from __future__ import annotations
@@ -21,18 +21,12 @@ import pytest
 
 import pipeline.deform.stage as deform_stage
 from pipeline import presets
-from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.registry import get_stage
 from pipeline.runner import run_one_stage
 from pipeline.stage import JobParams
 
+from .teacher_scenes import TEACHER_PROMPTS as PROMPTS
 from .teacher_scenes import write_job
-
-PROMPTS = {
-    "pleated skirt": KIND_EXAMPLES["pleated skirt"],
-    "shirt": "a white shirt with a collar and button placket",
-    "cargo trousers": "khaki cargo trousers with pockets",
-}
 DRAFT = presets.get_preset("draft")
 TEST_SPLATS = replace(DRAFT.splats, iterations=80, init_points=12000, max_gaussians=14000, train_view_pool=24,
                       resolution_schedule_px=(128,), resolution_steps_at=(0.0,), output_size_px=128)

@@ -4,9 +4,9 @@ template it started from, by a margin, and the stage does not keep the template 
 it, where what it refused was worse in Chamfer or normal angle; the real chain, Gaussians between guide and
 deformer, strict on all three: test_real_chain_gain.py).
 
-The views are the teacher's own renders (perfect Gaussians); the template is the product's sewn one for the kinds
-in SEWN (a sew costs 15-30 s), else the field template (fast); the deformer runs at TEST_DEFORM, a reduced draft
-budget.
+The views are the teacher's own renders (perfect Gaussians); the template is the product's sewn one at the draft
+preset's budget (the same garments as test_real_chain_gain.py, sewn once for both through the sewing cache); the
+deformer runs at TEST_DEFORM, a reduced draft budget.
 """
 
 from __future__ import annotations
@@ -18,25 +18,16 @@ import numpy as np
 import pytest
 
 import pipeline.deform.stage as deform_stage
-from pipeline.pattern.design import KIND_EXAMPLES
 from pipeline.presets import get_preset
 from pipeline.stage import JobParams, StageContext
 
-from .teacher_scenes import write_job
+from .teacher_scenes import TEACHER_PROMPTS, write_job
 
-PROMPTS = {
-    "pleated skirt": (KIND_EXAMPLES["pleated skirt"], ("pleats",)),
-    "shirt": ("a white shirt with a collar and button placket", ("collar", "buttons")),
-    "trousers": ("cargo trousers with pockets", ("pockets",)),
-}
-SEWN = ("pleated skirt",)
-"""Kinds whose template is sewn from its pattern (the product's default) rather than the distance-field one; at the
-draft preset's vertex budget (at 1200 vertices the cloth engine refuses the sewn pleated skirt)."""
-SEWN_VERTEX_BUDGET = get_preset("draft").template.vertex_budget
+DETAILS = {"pleated skirt": ("pleats",), "shirt": ("collar", "buttons"), "cargo trousers": ("pockets",)}
 TEST_DEFORM = replace(get_preset("draft").deform, coarse_iterations=60, fine_iterations=60)
 GAIN = 0.05
 """The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template..."""
-GAINS = ("shirt", "trousers")
+GAINS = ("shirt", "cargo trousers")
 """...on these kinds, where the stage must not keep its input (measured at this budget against the smooth teacher:
 the shirt hands on its fine mesh, the trousers their coarse mesh, 2.55 -> 1.79 mm and 6.54 -> 5.32 deg; the skirt's
 coarse mesh, which it refuses, is 8% nearer with its normals 1.0 deg further off). At 96 px the trousers' coarse
@@ -44,13 +35,11 @@ mesh lost 1.8 points of held-out mask IoU and was refused, though nearer (1.99 m
 views' own resolution is kept (128 px), the iterations cut."""
 
 
-@pytest.fixture(scope="module", params=sorted(PROMPTS))
+@pytest.fixture(scope="module", params=sorted(TEACHER_PROMPTS))
 def deformed(request, tmp_path_factory):
-    prompt, details = PROMPTS[request.param]
+    prompt, details = TEACHER_PROMPTS[request.param], DETAILS[request.param]
     folder = tmp_path_factory.mktemp(request.param.replace(" ", "_"))
-    sewn = request.param in SEWN
-    scene = (write_job(folder, prompt, vertex_budget=SEWN_VERTEX_BUDGET, sewn=True) if sewn
-             else write_job(folder, prompt))
+    scene = write_job(folder, prompt)
     original = deform_stage.deform_config
     deform_stage.deform_config = lambda ctx: TEST_DEFORM
     try:
