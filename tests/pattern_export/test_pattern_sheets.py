@@ -4,6 +4,7 @@ a 10 cm test square."""
 
 from __future__ import annotations
 
+import time
 import xml.etree.ElementTree as ET
 
 import ezdxf
@@ -50,6 +51,15 @@ def test_all_four_files_are_written(files):
     for folder in files.values():
         for name in PATTERN_FILES:
             assert (folder / name).stat().st_size > 500, name
+
+
+def test_the_same_pattern_writes_the_same_bytes_a_second_later(files, tmp_path):
+    """No time stamps nor fresh GUIDs in the files: a job's pattern files match the same garment's from
+    ``generate`` or from another run (DXF and PDF writers stamp both by default)."""
+    time.sleep(1.1)
+    write_pattern_files(tank(), tmp_path)
+    for name in PATTERN_FILES:
+        assert (tmp_path / name).read_bytes() == (files["tank"] / name).read_bytes(), name
 
 
 def test_svg_is_true_scale_and_the_bodice_outline_has_its_length(files):

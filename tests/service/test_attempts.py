@@ -43,7 +43,7 @@ class FailsOnce:
 def _job(settings, until="template") -> str:
     with session_scope(settings.resolved_database_url()) as session:
         return jobs.create_job(session, owner="anonymous", idempotency_key=None,
-                               params=JobParams(prompt="a red t-shirt", seed=5, options={"until": until})).id
+                               params=JobParams(prompt="a red t-shirt", seed=0, options={"until": until})).id
 
 
 def _run(settings, job_id, stage, store=None, worker="w@test"):

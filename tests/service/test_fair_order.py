@@ -29,9 +29,10 @@ def test_one_slot_runs_started_jobs_first_and_keys_in_turn(mode, request, start_
     settings = make_settings(config)
     with live_server(settings) as server, Client(server.url, api_key="key-a") as a, \
             Client(server.url, api_key="key-b") as b:
-        a1 = a.submit("a red t-shirt", seed=1, until="template")
-        a2 = a.submit("a navy blue knee-length skirt", seed=2, until="template")
-        b1 = b.submit("black leather trousers", seed=3, until="template")
+        # one garment for all three: the sewing cache sews it once a test run (the order is the worker's, not the
+        # stage's length: one slot runs one stage at a time)
+        a1, a2 = a.submit("a red t-shirt", seed=0, until="template"), a.submit("a red t-shirt", seed=0, until="template")
+        b1 = b.submit("a red t-shirt", seed=0, until="template")
         assert [a.get(a2.id).queue_position, b.get(b1.id).queue_position] == [3, 2]  # b's turn comes before a2's
         start_worker(config, name=f"fair-{mode}@test")
         done = {job.id: client.wait(job.id, timeout_s=300) for client, job in ((a, a1), (a, a2), (b, b1))}

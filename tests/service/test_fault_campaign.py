@@ -161,11 +161,11 @@ def _template_held_at_its_uploads(settings, job_id):
         yield
 
 
-def _resubmit_succeeds(client: Client, settings, seed: int) -> None:
-    # the field template: what is checked is that the service takes and finishes a job again, and a second sew
-    # would add 15-30 s a test (the faulted job before it is sewn, its long stage the window the fault lands in)
-    again = client.wait(client.submit(PROMPT, seed=seed, until="template", options={"template": "field"}).id,
-                        timeout_s=300)
+def _resubmit_succeeds(client: Client, settings) -> None:
+    # what is checked is that the service takes and finishes a job again: the garment every service test shares
+    # (seed 0, sewn once a test run), not one more sew of 15-30 s (the faulted job before it has a seed of its own:
+    # its sewing is the long stage the fault lands in, never a garment the cache already holds)
+    again = client.wait(client.submit(PROMPT, seed=0, until="template").id, timeout_s=300)
     assert again.state == "succeeded", again.error
     assert faults.stored_mismatches(settings, again.id) == {}
 
@@ -195,7 +195,7 @@ def test_redis_restarted_mid_job(tmp_path, distributed_config, start_worker, liv
             _ended_cleanly(final)
             assert faults.stored_mismatches(settings, job.id) == {}
             assert set(parse_objects) <= set(faults.recorded_artifacts(settings, job.id))
-            _resubmit_succeeds(client, settings, seed=13)
+            _resubmit_succeeds(client, settings)
     finally:
         redis.stop()
 
@@ -229,7 +229,7 @@ def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgr
         assert settings.stage_lease_s >= 60.0 and _attempts(settings, job.id)["template"] == 1
         assert faults.stored_mismatches(settings, job.id) == {}
         assert set(parse_objects) <= set(faults.recorded_artifacts(settings, job.id))
-        _resubmit_succeeds(client, settings, seed=15)
+        _resubmit_succeeds(client, settings)
 
 
 @pytest.mark.slow
@@ -251,6 +251,6 @@ def test_s3_restarted_during_an_upload(tmp_path, distributed_config, start_worke
             _ended_cleanly(final)
             assert faults.stored_mismatches(settings, job.id) == {}
             assert set(parse_objects) <= set(faults.recorded_artifacts(settings, job.id))
-            _resubmit_succeeds(client, settings, seed=17)
+            _resubmit_succeeds(client, settings)
     finally:
         s3.stop()

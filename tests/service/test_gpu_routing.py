@@ -24,7 +24,7 @@ def test_a_gpu_stage_runs_on_the_gpu_worker_and_the_rest_on_the_cpu_worker(distr
     start_worker(distributed_config, name="cpu@test", queues="cpu")
     start_worker(distributed_config, name="gpu@test", queues="gpu")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit("a red t-shirt", seed=6, until="splats")
+        job = client.submit("a red t-shirt", seed=0, until="splats")
         final = client.wait(job.id, timeout_s=400)
     assert final.state == "succeeded", final.error
     with session_scope(settings.resolved_database_url()) as session:

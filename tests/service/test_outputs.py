@@ -23,13 +23,16 @@ from worker.outputs import main_outputs
 from worker.store import make_store
 
 EXPORT_OUTPUTS = [("export/garment.glb", "glb"), ("export/garment_obj.zip", "obj_zip"), ("export/garment.obj", "obj"),
-                  ("export/garment.mtl", "obj_material"), ("export/preview.png", "preview")]
+                  ("export/garment.mtl", "obj_material"), ("export/preview.png", "preview"),
+                  ("template/pattern.json", "pattern_json"), ("template/pattern.svg", "pattern_svg"),
+                  ("template/pattern.dxf", "pattern_dxf"), ("template/pattern.pdf", "pattern_pdf")]
+"""A job run to export: the GLB first, the sewing pattern's files after the garment's (every template is sewn)."""
 
 
 def _job(settings, until: str = "template") -> str:
     with session_scope(settings.resolved_database_url()) as session:
         return jobs.create_job(session, owner="anonymous", idempotency_key=None,
-                               params=JobParams(prompt="a red t-shirt", seed=7, options={"until": until})).id
+                               params=JobParams(prompt="a red t-shirt", seed=0, options={"until": until})).id
 
 
 def _run_stage(settings, job_id: str, stage: str) -> str | None:

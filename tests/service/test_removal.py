@@ -29,7 +29,7 @@ DEAD_S3 = "http://127.0.0.1:1"
 def _job(settings, until: str = "template", owner: str = "anonymous") -> str:
     with session_scope(settings.resolved_database_url()) as session:
         return jobs.create_job(session, owner=owner, idempotency_key=None,
-                               params=JobParams(prompt="a red t-shirt", seed=4, options={"until": until})).id
+                               params=JobParams(prompt="a red t-shirt", seed=0, options={"until": until})).id
 
 
 def _run(settings, job_id: str, stage: str, execution=StageExecution) -> str | None:
@@ -197,7 +197,7 @@ def test_a_workers_sweeper_expires_a_finished_job_and_the_sdk_sees_it(embedded_c
     settings = make_settings(config)
     start_worker(config, name="retention@test")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.wait(client.submit("a red t-shirt", seed=2, until="template").id, timeout_s=240)
+        job = client.wait(client.submit("a red t-shirt", seed=0, until="template").id, timeout_s=240)
         assert job.state == "succeeded" and job.output("glb") is not None
         glb = job.output("glb")
         path = client.download(job.id, glb.name, Path(settings.data_dir) / "garment.glb", glb.sha256)
@@ -210,7 +210,7 @@ def test_a_workers_sweeper_expires_a_finished_job_and_the_sdk_sees_it(embedded_c
         assert raised.value.status == 410 and raised.value.code == "job_expired" and job.id in raised.value.message
         assert _local_files(settings, job.id) == []
 
-        second = client.submit("a blue skirt", seed=3, until="template")
+        second = client.submit("a red t-shirt", seed=0, until="template")
         client.delete(second.id)
         assert client.get(second.id).state == "deleted"
 

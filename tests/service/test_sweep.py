@@ -24,7 +24,7 @@ FAST_SWEEP = {"stage_lease_s": 2.0, "stage_resend_after_s": 1.0, "unserved_fail_
 def _committed_never_sent(settings, queued_s_ago: float = 5.0) -> str:
     with session_scope(settings.resolved_database_url()) as session:
         job = jobs.create_job(session, owner="anonymous", idempotency_key=None,
-                              params=JobParams(prompt="a red t-shirt", seed=4, options={"until": "template"}))
+                              params=JobParams(prompt="a red t-shirt", seed=0, options={"until": "template"}))
         session.flush()
         session.execute(update(StageRun).where(StageRun.job_id == job.id, StageRun.state == "queued")
                         .values(queued_at=utcnow() - dt.timedelta(seconds=queued_s_ago)))

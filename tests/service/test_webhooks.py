@@ -198,7 +198,7 @@ def test_a_post_in_flight_is_shown_unsent_until_its_answer_is_recorded(hook_sett
 def test_an_idempotent_replay_must_name_the_same_callback(hook_settings, receiver):
     hook = receiver()
     with TestClient(create_app(hook_settings), client=LOCAL_CLIENT) as client:
-        first = _submit(client, hook.url, seed=9)
+        first = _submit(client, hook.url, seed=0)
         key = {"Idempotency-Key": "hook-replay-1"}
         created = client.post("/v1/jobs", headers=key, json={"prompt": "a red t-shirt", "callback_url": hook.url})
         again = client.post("/v1/jobs", headers=key, json={"prompt": "a red t-shirt", "callback_url": hook.url})
@@ -217,7 +217,7 @@ def test_the_worker_posts_the_webhook_as_soon_as_the_job_ends(embedded_config, s
     settings = make_settings(config)  # the sweeper runs every 30 s here: a POST within seconds is the worker's own
     start_worker(config, name="hooks@test")
     with live_server(settings) as server, Client(server.url) as client:
-        submitted = client.submit("a red t-shirt", seed=1, until="template", callback_url=hook.url)
+        submitted = client.submit("a red t-shirt", seed=0, until="template", callback_url=hook.url)
         assert submitted.callback_url == hook.url
         job = client.wait(submitted.id, timeout_s=240)
         assert job.state == "succeeded"

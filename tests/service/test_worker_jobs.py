@@ -20,6 +20,9 @@ from worker import jobs
 from worker.db import session_scope
 
 PROMPT = "a red t-shirt"
+LONG_TEMPLATE_SEEDS = (101, 102)
+"""Seeds no other test asks for: these jobs' template stage is a real sew (15-30 s), the window the kill and the
+cancel land in; a garment the sewing cache already held would end the stage before they could."""
 GLB_MAGIC = b"glTF"
 
 
@@ -49,7 +52,7 @@ def test_job_through_redis_postgres_s3_survives_a_sigkilled_worker(distributed_c
     worker = start_worker(distributed_config, name="dist@test")
     with live_server(settings) as server, Client(server.url) as client:
         templates_before = _template_durations_recorded(httpx.get(f"{server.url}/metrics").text)
-        job = client.submit(PROMPT, seed=1, until="template")
+        job = client.submit(PROMPT, seed=LONG_TEMPLATE_SEEDS[0], until="template")
         wait_for(lambda: (_running_stage(settings, job.id) or ("", 0))[0] == "template", 120, 0.05,
                  "template running")
         worker.kill()  # main process and pool child together, mid-stage
@@ -93,7 +96,7 @@ def test_cancel_stops_a_running_stage_within_seconds(embedded_config, start_work
     settings = make_settings(embedded_config)
     start_worker(embedded_config, name="embedded@test")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit(PROMPT, seed=2, until="template")
+        job = client.submit(PROMPT, seed=LONG_TEMPLATE_SEEDS[1], until="template")
         wait_for(lambda: (_running_stage(settings, job.id) or ("", 0))[0] == "template", 120, 0.05,
                  "template running")
         canceled_at = time.monotonic()
@@ -118,7 +121,7 @@ def test_a_stage_past_its_time_limit_fails_the_job(embedded_config, start_worker
     settings = make_settings(config)
     start_worker(config, name="limits@test")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit(PROMPT, seed=3, until="splats")
+        job = client.submit(PROMPT, seed=0, until="splats")
         final = client.wait(job.id, timeout_s=120)
         assert final.state == "failed" and final.error.code == "time_limit" and final.error.stage == "splats"
         assert "1 s" in final.error.message

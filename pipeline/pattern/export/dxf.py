@@ -81,6 +81,14 @@ def sheet_dxf(sheet: Sheet) -> ezdxf.document.Drawing:
 
 
 def write_pattern_dxf(sheet: Sheet, path: str | Path) -> Path:
+    """The sheet as DXF, the same bytes for the same sheet: ezdxf otherwise stamps each save with the time and fresh
+    GUIDs, so a job's pattern.dxf would differ from the same garment's made by ``generate`` or sewn again (its
+    option for fixed metadata is named for tests; what it fixes is only those stamps)."""
     path = Path(path)
-    sheet_dxf(sheet).saveas(path)
+    previous = ezdxf.options.write_fixed_meta_data_for_testing
+    ezdxf.options.write_fixed_meta_data_for_testing = True
+    try:
+        sheet_dxf(sheet).saveas(path)
+    finally:
+        ezdxf.options.write_fixed_meta_data_for_testing = previous
     return path

@@ -10,6 +10,7 @@ neighbours, corner cross marks, and its row/column.
 from __future__ import annotations
 
 import math
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -182,11 +183,16 @@ def _draw_panel(pdf: FPDF, panel: SheetPanel, page_xy) -> None:
         _draw_label(pdf, label, page_xy)
 
 
+PATTERN_PDF_DATE = datetime(2000, 1, 1, tzinfo=timezone.utc)
+
+
 def sheet_pdf(sheet: Sheet) -> FPDF:
     pdf = FPDF(orientation="P", unit="mm", format="A4")
     pdf.set_auto_page_break(False)
     pdf.set_title(_latin1(f"{sheet.kind} sewing pattern"))
     pdf.set_creator("GarmentDreamer")
+    # a fixed date: the same pattern prints to the same bytes (its /ID hashes the date), whichever run wrote it
+    pdf.set_creation_date(PATTERN_PDF_DATE)
     rows, cols = tile_grid(sheet)
     tiles = printed_tiles(sheet)
     _cover(pdf, sheet, rows, cols, {tile: page for page, tile in enumerate(tiles, start=2)})
