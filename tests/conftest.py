@@ -1,6 +1,7 @@
 """Session-wide test settings. Per-area fixtures live in each tests/<area>/conftest.py."""
 
 import os
+import shutil
 import tempfile
 
 # No model hub here or in CI: any code path that would reach one must fail fast instead of hanging.
@@ -9,11 +10,19 @@ os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 # Before anything loads torch: see pipeline/__init__.py.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-# One sewing cache per test run, shared by its test processes and the job workers they start (xdist gives them one
-# run id): each garment is sewn once a run, and a run never takes a garment a previous run's code sewed, so a
-# test that needs a long template stage (the fault campaign's window) gets one here as in CI.
-_RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID") or f"solo-{os.getpid()}"
-os.environ.setdefault("GARMENTDREAMER_SEW_CACHE_DIR", os.path.join(tempfile.gettempdir(), f"garmentdreamer-sewn-{_RUN}"))
+# One sewing cache per test run, shared by its test processes and the job workers they start (they inherit this
+# environment from the first process, xdist's controller): each garment is sewn once a run, and a run never takes
+# a garment an earlier run sewed, so a test whose template stage must be a real sew (the fault campaign's window,
+# tests/service/test_worker_jobs.py's kill and cancel) gets one here as in CI.
+SEW_CACHE_ENV = "GARMENTDREAMER_SEW_CACHE_DIR"
+if SEW_CACHE_ENV not in os.environ:
+    os.environ[SEW_CACHE_ENV] = tempfile.mkdtemp(prefix="garmentdreamer-sewn-")
+    os.environ["GARMENTDREAMER_TEST_OWNS_SEW_CACHE"] = str(os.getpid())
+
+
+def pytest_unconfigure(config):
+    if os.environ.get("GARMENTDREAMER_TEST_OWNS_SEW_CACHE") == str(os.getpid()):  # the process that made it
+        shutil.rmtree(os.environ[SEW_CACHE_ENV], ignore_errors=True)
 
 LONGEST_FILES = ("tests/sewing/test_tops.py", "tests/cloth/test_cloth_physics.py",
                  "tests/service/test_cli_service_parity.py", "tests/service/test_fault_campaign.py",
