@@ -294,7 +294,7 @@ def test_form_offers_the_servers_choices(page, embedded_server):
 
 
 def test_phone_width_has_no_sideways_scroll(page, embedded_server, artifact_dir):
-    submit_by_api(embedded_server, "a yellow dress")
+    submit_by_api(embedded_server, "a red t-shirt")  # any job: the garment the other tests share
     page.set_viewport_size({"width": 390, "height": 844})
     page.goto(f"{embedded_server}/")
     page.wait_for_function("() => document.querySelectorAll('#job-list li').length > 0")

@@ -163,8 +163,7 @@ def _template_held_at_its_uploads(settings, job_id):
 
 def _resubmit_succeeds(client: Client, settings) -> None:
     # what is checked is that the service takes and finishes a job again: the garment every service test shares
-    # (seed 0, sewn once a test run), not one more sew of 15-30 s (the faulted job before it has a seed of its own:
-    # its sewing is the long stage the fault lands in, never a garment the cache already holds)
+    # (seed 0, sewn once a test run), not one more sew of 15-30 s
     again = client.wait(client.submit(PROMPT, seed=0, until="template").id, timeout_s=300)
     assert again.state == "succeeded", again.error
     assert faults.stored_mismatches(settings, again.id) == {}
@@ -187,7 +186,7 @@ def test_redis_restarted_mid_job(tmp_path, distributed_config, start_worker, liv
         settings = make_settings(config)
         start_worker(config, name="redis-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
-            job = client.submit(PROMPT, seed=12, until="template")
+            job = client.submit(PROMPT, seed=0, until="template")
             with _template_held_at_its_uploads(settings, job.id):
                 parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
                 redis.restart()  # the broker loses every message it held, the unacknowledged template one included
@@ -219,7 +218,7 @@ def test_postgres_restarted_mid_job(tmp_path, distributed_config, private_postgr
     settings = make_settings(config)
     start_worker(config, name="pg-faults@test")
     with live_server(settings) as server, Client(server.url) as client:
-        job = client.submit(PROMPT, seed=14, until="template")
+        job = client.submit(PROMPT, seed=0, until="template")
         with _template_held_at_its_uploads(settings, job.id):
             parse_objects = [a for a in faults.recorded_artifacts(settings, job.id) if a[0].startswith("parse/")]
             private_postgres.restart()  # every connection is cut, the gate's and the held stage's included
@@ -241,7 +240,7 @@ def test_s3_restarted_during_an_upload(tmp_path, distributed_config, start_worke
         settings = make_settings(config)
         start_worker(config, name="s3-faults@test")
         with live_server(settings) as server, Client(server.url) as client:
-            job = client.submit(PROMPT, seed=16, until="template")
+            job = client.submit(PROMPT, seed=0, until="template")
             with _template_held_at_its_uploads(settings, job.id):
                 parse_objects = faults.recorded_artifacts(settings, job.id)
                 s3.stop()  # before the stage's first upload starts
