@@ -12,6 +12,9 @@
 
 x-service-env: &service-env
   GARMENTDREAMER_DATA_DIR: /var/lib/garmentdreamer
+  # bodies, the cloth engine's compiled kernels and sewn garments, on each worker's volume: a restarted worker
+  # neither recompiles (~2 min) nor sews again what it sewed before
+  GARMENTDREAMER_CACHE_DIR: /var/lib/garmentdreamer/cache
   GARMENTDREAMER_DATABASE_URL: postgresql+psycopg2://garmentdreamer:${POSTGRES_PASSWORD:-garmentdreamer}@postgres:5432/garmentdreamer
   GARMENTDREAMER_BROKER_URL: redis://redis:6379/0
   GARMENTDREAMER_REDIS_URL: redis://redis:6379/1

@@ -24,10 +24,16 @@ def test_readme_documents_every_setting():
     assert _setting_names() - documented == set()
 
 
+def _pipeline_variables() -> set[str]:
+    """The variables the pipeline reads itself (its cache folders): a deployment may set them too."""
+    return {name for path in (REPO / "pipeline").rglob("*.py") for name in VARIABLE.findall(path.read_text())}
+
+
 def test_compose_sets_only_known_settings():
     compose = (REPO / "docker-compose.yml").read_text()
     used = set(VARIABLE.findall(compose))
-    assert used - _setting_names() == set()
+    assert used - _setting_names() - _pipeline_variables() == set()
+    assert "CACHE_DIR" in used and "CACHE_DIR" not in _setting_names()  # the pipeline's, on the workers' volumes
     assert {"DATABASE_URL", "BROKER_URL", "REDIS_URL", "STORE", "S3_ENDPOINT_URL", "API_KEYS"} <= used
 
 
