@@ -4,11 +4,14 @@ body (same seed, same numbers; another seed moves hems, ease, pleat counts, flar
 from __future__ import annotations
 
 import hashlib
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pipeline.body import Body
 from pipeline.parse.spec import GarmentSpec
+
+if TYPE_CHECKING:
+    from pipeline.body import Body
 
 SLEEVE_FRACTION: dict[str, float] = {"cap": 0.17, "short": 0.36, "elbow": 0.56, "three_quarter": 0.78, "long": 0.97}
 """Sleeve end, as a fraction of the shoulder-to-wrist length measured along the arm from the shoulder joint."""
