@@ -131,8 +131,8 @@ def _clamped_barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 
 def load_panel_chart(path, vertices_m: np.ndarray, faces: np.ndarray) -> PanelChart | None:
-    """The chart of a sewn template from its ``template.panels.npz``, or None (a field template has none, or the
-    file is for another mesh)."""
+    """The chart of a sewn template from its ``template.panels.npz``, or None (a job folder from before every
+    garment was sewn has none, or the file is for another mesh)."""
     from pathlib import Path
 
     path = Path(path)

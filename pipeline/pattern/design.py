@@ -24,8 +24,8 @@ KINDS: tuple[str, ...] = (
     "wrap skirt", "jumpsuit", "overalls",
     "shirt", "polo", "blouse", "vest",
 )
-"""Garment kinds the pattern library sews: every category the parser gives has a pattern (the distance-field
-template stays as ``options.template=field`` and as the fallback)."""
+"""Garment kinds the pattern library sews: every category the parser gives has a pattern, and sewing one is the
+only way a template is made."""
 
 KIND_EXAMPLES: dict[str, str] = {
     "t-shirt": "a white cotton t-shirt",

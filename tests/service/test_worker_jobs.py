@@ -115,8 +115,8 @@ def test_cancel_stops_a_running_stage_within_seconds(embedded_config, start_work
 
 
 def test_a_stage_past_its_time_limit_fails_the_job(embedded_config, start_worker, live_server):
-    # the splats stage, not the template: a field template can finish inside 1 s on a quiet machine (it did in a
-    # CI run, and the job rightly succeeded); the Gaussians' optimisation takes many seconds on any machine
+    # the splats stage, not the template: a template the sewing cache holds comes back inside 1 s (the old field
+    # template did too, in a CI run, and the job rightly succeeded); the Gaussians' optimisation takes many seconds
     config = {**embedded_config, "stage_time_limits_s": {"splats": 1}}
     settings = make_settings(config)
     start_worker(config, name="limits@test")
