@@ -13,9 +13,8 @@ from pipeline.geometry import (
     self_intersection_count,
 )
 from pipeline.geometry.clearance import vertex_clearance_m
+from pipeline.parse.lexicon import BOTTOMS
 
-BOTTOMS = ("skirt", "trousers", "shorts")
-"""Categories that hang from the waist."""
 FIT_ZONE_RADIUS_M = 0.08
 """Vertices this close to the fitted landmarks (shoulder tops for tops, the waistband for bottoms) form the
 fit zone whose median clearance says whether the garment rests on the body or floats."""

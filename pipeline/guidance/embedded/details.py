@@ -12,8 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.guidance.embedded.chart import GarmentFrame, Probe
-
-BOTTOMS = ("skirt", "trousers", "shorts")
+from pipeline.parse.lexicon import BOTTOMS
 
 
 @dataclass(frozen=True)
