@@ -4,8 +4,12 @@ a 10 cm test square."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import ezdxf
 import numpy as np
@@ -60,6 +64,26 @@ def test_the_same_pattern_writes_the_same_bytes_a_second_later(files, tmp_path):
     write_pattern_files(tank(), tmp_path)
     for name in PATTERN_FILES:
         assert (tmp_path / name).read_bytes() == (files["tank"] / name).read_bytes(), name
+
+
+HASH_SEEDS_THAT_SWAPPED_THE_DXF_CLASSES = ("0", "4")
+"""Two PYTHONHASHSEEDs under which ezdxf's own writer put a new document's LAYOUT and ACDBPLACEHOLDER classes in
+opposite orders (ezdxf 1.4, checked by hand: the bare ``ezdxf.new`` document's bytes differ between them)."""
+
+
+def test_the_same_pattern_writes_the_same_bytes_in_processes_that_hash_strings_differently(files, tmp_path):
+    """A worker and ``generate`` are separate processes with their own string hashing: the pattern's files must
+    not depend on it (a CI run once saw pattern.dxf's classes swapped between the two)."""
+    script = ("import sys; sys.path[:0] = sys.argv[2:]; from hand_patterns import tank; "
+              "from pipeline.pattern.export import write_pattern_files; write_pattern_files(tank(), sys.argv[1])")
+    tests_dir, repo = Path(__file__).resolve().parent, Path(__file__).resolve().parents[2]
+    for seed in HASH_SEEDS_THAT_SWAPPED_THE_DXF_CLASSES:
+        out = tmp_path / seed
+        out.mkdir()
+        subprocess.run([sys.executable, "-c", script, str(out), str(tests_dir), str(repo)], check=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed}, timeout=120)
+        for name in PATTERN_FILES:
+            assert (out / name).read_bytes() == (files["tank"] / name).read_bytes(), (seed, name)
 
 
 def test_svg_is_true_scale_and_the_bodice_outline_has_its_length(files):

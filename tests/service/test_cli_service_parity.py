@@ -32,15 +32,6 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _fingerprint(path: Path) -> object:
-    """A file's bytes, or for pattern.dxf its lines in any order: ezdxf writes a new document's objects (a layout,
-    its placeholder) in an order that follows the process's string hashing, so two processes writing the same
-    pattern may swap them (seen in a CI run: LAYOUT and ACDBPLACEHOLDER exchanged, every line else the same)."""
-    if path.name == "pattern.dxf":
-        return sorted(path.read_text(encoding="utf-8").splitlines())
-    return _sha256(path)
-
-
 def _without_timings(value: Any) -> Any:
     """metrics.json with every duration left out (they differ run to run; nothing else may)."""
     if isinstance(value, dict):
@@ -93,7 +84,7 @@ def test_service_job_gives_the_files_generate_writes(tmp_path):
     compared = sorted(downloaded - {"metrics.json"})
     absent = [name for name in compared if not (cli_dir / name).is_file()]
     assert not absent, f"the service gave {absent} but `generate` did not write them"
-    differing = [name for name in compared if _fingerprint(service_dir / name) != _fingerprint(cli_dir / name)]
+    differing = [name for name in compared if _sha256(service_dir / name) != _sha256(cli_dir / name)]
     assert not differing, f"these files differ between the service job and `generate`: {differing}"
 
     cli_metrics = json.loads((cli_dir / "metrics.json").read_text())

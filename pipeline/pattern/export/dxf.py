@@ -88,7 +88,17 @@ def write_pattern_dxf(sheet: Sheet, path: str | Path) -> Path:
     previous = ezdxf.options.write_fixed_meta_data_for_testing
     ezdxf.options.write_fixed_meta_data_for_testing = True
     try:
-        sheet_dxf(sheet).saveas(path)
+        doc = sheet_dxf(sheet)
+        _fix_class_order(doc)
+        doc.saveas(path)
     finally:
         ezdxf.options.write_fixed_meta_data_for_testing = previous
     return path
+
+
+def _fix_class_order(doc: ezdxf.document.Drawing) -> None:
+    """Register the CLASS entries the save would add, in name order: ezdxf adds one per entity type in use by
+    iterating a set, so their order (LAYOUT before or after ACDBPLACEHOLDER) followed the process's string hashing
+    and two processes wrote the same pattern in different bytes. The save registers nothing it already has."""
+    doc.classes.add_required_classes(doc.dxfversion)
+    doc.classes.classes = dict(sorted(doc.classes.classes.items()))
