@@ -4,8 +4,9 @@ worker computes, against a bare FastAPI endpoint served the same way in the same
 Both servers are separate uvicorn processes (one worker each) on 127.0.0.1; the service runs its embedded mode
 (SQLite, local store, filesystem broker) with one Celery worker process running real jobs meanwhile.
 Bounded: ``--submits`` requests for latency to each server (sequential, httpx, the two servers taking turns request by
-request so both are measured in the same seconds), ``--seconds`` per throughput window (``wrk`` when
-installed, else httpx; ``--client``). Last line: one JSON object.
+request so both are measured in the same seconds), status reads in windows of ``--seconds`` (``wrk`` when
+installed, else httpx; ``--client``), two per server: bare / service / service / bare. Last line: one JSON
+object.
 
 ``--mix``: fair scheduling on the embedded service (one worker slot). Key A submits one ``high`` job, then key B at
 once submits three draft jobs (all ``--until`` a stage, default template, to keep it short).
@@ -145,6 +146,24 @@ def read_throughput(url: str, path: str, seconds: float, concurrency: int, clien
     return asyncio.run(run())
 
 
+def balanced_read_throughput(servers: list[tuple[subprocess.Popen, str]], path: str, seconds: float,
+                             concurrency: int, client: str) -> list[tuple[float, _CpuSpent, float]]:
+    """Each server's reads per second, the CPU its process spent on them and how many there were, over two windows
+    of ``seconds`` in the order A B B A: the machine's load drifts over the seconds a run takes, and with one
+    window each, one server met a busier minute (a service/bare ratio of 0.74 in one run of six, 0.89-1.11 in the
+    rest)."""
+    order = [*range(len(servers)), *reversed(range(len(servers)))]
+    requests = [0.0] * len(servers)
+    spent = [_CpuSpent() for _ in servers]
+    for index in order:
+        process, url = servers[index]
+        with _cpu_spent(process) as window:
+            requests[index] += read_throughput(url, path, seconds, concurrency, client) * seconds
+        if window.seconds is not None:  # None off Linux, for every window alike
+            spent[index].seconds = (spent[index].seconds or 0.0) + window.seconds
+    return [(total / (2 * seconds), cpu, total) for total, cpu in zip(requests, spent)]
+
+
 WRK_THREADS = 1
 """One wrk thread: on 2 cores a second one only competes with the server it measures for the CPU."""
 
@@ -219,10 +238,9 @@ def main(argv: list[str] | None = None) -> None:
             running = client.get(f"/v1/jobs/{warm}").json()
             finished_before = _finished_stages(client, api_url)
         reads_by = read_client(args.client)
-        with _cpu_spent(bare) as bare_read_cpu:
-            bare_reads = read_throughput(bare_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
-        with _cpu_spent(api) as api_read_cpu:
-            api_reads = read_throughput(api_url, f"/v1/jobs/{warm}", args.seconds, args.concurrency, reads_by)
+        bare_read, api_read = balanced_read_throughput([(bare, bare_url), (api, api_url)], f"/v1/jobs/{warm}",
+                                                       args.seconds, args.concurrency, reads_by)
+        (bare_reads, bare_read_cpu, bare_read_count), (api_reads, api_read_cpu, api_read_count) = bare_read, api_read
         with httpx.Client(base_url=api_url) as client:
             stages_during = _finished_stages(client, api_url) - finished_before
     finally:
@@ -235,14 +253,17 @@ def main(argv: list[str] | None = None) -> None:
         "bare_post_p50_ms": round(_percentile(bare_submit, 0.50), 2),
         "bare_post_p99_ms": round(_percentile(bare_submit, 0.99), 2),
         "submit_p50_ratio": round(_percentile(api_submit, 0.5) / _percentile(bare_submit, 0.5), 2),
+        # issue 17's aim: <= 3
+        "submit_p99_ratio": round(_percentile(api_submit, 0.99) / _percentile(bare_submit, 0.99), 2),
         "status_reads_per_s": round(api_reads, 1),
         "bare_reads_per_s": round(bare_reads, 1),
         "status_read_ratio": round(api_reads / bare_reads, 3),
         # the server process's CPU per request: what the load on the machine changes least (None off Linux)
         "submit_cpu_ms": _per_request_ms(api_submit_cpu, args.submits),
         "bare_post_cpu_ms": _per_request_ms(bare_submit_cpu, args.submits),
-        "status_read_cpu_ms": _per_request_ms(api_read_cpu, api_reads * args.seconds),
-        "bare_read_cpu_ms": _per_request_ms(bare_read_cpu, bare_reads * args.seconds),
+        "status_read_cpu_ms": _per_request_ms(api_read_cpu, api_read_count),
+        "bare_read_cpu_ms": _per_request_ms(bare_read_cpu, bare_read_count),
+        "read_windows": "bare, service, service, bare; --seconds each",
         "stages_finished_during_reads": stages_during,
         "first_job_state_at_reads": running["state"],
         "submits": args.submits,
