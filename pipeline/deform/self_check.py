@@ -2,8 +2,9 @@
 
 Every ``HELD_OUT_EVERY``-th guidance view is kept out of both optimisation stages. On those cameras the template and
 the fine mesh are each rendered and compared with the views the stage judges by (``stage.judging_views``: the
-guidance's own renders of those cameras where it can make them, else the Gaussians'): mask IoU (coverage vs the
-guidance mask, both thresholded at 0.5) and the mean angle between the mesh's and the guidance's normals where both cover the pixel.
+guidance's own renders of those cameras where it can make them, else the Gaussians'): mask IoU (the mesh's coverage
+sampled as the teacher's alpha is, against the guidance's alpha: ``coverage_iou``) and the mean angle between the
+mesh's and the guidance's normals where both cover the pixel.
 One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pixel only one of them covers counts
 about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
 depth difference on pixels both cover (``depth_error_mm``) is the geometry itself: a mesh that moved a few
@@ -16,9 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from pipeline.deform.guidance import Guidance
 from pipeline.deform.render_ops import render_geometry
+from pipeline.render.cameras import Cameras
+from pipeline.render.mesh_raster import rasterize
 
 HELD_OUT_EVERY = 6
 """One guidance view in this many is held out of the fit (4 of the paper's 24)."""
@@ -36,6 +40,30 @@ def split_views(count: int, every: int = HELD_OUT_EVERY) -> tuple[torch.Tensor, 
     return index[~held], index[held]
 
 
+COVERAGE_SAMPLES_PER_SIDE = 2
+"""A mesh's coverage of a pixel, for the mask IoU, is the share of this many by this many samples it covers: as
+the embedded guide measures its teacher's alpha (``EmbeddedOptions.supersample``), and an area coverage as a
+Gaussian's alpha is."""
+
+
+def sampled_coverage(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras,
+                     per_side: int = COVERAGE_SAMPLES_PER_SIDE) -> torch.Tensor:
+    """``[B, H, W]`` share of each pixel's ``per_side``-squared sample points that the mesh covers."""
+    hard = rasterize(verts_m, faces, cameras=cameras.scaled(per_side)).coverage
+    return F.avg_pool2d(hard[:, None], per_side)[:, 0]
+
+
+def coverage_iou(mine: torch.Tensor, theirs: torch.Tensor) -> float:
+    """Soft IoU of two coverages in [0, 1]: sum of the pixelwise minimum over sum of the maximum (1 for equal ones).
+
+    Not each thresholded at 0.5: the mesh's antialiased mask against the teacher's sampled alpha put the teacher's
+    own surface at IoU 0.969 on the sewn cargo trousers' held-out views (the half-covered pixels, alpha exactly
+    0.5 at 2x2 samples, fell out of one mask and into the other), and a deformed mesh nearer the teacher in Chamfer
+    and normals lost to its template on mask IoU alone."""
+    union = torch.maximum(mine, theirs).sum().item()
+    return torch.minimum(mine, theirs).sum().item() / union if union else 1.0
+
+
 @torch.no_grad()
 def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> dict[str, float]:
     """Mask IoU, mean normal error (deg) and the combined error of a mesh on ``views``."""
@@ -44,8 +72,7 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
     render = render_geometry(v, f, views.cameras, True)
     mine = render.mask > 0.5
     theirs = views.mask > 0.5
-    union = (mine | theirs).sum().item()
-    iou = (mine & theirs).sum().item() / union if union else 1.0
+    iou = coverage_iou(sampled_coverage(v, f, views.cameras), views.mask.float())
     target = views.normals.reshape(-1, 3)[render.fg_index]
     both = theirs.reshape(-1)[render.fg_index] & (target.norm(dim=-1) > 0.5)
     cos = (render.normals[both] * target[both]).sum(-1).abs() / target[both].norm(dim=-1).clamp_min(1e-6)

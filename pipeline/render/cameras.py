@@ -92,6 +92,13 @@ class Cameras:
             self.width, self.height, self.near_m, self.far_m,
         )
 
+    def scaled(self, factor: int) -> "Cameras":
+        """The same cameras with ``factor`` times as many pixels per side (supersampling)."""
+        return Cameras(
+            self.world_to_cam, self.fx * factor, self.fy * factor, self.cx * factor, self.cy * factor,
+            self.width * factor, self.height * factor, self.near_m, self.far_m,
+        )
+
     def to(self, device: torch.device | str) -> "Cameras":
         return Cameras(
             self.world_to_cam.to(device), self.fx.to(device), self.fy.to(device), self.cx.to(device),

@@ -3,6 +3,7 @@ guidance that cannot (diffusion, a capture) leaves the Gaussians' views as the j
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
@@ -61,3 +62,62 @@ def test_a_mesh_that_crosses_itself_or_the_body_never_beats_one_that_does_not():
     assert not improves({**better, "crosses": True}, {**clean, "crosses": False})
     assert improves({**better, "crosses": True}, {**clean, "crosses": True})  # no worse than its input
     assert improves({**better, "crosses": False}, {**clean, "crosses": True})
+
+
+PX = 16
+HALF_WIDTH_PX = 4.5
+"""The square's edges fall on pixel centres (8 +- 4.5 = 3.5 and 12.5): its edge pixels are half covered."""
+
+
+def _square_facing_the_camera(grow_px: float = 0.0):
+    """A square 1 m in front of a camera at the origin (OpenCV: looking down +z), its edges on pixel centres, and
+    the camera (f = PX px, principal point at the image's centre)."""
+    from pipeline.render.cameras import Cameras
+
+    a = (HALF_WIDTH_PX + grow_px) / PX
+    verts = np.array([[-a, -a, 1.0], [a, -a, 1.0], [a, a, 1.0], [-a, a, 1.0]])
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    cams = Cameras(torch.eye(4)[None], torch.tensor([float(PX)]), torch.tensor([float(PX)]),
+                   torch.tensor([PX / 2]), torch.tensor([PX / 2]), PX, PX)
+    return verts, faces, cams
+
+
+def _true_coverage(samples_per_side: int) -> torch.Tensor:
+    """The square's coverage of each pixel, counted by hand on ``samples_per_side``-squared sample points (as the
+    embedded guide measures its teacher's alpha), per axis: a sample at ``u`` is in when 3.5 <= u < 12.5."""
+    offsets = (np.arange(samples_per_side) + 0.5) / samples_per_side
+    u = np.arange(PX)[:, None] + offsets[None, :]
+    lo, hi = PX / 2 - HALF_WIDTH_PX, PX / 2 + HALF_WIDTH_PX
+    per_axis = ((u >= lo) & (u < hi)).mean(axis=1)
+    return torch.tensor(np.outer(per_axis, per_axis), dtype=torch.float32)[None]
+
+
+def _views_of(alpha: torch.Tensor, cams) -> Guidance:
+    normals = torch.zeros(1, PX, PX, 3)
+    normals[..., 2] = -1.0 * (alpha > 0)
+    return Guidance(cams, torch.zeros(1, PX, PX, 3), alpha, normals, None)
+
+
+def test_the_teachers_own_surface_covers_its_alpha_exactly():
+    """The mask IoU of a mesh against views of that same mesh is 1, the half-covered edge pixels (alpha 0.5 at
+    2x2 samples) counted alike on both sides (the sewn cargo trousers' teacher surface scored 0.969 against its
+    own views when each mask was thresholded at 0.5)."""
+    from pipeline.deform.self_check import view_agreement
+
+    verts, faces, cams = _square_facing_the_camera()
+    alpha = _true_coverage(2)
+    assert sorted(set(alpha.flatten().tolist())) == [0.0, 0.25, 0.5, 1.0]  # the edge pixels are half covered
+    figures = view_agreement(verts, faces, _views_of(alpha, cams))
+    assert figures["mask_iou"] == 1.0
+    assert figures["normal_error_deg"] < 0.01
+
+
+def test_a_mesh_half_a_pixel_larger_than_the_views_loses_what_it_overhangs():
+    """Grown by half a pixel per side, the square covers the edge pixels whole: the IoU is the true area ratio,
+    9^2 / 10^2 (the views' square is 9 px across, the mesh's 10); thresholded masks made it 8^2 / 10^2, the
+    views' half-covered rim counted as the mesh's overhang."""
+    from pipeline.deform.self_check import view_agreement
+
+    verts, faces, cams = _square_facing_the_camera(grow_px=0.5)
+    figures = view_agreement(verts, faces, _views_of(_true_coverage(2), cams))
+    assert figures["mask_iou"] == pytest.approx(81 / 100, abs=1e-6)

@@ -74,14 +74,6 @@ class TargetViews:
     """``[B, H, W]`` camera depth of the teacher (metres, averaged over the covered samples; 0 on background)."""
 
 
-def scaled_cameras(cameras: Cameras, factor: int) -> Cameras:
-    """The same cameras with ``factor`` times as many pixels per side."""
-    return Cameras(
-        cameras.world_to_cam, cameras.fx * factor, cameras.fy * factor, cameras.cx * factor, cameras.cy * factor,
-        cameras.width * factor, cameras.height * factor, cameras.near_m, cameras.far_m,
-    )
-
-
 class EmbeddedGuidance(Guidance):
     """The template dressed procedurally after the spec; views of its teacher surface through the mesh rasterizer."""
 
@@ -133,7 +125,7 @@ class EmbeddedGuidance(Guidance):
 
     @torch.no_grad()
     def _render(self, cameras: Cameras, ss: int) -> TargetViews:
-        hi = scaled_cameras(cameras, ss)
+        hi = cameras.scaled(ss)
         raster = rasterize(self._verts_t, self._faces_t, cameras=hi)
         b, h, w = raster.shape
         points = interpolate(self._rest_t, raster).reshape(-1, 3)[raster.fg_index].double().numpy()
