@@ -37,7 +37,7 @@ STRICT = ("shirt",)
 template, each for a reason the teacher shares or a hard one: the cargo trousers' coarse mesh crosses the body after
 its lift (1.975 -> 1.554 mm, 5.95 -> 5.62 deg; at 128 px it does not, and is handed on, 1.44 mm, but then the
 shirt's, better by the teacher in both figures, is refused on a held-out normal error 0.14 deg higher); the pleated
-skirt's meshes are 9-21% nearer in Chamfer at every budget tried but their normals 0.2-0.5 deg further off the
+skirt's meshes are 9-21% nearer in Chamfer at every budget tried but their normals 0.2-0.6 deg further off the
 teacher's (the fit rounds the pleats' folds). Budgets tried: this one, 128 px, the draft deformer, the draft splats
 (2.26 -> 1.79-2.06 mm, 13.10 -> 13.33-13.64 deg). On the distance-field templates this test first ran on, all three
 gained."""

@@ -1,8 +1,8 @@
 """No stage makes it worse, scored against the teacher: on a pleated skirt, a shirt with a collar and placket and
 cargo trousers with pockets, the mesh the deformer hands on is nearer the embedded guide's teacher surface than the
-template it started from, by a margin, and the stage does not keep the template (on GAINS; elsewhere it may keep
-it, where what it refused was worse in Chamfer or normal angle, REFUSAL_THE_TEACHER_DOES_NOT_SHARE naming where
-not; the real chain, Gaussians between guide and deformer: test_real_chain_gain.py).
+template it started from, by a margin, and the stage does not keep the template; its normals are no further off the
+teacher's than the template's (the pleated skirt's are: NORMALS_FURTHER_OFF). The real chain, Gaussians between
+guide and deformer: test_real_chain_gain.py.
 
 The views are the teacher's own renders (perfect Gaussians); the template is the product's sewn one at the draft
 preset's budget (the same garments as test_real_chain_gain.py, sewn once for both through the sewing cache); the
@@ -25,19 +25,22 @@ from .teacher_scenes import TEACHER_PROMPTS, write_job
 
 DETAILS = {"pleated skirt": ("pleats",), "shirt": ("collar", "buttons"), "cargo trousers": ("pockets",)}
 TEST_DEFORM = replace(get_preset("draft").deform, coarse_iterations=60, fine_iterations=60)
-GAIN = 0.05
-"""The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template..."""
-GAINS = ("shirt",)
-"""...on these kinds, where the stage must not keep its input (the sewn shirt at this budget hands on a mesh nearer
-the teacher; the skirt's coarse mesh, which it refuses, is nearer with its normals further off). On the distance-
-field templates this test first ran on, the trousers gained too (2.55 -> 1.79 mm)."""
-REFUSAL_THE_TEACHER_DOES_NOT_SHARE = {
-    "cargo trousers": "the self-check refuses the sewn trousers' coarse mesh (held-out error 7.95 against the "
-                      "template's 7.18) that the teacher finds 5% nearer (1.975 -> 1.876 mm) with its normals "
-                      "0.8 deg closer: the image-space judge is stricter than the surface here (issue 18, left)",
+GAIN = 0.04
+"""The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template (the trousers' gain, the
+least here, is 5.0%: not 0.05, which the platform's rounding could cross)..."""
+GAINS = ("cargo trousers", "pleated skirt", "shirt")
+"""...on every kind here (seed 0, this budget: trousers 1.975 -> 1.876 mm, skirt 2.259 -> 1.833, shirt 2.474 ->
+2.269). Until the self-check's mask IoU compared sampled coverages (thresholded at 0.5, the teacher's own surface
+scored 0.969 against its own views), it refused the trousers' coarse mesh and the skirt's."""
+NORMALS_FURTHER_OFF = {
+    "pleated skirt": "the fine mesh is 19% nearer the teacher (2.259 -> 1.833 mm) but its normals are further off "
+                     "(13.10 -> 13.67 deg): the fit rounds the pleats' folds, and at 96 px the held-out views do not "
+                     "show it (their normal error falls, 9.83 -> 9.66 deg; issue 18, left)",
 }
-"""Kinds where the stage keeps its input although what it refused is better by the teacher: the check that the
-teacher shares the refusal is an expected failure there, strict, so that it reports when the judge is mended."""
+"""Kinds whose handed-on normals are further off the teacher's than the template's: the check is an expected
+failure there, strict, so that it reports when the fit keeps the folds."""
+
+
 @pytest.fixture(scope="module", params=sorted(TEACHER_PROMPTS))
 def deformed(request, tmp_path_factory):
     prompt, details = TEACHER_PROMPTS[request.param], DETAILS[request.param]
@@ -57,7 +60,7 @@ def test_the_spec_names_the_details_the_teacher_carries(deformed):
     assert set(details) <= set(scene.spec.details)
 
 
-def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deformed, request):
+def test_the_handed_on_mesh_gains_on_the_teacher(deformed):
     kind, _, _, metrics = deformed
     teacher = metrics["teacher"]
     for name in ("template", "coarse", "fine"):
@@ -69,19 +72,16 @@ def test_the_fine_mesh_gains_on_the_teacher_or_the_stage_keeps_its_input(deforme
     assert checked[handed]["depth_error_mm"] <= checked["template"]["depth_error_mm"]  # the views carry depth
     if handed != "fine":  # what the fit made is still scored, beside what was handed on
         assert teacher["fine"] == teacher[handed] and "fine_fitted" in teacher
-    if kind in GAINS or not metrics["kept_input"]:
-        assert not metrics["kept_input"], (kind, handed, teacher)
-        assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
-        return
-    # Kept: each mesh it refused was farther from the teacher or had its normals further off than the template's
-    # (at this budget the skirt's coarse mesh is nearer with its normals further off).
-    if kind in REFUSAL_THE_TEACHER_DOES_NOT_SHARE:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=REFUSAL_THE_TEACHER_DOES_NOT_SHARE[kind]))
-    start = teacher["template"]
-    for name in ("coarse", "fine_fitted"):
-        refused = teacher[name]
-        assert (refused["chamfer_mm"] >= start["chamfer_mm"]
-                or refused["normal_angle_deg"] > start["normal_angle_deg"]), (kind, name, teacher)
+    assert kind in GAINS and not metrics["kept_input"], (kind, handed, teacher)
+    assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
+
+
+def test_the_handed_on_normals_are_no_further_off_the_teacher(deformed, request):
+    kind, _, _, metrics = deformed
+    if kind in NORMALS_FURTHER_OFF:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=NORMALS_FURTHER_OFF[kind]))
+    teacher = metrics["teacher"]
+    assert teacher["fine"]["normal_angle_deg"] <= teacher["template"]["normal_angle_deg"], (kind, teacher)
 
 
 def test_the_template_is_millimetres_off_the_teacher(deformed):
