@@ -3,7 +3,8 @@
 Every ``HELD_OUT_EVERY``-th guidance view is kept out of both optimisation stages. On those cameras the template and
 the fine mesh are each rendered and compared with the views the stage judges by (``stage.judging_views``: the
 guidance's own renders of those cameras where it can make them, else the Gaussians'): mask IoU (the mesh's coverage
-sampled as the teacher's alpha is, against the guidance's alpha: ``coverage_iou``) and the mean angle between the
+sampled as the views' mask was made, 2x2 a pixel against a soft alpha, at pixel centres against a binary mask:
+``coverage_iou``) and the mean angle between the
 mesh's and the guidance's normals where both cover the pixel.
 One figure orders them: ``error = normal_error_deg + 90 * (1 - mask_iou)`` (a pixel only one of them covers counts
 about as much as a normal at right angles). Where the views carry depth (the Gaussians' or the guide's), the mean
@@ -41,9 +42,17 @@ def split_views(count: int, every: int = HELD_OUT_EVERY) -> tuple[torch.Tensor, 
 
 
 COVERAGE_SAMPLES_PER_SIDE = 2
-"""A mesh's coverage of a pixel, for the mask IoU, is the share of this many by this many samples it covers: as
-the embedded guide measures its teacher's alpha (``EmbeddedOptions.supersample``), and an area coverage as a
-Gaussian's alpha is."""
+"""Against a soft alpha, a mesh's coverage of a pixel, for the mask IoU, is the share of this many by this many
+samples it covers: as the embedded guide measures its teacher's alpha (``EmbeddedOptions.supersample``), and an area
+coverage as a Gaussian's alpha is."""
+
+
+def coverage_samples_per_side(mask: torch.Tensor) -> int:
+    """How finely to sample a mesh's coverage to compare it with ``mask`` as that mask was made: a binary mask
+    (views.npz's thresholded opacity, a rasterised known garment) is one sample a pixel, so the mesh is sampled at
+    pixel centres (the known garment's own surface then scores 1, as at 2x2 against the teacher's alpha)."""
+    binary = bool(((mask == 0) | (mask == 1)).all())
+    return 1 if binary else COVERAGE_SAMPLES_PER_SIDE
 
 
 def sampled_coverage(verts_m: torch.Tensor, faces: torch.Tensor, cameras: Cameras,
@@ -72,7 +81,8 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
     render = render_geometry(v, f, views.cameras, True)
     mine = render.mask > 0.5
     theirs = views.mask > 0.5
-    iou = coverage_iou(sampled_coverage(v, f, views.cameras), views.mask.float())
+    samples = coverage_samples_per_side(views.mask)
+    iou = coverage_iou(sampled_coverage(v, f, views.cameras, samples), views.mask.float())
     target = views.normals.reshape(-1, 3)[render.fg_index]
     both = theirs.reshape(-1)[render.fg_index] & (target.norm(dim=-1) > 0.5)
     cos = (render.normals[both] * target[both]).sum(-1).abs() / target[both].norm(dim=-1).clamp_min(1e-6)

@@ -121,3 +121,17 @@ def test_a_mesh_half_a_pixel_larger_than_the_views_loses_what_it_overhangs():
     verts, faces, cams = _square_facing_the_camera(grow_px=0.5)
     figures = view_agreement(verts, faces, _views_of(_true_coverage(2), cams))
     assert figures["mask_iou"] == pytest.approx(81 / 100, abs=1e-6)
+
+
+def test_a_binary_mask_is_matched_at_pixel_centres():
+    """A binary mask (views.npz's thresholded opacity, a rasterised known garment) is one sample a pixel: a square
+    against the pixels whose centres it covers scores 1; grown by a pixel per side it covers 12 x 12 centres where
+    the mask has 10 x 10. (Edges a quarter pixel off the centres: no sample lies on an edge.)"""
+    from pipeline.deform.self_check import view_agreement
+
+    binary = torch.zeros(1, PX, PX)
+    binary[0, 3:13, 3:13] = 1.0  # centres 3.5 .. 12.5, inside the square's edges at 8 +- 4.75
+    verts, faces, cams = _square_facing_the_camera(grow_px=0.25)
+    assert view_agreement(verts, faces, _views_of(binary, cams))["mask_iou"] == 1.0
+    grown, faces, cams = _square_facing_the_camera(grow_px=1.25)
+    assert view_agreement(grown, faces, _views_of(binary, cams))["mask_iou"] == pytest.approx(100 / 144, abs=1e-4)  # figures to 4 places
