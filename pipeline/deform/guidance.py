@@ -19,7 +19,8 @@ class Guidance:
     Attributes:
         cameras: the views' cameras.
         rgb: ``[B, H, W, 3]`` float in [0, 1].
-        mask: ``[B, H, W]`` float in [0, 1] (the Gaussians' thresholded opacity).
+        mask: ``[B, H, W]`` float in [0, 1]: the Gaussians' thresholded opacity (binary, views.npz) or, in the
+            self-check's reference views, the guide's sampled alpha (soft).
         normals: ``[B, H, W, 3]`` world-frame unit normals facing the camera (zero off the garment).
     """
 
