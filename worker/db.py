@@ -93,7 +93,12 @@ class Job(Base):
     webhook_done: Mapped[bool] = mapped_column(Boolean, default=False)
     """Its webhook was delivered or given up (or it has none to send yet): the sweeper's query skips it."""
 
-    __table_args__ = (UniqueConstraint("owner", "idempotency_key", name="uq_jobs_owner_idempotency_key"),)
+    __table_args__ = (
+        UniqueConstraint("owner", "idempotency_key", name="uq_jobs_owner_idempotency_key"),
+        # every submit counts the key's active jobs: by (owner, state) a covering index holds the count, where by
+        # owner alone it read every job the key ever made
+        Index("ix_jobs_owner_state", "owner", "state"),
+    )
 
 
 class StageRun(Base):

@@ -63,3 +63,27 @@ def test_jobs_recorded_before_0006_get_their_preset_and_drape_flag(tmp_path):
     with engine.connect() as connection:
         rows = connection.execute(text("SELECT id, preset, drapes FROM jobs ORDER BY id")).all()
     assert [(r[1], bool(r[2])) for r in rows] == [("high", True), ("standard", False)]
+
+
+def test_the_active_job_count_reads_the_keys_active_jobs_not_its_history(tmp_path):
+    """Every submit counts the key's active jobs: SQLite answers from the (owner, state) index alone, and the count
+    is right with the key's finished jobs beside them."""
+    from sqlalchemy import text
+
+    from worker.db import session_scope
+    from worker.jobs import _COUNT_ACTIVE, count_active
+
+    url = f"sqlite:///{tmp_path / 'jobs.sqlite3'}"
+    upgrade_database(url)
+    with session_scope(url) as session:
+        for seq, state in enumerate(["queued", "running", "succeeded", "failed", "queued"]):
+            session.execute(text(
+                "INSERT INTO jobs (id, owner, request_sha256, state, progress, stage_progress, params, plan, "
+                "preset, drapes, created_at, updated_at, webhook_done) VALUES (:id, :owner, 'x', :state, 0, 0, "
+                "'{}', '[]', 'draft', 0, '2026-01-01 00:00:00', '2026-01-01 00:00:00', 0)"),
+                {"id": f"{seq:032d}", "owner": "other" if seq == 4 else "k", "state": state})
+        session.commit()
+        assert count_active(session, "k") == 2
+        query = _COUNT_ACTIVE.params(owner="k").compile(session.get_bind(), compile_kwargs={"literal_binds": True})
+        plan = session.execute(text(f"EXPLAIN QUERY PLAN {query}")).all()
+    assert any("COVERING INDEX ix_jobs_owner_state" in row[-1] for row in plan), plan
