@@ -82,7 +82,9 @@ def view_agreement(verts_m: np.ndarray, faces: np.ndarray, views: Guidance) -> d
     mine = render.mask > 0.5
     theirs = views.mask > 0.5
     samples = coverage_samples_per_side(views.mask)
-    iou = coverage_iou(sampled_coverage(v, f, views.cameras, samples), views.mask.float())
+    # one sample a pixel is the raster the normals came from: not rasterised a second time
+    coverage = render.raster.coverage if samples == 1 else sampled_coverage(v, f, views.cameras, samples)
+    iou = coverage_iou(coverage, views.mask.float())
     target = views.normals.reshape(-1, 3)[render.fg_index]
     both = theirs.reshape(-1)[render.fg_index] & (target.norm(dim=-1) > 0.5)
     cos = (render.normals[both] * target[both]).sum(-1).abs() / target[both].norm(dim=-1).clamp_min(1e-6)

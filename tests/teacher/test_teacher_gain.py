@@ -26,12 +26,11 @@ from .teacher_scenes import TEACHER_PROMPTS, write_job
 DETAILS = {"pleated skirt": ("pleats",), "shirt": ("collar", "buttons"), "cargo trousers": ("pockets",)}
 TEST_DEFORM = replace(get_preset("draft").deform, coarse_iterations=60, fine_iterations=60)
 GAIN = 0.04
-"""The handed-on mesh is at least this share nearer the teacher (Chamfer) than the template (the trousers' gain, the
-least here, is 5.0%: not 0.05, which the platform's rounding could cross)..."""
-GAINS = ("cargo trousers", "pleated skirt", "shirt")
-"""...on every kind here (seed 0, this budget: trousers 1.975 -> 1.876 mm, skirt 2.259 -> 1.833, shirt 2.474 ->
-2.269). Until the self-check's mask IoU compared sampled coverages (thresholded at 0.5, the teacher's own surface
-scored 0.969 against its own views), it refused the trousers' coarse mesh and the skirt's."""
+"""On every kind here the handed-on mesh is at least this share nearer the teacher (Chamfer) than the template, and
+the stage does not keep its input (seed 0, this budget: trousers 1.975 -> 1.876 mm, skirt 2.259 -> 1.833, shirt
+2.474 -> 2.269; the trousers' 5.0%, the least, is why not 0.05, which the platform's rounding could cross). Until
+the self-check's mask IoU compared sampled coverages (thresholded at 0.5, the teacher's own surface scored 0.969
+against its own views), it refused the trousers' coarse mesh and the skirt's."""
 NORMALS_FURTHER_OFF = {
     "pleated skirt": "the fine mesh is 19% nearer the teacher (2.259 -> 1.833 mm) but its normals are further off "
                      "(13.10 -> 13.67 deg): the fit rounds the pleats' folds, and at 96 px the held-out views do not "
@@ -72,7 +71,7 @@ def test_the_handed_on_mesh_gains_on_the_teacher(deformed):
     assert checked[handed]["depth_error_mm"] <= checked["template"]["depth_error_mm"]  # the views carry depth
     if handed != "fine":  # what the fit made is still scored, beside what was handed on
         assert teacher["fine"] == teacher[handed] and "fine_fitted" in teacher
-    assert kind in GAINS and not metrics["kept_input"], (kind, handed, teacher)
+    assert not metrics["kept_input"], (kind, handed, teacher)
     assert teacher["fine"]["chamfer_mm"] < (1 - GAIN) * teacher["template"]["chamfer_mm"], (kind, handed, teacher)
 
 
